@@ -1,0 +1,53 @@
+"""The controller's input for one tick: what the active state asks of the robot.
+
+A behaviour is the continuous half of a hybrid-automaton state (004 ch. 5): an attractor
+(pose and velocity in the task frame, moved by a skill) and, per task axis, either a
+virtual spring-damper to that attractor or a force setpoint. Axes on a force setpoint are
+Mason's artificial force constraints; the others are position constraints.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass
+class Behaviour:
+    """Per-axis targets in task coordinates (SI: m, rad, N, N·m).
+
+    All arrays have one entry per task axis (for the AdeptOne: x, y, z, rz).
+    On an axis where ``force_axis`` is true the controller applies ``force`` and
+    ignores the spring on that axis (damping still acts, to bound the speed).
+    """
+
+    attractor: np.ndarray
+    attractor_velocity: np.ndarray
+    stiffness: np.ndarray
+    damping: np.ndarray
+    force: np.ndarray
+    force_axis: np.ndarray = field(default=None)  # bool mask
+
+    def __post_init__(self):
+        if self.force_axis is None:
+            self.force_axis = np.zeros(len(self.attractor), dtype=bool)
+
+    @classmethod
+    def hold(cls, pose: np.ndarray, stiffness: np.ndarray, damping: np.ndarray) -> "Behaviour":
+        """Spring every axis to a fixed pose: what the safety supervisor falls back to."""
+        n = len(pose)
+        return cls(np.array(pose, float), np.zeros(n), np.array(stiffness, float),
+                   np.array(damping, float), np.zeros(n), np.zeros(n, dtype=bool))
+
+    def virtual_force(self, pose: np.ndarray, velocity: np.ndarray) -> np.ndarray:
+        """f_vir of 004 eq. 4.1 / 4.5: spring-dampers from ``pose`` to the attractor.
+
+        On a force axis the spring is replaced by the setpoint; its damper then acts on
+        the absolute velocity, so an axis pushing into free space reaches a terminal
+        speed (force / damping) instead of accelerating without bound.
+        """
+        spring = self.stiffness * (self.attractor - pose) + self.damping * (
+            self.attractor_velocity - velocity)
+        pushing = self.force - self.damping * velocity
+        return np.where(self.force_axis, pushing, spring)

@@ -1,0 +1,60 @@
+"""The hardware interface every backend implements (simulation or a real machine).
+
+One tick reads the robot, computes, and writes a command. On hardware ``read`` paces the
+loop; in simulation ``write`` advances physics by one step, so simulated time is
+independent of wall time.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass
+class RobotState:
+    """What the robot senses at one tick.
+
+    ``wrench`` is the force and moment the *environment* exerts on the tool, at the tool
+    point, in world axes: [fx, fy, fz, tx, ty, tz] (N, N·m). Pressing the tool down on a
+    table gives fz > 0. The tool's own weight is already removed.
+    """
+
+    t: float
+    q: np.ndarray
+    dq: np.ndarray
+    wrench: np.ndarray
+
+
+class Robot(ABC):
+    """A robot as the controller sees it.
+
+    Attributes every backend sets:
+      model:        pinocchio Model of the arm and its tool (inertias as identified)
+      tool_frame:   pinocchio frame id of the tool point (e.g. the peg tip)
+      axes:         names of the task axes the arm controls, e.g. ("x", "y", "z", "rz")
+      axis_rows:    rows of the 6-D spatial Jacobian (LOCAL_WORLD_ALIGNED) for those axes
+      dt:           control period (s)
+      effort_limit: joint torque/force limits (N·m or N)
+      friction:     identified Coulomb friction per joint, for feed-forward
+    """
+
+    model: "object"
+    tool_frame: int
+    axes: tuple[str, ...]
+    axis_rows: tuple[int, ...]
+    dt: float
+    effort_limit: np.ndarray
+    friction: np.ndarray
+
+    @abstractmethod
+    def read(self) -> RobotState: ...
+
+    @abstractmethod
+    def write(self, tau: np.ndarray) -> None:
+        """Command joint torques (N·m, or N on prismatic joints) for the next period."""
+
+    def close(self) -> None:
+        """Leave the robot safe and release resources. Must be idempotent."""

@@ -1,0 +1,10 @@
+"""Attractor behaviours. A new skill is one file here plus one line in REGISTRY."""
+
+from .base import Param, Skill
+from .hold import Hold
+from .press import Press
+from .spiral import Spiral
+
+REGISTRY: dict[str, type[Skill]] = {cls.name: cls for cls in (Hold, Press, Spiral)}
+
+__all__ = ["Param", "Skill", "REGISTRY"]

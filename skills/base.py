@@ -1,0 +1,86 @@
+"""The skill interface: an attractor behaviour that can start, suspend and resume.
+
+A skill moves the attractor (004 §4.3: "search trajectories were invoked through the use
+of virtual attractors"). It knows nothing of robots or physics: it sees the task-frame
+pose when it starts or resumes, and the clock. Its progress (how far a spiral has
+wound) lives in the instance, so a suspended skill resumes where it was (004 Fig. 5.8).
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Param:
+    """One skill parameter as the task file writes it: its quantity and default."""
+
+    quantity: str  # "length", "speed", "angle", "time", "force", "number", ...
+    default: float | None = None  # None: required
+    doc: str = ""
+
+
+class Skill(ABC):
+    """Base of all skills. Subclasses declare ``name`` and ``params`` and implement
+    ``_begin`` (fresh start from a pose) and ``attractor`` (pose, velocity at time t)."""
+
+    name: ClassVar[str]
+    params: ClassVar[dict[str, Param]] = {}
+
+    def __init__(self, **values: float):
+        unknown = set(values) - set(self.params)
+        if unknown:
+            raise TypeError(f"skill {self.name!r} has no parameter {sorted(unknown)[0]!r}")
+        self.p = {k: (values[k] if k in values else spec.default) for k, spec in self.params.items()}
+        missing = [k for k, v in self.p.items() if v is None]
+        if missing:
+            raise TypeError(f"skill {self.name!r} needs parameter {missing[0]!r}")
+        self.origin: np.ndarray | None = None
+        self.elapsed = 0.0  # active time: does not run while suspended
+        self._t_last: float | None = None
+        self.done = False  # set by a skill that has run its course (a search exhausted)
+
+    @property
+    def started(self) -> bool:
+        return self.origin is not None
+
+    def start(self, pose: np.ndarray, t: float) -> None:
+        """Begin afresh with the attractor at ``pose`` (the robot's pose on entry)."""
+        self.origin = np.array(pose, dtype=float)
+        self.elapsed = 0.0
+        self._t_last = t
+        self.done = False
+        self._begin()
+
+    def suspend(self, t: float) -> None:
+        self._advance(t)
+        self._t_last = None
+
+    def resume(self, t: float) -> None:
+        """Continue from where the skill was suspended; its clock skips the pause."""
+        self._t_last = t
+
+    def update(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """Attractor pose and velocity at time ``t``."""
+        self._advance(t)
+        return self.attractor()
+
+    def _advance(self, t: float) -> None:
+        if self._t_last is not None:
+            self.elapsed += t - self._t_last
+            self._t_last = t
+
+    def axis_forces(self) -> dict[str, float]:
+        """Force setpoints this skill imposes, by task-axis name (press uses it)."""
+        return {}
+
+    def _begin(self) -> None:  # hook for skills with state beyond elapsed time
+        pass
+
+    @abstractmethod
+    def attractor(self) -> tuple[np.ndarray, np.ndarray]:
+        """Pose and velocity of the attractor after ``self.elapsed`` seconds active."""

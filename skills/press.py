@@ -1,0 +1,25 @@
+"""Press / guarded move: a force setpoint along one axis, springs on the others.
+
+The attractor holds the entry pose on every other axis, so the part is pushed along
+``axis`` with ``force`` while staying put sideways: the move-down of 004 §5.5.1 ("a
+constant force of 30 N is applied in the downward z-direction"). A guarded move ends on
+a detector of the state (contact, depth), not inside the skill.
+"""
+
+import numpy as np
+
+from .base import Param, Skill
+
+
+class Press(Skill):
+    name = "press"
+    params = {
+        "axis": Param("axis", "z", "task axis to push along"),
+        "force": Param("force", None, "signed force (or torque) along the axis"),
+    }
+
+    def attractor(self):
+        return self.origin, np.zeros_like(self.origin)
+
+    def axis_forces(self) -> dict[str, float]:
+        return {self.p["axis"]: self.p["force"]}
