@@ -1,0 +1,80 @@
+"""Task-frame kinematics of a pinocchio model: pose, velocity and Jacobian of the tool.
+
+The task frame is the compliance frame of the task file: an origin and a yaw in world
+axes. Pose coordinates follow the robot's task axes (for a SCARA: x, y, z, rz).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+
+
+class TaskFrame:
+    """Origin (m) and yaw (rad) of the task frame in world axes."""
+
+    def __init__(self, origin=(0.0, 0.0, 0.0), yaw: float = 0.0):
+        self.origin = np.asarray(origin, dtype=float)
+        self.yaw = float(yaw)
+        c, s = math.cos(yaw), math.sin(yaw)
+        self.R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])  # task → world
+        # Rotation of the 6-D spatial vectors (linear, angular) into task axes.
+        self.R6t = np.zeros((6, 6))
+        self.R6t[:3, :3] = self.R.T
+        self.R6t[3:, 3:] = self.R.T
+
+    def to_world(self, pose_task: np.ndarray, axes: tuple[str, ...]) -> np.ndarray:
+        """World pose of a task-frame pose (same axes)."""
+        out = np.array(pose_task, dtype=float)
+        idx = {a: i for i, a in enumerate(axes)}
+        lin = np.array([out[idx[a]] if a in idx else 0.0 for a in ("x", "y", "z")])
+        w = self.origin + self.R @ lin
+        for k, a in enumerate(("x", "y", "z")):
+            if a in idx:
+                out[idx[a]] = w[k]
+        if "rz" in idx:
+            out[idx["rz"]] += self.yaw
+        return out
+
+
+class Kinematics:
+    """Evaluates the tool's task-frame pose, velocity and Jacobian at a joint state.
+
+    ``rows`` picks the spatial-Jacobian rows of the task axes (0..2 linear, 3..5
+    angular, LOCAL_WORLD_ALIGNED). Only rz is supported among the angles for now: the
+    tool yaw is read from the rotation matrix. Arrays are reused between calls; copy
+    them to keep a value.
+    """
+
+    def __init__(self, model: pin.Model, tool_frame: int, rows: tuple[int, ...],
+                 frame: TaskFrame | None = None):
+        self.model = model
+        self.data = model.createData()
+        self.fid = tool_frame
+        self.rows = np.asarray(rows)
+        self.frame = frame or TaskFrame()
+        self._lin = [r for r in rows if r < 3]
+        self.pose = np.zeros(len(rows))
+        self.velocity = np.zeros(len(rows))
+        self.J = np.zeros((len(rows), model.nv))
+
+    def update(self, q: np.ndarray, dq: np.ndarray) -> None:
+        pin.forwardKinematics(self.model, self.data, q)
+        pin.updateFramePlacement(self.model, self.data, self.fid)
+        J6 = pin.computeFrameJacobian(self.model, self.data, q, self.fid,
+                                      pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        Jt = self.frame.R6t @ J6
+        self.J[:] = Jt[self.rows]
+        oMf = self.data.oMf[self.fid]
+        p = self.frame.R.T @ (oMf.translation - self.frame.origin)
+        R = oMf.rotation
+        for i, r in enumerate(self.rows):
+            if r < 3:
+                self.pose[i] = p[r]
+            elif r == 5:
+                self.pose[i] = math.atan2(R[1, 0], R[0, 0]) - self.frame.yaw
+            else:
+                raise NotImplementedError("only rz among the rotational task axes")
+        np.dot(self.J, dq, out=self.velocity)

@@ -1,0 +1,71 @@
+"""Skills as attractor generators: geometry of the spiral, suspend and resume."""
+
+import math
+
+import numpy as np
+import pytest
+
+from chamfer.skills import REGISTRY
+
+
+def spiral(**kw):
+    params = dict(clearance=0.0035, speed=0.015, max_radius=0.023) | kw
+    return REGISTRY["spiral"](**params)
+
+
+def sample(skill, t0, t1, dt=1e-3):
+    return np.array([skill.update(t)[0] for t in np.arange(t0, t1, dt)])
+
+
+def test_spiral_pitch_follows_the_clearance_and_speed_is_constant():
+    s = spiral()
+    s.start(np.array([0.1, 0.2, 0.3, 0.0]), 0.0)
+    path = sample(s, 0.0, 20.0)
+    r = np.hypot(path[:, 0] - 0.1, path[:, 1] - 0.2)
+    theta = np.unwrap(np.arctan2(path[:, 1] - 0.2, path[:, 0] - 0.1))
+    turns = theta / (2 * math.pi)
+    # r grows by one pitch (1.5 x clearance) per turn
+    k = np.searchsorted(turns, [2.0, 3.0])
+    assert r[k[1]] - r[k[0]] == pytest.approx(1.5 * 0.0035, rel=0.02)
+    step = np.linalg.norm(np.diff(path[:, :2], axis=0), axis=1)
+    assert np.median(step) / 1e-3 == pytest.approx(0.015, rel=0.01)
+    assert np.all(path[:, 2] == 0.3)
+
+
+def test_every_point_of_the_disc_lies_within_the_clearance_of_the_path():
+    s = spiral()
+    s.start(np.zeros(4), 0.0)
+    path = sample(s, 0.0, 40.0, dt=5e-3)[:, :2]
+    grid = np.stack(np.meshgrid(np.linspace(-0.015, 0.015, 25), np.linspace(-0.015, 0.015, 25)), -1).reshape(-1, 2)
+    d = np.min(np.linalg.norm(grid[:, None, :] - path[None, :, :], axis=2), axis=1)
+    assert d.max() < 0.0035
+
+
+def test_spiral_is_done_at_max_radius():
+    s = spiral(max_radius=0.005)
+    s.start(np.zeros(4), 0.0)
+    t = 0.0
+    while not s.done and t < 10:
+        s.update(t)
+        t += 1e-3
+    assert s.done and t < 10
+
+
+def test_suspended_spiral_resumes_where_it_was():
+    s = spiral()
+    s.start(np.zeros(4), 0.0)
+    before = s.update(5.0)[0]
+    s.suspend(5.0)
+    s.resume(9.0)  # 4 s away: the pause does not count
+    assert np.allclose(s.update(9.0)[0], before)
+    fresh = spiral()
+    fresh.start(np.zeros(4), 9.0)
+    assert np.linalg.norm(fresh.update(9.0)[0][:2]) < 1e-9
+
+
+def test_press_declares_its_force_axis_and_unknown_params_are_refused():
+    p = REGISTRY["press"](axis="z", force=-20.0)
+    p.start(np.ones(4), 0.0)
+    assert p.axis_forces() == {"z": -20.0}
+    with pytest.raises(TypeError, match="no parameter"):
+        REGISTRY["hold"](force=1.0)
