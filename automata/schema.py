@@ -1,0 +1,136 @@
+"""Typed form of a task file, as the loader returns it. All values are SI floats."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from .errors import TaskError
+from .expressions import Assignment, Expr
+
+SEPARATOR = "."  # nesting separator of state paths ("search.boundary"); never in a name
+
+
+@dataclass(frozen=True)
+class Loc:
+    """Where something was written: 1-based line and column."""
+
+    file: str
+    line: int
+    col: int
+
+    def error(self, message: str) -> TaskError:
+        return TaskError(self.file, self.line, self.col, message)
+
+
+@dataclass
+class ControllerSpec:
+    type: str
+    stiffness: dict[str, float]  # per axis, every axis present
+    damping: dict[str, float]
+    loc: Loc | None = None
+
+
+@dataclass
+class SceneSpec:
+    fixture: str | None = None
+    seed: int | None = None
+    params: dict[str, float] = field(default_factory=dict)
+    param_kinds: dict[str, str] = field(default_factory=dict)
+
+
+@dataclass
+class DetectorSpec:
+    name: str
+    kind: str          # key in detectors.REGISTRY
+    options: dict[str, Any]  # parsed by the detector class (expressions compiled)
+    loc: Loc
+
+
+@dataclass
+class BehaviourSpec:
+    skill: str | None = None
+    params: dict[str, Any] = field(default_factory=dict)  # SI floats, or strings (axis)
+    force: dict[str, float] = field(default_factory=dict)      # per-axis force setpoints
+    stiffness: dict[str, float] = field(default_factory=dict)  # overrides of the controller
+    damping: dict[str, float] = field(default_factory=dict)
+    loc: Loc | None = None
+
+
+@dataclass
+class TransitionSpec:
+    on: str                      # event: a detector name or "done"
+    to: str                      # destination state name
+    guard: Expr | None = None    # ``if:``
+    actions: list[Assignment] = field(default_factory=list)  # ``do:``
+    resume: bool = False
+    loc: Loc | None = None
+    source: str = ""             # path of the state that owns it
+    on_loc: Loc | None = None
+    to_loc: Loc | None = None
+
+
+@dataclass
+class StateSpec:
+    name: str
+    path: str                    # "search" or "search.boundary"
+    behaviour: BehaviourSpec | None = None
+    transitions: list[TransitionSpec] = field(default_factory=list)
+    final: bool = False
+    states: dict[str, "StateSpec"] = field(default_factory=dict)  # children
+    initial: str | None = None   # child entered first, when there are children
+    loc: Loc | None = None
+
+    def walk(self):
+        yield self
+        for c in self.states.values():
+            yield from c.walk()
+
+
+@dataclass
+class Expect:
+    outcome: str | None = None
+    time_below: float | None = None
+    peak_force_below: float | None = None
+    visited: list[str] = field(default_factory=list)
+    events: list[str] = field(default_factory=list)
+
+
+@dataclass
+class ScenarioSpec:
+    name: str
+    seeds: list[int] = field(default_factory=list)
+    params: dict[str, float] = field(default_factory=dict)  # scene parameter overrides
+    expect: Expect = field(default_factory=Expect)
+    loc: Loc | None = None
+
+
+@dataclass
+class Task:
+    name: str
+    robot: str
+    axes: tuple[str, ...]
+    controller: ControllerSpec
+    scene: SceneSpec
+    task_frame_origin: tuple[float, ...]
+    start: dict[str, float]
+    variables: dict[str, float]
+    variable_kinds: dict[str, str]
+    detectors: dict[str, DetectorSpec]
+    initial: str
+    states: dict[str, StateSpec]   # top level
+    scenarios: list[ScenarioSpec]
+    path: str = ""
+    locs: dict[str, Loc] = field(default_factory=dict)  # top-level key -> where
+
+    def all_states(self) -> dict[str, StateSpec]:
+        """Every state at any depth, by name (names are unique across the task)."""
+        out = {}
+        for s in self.states.values():
+            for d in s.walk():
+                out[d.name] = d
+        return out
+
+    def start_pose(self):
+        import numpy as np
+        return np.array([self.start.get(a, 0.0) for a in self.axes])

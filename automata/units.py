@@ -1,0 +1,118 @@
+"""Values with units: ``30 N``, ``11 mm``, ``5 deg``, ``2000 N/m``, ``60 s``, plain numbers.
+
+Every value is converted to SI once, at load time, and carries a quantity *kind* so that
+a value written in the wrong unit is an error ("x stiffness expects N/m, got mm").
+Translational and rotational variants are distinct kinds (force/torque,
+stiffness/rot_stiffness, ...): an axis name decides which one it expects (see
+``axis_kind``).
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass
+
+# unit text -> (factor to SI, kind). Spelling: products with '*', one '/' (or several).
+UNITS: dict[str, tuple[float, str]] = {
+    # length
+    "m": (1.0, "length"), "cm": (1e-2, "length"), "mm": (1e-3, "length"), "um": (1e-6, "length"),
+    # angle
+    "rad": (1.0, "angle"), "deg": (math.pi / 180.0, "angle"),
+    # time
+    "s": (1.0, "time"), "ms": (1e-3, "time"), "us": (1e-6, "time"), "min": (60.0, "time"),
+    # force and torque
+    "N": (1.0, "force"), "kN": (1e3, "force"),
+    "N*m": (1.0, "torque"), "N*mm": (1e-3, "torque"),
+    # speed
+    "m/s": (1.0, "speed"), "mm/s": (1e-3, "speed"), "cm/s": (1e-2, "speed"),
+    "rad/s": (1.0, "angular_speed"), "deg/s": (math.pi / 180.0, "angular_speed"),
+    # stiffness and damping
+    "N/m": (1.0, "stiffness"), "N/mm": (1e3, "stiffness"),
+    "N*m/rad": (1.0, "rot_stiffness"),
+    "N*s/m": (1.0, "damping"),
+    "N*m*s/rad": (1.0, "rot_damping"),
+    # others
+    "kg": (1.0, "mass"), "g": (1e-3, "mass"),
+    "Hz": (1.0, "frequency"), "kHz": (1e3, "frequency"),
+}
+
+# the unit a message suggests for a kind
+CANONICAL: dict[str, str] = {}
+for _u, (_f, _k) in UNITS.items():
+    if _f == 1.0 and _k not in CANONICAL:
+        CANONICAL[_k] = _u
+CANONICAL["number"] = "a plain number"
+
+# Translational kind -> its rotational counterpart (for axes such as rz).
+ROTATIONAL = {"length": "angle", "force": "torque", "speed": "angular_speed",
+              "stiffness": "rot_stiffness", "damping": "rot_damping"}
+
+_NUM = r"[-+]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][-+]?\d+)?"
+_VALUE_RE = re.compile(rf"^\s*({_NUM})\s*(.*?)\s*$")
+
+
+class UnitError(ValueError):
+    """A value that does not parse, or has a unit that does not fit its quantity."""
+
+
+@dataclass(frozen=True)
+class Quantity:
+    value: float  # SI
+    kind: str     # "length", "force", ..., "number"
+    unit: str     # as written ("" for a plain number)
+
+
+def normalize_unit(unit: str) -> str:
+    return unit.replace("·", "*").replace(" ", "").replace("µ", "u")
+
+
+def parse_quantity(text) -> Quantity:
+    """``"15 mm/s"`` -> Quantity(0.015, "speed", "mm/s"); ``3`` -> Quantity(3.0, "number", "")."""
+    if isinstance(text, bool):
+        raise UnitError(f"expected a number, got {text!r}")
+    if isinstance(text, (int, float)):
+        return Quantity(float(text), "number", "")
+    if not isinstance(text, str):
+        raise UnitError(f"expected a value such as '30 N', got {type(text).__name__}")
+    m = _VALUE_RE.match(text)
+    if not m:
+        raise UnitError(f"expected a value such as '30 N', got {text!r}")
+    number, unit = float(m.group(1)), normalize_unit(m.group(2))
+    if not unit:
+        return Quantity(number, "number", "")
+    if unit not in UNITS:
+        raise UnitError(f"unknown unit {unit!r} in {text!r}")
+    factor, kind = UNITS[unit]
+    return Quantity(number * factor, kind, unit)
+
+
+def axis_kind(kind: str, axis: str) -> str:
+    """The kind a per-axis value has on ``axis``: rotational axes (rx, ry, rz) turn
+    length into angle, force into torque, stiffness into N*m/rad, and so on."""
+    if axis.startswith("r") and len(axis) == 2:
+        return ROTATIONAL.get(kind, kind)
+    return kind
+
+
+def describe(kinds) -> str:
+    if isinstance(kinds, str):
+        kinds = (kinds,)
+    return " or ".join(CANONICAL.get(k, k) for k in kinds)
+
+
+def parse_value(text, expect, what: str = "value") -> float:
+    """SI value of ``text``, checked against ``expect`` (a kind or a collection of kinds).
+
+    A plain number is accepted only where ``"number"`` is expected, except 0, which
+    fits any quantity. Raises UnitError with a message such as
+    ``x stiffness expects N/m, got mm``.
+    """
+    q = parse_quantity(text)
+    kinds = (expect,) if isinstance(expect, str) else tuple(expect)
+    if q.kind in kinds:
+        return q.value
+    if q.kind == "number" and q.value == 0.0:
+        return 0.0
+    got = q.unit if q.unit else "a plain number"
+    raise UnitError(f"{what} expects {describe(kinds)}, got {got}")
