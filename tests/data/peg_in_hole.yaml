@@ -1,0 +1,65 @@
+# Peg-in-hole on a simulated AdeptOne under natural admittance control.
+# A 51 mm peg goes into a 58 mm hole in an 11 mm plate whose position is unknown within
+# ±15 mm. The program is 004 ch. 5 for one layer: move down until contact, spiral with a
+# light downward force until the force drops (found hole), press down to the insertion
+# depth, accept. A found hole that was false (the peg is still on the plate when contact
+# returns) resumes the spiral where it was suspended.
+name: peg-in-hole
+robot: adeptone
+controller:
+  type: nac                  # nac | implicit
+  stiffness: {x: 2000 N/m, y: 2000 N/m, z: 2000 N/m, rz: 20 N*m/rad}
+  damping:   {x: 300 N*s/m, y: 300 N*s/m, z: 600 N*s/m, rz: 2 N*m*s/rad}
+
+scene:
+  fixture: peg_in_hole
+  seed: 1
+  params:
+    peg_diameter: 51 mm
+    hole_diameter: 58 mm
+    plate_thickness: 11 mm
+    position_uncertainty: 15 mm   # hole centre drawn uniformly within ±15 mm in x and y
+
+task_frame:                       # nominal hole centre on the plate top, world axes
+  origin: [0.55 m, 0.25 m, 0.40 m]
+start: {x: 0 mm, y: 0 mm, z: 25 mm, rz: 0 deg}   # tool pose at t = 0, in the task frame
+
+variables:
+  z0: 0 mm                        # height recorded at contact / found hole
+  depth: 9 mm                     # insertion depth that counts as assembled
+
+detectors:
+  contact:       {signal: fz, above: 8 N, hold: 20 ms}
+  force_dropped: {signal: fz, below: 2 N, hold: 30 ms}
+  inserted:      {signal: z0 - z, above: depth}
+  too_long:      {after: 60 s}
+
+initial: approach
+states:
+  approach:
+    behaviour: {skill: press, params: {axis: z, force: -15 N}}
+    transitions:
+      - {on: contact, do: [z0 = z], to: search}
+      - {on: too_long, to: fault}
+  search:
+    behaviour:
+      skill: spiral
+      params: {clearance: 3.5 mm, speed: 15 mm/s, max_radius: 23 mm}
+      force: {z: -10 N}
+    transitions:
+      - {on: force_dropped, do: [z0 = z], to: insert}
+      - {on: done, to: fault}                   # spiral exhausted: no hole found
+  insert:
+    behaviour: {skill: press, params: {axis: z, force: -20 N}}
+    transitions:
+      - {on: inserted, to: accept}
+      - {on: contact, if: abs(z0 - z) < 2 mm, to: search, resume: true}   # false found hole
+      - {on: too_long, to: fault}
+  accept: {final: true}
+  fault: {final: true}
+
+scenarios:
+  - name: nominal
+    seeds: [1, 2, 3, 4, 5, 6, 7, 8, 9, 10]
+    expect: {outcome: accept, time_below: 30 s, peak_force_below: 80 N,
+             visited: [approach, search, insert, accept]}

@@ -1,0 +1,40 @@
+import math
+
+import pytest
+
+from chamfer.automata.units import UnitError, axis_kind, parse_quantity, parse_value
+
+
+@pytest.mark.parametrize("text,value,kind", [
+    ("30 N", 30.0, "force"), ("11 mm", 0.011, "length"), ("5 deg", math.radians(5), "angle"),
+    ("20 ms", 0.020, "time"), ("15 mm/s", 0.015, "speed"), ("2000 N/m", 2000.0, "stiffness"),
+    ("300 N*s/m", 300.0, "damping"), ("20 N*m/rad", 20.0, "rot_stiffness"),
+    ("2 N*m*s/rad", 2.0, "rot_damping"), ("60 s", 60.0, "time"), ("-15 N", -15.0, "force"),
+    ("0.55 m", 0.55, "length"), ("1e-3 m", 1e-3, "length"), ("3", 3.0, "number"),
+    (7, 7.0, "number"), (2.5, 2.5, "number"), ("1.5N*m", 1.5, "torque"),
+])
+def test_parse_quantity(text, value, kind):
+    q = parse_quantity(text)
+    assert q.value == pytest.approx(value)
+    assert q.kind == kind
+
+
+def test_wrong_unit_message():
+    with pytest.raises(UnitError, match="x stiffness expects N/m, got mm"):
+        parse_value("2000 mm", "stiffness", "x stiffness")
+    with pytest.raises(UnitError, match="expects m, got a plain number"):
+        parse_value("5", "length", "clearance")
+    assert parse_value("0", "length") == 0.0  # zero needs no unit
+
+
+@pytest.mark.parametrize("bad", ["3 furlongs", "N", "", "abc", True, None, "3 mm mm"])
+def test_bad_values(bad):
+    with pytest.raises(UnitError):
+        parse_quantity(bad)
+
+
+def test_axis_kind():
+    assert axis_kind("stiffness", "x") == "stiffness"
+    assert axis_kind("stiffness", "rz") == "rot_stiffness"
+    assert axis_kind("force", "rz") == "torque"
+    assert axis_kind("length", "rz") == "angle"
