@@ -1,1 +1,15 @@
+"""Robots behind one interface (``Robot``): the MuJoCo backend and the robot adapters.
 
+``ROBOTS[name](scene, start_pose_world)`` returns a ready robot in a built scene.
+"""
+
+from .adeptone import ScaraKinematics, describe_adeptone, make_adeptone
+from .mujoco_backend import MujocoRobot, RobotDescription
+from .robot import Robot, RobotState
+
+ROBOTS = {
+    "adeptone": make_adeptone,
+}
+
+__all__ = ["ROBOTS", "MujocoRobot", "Robot", "RobotDescription", "RobotState",
+           "ScaraKinematics", "describe_adeptone", "make_adeptone"]

@@ -1,1 +1,29 @@
+"""Scenes: robot models (MJCF) and fixture builders.
 
+``build_scene(fixture, params, seed, task_frame_origin)`` looks the fixture up in
+``FIXTURES``; a new fixture is one module with a ``build_<name>`` function plus one line
+here.
+"""
+
+from __future__ import annotations
+
+from .base import Scene, robot_path
+from .peg_in_hole import build_peg_in_hole
+from .preflight import PreflightError
+
+FIXTURES = {
+    "peg_in_hole": build_peg_in_hole,
+}
+
+
+def build_scene(fixture: str, params: dict[str, float] | None, seed: int,
+                task_frame_origin, robot: str = "adeptone") -> Scene:
+    """Compile robot + tool + fixture + floor. Params are SI floats (m, kg, ...)."""
+    try:
+        builder = FIXTURES[fixture]
+    except KeyError:
+        raise KeyError(f"unknown fixture {fixture!r}; known: {sorted(FIXTURES)}") from None
+    return builder(params, seed, task_frame_origin, robot=robot)
+
+
+__all__ = ["FIXTURES", "PreflightError", "Scene", "build_scene", "robot_path"]

@@ -1,0 +1,162 @@
+"""AdeptOne SCARA adapter: kinematics, the controller's model, and the robot in a scene.
+
+Plain independent joints j1..j4 for now (the J3/J4 nut-and-bolt coupling, dead bands and
+actuator saturation are later work). The plant is scenes/adeptone.xml; what the
+controller knows (friction, limits) comes from scenes/adeptone.yaml.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+import yaml
+
+from chamfer.scenes import preflight
+from chamfer.scenes.base import HERE as SCENES_DIR
+
+from .mujoco_backend import MujocoRobot, RobotDescription
+
+JOINTS = ("j1", "j2", "j3", "j4")
+IDENTIFIED_PATH = SCENES_DIR / "adeptone.yaml"
+
+
+def load_identified(path: Path = IDENTIFIED_PATH) -> dict:
+    with open(path) as f:
+        data = yaml.safe_load(f)
+    for key in ("friction", "inertia", "gravity_load", "effort_limit"):
+        data[key] = np.asarray(data[key], float)
+    return data
+
+
+def pinocchio_from_mjcf_text(xml: str) -> pin.Model:
+    """pin.buildModelFromMJCF takes a path, not text: go through a temporary file."""
+    fd, path = tempfile.mkstemp(suffix=".xml", prefix="chamfer_robot_")
+    try:
+        with os.fdopen(fd, "w") as f:
+            f.write(xml)
+        return pin.buildModelFromMJCF(path)
+    finally:
+        os.unlink(path)
+
+
+@dataclass(frozen=True)
+class ScaraKinematics:
+    """Geometry of the planar arm + vertical stroke, measured from the compiled MJCF at q = 0.
+
+    base_xy: J1 axis; a1, a2: link lengths; z0: tool-point height at q3 = 0; q3 moves the
+    tool up by q3; tool yaw = q1 + q2 + q4 (zero at q = 0, the arm along world +x).
+    """
+
+    base_xy: tuple[float, float]
+    a1: float
+    a2: float
+    z0: float
+    lower: tuple[float, ...]
+    upper: tuple[float, ...]
+
+    @classmethod
+    def from_model(cls, m: mujoco.MjModel, tool_site: str = "tool") -> "ScaraKinematics":
+        d = mujoco.MjData(m)
+        mujoco.mj_kinematics(m, d)
+        ids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, j) for j in JOINTS]
+        p1, p2, p3 = (d.xanchor[ids[i]] for i in range(3))
+        tool = d.site_xpos[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, tool_site)]
+        a1 = float(np.hypot(*(p2 - p1)[:2]))
+        a2 = float(np.hypot(*(tool - p2)[:2]))
+        # the analytic IK below assumes the tool point sits on the J3/J4 axis, arm along +x
+        if abs(tool[1] - p1[1]) > 1e-9 or abs(tool[0] - p3[0]) > 1e-9 or abs(tool[1] - p3[1]) > 1e-9:
+            raise ValueError("tool point must lie on the J3/J4 axis, arm along +x at q = 0")
+        rng = m.jnt_range[ids]
+        return cls((float(p1[0]), float(p1[1])), a1, a2, float(tool[2]),
+                   tuple(rng[:, 0]), tuple(rng[:, 1]))
+
+    def forward(self, q) -> np.ndarray:
+        """(x, y, z, rz) of the tool point, world."""
+        q1, q2, q3, q4 = q
+        x = self.base_xy[0] + self.a1 * math.cos(q1) + self.a2 * math.cos(q1 + q2)
+        y = self.base_xy[1] + self.a1 * math.sin(q1) + self.a2 * math.sin(q1 + q2)
+        return np.array([x, y, self.z0 + q3, q1 + q2 + q4])
+
+    def inverse(self, pose) -> np.ndarray:
+        """Joint positions putting the tool point at (x, y, z, rz), world.
+
+        Elbow choice, fixed: q2 >= 0 (forearm turned counter-clockwise from the upper arm,
+        seen from above; the elbow lies clockwise of the base-to-tool line). q4 is wrapped
+        into (-pi, pi]. Raises ValueError outside the workspace or joint ranges.
+        """
+        x, y, z, rz = map(float, pose)
+        dx, dy = x - self.base_xy[0], y - self.base_xy[1]
+        c2 = (dx * dx + dy * dy - self.a1 ** 2 - self.a2 ** 2) / (2 * self.a1 * self.a2)
+        if not -1.0 <= c2 <= 1.0:
+            raise ValueError(f"pose {pose} out of reach")
+        q2 = math.acos(c2)
+        q1 = math.atan2(dy, dx) - math.atan2(self.a2 * math.sin(q2), self.a1 + self.a2 * c2)
+        q1 = math.remainder(q1, 2 * math.pi)
+        q3 = z - self.z0
+        q4 = math.remainder(rz - q1 - q2, 2 * math.pi)
+        q = np.array([q1, q2, q3, q4])
+        lo, hi = np.array(self.lower), np.array(self.upper)
+        if np.any(q < lo - 1e-12) or np.any(q > hi + 1e-12):
+            raise ValueError(f"pose {pose} needs q = {q}, outside joint ranges")
+        return q
+
+
+def repair_site_frames(model: pin.Model, m: mujoco.MjModel) -> None:
+    """Re-place pinocchio's site frames from MuJoCo's kinematics at q = 0.
+
+    pin 4.1's MJCF importer misplaces a site two fixed bodies below a joint (it drops the
+    outer fixed body's offset: the peg tip came out 20 mm high). Joint placements and
+    inertias are right, so each site frame is set to oMi(parent joint)^-1 * site pose."""
+    pdata = model.createData()
+    pin.forwardKinematics(model, pdata, pin.neutral(model))
+    d = mujoco.MjData(m)
+    mujoco.mj_kinematics(m, d)
+    for fid, frame in enumerate(model.frames):
+        if frame.type != pin.FrameType.OP_FRAME:
+            continue
+        sid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, frame.name)
+        if sid < 0:
+            continue
+        world = pin.SE3(d.site_xmat[sid].reshape(3, 3).copy(), d.site_xpos[sid].copy())
+        frame.placement = pdata.oMi[frame.parentJoint].inverse() * world
+        model.frames[fid] = frame
+
+
+def describe_adeptone(scene, identified: dict | None = None) -> RobotDescription:
+    """The controller's view: pinocchio model of the robot and its tool (from the scene's
+    robot_xml, so the tool's inertia is included), tool frame, identified parameters."""
+    ident = load_identified() if identified is None else identified
+    model = pinocchio_from_mjcf_text(scene.robot_xml)
+    repair_site_frames(model, scene.mj_model)
+    names = [model.names[i] for i in range(1, model.njoints)]
+    if tuple(names) != JOINTS:
+        raise ValueError(f"pinocchio joints {names}, expected {JOINTS}")
+    if not model.existFrame(scene.tool_site):
+        raise ValueError(f"pinocchio model has no frame {scene.tool_site!r}")
+    return RobotDescription(
+        name="adeptone", model=model, tool_frame=model.getFrameId(scene.tool_site),
+        joints=JOINTS, axes=tuple(ident["axes"]), axis_rows=tuple(ident["axis_rows"]),
+        effort_limit=ident["effort_limit"], friction=ident["friction"], identified=ident)
+
+
+def make_adeptone(scene, start_pose_world=None, identified: dict | None = None) -> MujocoRobot:
+    """The AdeptOne in ``scene`` with its tool point at ``start_pose_world`` = (x, y, z, rz)
+    (m, rad, world) at t = 0, at rest. Without a start pose: q = 0.
+
+    Runs the fcl pre-flight at the start pose (robot vs fixture). Attribute
+    ``kinematics`` holds the analytic SCARA model used for the IK.
+    """
+    kin = ScaraKinematics.from_model(scene.mj_model, scene.tool_site)
+    q0 = np.zeros(4) if start_pose_world is None else kin.inverse(start_pose_world)
+    robot = MujocoRobot(scene, describe_adeptone(scene, identified), q0)
+    robot.kinematics = kin
+    preflight.check_no_interpenetration(robot.mj_model, robot.mj_data, "base",
+                                        scene.fixture_body)
+    return robot

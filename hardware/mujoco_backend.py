@@ -1,0 +1,212 @@
+"""MuJoCo backend: any robot MJCF in any scene, behind the ``Robot`` interface.
+
+Stepping is split as mj_step1 → controller → mj_step2 (engineering notes): ``read`` sees
+positions, velocities and kinematics of the current state, fresh; ``write`` sets the
+command, finishes the step (mj_step2) and prepares the next one (mj_step1).
+
+F/T sensing, one tick late: MuJoCo computes <force>/<torque> sensors in the acceleration
+stage (mj_step2), before integrating. So the wrench ``read`` returns at time t was
+computed from the state at t - dt under the command written at t - dt, like a real
+sensor with a one-sample delay. We accept this rather than pay a second mj_forward.
+
+The wrench conversion lives in ``_environment_wrench`` and nowhere else.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from .robot import Robot, RobotState
+
+
+@dataclass
+class RobotDescription:
+    """What the controller knows about a robot, independent of the backend."""
+
+    name: str
+    model: object                 # pinocchio Model (arm + tool)
+    tool_frame: int               # pinocchio frame id of the tool point
+    joints: tuple[str, ...]       # MJCF joint names, in pinocchio's order
+    axes: tuple[str, ...]
+    axis_rows: tuple[int, ...]
+    effort_limit: np.ndarray
+    friction: np.ndarray          # identified Coulomb friction
+    identified: dict              # everything else identified (inertia, gravity load ...)
+
+
+class MujocoRobot(Robot):
+    """A robot in a compiled MuJoCo scene.
+
+    ``scene`` is a ``chamfer.scenes.Scene`` or a bare ``mujoco.MjModel`` (then the site and
+    body names default to the scene conventions). The MuJoCo joints named in
+    ``description.joints`` must be consecutive scalar joints (hinge/slide) and each must
+    have one motor actuator, in the same order.
+
+    Attributes for telemetry: ``mj_model``, ``mj_data``; ``time`` is simulated time (s).
+    """
+
+    def __init__(self, scene, description: RobotDescription, q0,
+                 *, ft_site: str = "ft_site", tool_site: str = "tool",
+                 sensor_body: str = "tool_mount"):
+        if isinstance(scene, mujoco.MjModel):
+            m, self.scene = scene, None
+        else:
+            m, self.scene = scene.mj_model, scene
+            ft_site, tool_site, sensor_body = scene.ft_site, scene.tool_site, scene.tool_mount_body
+        self.mj_model = m
+        self.mj_data = mujoco.MjData(m)
+        self.description = description
+        self.model = description.model
+        self.tool_frame = description.tool_frame
+        self.axes = tuple(description.axes)
+        self.axis_rows = tuple(description.axis_rows)
+        self.effort_limit = np.asarray(description.effort_limit, float)
+        self.friction = np.asarray(description.friction, float)
+        self.dt = float(m.opt.timestep)
+        self._closed = False
+
+        obj = mujoco.mjtObj
+        jid = [self._id(obj.mjOBJ_JOINT, j) for j in description.joints]
+        n = len(jid)
+        qadr = [int(m.jnt_qposadr[j]) for j in jid]
+        vadr = [int(m.jnt_dofadr[j]) for j in jid]
+        if qadr != list(range(qadr[0], qadr[0] + n)) or vadr != list(range(vadr[0], vadr[0] + n)):
+            raise ValueError("robot joints must be consecutive in qpos/qvel")
+        scalar = (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE))
+        if any(int(m.jnt_type[j]) not in scalar for j in jid):
+            raise ValueError("robot joints must be hinge or slide joints")
+        act = []
+        for j in jid:
+            a = [i for i in range(m.nu) if m.actuator_trnid[i, 0] == j
+                 and int(m.actuator_trntype[i]) == int(mujoco.mjtTrn.mjTRN_JOINT)]
+            if len(a) != 1:
+                raise ValueError(f"joint {description.joints[j - jid[0]]}: need one actuator")
+            act.append(a[0])
+        if act != list(range(act[0], act[0] + n)):
+            raise ValueError("robot actuators must be consecutive and in joint order")
+        self._q = slice(qadr[0], qadr[0] + n)
+        self._v = slice(vadr[0], vadr[0] + n)
+        self._u = slice(act[0], act[0] + n)
+        self.n = n
+
+        # F/T: force and torque sensors on ft_site, adjacent in sensordata.
+        site = self._id(obj.mjOBJ_SITE, ft_site)
+        fs = [i for i in range(m.nsensor) if m.sensor_objid[i] == site
+              and int(m.sensor_type[i]) == int(mujoco.mjtSensor.mjSENS_FORCE)]
+        ts = [i for i in range(m.nsensor) if m.sensor_objid[i] == site
+              and int(m.sensor_type[i]) == int(mujoco.mjtSensor.mjSENS_TORQUE)]
+        if len(fs) != 1 or len(ts) != 1:
+            raise ValueError(f"need one <force> and one <torque> sensor on site {ft_site}")
+        fa, ta = int(m.sensor_adr[fs[0]]), int(m.sensor_adr[ts[0]])
+        if ta != fa + 3:
+            raise ValueError("declare the <torque> sensor right after the <force> sensor")
+        sensor_bid = self._id(obj.mjOBJ_BODY, sensor_body)
+        if m.site_bodyid[site] != sensor_bid:
+            raise ValueError(f"{ft_site} must belong to body {sensor_body}")
+        self._ft_site = site
+        self._tool_site = self._id(obj.mjOBJ_SITE, tool_site)
+        self._sensor_body = sensor_bid
+        self._ft_slice = slice(fa, fa + 6)
+        # Weight of everything the sensor carries (its body's subtree), a constant: N.
+        self.sensed_weight = float(m.body_subtreemass[sensor_bid] * -m.opt.gravity[2])
+        if np.any(m.opt.gravity[:2] != 0.0):
+            raise ValueError("gravity must point along -z")
+
+        # Views into mjData (stable for the life of mj_data): no lookups in the hot path.
+        d = self.mj_data
+        self._ctrl = d.ctrl[self._u]
+        self._qpos = d.qpos[self._q]
+        self._qvel = d.qvel[self._v]
+        self._ft = d.sensordata[self._ft_slice]
+        self._site_R = d.site_xmat[site]
+        self._site_p = d.site_xpos[site]
+        self._tool_p = d.site_xpos[self._tool_site]
+        self._com = d.subtree_com[sensor_bid]
+        self.reset(q0)
+
+    def _id(self, kind, name: str) -> int:
+        i = mujoco.mj_name2id(self.mj_model, kind, name)
+        if i < 0:
+            raise KeyError(f"no {kind.name[6:].lower()} named {name!r} in the MuJoCo model")
+        return i
+
+    # -- state -----------------------------------------------------------------------------
+
+    def reset(self, q0, dq0=None) -> None:
+        """Put the robot at ``q0`` at rest, t = 0, held still.
+
+        The command is set to the static joint load (qfrc_bias) before mj_forward, so the
+        first (one-tick-late) F/T value is that of a robot held still, not falling.
+        """
+        m, d = self.mj_model, self.mj_data
+        mujoco.mj_resetData(m, d)
+        self._qpos[:] = q0
+        self._qvel[:] = 0.0 if dq0 is None else dq0
+        mujoco.mj_forward(m, d)
+        self._ctrl[:] = d.qfrc_bias[self._v]
+        mujoco.mj_forward(m, d)  # now also sensors and qacc under the holding command
+
+    @property
+    def time(self) -> float:
+        return self.mj_data.time
+
+    def read(self) -> RobotState:
+        """State after mj_step1: fresh q, dq; wrench one tick late (see module doc).
+
+        Returned arrays are new each tick (callers may keep them)."""
+        return RobotState(self.mj_data.time, self._qpos.copy(), self._qvel.copy(),
+                          self._environment_wrench())
+
+    def write(self, tau) -> None:
+        """Command joint efforts for one period and advance physics by dt.
+
+        The actuators' ctrlrange clamps (generous; realistic saturation is the adapter's
+        job). Then mj_step1 so the next ``read`` is fresh.
+        """
+        self._ctrl[:] = tau
+        mujoco.mj_step2(self.mj_model, self.mj_data)
+        mujoco.mj_step1(self.mj_model, self.mj_data)
+
+    def close(self) -> None:
+        if not self._closed:
+            self._ctrl[:] = 0.0
+            self._closed = True
+
+    # -- the one place the F/T reading becomes the environment's wrench -----------------
+
+    def _environment_wrench(self) -> np.ndarray:
+        """Force/moment the environment exerts on the tool, at the tool point, world axes.
+
+        MuJoCo's sensor gives f_s, t_s: what the parent (robot) exerts on the sensed
+        subtree (tool side), in the site frame, moment about the site. Quasi-static
+        balance of the subtree of weight W = (0, 0, -mg) with centre of mass c:
+            f_env = -R f_s - W
+            t_env(site) = -R t_s - (c - p_site) x W
+            t_env(tool) = t_env(site) + (p_site - p_tool) x f_env
+        Inertial forces of the tool during acceleration are not removed (m_tool * a:
+        ~0.3 N per m/s^2 for the 0.33 kg peg).
+        Scalar Python arithmetic: for 3-vectors it is several times cheaper than numpy.
+        """
+        f0, f1, f2, t0, t1, t2 = self._ft.tolist()
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = self._site_R.tolist()
+        px, py, pz = self._site_p.tolist()
+        cx, cy, _ = self._com.tolist()
+        tx, ty, tz = self._tool_p.tolist()
+        mg = self.sensed_weight
+        # force: rotate to world, negate, add back the weight
+        fx = -(r00 * f0 + r01 * f1 + r02 * f2)
+        fy = -(r10 * f0 + r11 * f1 + r12 * f2)
+        fz = -(r20 * f0 + r21 * f1 + r22 * f2) + mg
+        # moment about the site: -(R t_s) - (c - p) x W, with (r x W) = (-mg r_y, mg r_x, 0)
+        mx = -(r00 * t0 + r01 * t1 + r02 * t2) + mg * (cy - py)
+        my = -(r10 * t0 + r11 * t1 + r12 * t2) - mg * (cx - px)
+        mz = -(r20 * t0 + r21 * t1 + r22 * t2)
+        # transfer to the tool point: + (p_site - p_tool) x f
+        dx, dy, dz = px - tx, py - ty, pz - tz
+        return np.array((fx, fy, fz,
+                         mx + dy * fz - dz * fy,
+                         my + dz * fx - dx * fz,
+                         mz + dx * fy - dy * fx))

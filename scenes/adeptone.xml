@@ -1,0 +1,99 @@
+<!--
+  AdeptOne SCARA, the robot of 004 (see shared/reference/robots.md). This file is the
+  *plant*: the true parameters of the simulated machine. What the controller believes
+  (identified friction, inertia, gravity load) lives in adeptone.yaml.
+
+  Kinematics: J1, J2 revolute about world z, link lengths a1 = 0.425 m, a2 = 0.375 m;
+  J3 prismatic along z (q3 = 0 at the top of the stroke, q3 in [-0.2, 0] m);
+  J4 flange rotation about z. At q = 0 the arm is stretched along world +x.
+  Base (J1 axis) at the world origin; J1 axis height 0.66 m.
+
+  Dynamics (004 ch. 3): body inertials + armature chosen so that MuJoCo's joint-space
+  inertia is, robot alone (no tool), M11 = 6.5 kg m^2 at the nominal working pose
+  q2 = 1.433 rad (tool over (0.55, 0.25), |p| = 0.604 m), M22 = 2.1 kg m^2 (constant for a
+  SCARA), M33 = 18 kg of which 5.2 kg moving mass (gravity load 51 N at g = 9.81) and
+  the rest reflected motor/lead-screw inertia (armature), M44 = 0.02 kg m^2.
+  Coulomb friction as frictionloss: 8 N m, 4.5 N m, 12 N, 0.37 N m.
+  The J3/J4 nut-and-bolt coupling is NOT modelled here: independent joints.
+
+  Every body carries an explicit <inertial> (pinocchio ignores geom masses).
+  Tools attach to body "tool_mount" (below the F/T sensor's measuring plane, site
+  "ft_site") at site "mount"; everything in tool_mount's subtree is seen by the sensor.
+-->
+<mujoco model="adeptone">
+  <compiler angle="radian" autolimits="true"/>
+  <option timestep="0.001" integrator="Euler" gravity="0 0 -9.81"/>
+
+  <default>
+    <default class="visual">
+      <geom contype="0" conaffinity="0" group="1"/>
+    </default>
+    <!-- Engineering notes: stiffest allowed solref at 1 ms, tight solimp, zero margin.
+         Every geom that can touch a part or fixture uses this class (floor included),
+         so a pair never mixes to a softer value. -->
+    <default class="contact">
+      <geom contype="1" conaffinity="1" condim="3" friction="0.3 0.005 0.0001"
+            solref="0.002 1" solimp="0.95 0.99 0.0005" margin="0" gap="0" group="2"/>
+    </default>
+  </default>
+
+  <worldbody>
+    <body name="base" pos="0 0 0">
+      <inertial pos="0 0 0.3" mass="40" diaginertia="1.5 1.5 0.3"/>
+      <geom class="visual" type="cylinder" size="0.12 0.31" pos="0 0 0.31" rgba="0.3 0.3 0.35 1"/>
+
+      <body name="link1" pos="0 0 0.66">
+        <joint name="j1" type="hinge" axis="0 0 1" range="-2.618 2.618"
+               armature="1.828" frictionloss="8"/>
+        <inertial pos="0.2 0 0" mass="12" diaginertia="0.06 0.3 0.3"/>
+        <geom class="visual" type="cylinder" size="0.1 0.04" rgba="0.85 0.85 0.8 1"/>
+        <geom class="visual" type="box" size="0.2125 0.07 0.04" pos="0.2125 0 0" rgba="0.85 0.85 0.8 1"/>
+
+        <body name="link2" pos="0.425 0 0.08">
+          <joint name="j2" type="hinge" axis="0 0 1" range="-2.566 2.566"
+                 armature="0.9877" frictionloss="4.5"/>
+          <inertial pos="0.18 0 0" mass="8" diaginertia="0.03 0.12 0.12"/>
+          <geom class="visual" type="cylinder" size="0.08 0.04" rgba="0.85 0.85 0.8 1"/>
+          <geom class="visual" type="box" size="0.1875 0.06 0.04" pos="0.1875 0 0" rgba="0.85 0.85 0.8 1"/>
+
+          <!-- quill: the ball-screw spline that J3 moves up and down -->
+          <body name="quill" pos="0.375 0 0">
+            <joint name="j3" type="slide" axis="0 0 1" range="-0.2 0"
+                   armature="12.8" frictionloss="12"/>
+            <inertial pos="0 0 -0.05" mass="4.2" diaginertia="0.02 0.02 0.001"/>
+            <geom class="visual" type="cylinder" size="0.02 0.1" pos="0 0 0.02" rgba="0.7 0.7 0.75 1"/>
+            <geom class="contact" type="cylinder" size="0.02 0.025" pos="0 0 -0.105" rgba="0.7 0.7 0.75 1"/>
+
+            <body name="flange" pos="0 0 -0.13">
+              <joint name="j4" type="hinge" axis="0 0 1" range="-4.835 4.835"
+                     armature="0.0192" frictionloss="0.37"/>
+              <inertial pos="0 0 -0.01" mass="0.95" diaginertia="0.0005 0.0005 0.0008"/>
+              <geom class="contact" type="cylinder" size="0.04 0.01" pos="0 0 -0.01" rgba="0.4 0.4 0.45 1"/>
+
+              <!-- tool side of the wrist F/T sensor: its measuring plane is ft_site -->
+              <body name="tool_mount" pos="0 0 -0.02">
+                <inertial pos="0 0 -0.005" mass="0.05" diaginertia="2e-5 2e-5 3e-5"/>
+                <site name="ft_site" pos="0 0 0" size="0.01"/>
+                <site name="mount" pos="0 0 -0.01" size="0.005"/>
+                <geom class="contact" type="cylinder" size="0.035 0.005" pos="0 0 -0.005" rgba="0.2 0.2 0.2 1"/>
+              </body>
+            </body>
+          </body>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+
+  <actuator>
+    <motor name="m1" joint="j1" gear="1" ctrlrange="-200 200"/>
+    <motor name="m2" joint="j2" gear="1" ctrlrange="-200 200"/>
+    <motor name="m3" joint="j3" gear="1" ctrlrange="-500 500"/>
+    <motor name="m4" joint="j4" gear="1" ctrlrange="-50 50"/>
+  </actuator>
+
+  <sensor>
+    <!-- Adjacent in sensordata (force then torque): the backend reads them as one block. -->
+    <force name="ft_force" site="ft_site"/>
+    <torque name="ft_torque" site="ft_site"/>
+  </sensor>
+</mujoco>

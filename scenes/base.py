@@ -1,0 +1,105 @@
+"""What every fixture builder shares: the Scene record, loading a robot, floor, contacts.
+
+A scene is one robot (an MJCF in this folder), the part it holds (added under the robot's
+``tool_mount`` body), a fixture welded to the world, and a floor. Builders use MjSpec so
+geometry is generated from parameters, never hand-edited XML.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+
+# Names every robot MJCF in this folder provides (the backend and builders rely on them).
+TOOL_MOUNT_BODY = "tool_mount"  # tool side of the wrist F/T sensor; tools go below it
+MOUNT_SITE = "mount"            # where a tool's top face attaches
+FT_SITE = "ft_site"             # sensor measuring plane (force + torque sensors)
+TOOL_SITE = "tool"              # tool point, added by the fixture builder (e.g. peg tip)
+FIXTURE_BODY = "fixture"        # the fixture's static body, welded to the world
+
+
+@dataclass
+class Scene:
+    """A compiled scene and what built it.
+
+    ``truth`` holds the true, randomised fixture placement (hole centre, ...): for tests
+    and scenario checks only, never for a controller.
+    ``robot_xml`` is the MJCF text of the robot with its tool and without the fixture:
+    the model a controller may know (pinocchio reads it).
+    """
+
+    mj_model: mujoco.MjModel
+    robot: str
+    robot_xml: str
+    fixture: str
+    params: dict[str, float]
+    seed: int
+    task_frame_origin: np.ndarray
+    truth: dict = field(default_factory=dict)
+    tool_site: str = TOOL_SITE
+    ft_site: str = FT_SITE
+    tool_mount_body: str = TOOL_MOUNT_BODY
+    fixture_body: str = FIXTURE_BODY
+
+
+def robot_path(robot: str) -> Path:
+    path = HERE / f"{robot}.xml"
+    if not path.exists():
+        raise KeyError(f"no robot model {path.name} in {HERE}")
+    return path
+
+
+def load_robot_spec(robot: str) -> mujoco.MjSpec:
+    return mujoco.MjSpec.from_file(str(robot_path(robot)))
+
+
+def contact_class(spec: mujoco.MjSpec) -> mujoco.MjsDefault:
+    """The one contact class of the robot file: parts, fixtures and floor all use it so
+    no pair mixes to softer values (engineering notes)."""
+    default = spec.find_default("contact")
+    if default is None:
+        raise ValueError("robot MJCF must define default class 'contact'")
+    return default
+
+
+def merge_params(defaults: dict[str, float], given: dict[str, float] | None) -> dict[str, float]:
+    """Defaults overridden by ``given``; unknown names are an error (a typo must not
+    silently fall back to a default)."""
+    given = dict(given or {})
+    unknown = set(given) - set(defaults)
+    if unknown:
+        raise KeyError(f"unknown scene parameters {sorted(unknown)}; known: {sorted(defaults)}")
+    out = dict(defaults)
+    out.update({k: float(v) for k, v in given.items()})
+    return out
+
+
+def add_floor(spec: mujoco.MjSpec) -> None:
+    spec.worldbody.add_geom(contact_class(spec), name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE,
+                            size=[2, 2, 0.05], rgba=[0.5, 0.55, 0.6, 1])
+    spec.worldbody.add_light(pos=[0.4, 0.2, 2.5], dir=[0, 0, -1])
+
+
+def _g6(x) -> float:
+    return float(f"{float(x):.6g}")
+
+
+def set_inertial(body: mujoco.MjsBody, mass: float, com, diag_inertia) -> None:
+    """Explicit inertial: pinocchio's MJCF importer does not use geom masses.
+
+    Values are rounded to 6 significant digits, what MjSpec.to_xml writes: the plant
+    and the pinocchio model read from that text then hold identical numbers."""
+    body.explicitinertial = True
+    body.mass = _g6(mass)
+    body.ipos = [_g6(v) for v in com]
+    body.inertia = [_g6(v) for v in diag_inertia]
+
+
+def tool_mount(spec: mujoco.MjSpec) -> tuple[mujoco.MjsBody, np.ndarray]:
+    """The body tools attach to and the attachment point in that body's frame."""
+    return spec.body(TOOL_MOUNT_BODY), np.array(spec.site(MOUNT_SITE).pos, float)

@@ -1,0 +1,134 @@
+"""Peg-in-hole fixture (004 ch. 5): a cylindrical aluminium peg held by the robot and a
+plate with a round hole, its centre drawn uniformly within ±position_uncertainty (x, y)
+of the task-frame origin.
+
+The hole cannot be one mesh (MuJoCo collides a mesh's convex hull), so the plate is a
+ring of boxes whose inner faces are tangent to the hole circle: the hole is a regular
+polygon circumscribing the circle, so the narrowest opening is exactly hole_diameter.
+Boxes may overlap each other (one static body: no self-contacts), none enters the circle.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+
+from . import preflight
+from .base import (FIXTURE_BODY, TOOL_MOUNT_BODY, TOOL_SITE, Scene, add_floor, contact_class,
+                   load_robot_spec, merge_params, set_inertial, tool_mount)
+
+DEFAULTS: dict[str, float] = {
+    "peg_diameter": 0.051,        # m
+    "hole_diameter": 0.058,       # m
+    "plate_thickness": 0.011,     # m
+    "position_uncertainty": 0.015,  # m, half-width of the uniform draw in x and y
+    "peg_length": 0.060,          # m
+    "plate_radius": 0.13,         # m, outer extent of the ring of boxes
+    "segments": 32,               # boxes around the hole
+}
+ALUMINIUM_DENSITY = 2700.0  # kg/m^3
+_BOX = mujoco.mjtGeom.mjGEOM_BOX
+_CYL = mujoco.mjtGeom.mjGEOM_CYLINDER
+
+
+def add_peg(spec: mujoco.MjSpec, diameter: float, length: float) -> float:
+    """A solid aluminium cylinder under the robot's mount; site ``tool`` at the tip centre.
+    Returns its mass."""
+    mount_body, mount_pos = tool_mount(spec)
+    r = 0.5 * diameter
+    mass = ALUMINIUM_DENSITY * math.pi * r * r * length
+    peg = mount_body.add_body(name="peg", pos=mount_pos.tolist())
+    ixx = mass * (3 * r * r + length * length) / 12.0
+    set_inertial(peg, mass, [0, 0, -0.5 * length], [ixx, ixx, 0.5 * mass * r * r])
+    peg.add_geom(contact_class(spec), name="peg", type=_CYL, size=[r, 0.5 * length, 0],
+                 pos=[0, 0, -0.5 * length], rgba=[0.75, 0.75, 0.8, 1])
+    peg.add_site(name=TOOL_SITE, pos=[0, 0, -length], size=[0.004, 0, 0])
+    return peg.mass
+
+
+def add_plate(spec: mujoco.MjSpec, centre_top, hole_d: float, thickness: float,
+              outer_r: float, segments: int) -> None:
+    """Plate with a hole, top face at centre_top[2], on four legs standing on the floor."""
+    cx, cy, top = map(float, centre_top)
+    body = spec.worldbody.add_body(name=FIXTURE_BODY, pos=[cx, cy, top])  # no joint: welded
+    set_inertial(body, 2.0, [0, 0, -0.5 * thickness], [0.01, 0.01, 0.02])
+    cls = contact_class(spec)
+    r_in = 0.5 * hole_d
+    radial_half = 0.5 * (outer_r - r_in)
+    # Half-width enough to cover the sector out to outer_r (outer_r * sin(pi/N)), so
+    # neighbouring boxes leave no gap; width does not matter at the inner face.
+    tangential_half = outer_r * math.sin(math.pi / segments) * 1.05
+    for k in range(segments):
+        a = 2 * math.pi * k / segments
+        rc = r_in + radial_half
+        body.add_geom(cls, name=f"plate_{k}", type=_BOX,
+                      size=[radial_half, tangential_half, 0.5 * thickness],
+                      pos=[rc * math.cos(a), rc * math.sin(a), -0.5 * thickness],
+                      quat=[math.cos(a / 2), 0, 0, math.sin(a / 2)], rgba=[0.55, 0.45, 0.35, 1])
+    # Legs on the plate's diagonals, outside the hole's neighbourhood, floor to underside:
+    # the space under the hole is open so the peg can pass through.
+    leg_h = top - thickness
+    if leg_h <= 0.0:
+        raise ValueError("plate top must be above the floor by more than its thickness")
+    s = 0.7 * outer_r
+    for i, (sx, sy) in enumerate([(1, 1), (-1, 1), (-1, -1), (1, -1)]):
+        body.add_geom(cls, name=f"leg_{i}", type=_BOX, size=[0.01, 0.01, 0.5 * leg_h],
+                      pos=[sx * s, sy * s, -thickness - 0.5 * leg_h], rgba=[0.4, 0.35, 0.3, 1])
+
+
+def check_hole(m: mujoco.MjModel, d: mujoco.MjData, truth: dict, tol: float = 2e-5) -> None:
+    """The generated hole's narrowest opening equals hole_diameter (within ``tol``) and
+    the peg is narrower."""
+    if truth["peg_diameter"] >= truth["hole_diameter"]:
+        raise preflight.PreflightError("peg_diameter must be smaller than hole_diameter")
+    fid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, FIXTURE_BODY)
+    plate = [g for g in preflight.collidable_geoms(m, [fid])
+             if mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g).startswith("plate_")]
+    c, top, t = truth["hole_centre"], truth["plate_top_z"], truth["plate_thickness"]
+    r = 0.5 * truth["hole_diameter"]
+    zb, zt = top - 0.9 * t, top - 0.1 * t
+    if preflight.probe_cylinder(m, d, plate, c, r - tol, zb, zt):
+        raise preflight.PreflightError("hole narrower than hole_diameter")
+    if not preflight.probe_cylinder(m, d, plate, c, r + tol, zb, zt):
+        raise preflight.PreflightError("hole wider than hole_diameter")
+
+
+def build_peg_in_hole(params: dict[str, float] | None, seed: int, task_frame_origin,
+                      robot: str = "adeptone") -> Scene:
+    """Robot + peg + plate with a hole + floor. ``task_frame_origin`` is the nominal hole
+    centre on the plate's top surface (world, m); the true centre is drawn from
+    numpy.default_rng(seed)."""
+    p = merge_params(DEFAULTS, params)
+    origin = np.asarray(task_frame_origin, float).reshape(3)
+    rng = np.random.default_rng(seed)
+    u = p["position_uncertainty"]
+    offset = rng.uniform(-u, u, size=2)
+    centre = np.array([origin[0] + offset[0], origin[1] + offset[1], origin[2]])
+
+    spec = load_robot_spec(robot)
+    peg_mass = add_peg(spec, p["peg_diameter"], p["peg_length"])
+    robot_xml = spec.to_xml()  # robot + tool only: the controller's model
+    add_floor(spec)
+    add_plate(spec, centre, p["hole_diameter"], p["plate_thickness"], p["plate_radius"],
+              int(p["segments"]))
+    m = spec.compile()
+
+    truth = {
+        "hole_centre": centre,                  # on the plate top surface, world
+        "hole_offset": offset,                  # true minus nominal, x and y
+        "plate_top_z": float(origin[2]),
+        "plate_thickness": p["plate_thickness"],
+        "hole_diameter": p["hole_diameter"],
+        "peg_diameter": p["peg_diameter"],
+        "peg_length": p["peg_length"],
+        "peg_mass": peg_mass,
+        "radial_clearance": 0.5 * (p["hole_diameter"] - p["peg_diameter"]),
+    }
+    d = mujoco.MjData(m)
+    mujoco.mj_kinematics(m, d)
+    check_hole(m, d, truth)
+    preflight.check_no_interpenetration(m, d, TOOL_MOUNT_BODY, FIXTURE_BODY)
+    return Scene(mj_model=m, robot=robot, robot_xml=robot_xml, fixture="peg_in_hole",
+                 params=p, seed=seed, task_frame_origin=origin, truth=truth)

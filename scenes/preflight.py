@@ -1,0 +1,99 @@
+"""Cheap geometric pre-flight checks with python-fcl, run when a scene is built and when a
+robot is placed at its start pose: no part starts inside a fixture (MuJoCo would launch
+it), and generated clearances are what the parameters asked for.
+
+Only primitive geoms are converted (box, cylinder, sphere, capsule); fixtures are built
+from primitives anyway (a mesh hole collides as its convex hull).
+"""
+
+from __future__ import annotations
+
+import fcl
+import mujoco
+import numpy as np
+
+_G = mujoco.mjtGeom
+
+
+class PreflightError(RuntimeError):
+    """The generated geometry is not what was asked for, or starts interpenetrating."""
+
+
+def subtree_bodies(m: mujoco.MjModel, root: int) -> list[int]:
+    """Body ids of ``root`` and all its descendants (parents precede children in MuJoCo)."""
+    inside = {root}
+    for b in range(root + 1, m.nbody):
+        if m.body_parentid[b] in inside:
+            inside.add(b)
+    return sorted(inside)
+
+
+def collidable_geoms(m: mujoco.MjModel, bodies) -> list[int]:
+    bodies = set(bodies)
+    return [g for g in range(m.ngeom)
+            if m.geom_bodyid[g] in bodies and (m.geom_contype[g] or m.geom_conaffinity[g])
+            and int(m.geom_type[g]) != int(_G.mjGEOM_PLANE)]
+
+
+def fcl_shape(m: mujoco.MjModel, g: int):
+    t, s = _G(int(m.geom_type[g])), m.geom_size[g]
+    if t == _G.mjGEOM_BOX:
+        return fcl.Box(*(2.0 * s))            # MuJoCo sizes are half-lengths
+    if t == _G.mjGEOM_CYLINDER:
+        return fcl.Cylinder(s[0], 2.0 * s[1])  # both centred, axis along local z
+    if t == _G.mjGEOM_SPHERE:
+        return fcl.Sphere(s[0])
+    if t == _G.mjGEOM_CAPSULE:
+        return fcl.Capsule(s[0], 2.0 * s[1])
+    raise PreflightError(f"geom {mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g)}: "
+                         f"type {t} not supported by the pre-flight check")
+
+
+def fcl_object(m: mujoco.MjModel, d: mujoco.MjData, g: int, shape=None) -> fcl.CollisionObject:
+    tf = fcl.Transform(d.geom_xmat[g].reshape(3, 3).copy(), d.geom_xpos[g].copy())
+    return fcl.CollisionObject(shape if shape is not None else fcl_shape(m, g), tf)
+
+
+def penetrations(m, d, geoms_a, geoms_b, tol: float = 1e-6) -> list[tuple[int, int, float]]:
+    """Pairs (a, b, depth) that overlap by more than ``tol`` metres at the pose in ``d``
+    (kinematics must be current: call mj_kinematics or mj_forward first)."""
+    objs_b = [(g, fcl_object(m, d, g)) for g in geoms_b]
+    req = fcl.CollisionRequest(num_max_contacts=4, enable_contact=True)
+    found = []
+    for ga in geoms_a:
+        oa = fcl_object(m, d, ga)
+        for gb, ob in objs_b:
+            res = fcl.CollisionResult()
+            if fcl.collide(oa, ob, req, res):
+                depth = max((c.penetration_depth for c in res.contacts), default=0.0)
+                if depth > tol:
+                    found.append((ga, gb, depth))
+    return found
+
+
+def check_no_interpenetration(m, d, body_a: str, body_b: str, tol: float = 1e-6) -> None:
+    """Raise PreflightError if any collidable geom of body ``body_a``'s subtree overlaps one
+    of ``body_b``'s subtree (e.g. the robot's tool and the fixture)."""
+    ida = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, body_a)
+    idb = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, body_b)
+    if ida < 0 or idb < 0:
+        raise PreflightError(f"unknown body {body_a!r} or {body_b!r}")
+    ga = collidable_geoms(m, subtree_bodies(m, ida))
+    gb = collidable_geoms(m, subtree_bodies(m, idb))
+    bad = penetrations(m, d, ga, gb, tol)
+    if bad:
+        name = lambda g: mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or f"geom{g}"
+        desc = ", ".join(f"{name(a)}/{name(b)} {1e3 * p:.2f} mm" for a, b, p in bad[:5])
+        raise PreflightError(f"initial interpenetration between {body_a} and {body_b}: {desc}")
+
+
+def probe_cylinder(m, d, geoms, centre, radius: float, z_bottom: float, z_top: float) -> bool:
+    """True if a vertical cylinder (centre xy, radius, z span) collides with any of ``geoms``."""
+    shape = fcl.Cylinder(radius, z_top - z_bottom)
+    tf = fcl.Transform(np.eye(3), np.array([centre[0], centre[1], 0.5 * (z_bottom + z_top)]))
+    probe = fcl.CollisionObject(shape, tf)
+    req = fcl.CollisionRequest()
+    for g in geoms:
+        if fcl.collide(probe, fcl_object(m, d, g), req, fcl.CollisionResult()):
+            return True
+    return False

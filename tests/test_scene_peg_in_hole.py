@@ -1,0 +1,117 @@
+"""Peg-in-hole scene: randomisation, generated geometry, pre-flight, and the physics of
+the hole (the peg passes when aligned, rests on the plate when not)."""
+
+import math
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from chamfer.hardware import make_adeptone
+from chamfer.scenes import FIXTURES, PreflightError, build_scene
+from chamfer.scenes import preflight
+from chamfer.scenes.peg_in_hole import check_hole
+
+ORIGIN = (0.55, 0.25, 0.40)
+PARAMS = {"peg_diameter": 0.051, "hole_diameter": 0.058, "plate_thickness": 0.011,
+          "position_uncertainty": 0.015}
+
+
+@pytest.fixture(scope="module")
+def scene():
+    return build_scene("peg_in_hole", PARAMS, 1, ORIGIN)
+
+
+def test_registry_and_errors():
+    assert "peg_in_hole" in FIXTURES
+    with pytest.raises(KeyError):
+        build_scene("no_such_fixture", {}, 0, ORIGIN)
+    with pytest.raises(KeyError):
+        build_scene("peg_in_hole", {"peg_diamter": 0.05}, 0, ORIGIN)  # typo is an error
+
+
+def test_hole_drawn_from_seed():
+    a = build_scene("peg_in_hole", PARAMS, 7, ORIGIN).truth["hole_centre"]
+    b = build_scene("peg_in_hole", PARAMS, 7, ORIGIN).truth["hole_centre"]
+    c = build_scene("peg_in_hole", PARAMS, 8, ORIGIN).truth["hole_centre"]
+    assert np.array_equal(a, b) and not np.array_equal(a, c)
+    offsets = np.array([build_scene("peg_in_hole", PARAMS, s, ORIGIN).truth["hole_offset"]
+                        for s in range(20)])
+    assert np.all(np.abs(offsets) <= 0.015) and np.abs(offsets).max() > 0.01
+    assert a[2] == ORIGIN[2]  # centre on the plate top surface
+
+
+def test_scene_contents(scene):
+    m = scene.mj_model
+    assert m.opt.timestep == 0.001
+    fixture = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "fixture")
+    assert m.body_jntnum[fixture] == 0 and m.body_parentid[fixture] == 0  # welded to world
+    peg = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "peg")
+    assert m.geom_size[peg][0] == pytest.approx(0.0255)
+    assert scene.truth["peg_mass"] == pytest.approx(2700 * math.pi * 0.0255 ** 2 * 0.06, rel=1e-5)
+    # one contact class everywhere: peg, plate and floor have the same solver parameters
+    plate = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "plate_0")
+    floor = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "floor")
+    for g in (plate, floor):
+        assert np.array_equal(m.geom_solref[g], m.geom_solref[peg])
+        assert np.array_equal(m.geom_solimp[g], m.geom_solimp[peg])
+        assert m.geom_margin[g] == 0.0
+    assert tuple(m.geom_solref[peg]) == (0.002, 1.0)
+    # the robot-only text has the tool but no fixture
+    assert 'name="peg"' in scene.robot_xml and "fixture" not in scene.robot_xml
+
+
+def test_hole_clearance_check(scene):
+    m = scene.mj_model
+    d = mujoco.MjData(m)
+    mujoco.mj_kinematics(m, d)
+    check_hole(m, d, scene.truth)  # as built
+    for wrong in (0.056, 0.060):  # the geometry is not a hole of this size
+        with pytest.raises(PreflightError):
+            check_hole(m, d, dict(scene.truth, hole_diameter=wrong))
+
+
+def test_preflight_catches_interpenetration(scene):
+    robot = make_adeptone(scene, (*scene.truth["hole_centre"][:2], 0.43, 0.0))
+    m, d = robot.mj_model, robot.mj_data
+    c = scene.truth["hole_centre"]
+    # peg tip 3 mm into the plate, 15 mm off the hole axis
+    d.qpos[:] = robot.kinematics.inverse((c[0] + 0.015, c[1], 0.397, 0.0))
+    mujoco.mj_kinematics(m, d)
+    with pytest.raises(PreflightError, match="interpenetration"):
+        preflight.check_no_interpenetration(m, d, "tool_mount", "fixture")
+    with pytest.raises(PreflightError):
+        make_adeptone(scene, (c[0] + 0.015, c[1], 0.397, 0.0))
+    # in the hole, below the plate top, on the axis: clear (3.5 mm radial clearance)
+    make_adeptone(scene, (c[0], c[1], 0.39, 0.0))
+
+
+def _drive_down(scene, start, push=20.0, seconds=1.0):
+    """J3 driven down with a constant force beyond gravity; PD on j1, j2, j4."""
+    robot = make_adeptone(scene, start)
+    model, data = robot.model, robot.model.createData()
+    q_ref = robot.read().q.copy()
+    kp, kd = np.array([3000.0, 3000.0, 0.0, 20.0]), np.array([300.0, 150.0, 0.0, 1.0])
+    for _ in range(int(seconds / robot.dt)):
+        s = robot.read()
+        tau = pin.computeGeneralizedGravity(model, data, s.q) + kp * (q_ref - s.q) - kd * s.dq
+        tau[2] -= push
+        robot.write(tau)
+    s = robot.read()
+    tip = robot.mj_data.site_xpos[robot._tool_site].copy()
+    return tip, s.wrench
+
+
+def test_peg_falls_through_aligned_hole(scene):
+    c = scene.truth["hole_centre"]
+    tip, _ = _drive_down(scene, (c[0], c[1], c[2] + 0.025, 0.0))
+    assert tip[2] < c[2] - 0.030  # passed at least 30 mm below the plate top
+    assert np.hypot(*(tip[:2] - c[:2])) < 0.0035
+
+
+def test_peg_rests_on_plate_when_offset(scene):
+    c = scene.truth["hole_centre"]
+    tip, wrench = _drive_down(scene, (c[0] + 0.010, c[1], c[2] + 0.025, 0.0), push=20.0)
+    assert tip[2] == pytest.approx(c[2], abs=2e-4)  # on the top surface (stiff contact)
+    assert wrench[2] == pytest.approx(20.0, abs=0.5)
