@@ -1,0 +1,287 @@
+"""The compiled reference automaton driven by synthetic signal traces (no physics)."""
+
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from chamfer.automata.compiler import compile_task
+from chamfer.automata.errors import TaskError
+from chamfer.automata.executor import Executor
+from chamfer.automata.loader import load_task
+from chamfer.automata.signals import SignalBuilder, signal_names
+
+DATA = Path(__file__).parent / "data"
+AXES = ("x", "y", "z", "rz")
+DT = 1e-3
+
+
+class Trace:
+    """A fake run loop: the tool sits at ``pose`` and feels ``fz``; time advances 1 ms."""
+
+    def __init__(self, path=DATA / "peg_in_hole.yaml"):
+        self.task = load_task(path)
+        self.ex = Executor(compile_task(self.task), AXES)
+        self.sb = SignalBuilder(AXES)
+        self.t = 0.0
+        self.pose = np.array([0.0, 0.0, 0.025, 0.0])
+        self.fz = 0.0
+        self.b = None
+        self.ex.start(self.signals(), self.pose)
+
+    def signals(self):
+        return self.sb.build(self.t, self.pose, np.zeros(4), [0, 0, self.fz, 0, 0, 0])
+
+    def run(self, seconds, fz=None, z=None, dt=DT, until=None):
+        if fz is not None:
+            self.fz = fz
+        if z is not None:
+            self.pose[2] = z
+        for _ in range(int(round(seconds / dt))):
+            self.t = round(self.t + dt, 9)
+            self.b = self.ex.tick(self.signals(), self.pose.copy())
+            if until and self.ex.state == until:
+                break
+        return self.ex.state
+
+    def radius(self):
+        a = self.b.attractor
+        return math.hypot(a[0] - self.spiral_origin[0], a[1] - self.spiral_origin[1])
+
+
+def names(ex):
+    return [e.name for e in ex.events]
+
+
+def to_search(tr, z=0.004, state="search"):
+    tr.run(0.030, fz=9.0, z=z, until=state)
+    assert tr.ex.state == state
+    tr.spiral_origin = tr.pose.copy()
+
+
+def test_start_in_approach_with_press_behaviour():
+    tr = Trace()
+    assert tr.ex.state == "approach" and tr.ex.visited == ["approach"]
+    assert not tr.ex.final and tr.ex.outcome is None
+    tr.run(0.005)
+    b = tr.b
+    assert b.force_axis.tolist() == [False, False, True, False]
+    assert b.force[2] == -15.0
+    assert b.stiffness.tolist() == [2000, 2000, 2000, 20]
+    assert b.damping.tolist() == [300, 300, 600, 2]
+    assert b.attractor == pytest.approx([0, 0, 0.025, 0])
+
+
+def test_contact_held_too_short_is_no_event():
+    tr = Trace()
+    tr.run(0.010, fz=9.0)      # 10 ms of contact force: hold is 20 ms
+    tr.run(0.005, fz=0.0)
+    tr.run(0.010, fz=9.0)      # again 10 ms: the hold timer restarted
+    assert tr.ex.state == "approach" and tr.ex.events == []
+
+
+def test_contact_records_z0_and_goes_to_search():
+    tr = Trace()
+    tr.run(0.1, fz=0.0, z=0.010)
+    t_on = tr.t
+    tr.run(0.025, fz=9.0, z=0.004)
+    assert tr.ex.state == "search"
+    ev = tr.ex.events[0]
+    assert ev.name == "contact" and ev.source == "approach" and ev.dest == "search"
+    assert ev.t == pytest.approx(t_on + 0.021)      # first tick on, + 20 ms held
+    assert ev.values["fz"] == 9.0 and ev.values["held"] == pytest.approx(0.020)
+    assert tr.ex.variables["z0"] == pytest.approx(0.004)
+    # search: spiral in x-y, force setpoint -10 N on z, springs elsewhere
+    tr.spiral_origin = tr.pose.copy()
+    tr.run(1.0, fz=9.0)
+    assert tr.b.force_axis.tolist() == [False, False, True, False] and tr.b.force[2] == -10.0
+    assert 0.0 < tr.radius() < 0.023
+
+
+def test_force_drop_hold_then_insert_then_accept():
+    tr = Trace()
+    to_search(tr, z=0.004)
+    tr.run(0.5, fz=9.0)
+    tr.run(0.010, fz=1.0)          # 10 ms below 2 N: not yet a found hole
+    tr.run(0.005, fz=9.0)
+    assert tr.ex.state == "search"
+    tr.run(0.040, fz=1.0, z=0.003, until="insert")
+    assert tr.ex.state == "insert"
+    ev = tr.ex.events[-1]
+    assert ev.name == "force_dropped" and ev.values["held"] == pytest.approx(0.030)
+    assert tr.ex.variables["z0"] == pytest.approx(0.003)   # do: [z0 = z]
+    tr.run(0.002)
+    assert tr.b.force[2] == -20.0 and tr.b.force_axis[2]
+    tr.run(0.1, z=-0.005)          # 8 mm in: depth is 9 mm
+    assert tr.ex.state == "insert"
+    tr.run(0.002, z=-0.0065)       # 9.5 mm in
+    assert tr.ex.state == "accept" and tr.ex.final and tr.ex.outcome == "accept"
+    assert tr.ex.visited == ["approach", "search", "insert", "accept"]
+    assert names(tr.ex) == ["contact", "force_dropped", "inserted"]
+    tr.run(0.01)                   # a final state holds its entry pose
+    assert not tr.b.force_axis.any()
+    assert tr.b.attractor == pytest.approx([0, 0, -0.0065, 0])
+
+
+def test_false_found_hole_resumes_spiral_where_suspended():
+    tr = Trace()
+    to_search(tr, z=0.004)
+    tr.run(3.0, fz=9.0)
+    r_suspended = tr.radius()
+    assert r_suspended > 0.005
+    tr.run(0.040, fz=1.0, until="insert")       # false found hole
+    assert tr.ex.state == "insert"
+    tr.run(0.3, fz=1.0)                          # time passes in insert
+    tr.run(0.030, fz=9.0, z=0.0035, until="search")   # contact again near z0: false
+    assert tr.ex.state == "search"
+    assert names(tr.ex)[-1] == "contact" and tr.ex.events[-1].source == "insert"
+    tr.run(0.001)
+    # continues from its radius (the pause in insert does not count), not from 0
+    assert tr.radius() == pytest.approx(r_suspended, abs=0.0005)
+    assert tr.ex.visited == ["approach", "search", "insert", "search"]
+    tr.run(1.0)
+    assert tr.radius() > r_suspended
+
+
+def test_contact_far_from_z0_in_insert_does_not_go_back():
+    tr = Trace()
+    to_search(tr, z=0.004)
+    tr.run(0.040, fz=1.0, until="insert")
+    tr.run(0.05, fz=9.0, z=-0.003)      # 7 mm below z0: guard false
+    assert tr.ex.state == "insert"
+    assert names(tr.ex) == ["contact", "force_dropped"]
+
+
+def test_fresh_entry_restarts_the_spiral(tmp_path):
+    # without resume: true the spiral starts again from the centre
+    text = (DATA / "peg_in_hole.yaml").read_text().replace(", resume: true}", "}")
+    path = tmp_path / "noresume.yaml"
+    path.write_text(text)
+    tr = Trace(path)
+    to_search(tr, z=0.004)
+    tr.run(3.0, fz=9.0)
+    tr.run(0.040, fz=1.0, until="insert")
+    tr.run(0.030, fz=9.0, z=0.0035, until="search")
+    tr.spiral_origin = tr.pose.copy()
+    tr.run(0.001)
+    assert tr.radius() < 0.001
+
+
+def test_timeout_goes_to_fault():
+    tr = Trace()
+    tr.run(59.9, dt=0.1)
+    assert tr.ex.state == "approach"
+    tr.run(0.2, dt=0.1)
+    assert tr.ex.state == "fault" and tr.ex.outcome == "fault" and tr.ex.final
+    ev = tr.ex.events[-1]
+    assert ev.name == "too_long" and ev.values["t_in_state"] == pytest.approx(60.0)
+
+
+def test_timeout_counts_time_in_state():
+    tr = Trace()
+    tr.run(50.0, dt=0.1)
+    to_search(tr)
+    tr.run(0.040, fz=1.0, until="insert")
+    tr.run(20.0, dt=0.1)                 # 70 s in the task, 20 s in insert
+    assert tr.ex.state == "insert"
+
+
+def test_spiral_done_goes_to_fault():
+    tr = Trace()
+    to_search(tr)
+    tr.run(40.0, fz=9.0, dt=0.01, until="fault")
+    assert tr.ex.state == "fault"
+    assert names(tr.ex) == ["contact", "done"]
+
+
+def test_supervisor_fault_from_anywhere():
+    tr = Trace()
+    to_search(tr)
+    tr.ex.fault("force limit 80 N", tr.t)
+    assert tr.ex.state == "fault" and tr.ex.outcome == "fault" and tr.ex.final
+    ev = tr.ex.events[-1]
+    assert ev.name == "fault" and ev.source == "search" and ev.dest == "fault"
+    assert ev.values["reason"] == "force limit 80 N"
+    tr.run(0.01)
+    assert tr.ex.state == "fault"
+    tr.ex.fault("again", tr.t)             # already in fault: not recorded twice
+    assert names(tr.ex).count("fault") == 1
+
+
+def test_nested_states(tmp_path):
+    text = (DATA / "peg_in_hole.yaml").read_text().replace("""  search:
+    behaviour:
+      skill: spiral
+      params: {clearance: 3.5 mm, speed: 15 mm/s, max_radius: 23 mm}
+      force: {z: -10 N}
+    transitions:""", """  search:
+    initial: settle
+    behaviour: {force: {z: -10 N}, stiffness: {x: 1000 N/m}}
+    states:
+      settle:
+        behaviour: {skill: hold}
+        transitions:
+          - {on: settled, to: spiral}
+      spiral:
+        behaviour:
+          skill: spiral
+          params: {clearance: 3.5 mm, speed: 15 mm/s, max_radius: 23 mm}
+          stiffness: {y: 1500 N/m}
+        transitions:
+          - {on: done, to: fault}
+    transitions:""").replace("  too_long:", "  settled:       {after: 200 ms}\n  too_long:").replace(
+        "      - {on: done, to: fault}                   # spiral exhausted: no hole found\n", "")
+    path = tmp_path / "nested.yaml"
+    path.write_text(text)
+    tr = Trace(path)
+    to_search(tr, state="search.settle")
+    tr.run(0.002)
+    assert tr.b.force[2] == -10.0 and tr.b.stiffness[0] == 1000.0 and tr.b.stiffness[1] == 2000.0
+    tr.run(0.25, until="search.spiral")
+    assert tr.ex.state == "search.spiral"
+    tr.run(0.5)
+    assert tr.b.stiffness[:2].tolist() == [1000.0, 1500.0] and tr.radius() > 0
+    # the parent's transition (force_dropped) works from inside a child
+    tr.run(0.040, fz=1.0, until="insert")
+    assert tr.ex.state == "insert"
+    assert tr.ex.visited == ["approach", "search", "search.settle", "search.spiral", "insert"]
+
+
+def test_signal_names():
+    assert signal_names(AXES) == ("t", "t_state", "x", "y", "z", "rz", "vx", "vy", "vz", "wz",
+                                  "fx", "fy", "fz", "tx", "ty", "tz", "f_norm",
+                                  "ax", "ay", "az", "arz")
+
+
+def test_t_state_is_available_to_expressions(tmp_path):
+    text = (DATA / "peg_in_hole.yaml").read_text().replace(
+        "  too_long:      {after: 60 s}", "  too_long:      {signal: t_state, above: 2 s}")
+    path = tmp_path / "tstate.yaml"
+    path.write_text(text)
+    tr = Trace(path)
+    tr.run(1.9)
+    assert tr.ex.state == "approach"
+    tr.run(0.2)
+    assert tr.ex.state == "fault"
+
+
+def test_executor_rejects_other_axes():
+    with pytest.raises(ValueError):
+        Executor(compile_task(load_task(DATA / "peg_in_hole.yaml")), ("x", "y", "z"))
+
+
+def test_quiet_tick_is_cheap():
+    tr = Trace()
+    to_search(tr)
+    sig = tr.signals()
+    ex, pose = tr.ex, tr.pose
+    n = 5000
+    t0 = time.perf_counter()
+    for k in range(n):
+        sig["t"] = tr.t + (k + 1) * DT
+        ex.tick(sig, pose)
+    per_tick = (time.perf_counter() - t0) / n
+    assert ex.state == "search"
+    assert per_tick < 100e-6   # ~8 µs here; generous for slow CI
