@@ -128,7 +128,10 @@ class Executor:
             self.fault(f"expression error: {e}", t)
             fired = None
         if fired:
-            self._fire(fired, t)
+            try:
+                self._fire(fired, t)
+            except ArithmeticError as e:  # a guard or action that divides by zero, ...
+                self.fault(f"expression error: {e}", t)
         sk = self._skill
         att, vel = sk.update(t)
         af = sk.axis_forces()
