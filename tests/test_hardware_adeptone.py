@@ -1,0 +1,127 @@
+"""AdeptOne: plant parameters, pinocchio model vs MuJoCo, analytic IK."""
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from chamfer.hardware import ROBOTS, make_adeptone
+from chamfer.hardware.adeptone import load_identified
+from chamfer.scenes import build_scene, robot_path
+
+ORIGIN = (0.55, 0.25, 0.40)
+
+
+@pytest.fixture(scope="module")
+def scene():
+    return build_scene("peg_in_hole", {}, 3, ORIGIN)
+
+
+@pytest.fixture(scope="module")
+def robot(scene):
+    return make_adeptone(scene, (0.55, 0.25, 0.43, 0.2))
+
+
+def _full_M(m, d):
+    M = np.zeros((m.nv, m.nv))
+    mujoco.mj_fullM(m, d, M)  # d.qM is gone in 4.x
+    return M
+
+
+def test_plant_parameters_robot_alone():
+    """004 ch. 3 values in the plant MJCF (robot without tool)."""
+    m = mujoco.MjModel.from_xml_path(str(robot_path("adeptone")))
+    d = mujoco.MjData(m)
+    ident = load_identified()
+    d.qpos[1] = ident["nominal_q2"]
+    mujoco.mj_forward(m, d)
+    M = _full_M(m, d)
+    assert np.diag(M) == pytest.approx([6.5, 2.1, 18.0, 0.02], abs=2e-3)
+    assert d.qfrc_bias == pytest.approx([0, 0, 51.0, 0], abs=0.05)
+    assert m.dof_frictionloss == pytest.approx([8.0, 4.5, 12.0, 0.37])
+    assert np.degrees(m.jnt_range[[0, 1, 3], 1]) == pytest.approx([150, 147, 277], abs=0.1)
+    assert m.jnt_range[2] == pytest.approx([-0.2, 0.0])
+    assert m.opt.timestep == 0.001
+    # every body has an explicit inertial (pinocchio ignores geom masses): none is massless
+    assert np.all(m.body_mass[1:] > 0)
+
+
+def test_identified_parameters(robot):
+    ident = load_identified()
+    assert robot.friction == pytest.approx(ident["friction"])
+    assert robot.effort_limit == pytest.approx(ident["effort_limit"])
+    assert robot.axes == ("x", "y", "z", "rz") and robot.axis_rows == (0, 1, 2, 5)
+    assert robot.dt == 0.001
+    assert ROBOTS["adeptone"] is make_adeptone
+
+
+def test_pinocchio_matches_mujoco(robot):
+    m, pm = robot.mj_model, robot.model
+    pd = pm.createData()
+    d = mujoco.MjData(m)
+    rng = np.random.default_rng(0)
+    lo, hi = m.jnt_range[:, 0], m.jnt_range[:, 1]
+    for _ in range(10):
+        q, dq = rng.uniform(lo, hi), rng.normal(size=4)
+        d.qpos[:], d.qvel[:] = q, dq
+        mujoco.mj_forward(m, d)
+        M = pin.crba(pm, pd, q)
+        M = np.triu(M) + np.triu(M, 1).T
+        assert np.abs(M - _full_M(m, d)).max() < 1e-9
+        d.qvel[:] = 0
+        mujoco.mj_forward(m, d)
+        assert np.abs(pin.computeGeneralizedGravity(pm, pd, q) - d.qfrc_bias).max() < 1e-9
+        d.qvel[:] = dq
+        mujoco.mj_forward(m, d)
+        assert np.abs(pin.nonLinearEffects(pm, pd, q, dq) - d.qfrc_bias).max() < 1e-9
+        # the tool frame is the tool site (pin's MJCF importer misplaced it: repaired)
+        pin.framesForwardKinematics(pm, pd, q)
+        sid = robot._tool_site
+        assert np.abs(pd.oMf[robot.tool_frame].translation - d.site_xpos[sid]).max() < 1e-12
+        assert np.abs(pd.oMf[robot.tool_frame].rotation.ravel() - d.site_xmat[sid]).max() < 1e-12
+
+
+def test_ik_round_trip(robot):
+    kin = robot.kinematics
+    assert (kin.a1, kin.a2) == pytest.approx((0.425, 0.375))
+    rng = np.random.default_rng(1)
+    for _ in range(50):
+        pose = np.array([*rng.uniform([0.3, -0.3], [0.7, 0.5]), rng.uniform(0.33, 0.5),
+                         rng.uniform(-2.5, 2.5)])
+        q = kin.inverse(pose)
+        assert q[1] >= 0.0  # the fixed elbow choice
+        got = kin.forward(q)
+        assert got[:3] == pytest.approx(pose[:3], abs=1e-12)
+        assert np.remainder(got[3] - pose[3] + np.pi, 2 * np.pi) - np.pi == pytest.approx(0, abs=1e-12)
+    with pytest.raises(ValueError):
+        kin.inverse((0.9, 0.0, 0.4, 0.0))   # beyond the 0.8 m reach
+    with pytest.raises(ValueError):
+        kin.inverse((0.5, 0.2, 0.9, 0.0))   # above the stroke
+
+
+def test_start_pose_in_mujoco_and_pinocchio(scene):
+    pose = (0.56, 0.24, 0.43, 0.5)
+    robot = make_adeptone(scene, pose)
+    d = robot.mj_data
+    assert robot.time == 0.0 and np.all(d.qvel == 0)
+    tool = d.site_xpos[robot._tool_site]
+    assert tool == pytest.approx(pose[:3], abs=1e-12)
+    R = d.site_xmat[robot._tool_site].reshape(3, 3)
+    assert np.arctan2(R[1, 0], R[0, 0]) == pytest.approx(pose[3], abs=1e-12)
+    pd = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, pd, robot.read().q)
+    assert pd.oMf[robot.tool_frame].translation == pytest.approx(pose[:3], abs=1e-12)
+
+
+def test_frictionloss_holds_small_torque(scene):
+    """Coulomb friction in the plant: a J1 torque below 8 N m does not move the arm,
+    one above it does."""
+    for tau1, moves in ((6.0, False), (12.0, True)):
+        robot = make_adeptone(scene, (0.55, 0.25, 0.45, 0.0))
+        q0 = robot.read().q.copy()
+        g = np.array([0.0, 0.0, robot.mj_data.qfrc_bias[2], 0.0])
+        for _ in range(200):
+            robot.read()
+            robot.write(g + [tau1, 0, 0, 0])
+        moved = abs(robot.read().q[0] - q0[0])
+        assert (moved > 1e-3) == moves, moved
