@@ -32,7 +32,8 @@ class Event:
     t: float
     source: str | None
     dest: str | None
-    values: dict = field(default_factory=dict)
+    values: dict = field(default_factory=dict)  # floats: the signal values it saw
+    reason: str | None = None                   # why, for supervisor faults
 
 
 class _Done:
@@ -70,6 +71,7 @@ class Executor:
         self.env: dict = dict.fromkeys(signal_names(self.axes), 0.0)
         self.env.update(p.variables)
         self._var_names = tuple(p.variables)
+        self._snapshot = ("t",) + self.axes + ("fx", "fy", "fz", "tx", "ty", "tz", "f_norm")
         self.events: list[Event] = []
         self.visited: list[str] = []
         self.final = False
@@ -152,7 +154,9 @@ class Executor:
         self._t = t
         src = self.state
         self._trigger(FAULT_TRIGGER)
-        self.events.append(Event("fault", t, src, self.state, {"reason": reason}))
+        env = self.env
+        snap = {k: float(env[k]) for k in self._snapshot}
+        self.events.append(Event("fault", t, src, self.state, snap, reason=str(reason)))
         self._refresh()
 
     # ------------------------------------------------------------ internals

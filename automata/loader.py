@@ -24,12 +24,13 @@ from . import detectors as det
 from .errors import ExpressionError, TaskError
 from .expressions import FUNCTIONS, compile_assignment, compile_expr
 from .schema import (SEPARATOR, BehaviourSpec, ControllerSpec, DetectorSpec, Expect, Loc,
-                     ScenarioSpec, SceneSpec, StateSpec, Task, TransitionSpec)
+                     ScenarioSpec, SceneSpec, StateSpec, Task, TaskFrameSpec, TransitionSpec)
 from .signals import ROBOT_AXES, signal_kinds
 from .units import UnitError, axis_kind, parse_quantity, parse_value
 
 TOP_KEYS = ("name", "robot", "controller", "scene", "task_frame", "start", "variables",
-            "detectors", "initial", "states", "scenarios")
+            "detectors", "initial", "states", "scenarios", "max_time")
+DEFAULT_MAX_TIME = 120.0
 CONTROLLER_TYPES = ("nac", "implicit", "stiffness", "impedance", "hybrid", "pd")
 STATE_KEYS = ("behaviour", "transitions", "final", "states", "initial")
 BEHAVIOUR_KEYS = ("skill", "params", "force", "stiffness", "damping")
@@ -261,7 +262,7 @@ def _show(v) -> str:
 def _controller(ctx: Ctx, root: MDict) -> ControllerSpec:
     loc = ctx.val_loc(root, "controller")
     m = ctx.mapping(root.get("controller"), "controller", loc)
-    ctx.check_keys(m, ("type", "stiffness", "damping"), "controller")
+    ctx.check_keys(m, ("type", "stiffness", "damping", "params"), "controller")
     for k in ("type", "stiffness", "damping"):
         ctx.require(m, k, "controller")
     ctype = ctx.string(m, "type", "controller type")
@@ -272,7 +273,22 @@ def _controller(ctx: Ctx, root: MDict) -> ControllerSpec:
                          "stiffness", "stiffness", require_all=True)
     da = ctx.axis_values(ctx.mapping(m["damping"], "controller damping", ctx.val_loc(m, "damping")),
                          "damping", "damping", require_all=True)
-    return ControllerSpec(ctype, st, da, m.loc)
+    params: dict[str, Any] = {}
+    if "params" in m:
+        pm = ctx.mapping(m["params"], "controller params", ctx.val_loc(m, "params"))
+        for k in pm:
+            ctx.ident(pm, k, "controller parameter")
+            v = pm[k]
+            if isinstance(v, str) and _IDENT.match(v):
+                params[k] = v  # a name, e.g. springs: model
+            elif isinstance(v, bool):
+                params[k] = v
+            else:
+                try:
+                    params[k] = parse_quantity(v).value
+                except UnitError as e:
+                    raise ctx.val_loc(pm, k).error(f"controller parameter {k!r}: {e}") from None
+    return ControllerSpec(ctype, st, da, m.loc, params)
 
 
 def _scene(ctx: Ctx, root: MDict) -> SceneSpec:
@@ -304,17 +320,20 @@ def _int(ctx, m, key, what) -> int:
     return v
 
 
-def _task_frame(ctx: Ctx, root: MDict) -> tuple[float, ...]:
+def _task_frame(ctx: Ctx, root: MDict) -> TaskFrameSpec:
+    tf = TaskFrameSpec()
     if "task_frame" not in root:
-        return (0.0, 0.0, 0.0)
+        return tf
     m = ctx.mapping(root["task_frame"], "task_frame", ctx.val_loc(root, "task_frame"))
-    ctx.check_keys(m, ("origin",), "task_frame")
-    if "origin" not in m:
-        return (0.0, 0.0, 0.0)
-    o = m["origin"]
-    if not isinstance(o, MList) or len(o) != 3:
-        raise ctx.val_loc(m, "origin").error("task_frame origin must be a list of 3 lengths [x, y, z]")
-    return tuple(ctx.value(o, i, "length", f"task_frame origin[{i}]") for i in range(3))
+    ctx.check_keys(m, ("origin", "yaw"), "task_frame")
+    if "origin" in m:
+        o = m["origin"]
+        if not isinstance(o, MList) or len(o) != 3:
+            raise ctx.val_loc(m, "origin").error("task_frame origin must be a list of 3 lengths [x, y, z]")
+        tf.origin = tuple(ctx.value(o, i, "length", f"task_frame origin[{i}]") for i in range(3))
+    if "yaw" in m:
+        tf.yaw = ctx.value(m, "yaw", "angle", "task_frame yaw")
+    return tf
 
 
 def _variables(ctx: Ctx, root: MDict, signals: dict[str, str]):
@@ -619,9 +638,13 @@ def load_task_text(text: str, file: str = "<task>", overrides: dict[str, str] | 
             raise where.error(f"missing final state {fin!r} (every task needs top-level "
                               f"'accept: {{final: true}}' and 'fault: {{final: true}}')")
     task = Task(name=name, robot=robot, axes=ctx.axes, controller=controller, scene=scene,
-                task_frame_origin=origin, start=start, variables=variables,
+                task_frame=origin, start=start, variables=variables,
                 variable_kinds=vkinds, detectors=detectors, initial=initial, states=states,
                 scenarios=[], path=file, locs={k: root.kloc[k] for k in root})
     _resolve(ctx, task)
     task.scenarios = _scenarios(ctx, root, task)
+    if "max_time" in root:
+        task.max_time = ctx.value(root, "max_time", "time", "max_time")
+        if task.max_time <= 0:
+            raise ctx.val_loc(root, "max_time").error("max_time must be positive")
     return task

@@ -29,6 +29,13 @@ class ControllerSpec:
     stiffness: dict[str, float]  # per axis, every axis present
     damping: dict[str, float]
     loc: Loc | None = None
+    params: dict[str, Any] = field(default_factory=dict)  # extra keyword args (SI or names)
+
+
+@dataclass
+class TaskFrameSpec:
+    origin: tuple[float, float, float] = (0.0, 0.0, 0.0)  # world position [m]
+    yaw: float = 0.0                                      # about world z [rad]
 
 
 @dataclass
@@ -112,7 +119,7 @@ class Task:
     axes: tuple[str, ...]
     controller: ControllerSpec
     scene: SceneSpec
-    task_frame_origin: tuple[float, ...]
+    task_frame: TaskFrameSpec
     start: dict[str, float]
     variables: dict[str, float]
     variable_kinds: dict[str, str]
@@ -122,6 +129,11 @@ class Task:
     scenarios: list[ScenarioSpec]
     path: str = ""
     locs: dict[str, Loc] = field(default_factory=dict)  # top-level key -> where
+    max_time: float = 120.0  # run-loop time limit [s] (``max_time:``)
+
+    @property
+    def task_frame_origin(self) -> tuple[float, ...]:
+        return self.task_frame.origin
 
     def all_states(self) -> dict[str, StateSpec]:
         """Every state at any depth, by name (names are unique across the task)."""

@@ -203,7 +203,8 @@ def test_supervisor_fault_from_anywhere():
     assert tr.ex.state == "fault" and tr.ex.outcome == "fault" and tr.ex.final
     ev = tr.ex.events[-1]
     assert ev.name == "fault" and ev.source == "search" and ev.dest == "fault"
-    assert ev.values["reason"] == "force limit 80 N"
+    assert ev.reason == "force limit 80 N"
+    assert all(isinstance(v, float) for v in ev.values.values()) and "fz" in ev.values
     tr.run(0.01)
     assert tr.ex.state == "fault"
     tr.ex.fault("again", tr.t)             # already in fault: not recorded twice
