@@ -1,0 +1,114 @@
+"""The `chamfer` command.
+
+    chamfer run TASK [--json] [--seed N] [--controller nac|implicit] [--set k=v] [--realtime]
+    chamfer validate TASK [--strict]
+
+Bad input (a task file that does not load) prints one line, ``file:line:col: message``,
+and exits with code 2, without a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+EXIT_USAGE = 2
+
+
+def _parse_sets(items: list[str]) -> dict[str, str]:
+    out = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            raise _Exit(f"chamfer: --set expects name=value, got {item!r}")
+        out[key.strip()] = value.strip()
+    return out
+
+
+def _load(path: str, overrides=None):
+    from chamfer.automata import TaskError, load_task
+
+    if not Path(path).is_file():
+        raise _Exit(f"{path}: no such task file")
+    try:
+        return load_task(path, overrides)
+    except TaskError as e:
+        raise _Exit(str(e)) from None
+
+
+class _Exit(Exception):
+    """Bad input: message printed as is, exit code 2."""
+
+
+def cmd_validate(args) -> int:
+    from chamfer.automata import TaskError, validate
+
+    if not Path(args.task).is_file():
+        raise _Exit(f"{args.task}: no such task file")
+    try:
+        warnings = validate(args.task)
+    except TaskError as e:
+        raise _Exit(str(e)) from None
+    for w in warnings:
+        print(w, file=sys.stderr)
+    if warnings and args.strict:
+        return EXIT_USAGE
+    print(f"{args.task}: ok" + (f" ({len(warnings)} warnings)" if warnings else ""))
+    return 0
+
+
+def cmd_run(args) -> int:
+    from .run import Run
+    from .summary import format_summary
+    from .telemetry import EventLogSink
+
+    task = _load(args.task, _parse_sets(args.set))
+    seed = task.scene.seed if args.seed is None else args.seed
+    log = Path(args.log) if args.log else Path("runs") / f"{Path(args.task).stem}-seed{seed}.events.jsonl"
+    try:
+        run = Run(task, seed=seed, controller=args.controller, realtime=args.realtime,
+                  max_time=args.max_time, telemetry=EventLogSink(log))
+    except KeyError as e:
+        raise _Exit(f"{args.task}: unknown {e.args[0]!r}") from None
+    result = run.execute()
+    if args.json:
+        print(json.dumps(result.as_dict(), indent=None, default=float))
+    else:
+        print(format_summary(result))
+        print(f"  event log {log}")
+    return 0 if result.outcome == "accept" else 1
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="chamfer", description=__doc__.split("\n")[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("run", help="run a task file headless and print a summary")
+    p.add_argument("task")
+    p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    p.add_argument("--seed", type=int, help="scene seed (default: the task file's)")
+    p.add_argument("--controller", help="override the task's controller (nac, implicit)")
+    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                   help="override a task variable or parameter")
+    p.add_argument("--realtime", action="store_true", help="pace simulated time to wall time")
+    p.add_argument("--max-time", type=float, help="stop after this many simulated seconds")
+    p.add_argument("--log", help="event log path (JSON lines)")
+    p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser("validate", help="load and check a task file")
+    p.add_argument("task")
+    p.add_argument("--strict", action="store_true", help="treat warnings as errors")
+    p.set_defaults(func=cmd_validate)
+
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except _Exit as e:
+        print(str(e), file=sys.stderr)
+        return EXIT_USAGE
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,215 @@
+"""The run loop: one task on one robot, tick by tick (DESIGN.md, "One tick").
+
+    read → kinematics → signals → safety → automaton (detectors, events, behaviour)
+         → controller → write → telemetry
+
+Data flows one way through the tick. Each phase is timed, so the summary (and
+``bench/tick.py``) can show where the microseconds go.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from chamfer.automata import Executor, compile_task
+from chamfer.controllers import REGISTRY as CONTROLLERS
+from chamfer.controllers import Behaviour, Kinematics, TaskFrame
+from chamfer.hardware import ROBOTS
+from chamfer.scenes import build_scene
+
+from .safety import SafetySupervisor
+from .telemetry import Telemetry
+
+PHASES = ("physics", "kinematics", "signals", "safety", "automaton", "controller")
+VELOCITY = {"x": "vx", "y": "vy", "z": "vz", "rx": "wx", "ry": "wy", "rz": "wz"}
+ATTRACTOR = {"x": "ax", "y": "ay", "z": "az", "rx": "arx", "ry": "ary", "rz": "arz"}
+WRENCH = ("fx", "fy", "fz", "tx", "ty", "tz")
+
+
+@dataclass
+class RunResult:
+    task: str
+    seed: int
+    controller: str
+    outcome: str  # accept | fault | timeout | interrupted
+    sim_time: float
+    wall_time: float
+    ticks: int
+    visited: list[str]
+    events: list[dict]
+    peak_force: float
+    fault: str | None = None
+    timing_us: dict[str, float] = field(default_factory=dict)  # median-free means per tick
+    final_pose: list[float] = field(default_factory=list)
+    truth: dict = field(default_factory=dict)  # the scene's ground truth, for reports only
+
+    @property
+    def real_time_factor(self) -> float:
+        return self.sim_time / self.wall_time if self.wall_time > 0 else math.inf
+
+    def as_dict(self) -> dict:
+        d = {k: getattr(self, k) for k in self.__dataclass_fields__}
+        d["real_time_factor"] = self.real_time_factor
+        return d
+
+
+class Run:
+    """Everything one execution of a task needs, wired together."""
+
+    def __init__(self, task, *, seed: int | None = None, controller: str | None = None,
+                 max_time: float | None = None, realtime: bool = False,
+                 telemetry: Telemetry | None = None, wrench_cutoff: float = 50.0,
+                 profile: bool = False):
+        self.task = task
+        self.seed = task.scene.seed if seed is None else seed
+        self.realtime = realtime
+        # With profile=True every tick's phase split (ns) is kept, for bench/tick.py.
+        self.profile: list[tuple[int, ...]] | None = [] if profile else None
+        self.telemetry = telemetry or Telemetry()
+        self.frame = TaskFrame(task.task_frame.origin, task.task_frame.yaw)
+
+        self.scene = build_scene(task.scene.fixture, task.scene.params, self.seed,
+                                 tuple(self.frame.origin))
+        self.robot = ROBOTS[task.robot](self.scene, self._start_world(task.start))
+        self.axes = self.robot.axes
+        self.kin = Kinematics(self.robot.model, self.robot.tool_frame, self.robot.axis_rows, self.frame)
+
+        spec = task.controller
+        self.controller_name = controller or spec.type
+        self.controller = CONTROLLERS[self.controller_name](
+            self.robot.model, self.kin, self.robot.dt, self.robot.friction,
+            self.robot.effort_limit, **spec.params)
+        self.executor = Executor(compile_task(task), self.axes)
+        self.safety = SafetySupervisor()
+        self.max_time = max_time or task.max_time
+        # First-order low-pass on the sensed wrench (contact forces from a stiff simulated
+        # contact, like a real F/T sensor, are noisy at 1 kHz).
+        self.alpha = 1.0 - math.exp(-2 * math.pi * wrench_cutoff * self.robot.dt)
+        self._wrench_rows = np.array([r for r in self.robot.axis_rows])
+        self._hold_stiffness = np.array([spec.stiffness[a] for a in self.axes])
+        self._hold_damping = np.array([spec.damping[a] for a in self.axes])
+
+    def _start_world(self, start) -> tuple[float, ...]:
+        pose = np.array([start.get(a, 0.0) for a in ("x", "y", "z")])
+        p = self.frame.origin + self.frame.R @ pose
+        return (p[0], p[1], p[2], start.get("rz", 0.0) + self.frame.yaw)
+
+    def execute(self) -> RunResult:
+        robot, kin, ctrl, ex, tel = self.robot, self.kin, self.controller, self.executor, self.telemetry
+        dt = robot.dt
+        axes = self.axes
+        n_ax = len(axes)
+        R6t = self.frame.R6t
+        wrench = np.zeros(6)
+        signals: dict[str, float] = {}
+        timing = dict.fromkeys(PHASES, 0.0)
+        peak = 0.0
+        outcome = None
+        fault_reason = None
+        hold: Behaviour | None = None
+        ticks = 0
+        profile = self.profile
+        clock = time.perf_counter_ns
+        wall0 = time.perf_counter()
+
+        state = robot.read()
+        kin.update(state.q, state.dq)
+        ctrl.reset(state.q, state.dq)
+        wrench[:] = R6t @ state.wrench
+        self._fill(signals, state.t, kin, wrench)
+        for a in axes:
+            signals[ATTRACTOR[a]] = signals[a]
+        ex.start(signals, kin.pose.copy())
+        tel.start(self)
+        try:
+            while True:
+                t0 = clock()
+                state = robot.read()
+                t1 = clock()
+                kin.update(state.q, state.dq)
+                t2 = clock()
+                raw = R6t @ state.wrench
+                wrench += self.alpha * (raw - wrench)
+                f_raw = math.sqrt(raw[0] ** 2 + raw[1] ** 2 + raw[2] ** 2)
+                if f_raw > peak:
+                    peak = f_raw
+                self._fill(signals, state.t, kin, wrench)
+                t3 = clock()
+                reason = self.safety.check(state.q, state.dq, raw, kin.pose)
+                if reason and not ex.final:
+                    fault_reason = reason
+                    ex.fault(reason, state.t)
+                t4 = clock()
+                n_events = len(ex.events)
+                if ex.final:
+                    if hold is None:
+                        hold = Behaviour.hold(kin.pose.copy(), self._hold_stiffness, self._hold_damping)
+                    behaviour = hold
+                else:
+                    behaviour = ex.tick(signals, kin.pose)
+                for i, a in enumerate(axes):
+                    signals[ATTRACTOR[a]] = behaviour.attractor[i]
+                t5 = clock()
+                if np.isfinite(wrench).all():
+                    f_task = wrench[self._wrench_rows]
+                else:
+                    f_task = np.zeros(n_ax)
+                tau = ctrl.compute(state.q, state.dq, f_task, behaviour)
+                t6 = clock()
+                robot.write(tau)
+                t7 = clock()
+                ticks += 1
+                split = ((t1 - t0) + (t7 - t6), t2 - t1, t3 - t2, t4 - t3, t5 - t4, t6 - t5)
+                for k, v in zip(PHASES, split):
+                    timing[k] += v
+                if profile is not None:
+                    profile.append(split)
+                for ev in ex.events[n_events:]:
+                    tel.event(ev)
+                tel.tick(state.t, signals, behaviour, ex.state)
+
+                if ex.final:
+                    outcome = ex.outcome
+                    break
+                if state.t >= self.max_time:
+                    outcome = "timeout"
+                    break
+                if self.realtime:
+                    lag = state.t - (time.perf_counter() - wall0)
+                    if lag > 0:
+                        time.sleep(lag)
+        except KeyboardInterrupt:
+            # Ctrl-C: the robot holds where it is (in simulation: stops stepping); the
+            # logs are flushed by telemetry.close() below.
+            outcome = "interrupted"
+            fault_reason = "interrupted by the user"
+        finally:
+            wall = time.perf_counter() - wall0
+            robot.close()
+            tel.close()
+        return RunResult(
+            task=self.task.name, seed=self.seed, controller=self.controller_name,
+            outcome=outcome, sim_time=state.t, wall_time=wall, ticks=ticks,
+            visited=list(ex.visited), events=[_event_dict(e) for e in ex.events],
+            peak_force=peak, fault=fault_reason,
+            timing_us={k: v / 1e3 / max(ticks, 1) for k, v in timing.items()},
+            final_pose=[float(v) for v in kin.pose], truth=dict(self.scene.truth))
+
+    def _fill(self, signals, t, kin, wrench):
+        """The flat signal set the detectors read (automata/signals.py names them)."""
+        signals["t"] = t
+        for i, a in enumerate(self.axes):
+            signals[a] = kin.pose[i]
+            signals[VELOCITY[a]] = kin.velocity[i]
+        for i, name in enumerate(WRENCH):
+            signals[name] = wrench[i]
+        signals["f_norm"] = math.sqrt(wrench[0] ** 2 + wrench[1] ** 2 + wrench[2] ** 2)
+
+
+def _event_dict(ev) -> dict:
+    return {"t": ev.t, "name": ev.name, "from": ev.source, "to": ev.dest,
+            "values": {k: float(v) for k, v in (ev.values or {}).items()}}

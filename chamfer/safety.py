@@ -1,0 +1,37 @@
+"""The safety supervisor: limits checked every tick, above the task program.
+
+A violation sends the automaton to ``fault`` (where the robot holds still) and is
+recorded as an event. It reads only sensed values, like the detectors.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass
+class Limits:
+    max_force: float = 200.0  # N, |f| of the sensed contact force
+    workspace: float = 0.25  # m, half-width of the box around the task-frame origin
+
+
+class SafetySupervisor:
+    def __init__(self, limits: Limits | None = None):
+        self.limits = limits or Limits()
+
+    def check(self, q: np.ndarray, dq: np.ndarray, wrench: np.ndarray,
+              pose: np.ndarray, linear_axes: int = 3) -> str | None:
+        """The reason to stop, or None when everything is within limits."""
+        if not (np.isfinite(q).all() and np.isfinite(dq).all()):
+            return "non-finite joint state"
+        if not np.isfinite(wrench).all():
+            return "non-finite force/torque reading"
+        f = float(np.sqrt(wrench[0] ** 2 + wrench[1] ** 2 + wrench[2] ** 2))
+        if f > self.limits.max_force:
+            return f"contact force {f:.1f} N above the limit {self.limits.max_force:.0f} N"
+        reach = float(np.max(np.abs(pose[:linear_axes])))
+        if reach > self.limits.workspace:
+            return f"tool {reach * 1000:.0f} mm from the task frame, beyond the workspace limit"
+        return None
