@@ -89,7 +89,9 @@ class Run:
         # First-order low-pass on the sensed wrench (contact forces from a stiff simulated
         # contact, like a real F/T sensor, are noisy at 1 kHz).
         self.alpha = 1.0 - math.exp(-2 * math.pi * wrench_cutoff * self.robot.dt)
-        self._wrench_rows = np.array([r for r in self.robot.axis_rows])
+        self._wrench_rows = list(self.robot.axis_rows)
+        self._velocity_names = [VELOCITY[a] for a in self.axes]
+        self._attractor_names = [ATTRACTOR[a] for a in self.axes]
         self._hold_stiffness = np.array([spec.stiffness[a] for a in self.axes])
         self._hold_damping = np.array([spec.damping[a] for a in self.axes])
 
@@ -102,7 +104,6 @@ class Run:
         robot, kin, ctrl, ex, tel = self.robot, self.kin, self.controller, self.executor, self.telemetry
         dt = robot.dt
         axes = self.axes
-        n_ax = len(axes)
         R6t = self.frame.R6t
         wrench = np.zeros(6)
         signals: dict[str, float] = {}
@@ -132,17 +133,18 @@ class Run:
                 t1 = clock()
                 kin.update(state.q, state.dq)
                 t2 = clock()
-                raw = R6t @ state.wrench
-                wrench += self.alpha * (raw - wrench)
-                f_raw = math.sqrt(raw[0] ** 2 + raw[1] ** 2 + raw[2] ** 2)
-                if f_raw > peak:
-                    peak = f_raw
+                wrench += self.alpha * (R6t @ state.wrench - wrench)
                 self._fill(signals, state.t, kin, wrench)
+                if signals["f_norm"] > peak:
+                    peak = signals["f_norm"]
                 t3 = clock()
-                reason = self.safety.check(state.q, state.dq, raw, kin.pose)
-                if reason and not ex.final:
-                    fault_reason = reason
-                    ex.fault(reason, state.t)
+                reason = self.safety.check(state.q, state.dq, wrench, kin.pose)
+                if reason:
+                    if not ex.final:
+                        fault_reason = reason
+                        ex.fault(reason, state.t)
+                    if not math.isfinite(wrench.sum()):
+                        wrench[:] = 0.0  # a bad reading must not poison the filter
                 t4 = clock()
                 n_events = len(ex.events)
                 if ex.final:
@@ -151,14 +153,9 @@ class Run:
                     behaviour = hold
                 else:
                     behaviour = ex.tick(signals, kin.pose)
-                for i, a in enumerate(axes):
-                    signals[ATTRACTOR[a]] = behaviour.attractor[i]
+                signals.update(zip(self._attractor_names, behaviour.attractor.tolist()))
                 t5 = clock()
-                if np.isfinite(wrench).all():
-                    f_task = wrench[self._wrench_rows]
-                else:
-                    f_task = np.zeros(n_ax)
-                tau = ctrl.compute(state.q, state.dq, f_task, behaviour)
+                tau = ctrl.compute(state.q, state.dq, wrench[self._wrench_rows], behaviour)
                 t6 = clock()
                 robot.write(tau)
                 t7 = clock()
@@ -202,12 +199,11 @@ class Run:
     def _fill(self, signals, t, kin, wrench):
         """The flat signal set the detectors read (automata/signals.py names them)."""
         signals["t"] = t
-        for i, a in enumerate(self.axes):
-            signals[a] = kin.pose[i]
-            signals[VELOCITY[a]] = kin.velocity[i]
-        for i, name in enumerate(WRENCH):
-            signals[name] = wrench[i]
-        signals["f_norm"] = math.sqrt(wrench[0] ** 2 + wrench[1] ** 2 + wrench[2] ** 2)
+        signals.update(zip(self.axes, kin.pose.tolist()))
+        signals.update(zip(self._velocity_names, kin.velocity.tolist()))
+        w = wrench.tolist()
+        signals.update(zip(WRENCH, w))
+        signals["f_norm"] = math.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
 
 
 def _event_dict(ev) -> dict:

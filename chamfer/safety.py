@@ -8,6 +8,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import math
+
 import numpy as np
 
 
@@ -22,16 +24,17 @@ class SafetySupervisor:
         self.limits = limits or Limits()
 
     def check(self, q: np.ndarray, dq: np.ndarray, wrench: np.ndarray,
-              pose: np.ndarray, linear_axes: int = 3) -> str | None:
+              pose: np.ndarray) -> str | None:
         """The reason to stop, or None when everything is within limits."""
-        if not (np.isfinite(q).all() and np.isfinite(dq).all()):
+        # A NaN or inf anywhere survives the sums: one cheap test on the good path.
+        if not math.isfinite(q.sum() + dq.sum() + wrench.sum()):
+            if not math.isfinite(wrench.sum()):
+                return "non-finite force/torque reading"
             return "non-finite joint state"
-        if not np.isfinite(wrench).all():
-            return "non-finite force/torque reading"
-        f = float(np.sqrt(wrench[0] ** 2 + wrench[1] ** 2 + wrench[2] ** 2))
+        f = math.sqrt(wrench[0] ** 2 + wrench[1] ** 2 + wrench[2] ** 2)
         if f > self.limits.max_force:
             return f"contact force {f:.1f} N above the limit {self.limits.max_force:.0f} N"
-        reach = float(np.max(np.abs(pose[:linear_axes])))
+        reach = max(abs(pose[0]), abs(pose[1]), abs(pose[2]))
         if reach > self.limits.workspace:
             return f"tool {reach * 1000:.0f} mm from the task frame, beyond the workspace limit"
         return None

@@ -50,7 +50,7 @@ class EventLogSink(Telemetry):
 
     def start(self, run):
         self.log.write({"kind": "run", "task": run.task.name, "seed": run.seed,
-                        "controller": run.controller_name, "source": str(run.task.source)})
+                        "controller": run.controller_name, "source": run.task.path})
 
     def event(self, ev):
         self.log.write({"kind": "event", "t": ev.t, "name": ev.name, "from": ev.source,

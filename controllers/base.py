@@ -54,4 +54,5 @@ class Controller(ABC):
         return pin.computeGeneralizedGravity(self.model, self.data, q)
 
     def clip(self, tau: np.ndarray) -> np.ndarray:
-        return np.clip(tau, -self.effort_limit, self.effort_limit, out=tau)
+        """Saturate at the effort limits (np.minimum/maximum: np.clip is slower here)."""
+        return np.minimum(np.maximum(tau, -self.effort_limit, out=tau), self.effort_limit, out=tau)

@@ -45,36 +45,42 @@ class Kinematics:
     ``rows`` picks the spatial-Jacobian rows of the task axes (0..2 linear, 3..5
     angular, LOCAL_WORLD_ALIGNED). Only rz is supported among the angles for now: the
     tool yaw is read from the rotation matrix. Arrays are reused between calls; copy
-    them to keep a value.
+    them to keep a value. This runs every tick (twice under NAC), so it makes one
+    pinocchio call and few numpy operations.
     """
 
     def __init__(self, model: pin.Model, tool_frame: int, rows: tuple[int, ...],
                  frame: TaskFrame | None = None):
+        if any(r in (3, 4) for r in rows):
+            raise NotImplementedError("only rz among the rotational task axes")
         self.model = model
         self.data = model.createData()
         self.fid = tool_frame
-        self.rows = np.asarray(rows)
+        self.rows = list(rows)
         self.frame = frame or TaskFrame()
-        self._lin = [r for r in rows if r < 3]
+        # Task rows of the world spatial Jacobian, as one matrix: a product with it is
+        # cheaper than fancy indexing (numpy's per-call costs dominate at this size).
+        self._select = np.ascontiguousarray(self.frame.R6t[list(rows)])
+        self._lin = [i for i, r in enumerate(rows) if r < 3]
+        self._rz = [i for i, r in enumerate(rows) if r == 5]
+        if self._lin != list(range(len(self._lin))):
+            raise NotImplementedError("the linear task axes must come first")
+        self._n_lin = len(self._lin)
+        self._Rt = np.ascontiguousarray(self.frame.R.T[[r for r in rows if r < 3]])
+        self._Rt_origin = self._Rt @ self.frame.origin
         self.pose = np.zeros(len(rows))
+        self._lin_pose = self.pose[: self._n_lin]  # a view: written in place
         self.velocity = np.zeros(len(rows))
         self.J = np.zeros((len(rows), model.nv))
 
     def update(self, q: np.ndarray, dq: np.ndarray) -> None:
-        pin.forwardKinematics(self.model, self.data, q)
-        pin.updateFramePlacement(self.model, self.data, self.fid)
+        # computeFrameJacobian also places the frame (data.oMf), so one call does both.
         J6 = pin.computeFrameJacobian(self.model, self.data, q, self.fid,
                                       pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
-        Jt = self.frame.R6t @ J6
-        self.J[:] = Jt[self.rows]
-        oMf = self.data.oMf[self.fid]
-        p = self.frame.R.T @ (oMf.translation - self.frame.origin)
-        R = oMf.rotation
-        for i, r in enumerate(self.rows):
-            if r < 3:
-                self.pose[i] = p[r]
-            elif r == 5:
-                self.pose[i] = math.atan2(R[1, 0], R[0, 0]) - self.frame.yaw
-            else:
-                raise NotImplementedError("only rz among the rotational task axes")
+        np.dot(self._select, J6.reshape(6, -1), out=self.J)
+        H = self.data.oMf[self.fid].homogeneous
+        np.dot(self._Rt, H[:3, 3], out=self._lin_pose)
+        self._lin_pose -= self._Rt_origin
+        for i in self._rz:
+            self.pose[i] = math.atan2(H[1, 0], H[0, 0]) - self.frame.yaw
         np.dot(self.J, dq, out=self.velocity)

@@ -41,7 +41,8 @@ class NAC(Controller):
         self.model_kin = Kinematics(model, kin.fid, tuple(kin.rows), kin.frame)
         self.servo_bandwidth = servo_bandwidth
         self.servo_damping = servo_damping
-        self.friction_velocity = friction_velocity  # rad/s (m/s): sign(ω) smoothed below it
+        # Coulomb feed-forward F·sign(ω_model), smoothed below friction_velocity (rad/s, m/s)
+        self._inv_friction_velocity = 1.0 / friction_velocity
         self.max_model_lead = max_model_lead  # rad (m): the model may not run off the robot
         self.q_model = np.zeros(model.nq)
         self.dq_model = np.zeros(model.nv)
@@ -65,26 +66,24 @@ class NAC(Controller):
     def compute(self, q, dq, wrench, behaviour):
         mk = self.model_kin
         mk.update(self.q_model, self.dq_model)
-        if self.springs == "model":
-            f_vir = behaviour.virtual_force(mk.pose, mk.velocity)
-        else:
-            f_vir = behaviour.virtual_force(self.kin.pose, self.kin.velocity)
+        at = mk if self.springs == "model" else self.kin
+        f_vir = behaviour.virtual_force(at.pose, at.velocity)
 
         # Model dynamics (4.2)-(4.3), integrated semi-implicitly (velocity first).
-        tau_model = mk.J.T @ (f_vir + wrench)
-        H = pin.crba(self.model, self.data, self.q_model)
-        alpha = np.linalg.solve(H, tau_model)
-        self.dq_model += alpha * self.dt
+        Minv = pin.computeMinverse(self.model, self.data, self.q_model)
+        self.dq_model += Minv @ (mk.J.T @ (f_vir + wrench)) * self.dt
         self.q_model += self.dq_model * self.dt
         # Anti wind-up: a robot held back (a jam, a saturated motor) must not let the
         # model run away, or it would lunge when released.
         lead = self.q_model - q
-        np.clip(lead, -self.max_model_lead, self.max_model_lead, out=lead)
-        self.q_model[:] = q + lead
+        if lead.max() > self.max_model_lead or lead.min() < -self.max_model_lead:
+            self.q_model[:] = q + np.clip(lead, -self.max_model_lead, self.max_model_lead)
+            lead = self.q_model - q
 
         # Robot servo (4.4).
-        tau = self.kp * (self.q_model - q) + self.kv * (self.dq_model - dq)
+        tau = self.kp * lead
+        tau += self.kv * (self.dq_model - dq)
         tau += self.kin.J.T @ f_vir
-        tau += self.friction * np.tanh(self.dq_model / self.friction_velocity)
+        tau += self.friction * np.tanh(self.dq_model * self._inv_friction_velocity)
         tau += self.gravity(q)
         return self.clip(tau)

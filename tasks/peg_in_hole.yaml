@@ -37,7 +37,7 @@ detectors:
 initial: approach
 states:
   approach:
-    behaviour: {skill: press, params: {axis: z, force: -15 N}}
+    behaviour: {skill: press, params: {axis: z, force: -15 N}, damping: {z: 1500 N*s/m}}
     transitions:
       - {on: contact, do: [z0 = z], to: search}
       - {on: too_long, to: fault}

@@ -1,0 +1,42 @@
+"""Task-frame kinematics: a turned, shifted task frame sees the tool where it should."""
+
+import math
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from chamfer.controllers import Kinematics, TaskFrame
+
+
+@pytest.fixture
+def arm():
+    model = pin.buildSampleModelManipulator()
+    q = pin.neutral(model) + 0.3
+    return model, model.nframes - 1, q, np.linspace(0.1, 0.6, model.nv)
+
+
+def test_turned_task_frame_rotates_pose_velocity_and_jacobian(arm):
+    model, fid, q, dq = arm
+    world = Kinematics(model, fid, (0, 1, 2, 5))
+    world.update(q, dq)
+    origin = np.array([0.1, -0.2, 0.05])
+    turned = Kinematics(model, fid, (0, 1, 2, 5), TaskFrame(origin, math.pi / 2))
+    turned.update(q, dq)
+    p = world.pose[:3] - origin
+    # task x is world y, task y is world -x
+    assert turned.pose[:3] == pytest.approx([p[1], -p[0], p[2]])
+    assert turned.pose[3] == pytest.approx(world.pose[3] - math.pi / 2)
+    assert turned.velocity[:2] == pytest.approx([world.velocity[1], -world.velocity[0]])
+    assert turned.J[0] == pytest.approx(world.J[1])
+
+
+def test_velocity_is_the_derivative_of_the_pose(arm):
+    model, fid, q, dq = arm
+    k = Kinematics(model, fid, (0, 1, 2, 5), TaskFrame((0.3, 0.1, 0.0)))
+    h = 1e-6
+    k.update(q, dq)
+    p0, v = k.pose.copy(), k.velocity.copy()
+    k.update(pin.integrate(model, q, dq * h), dq)
+    # linear axes only: on a 6-axis arm the yaw angle is not the integral of ω_z
+    assert ((k.pose - p0) / h)[:3] == pytest.approx(v[:3], rel=1e-4, abs=1e-6)
