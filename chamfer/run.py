@@ -194,7 +194,7 @@ class Run:
             visited=list(ex.visited), events=[_event_dict(e) for e in ex.events],
             peak_force=peak, fault=fault_reason,
             timing_us={k: v / 1e3 / max(ticks, 1) for k, v in timing.items()},
-            final_pose=[float(v) for v in kin.pose], truth=dict(self.scene.truth))
+            final_pose=[float(v) for v in kin.pose], truth=_plain(self.scene.truth))
 
     def _fill(self, signals, t, kin, wrench):
         """The flat signal set the detectors read (automata/signals.py names them)."""
@@ -204,6 +204,17 @@ class Run:
         w = wrench.tolist()
         signals.update(zip(WRENCH, w))
         signals["f_norm"] = math.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
+
+
+def _plain(value):
+    """JSON-ready copy: numpy arrays and scalars become lists and floats."""
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple, np.ndarray)):
+        return [_plain(v) for v in value]
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
 
 
 def _event_dict(ev) -> dict:

@@ -103,3 +103,24 @@ def set_inertial(body: mujoco.MjsBody, mass: float, com, diag_inertia) -> None:
 def tool_mount(spec: mujoco.MjSpec) -> tuple[mujoco.MjsBody, np.ndarray]:
     """The body tools attach to and the attachment point in that body's frame."""
     return spec.body(TOOL_MOUNT_BODY), np.array(spec.site(MOUNT_SITE).pos, float)
+
+
+def add_wrist_compliance(part: mujoco.MjsBody, stiffness: float, damping: float,
+                         carried_mass: float, gravity: float = 9.81, travel: float = 0.003) -> None:
+    """Passive x, y, z compliance between the F/T sensor and the held part: the RCC of
+    004's end-effector stack (JR3 sensor above an RCC above the gripper).
+
+    It belongs to the plant only: added after ``robot_xml`` is taken, so the controller's
+    model is rigid, as 004's was. It also keeps the sensed force honest: a rigid 18 kg
+    (reflected) axis sliding a flat part over a stiff MuJoCo contact makes the part hop
+    some 20 µm at 50-100 Hz and the sensor read impacts of 100-200 N; through the
+    compliance the sensor reads the mean contact force with about 2 N of ripple.
+
+    The z spring's rest length carries the part's weight, so q = 0 is the part hanging
+    at equilibrium (a robot reset to q0 reads a settled sensor from the first tick).
+    """
+    sag = carried_mass * gravity / stiffness
+    for axis, name, ref in (([1, 0, 0], "x", 0.0), ([0, 1, 0], "y", 0.0), ([0, 0, 1], "z", sag)):
+        part.add_joint(name=f"compliance_{name}", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=axis,
+                       stiffness=stiffness, damping=damping, springref=ref,
+                       range=[-travel, travel], limited=mujoco.mjtLimited.mjLIMITED_TRUE)

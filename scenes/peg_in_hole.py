@@ -16,8 +16,8 @@ import mujoco
 import numpy as np
 
 from . import preflight
-from .base import (FIXTURE_BODY, TOOL_MOUNT_BODY, TOOL_SITE, Scene, add_floor, contact_class,
-                   load_robot_spec, merge_params, set_inertial, tool_mount)
+from .base import (FIXTURE_BODY, TOOL_MOUNT_BODY, TOOL_SITE, Scene, add_floor, add_wrist_compliance,
+                   contact_class, load_robot_spec, merge_params, set_inertial, tool_mount)
 
 DEFAULTS: dict[str, float] = {
     "peg_diameter": 0.051,        # m
@@ -27,6 +27,8 @@ DEFAULTS: dict[str, float] = {
     "peg_length": 0.060,          # m
     "plate_radius": 0.13,         # m, outer extent of the ring of boxes
     "segments": 32,               # boxes around the hole
+    "wrist_stiffness": 5.0e4,     # N/m, passive compliance (RCC) above the peg, per axis
+    "wrist_damping": 200.0,       # N·s/m
 }
 ALUMINIUM_DENSITY = 2700.0  # kg/m^3
 _BOX = mujoco.mjtGeom.mjGEOM_BOX
@@ -109,7 +111,8 @@ def build_peg_in_hole(params: dict[str, float] | None, seed: int, task_frame_ori
 
     spec = load_robot_spec(robot)
     peg_mass = add_peg(spec, p["peg_diameter"], p["peg_length"])
-    robot_xml = spec.to_xml()  # robot + tool only: the controller's model
+    robot_xml = spec.to_xml()  # robot + tool only, rigid: the controller's model
+    add_wrist_compliance(spec.body("peg"), p["wrist_stiffness"], p["wrist_damping"], peg_mass)
     add_floor(spec)
     add_plate(spec, centre, p["hole_diameter"], p["plate_thickness"], p["plate_radius"],
               int(p["segments"]))

@@ -60,20 +60,23 @@ def test_pinocchio_matches_mujoco(robot):
     pd = pm.createData()
     d = mujoco.MjData(m)
     rng = np.random.default_rng(0)
-    lo, hi = m.jnt_range[:, 0], m.jnt_range[:, 1]
+    # The plant's wrist compliance (passive joints after j1..j4) sits at rest: the robot
+    # block of the plant's dynamics must then equal the rigid model's.
+    lo, hi = m.jnt_range[:4, 0], m.jnt_range[:4, 1]
     for _ in range(10):
         q, dq = rng.uniform(lo, hi), rng.normal(size=4)
-        d.qpos[:], d.qvel[:] = q, dq
+        d.qpos[:] = d.qvel[:] = 0.0
+        d.qpos[:4], d.qvel[:4] = q, dq
         mujoco.mj_forward(m, d)
         M = pin.crba(pm, pd, q)
         M = np.triu(M) + np.triu(M, 1).T
-        assert np.abs(M - _full_M(m, d)).max() < 1e-9
+        assert np.abs(M - _full_M(m, d)[:4, :4]).max() < 1e-9
         d.qvel[:] = 0
         mujoco.mj_forward(m, d)
-        assert np.abs(pin.computeGeneralizedGravity(pm, pd, q) - d.qfrc_bias).max() < 1e-9
-        d.qvel[:] = dq
+        assert np.abs(pin.computeGeneralizedGravity(pm, pd, q) - d.qfrc_bias[:4]).max() < 1e-9
+        d.qvel[:4] = dq
         mujoco.mj_forward(m, d)
-        assert np.abs(pin.nonLinearEffects(pm, pd, q, dq) - d.qfrc_bias).max() < 1e-9
+        assert np.abs(pin.nonLinearEffects(pm, pd, q, dq) - d.qfrc_bias[:4]).max() < 1e-9
         # the tool frame is the tool site (pin's MJCF importer misplaced it: repaired)
         pin.framesForwardKinematics(pm, pd, q)
         sid = robot._tool_site

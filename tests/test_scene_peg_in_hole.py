@@ -77,7 +77,7 @@ def test_preflight_catches_interpenetration(scene):
     m, d = robot.mj_model, robot.mj_data
     c = scene.truth["hole_centre"]
     # peg tip 3 mm into the plate, 15 mm off the hole axis
-    d.qpos[:] = robot.kinematics.inverse((c[0] + 0.015, c[1], 0.397, 0.0))
+    d.qpos[:4] = robot.kinematics.inverse((c[0] + 0.015, c[1], 0.397, 0.0))
     mujoco.mj_kinematics(m, d)
     with pytest.raises(PreflightError, match="interpenetration"):
         preflight.check_no_interpenetration(m, d, "tool_mount", "fixture")
@@ -87,12 +87,12 @@ def test_preflight_catches_interpenetration(scene):
     make_adeptone(scene, (c[0], c[1], 0.39, 0.0))
 
 
-def _drive_down(scene, start, push=20.0, seconds=1.0):
-    """J3 driven down with a constant force beyond gravity; PD on j1, j2, j4."""
+def _drive_down(scene, start, push=20.0, seconds=2.5):
+    """J3 driven down with a constant force beyond gravity, damped; PD on j1, j2, j4."""
     robot = make_adeptone(scene, start)
     model, data = robot.model, robot.model.createData()
     q_ref = robot.read().q.copy()
-    kp, kd = np.array([3000.0, 3000.0, 0.0, 20.0]), np.array([300.0, 150.0, 0.0, 1.0])
+    kp, kd = np.array([3000.0, 3000.0, 0.0, 20.0]), np.array([300.0, 150.0, 300.0, 1.0])
     for _ in range(int(seconds / robot.dt)):
         s = robot.read()
         tau = pin.computeGeneralizedGravity(model, data, s.q) + kp * (q_ref - s.q) - kd * s.dq
