@@ -114,7 +114,8 @@ class Executor:
 
     def tick(self, signals: dict, pose: np.ndarray) -> Behaviour:
         env = self.env
-        env.update(signals)
+        if signals is not env:  # the run loop fills env itself: nothing to copy
+            env.update(signals)
         t = signals["t"]
         env["t_state"] = t - self._t_leaf
         self._pose = pose

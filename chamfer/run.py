@@ -106,8 +106,9 @@ class Run:
         axes = self.axes
         R6t = self.frame.R6t
         wrench = np.zeros(6)
-        signals: dict[str, float] = {}
-        timing = dict.fromkeys(PHASES, 0.0)
+        # The executor's own environment is the signal set: filled in place, never copied.
+        signals: dict[str, float] = ex.env
+        totals = [0] * len(PHASES)
         peak = 0.0
         outcome = None
         fault_reason = None
@@ -138,7 +139,7 @@ class Run:
                 if signals["f_norm"] > peak:
                     peak = signals["f_norm"]
                 t3 = clock()
-                reason = self.safety.check(state.q, state.dq, wrench, kin.pose)
+                reason = self.safety.check(signals, state.q, state.dq)
                 if reason:
                     if not ex.final:
                         fault_reason = reason
@@ -161,12 +162,12 @@ class Run:
                 t7 = clock()
                 ticks += 1
                 split = ((t1 - t0) + (t7 - t6), t2 - t1, t3 - t2, t4 - t3, t5 - t4, t6 - t5)
-                for k, v in zip(PHASES, split):
-                    timing[k] += v
+                totals = [a + b for a, b in zip(totals, split)]
                 if profile is not None:
                     profile.append(split)
-                for ev in ex.events[n_events:]:
-                    tel.event(ev)
+                if len(ex.events) != n_events:
+                    for ev in ex.events[n_events:]:
+                        tel.event(ev)
                 tel.tick(state.t, signals, behaviour, ex.state)
 
                 if ex.final:
@@ -193,7 +194,7 @@ class Run:
             outcome=outcome, sim_time=state.t, wall_time=wall, ticks=ticks,
             visited=list(ex.visited), events=[_event_dict(e) for e in ex.events],
             peak_force=peak, fault=fault_reason,
-            timing_us={k: v / 1e3 / max(ticks, 1) for k, v in timing.items()},
+            timing_us={k: v / 1e3 / max(ticks, 1) for k, v in zip(PHASES, totals)},
             final_pose=[float(v) for v in kin.pose], truth=_plain(self.scene.truth))
 
     def _fill(self, signals, t, kin, wrench):

@@ -23,18 +23,20 @@ class SafetySupervisor:
     def __init__(self, limits: Limits | None = None):
         self.limits = limits or Limits()
 
-    def check(self, q: np.ndarray, dq: np.ndarray, wrench: np.ndarray,
-              pose: np.ndarray) -> str | None:
-        """The reason to stop, or None when everything is within limits."""
-        # A NaN or inf anywhere survives the sums: one cheap test on the good path.
-        if not math.isfinite(q.sum() + dq.sum() + wrench.sum()):
-            if not math.isfinite(wrench.sum()):
+    def check(self, signals: dict[str, float], q: np.ndarray, dq: np.ndarray) -> str | None:
+        """The reason to stop, or None when everything is within limits.
+
+        Reads the tick's signal set (filtered force, task-frame pose) and the joint state.
+        """
+        f = signals["f_norm"]
+        # NaN or inf anywhere survives a sum (and the force norm): one test on the good path.
+        if not (math.isfinite(f) and math.isfinite(q.sum() + dq.sum())):
+            if not math.isfinite(f):
                 return "non-finite force/torque reading"
             return "non-finite joint state"
-        f = math.sqrt(wrench[0] ** 2 + wrench[1] ** 2 + wrench[2] ** 2)
         if f > self.limits.max_force:
             return f"contact force {f:.1f} N above the limit {self.limits.max_force:.0f} N"
-        reach = max(abs(pose[0]), abs(pose[1]), abs(pose[2]))
+        reach = max(abs(signals["x"]), abs(signals["y"]), abs(signals["z"]))
         if reach > self.limits.workspace:
             return f"tool {reach * 1000:.0f} mm from the task frame, beyond the workspace limit"
         return None

@@ -26,7 +26,7 @@ DEFAULTS: dict[str, float] = {
     "position_uncertainty": 0.015,  # m, half-width of the uniform draw in x and y
     "peg_length": 0.060,          # m
     "plate_radius": 0.13,         # m, outer extent of the ring of boxes
-    "segments": 32,               # boxes around the hole
+    "segments": 24,               # boxes around the hole (polygon corners +0.25 mm)
     "wrist_stiffness": 5.0e4,     # N/m, passive compliance (RCC) above the peg, per axis
     "wrist_damping": 200.0,       # N·s/m
 }
