@@ -86,6 +86,9 @@ class Run:
         self.executor = Executor(compile_task(task), self.axes)
         self.safety = SafetySupervisor()
         self.max_time = max_time or task.max_time
+        # After a fault the robot holds still (springs to where it stopped) this long
+        # before the run ends, so the recording shows it come to rest.
+        self.fault_hold = 0.2
         # First-order low-pass on the sensed wrench (contact forces from a stiff simulated
         # contact, like a real F/T sensor, are noisy at 1 kHz).
         self.alpha = 1.0 - math.exp(-2 * math.pi * wrench_cutoff * self.robot.dt)
@@ -113,6 +116,7 @@ class Run:
         outcome = None
         fault_reason = None
         hold: Behaviour | None = None
+        hold_until: float | None = None
         ticks = 0
         profile = self.profile
         clock = time.perf_counter_ns
@@ -139,6 +143,7 @@ class Run:
                 if signals["f_norm"] > peak:
                     peak = signals["f_norm"]
                 t3 = clock()
+                n_events = len(ex.events)
                 reason = self.safety.check(signals, state.q, state.dq)
                 if reason:
                     if not ex.final:
@@ -147,7 +152,6 @@ class Run:
                     if not math.isfinite(wrench.sum()):
                         wrench[:] = 0.0  # a bad reading must not poison the filter
                 t4 = clock()
-                n_events = len(ex.events)
                 if ex.final:
                     if hold is None:
                         hold = Behaviour.hold(kin.pose.copy(), self._hold_stiffness, self._hold_damping)
@@ -172,7 +176,10 @@ class Run:
 
                 if ex.final:
                     outcome = ex.outcome
-                    break
+                    if hold_until is None:
+                        hold_until = state.t + (self.fault_hold if outcome == "fault" else 0.0)
+                    if state.t >= hold_until:
+                        break
                 if state.t >= self.max_time:
                     outcome = "timeout"
                     break

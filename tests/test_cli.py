@@ -1,0 +1,68 @@
+"""The `chamfer` command as a user meets it: exit codes, one-line errors, the summary."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).parent.parent
+TASK = ROOT / "tasks" / "peg_in_hole.yaml"
+
+
+def chamfer(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "chamfer.cli", *map(str, args)],
+                          capture_output=True, text=True, cwd=cwd)
+
+
+def test_validate_accepts_the_default_task():
+    r = chamfer("validate", TASK)
+    assert r.returncode == 0, r.stderr
+    assert "ok" in r.stdout
+
+
+@pytest.mark.parametrize("old,new,where,message", [
+    ("skill: spiral", "skill: spirale", "skill", "unknown skill 'spirale'"),
+    ("above: 8 N, hold: 20 ms", "above: 8 mm, hold: 20 ms", "contact", "expects force, got length"),
+    ("to: insert}", "to: inserted_state}", "to", "unknown state 'inserted_state'"),
+])
+def test_broken_task_gives_one_line_with_its_line_number(tmp_path, old, new, where, message):
+    text = TASK.read_text()
+    assert old in text
+    broken = tmp_path / "broken.yaml"
+    broken.write_text(text.replace(old, new, 1))
+    line = next(i for i, l in enumerate(broken.read_text().splitlines(), 1) if new in l)
+    for cmd in ("validate", "run"):
+        r = chamfer(cmd, broken, cwd=tmp_path)
+        assert r.returncode == 2
+        assert "Traceback" not in r.stderr
+        lines = r.stderr.strip().splitlines()
+        assert len(lines) == 1, r.stderr
+        assert lines[0].startswith(f"{broken}:{line}:") and message in lines[0]
+
+
+def test_missing_file_and_bad_set_are_usage_errors(tmp_path):
+    r = chamfer("run", tmp_path / "nope.yaml")
+    assert r.returncode == 2 and "no such task file" in r.stderr and "Traceback" not in r.stderr
+    r = chamfer("run", TASK, "--set", "depth")
+    assert r.returncode == 2 and "name=value" in r.stderr
+
+
+def test_run_prints_summary_and_json_and_writes_the_event_log(tmp_path):
+    log = tmp_path / "events.jsonl"
+    r = chamfer("run", TASK, "--json", "--log", log, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    summary = json.loads(r.stdout)
+    assert summary["outcome"] == "accept"
+    assert summary["visited"] == ["approach", "search", "insert", "accept"]
+    assert [e["name"] for e in summary["events"]] == ["contact", "force_dropped", "inserted"]
+    assert summary["real_time_factor"] > 0 and summary["peak_force"] > 0
+    records = [json.loads(l) for l in log.read_text().splitlines()]
+    assert records[0]["kind"] == "run"
+    assert [r["name"] for r in records[1:]] == ["contact", "force_dropped", "inserted"]
+
+    r = chamfer("run", TASK, "--log", log, cwd=tmp_path)
+    assert r.returncode == 0
+    for word in ("ACCEPT", "real time", "approach → search → insert → accept", "peak contact force"):
+        assert word in r.stdout

@@ -1,0 +1,81 @@
+"""Faults at run time: the supervisor stops the program, the robot holds, logs survive."""
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from chamfer.automata import load_task
+from chamfer.run import Run
+from chamfer.telemetry import EventLogSink, Fanout, Telemetry
+
+TASK = Path(__file__).parent.parent / "tasks" / "peg_in_hole.yaml"
+
+
+@pytest.fixture(scope="module")
+def task():
+    return load_task(TASK)
+
+
+def corrupt_reads(run, after: float, corrupt):
+    """Pass every read through ``corrupt`` from simulated time ``after`` on."""
+    read = run.robot.read
+
+    def faulty():
+        s = read()
+        if s.t >= after:
+            corrupt(s)
+        return s
+
+    run.robot.read = faulty
+
+
+class Poses(Telemetry):
+    def __init__(self):
+        self.rows = []
+
+    def tick(self, t, signals, behaviour, state):
+        self.rows.append((t, state, signals["x"], signals["y"], signals["z"]))
+
+
+def test_nan_from_the_sensor_faults_and_the_robot_holds_still(task, tmp_path):
+    poses = Poses()
+    run = Run(task, seed=1, max_time=3.0, telemetry=Fanout(poses, EventLogSink(tmp_path / "ev.jsonl")))
+    corrupt_reads(run, 1.0, lambda s: s.wrench.__setitem__(2, math.nan))
+    r = run.execute()
+    assert r.outcome == "fault" and "non-finite" in r.fault
+    fault = r.events[-1]
+    assert fault["name"] == "fault" and fault["t"] == pytest.approx(1.0, abs=2e-3)
+    # after the fault the tool stays where it was (it was moving down at ~10 mm/s)
+    after = [row for row in poses.rows if row[1] == "fault"]
+    assert after and abs(after[-1][4] - after[0][4]) < 1e-3
+    logged = [json.loads(l) for l in (tmp_path / "ev.jsonl").read_text().splitlines()]
+    assert logged[-1]["name"] == "fault"
+
+
+def test_force_limit_faults(task):
+    run = Run(task, seed=1, max_time=5.0)
+    run.safety.limits.max_force = 12.0  # below the 15 N the approach presses with
+    r = run.execute()
+    assert r.outcome == "fault" and "above the limit" in r.fault
+    assert r.visited[-1] == "fault"
+
+
+def test_ctrl_c_stops_the_run_and_flushes_the_log(task, tmp_path):
+    class Interrupt(Telemetry):
+        def tick(self, t, signals, behaviour, state):
+            if state == "search":
+                raise KeyboardInterrupt
+
+    log = tmp_path / "ev.jsonl"
+    r = Run(task, seed=1, telemetry=Fanout(EventLogSink(log), Interrupt())).execute()
+    assert r.outcome == "interrupted"
+    names = [json.loads(l).get("name") for l in log.read_text().splitlines()]
+    assert "contact" in names  # the event before the interrupt reached the disk
+
+
+def test_timeout_outcome(task):
+    r = Run(task, seed=1, max_time=0.5).execute()
+    assert r.outcome == "timeout" and r.sim_time == pytest.approx(0.5, abs=2e-3)
