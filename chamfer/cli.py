@@ -60,6 +60,8 @@ def cmd_validate(args) -> int:
 
 
 def cmd_run(args) -> int:
+    from chamfer.automata.signals import signal_kinds
+
     from .run import Run
     from .summary import format_summary
     from .telemetry import EventLogSink
@@ -76,7 +78,7 @@ def cmd_run(args) -> int:
     if args.json:
         print(json.dumps(result.as_dict(), indent=None, default=float))
     else:
-        print(format_summary(result))
+        print(format_summary(result, signal_kinds(task.axes) | task.variable_kinds))
         print(f"  event log {log}")
     return 0 if result.outcome == "accept" else 1
 

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from chamfer.automata import Executor, compile_task
+from chamfer.automata.signals import WRENCH, attractor_name, velocity_name
 from chamfer.controllers import REGISTRY as CONTROLLERS
 from chamfer.controllers import Behaviour, Kinematics, TaskFrame
 from chamfer.hardware import ROBOTS
@@ -25,9 +26,6 @@ from .safety import SafetySupervisor
 from .telemetry import Telemetry
 
 PHASES = ("physics", "kinematics", "signals", "safety", "automaton", "controller")
-VELOCITY = {"x": "vx", "y": "vy", "z": "vz", "rx": "wx", "ry": "wy", "rz": "wz"}
-ATTRACTOR = {"x": "ax", "y": "ay", "z": "az", "rx": "arx", "ry": "ary", "rz": "arz"}
-WRENCH = ("fx", "fy", "fz", "tx", "ty", "tz")
 
 
 @dataclass
@@ -93,8 +91,8 @@ class Run:
         # contact, like a real F/T sensor, are noisy at 1 kHz).
         self.alpha = 1.0 - math.exp(-2 * math.pi * wrench_cutoff * self.robot.dt)
         self._wrench_rows = list(self.robot.axis_rows)
-        self._velocity_names = [VELOCITY[a] for a in self.axes]
-        self._attractor_names = [ATTRACTOR[a] for a in self.axes]
+        self._velocity_names = [velocity_name(a) for a in self.axes]
+        self._attractor_names = [attractor_name(a) for a in self.axes]
         self._hold_stiffness = np.array([spec.stiffness[a] for a in self.axes])
         self._hold_damping = np.array([spec.damping[a] for a in self.axes])
 
@@ -127,8 +125,7 @@ class Run:
         ctrl.reset(state.q, state.dq)
         wrench[:] = R6t @ state.wrench
         self._fill(signals, state.t, kin, wrench)
-        for a in axes:
-            signals[ATTRACTOR[a]] = signals[a]
+        signals.update(zip(self._attractor_names, kin.pose.tolist()))  # attractor at the tool
         ex.start(signals, kin.pose.copy())
         tel.start(self)
         try:

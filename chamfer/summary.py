@@ -3,29 +3,46 @@
 from __future__ import annotations
 
 
-def _fmt_values(values: dict) -> str:
-    def one(k, v):
-        if k.startswith(("f", "t")) and len(k) == 2 and k != "t":
-            return f"{k}={v:.1f} N" if k[0] == "f" else f"{k}={v:.2f} N·m"
-        if k in ("x", "y", "z") or k.endswith(("x", "y", "z")) and len(k) <= 3:
-            return f"{k}={v * 1000:.1f} mm"
-        return f"{k}={v:.4g}"
-
-    return "  ".join(one(k, v) for k, v in values.items())
+# How the summary shows a value of each quantity kind: scale from SI, unit.
+_DISPLAY = {"length": (1e3, "mm"), "angle": (57.29577951308232, "deg"), "force": (1.0, "N"),
+            "torque": (1.0, "N·m"), "time": (1.0, "s"), "speed": (1e3, "mm/s")}
 
 
-def format_summary(r) -> str:
+def _fmt_values(values: dict, kinds: dict[str, str]) -> str:
+    out = []
+    for k, v in values.items():
+        scale, unit = _DISPLAY.get(kinds.get(k, ""), (1.0, ""))
+        out.append(f"{k}={v * scale:.4g}{' ' + unit if unit else ''}")
+    return "  ".join(out)
+
+
+def _path(states: list[str], keep: int = 12) -> str:
+    """States in order; a long cycling run (false events recovered again and again) is
+    shortened in the middle, with the count of what was left out."""
+    if len(states) <= keep:
+        return " → ".join(states)
+    head, tail = states[: keep // 2], states[-(keep // 2):]
+    return " → ".join(head) + f" → … {len(states) - keep} more … → " + " → ".join(tail)
+
+
+def format_summary(r, kinds: dict[str, str] | None = None, max_events: int = 20) -> str:
+    """``kinds`` names the quantity of each signal and variable, for units."""
+    kinds = kinds or {}
     lines = [
         f"{r.task}  seed {r.seed}  controller {r.controller}  →  {r.outcome.upper()}",
         f"  simulated {r.sim_time:.3f} s in {r.wall_time:.3f} s wall "
         f"({r.real_time_factor:.1f}× real time, {r.ticks} ticks)",
-        f"  states    {' → '.join(r.visited)}",
+        f"  states    {_path(r.visited)}",
     ]
     if r.events:
-        lines.append("  events")
-        for e in r.events:
+        lines.append(f"  events    ({len(r.events)})")
+        shown = r.events if len(r.events) <= max_events else r.events[: max_events - 3] + [None] + r.events[-3:]
+        for e in shown:
+            if e is None:
+                lines.append(f"    … {len(r.events) - max_events + 2} more (all of them in the event log and in --json)")
+                continue
             lines.append(f"    {e['t']:8.3f} s  {e['name']:<16} {e['from']} → {e['to']:<10} "
-                         f"{_fmt_values(e['values'])}")
+                         f"{_fmt_values(e['values'], kinds)}")
     lines.append(f"  peak contact force {r.peak_force:.1f} N")
     if r.fault:
         lines.append(f"  fault     {r.fault}")
