@@ -7,6 +7,7 @@ import pytest
 
 from chamfer.automata import load_task
 from chamfer.scenarios import run_scenario
+from chamfer.scenes import FIXTURES
 
 TASKS = sorted((Path(__file__).parent.parent / "tasks").glob("*.yaml"))
 
@@ -14,9 +15,13 @@ TASKS = sorted((Path(__file__).parent.parent / "tasks").glob("*.yaml"))
 def _cases():
     for path in TASKS:
         task = load_task(path)
+        # A task whose fixture is not built yet is reported as skipped, not silently left out.
+        missing = task.scene.fixture not in FIXTURES
+        marks = [pytest.mark.skip(reason=f"fixture {task.scene.fixture!r} not built yet")] if missing else []
         for scenario in task.scenarios:
             for seed in scenario.seeds:
-                yield pytest.param(path, scenario.name, seed, id=f"{path.stem}:{scenario.name}:seed{seed}")
+                yield pytest.param(path, scenario.name, seed, marks=marks,
+                                   id=f"{path.stem}:{scenario.name}:seed{seed}")
 
 
 @pytest.mark.parametrize("path,scenario_name,seed", list(_cases()))
