@@ -1,7 +1,9 @@
 """The `chamfer` command.
 
     chamfer run TASK [--json] [--seed N] [--controller nac|implicit] [--set k=v] [--realtime]
+                [--viewer] [--connect ADDR] [--save PATH] [--view-rate HZ]
     chamfer validate TASK [--strict]
+    chamfer view RECORDING.rrd
 
 Bad input (a task file that does not load) prints one line, ``file:line:col: message``,
 and exits with code 2, without a traceback.
@@ -69,9 +71,22 @@ def cmd_run(args) -> int:
     task = _load(args.task, _parse_sets(args.set))
     seed = task.scene.seed if args.seed is None else args.seed
     log = Path(args.log) if args.log else Path("runs") / f"{Path(args.task).stem}-seed{seed}.events.jsonl"
+    if args.save and not args.log:  # the plain event log goes beside the recording
+        log = Path(args.save).with_suffix(".events.jsonl")
+    telemetry = EventLogSink(log)
+    if args.viewer or args.connect or args.save:
+        from .rerun_sink import RerunSink
+        from .telemetry import Fanout
+
+        if args.view_rate <= 0:
+            raise _Exit(f"chamfer: --view-rate must be positive, got {args.view_rate}")
+        # The event log first: it is written before the viewer side can fail on an event.
+        telemetry = Fanout(telemetry, RerunSink(save=args.save, connect=args.connect,
+                                                spawn=args.viewer, rate=args.view_rate,
+                                                event_log=log))
     try:
         run = Run(task, seed=seed, controller=args.controller, realtime=args.realtime,
-                  max_time=args.max_time, telemetry=EventLogSink(log))
+                  max_time=args.max_time, telemetry=telemetry)
     except KeyError as e:
         raise _Exit(f"{args.task}: unknown {e.args[0]!r}") from None
     result = run.execute()
@@ -80,7 +95,18 @@ def cmd_run(args) -> int:
     else:
         print(format_summary(result, signal_kinds(task.axes) | task.variable_kinds))
         print(f"  event log {log}")
+        if args.save:
+            print(f"  recording {args.save}  (chamfer view {args.save})")
     return 0 if result.outcome == "accept" else 1
+
+
+def cmd_view(args) -> int:
+    import subprocess
+
+    if not Path(args.recording).is_file():
+        raise _Exit(f"{args.recording}: no such recording")
+    # The viewer ships in the rerun-sdk wheel; `python -m rerun` finds it in this environment.
+    return subprocess.call([sys.executable, "-m", "rerun", args.recording])
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -97,7 +123,18 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--realtime", action="store_true", help="pace simulated time to wall time")
     p.add_argument("--max-time", type=float, help="stop after this many simulated seconds")
     p.add_argument("--log", help="event log path (JSON lines)")
+    p.add_argument("--viewer", action="store_true", help="stream the run to a new Rerun viewer")
+    p.add_argument("--connect", metavar="ADDR",
+                   help="stream to a running Rerun viewer (host:port or rerun+http:// URL)")
+    p.add_argument("--save", metavar="PATH",
+                   help="record the run to a Rerun .rrd file (headless); the event log goes beside it")
+    p.add_argument("--view-rate", type=float, default=100.0, metavar="HZ",
+                   help="rate of the logged poses and time series (default 100 Hz)")
     p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser("view", help="open a Rerun recording (.rrd) in the viewer")
+    p.add_argument("recording")
+    p.set_defaults(func=cmd_view)
 
     p = sub.add_parser("validate", help="load and check a task file")
     p.add_argument("task")

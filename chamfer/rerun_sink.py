@@ -1,0 +1,395 @@
+"""The Rerun telemetry sink: a run streamed to a viewer or recorded to an ``.rrd`` file.
+
+Logged once (static): the scene from the MuJoCo model (``rerun_scene``), the task (name,
+file, parameters), the styling of every series. Logged at the event (exact time): every
+event as a ``TextLog`` entry on ``events`` with its record as JSON (the same fields as the
+plain event log), supervisor faults at level ERROR; the active state path as a
+``StateChange`` on ``automaton/state``; event markers on ``signals/events/*``.
+Logged decimated (``rate`` Hz, default 100): moving body poses, per-axis time series of
+force, torque, position and attractor, the attractor and the NAC model as markers and the
+sensed force as an arrow at the tool.
+
+Why the batching: one ``rr.log`` costs 40-90 µs and one ``send_columns`` ~200-300 µs
+whatever its length (engineering notes; measured again here), while the tick budget is
+1 ms and the tick itself ~75 µs. So ``tick`` only copies a few floats into preallocated
+numpy rows when a sample is due, and every ``batch`` samples the rows go out as three
+Arrow record batches (signals, bodies, markers), each carrying many entities in one call
+(~0.3-1 ms each). The three are sent on three consecutive ticks, never together, so one
+tick never pays more than one of them. The SDK's own threads do the I/O: nothing here
+waits for a viewer.
+
+A logging failure must never stop the control loop: every hook catches its exceptions,
+reports the first one on stderr and turns the sink off. The JSON-lines event log is a
+separate sink and is written before this one sees the event.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import uuid
+from collections import deque
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import rerun as rr
+from rerun.chunk import Chunk
+
+from chamfer.automata.schema import SEPARATOR
+from chamfer.automata.signals import WRENCH, attractor_name
+
+from .rerun_layout import EVENTS, STATE, blueprint, series_path
+from .rerun_scene import body_names, body_path, log_scene, moving_bodies, xyzw
+from .telemetry import Telemetry
+
+APP_ID = "chamfer"
+# Arrow length: 2 mm per newton, so the ~10-20 N of a search reads as 2-4 cm.
+WRENCH_SCALE = 0.002
+_NS = 1e9
+_INDEX_META = {"sim_time": {b"rerun:kind": b"index", b"rerun:index_name": b"sim_time"},
+               "tick": {b"rerun:kind": b"index", b"rerun:index_name": b"tick"}}
+
+
+def grpc_url(addr: str) -> str:
+    """``--connect`` takes a URL or host:port (the viewer's default port is 9876)."""
+    if "://" in addr:
+        return addr
+    host, _, port = addr.rpartition(":") if ":" in addr else (addr, "", "9876")
+    return f"rerun+http://{host or '127.0.0.1'}:{port or 9876}/proxy"
+
+
+def event_record(ev) -> dict:
+    """An event as logged in the recording: the plain event log's fields plus ``reason``."""
+    rec = {"kind": "event", "t": float(ev.t), "name": ev.name, "from": ev.source,
+           "to": ev.dest, "values": {k: float(v) for k, v in (ev.values or {}).items()}}
+    if ev.reason is not None:
+        rec["reason"] = ev.reason
+    return rec
+
+
+class _Stream:
+    """One component column of the batched data: where it goes and its Arrow field,
+    taken from a one-row chunk built by Rerun itself (so the datatype and the component
+    descriptors are exactly what ``send_columns`` would produce)."""
+
+    def __init__(self, entity: str, columns):
+        template = Chunk.from_columns(entity, [rr.TimeColumn("tick", sequence=[0])], columns)
+        self.fields = []
+        for f in template.to_record_batch().schema:
+            if f.metadata.get(b"rerun:kind") == b"data":
+                meta = dict(f.metadata)
+                meta[b"rerun:entity_path"] = entity.encode()
+                self.fields.append(pa.field(f"{entity}:{f.name}", f.type, metadata=meta))
+
+
+def _scalar_column(field: pa.Field, values: np.ndarray) -> pa.Array:
+    n = len(values)
+    return pa.ListArray.from_arrays(pa.array(np.arange(n + 1, dtype=np.int32)),
+                                    pa.array(values, pa.float64()), type=field.type)
+
+
+def _vector_column(field: pa.Field, values: np.ndarray) -> pa.Array:
+    n, w = values.shape
+    inner = pa.FixedSizeListArray.from_arrays(
+        pa.array(np.ascontiguousarray(values, dtype=np.float32).ravel()), type=field.type.value_type)
+    return pa.ListArray.from_arrays(pa.array(np.arange(n + 1, dtype=np.int32)), inner, type=field.type)
+
+
+class RerunSink(Telemetry):
+    """Stream a run to Rerun. Destinations (any combination): ``save`` an .rrd file,
+    ``connect`` to a running viewer (URL or host:port), ``spawn`` a new viewer."""
+
+    def __init__(self, *, save: str | Path | None = None, connect: str | None = None,
+                 spawn: bool = False, rate: float = 100.0, batch: int = 50,
+                 event_log: str | Path | None = None):
+        if rate <= 0:
+            raise ValueError(f"view rate must be positive, got {rate}")
+        self.save, self.connect, self.spawn = save, connect, spawn
+        self.period = 1.0 / rate
+        self.batch = max(1, int(batch))
+        self.event_log = event_log
+        self.enabled = False
+        self.error: str | None = None
+        self.rec: rr.RecordingStream | None = None
+        self._pending: deque = deque()
+
+    # ------------------------------------------------------------------ hooks
+    def start(self, run) -> None:
+        try:
+            self._open(run)
+            self.enabled = True
+        except Exception as e:  # noqa: BLE001 - any failure of the viewer side
+            self._fail(e)
+
+    def tick(self, t, signals, behaviour, state):
+        if not self.enabled:
+            return
+        try:
+            self._k += 1
+            if self._pending:
+                self._pending.popleft()()
+            if state != self._state:
+                self._log_state(state, t, self._k)
+            if t + 1e-9 < self._next:
+                return
+            self._next = max(self._next + self.period, t + 0.5 * self.period)
+            self._sample(t, signals)
+        except Exception as e:  # noqa: BLE001
+            self._fail(e)
+
+    def event(self, ev) -> None:
+        if not self.enabled:
+            return
+        try:
+            rec, r = self.rec, event_record(ev)
+            # The loop reports an event just before the tick() of the same tick.
+            rec.set_time("sim_time", duration=ev.t)
+            rec.set_time("tick", sequence=self._k + 1)
+            rec.log(EVENTS, rr.TextLog(_event_text(r), level=_event_level(r)),
+                    rr.AnyValues(event=json.dumps(r)))
+            env = self._env  # the signal set of this very tick
+            rec.log(series_path("events", "fz"), rr.Scalars(env["fz"]))
+            rec.log(series_path("events", "z"), rr.Scalars(env["z"]))
+        except Exception as e:  # noqa: BLE001
+            self._fail(e)
+
+    def close(self) -> None:
+        if self.rec is None:
+            return
+        try:
+            if self.enabled:
+                while self._pending:
+                    self._pending.popleft()()
+                if self._n:
+                    self._flush()
+                    while self._pending:
+                        self._pending.popleft()()
+        except Exception as e:  # noqa: BLE001
+            self._fail(e)
+        try:
+            # A viewer that went away must not hang the end of a run: bounded flush.
+            self.rec.flush(timeout_sec=5.0)
+            self.rec.disconnect()
+        except Exception as e:  # noqa: BLE001
+            self._fail(e)
+        self.enabled = False
+
+    # ------------------------------------------------------------ internals
+    def _fail(self, e: Exception) -> None:
+        if self.error is None:
+            self.error = f"{type(e).__name__}: {e}"
+            print(f"chamfer: rerun logging stopped ({self.error}); the run and its event log "
+                  "go on", file=sys.stderr)
+        self.enabled = False
+        self._pending.clear()
+
+    def _open(self, run) -> None:
+        self.run = run
+        axes = tuple(run.axes)
+        self.axes = axes
+        depth = max(p.count(SEPARATOR) + 1 for p in run.executor.program.states)
+        bp = blueprint(axes, depth)
+        rec = rr.RecordingStream(APP_ID, recording_id=uuid.uuid4())
+        self.rec = rec
+        sinks = []
+        if self.spawn:
+            rr.spawn(connect=False, hide_welcome_screen=True)
+            sinks.append(rr.GrpcSink())
+        if self.connect:
+            sinks.append(rr.GrpcSink(grpc_url(self.connect)))
+        if self.save:
+            Path(self.save).parent.mkdir(parents=True, exist_ok=True)
+            sinks.append(rr.FileSink(str(self.save)))
+        if not sinks:
+            raise ValueError("RerunSink needs at least one of save, connect, spawn")
+        rec.set_sinks(*sinks, default_blueprint=bp)
+        rec.send_recording_name(f"{run.task.name} seed {run.seed}")
+
+        robot = run.robot
+        self._m, self._d = robot.mj_model, robot.mj_data
+        self._moving = moving_bodies(self._m)
+        names = body_names(self._m)
+        self._body_paths = [body_path(names, b) for b in self._moving]
+        self._env = run.executor.env
+        self._model = run.controller if run.controller.model_pose is not None else None
+
+        self._state = None
+        self._depth = depth
+        self._k = 0
+        t0 = float(robot.time)
+        rec.set_time("sim_time", duration=t0)
+        rec.set_time("tick", sequence=0)
+        self._log_task(run)
+        log_scene(rec, self._m, self._d)
+        self._log_styles(axes)
+        self._log_state(run.executor.state, t0, 0)
+
+        # Preallocated rows: one sample is a handful of float copies.
+        self._sig_keys = list(WRENCH) + list(axes) + [attractor_name(a) for a in axes]
+        n, nb = self.batch, len(self._moving)
+        self._t = np.zeros(n)
+        self._tick = np.zeros(n, dtype=np.int64)
+        self._sig = np.zeros((n, len(self._sig_keys)))
+        self._xpos = np.zeros((n, nb, 3))
+        self._xquat = np.zeros((n, nb, 4))
+        self._mpose = np.zeros((n, len(axes)))
+        self._n = 0
+        self._next = t0
+        self._xyz = [axes.index(a) if a in axes else None for a in ("x", "y", "z")]
+        self._build_streams(axes)
+
+    def _build_streams(self, axes):
+        one, vec = [0.0], [[0.0, 0.0, 0.0]]
+        self._sig_streams = [_Stream(series_path(group, name), rr.Scalars.columns(scalars=one))
+                             for group, name in _signal_series(axes)]
+        self._body_streams = [_Stream(p, rr.Transform3D.columns(translation=vec, quaternion=[[0, 0, 0, 1]]))
+                              for p in self._body_paths]
+        self._att_stream = _Stream("world/task_frame/attractor", rr.Points3D.columns(positions=vec))
+        self._model_stream = _Stream("world/task_frame/model", rr.Points3D.columns(positions=vec))
+        self._arrow_stream = _Stream("world/task_frame/wrench",
+                                     rr.Arrows3D.columns(origins=vec, vectors=vec))
+
+    def _log_task(self, run) -> None:
+        task = run.task
+        text = ""
+        try:
+            text = Path(task.path).read_text(encoding="utf-8")
+        except (OSError, TypeError):
+            pass
+        params = {k: float(v) for k, v in task.scene.params.items()}
+        variables = {k: float(v) for k, v in run.executor.variables.items()}
+        md = [f"# {task.name}", "",
+              f"- file: `{task.path}`", f"- seed: {run.seed}",
+              f"- controller: {run.controller_name}", f"- fixture: {task.scene.fixture}",
+              f"- scene parameters (SI): {json.dumps(params)}",
+              f"- variables (SI): {json.dumps(variables)}"]
+        if self.event_log:
+            md.append(f"- event log: `{self.event_log}`")
+        if text:
+            md += ["", "```yaml", text.rstrip(), "```"]
+        self.rec.log("task", rr.TextDocument("\n".join(md), media_type=rr.MediaType.MARKDOWN),
+                     rr.AnyValues(name=task.name, file=str(task.path), seed=int(run.seed),
+                                  controller=run.controller_name, params=json.dumps(params),
+                                  event_log=str(self.event_log or "")),
+                     static=True)
+
+    def _log_styles(self, axes) -> None:
+        rec = self.rec
+        for group, name in _signal_series(axes):
+            rec.log(series_path(group, name), rr.SeriesLines(names=name), static=True)
+        for name in ("fz", "z"):
+            rec.log(series_path("events", name),
+                    rr.SeriesPoints(names="event", markers="diamond", marker_sizes=6.0,
+                                    colors=[(230, 60, 60)]), static=True)
+        rec.log("world/task_frame", rr.Transform3D(
+            translation=self.run.frame.origin,
+            rotation_axis_angle=rr.RotationAxisAngle(axis=[0, 0, 1], radians=float(self.run.frame.yaw))),
+            static=True)
+        rec.log("world/task_frame/attractor", rr.Points3D.from_fields(
+            colors=[(255, 140, 0)], radii=[0.004], labels=["attractor"]), static=True)
+        rec.log("world/task_frame/model", rr.Points3D.from_fields(
+            colors=[(0, 190, 230)], radii=[0.003], labels=["NAC model"]), static=True)
+        rec.log("world/task_frame/wrench", rr.Arrows3D.from_fields(colors=[(220, 30, 30)]), static=True)
+        rec.log(STATE, rr.StateConfiguration(values=list(self.run.executor.program.states)), static=True)
+
+    def _log_state(self, state, t, k) -> None:
+        self._state = state
+        parts = (state or "").split(SEPARATOR)
+        lanes = [SEPARATOR.join(parts[: i + 1]) if i < len(parts) and state else ""
+                 for i in range(self._depth)]
+        self.rec.set_time("sim_time", duration=t)
+        self.rec.set_time("tick", sequence=k)
+        self.rec.log(STATE, rr.StateChange(state=lanes))
+
+    def _sample(self, t, signals) -> None:
+        i = self._n
+        self._t[i] = t
+        self._tick[i] = self._k
+        self._sig[i] = [signals[k] for k in self._sig_keys]
+        self._xpos[i] = self._d.xpos[self._moving]
+        self._xquat[i] = self._d.xquat[self._moving]
+        if self._model is not None:
+            self._mpose[i] = self._model.model_pose
+        self._n = i + 1
+        if self._n == self.batch:
+            self._flush()
+
+    def _flush(self) -> None:
+        """Queue the buffered rows as three record batches, one sent per tick."""
+        n = self._n
+        self._n = 0
+        if self._pending:  # a flush is still being sent (batch < 3): finish it first
+            while self._pending:
+                self._pending.popleft()()
+        index = [pa.array((self._t[:n] * _NS).astype(np.int64), pa.duration("ns")),
+                 pa.array(self._tick[:n].copy())]
+        sig = self._sig[:n].copy()
+        xpos, xquat = self._xpos[:n].copy(), xyzw(self._xquat[:n])
+        mpose = self._mpose[:n].copy() if self._model is not None else None
+        self._pending.append(lambda: self._send(index, self._signal_columns(sig)))
+        self._pending.append(lambda: self._send(index, self._body_columns(xpos, xquat)))
+        self._pending.append(lambda: self._send(index, self._marker_columns(sig, mpose)))
+
+    def _send(self, index, columns) -> None:
+        fields = [pa.field(name, a.type, metadata=_INDEX_META[name])
+                  for name, a in zip(("sim_time", "tick"), index)]
+        fields += [f for f, _ in columns]
+        batch = pa.RecordBatch.from_arrays(index + [a for _, a in columns], schema=pa.schema(fields))
+        rr.send_record_batch(batch, recording=self.rec)
+
+    def _signal_columns(self, sig):
+        return [(s.fields[0], _scalar_column(s.fields[0], sig[:, j]))
+                for j, s in enumerate(self._sig_streams)]
+
+    def _body_columns(self, xpos, xquat):
+        cols = []
+        for j, s in enumerate(self._body_streams):
+            for f in s.fields:
+                v = xpos[:, j] if f.name.endswith("translation") else xquat[:, j]
+                cols.append((f, _vector_column(f, v)))
+        return cols
+
+    def _marker_columns(self, sig, mpose):
+        na = len(self.axes)
+        pose = sig[:, 6:6 + na]
+        att = sig[:, 6 + na:6 + 2 * na]
+        cols = []
+        f = self._att_stream.fields[0]
+        cols.append((f, _vector_column(f, self._xyz_of(att))))
+        if mpose is not None:
+            f = self._model_stream.fields[0]
+            cols.append((f, _vector_column(f, self._xyz_of(mpose))))
+        for f in self._arrow_stream.fields:
+            v = self._xyz_of(pose) if f.name.endswith("origins") else sig[:, 0:3] * WRENCH_SCALE
+            cols.append((f, _vector_column(f, v)))
+        return cols
+
+    def _xyz_of(self, pose):
+        out = np.zeros((len(pose), 3))
+        for j, i in enumerate(self._xyz):
+            if i is not None:
+                out[:, j] = pose[:, i]
+        return out
+
+
+def _signal_series(axes):
+    """(group, name) of every time series, in the order of the sampled row."""
+    return ([("force", n) for n in WRENCH[:3]] + [("torque", n) for n in WRENCH[3:]]
+            + [("position", a) for a in axes] + [("attractor", attractor_name(a)) for a in axes])
+
+
+def _event_level(r: dict) -> str:
+    if r.get("reason") is not None:
+        return rr.TextLogLevel.ERROR   # the safety supervisor stopped the run
+    if r.get("to") == "fault":
+        return rr.TextLogLevel.WARN    # the program itself gave up
+    return rr.TextLogLevel.INFO
+
+
+def _event_text(r: dict) -> str:
+    vals = "  ".join(f"{k}={v:.4g}" for k, v in r["values"].items())
+    text = f"{r['name']}: {r['from']} → {r['to']}   {vals}"
+    if r.get("reason"):
+        text = f"{r['name']}: {r['reason']} ({r['from']} → {r['to']})   {vals}"
+    return text
