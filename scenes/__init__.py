@@ -8,11 +8,13 @@ here.
 from __future__ import annotations
 
 from .base import Scene, robot_path
+from .multi_tier import build_multi_tier
 from .peg_in_hole import build_peg_in_hole
 from .preflight import PreflightError
 
 FIXTURES = {
     "peg_in_hole": build_peg_in_hole,
+    "multi_tier": build_multi_tier,
 }
 
 

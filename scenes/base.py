@@ -7,6 +7,7 @@ geometry is generated from parameters, never hand-edited XML.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -21,6 +22,13 @@ MOUNT_SITE = "mount"            # where a tool's top face attaches
 FT_SITE = "ft_site"             # sensor measuring plane (force + torque sensors)
 TOOL_SITE = "tool"              # tool point, added by the fixture builder (e.g. peg tip)
 FIXTURE_BODY = "fixture"        # the fixture's static body, welded to the world
+
+# Collision bits. Every contact-class geom has contype = conaffinity = 1 (floor, robot).
+# The held part also carries PART_BIT in its contype; fixture geometry that only the part
+# can touch (hole walls, plate tops) is contype 0, conaffinity PART_BIT, so MuJoCo never
+# even tests it against the floor plane (an infinite plane overlaps every box's AABB:
+# 24 box-plane tests per step for one plate, 168 for a six-layer stack).
+PART_BIT = 8
 
 
 @dataclass
@@ -103,6 +111,25 @@ def set_inertial(body: mujoco.MjsBody, mass: float, com, diag_inertia) -> None:
 def tool_mount(spec: mujoco.MjSpec) -> tuple[mujoco.MjsBody, np.ndarray]:
     """The body tools attach to and the attachment point in that body's frame."""
     return spec.body(TOOL_MOUNT_BODY), np.array(spec.site(MOUNT_SITE).pos, float)
+
+
+ALUMINIUM_DENSITY = 2700.0  # kg/m^3
+
+
+def add_peg(spec: mujoco.MjSpec, diameter: float, length: float) -> float:
+    """A solid aluminium cylinder under the robot's mount; site ``tool`` at the tip centre.
+    Returns its mass."""
+    mount_body, mount_pos = tool_mount(spec)
+    r = 0.5 * diameter
+    mass = ALUMINIUM_DENSITY * math.pi * r * r * length
+    peg = mount_body.add_body(name="peg", pos=mount_pos.tolist())
+    ixx = mass * (3 * r * r + length * length) / 12.0
+    set_inertial(peg, mass, [0, 0, -0.5 * length], [ixx, ixx, 0.5 * mass * r * r])
+    peg.add_geom(contact_class(spec), name="peg", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+                 size=[r, 0.5 * length, 0], pos=[0, 0, -0.5 * length], rgba=[0.75, 0.75, 0.8, 1],
+                 contype=1 | PART_BIT)
+    peg.add_site(name=TOOL_SITE, pos=[0, 0, -length], size=[0.004, 0, 0])
+    return peg.mass
 
 
 def add_wrist_compliance(part: mujoco.MjsBody, stiffness: float, damping: float,

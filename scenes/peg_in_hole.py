@@ -16,8 +16,8 @@ import mujoco
 import numpy as np
 
 from . import preflight
-from .base import (FIXTURE_BODY, TOOL_MOUNT_BODY, TOOL_SITE, Scene, add_floor, add_wrist_compliance,
-                   contact_class, load_robot_spec, merge_params, set_inertial, tool_mount)
+from .base import (FIXTURE_BODY, PART_BIT, TOOL_MOUNT_BODY, Scene, add_floor, add_peg, add_wrist_compliance,
+                   contact_class, load_robot_spec, merge_params, set_inertial)
 
 DEFAULTS: dict[str, float] = {
     "peg_diameter": 0.051,        # m
@@ -30,24 +30,7 @@ DEFAULTS: dict[str, float] = {
     "wrist_stiffness": 5.0e4,     # N/m, passive compliance (RCC) above the peg, per axis
     "wrist_damping": 200.0,       # N·s/m
 }
-ALUMINIUM_DENSITY = 2700.0  # kg/m^3
 _BOX = mujoco.mjtGeom.mjGEOM_BOX
-_CYL = mujoco.mjtGeom.mjGEOM_CYLINDER
-
-
-def add_peg(spec: mujoco.MjSpec, diameter: float, length: float) -> float:
-    """A solid aluminium cylinder under the robot's mount; site ``tool`` at the tip centre.
-    Returns its mass."""
-    mount_body, mount_pos = tool_mount(spec)
-    r = 0.5 * diameter
-    mass = ALUMINIUM_DENSITY * math.pi * r * r * length
-    peg = mount_body.add_body(name="peg", pos=mount_pos.tolist())
-    ixx = mass * (3 * r * r + length * length) / 12.0
-    set_inertial(peg, mass, [0, 0, -0.5 * length], [ixx, ixx, 0.5 * mass * r * r])
-    peg.add_geom(contact_class(spec), name="peg", type=_CYL, size=[r, 0.5 * length, 0],
-                 pos=[0, 0, -0.5 * length], rgba=[0.75, 0.75, 0.8, 1])
-    peg.add_site(name=TOOL_SITE, pos=[0, 0, -length], size=[0.004, 0, 0])
-    return peg.mass
 
 
 def add_plate(spec: mujoco.MjSpec, centre_top, hole_d: float, thickness: float,
@@ -65,7 +48,7 @@ def add_plate(spec: mujoco.MjSpec, centre_top, hole_d: float, thickness: float,
     for k in range(segments):
         a = 2 * math.pi * k / segments
         rc = r_in + radial_half
-        body.add_geom(cls, name=f"plate_{k}", type=_BOX,
+        body.add_geom(cls, name=f"plate_{k}", type=_BOX, contype=0, conaffinity=PART_BIT,
                       size=[radial_half, tangential_half, 0.5 * thickness],
                       pos=[rc * math.cos(a), rc * math.sin(a), -0.5 * thickness],
                       quat=[math.cos(a / 2), 0, 0, math.sin(a / 2)], rgba=[0.55, 0.45, 0.35, 1])
@@ -76,7 +59,8 @@ def add_plate(spec: mujoco.MjSpec, centre_top, hole_d: float, thickness: float,
         raise ValueError("plate top must be above the floor by more than its thickness")
     s = 0.7 * outer_r
     for i, (sx, sy) in enumerate([(1, 1), (-1, 1), (-1, -1), (1, -1)]):
-        body.add_geom(cls, name=f"leg_{i}", type=_BOX, size=[0.01, 0.01, 0.5 * leg_h],
+        body.add_geom(cls, name=f"leg_{i}", type=_BOX, contype=0, conaffinity=PART_BIT,
+                      size=[0.01, 0.01, 0.5 * leg_h],
                       pos=[sx * s, sy * s, -thickness - 0.5 * leg_h], rgba=[0.4, 0.35, 0.3, 1])
 
 

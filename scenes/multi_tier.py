@@ -1,0 +1,195 @@
+"""Multi-tier container (004 §5.1): a peg passes the holes of a stack of loose layers.
+
+Six 160 × 170 × 11 mm layers lie in a 190 × 200 mm container. Each has one round hole,
+58 or 74 mm, somewhere in it; the layers slide in x-y and turn about z under the peg, on
+each other, with contact friction. The peg (51 mm) must find each hole in turn.
+
+Frame: ``task_frame_origin`` is the nominal centre of the container at the height of
+the top layer's upper face. Layer 1 is the top one. As in 004 (state S1, "the controller
+is given prior information about the position of the hole on the first layer") the top
+layer lies centred with its hole at the origin; every other layer's hole is drawn from
+the seed, as is where each lower layer lies in the container.
+
+Contact groups, so that only meaningful pairs are tested (and paid for):
+  PART_BIT  the peg and the hole geometry of every layer (nothing else tests the holes);
+  BED_BIT   each layer's "bed" box (its full footprint), resting on the bed below, and the
+            container: friction that grows with the load on a layer, walls that stop it.
+The peg never touches a bed (it would block the holes).
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+
+from . import preflight
+from .base import (FIXTURE_BODY, PART_BIT, TOOL_MOUNT_BODY, Scene, add_floor, add_peg, add_wrist_compliance,
+                   load_robot_spec, merge_params, set_inertial)
+from .geometry import holed_plate
+
+DEFAULTS: dict[str, float] = {
+    "layers": 6,
+    "layer_width": 0.160,          # m, x
+    "layer_depth": 0.170,          # m, y
+    "layer_thickness": 0.011,      # m
+    "container_width": 0.190,      # m, inside, x
+    "container_depth": 0.200,      # m, inside, y
+    "small_hole": 0.058,           # m
+    "large_hole": 0.074,           # m
+    "large_hole_fraction": 0.5,    # chance that a lower layer's hole is the large one
+    "max_hole_offset": 0.0275,     # m, hole centre from its layer's centre (a disc)
+    "peg_diameter": 0.051,         # m
+    "peg_length": 0.120,           # m: long enough to pass all six layers
+    "layer_density": 1190.0,       # kg/m^3, plexiglass
+    "layer_friction": 0.3,         # plexiglass on plexiglass
+    "segments": 24,                # wedge boxes around each hole
+    "wrist_stiffness": 5.0e4,      # N/m, passive compliance above the peg
+    "wrist_damping": 200.0,        # N·s/m
+}
+BED_BIT = 2
+_BOX = mujoco.mjtGeom.mjGEOM_BOX
+_SLIDE, _HINGE = mujoco.mjtJoint.mjJNT_SLIDE, mujoco.mjtJoint.mjJNT_HINGE
+LAYER_RGBA = [0.70, 0.80, 0.90, 0.55]  # plexiglass
+CONTAINER_RGBA = [0.45, 0.40, 0.35, 1.0]
+
+
+def draw_layout(p: dict[str, float], rng: np.random.Generator) -> list[dict]:
+    """Per layer (top first): hole diameter, hole centre in the layer, layer centre in
+    the container (x, y), all in metres, container-centred."""
+    n = int(p["layers"])
+    play_x = 0.5 * (p["container_width"] - p["layer_width"])
+    play_y = 0.5 * (p["container_depth"] - p["layer_depth"])
+    out = [{"hole_diameter": p["small_hole"], "hole_in_layer": (0.0, 0.0), "layer_xy": (0.0, 0.0)}]
+    for _ in range(1, n):
+        large = rng.random() < p["large_hole_fraction"]
+        rho = p["max_hole_offset"] * math.sqrt(rng.random())  # uniform over the disc
+        phi = rng.uniform(0.0, 2.0 * math.pi)
+        out.append({
+            "hole_diameter": p["large_hole"] if large else p["small_hole"],
+            "hole_in_layer": (rho * math.cos(phi), rho * math.sin(phi)),
+            # anywhere the layer can lie, 0.5 mm short of the walls (no initial contact)
+            "layer_xy": (rng.uniform(-1, 1) * max(play_x - 5e-4, 0.0),
+                         rng.uniform(-1, 1) * max(play_y - 5e-4, 0.0)),
+        })
+    return out
+
+
+def add_container(spec: mujoco.MjSpec, origin, p: dict[str, float]) -> None:
+    """Floor and four walls, welded to the world; the floor's top at the stack's bottom."""
+    ox, oy, oz = map(float, origin)
+    body = spec.worldbody.add_body(name=FIXTURE_BODY, pos=[ox, oy, oz])
+    set_inertial(body, 5.0, [0, 0, 0], [0.1, 0.1, 0.1])
+    stack = p["layers"] * p["layer_thickness"]
+    wall_h = stack + 0.010
+    cw, cd, t = p["container_width"], p["container_depth"], 0.010
+    bottom = -stack
+
+    def add(name, half, centre):
+        body.add_geom(name=name, type=_BOX, size=list(half), pos=list(centre),
+                      contype=BED_BIT, conaffinity=BED_BIT | 1,
+                      friction=[p["layer_friction"], 0.005, 0.0001],
+                      solref=[0.002, 1], solimp=[0.95, 0.99, 0.0005, 0.5, 2], rgba=CONTAINER_RGBA)
+
+    add("container_floor", (0.5 * cw + t, 0.5 * cd + t, 0.5 * t), (0, 0, bottom - 0.5 * t))
+    zc = bottom + 0.5 * wall_h
+    add("wall_x-", (0.5 * t, 0.5 * cd + t, 0.5 * wall_h), (-0.5 * cw - 0.5 * t, 0, zc))
+    add("wall_x+", (0.5 * t, 0.5 * cd + t, 0.5 * wall_h), (0.5 * cw + 0.5 * t, 0, zc))
+    add("wall_y-", (0.5 * cw, 0.5 * t, 0.5 * wall_h), (0, -0.5 * cd - 0.5 * t, zc))
+    add("wall_y+", (0.5 * cw, 0.5 * t, 0.5 * wall_h), (0, 0.5 * cd + 0.5 * t, zc))
+
+
+def add_layer(spec: mujoco.MjSpec, k: int, origin, layout: dict, p: dict[str, float]) -> None:
+    """Layer ``k`` (1 = top): a body free in x, y, z and yaw, a bed box, hole boxes."""
+    ox, oy, oz = map(float, origin)
+    t, w, dpt = p["layer_thickness"], p["layer_width"], p["layer_depth"]
+    lx, ly = layout["layer_xy"]
+    top = oz - (k - 1) * t
+    body = spec.worldbody.add_body(name=f"layer{k}", pos=[ox + lx, oy + ly, top])
+    hole_area = math.pi * 0.25 * layout["hole_diameter"] ** 2
+    mass = p["layer_density"] * t * (w * dpt - hole_area)
+    set_inertial(body, mass, [0, 0, -0.5 * t],
+                 [mass * (dpt ** 2 + t ** 2) / 12, mass * (w ** 2 + t ** 2) / 12,
+                  mass * (w ** 2 + dpt ** 2) / 12])
+    for axis, name in (([1, 0, 0], "x"), ([0, 1, 0], "y"), ([0, 0, 1], "z")):
+        body.add_joint(name=f"layer{k}_{name}", type=_SLIDE, axis=axis)
+    body.add_joint(name=f"layer{k}_yaw", type=_HINGE, axis=[0, 0, 1])
+    friction = [p["layer_friction"], 0.005, 0.0001]
+    contact = dict(solref=[0.002, 1], solimp=[0.95, 0.99, 0.0005, 0.5, 2], margin=0, gap=0)
+    # The bed sits in a welded child body: MuJoCo filters pairs body by body, and with
+    # the bed in the layer body every layer pair would run its 29 x 29 geom pairs through
+    # the midphase (~20 µs each step). Drawn invisible (group 3): the hole boxes show it.
+    support = body.add_body(name=f"layer{k}_support")
+    set_inertial(support, 1e-3, [0, 0, -0.5 * t], [1e-6, 1e-6, 1e-6])
+    support.add_geom(name=f"layer{k}_bed", type=_BOX, size=[0.5 * w, 0.5 * dpt, 0.5 * t],
+                     pos=[0, 0, -0.5 * t], contype=BED_BIT, conaffinity=BED_BIT,
+                     friction=friction, group=3, rgba=[0, 0, 0, 0], **contact)
+    for i, b in enumerate(holed_plate(w, dpt, t, layout["hole_in_layer"], layout["hole_diameter"],
+                                      int(p["segments"]))):
+        body.add_geom(name=f"layer{k}_hole{i}", type=_BOX, size=list(b.half), pos=list(b.centre),
+                      quat=b.quat, contype=0, conaffinity=PART_BIT, friction=friction,
+                      rgba=LAYER_RGBA, **contact)
+
+
+def build_multi_tier(params: dict[str, float] | None, seed: int, task_frame_origin,
+                     robot: str = "adeptone") -> Scene:
+    p = merge_params(DEFAULTS, params)
+    origin = np.asarray(task_frame_origin, float).reshape(3)
+    layout = draw_layout(p, np.random.default_rng(seed))
+
+    spec = load_robot_spec(robot)
+    peg_mass = add_peg(spec, p["peg_diameter"], p["peg_length"])
+    robot_xml = spec.to_xml()  # robot + tool only, rigid: the controller's model
+    add_wrist_compliance(spec.body("peg"), p["wrist_stiffness"], p["wrist_damping"], peg_mass)
+    add_floor(spec)
+    add_container(spec, origin, p)
+    for k, lay in enumerate(layout, start=1):
+        add_layer(spec, k, origin, lay, p)
+    m = spec.compile()
+
+    t = p["layer_thickness"]
+    layers = []
+    for k, lay in enumerate(layout, start=1):
+        (lx, ly), (hx, hy) = lay["layer_xy"], lay["hole_in_layer"]
+        layers.append({
+            "top_z": float(origin[2] - (k - 1) * t),
+            "hole_diameter": lay["hole_diameter"],
+            "hole_centre": np.array([origin[0] + lx + hx, origin[1] + ly + hy]),  # at t = 0
+            "layer_centre": np.array([origin[0] + lx, origin[1] + ly]),
+        })
+    truth = {"layers": layers, "peg_diameter": p["peg_diameter"], "peg_length": p["peg_length"],
+             "peg_mass": peg_mass, "layer_thickness": t,
+             "container_floor_z": float(origin[2] - p["layers"] * t)}
+    d = mujoco.MjData(m)
+    mujoco.mj_kinematics(m, d)
+    check_layers(m, d, truth)
+    preflight.check_no_interpenetration(m, d, TOOL_MOUNT_BODY, FIXTURE_BODY)
+    for k in range(1, len(layout) + 1):
+        preflight.check_no_interpenetration(m, d, TOOL_MOUNT_BODY, f"layer{k}")
+    return Scene(mj_model=m, robot=robot, robot_xml=robot_xml, fixture="multi_tier",
+                 params=p, seed=seed, task_frame_origin=origin, truth=truth)
+
+
+def check_layers(m: mujoco.MjModel, d: mujoco.MjData, truth: dict, tol: float = 2e-5) -> None:
+    """Each layer's hole opens exactly its diameter; no layer starts inside the container
+    walls or another layer."""
+    if truth["peg_diameter"] >= min(l["hole_diameter"] for l in truth["layers"]):
+        raise preflight.PreflightError("peg_diameter must be smaller than every hole")
+    t = truth["layer_thickness"]
+    for k, layer in enumerate(truth["layers"], start=1):
+        bid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"layer{k}")
+        holes = [g for g in preflight.collidable_geoms(m, [bid]) if m.geom_conaffinity[g] == PART_BIT]
+        c, r, top = layer["hole_centre"], 0.5 * layer["hole_diameter"], layer["top_z"]
+        zb, zt = top - 0.9 * t, top - 0.1 * t
+        if preflight.probe_cylinder(m, d, holes, c, r - tol, zb, zt):
+            raise preflight.PreflightError(f"layer {k}: hole narrower than {2 * r * 1e3:.1f} mm")
+        if not preflight.probe_cylinder(m, d, holes, c, r + tol, zb, zt):
+            raise preflight.PreflightError(f"layer {k}: hole wider than {2 * r * 1e3:.1f} mm")
+    fixture = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, FIXTURE_BODY)
+    walls = preflight.collidable_geoms(m, [fixture])
+    beds = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, f"layer{k}_bed")
+            for k in range(1, len(truth["layers"]) + 1)]
+    bad = preflight.penetrations(m, d, beds, walls, tol=1e-5)
+    if bad:
+        raise preflight.PreflightError(f"a layer starts {bad[0][2] * 1e3:.2f} mm inside the container")

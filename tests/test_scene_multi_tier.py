@@ -1,0 +1,109 @@
+"""The multi-tier container (004 §5.1) as physics: layers that rest, slide, stop at the
+walls, and holes of the asked size where the seed put them."""
+
+import mujoco
+import numpy as np
+import pytest
+
+from chamfer.scenes import build_scene
+from chamfer.scenes.geometry import holed_plate
+from chamfer.scenes.multi_tier import DEFAULTS, check_layers
+from chamfer.scenes.preflight import PreflightError
+
+ORIGIN = (0.55, 0.20, 0.40)
+
+
+@pytest.fixture(scope="module")
+def scene():
+    return build_scene("multi_tier", {}, 3, ORIGIN)
+
+
+def layer_joints(m, k):
+    return [m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"layer{k}_{a}")]
+            for a in ("x", "y", "z", "yaw")]
+
+
+def settle(m, d, seconds, before_step=None):
+    for _ in range(int(seconds / m.opt.timestep)):
+        if before_step:
+            before_step(d)
+        mujoco.mj_step(m, d)
+
+
+def test_layout_follows_the_seed_and_the_first_hole_is_known():
+    a = build_scene("multi_tier", {}, 3, ORIGIN).truth["layers"]
+    b = build_scene("multi_tier", {}, 3, ORIGIN).truth["layers"]
+    c = build_scene("multi_tier", {}, 4, ORIGIN).truth["layers"]
+    assert len(a) == 6
+    assert all(np.allclose(x["hole_centre"], y["hole_centre"]) for x, y in zip(a, b))
+    assert not all(np.allclose(x["hole_centre"], y["hole_centre"]) for x, y in zip(a[1:], c[1:]))
+    assert np.allclose(a[0]["hole_centre"], ORIGIN[:2])  # S1: prior information
+    assert {l["hole_diameter"] for l in a + c} <= {0.058, 0.074}
+    for l in a:
+        off = l["hole_centre"] - l["layer_centre"]
+        assert np.hypot(*off) <= DEFAULTS["max_hole_offset"] + 1e-12
+    assert [l["top_z"] for l in a] == pytest.approx([0.40 - 0.011 * k for k in range(6)])
+
+
+def test_stack_rests_still(scene):
+    m = scene.mj_model
+    d = mujoco.MjData(m)
+    q0 = d.qpos.copy()
+    settle(m, d, 0.5)
+    for k in range(1, 7):
+        drift = np.abs(d.qpos[layer_joints(m, k)] - q0[layer_joints(m, k)])
+        assert drift.max() < 2e-5, f"layer {k} drifted {drift}"
+
+
+def test_a_pushed_layer_slides_to_the_wall_and_stops(scene):
+    m = scene.mj_model
+    d = mujoco.MjData(m)
+    body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "layer2")
+    jx = layer_joints(m, 2)[0]
+    x0 = d.qpos[jx]
+
+    def push(d):
+        d.xfrc_applied[body, 0] = 5.0  # N along +x, well above its friction (~1.5 N)
+
+    settle(m, d, 1.0, push)
+    play = 0.5 * (DEFAULTS["container_width"] - DEFAULTS["layer_width"])
+    wall_at = play - (scene.truth["layers"][1]["layer_centre"][0] - ORIGIN[0])
+    assert d.qpos[jx] - x0 == pytest.approx(wall_at, abs=3e-4)  # stopped by the wall
+    assert abs(d.qvel[jx]) < 1e-3
+
+
+def test_friction_grows_with_the_load_on_a_layer(scene):
+    """A push that slides an unloaded layer does not move one pressed down (as the peg
+    presses in a search)."""
+    m = scene.mj_model
+    moved = []
+    for press in (0.0, 20.0):
+        d = mujoco.MjData(m)
+        body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "layer1")
+        jx = layer_joints(m, 1)[0]
+
+        def act(d):
+            d.xfrc_applied[body, 0] = 3.0
+            d.xfrc_applied[body, 2] = -press
+
+        settle(m, d, 0.3, act)
+        moved.append(abs(d.qpos[jx]))
+    # unloaded it slides to the wall; pressed, only the creep of soft contacts (~0.1 mm)
+    assert moved[0] > 0.01 and moved[1] < 1e-3
+
+
+def test_holes_are_checked(scene):
+    m = scene.mj_model
+    d = mujoco.MjData(m)
+    mujoco.mj_kinematics(m, d)
+    truth = dict(scene.truth)
+    truth["layers"] = [dict(l) for l in truth["layers"]]
+    truth["layers"][2]["hole_diameter"] += 0.001  # claim a wider hole than was built
+    with pytest.raises(PreflightError, match="layer 3"):
+        check_layers(m, d, truth)
+
+
+def test_holed_plate_refuses_a_hole_that_does_not_fit():
+    assert len(holed_plate(0.16, 0.17, 0.011, (0.0, 0.0), 0.058)) == 4 + 24
+    with pytest.raises(ValueError, match="does not fit"):
+        holed_plate(0.16, 0.17, 0.011, (0.05, 0.0), 0.074)
