@@ -3,7 +3,8 @@
 ``ROBOTS[name](scene, start_pose_world)`` returns a ready robot in a built scene.
 """
 
-from .adeptone import ScaraKinematics, describe_adeptone, make_adeptone
+from .adeptone import AdeptOne, ScaraKinematics, describe_adeptone, make_adeptone
+from .adeptone_plant import AdeptOnePlant
 from .mujoco_backend import MujocoRobot, RobotDescription
 from .robot import Robot, RobotState
 
@@ -11,5 +12,5 @@ ROBOTS = {
     "adeptone": make_adeptone,
 }
 
-__all__ = ["ROBOTS", "MujocoRobot", "Robot", "RobotDescription", "RobotState",
+__all__ = ["ROBOTS", "AdeptOne", "AdeptOnePlant", "MujocoRobot", "Robot", "RobotDescription", "RobotState",
            "ScaraKinematics", "describe_adeptone", "make_adeptone"]

@@ -1,8 +1,18 @@
-"""AdeptOne SCARA adapter: kinematics, the controller's model, and the robot in a scene.
+"""AdeptOne SCARA adapter: kinematics, the controller's model, and the robot in motor space.
 
-Plain independent joints j1..j4 for now (the J3/J4 nut-and-bolt coupling, dead bands and
-actuator saturation are later work). The plant is scenes/adeptone.xml; what the
-controller knows (friction, limits) comes from scenes/adeptone.yaml.
+The controller works in joint space (q1, q2, z, rz: pinocchio's model). The machine works
+in motor space: the joint-3 motor turns the nut, the joint-4 motor the bolt, so turning
+the flange with the nut held also moves it up (004 ch. 2, eq. 4.6), and every amplifier
+is off in its own way (004 §3.1). ``AdeptOne`` sits between the two, on any motor-space
+``Robot`` (the in-process simulated plant, or a servo computer over UDP):
+
+    read:  motor encoders psi, dpsi  ->  q = T psi, dq = T dpsi
+    write: joint torques tau_q  ->  motor torques tau_psi = T^T tau_q (power balance)
+           -> clipped to the motor limits -> command = inverse characterisation(tau_psi)
+
+T (the screw lead) comes from scenes/adeptone.yaml, the characterisation from the file it
+names (scenes/adeptone_actuators.yaml); both are what identification wrote, never the
+plant's truth. The plant is scenes/adeptone.xml run by hardware/adeptone_plant.py.
 """
 
 from __future__ import annotations
@@ -21,7 +31,10 @@ import yaml
 from chamfer.scenes import preflight
 from chamfer.scenes.base import HERE as SCENES_DIR
 
-from .mujoco_backend import MujocoRobot, RobotDescription
+from .actuators import ActuatorSet
+from .adeptone_plant import MOTORS, AdeptOnePlant
+from .mujoco_backend import RobotDescription
+from .robot import Robot, RobotState
 
 JOINTS = ("j1", "j2", "j3", "j4")
 IDENTIFIED_PATH = SCENES_DIR / "adeptone.yaml"
@@ -30,9 +43,18 @@ IDENTIFIED_PATH = SCENES_DIR / "adeptone.yaml"
 def load_identified(path: Path = IDENTIFIED_PATH) -> dict:
     with open(path) as f:
         data = yaml.safe_load(f)
-    for key in ("friction", "inertia", "gravity_load", "effort_limit"):
+    for key in ("friction", "inertia", "gravity_load", "effort_limit", "motor_limit"):
         data[key] = np.asarray(data[key], float)
+    data["path"] = Path(path)
     return data
+
+
+def coupling(screw_lead: float) -> np.ndarray:
+    """T with q = T psi (eq. 4.6): z = psi3 + J34 psi4, J34 = lead / 2 pi; the other
+    joints are their motors. psi3 is the nut in metres of quill travel (J33 = 1)."""
+    T = np.eye(4)
+    T[2, 3] = screw_lead / (2 * math.pi)
+    return T
 
 
 def pinocchio_from_mjcf_text(xml: str) -> pin.Model:
@@ -146,17 +168,88 @@ def describe_adeptone(scene, identified: dict | None = None) -> RobotDescription
         effort_limit=ident["effort_limit"], friction=ident["friction"], identified=ident)
 
 
-def make_adeptone(scene, start_pose_world=None, identified: dict | None = None) -> MujocoRobot:
+class AdeptOne(Robot):
+    """The controller's joint-space AdeptOne over a motor-space robot ``motors``.
+
+    ``motors`` is any ``Robot`` whose read/write are in motor space (``AdeptOnePlant`` in
+    process, ``UdpServoClient`` for the emulator or a real servo computer): the same
+    adapter code for both. Simulation-only attributes (mj_model, mj_data, reset, ...)
+    are forwarded to an in-process plant.
+    """
+
+    def __init__(self, motors: Robot, description: RobotDescription, kinematics: ScaraKinematics,
+                 identified: dict, compensate: bool = True):
+        self.motors = motors
+        self.kinematics = kinematics
+        description.adopt(self)
+        self.dt = motors.dt
+        self.T = coupling(float(identified["screw_lead"]))
+        self.Tt = self.T.T.copy()
+        self.motor_limit = np.asarray(identified["motor_limit"], float)
+        path = identified["path"].parent / identified["actuators_file"]
+        self.actuators = ActuatorSet.load(path, MOTORS)
+        self.compensate = compensate
+
+    def __getattr__(self, name):
+        # only reached for names the adapter lacks: simulation extras of the plant
+        if name == "motors":
+            raise AttributeError(name)
+        return getattr(self.motors, name)
+
+    def read(self) -> RobotState:
+        s = self.motors.read()
+        T = self.T
+        return RobotState(s.t, T @ s.q, T @ s.dq, s.wrench)
+
+    def motor_torques(self, tau) -> np.ndarray:
+        """Desired motor torques for joint torques ``tau`` (power balance psi^T tau_psi =
+        q^T tau_q), clipped to the motor limits (004's software saturation)."""
+        return np.clip(self.Tt @ np.asarray(tau, float), -self.motor_limit, self.motor_limit)
+
+    def motor_torques_for_wrench(self, q, wrench) -> np.ndarray:
+        """Motor torques that apply ``wrench`` [fx fy fz tx ty tz] (world axes) at the tool."""
+        data = self.model.createData()
+        J = pin.computeFrameJacobian(self.model, data, np.asarray(q, float), self.tool_frame,
+                                     pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        return self.motor_torques(J.T @ np.asarray(wrench, float))
+
+    def write(self, tau) -> None:
+        self.write_motors(self.Tt @ np.asarray(tau, float))
+
+    def write_motors(self, desired) -> None:
+        """Desired motor torques (motor space: identification, motor-level tests), clipped
+        to the motor limits, through the compensation."""
+        desired = np.clip(np.asarray(desired, float), -self.motor_limit, self.motor_limit)
+        self.motors.write(self.actuators.command_for(desired) if self.compensate else desired)
+
+    def read_motors(self) -> RobotState:
+        return self.motors.read()
+
+    def close(self) -> None:
+        self.motors.close()
+
+
+def make_adeptone(scene, start_pose_world=None, identified: dict | None = None,
+                  link: str | None = None, compensate: bool = True) -> AdeptOne:
     """The AdeptOne in ``scene`` with its tool point at ``start_pose_world`` = (x, y, z, rz)
     (m, rad, world) at t = 0, at rest. Without a start pose: q = 0.
 
+    ``link=None`` runs the plant in process; ``link="udp://127.0.0.1:PORT"`` talks to a
+    servo computer (or its emulator, which must run the same scene and start pose).
     Runs the fcl pre-flight at the start pose (robot vs fixture). Attribute
     ``kinematics`` holds the analytic SCARA model used for the IK.
     """
+    ident = load_identified() if identified is None else identified
     kin = ScaraKinematics.from_model(scene.mj_model, scene.tool_site)
     q0 = np.zeros(4) if start_pose_world is None else kin.inverse(start_pose_world)
-    robot = MujocoRobot(scene, describe_adeptone(scene, identified), q0)
-    robot.kinematics = kin
-    preflight.check_no_interpenetration(robot.mj_model, robot.mj_data, "base",
-                                        scene.fixture_body)
-    return robot
+    description = describe_adeptone(scene, ident)
+    if link is None:
+        plant = AdeptOnePlant(scene, description, q0)
+        preflight.check_no_interpenetration(plant.mj_model, plant.mj_data, "base",
+                                            scene.fixture_body)
+        motors = plant
+    else:
+        from .udp_link import UdpServoClient
+
+        motors = UdpServoClient.connect(link, n=len(MOTORS))
+    return AdeptOne(motors, description, kin, ident, compensate)

@@ -36,6 +36,16 @@ class RobotDescription:
     friction: np.ndarray          # identified Coulomb friction
     identified: dict              # everything else identified (inertia, gravity load ...)
 
+    def adopt(self, robot) -> None:
+        """Set the ``Robot`` attributes of ``robot`` from this description."""
+        robot.description = self
+        robot.model = self.model
+        robot.tool_frame = self.tool_frame
+        robot.axes = tuple(self.axes)
+        robot.axis_rows = tuple(self.axis_rows)
+        robot.effort_limit = np.asarray(self.effort_limit, float)
+        robot.friction = np.asarray(self.friction, float)
+
 
 class MujocoRobot(Robot):
     """A robot in a compiled MuJoCo scene.
@@ -50,7 +60,7 @@ class MujocoRobot(Robot):
 
     def __init__(self, scene, description: RobotDescription, q0,
                  *, ft_site: str = "ft_site", tool_site: str = "tool",
-                 sensor_body: str = "tool_mount"):
+                 sensor_body: str = "tool_mount", motors: tuple[str, ...] | None = None):
         if isinstance(scene, mujoco.MjModel):
             m, self.scene = scene, None
         else:
@@ -58,13 +68,7 @@ class MujocoRobot(Robot):
             ft_site, tool_site, sensor_body = scene.ft_site, scene.tool_site, scene.tool_mount_body
         self.mj_model = m
         self.mj_data = mujoco.MjData(m)
-        self.description = description
-        self.model = description.model
-        self.tool_frame = description.tool_frame
-        self.axes = tuple(description.axes)
-        self.axis_rows = tuple(description.axis_rows)
-        self.effort_limit = np.asarray(description.effort_limit, float)
-        self.friction = np.asarray(description.friction, float)
+        description.adopt(self)
         self.dt = float(m.opt.timestep)
         self._closed = False
 
@@ -78,6 +82,17 @@ class MujocoRobot(Robot):
         scalar = (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE))
         if any(int(m.jnt_type[j]) not in scalar for j in jid):
             raise ValueError("robot joints must be hinge or slide joints")
+        # Motor space: named actuators on any linear transmission (joint or fixed tendon);
+        # read() returns their lengths and velocities (the encoders) and write() takes
+        # their torques. Otherwise one joint motor per joint, and read() gives joints.
+        self.motor_space = motors is not None
+        if self.motor_space:
+            act = self._init_motors(m, motors, jid)
+        else:
+            act = self._joint_actuators(m, jid, description)
+        self._finish_init(m, jid, act, description, ft_site, tool_site, sensor_body, q0)
+
+    def _joint_actuators(self, m, jid, description):
         act = []
         for j in jid:
             a = [i for i in range(m.nu) if m.actuator_trnid[i, 0] == j
@@ -85,6 +100,28 @@ class MujocoRobot(Robot):
             if len(a) != 1:
                 raise ValueError(f"joint {description.joints[j - jid[0]]}: need one actuator")
             act.append(a[0])
+        return act
+
+    def _init_motors(self, m, motors, jid):
+        self._motor_ids = [self._id(mujoco.mjtObj.mjOBJ_ACTUATOR, a) for a in motors]
+        d = mujoco.MjData(m)
+        qadr = [int(m.jnt_qposadr[j]) for j in jid]
+        A = np.zeros((len(motors), len(jid)))
+        mujoco.mj_fwdPosition(m, d)
+        base = d.actuator_length[self._motor_ids].copy()
+        for k, a in enumerate(qadr):
+            d.qpos[a] += 1.0
+            mujoco.mj_fwdPosition(m, d)
+            A[:, k] = d.actuator_length[self._motor_ids] - base
+            d.qpos[a] -= 1.0
+        self.motor_from_joint = A       # psi = A q (exact: linear transmissions)
+        return self._motor_ids
+
+    def _finish_init(self, m, jid, act, description, ft_site, tool_site, sensor_body, q0):
+        obj = mujoco.mjtObj
+        n = len(jid)
+        qadr = [int(m.jnt_qposadr[j]) for j in jid]
+        vadr = [int(m.jnt_dofadr[j]) for j in jid]
         if act != list(range(act[0], act[0] + n)):
             raise ValueError("robot actuators must be consecutive and in joint order")
         self._q = slice(qadr[0], qadr[0] + n)
@@ -120,6 +157,9 @@ class MujocoRobot(Robot):
         self._ctrl = d.ctrl[self._u]
         self._qpos = d.qpos[self._q]
         self._qvel = d.qvel[self._v]
+        # what read() returns as positions/velocities: joints, or motors (encoders)
+        self._pos = d.actuator_length[self._u] if self.motor_space else self._qpos
+        self._vel = d.actuator_velocity[self._u] if self.motor_space else self._qvel
         self._ft = d.sensordata[self._ft_slice]
         self._site_R = d.site_xmat[site]
         self._site_p = d.site_xpos[site]
@@ -146,7 +186,9 @@ class MujocoRobot(Robot):
         self._qpos[:] = q0
         self._qvel[:] = 0.0 if dq0 is None else dq0
         mujoco.mj_forward(m, d)
-        self._ctrl[:] = d.qfrc_bias[self._v]
+        hold = d.qfrc_bias[self._v]
+        # motor space: tau_q = A^T tau_psi, so the holding motor torques are A^-T bias
+        self._ctrl[:] = np.linalg.solve(self.motor_from_joint.T, hold) if self.motor_space else hold
         mujoco.mj_forward(m, d)  # now also sensors and qacc under the holding command
 
     @property
@@ -157,7 +199,7 @@ class MujocoRobot(Robot):
         """State after mj_step1: fresh q, dq; wrench one tick late (see module doc).
 
         Returned arrays are new each tick (callers may keep them)."""
-        return RobotState(self.mj_data.time, self._qpos.copy(), self._qvel.copy(),
+        return RobotState(self.mj_data.time, self._pos.copy(), self._vel.copy(),
                           self._environment_wrench())
 
     def write(self, tau) -> None:

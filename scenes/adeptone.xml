@@ -13,8 +13,31 @@
   q2 = 1.433 rad (tool over (0.55, 0.25), |p| = 0.604 m), M22 = 2.1 kg m^2 (constant for a
   SCARA), M33 = 18 kg of which 5.2 kg moving mass (gravity load 51 N at g = 9.81) and
   the rest reflected motor/lead-screw inertia (armature), M44 = 0.02 kg m^2.
-  Coulomb friction as frictionloss: 8 N m, 4.5 N m, 12 N, 0.37 N m.
-  The J3/J4 nut-and-bolt coupling is NOT modelled here: independent joints.
+  Coulomb friction as frictionloss, on the motors (004 identified it per motor with the
+  other motors locked): 8 N m on j1, 4.5 N m on j2, 12 N on the nut (tendon "nut"),
+  0.37 N m on the bolt (j4 = the bolt angle).
+
+  Motor space (004 ch. 2, eq. 4.6): the joint-3 motor turns the nut, the joint-4 motor
+  the bolt (the quill's spline), so with the nut held, turning the flange by dq4 moves
+  it up by J34 dq4, J34 = lead / 2 pi. Joint coordinates stay j1..j4 = (q1, q2, z, rz)
+  as the controller's model has them; the motors are
+      psi1 = q1, psi2 = q2, psi3 = q3 - J34 q4 (tendon "nut"), psi4 = q4,
+  psi3 is the nut angle scaled to metres of quill travel (nut angle x lead / 2 pi), so
+  J33 = 1 and the joint-3 motor's command is in N, as in 004's characterisation.
+  J34 = 0.21 / 51 m/rad (lead 25.9 mm) makes the 51 N gravity load appear on the bolt
+  motor as 004's 0.21 N m. Motor torques map to joint torques by tau_q = T^-T tau_psi:
+  the nut's force also twists the flange by -J34 tau_psi3 (the screw's reaction).
+  The reflected motor inertia stays on j3 (armature): its off-diagonal share through
+  J34 (12.8 kg x 4.1e-3 m = 0.05 kg m) is below what 004 could identify.
+
+  Actuator faults (004 ch. 3.1), applied by the servo-side plant
+  (hardware/adeptone_plant.py) to each motor command c: produced torque
+      p = clip(scale * deadzone(c, dead_band) + offset, -saturation, saturation)
+  stored as <numeric name="fault_mK" data="dead_band scale offset saturation"/>
+  (saturation 0 = none). j1, j2: 3 and 2 N m dead bands; j3: output 4/3 of the command;
+  j4: +0.3 N m offset and 4.3 N m saturation reached at a 2.7 N m command, so scale
+  (4.3 - 0.3) / 2.7. These numbers are the plant's truth: only the plant reads them;
+  the adapter compensates from scenes/adeptone_actuators.yaml (what identification found).
 
   Every body carries an explicit <inertial> (pinocchio ignores geom masses).
   Tools attach to body "tool_mount" (below the F/T sensor's measuring plane, site
@@ -65,7 +88,7 @@
           <!-- quill: the ball-screw spline that J3 moves up and down -->
           <body name="quill" pos="0.375 0 0">
             <joint name="j3" type="slide" axis="0 0 1" range="-0.2 0"
-                   armature="12.8" frictionloss="12"/>
+                   armature="12.8"/>
             <inertial pos="0 0 -0.05" mass="4.2" diaginertia="0.02 0.02 0.001"/>
             <geom class="visual" type="cylinder" size="0.02 0.1" pos="0 0 0.02" rgba="0.7 0.7 0.75 1"/>
             <geom class="contact" type="cylinder" size="0.02 0.025" pos="0 0 -0.105" rgba="0.7 0.7 0.75 1"/>
@@ -90,10 +113,26 @@
     </body>
   </worldbody>
 
+  <tendon>
+    <!-- the nut: psi3 = q3 - J34 q4, J34 = 0.21/51 m/rad; its seal friction 12 N -->
+    <fixed name="nut" frictionloss="12">
+      <joint joint="j3" coef="1"/>
+      <joint joint="j4" coef="-0.004117647"/>
+    </fixed>
+  </tendon>
+
+  <custom>
+    <!-- actuator faults, plant truth: dead_band scale offset saturation (0 = none) -->
+    <numeric name="fault_m1" data="3 1 0 0"/>
+    <numeric name="fault_m2" data="2 1 0 0"/>
+    <numeric name="fault_m3" data="0 1.333333333 0 0"/>
+    <numeric name="fault_m4" data="0 1.481481481 0.3 4.3"/>
+  </custom>
+
   <actuator>
     <motor name="m1" joint="j1" gear="1" ctrlrange="-200 200"/>
     <motor name="m2" joint="j2" gear="1" ctrlrange="-200 200"/>
-    <motor name="m3" joint="j3" gear="1" ctrlrange="-500 500"/>
+    <motor name="m3" tendon="nut" gear="1" ctrlrange="-500 500"/>
     <motor name="m4" joint="j4" gear="1" ctrlrange="-50 50"/>
   </actuator>
 

@@ -38,7 +38,9 @@ def test_plant_parameters_robot_alone():
     M = _full_M(m, d)
     assert np.diag(M) == pytest.approx([6.5, 2.1, 18.0, 0.02], abs=2e-3)
     assert d.qfrc_bias == pytest.approx([0, 0, 51.0, 0], abs=0.05)
-    assert m.dof_frictionloss == pytest.approx([8.0, 4.5, 12.0, 0.37])
+    # friction on the motors: j1, j2, the bolt (j4) on their joints, the nut on its tendon
+    assert m.dof_frictionloss == pytest.approx([8.0, 4.5, 0.0, 0.37])
+    assert m.tendon_frictionloss == pytest.approx([12.0])
     assert np.degrees(m.jnt_range[[0, 1, 3], 1]) == pytest.approx([150, 147, 277], abs=0.1)
     assert m.jnt_range[2] == pytest.approx([-0.2, 0.0])
     assert m.opt.timestep == 0.001
@@ -112,8 +114,10 @@ def test_start_pose_in_mujoco_and_pinocchio(scene):
     R = d.site_xmat[robot._tool_site].reshape(3, 3)
     assert np.arctan2(R[1, 0], R[0, 0]) == pytest.approx(pose[3], abs=1e-12)
     pd = robot.model.createData()
+    # read() is the adapter's q = T psi from the motor encoders: its screw lead is the
+    # identified one (7 digits), not the plant's, so z agrees to ~2e-8 m, not 1e-12
     pin.framesForwardKinematics(robot.model, pd, robot.read().q)
-    assert pd.oMf[robot.tool_frame].translation == pytest.approx(pose[:3], abs=1e-12)
+    assert pd.oMf[robot.tool_frame].translation == pytest.approx(pose[:3], abs=1e-7)
 
 
 def test_frictionloss_holds_small_torque(scene):

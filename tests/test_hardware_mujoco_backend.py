@@ -6,7 +6,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from chamfer.hardware import MujocoRobot, make_adeptone
+from chamfer.hardware import AdeptOne, MujocoRobot, make_adeptone
 from chamfer.scenes import build_scene
 
 ORIGIN = (0.55, 0.25, 0.40)
@@ -82,7 +82,9 @@ def _contact_wrench(robot):
 
 def test_interface(scene):
     robot = make_adeptone(scene, (0.5, 0.2, 0.45, 0.0))
-    assert isinstance(robot, MujocoRobot)
+    # the adapter over the in-process motor-space plant, itself a MujocoRobot
+    assert isinstance(robot, AdeptOne) and isinstance(robot.motors, MujocoRobot)
+    assert robot.motors.motor_space
     s = robot.read()
     assert s.t == 0.0 and s.q.shape == (4,) and s.wrench.shape == (6,)
     assert np.abs(s.wrench).max() < 1e-9  # held still at t = 0: nothing but the weight
@@ -119,7 +121,7 @@ def test_free_motion_reads_small(scene):
 def test_pressing_on_plate_gives_positive_fz(push):
     """Frictionless J3 so the contact force is exactly the commanded push."""
     scene = build_scene("peg_in_hole", {}, 5, ORIGIN)  # own model: friction is changed
-    scene.mj_model.dof_frictionloss[2] = 0.0
+    scene.mj_model.tendon_frictionloss[0] = 0.0  # J3's friction is the nut's
     c = scene.truth["hole_centre"]
     robot = make_adeptone(scene, (c[0] + 0.012, c[1] - 0.006, c[2] + 0.005, 0.7))
     s = _run(robot, 1.5, z_push=push, average=300)
@@ -148,6 +150,7 @@ def test_pressing_with_joint_friction(scene):
 def test_lateral_push_against_hole_wall(force):
     """Peg 5 mm into the hole, pushed sideways against the wall: the wall pushes back."""
     scene = build_scene("peg_in_hole", {}, 5, ORIGIN)  # own model: friction is changed
+    scene.mj_model.tendon_frictionloss[:] = 0.0
     scene.mj_model.dof_frictionloss[:] = 0.0             # so J^T f reaches the tool whole
     c = scene.truth["hole_centre"]
     robot = make_adeptone(scene, (c[0], c[1], c[2] - 0.005, 0.0))
