@@ -1,14 +1,15 @@
-"""Compile a ``Task`` into a ``Program``: per-state runtime tables plus the description of
-a ``transitions`` HierarchicalMachine, which ``build_machine`` instantiates for one
-executor (the machine's callbacks are bound to that executor).
+"""Compile a ``Task`` into a ``Program``: flat per-state runtime tables the executor runs.
 
-Every source and destination is validated before the machine is built (transitions
-itself only notices a bad name when the trigger fires). State paths use ``.`` as the
-nesting separator (``search.boundary``); names never contain it (the loader checks).
-Each event becomes one trigger ``ev_<event>``; guards (``if``) are conditions, ``do``
-assignments are ``before`` callbacks. Two internal triggers: ``sys_start`` (from the
-pseudo state ``_init`` to the task's initial state, so entering it runs the entry
-callbacks like any other state) and ``sys_fault`` (from everywhere to ``fault``).
+Each state gets its chain of ancestors, its per-axis stiffness/damping/force (the
+controller defaults overridden by every state on the chain), its skill class and
+parameters, entry and exit actions, its initial choices, and its transitions grouped by
+event in the order they are tried: higher ``priority`` first, then file order.
+
+Why no ``transitions`` HierarchicalMachine at run time (the first version used one):
+the language needs deep and shallow history, conditional initial substates (004 Fig.
+5.5), ``reset``, and the statechart order exit → transition actions → entry, none of
+which that library has; and its trigger costs 60–140 µs. The executor's own dispatch
+over these tables is a few dozen lines and costs a few µs per event.
 """
 
 from __future__ import annotations
@@ -17,42 +18,30 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from transitions.extensions.nesting import HierarchicalMachine, NestedState
 
 from ..skills import REGISTRY as SKILLS
 from ..skills import Skill
 from . import detectors as det
-from .errors import TaskError
-from .expressions import Assignment, Expr
-from .schema import SEPARATOR, DetectorSpec, StateSpec, Task
+from .expressions import Expr
+from .schema import DetectorSpec, StateSpec, Task
 
-INIT_STATE = "_init"
-START_TRIGGER = "sys_start"
-FAULT_TRIGGER = "sys_fault"
 FAULT_STATE = "fault"
-
-
-def trigger_name(event: str) -> str:
-    return "ev_" + event
-
-
-class _State(NestedState):
-    separator = SEPARATOR
-
-
-class _Machine(HierarchicalMachine):
-    state_cls = _State
 
 
 @dataclass
 class TransitionProgram:
     event: str
-    source: str          # path
+    source: str          # path of the state that owns it
     dest: str            # path
     guard: Expr | None
-    actions: list[Assignment]
-    resume: bool
+    actions: list
+    history: str | None  # None, "shallow", "deep"
+    priority: int = 0
     loc: Any = None
+
+    @property
+    def resume(self) -> bool:
+        return self.history is not None
 
 
 @dataclass
@@ -61,17 +50,20 @@ class StateProgram:
     name: str
     parent: str | None
     children: list[str]
-    initial: str | None          # path of the initial child
+    initial: str | None                     # path of the default initial child
+    initial_choices: list[tuple[Any, str]]  # (guard fn or None, child path)
     final: bool
     skill_cls: type[Skill] | None
-    skill_params: dict[str, Any]
-    # effective per-axis values for this state when it is the active leaf
+    skill_params: dict[str, Any]            # values, or Expr evaluated on entry
     stiffness: np.ndarray
     damping: np.ndarray
     force: np.ndarray
     force_mask: np.ndarray
     events: list[str]            # events of this state's own transitions, in file order
+    entry: list = field(default_factory=list)
+    exit: list = field(default_factory=list)
     transitions: list[TransitionProgram] = field(default_factory=list)
+    by_event: dict[str, list[TransitionProgram]] = field(default_factory=dict)
     chain: tuple[str, ...] = ()  # root ... self
 
 
@@ -83,9 +75,8 @@ class Program:
     by_name: dict[str, str]                  # state name -> path
     transitions: list[TransitionProgram]
     detectors: dict[str, DetectorSpec]
-    variables: dict[str, float]
+    variables: dict[str, Any]
     initial: str                             # path
-    machine_states: list[dict]
 
     def make_detector(self, event: str):
         spec = self.detectors[event]
@@ -102,12 +93,9 @@ def compile_task(task: Task) -> Program:
     idx = {a: i for i, a in enumerate(axes)}
     ctrl = task.controller
     states: dict[str, StateProgram] = {}
-    by_name: dict[str, str] = {}
-    transitions: list[TransitionProgram] = []
+    specs: dict[str, StateSpec] = {}
 
-    def visit(st: StateSpec, parent: StateProgram | None) -> dict:
-        if SEPARATOR in st.name:
-            raise st.loc.error(f"state name {st.name!r} must not contain {SEPARATOR!r}")
+    def visit(st: StateSpec, parent: StateProgram | None) -> None:
         b = st.behaviour
         if parent is None:
             stiff = np.array([ctrl.stiffness[a] for a in axes], float)
@@ -124,83 +112,39 @@ def compile_task(task: Task) -> Program:
             for a, v in b.force.items():
                 force[idx[a]] = v
                 mask[idx[a]] = True
-        events = []
-        for tr in st.transitions:
-            if tr.on not in events:
-                events.append(tr.on)
+        events = list(dict.fromkeys(tr.on for tr in st.transitions))
+        prefix = st.path + "." if st.states else ""
         sp = StateProgram(
             path=st.path, name=st.name, parent=parent.path if parent else None,
             children=[c.path for c in st.states.values()],
-            initial=st.states[st.initial].path if st.initial else None, final=st.final,
+            initial=prefix + st.initial if st.initial else None,
+            initial_choices=[(g.fn if g is not None else None, prefix + c) for g, c, _ in st.initial_choices],
+            final=st.final,
             skill_cls=SKILLS[b.skill] if b and b.skill else None,
             skill_params=dict(b.params) if b else {},
             stiffness=_frozen(stiff), damping=_frozen(damp), force=_frozen(force),
-            force_mask=_frozen(mask), events=events,
+            force_mask=_frozen(mask), events=events, entry=list(st.entry), exit=list(st.exit),
             chain=(parent.chain if parent else ()) + (st.path,))
         states[st.path] = sp
-        by_name[st.name] = st.path
-        node: dict[str, Any] = {"name": st.name}
-        if st.states:
-            node["children"] = [visit(c, sp) for c in st.states.values()]
-            node["initial"] = st.initial
-        return node
+        specs[st.path] = st
+        for c in st.states.values():
+            visit(c, sp)
 
-    machine_states = [visit(s, None) for s in task.states.values()]
+    for s in task.states.values():
+        visit(s, None)
+    by_name = {sp.name: path for path, sp in states.items()}
 
+    transitions: list[TransitionProgram] = []
     for path, sp in states.items():
-        spec = _spec_of(task, sp)
-        for tr in spec.transitions:
-            if tr.to not in by_name:
-                raise tr.to_loc.error(f"unknown state {tr.to!r} in 'to'")
-            if tr.on not in task.detectors and tr.on not in det.BUILTIN_EVENTS:
-                raise tr.on_loc.error(f"unknown event {tr.on!r} in 'on'")
+        for tr in specs[path].transitions:
             tp = TransitionProgram(tr.on, path, by_name[tr.to], tr.guard, list(tr.actions),
-                                   tr.resume, tr.loc)
+                                   tr.history, tr.priority or 0, tr.loc)
             sp.transitions.append(tp)
             transitions.append(tp)
-    if FAULT_STATE not in by_name or task.initial not in by_name:
-        raise TaskError(task.path, 1, 1, "task needs a 'fault' state and a valid 'initial'")
-    # transitions' own name checks happen late: ours are complete, check them once more
-    for tp in transitions:
-        assert tp.source in states and tp.dest in states, (tp.source, tp.dest)
+        for ev in sp.events:
+            # stable sort: equal priorities keep file order (the loader has proved that
+            # equal-priority transitions on one event never both hold)
+            sp.by_event[ev] = sorted((t for t in sp.transitions if t.event == ev),
+                                     key=lambda t: -t.priority)
     return Program(task, axes, states, by_name, transitions, dict(task.detectors),
-                   dict(task.variables), by_name[task.initial], machine_states)
-
-
-def _spec_of(task: Task, sp: StateProgram) -> StateSpec:
-    return task.all_states()[sp.name]
-
-
-def build_machine(program: Program, model, hooks) -> HierarchicalMachine:
-    """A transitions machine for ``model``, with callbacks into ``hooks``:
-    ``hooks._enter(path)``, ``hooks._exit(path)``, ``hooks._set_resume()``, ``hooks.env``."""
-
-    def decorate(nodes: list[dict], prefix: str) -> list[dict]:
-        out = []
-        for n in nodes:
-            path = prefix + n["name"]
-            m = dict(n)
-            m["on_enter"] = [lambda path=path: hooks._enter(path)]
-            m["on_exit"] = [lambda path=path: hooks._exit(path)]
-            if "children" in n:
-                m["children"] = decorate(n["children"], path + SEPARATOR)
-            out.append(m)
-        return out
-
-    states = [{"name": INIT_STATE}] + decorate(program.machine_states, "")
-    env = hooks.env
-    trs = [{"trigger": START_TRIGGER, "source": INIT_STATE, "dest": program.initial},
-           {"trigger": FAULT_TRIGGER, "source": "*", "dest": FAULT_STATE}]
-    for tp in program.transitions:
-        d: dict[str, Any] = {"trigger": trigger_name(tp.event), "source": tp.source, "dest": tp.dest}
-        if tp.guard is not None:
-            g = tp.guard.fn
-            d["conditions"] = [lambda g=g: bool(g(env))]
-        before = [lambda a=a: a.apply(env) for a in tp.actions]
-        if tp.resume:
-            before.append(hooks._set_resume)
-        if before:
-            d["before"] = before
-        trs.append(d)
-    return _Machine(model=model, states=states, transitions=trs, initial=INIT_STATE,
-                    auto_transitions=False, ignore_invalid_triggers=True)
+                   dict(task.variables), by_name[task.initial])

@@ -3,13 +3,36 @@
 One class per kind, one REGISTRY line each. A class declares the task-file keys it
 takes (``keys``; ``marker`` picks the kind when ``kind:`` is not written), parses its
 options at load time (``parse``, with units and expressions checked and located), and at
-run time is instantiated once per state that uses it: ``reset(t)`` on entry of that
+run time is instantiated once per state that uses it: ``reset(env)`` on entry of that
 state, ``update(env) -> bool`` every tick (True on the tick the event fires, once; it
-re-arms when its condition goes false), ``values`` the signal values it saw when it fired.
+re-arms when its condition goes false), ``on`` its level (the condition holds now; what
+``all``/``any`` combine), ``values`` the signal values it saw when it fired.
+
+Kinds (the task-file form, SI after loading):
+
+  threshold  {signal: fz, above: 8 N, hold: 20 ms, hysteresis: 1 N, lowpass: 20 Hz}
+             ``below:`` instead of ``above:``; ``signal`` and the threshold may be
+             expressions (``z0 - z``, ``depth``); a torque threshold is the same on
+             ``tz`` or ``norm(tx, ty)`` in N*m.
+  edge       {edge: fz, falls_from: 8 N, to: 2 N, hold: 10 ms}: the signal was above
+             ``falls_from`` (since the state was entered) and is now below ``to``: a
+             force that drops after contact. ``rises_from``/``to`` the other way.
+  change     {change: z, from: z0, by: -11 mm}: the signal moved from a recorded value
+             (a variable, or ``entry``: its value when the state was entered) by at least
+             ``by`` in that direction (``beyond:`` for either direction).
+  stall      {stall: norm(vx, vy, vz), below: 1 mm/s, force: f_norm, above: 20 N,
+             hold: 300 ms}: speed below v while force above f, for t (a jam).
+  timeout    {after: 20 s}: the state that uses it has been active that long.
+  all / any  {all: [contact, slow]}: the named detectors' conditions hold together
+             (all) or one of them does (any); fires when the combination turns true.
+
+``lowpass:`` (a cutoff frequency) on threshold, edge, change and stall filters the
+signal with a first-order low-pass before the test; the filter restarts on state entry.
 """
 
 from __future__ import annotations
 
+import math
 from typing import Any, ClassVar
 
 _EPS = 1e-9  # float slack on hold times
@@ -19,34 +42,108 @@ class Detector:
     kind: ClassVar[str]
     marker: ClassVar[str]            # a key that identifies this kind in a task file
     keys: ClassVar[tuple[str, ...]]  # all keys it accepts
+    combination: ClassVar[bool] = False  # names other detectors (parsed after them)
 
     def __init__(self, name: str, options: dict[str, Any]):
         self.name = name
         self.o = options
         self.values: dict[str, float] = {}
+        self.on = False
 
     @classmethod
     def parse(cls, name: str, spec, ctx) -> dict[str, Any]:  # pragma: no cover
         raise NotImplementedError
 
-    def reset(self, t: float) -> None:
-        pass
+    def reset(self, env: dict) -> None:
+        self.on = False
 
     def update(self, env: dict) -> bool:  # pragma: no cover
         raise NotImplementedError
 
 
-class Threshold(Detector):
-    """``{signal: fz, above: 8 N, hold: 20 ms, hysteresis: 1 N}`` (or ``below:``).
+def _hold(ctx, spec, name) -> float:
+    hold = ctx.value(spec, "hold", "time", f"detector {name!r} hold") if "hold" in spec else 0.0
+    if hold < 0:
+        raise ctx.val_loc(spec, "hold").error("hold must not be negative")
+    return hold
 
-    ``signal`` is a signal name or an expression (``z0 - z``); the threshold a value with
-    units or an expression over variables (``depth``). True once the condition has held
-    continuously for ``hold``; with hysteresis it stays on until the signal falls back
-    past threshold ∓ hysteresis."""
 
+def _lowpass(ctx, spec, name) -> float | None:
+    if "lowpass" not in spec:
+        return None
+    fc = ctx.value(spec, "lowpass", "frequency", f"detector {name!r} lowpass")
+    if fc <= 0:
+        raise ctx.val_loc(spec, "lowpass").error("lowpass must be a positive frequency")
+    return fc
+
+
+class _Signal:
+    """A signal expression, optionally low-pass filtered (first order, cutoff ``fc``)."""
+
+    def __init__(self, expr, fc: float | None):
+        self.fn = expr.fn
+        self.fc = fc
+        self.y: float | None = None
+        self.t: float | None = None
+
+    def reset(self):
+        self.y = self.t = None
+
+    def __call__(self, env) -> float:
+        x = self.fn(env)
+        if self.fc is None:
+            return x
+        t = env["t"]
+        if self.y is None:
+            self.y = x
+        else:
+            self.y += (1.0 - math.exp(-2 * math.pi * self.fc * (t - self.t))) * (x - self.y)
+        self.t = t
+        return self.y
+
+
+class _Held(Detector):
+    """Common core: a level condition that must hold for ``hold`` before firing."""
+
+    def __init__(self, name, options):
+        super().__init__(name, options)
+        self.hold = options["hold"] - _EPS
+        self.names = tuple(sorted(options["names"]))
+        self.since: float | None = None
+        self.fired = False
+
+    def reset(self, env):
+        self.on = False
+        self.since = None
+        self.fired = False
+
+    def _record(self, env, extra) -> None:
+        v = {n: env[n] for n in self.names if isinstance(env.get(n), (int, float))}
+        v.update(extra)
+        self.values = v
+
+    def _step(self, env, cond: bool, extra) -> bool:
+        if not cond:
+            self.since = None
+            self.fired = self.on = False
+            return False
+        t = env["t"]
+        if self.since is None:
+            self.since = t
+        if t - self.since < self.hold:
+            return False
+        self.on = True
+        if self.fired:
+            return False
+        self.fired = True
+        self._record(env, dict(extra, held=t - self.since))
+        return True
+
+
+class Threshold(_Held):
     kind = "threshold"
     marker = "signal"
-    keys = ("signal", "above", "below", "hold", "hysteresis")
+    keys = ("signal", "above", "below", "hold", "hysteresis", "lowpass")
 
     @classmethod
     def parse(cls, name, spec, ctx):
@@ -56,63 +153,183 @@ class Threshold(Detector):
             raise ctx.loc_of(spec).error(
                 f"detector {name!r}: give exactly one of 'above' or 'below'")
         side = sides[0]
-        sig = ctx.expr(spec, "signal")
-        thr = ctx.expr(spec, side, expect_kind=sig.kind, what=f"detector {name!r} {side}")
-        hold = ctx.value(spec, "hold", "time", f"detector {name!r} hold") if "hold" in spec else 0.0
+        sig = _quantity_expr(ctx, spec, "signal", name)
+        thr = ctx.expr(spec, side, sig.kind, f"detector {name!r} {side}")
         hyst = 0.0
         if "hysteresis" in spec:
             hyst = ctx.value(spec, "hysteresis", sig.kind or "number",
                              f"detector {name!r} hysteresis", any_kind=sig.kind is None)
             if hyst < 0:
                 raise ctx.val_loc(spec, "hysteresis").error("hysteresis must not be negative")
-        if hold < 0:
-            raise ctx.val_loc(spec, "hold").error("hold must not be negative")
-        return {"signal": sig, "threshold": thr, "above": side == "above", "hold": hold,
-                "hysteresis": hyst}
+        return {"signal": sig, "threshold": thr, "above": side == "above", "hold": _hold(ctx, spec, name),
+                "hysteresis": hyst, "lowpass": _lowpass(ctx, spec, name),
+                "names": sig.names | thr.names}
 
     def __init__(self, name, options):
         super().__init__(name, options)
-        self.sig = options["signal"].fn
+        self.sig = _Signal(options["signal"], options["lowpass"])
         thr = options["threshold"]
         self.thr_const = thr.const
         self.thr = thr.fn
         self.above = options["above"]
-        self.hold = options["hold"] - _EPS
         self.hyst = options["hysteresis"]
-        self.names = tuple(sorted(options["signal"].names | thr.names))
-        self.since: float | None = None
-        self.fired = False
 
-    def reset(self, t):
-        self.since = None
-        self.fired = False
+    def reset(self, env):
+        super().reset(env)
+        self.sig.reset()
 
     def update(self, env):
         s = self.sig(env)
         thr = self.thr_const if self.thr_const is not None else self.thr(env)
         if self.since is not None:  # on: hysteresis keeps it on
-            on = s > thr - self.hyst if self.above else s < thr + self.hyst
+            cond = s > thr - self.hyst if self.above else s < thr + self.hyst
         else:
-            on = s > thr if self.above else s < thr
-        if not on:
-            self.since = None
-            self.fired = False
+            cond = s > thr if self.above else s < thr
+        if not cond:  # the quiet path, inlined: most ticks end here
+            if self.since is not None:
+                self.since = None
+                self.fired = self.on = False
             return False
-        t = env["t"]
-        if self.since is None:
-            self.since = t
-        if not self.fired and t - self.since >= self.hold:
-            self.fired = True
-            v = {n: env[n] for n in self.names}
-            v.update(signal=s, threshold=thr, held=t - self.since)
-            self.values = v
-            return True
-        return False
+        return self._step(env, True, {"signal": s, "threshold": thr})
+
+
+def _quantity_expr(ctx, spec, key, name):
+    e = ctx.expr(spec, key)
+    if e.kind in ("bool", "str", "list"):
+        raise ctx.val_loc(spec, key).error(
+            f"detector {name!r} {key} must be a quantity, got {'a boolean' if e.kind == 'bool' else 'a ' + e.kind}")
+    return e
+
+
+class Edge(_Held):
+    kind = "edge"
+    marker = "edge"
+    keys = ("edge", "falls_from", "rises_from", "to", "hold", "lowpass")
+
+    @classmethod
+    def parse(cls, name, spec, ctx):
+        sides = [k for k in ("falls_from", "rises_from") if k in spec]
+        if len(sides) != 1:
+            raise spec.loc.error(f"detector {name!r}: give exactly one of 'falls_from' or 'rises_from'")
+        ctx.require(spec, "to", f"detector {name!r}")
+        sig = _quantity_expr(ctx, spec, "edge", name)
+        frm = ctx.expr(spec, sides[0], sig.kind, f"detector {name!r} {sides[0]}")
+        to = ctx.expr(spec, "to", sig.kind, f"detector {name!r} to")
+        falls = sides[0] == "falls_from"
+        if frm.const is not None and to.const is not None and (frm.const < to.const if falls else frm.const > to.const):
+            raise ctx.val_loc(spec, "to").error(
+                f"detector {name!r}: 'to' must be {'below' if falls else 'above'} '{sides[0]}'")
+        return {"signal": sig, "from": frm, "to": to, "falls": falls, "hold": _hold(ctx, spec, name),
+                "lowpass": _lowpass(ctx, spec, name), "names": sig.names | frm.names | to.names}
+
+    def __init__(self, name, options):
+        super().__init__(name, options)
+        self.sig = _Signal(options["signal"], options["lowpass"])
+        self.frm, self.to, self.falls = options["from"].fn, options["to"].fn, options["falls"]
+        self.armed = False
+        self.peak = 0.0
+
+    def reset(self, env):
+        super().reset(env)
+        self.sig.reset()
+        self.armed = False
+
+    def update(self, env):
+        s = self.sig(env)
+        if not self.armed:
+            if s > self.frm(env) if self.falls else s < self.frm(env):
+                self.armed, self.peak = True, s
+            return False
+        if self.falls and s > self.peak or not self.falls and s < self.peak:
+            self.peak = s
+        cond = s < self.to(env) if self.falls else s > self.to(env)
+        fired = self._step(env, cond, {"signal": s, "peak": self.peak})
+        if fired:
+            self.armed = False  # re-arms on the next crossing of falls_from/rises_from
+        return fired
+
+
+class Change(_Held):
+    kind = "change"
+    marker = "change"
+    keys = ("change", "from", "by", "beyond", "hold", "lowpass")
+
+    @classmethod
+    def parse(cls, name, spec, ctx):
+        ctx.require(spec, "from", f"detector {name!r}")
+        sides = [k for k in ("by", "beyond") if k in spec]
+        if len(sides) != 1:
+            raise spec.loc.error(f"detector {name!r}: give exactly one of 'by' (signed) or 'beyond' (either way)")
+        sig = _quantity_expr(ctx, spec, "change", name)
+        ref = None
+        if spec["from"] != "entry":
+            ref = ctx.expr(spec, "from", sig.kind, f"detector {name!r} from")
+        amount = ctx.expr(spec, sides[0], sig.kind, f"detector {name!r} {sides[0]}")
+        names = sig.names | amount.names | (ref.names if ref else frozenset())
+        return {"signal": sig, "from": ref, "amount": amount, "signed": sides[0] == "by",
+                "hold": _hold(ctx, spec, name), "lowpass": _lowpass(ctx, spec, name), "names": names}
+
+    def __init__(self, name, options):
+        super().__init__(name, options)
+        self.sig = _Signal(options["signal"], options["lowpass"])
+        self.ref = options["from"].fn if options["from"] is not None else None
+        self.amount = options["amount"].fn
+        self.signed = options["signed"]
+        self.entry = 0.0
+
+    def reset(self, env):
+        super().reset(env)
+        self.sig.reset()
+        self.entry = self.sig.fn(env)
+
+    def update(self, env):
+        s = self.sig(env)
+        ref = self.entry if self.ref is None else self.ref(env)
+        d, a = s - ref, self.amount(env)
+        if self.signed:
+            cond = d >= a if a >= 0 else d <= a
+        else:
+            cond = abs(d) >= abs(a)
+        return self._step(env, cond, {"signal": s, "from": ref, "change": d})
+
+
+class Stall(_Held):
+    kind = "stall"
+    marker = "stall"
+    keys = ("stall", "below", "force", "above", "hold", "lowpass")
+
+    @classmethod
+    def parse(cls, name, spec, ctx):
+        for k in ("below", "force", "above"):
+            ctx.require(spec, k, f"stall detector {name!r}")
+        speed = _quantity_expr(ctx, spec, "stall", name)
+        if speed.kind not in (None, "speed", "angular_speed"):
+            raise ctx.val_loc(spec, "stall").error(
+                f"detector {name!r}: stall needs a speed (such as norm(vx, vy, vz)), got {speed.kind}")
+        below = ctx.expr(spec, "below", speed.kind, f"detector {name!r} below")
+        force = _quantity_expr(ctx, spec, "force", name)
+        above = ctx.expr(spec, "above", force.kind, f"detector {name!r} above")
+        return {"speed": speed, "below": below, "force": force, "above": above,
+                "hold": _hold(ctx, spec, name), "lowpass": _lowpass(ctx, spec, name),
+                "names": speed.names | below.names | force.names | above.names}
+
+    def __init__(self, name, options):
+        super().__init__(name, options)
+        self.speed = _Signal(options["speed"], options["lowpass"])
+        self.force = _Signal(options["force"], options["lowpass"])
+        self.below, self.above = options["below"].fn, options["above"].fn
+
+    def reset(self, env):
+        super().reset(env)
+        self.speed.reset()
+        self.force.reset()
+
+    def update(self, env):
+        v, f = self.speed(env), self.force(env)
+        return self._step(env, v < self.below(env) and f > self.above(env), {"speed": v, "force": f})
 
 
 class Timeout(Detector):
-    """``{after: 60 s}``: fires once when the state that uses it has been active that long."""
-
     kind = "timeout"
     marker = "after"
     keys = ("after",)
@@ -130,24 +347,84 @@ class Timeout(Detector):
         self.t0 = 0.0
         self.fired = False
 
-    def reset(self, t):
-        self.t0 = t
-        self.fired = False
+    def reset(self, env):
+        self.t0 = env["t"]
+        self.fired = self.on = False
 
     def update(self, env):
         if self.fired:
             return False
         dt = env["t"] - self.t0
         if dt >= self.after:
-            self.fired = True
+            self.fired = self.on = True
             self.values = {"t_in_state": dt}
             return True
         return False
 
 
-REGISTRY: dict[str, type[Detector]] = {
-    Threshold.kind: Threshold,
-    Timeout.kind: Timeout,
-}
+class _Combination(Detector):
+    combination = True
+
+    @classmethod
+    def parse(cls, name, spec, ctx):
+        items = spec[cls.marker]
+        seq = ctx.sequence(items, cls.marker, ctx.val_loc(spec, cls.marker))
+        if len(seq) < 2:
+            raise ctx.val_loc(spec, cls.marker).error(f"detector {name!r}: '{cls.marker}' needs two or more detectors")
+        parts = []
+        for i, sub in enumerate(seq):
+            if sub == name:
+                raise seq.locs[i].error(f"detector {name!r} cannot combine itself")
+            if not isinstance(sub, str) or sub not in ctx.detectors:
+                from .context import suggest
+                known = list(ctx.detectors)
+                raise seq.locs[i].error(f"detector {name!r}: unknown detector {sub!r} in "
+                                        f"'{cls.marker}'{suggest(sub, known)}")
+            spec_ = ctx.detectors[sub]
+            if REGISTRY[spec_.kind].combination:
+                raise seq.locs[i].error(f"detector {name!r}: combinations cannot nest ({sub!r} is one)")
+            parts.append(spec_)
+        return {"parts": parts}
+
+    def __init__(self, name, options):
+        super().__init__(name, options)
+        self.parts = [REGISTRY[s.kind](s.name, s.options) for s in options["parts"]]
+        self.fired = False
+
+    def reset(self, env):
+        self.on = self.fired = False
+        for p in self.parts:
+            p.reset(env)
+
+    def update(self, env):
+        for p in self.parts:
+            p.update(env)
+        self.on = self._combine(p.on for p in self.parts)
+        if not self.on:
+            self.fired = False
+            return False
+        if self.fired:
+            return False
+        self.fired = True
+        self.values = {f"{p.name}.{k}": v for p in self.parts for k, v in p.values.items()}
+        return True
+
+
+class All(_Combination):
+    kind = "all"
+    marker = "all"
+    keys = ("all",)
+    _combine = staticmethod(all)
+
+
+class Any_(_Combination):
+    kind = "any"
+    marker = "any"
+    keys = ("any",)
+    _combine = staticmethod(any)
+
+
+REGISTRY: dict[str, type[Detector]] = {cls.kind: cls for cls in (
+    Threshold, Edge, Change, Stall, Timeout, All, Any_)}
 
 BUILTIN_EVENTS = ("done",)  # raised by the executor, not by a detector

@@ -1,16 +1,25 @@
 """Run a compiled Program tick by tick.
 
 Per tick (``tick``): copy the signals into the environment, set ``t_state``, update
-only the detectors of the active states (leaf first, then its ancestors), fire a
-``transitions`` trigger only when a detector fires (a trigger costs ~60 µs; the quiet
-path costs a few µs), then return the active Behaviour: the skill's attractor, the
-state's per-axis stiffness/damping (controller defaults overridden by the states on the
-active chain), force setpoints from ``force:`` and from ``skill.axis_forces()``.
+only the detectors of the active states (leaf first, then its ancestors), and only when
+one fires, look for a transition: the active states from the leaf outwards (an inner
+state's transition wins over its parent's), each state's transitions on that event in
+priority order, the first whose guard holds. Then return the active Behaviour: the
+skill's attractor, the state's per-axis stiffness/damping, force setpoints from
+``force:`` and from ``skill.axis_forces()``. The quiet path costs a few µs.
 
-Skills: entering a state creates its skill and starts it at the current pose; leaving
-suspends it; a ``resume: true`` transition into a state whose skill was suspended resumes
-that instance instead (004 Fig. 5.8). A state without a skill holds the pose it was
-entered at.
+Taking a transition (statechart order): exit the active states up to the least common
+ancestor of source and destination (leaf first: exit actions, skills suspended, history
+recorded), run the transition's ``do:``, then enter down to the destination (entry
+actions, skills started or resumed, detectors reset) and on through initial substates,
+whose conditional choices see the variables as the actions and entries left them.
+
+History: ``history: deep`` (``resume: true``) re-enters the destination's last active
+leaf and every state on the way continues its suspended skill where it stopped (004 Fig.
+5.8: the spiral picks up at the radius it had reached); ``history: shallow`` restores
+only the destination's last active child, below which initial substates start afresh.
+Without history the destination starts afresh. ``reset(state)`` in a ``do:``/``entry:``/
+``exit:`` list forgets a state's (and its substates') suspended skills and history.
 """
 
 from __future__ import annotations
@@ -21,9 +30,13 @@ import numpy as np
 
 from ..controllers.behaviour import Behaviour
 from ..skills import REGISTRY as SKILLS
-from .compiler import (FAULT_STATE, FAULT_TRIGGER, START_TRIGGER, Program, build_machine,
-                       trigger_name)
+from .compiler import FAULT_STATE, Program
+from .expressions import Expr
+from .schema import Reset
 from .signals import signal_names
+
+# what a guard, action or skill parameter may raise at run time: the executor faults
+RUNTIME_ERRORS = (ArithmeticError, TypeError, ValueError)
 
 
 @dataclass
@@ -32,33 +45,29 @@ class Event:
     t: float
     source: str | None
     dest: str | None
-    values: dict = field(default_factory=dict)  # floats: the signal values it saw
-    reason: str | None = None                   # why, for supervisor faults
+    values: dict = field(default_factory=dict)    # floats: the signal values it saw
+    reason: str | None = None                     # why, for supervisor faults
+    assigned: dict = field(default_factory=dict)  # variables its actions set, new values
 
 
 class _Done:
     """The built-in ``done`` event: fires once when the owning state's skill is done."""
 
     def __init__(self, ex: "Executor", path: str):
-        self.ex, self.path, self.fired, self.values = ex, path, False, {}
+        self.ex, self.path, self.fired, self.values, self.on = ex, path, False, {}, False
 
-    def reset(self, t):
-        self.fired = False
+    def reset(self, env):
+        self.fired = self.on = False
 
     def update(self, env):
         if self.fired:
             return False
         sk = self.ex._skills.get(self.path)
         if sk is not None and sk.done:
-            self.fired = True
+            self.fired = self.on = True
             self.values = {"t": env["t"]}
             return True
         return False
-
-
-class _Model:
-    """The transitions model (kept apart from the executor so that trigger names can
-    never shadow executor attributes)."""
 
 
 class Executor:
@@ -77,39 +86,39 @@ class Executor:
         self.final = False
         self.outcome: str | None = None
         self._t = 0.0
+        self._t_leaf = 0.0
         self._pose = np.zeros(len(self.axes))
-        self._resume = False
-        self._skills: dict = {}       # path -> running or suspended skill instance
+        self._skills: dict = {}        # path -> running or suspended skill instance
         self._entered: dict[str, float] = {}
-        # detector instances per state (reset on entry of that state)
-        self._dets = {}
-        for path, sp in p.states.items():
-            self._dets[path] = [(ev, _Done(self, path) if ev == "done" else p.make_detector(ev))
-                                for ev in sp.events]
+        self._deep: dict[str, str] = {}     # composite path -> last active leaf below it
+        self._shallow: dict[str, str] = {}  # composite path -> last active child
+        self._dets = {path: [(ev, _Done(self, path) if ev == "done" else p.make_detector(ev))
+                             for ev in sp.events] for path, sp in p.states.items()}
         self._active: list = []
-        self._leaf = None
+        self._leaf: str | None = None
         self._skill = None
-        self._model = _Model()
-        self._machine = build_machine(p, self._model, self)
-        self._trigger = self._model.trigger
 
     # ------------------------------------------------------------------ public
     @property
     def state(self) -> str | None:
-        s = self._model.state
-        return None if s == "_init" else s
+        return self._leaf
 
     @property
-    def variables(self) -> dict[str, float]:
+    def variables(self) -> dict:
         return {k: self.env[k] for k in self._var_names}
 
     def start(self, signals: dict, pose: np.ndarray) -> None:
         """Enter the initial state at ``signals["t"]`` with the robot at ``pose``."""
-        self.env.update(signals)
+        if signals is not self.env:
+            self.env.update(signals)
         self._t = signals["t"]
         self._pose = np.asarray(pose, float)
         self.env["t_state"] = 0.0
-        self._trigger(START_TRIGGER)
+        try:
+            self._enter_path((), self.program.initial, None)
+        except RUNTIME_ERRORS as e:
+            self.fault(f"expression error: {e}", self._t)
+            return
         self._refresh()
 
     def tick(self, signals: dict, pose: np.ndarray) -> Behaviour:
@@ -127,14 +136,10 @@ class Executor:
                         fired = [(ev, d)]
                     else:
                         fired.append((ev, d))
-        except ArithmeticError as e:
-            self.fault(f"expression error: {e}", t)
-            fired = None
-        if fired:
-            try:
+            if fired:
                 self._fire(fired, t)
-            except ArithmeticError as e:  # a guard or action that divides by zero, ...
-                self.fault(f"expression error: {e}", t)
+        except RUNTIME_ERRORS as e:  # a guard or action that divides by zero, ...
+            self.fault(f"expression error: {e}", t)
         sk = self._skill
         att, vel = sk.update(t)
         af = sk.axis_forces()
@@ -149,73 +154,152 @@ class Executor:
         return Behaviour(att, vel, self._stiff, self._damp, force, mask)
 
     def fault(self, reason: str, t: float) -> None:
-        """Safety supervisor: go to ``fault`` from anywhere; recorded as an event."""
+        """Safety supervisor: go to ``fault`` from anywhere; recorded as an event. The
+        active states are left without their exit actions (they may be what failed)."""
         if self.outcome == "fault":
             return
         self._t = t
-        src = self.state
-        self._trigger(FAULT_TRIGGER)
+        src = self._leaf
+        if src is not None:
+            for path in reversed(self.program.states[src].chain):
+                sk = self._skills.get(path)
+                if sk is not None and sk.started:
+                    sk.suspend(t)
+        self._enter_path((), self.program.by_name[FAULT_STATE], None)
         env = self.env
         snap = {k: float(env[k]) for k in self._snapshot}
-        self.events.append(Event("fault", t, src, self.state, snap, reason=str(reason)))
+        self.events.append(Event("fault", t, src, self._leaf, snap, reason=str(reason)))
         self._refresh()
 
     # ------------------------------------------------------------ internals
     def _fire(self, fired, t):
-        self._t = t
+        """Take the first enabled transition for the fired events (leaf's events first)."""
+        states = self.program.states
+        env = self.env
+        chain = states[self._leaf].chain
         for ev, d in fired:
-            src = self._model.state
-            if self._trigger(trigger_name(ev)):
-                self.events.append(Event(ev, t, src, self._model.state, dict(d.values)))
-                self._refresh()
-                return
-            self._resume = False
+            for path in reversed(chain):
+                for tp in states[path].by_event.get(ev, ()):
+                    if tp.guard is None or tp.guard.fn(env):
+                        self._take(tp, ev, d, t)
+                        return
 
-    def _refresh(self) -> None:
-        """Cache the active chain's detectors, skill and per-axis arrays."""
-        p = self.program
-        leaf = self._model.state
-        sp = p.states[leaf]
+    def _take(self, tp, ev, d, t) -> None:
+        self._t = t
+        states = self.program.states
+        src = self._leaf
+        src_chain = states[src].chain
+        dst_chain = states[tp.dest].chain
+        k = 0
+        while k < len(src_chain) and k < len(dst_chain) and src_chain[k] == dst_chain[k]:
+            k += 1
+        if k == len(dst_chain):  # the destination is active (itself or an ancestor): re-enter it
+            k -= 1
+        self._record_history(src_chain)
+        for path in reversed(src_chain[k:]):
+            self._exit(path)
+        assigned = self._run(tp.actions)
+        self._enter_path(dst_chain[:k], tp.dest, tp.history)
+        self.events.append(Event(ev, t, src, self._leaf, dict(d.values), assigned=assigned))
+        self._refresh()
+
+    def _record_history(self, chain) -> None:
+        leaf = chain[-1]
+        for i, path in enumerate(chain[:-1]):
+            self._deep[path] = leaf
+            self._shallow[path] = chain[i + 1]
+
+    def _enter_path(self, active: tuple, dest: str, history: str | None) -> None:
+        """Enter from below the ``active`` chain down to ``dest``, then into its history
+        or initial substates."""
+        states = self.program.states
+        target = states[dest].chain
+        restore: set[str] = set()
+        if history is not None:
+            restore.add(dest)
+            remembered = self._deep.get(dest) if history == "deep" else self._shallow.get(dest)
+            if remembered is not None:
+                target = states[remembered].chain
+                restore.update(target if history == "deep" else (remembered,))
+        for path in target[len(active):]:
+            self._enter(path, path in restore)
+        leaf = target[-1]
+        while states[leaf].children:  # initial substates, choices evaluated now
+            leaf = self._initial_child(states[leaf])
+            self._enter(leaf, False)
         self._leaf = leaf
-        self._t_leaf = self._entered.get(leaf, self._t)
-        self._active = [x for path in reversed(sp.chain) for x in self._dets[path]]
-        self._skill = next(self._skills[path] for path in reversed(sp.chain)
-                           if path in self._skills)
-        self._stiff, self._damp = sp.stiffness, sp.damping
-        self._force, self._mask = sp.force, sp.force_mask
-        self._resume = False
 
-    def _set_resume(self) -> None:
-        self._resume = True
+    def _initial_child(self, sp) -> str:
+        env = self.env
+        for guard, child in sp.initial_choices:
+            if guard is None or guard(env):
+                return child
+        return sp.initial  # unreachable: the loader makes the last choice unguarded
 
-    def _enter(self, path: str) -> None:
+    def _enter(self, path: str, resume: bool) -> None:
         t = self._t
         sp = self.program.states[path]
         self.visited.append(path)
         self._entered[path] = t
+        self._run(sp.entry)
         for _, d in self._dets[path]:
-            d.reset(t)
+            d.reset(self.env)
         old = self._skills.get(path)
-        if sp.skill_cls is not None and self._resume and old is not None and old.started:
+        if resume and sp.skill_cls is not None and old is not None and old.started:
             old.resume(t)
         else:
             states = self.program.states
             inherits = any(states[a].skill_cls is not None for a in sp.chain[:-1])
             cls = sp.skill_cls or (None if inherits else SKILLS["hold"])
             if cls is not None:
-                sk = cls(**sp.skill_params)
+                sk = cls(**self._params(sp))
                 sk.start(self._pose, t)
                 self._skills[path] = sk
             else:
                 self._skills.pop(path, None)
-        if sp.final:
-            self.final = True
-            self.outcome = sp.name  # "accept" or "fault" (the loader requires both)
-        else:
-            self.final = False
-            self.outcome = None
+        self.final = sp.final
+        self.outcome = sp.name if sp.final else None  # "accept" or "fault" (or another final)
+
+    def _params(self, sp) -> dict:
+        env = self.env
+        return {k: (v.fn(env) if isinstance(v, Expr) else v) for k, v in sp.skill_params.items()}
 
     def _exit(self, path: str) -> None:
         sk = self._skills.get(path)
-        if sk is not None:
+        if sk is not None and sk.started:
             sk.suspend(self._t)
+        self._run(self.program.states[path].exit)
+
+    def _run(self, actions) -> dict:
+        if not actions:
+            return {}
+        env = self.env
+        assigned = {}
+        for a in actions:
+            if isinstance(a, Reset):
+                self._reset(self.program.by_name[a.state])
+            else:
+                a.apply(env)
+                assigned[a.target] = env[a.target]
+        return assigned
+
+    def _reset(self, path: str) -> None:
+        """Forget suspended skills and history at and below ``path`` (never the running
+        ones: a reset of an active state takes effect on its next entry)."""
+        active = set(self.program.states[self._leaf].chain) if self._leaf else set()
+        for p in self.program.states:
+            if p == path or p.startswith(path + "."):
+                if p not in active:
+                    self._skills.pop(p, None)
+                self._deep.pop(p, None)
+                self._shallow.pop(p, None)
+
+    def _refresh(self) -> None:
+        """Cache the active chain's detectors, skill and per-axis arrays."""
+        sp = self.program.states[self._leaf]
+        self._t_leaf = self._entered.get(self._leaf, self._t)
+        self._active = [x for path in reversed(sp.chain) for x in self._dets[path]]
+        self._skill = next(self._skills[path] for path in reversed(sp.chain)
+                           if path in self._skills)
+        self._stiff, self._damp = sp.stiffness, sp.damping
+        self._force, self._mask = sp.force, sp.force_mask

@@ -6,14 +6,20 @@ closures over one environment dict (signals + variables), so evaluating a guard 
 1 ms tick costs well under a microsecond or two instead of re-walking the AST.
 
 Allowed: numbers, numbers with units (``2 mm``, ``30 N`` are turned into SI numbers
-before parsing), names of signals and variables, unary ``- + not``, binary
-``+ - * / // % **``, comparisons (chains too), ``and or``, and calls to ``abs min max
-clip``. Everything else (attributes, subscripts, strings, lambdas, comprehensions,
-keyword arguments, unknown names) is rejected at load time.
+before parsing), ``true``/``false``, quoted strings, list literals ``[a, b]``, names of
+signals and variables, unary ``- + not``, binary ``+ - * / // % **``, comparisons (chains
+too), ``in``/``not in``, ``and or``, and calls to ``abs min max clip len norm``.
+Everything else (attributes, subscripts, lambdas, comprehensions, keyword arguments,
+unknown names) is rejected at load time.
 
-A light dimension check runs at compile time: each name has a quantity kind (length,
-force, ...), literals carry their unit's kind, and adding or comparing different kinds
-(``z > 3 N``) is an error. A plain ``0`` compares with anything.
+Types are checked at compile time. Each value has a *kind*: a quantity (length, force,
+..., "number"), "bool", "str" or "list". Adding or comparing different quantities
+(``z > 3 N``) is an error, a plain ``0`` compares with any quantity; strings and lists
+only ``+`` with their own kind, compare with ``==``/``!=``, and ``in`` needs a list or a
+string on its right. Run-time limits (``LimitError``, an ArithmeticError, so the
+executor turns it into a fault): lists and strings never grow past ``MAX_ITEMS``/
+``MAX_STR``, powers never take an exponent above ``MAX_POW_EXPONENT``. As there are no
+loops or calls beyond those builtins, an evaluation is bounded by the tree's size.
 """
 
 from __future__ import annotations
@@ -31,32 +37,60 @@ from .units import UNITS
 MAX_EXPR_LEN = 300   # characters of expression text
 MAX_DEPTH = 40       # nesting of the syntax tree
 MAX_POW_EXPONENT = 64
+MAX_ITEMS = 1000     # items in a list value
+MAX_STR = 1000       # characters in a string value
 
-FUNCTIONS = ("abs", "min", "max", "clip")
+FUNCTIONS = ("abs", "min", "max", "clip", "len", "norm")
+CONSTANTS = {"true": True, "false": False, "True": True, "False": False}
+NON_QUANTITY = ("bool", "str", "list")
 
 Env = dict
-Fn = Callable[[Env], float]
+Fn = Callable[[Env], object]
+
+
+class LimitError(ArithmeticError):
+    """A value that grew past a run-time limit (a list too long, a huge power)."""
+
+
+def _pow(a, b):
+    if abs(b) > MAX_POW_EXPONENT:
+        raise LimitError(f"exponent {b:g} above {MAX_POW_EXPONENT}")
+    return operator.pow(a, b)
+
+
+def _add(a, b):
+    r = a + b
+    if isinstance(r, tuple) and len(r) > MAX_ITEMS:
+        raise LimitError(f"list longer than {MAX_ITEMS} items")
+    if isinstance(r, str) and len(r) > MAX_STR:
+        raise LimitError(f"string longer than {MAX_STR} characters")
+    return r
+
 
 _UNIT_ALT = "|".join(re.escape(u) for u in sorted(UNITS, key=len, reverse=True))
 _LITERAL_RE = re.compile(
     rf"(?<![A-Za-z0-9_.])((?:\d+(?:\.\d*)?|\.\d+)(?:[eE][-+]?\d+)?)\s*({_UNIT_ALT})(?![A-Za-z0-9_])")
+_STRING_RE = re.compile(r"""('[^'\\]*'|"[^"\\]*")""")
 _PLACEHOLDER = "_q{}_"
 
-_BINOPS = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul,
+_BINOPS = {ast.Add: _add, ast.Sub: operator.sub, ast.Mult: operator.mul,
            ast.Div: operator.truediv, ast.FloorDiv: operator.floordiv, ast.Mod: operator.mod,
-           ast.Pow: operator.pow}
+           ast.Pow: _pow}
 _CMPOPS = {ast.Lt: operator.lt, ast.LtE: operator.le, ast.Gt: operator.gt,
-           ast.GtE: operator.ge, ast.Eq: operator.eq, ast.NotEq: operator.ne}
+           ast.GtE: operator.ge, ast.Eq: operator.eq, ast.NotEq: operator.ne,
+           ast.In: lambda a, b: a in b, ast.NotIn: lambda a, b: a not in b}
 _SYMBOL = {ast.Add: "+", ast.Sub: "-", ast.Mult: "*", ast.Div: "/", ast.FloorDiv: "//",
            ast.Mod: "%", ast.Pow: "**", ast.Lt: "<", ast.LtE: "<=", ast.Gt: ">",
-           ast.GtE: ">=", ast.Eq: "==", ast.NotEq: "!="}
+           ast.GtE: ">=", ast.Eq: "==", ast.NotEq: "!=", ast.In: "in", ast.NotIn: "not in"}
+_VERB = {ast.Add: "add", ast.Sub: "subtract", ast.Mult: "multiply", ast.Div: "divide",
+         ast.FloorDiv: "divide", ast.Mod: "take the remainder of", ast.Pow: "raise"}
 
 _REJECT = {
     ast.Attribute: "attribute access", ast.Subscript: "indexing", ast.Lambda: "lambda",
     ast.ListComp: "comprehensions", ast.SetComp: "comprehensions",
     ast.DictComp: "comprehensions", ast.GeneratorExp: "comprehensions",
-    ast.List: "lists", ast.Tuple: "tuples", ast.Dict: "dicts", ast.Set: "sets",
-    ast.JoinedStr: "strings", ast.Starred: "starred arguments", ast.IfExp: "if-expressions",
+    ast.Tuple: "tuples", ast.Dict: "dicts", ast.Set: "sets",
+    ast.JoinedStr: "f-strings", ast.Starred: "starred arguments", ast.IfExp: "if-expressions",
     ast.NamedExpr: "assignment expressions", ast.Await: "await", ast.Yield: "yield",
     ast.YieldFrom: "yield", ast.Slice: "slices",
 }
@@ -70,8 +104,9 @@ class Expr:
     text: str
     fn: Fn
     names: frozenset
-    kind: str | None = None  # quantity kind of the result, None when unknown
-    const: float | None = None
+    kind: str | None = None  # kind of the result, None when an unknown quantity
+    const: object = None
+    tree: ast.AST | None = None  # the checked syntax tree (for static guard analysis)
 
     def __call__(self, env: Env):
         return self.fn(env)
@@ -90,8 +125,29 @@ class Assignment:
         env[self.target] = self.expr.fn(env)
 
 
+def is_quantity(kind) -> bool:
+    return kind not in NON_QUANTITY
+
+
+def kind_name(kind) -> str:
+    return {"number": "a plain number", "bool": "a boolean", "str": "a string",
+            "list": "a list", None: "a quantity"}.get(kind, kind)
+
+
+def kind_of_value(v) -> str:
+    """The kind of a plain value (for variables declared with a bool, string or list)."""
+    if isinstance(v, bool):
+        return "bool"
+    if isinstance(v, str):
+        return "str"
+    if isinstance(v, (list, tuple)):
+        return "list"
+    return "number"
+
+
 def _substitute_units(text: str) -> tuple[str, dict[str, tuple[float, str]]]:
-    """``abs(z0 - z) < 2 mm`` -> ``abs(z0 - z) < _q0_`` with _q0_ = (0.002, "length")."""
+    """``abs(z0 - z) < 2 mm`` -> ``abs(z0 - z) < _q0_`` with _q0_ = (0.002, "length").
+    Quoted strings are left alone ('5 mm' stays a string)."""
     consts: dict[str, tuple[float, str]] = {}
 
     def repl(m: re.Match) -> str:
@@ -100,7 +156,13 @@ def _substitute_units(text: str) -> tuple[str, dict[str, tuple[float, str]]]:
         consts[name] = (float(m.group(1)) * factor, kind)
         return name
 
-    return _LITERAL_RE.sub(repl, text.replace("·", "*")), consts
+    parts = _STRING_RE.split(text.replace("·", "*"))
+    out = [p if i % 2 else _LITERAL_RE.sub(repl, p) for i, p in enumerate(parts)]
+    return "".join(out), consts
+
+
+def _const(v):
+    return lambda env: v
 
 
 class _Compiler:
@@ -123,17 +185,29 @@ class _Compiler:
 
     def v_Constant(self, node, depth):
         v = node.value
+        if isinstance(v, str):
+            if len(v) > MAX_STR:
+                raise ExpressionError(f"string longer than {MAX_STR} characters", _col(node))
+            return _const(v), v, "str"
         if isinstance(v, bool) or not isinstance(v, (int, float)):
-            what = "strings" if isinstance(v, str) else repr(v)
-            raise ExpressionError(f"{what} not allowed in expressions", _col(node))
+            raise ExpressionError(f"{v!r} not allowed in expressions", _col(node))
         v = float(v)
-        return (lambda env: v), v, "number"
+        return _const(v), v, "number"
+
+    def v_List(self, node, depth):
+        items = [self.visit(e, depth) for e in node.elts]
+        fns = [i[0] for i in items]
+        g = lambda env: tuple(f(env) for f in fns)
+        return self._fold(g, all(i[1] is not None for i in items), "list")
 
     def v_Name(self, node, depth):
         name = node.id
         if name in self.consts:
             v, kind = self.consts[name]
-            return (lambda env: v), v, kind
+            return _const(v), v, kind
+        if name in CONSTANTS:
+            v = CONSTANTS[name]
+            return _const(v), v, "bool"
         if name not in self.known:
             known = ", ".join(sorted(k for k in self.known))
             raise ExpressionError(f"unknown name {name!r} (signals and variables: {known})",
@@ -143,23 +217,26 @@ class _Compiler:
 
     def v_UnaryOp(self, node, depth):
         f, c, k = self.visit(node.operand, depth)
-        if isinstance(node.op, ast.USub):
+        if isinstance(node.op, ast.Not):
+            g, k = (lambda env: not f(env)), "bool"
+        elif not is_quantity(k):
+            raise ExpressionError(f"cannot negate {kind_name(k)}", _col(node))
+        elif isinstance(node.op, ast.USub):
             g = lambda env: -f(env)
         elif isinstance(node.op, ast.UAdd):
             g = f
-        elif isinstance(node.op, ast.Not):
-            g, k = (lambda env: not f(env)), "bool"
         else:
-            raise ExpressionError("operator not allowed", _col(node))
+            raise ExpressionError("operator ~ not allowed in expressions", _col(node))
         return self._fold(g, c is not None, k)
 
     def v_BinOp(self, node, depth):
         opcls = type(node.op)
         if opcls not in _BINOPS:
-            raise ExpressionError("operator not allowed in expressions", _col(node))
+            raise ExpressionError(f"operator {type(node.op).__name__} not allowed in expressions",
+                                  _col(node))
         lf, lc, lk = self.visit(node.left, depth)
         rf, rc, rk = self.visit(node.right, depth)
-        if opcls is ast.Pow and rc is not None and abs(rc) > MAX_POW_EXPONENT:
+        if opcls is ast.Pow and isinstance(rc, float) and abs(rc) > MAX_POW_EXPONENT:
             raise ExpressionError(f"exponent above {MAX_POW_EXPONENT}", _col(node))
         kind = _binop_kind(opcls, lk, lc, rk, rc)
         op = _BINOPS[opcls]
@@ -175,7 +252,7 @@ class _Compiler:
     def v_Compare(self, node, depth):
         parts = [self.visit(node.left, depth)] + [self.visit(c, depth) for c in node.comparators]
         for (_, ac, ak), (_, bc, bk), op in zip(parts, parts[1:], node.ops):
-            _check_same(ak, ac, bk, bc, f"cannot compare {{}} with {{}} ({_SYMBOL[type(op)]})")
+            _check_compare(type(op), ak, ac, bk, bc)
         pairs = []
         for (af, ac, _), (bf, bc, _), op in zip(parts, parts[1:], node.ops):
             o = _CMPOPS[type(op)]
@@ -208,7 +285,7 @@ class _Compiler:
 
     def v_Call(self, node, depth):
         if not isinstance(node.func, ast.Name) or node.func.id not in FUNCTIONS:
-            fname = node.func.id if isinstance(node.func, ast.Name) else ast.unparse(node.func)
+            fname = node.func.id if isinstance(node.func, ast.Name) else "an attribute"
             raise ExpressionError(f"function {fname!r} not allowed (allowed: {', '.join(FUNCTIONS)})",
                                   _col(node))
         if node.keywords:
@@ -216,18 +293,31 @@ class _Compiler:
         name = node.func.id
         args = [self.visit(a, depth) for a in node.args]
         n = len(args)
-        if name == "abs" and n != 1 or name == "clip" and n != 3 or name in ("min", "max") and n < 2:
-            want = {"abs": "1 argument", "clip": "3 arguments (x, lo, hi)"}.get(name, "2 or more arguments")
-            raise ExpressionError(f"{name}() takes {want}, got {n}", _col(node))
+        want = {"abs": (1, 1, "1 argument"), "len": (1, 1, "1 argument"),
+                "clip": (3, 3, "3 arguments (x, lo, hi)"), "norm": (1, 6, "1 to 6 arguments")}
+        lo, hi, text = want.get(name, (2, 64, "2 or more arguments"))
+        if not lo <= n <= hi:
+            raise ExpressionError(f"{name}() takes {text}, got {n}", _col(node))
+        fns = [a[0] for a in args]
+        if name == "len":
+            if args[0][2] not in ("list", "str"):
+                raise ExpressionError(f"len() needs a list or a string, got {kind_name(args[0][2])}",
+                                      _col(node))
+            f0 = fns[0]
+            return self._fold(lambda env: float(len(f0(env))), args[0][1] is not None, "number")
+        for a in args:
+            if not is_quantity(a[2]):
+                raise ExpressionError(f"{name}() needs quantities, got {kind_name(a[2])}", _col(node))
         kind = args[0][2]
         for a in args[1:]:
             _check_same(kind, args[0][1], a[2], a[1], f"{name}() mixes {{}} and {{}}")
             if kind is None or kind == "number" and args[0][1] == 0:
                 kind = a[2]
-        fns = [a[0] for a in args]
         if name == "abs":
             f0 = fns[0]
             g = lambda env: abs(f0(env))
+        elif name == "norm":
+            g = lambda env: math.sqrt(sum(f(env) ** 2 for f in fns))
         elif name == "clip":
             fx, flo, fhi = fns
             g = lambda env: min(max(fx(env), flo(env)), fhi(env))
@@ -246,12 +336,11 @@ class _Compiler:
             return g, None, kind
         try:
             v = g({})
-        except (ArithmeticError, ValueError) as e:
-            raise ExpressionError(f"constant part does not evaluate: {e}")
-        if isinstance(v, bool):
-            return (lambda env: v), v, kind
-        v = float(v)
-        return (lambda env: v), v, kind
+        except (ArithmeticError, ValueError, TypeError) as e:
+            raise ExpressionError(f"constant part does not evaluate: {e}") from None
+        if isinstance(v, int) and not isinstance(v, bool):
+            v = float(v)
+        return _const(v), v, kind
 
 
 def _col(node) -> int:
@@ -259,20 +348,40 @@ def _col(node) -> int:
 
 
 def _is_zero(c) -> bool:
-    return c is not None and c == 0
+    return isinstance(c, float) and c == 0
 
 
 def _check_same(ak, ac, bk, bc, message: str) -> None:
-    """Raise when both kinds are known and differ (a literal 0 fits any kind)."""
-    if ak is None or bk is None or ak == bk or _is_zero(ac) or _is_zero(bc):
+    """Raise when both kinds are known and differ (a literal 0 fits any quantity)."""
+    if ak == bk:
         return
-    names = [k if k != "number" else "a plain number" for k in (ak, bk)]
-    raise ExpressionError(message.format(*names))
+    if is_quantity(ak) and is_quantity(bk):
+        if ak is None or bk is None or _is_zero(ac) or _is_zero(bc):
+            return
+    raise ExpressionError(message.format(kind_name(ak), kind_name(bk)))
+
+
+def _check_compare(opcls, ak, ac, bk, bc) -> None:
+    sym = _SYMBOL[opcls]
+    if opcls in (ast.In, ast.NotIn):
+        if bk == "str" and ak != "str":
+            raise ExpressionError(f"cannot look for {kind_name(ak)} in a string ({sym})")
+        if bk not in ("list", "str"):
+            raise ExpressionError(f"'{sym}' needs a list or a string on its right, got {kind_name(bk)}")
+        return
+    if opcls not in (ast.Eq, ast.NotEq) and not (is_quantity(ak) and is_quantity(bk)):
+        if not (ak == bk == "str"):
+            raise ExpressionError(f"cannot order {kind_name(ak)} and {kind_name(bk)} ({sym})")
+    _check_same(ak, ac, bk, bc, f"cannot compare {{}} with {{}} ({sym})")
 
 
 def _binop_kind(opcls, lk, lc, rk, rc):
+    if not (is_quantity(lk) and is_quantity(rk)):
+        if opcls is ast.Add and lk == rk and lk in ("str", "list"):
+            return lk
+        raise ExpressionError(f"cannot {_VERB[opcls]} {kind_name(lk)} and {kind_name(rk)}")
     if opcls in (ast.Add, ast.Sub):
-        _check_same(lk, lc, rk, rc, f"cannot {'add' if opcls is ast.Add else 'subtract'} {{}} and {{}}")
+        _check_same(lk, lc, rk, rc, f"cannot {_VERB[opcls]} {{}} and {{}}")
         if lk is None or rk is None:
             return None
         return rk if _is_zero(lc) and lk == "number" else lk
@@ -296,15 +405,17 @@ def _binop_kind(opcls, lk, lc, rk, rc):
 
 
 def compile_expr(text, names: dict[str, str | None]) -> Expr:
-    """Compile ``text`` over the known ``names`` (name -> quantity kind or None).
+    """Compile ``text`` over the known ``names`` (name -> kind or None).
 
     Raises ExpressionError for anything outside the language. A bare number or
     quantity (``8 N``, ``3``) is allowed and gives a constant expression."""
     if isinstance(text, bool):
-        raise ExpressionError("expected an expression, got a boolean")
+        return Expr(str(text).lower(), _const(text), frozenset(), "bool", text)
     if isinstance(text, (int, float)):
         v = float(text)
-        return Expr(str(text), lambda env: v, frozenset(), "number", v)
+        if not math.isfinite(v):
+            raise ExpressionError(f"expected a finite number, got {text!r}")
+        return Expr(str(text), _const(v), frozenset(), "number", v)
     if not isinstance(text, str):
         raise ExpressionError(f"expected an expression, got {type(text).__name__}")
     if len(text) > MAX_EXPR_LEN:
@@ -314,20 +425,35 @@ def compile_expr(text, names: dict[str, str | None]) -> Expr:
     src, consts = _substitute_units(text)
     try:
         tree = ast.parse(src.strip(), mode="eval")
-    except SyntaxError as e:
-        raise ExpressionError(f"syntax error in expression {text!r}: {e.msg}",
-                              max((e.offset or 1) - 1, 0)) from None
+    except (SyntaxError, ValueError) as e:
+        msg = getattr(e, "msg", None) or str(e)
+        raise ExpressionError(f"syntax error in expression {text!r}: {msg}",
+                              max((getattr(e, "offset", None) or 1) - 1, 0)) from None
+    except RecursionError:
+        raise ExpressionError("expression is nested too deeply") from None
     c = _Compiler(names, consts)
     fn, const, kind = c.visit(tree.body)
-    return Expr(text, fn, frozenset(c.used), kind, const)
+    return Expr(text, fn, frozenset(c.used), kind, const, _Unsubstituted(consts).visit(tree.body))
+
+
+class _Unsubstituted(ast.NodeTransformer):
+    """Put the unit constants back as numbers, for analyses that read the tree."""
+
+    def __init__(self, consts):
+        self.consts = consts
+
+    def visit_Name(self, node):
+        if node.id in self.consts:
+            return ast.copy_location(ast.Constant(self.consts[node.id][0]), node)
+        return node
 
 
 _ASSIGN_RE = re.compile(r"^\s*([A-Za-z_][A-Za-z0-9_]*)\s*(\+=|-=|=)(?!=)\s*(.*)$", re.S)
 
 
 def compile_assignment(text, variables: dict[str, str | None], names: dict[str, str | None]) -> Assignment:
-    """Compile ``z0 = z``, ``z0 = z0 - 11 mm``, ``layer += 1``. The target must be one
-    of ``variables``; the right side may read any of ``names``."""
+    """Compile ``z0 = z``, ``z0 = z0 - 11 mm``, ``layer += 1``, ``seen = seen + [layer]``.
+    The target must be one of ``variables``; the right side may read any of ``names``."""
     if not isinstance(text, str):
         raise ExpressionError(f"expected an assignment such as 'z0 = z', got {text!r}")
     m = _ASSIGN_RE.match(text)
@@ -346,4 +472,5 @@ def compile_assignment(text, variables: dict[str, str | None], names: dict[str, 
     return Assignment(text, target, expr, expr.names)
 
 
-__all__ = ["Expr", "Assignment", "compile_expr", "compile_assignment", "FUNCTIONS", "MAX_EXPR_LEN"]
+__all__ = ["Expr", "Assignment", "compile_expr", "compile_assignment", "FUNCTIONS",
+           "MAX_EXPR_LEN", "LimitError", "kind_of_value", "kind_name"]

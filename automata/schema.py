@@ -57,11 +57,25 @@ class DetectorSpec:
 @dataclass
 class BehaviourSpec:
     skill: str | None = None
-    params: dict[str, Any] = field(default_factory=dict)  # SI floats, or strings (axis)
+    # SI floats, strings (axis names), or Expr evaluated when the state is entered
+    params: dict[str, Any] = field(default_factory=dict)
     force: dict[str, float] = field(default_factory=dict)      # per-axis force setpoints
     stiffness: dict[str, float] = field(default_factory=dict)  # overrides of the controller
     damping: dict[str, float] = field(default_factory=dict)
     loc: Loc | None = None
+
+
+@dataclass(frozen=True)
+class Reset:
+    """``reset(state)`` in a ``do:`` list: forget that state's suspended skills and its
+    history, so the next entry starts it afresh even through ``resume``/``history``."""
+
+    text: str
+    state: str
+    loc: Loc | None = None
+
+
+Action = Assignment | Reset
 
 
 @dataclass
@@ -69,8 +83,10 @@ class TransitionSpec:
     on: str                      # event: a detector name or "done"
     to: str                      # destination state name
     guard: Expr | None = None    # ``if:``
-    actions: list[Assignment] = field(default_factory=list)  # ``do:``
-    resume: bool = False
+    actions: list[Action] = field(default_factory=list)  # ``do:``
+    resume: bool = False         # short for history: deep
+    history: str | None = None   # None (fresh entry), "shallow" or "deep"
+    priority: int | None = None  # higher first among transitions on one event
     loc: Loc | None = None
     source: str = ""             # path of the state that owns it
     on_loc: Loc | None = None
@@ -85,7 +101,11 @@ class StateSpec:
     transitions: list[TransitionSpec] = field(default_factory=list)
     final: bool = False
     states: dict[str, "StateSpec"] = field(default_factory=dict)  # children
-    initial: str | None = None   # child entered first, when there are children
+    initial: str | None = None   # child entered first (the unguarded default choice)
+    # ``initial: [{if: guard, to: child}, ..., {to: child}]``: the first whose guard holds
+    initial_choices: list[tuple[Expr | None, str, Loc]] = field(default_factory=list)
+    entry: list[Action] = field(default_factory=list)   # ``entry:`` actions
+    exit: list[Action] = field(default_factory=list)    # ``exit:`` actions
     loc: Loc | None = None
 
     def walk(self):
@@ -121,7 +141,7 @@ class Task:
     scene: SceneSpec
     task_frame: TaskFrameSpec
     start: dict[str, float]
-    variables: dict[str, float]
+    variables: dict[str, Any]       # SI floats, booleans, strings, tuples (lists)
     variable_kinds: dict[str, str]
     detectors: dict[str, DetectorSpec]
     initial: str
@@ -130,6 +150,9 @@ class Task:
     path: str = ""
     locs: dict[str, Loc] = field(default_factory=dict)  # top-level key -> where
     max_time: float = 120.0  # run-loop time limit [s] (``max_time:``)
+    behaviours: dict[str, Loc] = field(default_factory=dict)  # templates, where defined
+    used_templates: set[str] = field(default_factory=set)
+    includes: list[str] = field(default_factory=list)  # files read through ``include:``
 
     @property
     def task_frame_origin(self) -> tuple[float, ...]:

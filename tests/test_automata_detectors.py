@@ -1,71 +1,144 @@
+"""Every detector kind on hand-made signal sequences, built through the loader (so the
+task-file form and its units are what is tested)."""
+
+from pathlib import Path
+
 import pytest
 
-from chamfer.automata.detectors import REGISTRY, Threshold, Timeout
-from chamfer.automata.expressions import compile_expr
+from chamfer.automata.compiler import compile_task
+from chamfer.automata.detectors import REGISTRY
+from chamfer.automata.errors import TaskError
+from chamfer.automata.loader import load_task_text
 
-NAMES = {"t": "time", "fz": "force", "depth": "length", "z": "length", "z0": "length"}
-
-
-def threshold(signal="fz", thr="8 N", above=True, hold=0.0, hyst=0.0):
-    return Threshold("d", {"signal": compile_expr(signal, NAMES), "threshold": compile_expr(thr, NAMES),
-                           "above": above, "hold": hold, "hysteresis": hyst})
+DATA = Path(__file__).parent / "data"
+MINIMAL = (DATA / "minimal.yaml").read_text()
 
 
-def feed(d, values, dt=1e-3, t0=0.0, **env):
-    out = []
-    for i, v in enumerate(values):
-        out.append(d.update({"t": t0 + i * dt, "fz": v, **env}))
-    return out
+def make(spec: str, extra: str = ""):
+    """The detector ``d`` with task-file form ``spec`` (plus ``extra`` detector lines)."""
+    text = MINIMAL.replace("detectors:\n", f"detectors:\n  d: {spec}\n{extra}")
+    return compile_task(load_task_text(text, "t.yaml")).make_detector("d")
+
+
+def env(t, **kw):
+    base = {"t": t, "fz": 0.0, "fx": 0.0, "z": 0.0, "z0": 0.0, "depth": 0.009, "vx": 0.0,
+            "vy": 0.0, "vz": 0.0, "f_norm": 0.0, "tx": 0.0, "ty": 0.0, "tz": 0.0}
+    base.update(kw)
+    return base
+
+
+def feed(d, key, values, dt=1e-3, t0=0.0, **kw):
+    d.reset(env(t0, **{key: values[0]}, **kw))
+    return [d.update(env(t0 + i * dt, **{key: v}, **kw)) for i, v in enumerate(values)]
 
 
 def test_registry_one_line_per_kind():
-    assert REGISTRY == {"threshold": Threshold, "timeout": Timeout}
+    assert set(REGISTRY) == {"threshold", "edge", "change", "stall", "timeout", "all", "any"}
+    assert all(REGISTRY[k].kind == k for k in REGISTRY)
 
 
 def test_hold_fires_once_then_rearms():
-    d = threshold(hold=0.003)
-    d.reset(0.0)
-    fired = feed(d, [9, 9, 9, 9, 9, 9, 0, 9, 9, 9, 9])
+    d = make("{signal: fz, above: 8 N, hold: 3 ms}")
+    fired = feed(d, "fz", [9, 9, 9, 9, 9, 9, 0, 9, 9, 9, 9])
     assert fired == [False, False, False, True, False, False, False, False, False, False, True]
     assert d.values["fz"] == 9 and d.values["threshold"] == 8 and d.values["held"] == pytest.approx(0.003)
 
 
 def test_below_and_variable_threshold():
-    d = threshold("z0 - z", "depth")
-    d.reset(0.0)
-    assert not d.update({"t": 0.0, "z0": 0.01, "z": 0.005, "depth": 0.009})
-    assert d.update({"t": 0.001, "z0": 0.01, "z": 0.0, "depth": 0.009})
-    b = threshold(above=False, thr="2 N")
-    b.reset(0.0)
-    assert feed(b, [3, 1]) == [False, True]
+    d = make("{signal: z0 - z, above: depth}")
+    d.reset(env(0.0))
+    assert not d.update(env(0.0, z0=0.01, z=0.005))
+    assert d.update(env(0.001, z0=0.01, z=0.0))
+    assert feed(make("{signal: fz, below: 2 N}"), "fz", [3, 1]) == [False, True]
 
 
 def test_hysteresis_keeps_condition_on():
-    d = threshold(hold=0.003, hyst=2.0)
-    d.reset(0.0)
+    d = make("{signal: fz, above: 8 N, hold: 3 ms, hysteresis: 2 N}")
     # dips to 7 N (above 8 - 2) do not restart the hold timer; a dip to 5 N does
-    assert feed(d, [9, 7, 7, 9]) == [False, False, False, True]
-    d.reset(0.0)
-    assert feed(d, [9, 5, 9, 9, 9]) == [False, False, False, False, False]
-    # and without hysteresis the dip to 7 N restarts it
-    e = threshold(hold=0.003)
-    e.reset(0.0)
-    assert feed(e, [9, 7, 7, 9]) == [False, False, False, False]
+    assert feed(d, "fz", [9, 7, 7, 9]) == [False, False, False, True]
+    assert feed(d, "fz", [9, 5, 9, 9, 9]) == [False, False, False, False, False]
+    e = make("{signal: fz, above: 8 N, hold: 3 ms}")
+    assert feed(e, "fz", [9, 7, 7, 9]) == [False, False, False, False]
 
 
-def test_reset_clears_hold_timer():
-    d = threshold(hold=0.003)
-    d.reset(0.0)
-    feed(d, [9, 9, 9])
-    d.reset(0.003)
-    assert feed(d, [9, 9, 9], t0=0.003) == [False, False, False]
+def test_lowpass_delays_a_step_and_ignores_a_spike():
+    raw = make("{signal: fz, above: 8 N}")
+    lp = make("{signal: fz, above: 8 N, lowpass: 10 Hz}")
+    spike = [0, 50, 0, 0, 0]
+    assert any(feed(raw, "fz", spike)) and not any(feed(lp, "fz", spike))
+    step = feed(lp, "fz", [0] + [20] * 100)
+    # first order, 10 Hz: 1 - exp(-2π·10·t) > 0.4 after t ≈ 8.1 ms
+    assert step.index(True) == 9
+
+
+def test_torque_threshold_is_checked_in_N_m():
+    d = make("{signal: 'norm(tx, ty)', above: 2 N*m}")
+    d.reset(env(0))
+    assert not d.update(env(0.001, tx=1.0, ty=1.0)) and d.update(env(0.002, tx=2.0, ty=1.0))
+    with pytest.raises(TaskError, match="expects torque, got force"):
+        make("{signal: tz, above: 2 N}")
+
+
+def test_edge_falls_only_after_it_was_high():
+    d = make("{edge: fz, falls_from: 8 N, to: 2 N}")
+    assert feed(d, "fz", [0, 1, 0, 1]) == [False] * 4          # never high: no drop
+    assert feed(d, "fz", [0, 9, 12, 5, 1]) == [False, False, False, False, True]
+    assert d.values["peak"] == 12 and d.values["signal"] == 1
+    rise = make("{edge: fz, rises_from: 2 N, to: 20 N}")
+    assert feed(rise, "fz", [10, 1, 30], ) == [False, False, True]
+
+
+def test_change_from_variable_and_from_entry():
+    d = make("{change: z, from: z0, by: -11 mm}")
+    d.reset(env(0, z=0.0, z0=0.02))
+    assert not d.update(env(0.001, z=0.01, z0=0.02))       # moved -10 mm
+    assert d.update(env(0.002, z=0.008, z0=0.02))           # -12 mm
+    assert d.values["change"] == pytest.approx(-0.012)
+    e = make("{change: z, from: entry, beyond: 5 mm}")
+    assert feed(e, "z", [0.1, 0.104, 0.094]) == [False, False, True]
+
+
+def test_stall_needs_slow_and_pushing_for_the_hold():
+    d = make("{stall: 'norm(vx, vy, vz)', below: 1 mm/s, force: f_norm, above: 20 N, hold: 2 ms}")
+    d.reset(env(0))
+    seq = [(0.01, 30), (0.0, 30), (0.0, 30), (0.0, 10), (0.0, 30), (0.0, 30), (0.0, 30)]
+    out = [d.update(env(i * 1e-3, vx=v, f_norm=f)) for i, (v, f) in enumerate(seq)]
+    assert out == [False, False, False, False, False, False, True]
+    with pytest.raises(TaskError, match="stall needs a speed"):
+        make("{stall: z, below: 1 mm, force: f_norm, above: 20 N}")
 
 
 def test_timeout_counts_from_reset():
-    d = Timeout("too_long", {"after": 1.0})
-    d.reset(5.0)
-    assert not d.update({"t": 5.9})
-    assert d.update({"t": 6.0})
-    assert not d.update({"t": 7.0})    # once
-    d.reset(7.0)
-    assert not d.update({"t": 7.5}) and d.update({"t": 8.0})
+    d = make("{after: 1 s}")
+    d.reset(env(5.0))
+    assert not d.update(env(5.9))
+    assert d.update(env(6.0))
+    assert not d.update(env(7.0))    # once
+    d.reset(env(7.0))
+    assert not d.update(env(7.5)) and d.update(env(8.0))
+
+
+def test_all_and_any_combine_levels():
+    extra = "  hi: {signal: fz, above: 8 N}\n  deep: {signal: z0 - z, above: depth}\n"
+    both = make("{all: [hi, deep]}", extra)
+    both.reset(env(0))
+    assert not both.update(env(0, fz=9))
+    assert both.update(env(0.001, fz=9, z0=0.01, z=0.0))
+    assert not both.update(env(0.002, fz=9, z0=0.01, z=0.0))  # once while it holds
+    assert set(both.values) >= {"hi.fz", "deep.signal"}
+    either = make("{any: [hi, deep]}", extra)
+    either.reset(env(0))
+    assert either.update(env(0, fz=9))
+
+
+@pytest.mark.parametrize("spec,match", [
+    ("{all: [d]}", "needs two or more"),
+    ("{all: [contact, nope]}", "unknown detector 'nope'"),
+    ("{edge: fz, falls_from: 2 N, to: 8 N}", "'to' must be below"),
+    ("{change: z, by: 1 mm}", "needs 'from'"),
+    ("{signal: fz, above: 8 N, lowpass: 5 ms}", "expects Hz"),
+    ("{signal: fz > 1 N, above: 1}", "must be a quantity"),
+])
+def test_detector_errors(spec, match):
+    with pytest.raises(TaskError, match=match):
+        make(spec)

@@ -54,7 +54,7 @@ def test_names_and_kind():
     ("ENV['z']", "indexing"),
     ("(lambda: 1)()", "not allowed"),
     ("[x for x in z]", "comprehension"),
-    ("'abc'", "strings"),
+    ("f'{z}'", "f-strings"),
     ("open('/etc/passwd')", "not allowed"),
     ("eval('1')", "not allowed"),
     ("abs(x=1)", "keyword"),

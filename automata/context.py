@@ -1,0 +1,156 @@
+"""Shared helpers of the section parsers: located errors, keys, units, expressions.
+
+``Ctx`` carries what every parser needs (the file, the robot's axes, the names that
+expressions may read) and turns every problem into a ``TaskError`` located at the key or
+value that caused it.
+"""
+
+from __future__ import annotations
+
+import difflib
+import keyword
+import re
+
+from .errors import ExpressionError
+from .expressions import FUNCTIONS, compile_assignment, compile_expr, kind_name
+from .schema import Loc
+from .source import MDict, MList
+from .units import UnitError, axis_kind, parse_quantity, parse_value
+
+IDENT = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
+# Python keywords would not parse inside an expression; the rest are words of the language.
+RESERVED = set(FUNCTIONS) | set(keyword.kwlist) | {"done", "true", "false", "reset", "fault_event"}
+RESET_RE = re.compile(r"^\s*reset\s*\(\s*([A-Za-z][A-Za-z0-9_]*)\s*\)\s*$")
+
+
+def suggest(word, choices) -> str:
+    close = difflib.get_close_matches(str(word), [str(c) for c in choices], n=1)
+    return f"; did you mean {close[0]!r}?" if close else ""
+
+
+class Ctx:
+    """Shared helpers for section parsers: located errors, units, expressions."""
+
+    def __init__(self, file: str):
+        self.file = file
+        self.names: dict[str, str | None] = {}      # signals + variables -> kind
+        self.variables: dict[str, str | None] = {}  # variable -> kind
+        self.axes: tuple[str, ...] = ()
+        self.detectors: dict = {}                   # name -> DetectorSpec, as parsed
+
+    def loc_of(self, node, default: Loc | None = None) -> Loc:
+        return getattr(node, "loc", None) or default or Loc(self.file, 1, 1)
+
+    def key_loc(self, m, key) -> Loc:
+        return m.kloc.get(key, m.loc) if isinstance(m, MDict) else self.loc_of(m)
+
+    def val_loc(self, m, key) -> Loc:
+        if isinstance(m, MList):
+            return m.locs[key]
+        return m.vloc.get(key, m.loc) if isinstance(m, MDict) else self.loc_of(m)
+
+    def mapping(self, node, what: str, loc: Loc) -> MDict:
+        if node is None:
+            return MDict(loc)
+        if not isinstance(node, MDict):
+            raise loc.error(f"{what} must be a mapping (key: value), got {show(node)}")
+        return node
+
+    def sequence(self, node, what: str, loc: Loc) -> MList:
+        if isinstance(node, MList):
+            return node
+        if node is None:
+            return MList(loc)
+        lst = MList(loc)  # a single item stands for a one-item list
+        lst.append(node)
+        lst.locs.append(loc)
+        return lst
+
+    def check_keys(self, m: MDict, allowed, what: str) -> None:
+        for k in m:
+            if k not in allowed:
+                raise self.key_loc(m, k).error(
+                    f"unknown key {k!r} in {what} (allowed: {', '.join(allowed)}){suggest(k, allowed)}")
+
+    def require(self, m: MDict, key: str, what: str) -> None:
+        if key not in m:
+            raise m.loc.error(f"{what} needs {key!r}")
+
+    def ident(self, m: MDict, key, what: str) -> str:
+        if not isinstance(key, str) or not IDENT.match(key):
+            raise self.key_loc(m, key).error(
+                f"{what} name {key!r} must be a name (letters, digits, '_', starting with a letter)")
+        if key in RESERVED:
+            raise self.key_loc(m, key).error(f"{what} name {key!r} is reserved")
+        return key
+
+    def string(self, m: MDict, key: str, what: str) -> str:
+        v = m[key]
+        if not isinstance(v, str) or not v:
+            raise self.val_loc(m, key).error(f"{what} must be a name, got {show(v)}")
+        return v
+
+    def value(self, m, key, kinds, what: str, any_kind: bool = False) -> float:
+        try:
+            if any_kind:
+                return parse_quantity(m[key]).value
+            return parse_value(m[key], kinds, what)
+        except UnitError as e:
+            raise self.val_loc(m, key).error(str(e)) from None
+
+    def axis_values(self, m: MDict, kind: str, what: str, require_all: bool = False) -> dict[str, float]:
+        out = {}
+        for ax in m:
+            if ax not in self.axes:
+                raise self.key_loc(m, ax).error(
+                    f"{what}: axis {ax!r} is not an axis of the robot ({', '.join(self.axes)})")
+            out[ax] = self.value(m, ax, axis_kind(kind, ax), f"{ax} {what}")
+        if require_all:
+            missing = [a for a in self.axes if a not in out]
+            if missing:
+                raise m.loc.error(f"{what} needs every axis; missing {', '.join(missing)}")
+        return out
+
+    def expr(self, m, key, expect_kind=None, what: str | None = None):
+        """Compile the expression at ``m[key]``; ``expect_kind`` (a kind or a tuple of
+        kinds) is checked when the result's kind is known."""
+        loc = self.val_loc(m, key)
+        try:
+            e = compile_expr(m[key], self.names)
+        except ExpressionError as err:
+            raise loc.error(str(err)) from None
+        kinds = (expect_kind,) if isinstance(expect_kind, str) else expect_kind
+        if kinds and e.kind not in kinds and not (e.kind is None and is_quantity_any(kinds)) \
+                and not (isinstance(e.const, float) and e.const == 0 and is_quantity_any(kinds)):
+            raise loc.error(f"{what or key} expects {' or '.join(kind_name(k) for k in kinds)}, "
+                            f"got {kind_name(e.kind)}")
+        return e
+
+    def actions(self, node, loc: Loc, what: str) -> list:
+        """A ``do:``/``entry:``/``exit:`` list: assignments and ``reset(state)`` items."""
+        from .schema import Reset
+
+        out = []
+        seq = self.sequence(node, what, loc)
+        for i, text in enumerate(seq):
+            m = RESET_RE.match(text) if isinstance(text, str) else None
+            if m:
+                out.append(Reset(text, m.group(1), seq.locs[i]))
+                continue
+            try:
+                out.append(compile_assignment(text, self.variables, self.names))
+            except ExpressionError as e:
+                raise seq.locs[i].error(str(e)) from None
+        return out
+
+
+def is_quantity_any(kinds) -> bool:
+    return any(k not in ("bool", "str", "list") for k in kinds)
+
+
+def show(v) -> str:
+    if isinstance(v, MDict):
+        return "a mapping"
+    if isinstance(v, MList):
+        return "a list"
+    return repr(v)

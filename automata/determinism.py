@@ -1,0 +1,154 @@
+"""Nondeterminism: two transitions of one state on one event whose guards can both hold,
+with no ``priority:`` to order them, is an error (which one fires would depend on file
+order by accident).
+
+Guards are analysed symbolically, not sampled: each is put in disjunctive normal form
+over *atoms* ``term op constant`` (``z0 - z > 6 mm``, ``layer == 7``, ``kind == 'ring'``,
+a boolean variable), and two guards are exclusive when every pair of their conjunctions
+contradicts on some term (disjoint intervals, different required values). Anything the
+analysis cannot read (``a < b`` between two signals, a call) is taken as "may hold", so
+the check errs on the side of asking for a priority; it never misses an overlap.
+"""
+
+from __future__ import annotations
+
+import ast
+import itertools
+import math
+
+from .schema import Task
+
+MAX_TERMS = 64  # conjunctions kept per guard; beyond that a guard counts as "may hold"
+
+_FLIP = {ast.Lt: ast.Gt, ast.Gt: ast.Lt, ast.LtE: ast.GtE, ast.GtE: ast.LtE,
+         ast.Eq: ast.Eq, ast.NotEq: ast.NotEq}
+_NEGATE = {ast.Lt: ast.GtE, ast.GtE: ast.Lt, ast.Gt: ast.LtE, ast.LtE: ast.Gt,
+           ast.Eq: ast.NotEq, ast.NotEq: ast.Eq}
+
+
+def _const(node):
+    if isinstance(node, ast.Constant) and not isinstance(node.value, bool):
+        return True, node.value
+    if isinstance(node, ast.Name) and node.id in ("true", "false", "True", "False"):
+        return True, node.id in ("true", "True")
+    if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub) and \
+            isinstance(node.operand, ast.Constant) and isinstance(node.operand.value, (int, float)):
+        return True, -node.operand.value
+    return False, None
+
+
+def _atom(term, opcls, value):
+    """One condition on ``term`` as a list of alternatives (a DNF)."""
+    key = ast.dump(term)
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        v = float(value)
+        if opcls is ast.NotEq:
+            return [[(key, "num", (-math.inf, False, v, False))], [(key, "num", (v, False, math.inf, False))]]
+        lo, lc, hi, hc = {ast.Lt: (-math.inf, False, v, False), ast.LtE: (-math.inf, False, v, True),
+                          ast.Gt: (v, False, math.inf, False), ast.GtE: (v, True, math.inf, False),
+                          ast.Eq: (v, True, v, True)}[opcls]
+        return [[(key, "num", (lo, lc, hi, hc))]]
+    if opcls in (ast.Eq, ast.NotEq):
+        return [[(key, "eq" if opcls is ast.Eq else "ne", value)]]
+    return [[]]  # ordering of strings: not analysed
+
+
+def dnf(node, neg: bool = False):
+    """Disjunctive normal form: a list of conjunctions (lists of atoms); [[]] = may hold."""
+    if isinstance(node, ast.BoolOp):
+        parts = [dnf(v, neg) for v in node.values]
+        conj = isinstance(node.op, ast.And) != neg
+        if not conj:
+            out = [c for p in parts for c in p]
+        else:
+            out = [[]]
+            for p in parts:
+                out = [a + b for a, b in itertools.product(out, p)]
+                if len(out) > MAX_TERMS:
+                    return [[]]
+        return out if len(out) <= MAX_TERMS else [[]]
+    if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.Not):
+        return dnf(node.operand, not neg)
+    if isinstance(node, ast.Compare):
+        terms = [node.left] + list(node.comparators)
+        out = [[]]
+        alts = []
+        for a, b, op in zip(terms, terms[1:], node.ops):
+            opcls = type(op)
+            if opcls not in _FLIP:
+                return [[]]
+            if neg and len(node.ops) > 1:
+                return [[]]  # not (a < b < c): not analysed
+            if neg:
+                opcls = _NEGATE[opcls]
+            ka, va = _const(a)
+            kb, vb = _const(b)
+            if kb and not ka:
+                alts.append(_atom(a, opcls, vb))
+            elif ka and not kb:
+                alts.append(_atom(b, _FLIP[opcls], va))
+            else:
+                alts.append([[]])
+        for p in alts:
+            out = [x + y for x, y in itertools.product(out, p)]
+        return out
+    if isinstance(node, ast.Name) and not _const(node)[0]:
+        return [[(ast.dump(node), "eq", not neg)]]
+    return [[]]
+
+
+def _satisfiable(conj) -> bool:
+    intervals: dict[str, tuple] = {}
+    eq: dict[str, object] = {}
+    ne: dict[str, set] = {}
+    for key, what, v in conj:
+        if what == "num":
+            lo, lc, hi, hc = intervals.get(key, (-math.inf, False, math.inf, False))
+            nlo, nlc, nhi, nhc = v
+            if nlo > lo or nlo == lo and not nlc:
+                lo, lc = nlo, nlc
+            if nhi < hi or nhi == hi and not nhc:
+                hi, hc = nhi, nhc
+            if lo > hi or lo == hi and not (lc and hc):
+                return False
+            intervals[key] = (lo, lc, hi, hc)
+        elif what == "eq":
+            if key in eq and eq[key] != v or v in ne.get(key, ()):
+                return False
+            eq[key] = v
+        else:
+            if key in eq and eq[key] == v:
+                return False
+            ne.setdefault(key, set()).add(v)
+    return True
+
+
+def may_both_hold(g1, g2) -> bool:
+    """Whether guards (Expr or None for "always") can hold at the same time."""
+    if g1 is None or g2 is None:
+        return True
+    if g1.tree is None or g2.tree is None:
+        return True
+    for c1 in dnf(g1.tree):
+        for c2 in dnf(g2.tree):
+            if _satisfiable(c1 + c2):
+                return True
+    return False
+
+
+def check_determinism(task: Task) -> None:
+    for st in task.all_states().values():
+        by_event: dict[str, list] = {}
+        for tr in st.transitions:
+            by_event.setdefault(tr.on, []).append(tr)
+        for ev, trs in by_event.items():
+            for a, b in itertools.combinations(trs, 2):
+                if a.priority is not None and b.priority is not None and a.priority != b.priority:
+                    continue
+                if may_both_hold(a.guard, b.guard):
+                    how = "neither has a guard" if a.guard is None and b.guard is None else \
+                        "their guards can both hold"
+                    raise b.loc.error(
+                        f"state {st.name!r}: two transitions on {ev!r} (lines {a.loc.line} and "
+                        f"{b.loc.line}) can fire together: {how}; make the guards exclusive or "
+                        f"give them different 'priority:'")

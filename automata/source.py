@@ -1,0 +1,216 @@
+"""Task-file text -> a located YAML tree: parsing, ``include:`` and ``--set`` overrides.
+
+The YAML is read by a SafeLoader subclass that keeps the start mark of every key and
+value (``MDict.kloc``/``vloc``, ``MList.locs``), so each later check can point at the
+exact line, in the file it was written in (an included file keeps its own name). It also
+reads YAML 1.1's ``on``/``off``/``yes``/``no`` as strings (``on:`` is a transition key
+here), rejects duplicate keys, aliases (a "billion laughs" file would expand
+exponentially) and files above ``MAX_BYTES``.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from .errors import TaskError
+from .schema import Loc
+
+MAX_BYTES = 1_000_000
+MAX_INCLUDE_DEPTH = 8
+# Sections an included file may contribute; entries of the including file win.
+INCLUDABLE = ("variables", "detectors", "behaviours")
+
+
+class MDict(dict):
+    """A mapping that remembers where its keys and values were written."""
+
+    loc: Loc
+
+    def __init__(self, loc: Loc):
+        super().__init__()
+        self.loc = loc
+        self.kloc: dict[Any, Loc] = {}
+        self.vloc: dict[Any, Loc] = {}
+
+    def put(self, key, value, kloc: Loc, vloc: Loc) -> None:
+        self[key], self.kloc[key], self.vloc[key] = value, kloc, vloc
+
+
+class MList(list):
+    loc: Loc
+
+    def __init__(self, loc: Loc):
+        super().__init__()
+        self.loc = loc
+        self.locs: list[Loc] = []
+
+
+def _make_loader(file: str):
+    class _Loader(yaml.SafeLoader):
+        pass
+
+    _Loader.yaml_implicit_resolvers = {
+        k: [(tag, rx) for tag, rx in v if tag != "tag:yaml.org,2002:bool"]
+        for k, v in yaml.SafeLoader.yaml_implicit_resolvers.items()}
+    _Loader.add_implicit_resolver(
+        "tag:yaml.org,2002:bool", re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"),
+        list("tTfF"))
+
+    def loc(mark) -> Loc:
+        return Loc(file, mark.line + 1, mark.column + 1)
+
+    def compose_node(self, parent, index):
+        if self.check_event(yaml.events.AliasEvent):
+            raise loc(self.peek_event().start_mark).error(
+                "YAML aliases (*name) are not allowed in task files")
+        return yaml.SafeLoader.compose_node(self, parent, index)
+
+    def construct_map(loader, node):
+        d = MDict(loc(node.start_mark))
+        yield d
+        for knode, vnode in node.value:
+            if knode.tag == "tag:yaml.org,2002:merge":
+                raise loc(knode.start_mark).error("YAML merge keys (<<) are not allowed in task files")
+            k = loader.construct_object(knode, deep=True)
+            try:
+                hash(k)
+            except TypeError:
+                raise loc(knode.start_mark).error("a mapping key must be a plain name") from None
+            if k in d:
+                raise loc(knode.start_mark).error(
+                    f"duplicate key {k!r} (first at line {d.kloc[k].line})")
+            d.put(k, loader.construct_object(vnode, deep=True), loc(knode.start_mark),
+                  loc(vnode.start_mark))
+
+    def construct_seq(loader, node):
+        lst = MList(loc(node.start_mark))
+        yield lst
+        for item in node.value:
+            lst.append(loader.construct_object(item, deep=True))
+            lst.locs.append(loc(item.start_mark))
+
+    def construct_undefined(loader, node):
+        raise loc(node.start_mark).error(f"YAML tag {node.tag!r} is not allowed in task files")
+
+    _Loader.compose_node = compose_node
+    _Loader.add_constructor("tag:yaml.org,2002:map", construct_map)
+    _Loader.add_constructor("tag:yaml.org,2002:seq", construct_seq)
+    for tag in ("tag:yaml.org,2002:binary", "tag:yaml.org,2002:timestamp",
+                "tag:yaml.org,2002:set", "tag:yaml.org,2002:omap", "tag:yaml.org,2002:pairs"):
+        _Loader.add_constructor(tag, construct_undefined)
+    _Loader.add_constructor(None, construct_undefined)
+    return _Loader
+
+
+def parse_yaml(text: str, file: str):
+    """YAML text -> MDict/MList tree; syntax errors become TaskError with their line."""
+    if len(text) > MAX_BYTES:
+        raise TaskError(file, 1, 1, f"task file larger than {MAX_BYTES} bytes")
+    try:
+        return yaml.load(text, Loader=_make_loader(file))  # noqa: S506 (SafeLoader subclass)
+    except yaml.MarkedYAMLError as e:
+        mark = e.problem_mark or e.context_mark
+        line, col = (mark.line + 1, mark.column + 1) if mark else (1, 1)
+        msg = " ".join(filter(None, [e.context, e.problem]))
+        raise TaskError(file, line, col, f"YAML syntax error: {msg}") from None
+    except yaml.YAMLError as e:
+        raise TaskError(file, 1, 1, f"YAML error: {e}") from None
+    except RecursionError:
+        raise TaskError(file, 1, 1, "YAML nested too deeply") from None
+
+
+def read_text(path, file: str, where: Loc | None = None) -> str:
+    try:
+        return Path(path).read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as e:
+        why = getattr(e, "strerror", None) or str(e)
+        if where is not None:
+            raise where.error(f"cannot read included file {str(path)!r}: {why}") from None
+        raise TaskError(file, 1, 1, f"cannot read task file: {why}") from None
+
+
+def apply_includes(root: MDict, file: str, chain: tuple[str, ...] = ()) -> list[str]:
+    """Merge the sections of every file in ``include:`` into ``root`` (in place); the
+    including file's own entries win. Returns the files read, depth first."""
+    if "include" not in root:
+        return []
+    items = root.pop("include")
+    where = root.vloc.pop("include")
+    root.kloc.pop("include")
+    if isinstance(items, str):
+        items, locs = [items], [where]
+    elif isinstance(items, MList):
+        locs = items.locs
+    else:
+        raise where.error("include must be a file name or a list of file names")
+    if len(chain) >= MAX_INCLUDE_DEPTH:
+        raise where.error(f"includes nested deeper than {MAX_INCLUDE_DEPTH}")
+    read: list[str] = []
+    for item, loc in zip(items, locs):
+        if not isinstance(item, str) or not item:
+            raise loc.error(f"include must name a file, got {item!r}")
+        path = Path(file).parent / item
+        key = str(path.resolve())
+        if key in chain or str(Path(file).resolve()) == key:
+            raise loc.error(f"include {item!r} includes itself")
+        sub_file = str(path)
+        sub = parse_yaml(read_text(path, file, loc), sub_file)
+        if not isinstance(sub, MDict):
+            raise loc.error(f"included file {item!r} must be a mapping of sections")
+        read.append(sub_file)
+        read += apply_includes(sub, sub_file, chain + (str(Path(file).resolve()),))
+        for sect in sub:
+            if sect not in INCLUDABLE:
+                raise sub.kloc[sect].error(
+                    f"an included file may only hold {', '.join(INCLUDABLE)}; not {sect!r}")
+            block = sub[sect]
+            if not isinstance(block, MDict):
+                raise sub.vloc[sect].error(f"{sect} must be a mapping (key: value)")
+            if sect not in root:
+                root.put(sect, MDict(block.loc), sub.kloc[sect], sub.vloc[sect])
+            target = root[sect]
+            if not isinstance(target, MDict):
+                continue  # the including file's own section is malformed: reported later
+            for k in block:
+                if k not in target:
+                    target.put(k, block[k], block.kloc[k], block.vloc[k])
+    return read
+
+
+def apply_overrides(root: MDict, overrides: dict[str, str]) -> None:
+    """``{"scene.seed": "3", "depth": "8 mm"}``: replace values before checking. A bare
+    name is a variable (``--set layers=4``); a dotted path reaches any value."""
+    for key, text in overrides.items():
+        where = f"<override {key}>"
+        parts = key.split(".")
+        if len(parts) == 1:
+            variables = root.get("variables")
+            if not isinstance(variables, MDict) or key not in variables:
+                names = ", ".join(variables) if isinstance(variables, MDict) else "none"
+                raise TaskError(where, 1, 1, f"override {key!r}: no variable {key!r} "
+                                f"(variables: {names}); use a dotted path for other values")
+            parts = ["variables", key]
+        node = root
+        for p in parts[:-1]:
+            if isinstance(node, MList) and p.isdigit() and int(p) < len(node):
+                node = node[int(p)]
+            elif isinstance(node, MDict) and p in node:
+                node = node[p]
+            else:
+                raise TaskError(where, 1, 1, f"override {key!r}: no {p!r} in the task file")
+            if not isinstance(node, (MDict, MList)):
+                raise TaskError(where, 1, 1, f"override {key!r}: {p!r} is not a section")
+        value = parse_yaml(text, where) if isinstance(text, str) else text
+        last = parts[-1]
+        loc = Loc(where, 1, 1)
+        if isinstance(node, MList):
+            if not (last.isdigit() and int(last) < len(node)):
+                raise TaskError(where, 1, 1, f"override {key!r}: bad index {last!r}")
+            node[int(last)] = value
+            node.locs[int(last)] = loc
+        else:
+            node.put(last, value, node.kloc.get(last, loc), loc)

@@ -1,0 +1,259 @@
+"""The ``states:`` section: states (nested), their behaviours, transitions and actions.
+
+States are parsed recursively (``states:`` and ``initial:`` inside a state make it a
+composite state); names are resolved by ``resolve`` in a second pass, once every state
+and detector is known. A behaviour may start from a named template of ``behaviours:``
+(``use: name``): the template's keys come first, the state's own keys override them, and
+``params``/``force``/``stiffness``/``damping`` merge key by key.
+"""
+
+from __future__ import annotations
+
+from ..skills import REGISTRY as SKILLS
+from . import detectors as det
+from .context import IDENT, Ctx, show, suggest
+from .schema import SEPARATOR, BehaviourSpec, Loc, Reset, StateSpec, Task, TransitionSpec
+from .source import MDict, MList
+from .units import UnitError, parse_value
+
+STATE_KEYS = ("behaviour", "transitions", "final", "states", "initial", "entry", "exit")
+BEHAVIOUR_KEYS = ("use", "skill", "params", "force", "stiffness", "damping")
+MERGED = ("params", "force", "stiffness", "damping")
+TRANSITION_KEYS = ("on", "if", "do", "to", "resume", "history", "priority")
+HISTORY = ("shallow", "deep")
+
+
+def expand_template(ctx: Ctx, m: MDict, templates: MDict | None, used: set, state: str) -> MDict:
+    """``{use: name, ...}`` -> the template's mapping overridden by the state's keys."""
+    if "use" not in m:
+        return m
+    name = m["use"]
+    if not isinstance(name, str) or templates is None or name not in templates:
+        known = list(templates or ())
+        raise ctx.val_loc(m, "use").error(
+            f"unknown behaviour template {name!r} in state {state!r} "
+            f"(templates: {', '.join(known) or 'none'}){suggest(name, known)}")
+    used.add(name)
+    base = ctx.mapping(templates[name], f"behaviour template {name!r}", templates.vloc[name])
+    if "use" in base:
+        raise base.kloc["use"].error(f"behaviour template {name!r}: templates cannot 'use' other templates")
+    out = MDict(m.loc)
+    for k in base:
+        out.put(k, base[k], base.kloc[k], base.vloc[k])
+    for k in m:
+        if k == "use":
+            continue
+        if k in MERGED and isinstance(m[k], MDict) and isinstance(out.get(k), MDict):
+            merged = MDict(m[k].loc)
+            for src in (out[k], m[k]):
+                for kk in src:
+                    merged.put(kk, src[kk], src.kloc[kk], src.vloc[kk])
+            out.put(k, merged, m.kloc[k], m.vloc[k])
+        else:
+            out.put(k, m[k], m.kloc[k], m.vloc[k])
+    return out
+
+
+def parse_behaviour(ctx: Ctx, m: MDict, state: str) -> BehaviourSpec:
+    what = f"behaviour of state {state!r}" if state else "behaviour template"
+    ctx.check_keys(m, BEHAVIOUR_KEYS, what)
+    b = BehaviourSpec(loc=m.loc)
+    if "skill" in m:
+        b.skill = ctx.string(m, "skill", "skill")
+        if b.skill not in SKILLS:
+            raise ctx.val_loc(m, "skill").error(
+                f"unknown skill {b.skill!r} (known: {', '.join(sorted(SKILLS))}){suggest(b.skill, SKILLS)}")
+    elif "params" in m:
+        raise ctx.key_loc(m, "params").error(f"{what}: params without a skill")
+    if b.skill:
+        specs = SKILLS[b.skill].params
+        pm = ctx.mapping(m.get("params"), f"params of skill {b.skill!r}", ctx.val_loc(m, "params"))
+        for k in pm:
+            if k not in specs:
+                raise ctx.key_loc(pm, k).error(
+                    f"skill {b.skill!r} has no parameter {k!r} (parameters: {', '.join(specs) or 'none'}){suggest(k, specs)}")
+            b.params[k] = _param(ctx, pm, k, specs[k].quantity, f"{b.skill} {k}")
+        missing = [k for k, p in specs.items() if p.default is None and k not in pm]
+        if missing:
+            raise (pm.loc if pm else m.loc).error(f"skill {b.skill!r} needs parameter {missing[0]!r}")
+    for sect in ("force", "stiffness", "damping"):
+        if sect in m:
+            sm = ctx.mapping(m[sect], f"{sect} of state {state!r}", ctx.val_loc(m, sect))
+            setattr(b, sect, ctx.axis_values(sm, sect, sect))
+    return b
+
+
+def _param(ctx: Ctx, pm: MDict, k: str, quantity: str, what: str):
+    """A skill parameter: an axis name, a value with units, or an expression over the
+    variables and signals (evaluated when the state is entered: ``x: (xmin + xmax) / 2``)."""
+    v = pm[k]
+    if quantity == "axis":
+        if v not in ctx.axes:
+            raise ctx.val_loc(pm, k).error(
+                f"{what}: {v!r} is not an axis of the robot ({', '.join(ctx.axes)})")
+        return v
+    kinds = ("force", "torque") if quantity == "force" else (quantity,)
+    try:  # a plain value: the unit message names units ("expects m/s, got mm")
+        return parse_value(v, kinds, what)
+    except UnitError as err:
+        if "expects" in str(err):
+            raise ctx.val_loc(pm, k).error(str(err)) from None
+    e = ctx.expr(pm, k, kinds, what)
+    return e.const if isinstance(e.const, float) else e
+
+
+def _transition(ctx: Ctx, node, loc: Loc, state: str, path: str) -> TransitionSpec:
+    m = ctx.mapping(node, f"transition of state {state!r}", loc)
+    ctx.check_keys(m, TRANSITION_KEYS, f"transition of state {state!r}")
+    ctx.require(m, "on", f"transition of state {state!r}")
+    ctx.require(m, "to", f"transition of state {state!r}")
+    tr = TransitionSpec(on=m["on"], to=m["to"], loc=m.loc, source=path,
+                        on_loc=ctx.val_loc(m, "on"), to_loc=ctx.val_loc(m, "to"))
+    if not isinstance(tr.on, str):
+        raise tr.on_loc.error(f"'on' must name an event, got {show(tr.on)}")
+    if not isinstance(tr.to, str):
+        raise tr.to_loc.error(f"'to' must name a state, got {show(tr.to)}")
+    if "if" in m:
+        tr.guard = ctx.expr(m, "if", "bool", "guard 'if'")
+    if "do" in m:
+        tr.actions = ctx.actions(m["do"], ctx.val_loc(m, "do"), "do")
+    if "resume" in m:
+        if not isinstance(m["resume"], bool):
+            raise ctx.val_loc(m, "resume").error(f"resume must be true or false, got {show(m['resume'])}")
+        tr.resume = m["resume"]
+    if "history" in m:
+        if m["history"] not in HISTORY:
+            raise ctx.val_loc(m, "history").error(
+                f"history must be shallow or deep, got {show(m['history'])}")
+        if tr.resume:
+            raise ctx.key_loc(m, "history").error("give 'resume: true' or 'history:', not both")
+        tr.history = m["history"]
+    elif tr.resume:
+        tr.history = "deep"
+    if "priority" in m:
+        p = m["priority"]
+        if isinstance(p, bool) or not isinstance(p, int):
+            raise ctx.val_loc(m, "priority").error(f"priority must be an integer, got {show(p)}")
+        tr.priority = p
+    return tr
+
+
+def _initial(ctx: Ctx, sm: MDict, st: StateSpec) -> None:
+    """``initial: child`` or ``initial: [{if: guard, to: child}, ..., {to: child}]``
+    (the condition connector of 004 Fig. 5.5: ``(P)? boundary location``)."""
+    node = sm["initial"]
+    if isinstance(node, str):
+        st.initial = node
+        st.initial_choices = [(None, node, ctx.val_loc(sm, "initial"))]
+        return
+    if not isinstance(node, MList) or not node:
+        raise ctx.val_loc(sm, "initial").error(
+            f"initial of {st.name!r} must name a substate or list choices [{{if: ..., to: ...}}, {{to: ...}}]")
+    for i, item in enumerate(node):
+        cm = ctx.mapping(item, "initial choice", node.locs[i])
+        ctx.check_keys(cm, ("if", "to"), "initial choice")
+        ctx.require(cm, "to", "initial choice")
+        to = ctx.string(cm, "to", "initial choice 'to'")
+        guard = ctx.expr(cm, "if", "bool", "guard 'if'") if "if" in cm else None
+        if guard is None and i != len(node) - 1:
+            raise cm.loc.error("only the last initial choice may be without 'if'")
+        st.initial_choices.append((guard, to, ctx.val_loc(cm, "to")))
+    if st.initial_choices[-1][0] is not None:
+        raise node.locs[-1].error(f"the last initial choice of {st.name!r} needs no 'if': it is the default")
+    st.initial = st.initial_choices[-1][1]
+
+
+def parse_states(ctx: Ctx, node, loc: Loc, prefix: str, seen: dict[str, Loc],
+                 templates: MDict | None, used: set, depth: int = 0) -> dict[str, StateSpec]:
+    m = ctx.mapping(node, "states", loc)
+    if not m:
+        raise loc.error("states must not be empty")
+    if depth > 16:
+        raise loc.error("states nested deeper than 16 levels")
+    out = {}
+    for name in m:
+        if isinstance(name, str) and SEPARATOR in name:
+            raise ctx.key_loc(m, name).error(f"state name {name!r} must not contain {SEPARATOR!r}")
+        ctx.ident(m, name, "state")
+        if name in seen:
+            raise ctx.key_loc(m, name).error(
+                f"state {name!r} is defined twice (first at line {seen[name].line}); names are unique across levels")
+        seen[name] = ctx.key_loc(m, name)
+        path = prefix + name
+        sm = ctx.mapping(m[name], f"state {name!r}", ctx.val_loc(m, name))
+        ctx.check_keys(sm, STATE_KEYS, f"state {name!r}")
+        st = StateSpec(name, path, loc=ctx.key_loc(m, name))
+        if "final" in sm:
+            if not isinstance(sm["final"], bool):
+                raise ctx.val_loc(sm, "final").error(f"final must be true or false, got {show(sm['final'])}")
+            st.final = sm["final"]
+        if "behaviour" in sm:
+            bnode = sm["behaviour"]
+            bloc = ctx.val_loc(sm, "behaviour")
+            if isinstance(bnode, str):  # ``behaviour: template_name``
+                shorthand = MDict(bloc)
+                shorthand.put("use", bnode, bloc, bloc)
+                bnode = shorthand
+            bm = ctx.mapping(bnode, f"behaviour of state {name!r}", bloc)
+            st.behaviour = parse_behaviour(ctx, expand_template(ctx, bm, templates, used, name), name)
+        for key in ("entry", "exit"):
+            if key in sm:
+                setattr(st, key, ctx.actions(sm[key], ctx.val_loc(sm, key), key))
+        if "transitions" in sm:
+            trs = sm["transitions"]
+            if not isinstance(trs, MList):
+                raise ctx.val_loc(sm, "transitions").error(f"transitions of state {name!r} must be a list")
+            st.transitions = [_transition(ctx, t, trs.locs[i], name, path) for i, t in enumerate(trs)]
+        if "states" in sm:
+            st.states = parse_states(ctx, sm["states"], ctx.val_loc(sm, "states"), path + SEPARATOR,
+                                     seen, templates, used, depth + 1)
+            if "initial" not in sm:
+                raise ctx.key_loc(sm, "states").error(f"state {name!r} has substates but no 'initial'")
+            _initial(ctx, sm, st)
+            for _, child, cloc in st.initial_choices:
+                if child not in st.states:
+                    raise cloc.error(
+                        f"initial {child!r} is not a substate of {name!r} ({', '.join(st.states)}){suggest(child, st.states)}")
+        elif "initial" in sm:
+            raise ctx.key_loc(sm, "initial").error(f"state {name!r}: 'initial' without 'states'")
+        if st.final and (st.transitions or st.states):
+            raise st.loc.error(f"final state {name!r} cannot have transitions or substates")
+        out[name] = st
+    return out
+
+
+def _has_skill(st: StateSpec) -> bool:
+    return bool(st.behaviour and st.behaviour.skill)
+
+
+def resolve(task: Task) -> None:
+    """Second pass: events, destinations and reset targets of every transition; reset
+    targets of entry/exit actions."""
+    states = task.all_states()
+    events = set(task.detectors) | set(det.BUILTIN_EVENTS)
+    for st in states.values():
+        for tr in st.transitions:
+            if tr.on not in events:
+                raise tr.on_loc.error(
+                    f"unknown event {tr.on!r} in 'on' (detectors: {', '.join(sorted(task.detectors))}; built-in: done){suggest(tr.on, events)}")
+            if tr.to not in states:
+                raise tr.to_loc.error(
+                    f"unknown state {tr.to!r} in 'to' (states: {', '.join(states)}){suggest(tr.to, states)}")
+            if tr.on == "done" and not _has_skill(st):
+                raise tr.on_loc.error(f"state {st.name!r} has no skill to be 'done'")
+            if tr.history and not states[tr.to].states and not _has_skill(states[tr.to]):
+                raise tr.to_loc.error(
+                    f"state {tr.to!r} has neither substates nor a skill: nothing to resume")
+        for action in (a for tr in st.transitions for a in tr.actions) :
+            _check_reset(action, states)
+        for action in st.entry + st.exit:
+            _check_reset(action, states)
+
+
+def _check_reset(action, states) -> None:
+    if isinstance(action, Reset) and action.state not in states:
+        raise action.loc.error(
+            f"reset of unknown state {action.state!r} (states: {', '.join(states)}){suggest(action.state, states)}")
+
+
+__all__ = ["parse_states", "parse_behaviour", "resolve", "IDENT"]
