@@ -73,17 +73,23 @@ def cmd_run(args) -> int:
     log = Path(args.log) if args.log else Path("runs") / f"{Path(args.task).stem}-seed{seed}.events.jsonl"
     if args.save and not args.log:  # the plain event log goes beside the recording
         log = Path(args.save).with_suffix(".events.jsonl")
-    telemetry = EventLogSink(log)
+    viewer = None
     if args.viewer or args.connect or args.save:
-        from .rerun_sink import RerunSink
-        from .telemetry import Fanout
+        from .rerun_sink import RerunSink, display_available
 
         if args.view_rate <= 0:
             raise _Exit(f"chamfer: --view-rate must be positive, got {args.view_rate}")
+        if args.viewer and not display_available():
+            raise _Exit("chamfer: --viewer needs a display (DISPLAY/WAYLAND_DISPLAY unset); "
+                        "record with --save run.rrd and open it with `chamfer view run.rrd`")
+        viewer = RerunSink(save=args.save, connect=args.connect, spawn=args.viewer,
+                           rate=args.view_rate, event_log=log)
+    telemetry = EventLogSink(log)
+    if viewer is not None:
+        from .telemetry import Fanout
+
         # The event log first: it is written before the viewer side can fail on an event.
-        telemetry = Fanout(telemetry, RerunSink(save=args.save, connect=args.connect,
-                                                spawn=args.viewer, rate=args.view_rate,
-                                                event_log=log))
+        telemetry = Fanout(telemetry, viewer)
     try:
         run = Run(task, seed=seed, controller=args.controller, realtime=args.realtime,
                   max_time=args.max_time, telemetry=telemetry)

@@ -26,6 +26,8 @@ separate sink and is written before this one sees the event.
 from __future__ import annotations
 
 import json
+import os
+import socket
 import sys
 import uuid
 from collections import deque
@@ -57,6 +59,26 @@ def grpc_url(addr: str) -> str:
         return addr
     host, _, port = addr.rpartition(":") if ":" in addr else (addr, "", "9876")
     return f"rerun+http://{host or '127.0.0.1'}:{port or 9876}/proxy"
+
+
+def display_available() -> bool:
+    """Whether a spawned viewer can open a window (Linux needs X11 or Wayland; macOS and
+    Windows always have a desktop session when a user runs the command)."""
+    if not sys.platform.startswith("linux"):
+        return True
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
+
+def viewer_reachable(url: str, timeout: float = 1.0) -> bool:
+    """A TCP probe of the viewer's port. Without it, the SDK retries a dead address until
+    the end of the run and then waits 5-10 s to give up; with it, we say so at once."""
+    rest = url.split("://", 1)[-1].split("/", 1)[0]
+    host, _, port = rest.rpartition(":")
+    try:
+        with socket.create_connection((host or "127.0.0.1", int(port or 9876)), timeout=timeout):
+            return True
+    except (OSError, ValueError):
+        return False
 
 
 def event_record(ev) -> dict:
@@ -194,10 +216,19 @@ class RerunSink(Telemetry):
         self.rec = rec
         sinks = []
         if self.spawn:
+            if not display_available():
+                raise RuntimeError("no display for a viewer (DISPLAY and WAYLAND_DISPLAY unset)")
             rr.spawn(connect=False, hide_welcome_screen=True)
             sinks.append(rr.GrpcSink())
         if self.connect:
-            sinks.append(rr.GrpcSink(grpc_url(self.connect)))
+            url = grpc_url(self.connect)
+            if viewer_reachable(url):
+                sinks.append(rr.GrpcSink(url))
+            elif not self.save:
+                raise RuntimeError(f"no Rerun viewer at {url}")
+            else:  # still record: the file is the part that does not need the viewer
+                print(f"chamfer: no Rerun viewer at {url}; recording to {self.save} only",
+                      file=sys.stderr)
         if self.save:
             Path(self.save).parent.mkdir(parents=True, exist_ok=True)
             sinks.append(rr.FileSink(str(self.save)))

@@ -1,0 +1,255 @@
+"""The Rerun sink, checked by reading the recording back with Rerun's own reader
+(``rerun.chunk.RrdReader``): the entities, the scene against the MuJoCo model, the events
+against the executor and the plain event log, the state timeline against the run, the
+decimated series and markers against a per-tick probe of the same run; and that a failing
+viewer side neither stops the run nor loses the event log."""
+
+import json
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+import rerun as rr
+from rerun.chunk import RrdReader
+
+from chamfer import cli
+from chamfer.automata import load_task
+from chamfer.rerun_sink import WRENCH_SCALE, RerunSink, grpc_url
+from chamfer.run import Run
+from chamfer.telemetry import EventLogSink, Fanout, Telemetry
+
+ROOT = Path(__file__).parent.parent
+TASK = ROOT / "tasks" / "peg_in_hole.yaml"
+
+
+class Probe(Telemetry):
+    """Keeps, for every tick, what the recording should show at that tick."""
+
+    def start(self, run):
+        self.run, self.rows = run, {}
+        self.peg = mujoco.mj_name2id(run.robot.mj_model, mujoco.mjtObj.mjOBJ_BODY, "peg")
+        self.k = 0
+
+    def tick(self, t, signals, behaviour, state):
+        self.k += 1
+        mp = self.run.controller.model_pose
+        self.rows[self.k] = dict(signals, state=state, t=t,
+                                 peg=self.run.robot.mj_data.xpos[self.peg].copy(),
+                                 model=None if mp is None else np.array(mp))
+
+
+def record(tmp_path, *, rate=100.0, seed=1, max_time=None, sink_cls=RerunSink):
+    rrd, log = tmp_path / "run.rrd", tmp_path / "run.events.jsonl"
+    sink = sink_cls(save=rrd, rate=rate, event_log=log)
+    probe = Probe()
+    run = Run(load_task(TASK), seed=seed, max_time=max_time,
+              telemetry=Fanout(EventLogSink(log), sink, probe))
+    result = run.execute()
+    return run, result, sink, probe, rrd, log
+
+
+class Recording:
+    """Rows of an .rrd, by entity and component, as plain Python values."""
+
+    def __init__(self, path):
+        self.reader = RrdReader(path)
+        self.chunks = self.reader.stream().to_chunks()
+        self.entities = {c.entity_path for c in self.chunks}
+
+    def rows(self, entity, component):
+        """[(tick or None, sim_time s or None, value)] sorted by tick; static rows first."""
+        out = []
+        for c in self.chunks:
+            if c.entity_path != entity:
+                continue
+            rb = c.to_record_batch()
+            if component not in rb.schema.names:
+                continue
+            vals = rb.column(component).to_pylist()
+            ticks = rb.column("tick").to_pylist() if "tick" in rb.schema.names else [None] * len(vals)
+            times = (rb.column("sim_time").cast("int64").to_pylist()
+                     if "sim_time" in rb.schema.names else [None] * len(vals))
+            out += [(k, None if t is None else t / 1e9, v) for k, t, v in zip(ticks, times, vals)]
+        return sorted(out, key=lambda r: -1 if r[0] is None else r[0])
+
+
+@pytest.fixture(scope="module")
+def recorded(tmp_path_factory):
+    run, result, sink, probe, rrd, log = record(tmp_path_factory.mktemp("rerun"))
+    assert sink.error is None
+    return run, result, probe, Recording(rrd), log
+
+
+def test_expected_entities(recorded):
+    run, _, _, rec, _ = recorded
+    m = run.robot.mj_model
+    expected = {"/task", "/events", "/automaton/state", "/world", "/world/floor",
+                "/world/peg", "/world/peg/peg", "/world/link1", "/world/link2", "/world/quill",
+                "/world/fixture", "/world/task_frame/attractor", "/world/task_frame/model",
+                "/world/task_frame/wrench", "/signals/events/fz", "/signals/events/z"}
+    expected |= {f"/world/fixture/plate_{i}" for i in range(24)}
+    expected |= {f"/signals/{g}/{n}" for g, names in
+                 [("force", "fx fy fz"), ("torque", "tx ty tz"), ("position", "x y z rz"),
+                  ("attractor", "ax ay az arz")] for n in names.split()}
+    assert expected <= rec.entities, sorted(expected - rec.entities)
+    assert rec.reader.blueprints(), "no default blueprint in the file"
+    geoms = [e for e in rec.entities if e.count("/") == 3 and e.startswith("/world/")
+             and not e.startswith("/world/task_frame")]
+    assert len(geoms) + 1 == m.ngeom  # every geom of the model, the floor directly under world
+
+
+def test_scene_matches_the_model(recorded):
+    run, _, _, rec, _ = recorded
+    m, d = run.robot.mj_model, run.robot.mj_data
+    peg = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "peg")
+    (_, _, radii), = rec.rows("/world/peg/peg", "Cylinders3D:radii")
+    (_, _, lengths), = rec.rows("/world/peg/peg", "Cylinders3D:lengths")
+    (_, _, colors), = rec.rows("/world/peg/peg", "Cylinders3D:colors")
+    assert radii[0] == pytest.approx(m.geom_size[peg][0], rel=1e-6)
+    assert lengths[0] == pytest.approx(2 * m.geom_size[peg][1], rel=1e-6)
+    r, g, b, a = (np.round(m.geom_rgba[peg] * 255)).astype(int)
+    assert colors[0] == (int(r) << 24) | (int(g) << 16) | (int(b) << 8) | int(a)  # RGBA packed
+
+    plate = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "plate_5")
+    (_, _, half), = rec.rows("/world/fixture/plate_5", "Boxes3D:half_sizes")
+    (_, _, pos), = rec.rows("/world/fixture/plate_5", "Transform3D:translation")
+    assert half[0] == pytest.approx(m.geom_size[plate][:3], rel=1e-6)
+    assert pos[0] == pytest.approx(m.geom_pos[plate], abs=1e-6)
+    # The fixture does not move: its pose is logged once, static, where MuJoCo has it.
+    fixture = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "fixture")
+    rows = rec.rows("/world/fixture", "Transform3D:translation")
+    assert [k for k, _, _ in rows] == [None]
+    assert rows[0][2][0] == pytest.approx(d.xpos[fixture], abs=1e-6)
+
+
+def test_task_is_described(recorded):
+    run, _, _, rec, log = recorded
+    (_, _, (text,)), = rec.rows("/task", "TextDocument:text")
+    assert run.task.name in text and str(run.task.path) in text
+    assert "hole_diameter" in text and str(log) in text
+
+
+def test_events_equal_the_executor_and_the_event_log(recorded):
+    run, _, _, rec, log = recorded
+    rows = rec.rows("/events", "event")
+    got = [json.loads(v[0]) for _, _, v in rows]
+    ex = run.executor.events
+    assert len(ex) >= 3  # contact, force_dropped, inserted at least
+    assert [(e["name"], e["from"], e["to"]) for e in got] == [(e.name, e.source, e.dest) for e in ex]
+    for e, r, (k, t, _) in zip(ex, got, rows):
+        assert r["t"] == e.t and t == pytest.approx(e.t, abs=1e-9)
+        assert r["values"] == pytest.approx({k2: float(v) for k2, v in e.values.items()})
+    plain = [json.loads(line) for line in log.read_text().splitlines()]
+    plain = [p for p in plain if p["kind"] == "event"]
+    assert plain == [{k: v for k, v in r.items() if k != "reason"} for r in got]
+    texts = rec.rows("/events", "TextLog:text")
+    assert all(e.name in v[0] and e.dest in v[0] for e, (_, _, v) in zip(ex, texts))
+
+
+def test_state_timeline_matches_the_run(recorded):
+    run, result, probe, rec, _ = recorded
+    rows = rec.rows("/automaton/state", "StateChange:state")
+    states = [v[0] for _, _, v in rows]
+    assert states == result.visited == ["approach", "search", "insert", "accept"]
+    assert rows[0][:2] == (0, 0.0)
+    for (k, t, v), e in zip(rows[1:], run.executor.events):
+        assert t == pytest.approx(e.t, abs=1e-9)
+        assert probe.rows[k]["state"] == v[0] and probe.rows[k - 1]["state"] != v[0]
+
+
+def test_series_are_decimated_samples_of_the_ticks(recorded):
+    run, result, probe, rec, _ = recorded
+    fz = rec.rows("/signals/force/fz", "Scalars:scalars")
+    z = rec.rows("/signals/position/z", "Scalars:scalars")
+    # 100 Hz on a 1 kHz loop: one row every 10 ticks, all of them sent at close.
+    assert len(fz) == pytest.approx(result.sim_time * 100, abs=2)
+    assert np.all(np.diff([k for k, _, _ in fz]) == 10)
+    for k, t, v in fz:
+        assert t == pytest.approx(probe.rows[k]["t"], abs=1e-9) and v == [probe.rows[k]["fz"]]
+    assert [v for _, _, v in z] == [[probe.rows[k]["z"]] for k, _, _ in z]
+    assert max(abs(v[0]) for _, _, v in fz) > 8  # the contact is in the data, not zeros
+
+
+def test_markers_bodies_and_wrench_arrow(recorded):
+    run, _, probe, rec, _ = recorded
+    att = rec.rows("/world/task_frame/attractor", "Points3D:positions")
+    model = rec.rows("/world/task_frame/model", "Points3D:positions")
+    arrows = rec.rows("/world/task_frame/wrench", "Arrows3D:vectors")
+    origins = rec.rows("/world/task_frame/wrench", "Arrows3D:origins")
+    # tick 0 is the pose logged with the scene, before the loop; then one row per sample
+    peg = [r for r in rec.rows("/world/peg", "Transform3D:translation") if r[0]]
+    assert len(att) == len(model) == len(arrows) == len(peg) > 100
+    for (k, _, a), (_, _, mo), (_, _, w), (_, _, o), (_, _, p) in zip(att, model, arrows, origins, peg):
+        row = probe.rows[k]
+        assert a[0] == pytest.approx([row["ax"], row["ay"], row["az"]], abs=1e-6)
+        assert mo[0] == pytest.approx(row["model"][:3], abs=1e-6)
+        assert w[0] == pytest.approx(np.array([row["fx"], row["fy"], row["fz"]]) * WRENCH_SCALE, abs=1e-6)
+        assert o[0] == pytest.approx([row["x"], row["y"], row["z"]], abs=1e-6)
+        assert p[0] == pytest.approx(row["peg"], abs=1e-6)
+    # The attractor and the NAC model are different markers: they part during the search.
+    assert max(np.linalg.norm(np.subtract(a[0], mo[0])) for (_, _, a), (_, _, mo) in zip(att, model)) > 1e-3
+
+
+def test_view_rate_is_configurable(tmp_path):
+    _, result, sink, _, rrd, _ = record(tmp_path, rate=20.0, max_time=1.0)
+    rows = Recording(rrd).rows("/signals/force/fz", "Scalars:scalars")
+    assert sink.error is None
+    assert len(rows) == pytest.approx(result.sim_time * 20, abs=1)
+    assert np.all(np.diff([k for k, _, _ in rows]) == 50)
+
+
+def test_a_failing_recorder_stops_logging_not_the_run(tmp_path, monkeypatch, capsys):
+    def broken(*a, **k):
+        raise OSError("disk full")
+
+    monkeypatch.setattr(rr, "send_record_batch", broken)
+    run, result, sink, _, _, log = record(tmp_path)
+    assert result.outcome == "accept"
+    assert sink.error == "OSError: disk full" and not sink.enabled
+    assert "rerun logging stopped" in capsys.readouterr().err
+    plain = [json.loads(x) for x in log.read_text().splitlines()]
+    assert [p["name"] for p in plain if p["kind"] == "event"] == [e.name for e in run.executor.events]
+
+
+def test_a_recorder_that_cannot_open_leaves_the_run_alone(tmp_path):
+    (tmp_path / "file").write_text("not a folder")
+    log = tmp_path / "ev.jsonl"
+    sink = RerunSink(save=tmp_path / "file" / "run.rrd")
+    run = Run(load_task(TASK), seed=1, telemetry=Fanout(EventLogSink(log), sink))
+    result = run.execute()
+    assert result.outcome == "accept" and sink.error is not None
+    assert len([x for x in log.read_text().splitlines() if '"event"' in x]) == len(run.executor.events)
+
+
+def test_connect_to_no_viewer_gives_up_at_once(tmp_path):
+    sink = RerunSink(connect="127.0.0.1:9")  # the discard port: nothing listens
+    run = Run(load_task(TASK), seed=1, max_time=0.2, telemetry=sink)
+    result = run.execute()
+    assert result.ticks >= 200 and "no Rerun viewer" in sink.error
+
+
+def test_grpc_url():
+    assert grpc_url("localhost:9877") == "rerun+http://localhost:9877/proxy"
+    assert grpc_url("rerun+http://h:1/proxy") == "rerun+http://h:1/proxy"
+
+
+def test_cli_save_writes_the_event_log_beside_the_recording(tmp_path, capsys):
+    rrd = tmp_path / "out" / "run.rrd"
+    code = cli.main(["run", str(TASK), "--save", str(rrd), "--max-time", "0.5", "--view-rate", "50"])
+    assert code == 1  # timeout: not accepted
+    assert rrd.is_file() and (tmp_path / "out" / "run.events.jsonl").is_file()
+    assert "recording" in capsys.readouterr().out
+    rows = Recording(rrd).rows("/signals/force/fz", "Scalars:scalars")
+    assert len(rows) == pytest.approx(25, abs=1)
+
+
+def test_cli_errors(tmp_path, monkeypatch, capsys):
+    assert cli.main(["view", str(tmp_path / "missing.rrd")]) == 2
+    assert cli.main(["run", str(TASK), "--save", str(tmp_path / "r.rrd"), "--view-rate", "0"]) == 2
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    monkeypatch.setattr("sys.platform", "linux")
+    assert cli.main(["run", str(TASK), "--viewer", "--log", str(tmp_path / "e.jsonl")]) == 2
+    assert "needs a display" in capsys.readouterr().err
+    assert not (tmp_path / "e.jsonl").exists()
