@@ -2,10 +2,29 @@
 
 from .base import Controller
 from .behaviour import Behaviour
+from .external import ExternalHybrid
+from .hybrid import HybridPositionForce
+from .impedance import CartesianImpedance
+from .impedance_ff import ImpedanceForceFeedback
 from .implicit import ImplicitForce
-from .kinematics import Kinematics, TaskFrame
+from .kinematics import JointTarget, Kinematics, TaskFrame
 from .nac import NAC
+from .opspace import OperationalSpaceImpedance
+from .position import PositionControl
+from .stiffness import ActiveStiffness
+from .switch import Switch
 
-REGISTRY: dict[str, type[Controller]] = {cls.name: cls for cls in (NAC, ImplicitForce)}
+REGISTRY: dict[str, type[Controller]] = {cls.name: cls for cls in (
+    NAC,                        # 004 eq. 4.1-4.5
+    ImplicitForce,              # 004 §4.3
+    ActiveStiffness,            # 001 eq. 15.5-15.6
+    CartesianImpedance,         # 001 eq. 15.9
+    ImpedanceForceFeedback,     # 001 eq. 15.13/15.16
+    OperationalSpaceImpedance,  # 002 eq. 3.11-3.14
+    HybridPositionForce,        # 001 eq. 15.21, 15.26
+    ExternalHybrid,             # 001 eq. 15.28
+    PositionControl,            # computed torque baseline
+)}
 
-__all__ = ["Behaviour", "Controller", "Kinematics", "TaskFrame", "REGISTRY"]
+__all__ = ["Behaviour", "Controller", "JointTarget", "Kinematics", "TaskFrame", "Switch",
+           "REGISTRY"]

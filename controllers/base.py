@@ -3,6 +3,15 @@
 Controllers know a pinocchio model of the robot, never a backend. Every law sees the
 same inputs each tick, so a task file (and a state) can switch laws without touching
 anything else. A new law is one file plus one line in ``controllers.REGISTRY``.
+
+Shared parts live here: effort and torque-rate limits, friction compensation in the
+torque direction, the velocity direction, or blended below a threshold velocity (002
+§3.3), and the task-space inertia / dynamically consistent inverse (002 eq. 3.4, 3.6).
+
+Sign conventions: ``wrench`` is the environment's force on the tool (pressing down on a
+floor gives f_z > 0). ``Behaviour.force`` is the force the robot applies to the
+environment. 001 writes its laws with f = the robot's force on the environment, so
+there f = −wrench.
 """
 
 from __future__ import annotations
@@ -16,6 +25,18 @@ import pinocchio as pin
 from .behaviour import Behaviour
 from .kinematics import Kinematics
 
+FRICTION_MODES = ("none", "torque", "velocity", "blend")
+
+
+def per_axis(value, n: int, name: str) -> np.ndarray:
+    """A controller parameter given as one number or one per axis/joint."""
+    arr = np.asarray(value, dtype=float).reshape(-1)
+    if arr.size == 1:
+        arr = np.full(n, float(arr[0]))
+    if arr.size != n:
+        raise ValueError(f"{name}: expected 1 or {n} values, got {arr.size}")
+    return arr
+
 
 class Controller(ABC):
     """Base of the compliant control laws.
@@ -23,12 +44,19 @@ class Controller(ABC):
     ``kin`` is the robot's kinematics, already updated for this tick by the run loop
     (the same pose feeds the detectors, so it is computed once). ``wrench`` is the
     environment's force on the tool in task axes (the task-axis components only).
+
+    Common parameters: ``friction_mode`` (none | torque | velocity | blend; each law has
+    its default), ``friction_threshold`` (rad/s or m/s, the blend's threshold velocity t
+    of 002 Fig. 3.4), ``torque_rate`` (N·m/s per joint, optional slew limit).
     """
 
     name: ClassVar[str]
+    default_friction_mode: ClassVar[str] = "none"
 
     def __init__(self, model: pin.Model, kin: Kinematics, dt: float,
-                 friction: np.ndarray, effort_limit: np.ndarray, **params: float):
+                 friction: np.ndarray, effort_limit: np.ndarray, *,
+                 friction_mode: str | None = None, friction_threshold: float = 0.02,
+                 torque_rate: float | None = None, **params: float):
         self.model = model
         self.kin = kin
         self.dt = dt
@@ -36,9 +64,21 @@ class Controller(ABC):
         self.effort_limit = np.asarray(effort_limit, dtype=float)
         self.data = model.createData()
         self.params = params
+        self.friction_mode = friction_mode or self.default_friction_mode
+        if self.friction_mode not in FRICTION_MODES:
+            raise ValueError(f"friction_mode must be one of {FRICTION_MODES}")
+        self._inv_threshold = 1.0 / friction_threshold
+        # torque-direction compensation uses a smoothed sign (tanh over 5 % of F): a
+        # bare sign(τ) chatters ±F at rest, where the impedance torque crosses zero
+        self._inv_tau_band = 1.0 / (0.05 * self.friction + 1e-9)
+        self._max_step = None if torque_rate is None else (
+            per_axis(torque_rate, model.nv, "torque_rate") * dt)
+        self._last_tau: np.ndarray | None = None
+        self.n_axes = len(kin.rows)
 
     def reset(self, q: np.ndarray, dq: np.ndarray) -> None:
         """Start from the robot's present state (at t = 0 and when switching laws)."""
+        self._last_tau = None
 
     @abstractmethod
     def compute(self, q: np.ndarray, dq: np.ndarray, wrench: np.ndarray,
@@ -53,6 +93,44 @@ class Controller(ABC):
     def gravity(self, q: np.ndarray) -> np.ndarray:
         return pin.computeGeneralizedGravity(self.model, self.data, q)
 
+    def friction_compensation(self, tau: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        """Coulomb feed-forward for the impedance torque ``tau`` at joint velocity ``dq``.
+
+        torque:   F sign(τ)              (002 eq. 3.15) stiff: always error-reducing
+        velocity: F sign(q̇)              (002 eq. 3.16) compliant, but nothing at rest
+        blend:    w F sign(q̇) + (1 − w) F sign(τ), w = min(|q̇| / t, 1)  (002 Fig. 3.4)
+        """
+        mode = self.friction_mode
+        if mode == "velocity":
+            return self.friction * np.sign(dq)
+        tdir = np.tanh(tau * self._inv_tau_band)
+        if mode == "torque":
+            return self.friction * tdir
+        w = np.minimum(np.abs(dq) * self._inv_threshold, 1.0)
+        return self.friction * (tdir + w * (np.sign(dq) - tdir))
+
+    def task_inertia(self, q: np.ndarray, J: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(Λ, M⁻¹): task-space inertia Λ = (J M⁻¹ Jᵀ)⁻¹ (002 eq. 3.4 with the
+        M-weighted inverse of eq. 3.6, so it also holds for a redundant arm)."""
+        Minv = pin.computeMinverse(self.model, self.data, q)
+        MJt = Minv @ J.T
+        return np.linalg.inv(J @ MJt), Minv
+
+    def nullspace(self, J: np.ndarray, Lam: np.ndarray, Minv: np.ndarray,
+                  tau2: np.ndarray) -> np.ndarray:
+        """N τ₂ with the dynamically consistent projector N = I − Jᵀ J^{M+ T}, where
+        J^{M+} = M⁻¹ Jᵀ Λ (002 eq. 3.6, 3.8 with W = M): a torque that moves the arm
+        without accelerating the task (J M⁻¹ N = 0, 002 eq. C.7)."""
+        return tau2 - J.T @ (Lam @ (J @ (Minv @ tau2)))
+
     def clip(self, tau: np.ndarray) -> np.ndarray:
-        """Saturate at the effort limits (np.minimum/maximum: np.clip is slower here)."""
-        return np.minimum(np.maximum(tau, -self.effort_limit, out=tau), self.effort_limit, out=tau)
+        """Saturate at the effort limits (np.minimum/maximum: np.clip is slower here),
+        then at the torque rate if one is set."""
+        np.minimum(np.maximum(tau, -self.effort_limit, out=tau), self.effort_limit, out=tau)
+        if self._max_step is not None:
+            last = self._last_tau
+            if last is not None:
+                np.minimum(np.maximum(tau, last - self._max_step, out=tau),
+                           last + self._max_step, out=tau)
+            self._last_tau = tau.copy()
+        return tau

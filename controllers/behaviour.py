@@ -28,10 +28,14 @@ class Behaviour:
     damping: np.ndarray
     force: np.ndarray
     force_axis: np.ndarray = field(default=None)  # bool mask
+    # optional: the laws with inertia feed-forward (opspace, impedance_ff) use it
+    attractor_acceleration: np.ndarray = field(default=None)
 
     def __post_init__(self):
         if self.force_axis is None:
             self.force_axis = np.zeros(len(self.attractor), dtype=bool)
+        if self.attractor_acceleration is None:
+            self.attractor_acceleration = np.zeros(len(self.attractor))
 
     @classmethod
     def hold(cls, pose: np.ndarray, stiffness: np.ndarray, damping: np.ndarray) -> "Behaviour":

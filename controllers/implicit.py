@@ -6,16 +6,13 @@ straight to the motors through Jᵀ, with gravity fed forward:
     τ = Jᵀ f_vir(x_robot, v_robot) + τ_gravity
 
 No model and no friction compensation: joint friction shows up as position error and
-force error, which is what 004 compares NAC against.
+force error, which is what 004 compares NAC against. It is eq. 15.9 of 001 (impedance.py)
+with friction compensation off by default.
 """
 
-from .base import Controller
+from .impedance import CartesianImpedance
 
 
-class ImplicitForce(Controller):
+class ImplicitForce(CartesianImpedance):
     name = "implicit"
-
-    def compute(self, q, dq, wrench, behaviour):
-        f_vir = behaviour.virtual_force(self.kin.pose, self.kin.velocity)
-        tau = self.kin.J.T @ f_vir + self.gravity(q)
-        return self.clip(tau)
+    default_friction_mode = "none"

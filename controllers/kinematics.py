@@ -84,3 +84,38 @@ class Kinematics:
         for i in self._rz:
             self.pose[i] = math.atan2(H[1, 0], H[0, 0]) - self.frame.yaw
         np.dot(self.J, dq, out=self.velocity)
+
+
+class JointTarget:
+    """A joint configuration that follows a task-space target (closed-loop IK).
+
+    Each ``track`` takes one damped Newton step from the previous solution, so a slowly
+    moving attractor is followed to machine precision after a tick or two; ``dq`` is the
+    joint velocity of the target velocity, dq = J⁺ v (damped least squares, minimum norm
+    on a redundant arm). Used by the joint-space laws (stiffness, position).
+    """
+
+    def __init__(self, kin: Kinematics, damping: float = 1e-6):
+        self.kin = Kinematics(kin.model, kin.fid, tuple(kin.rows), kin.frame)
+        self.model = kin.model
+        self.q = np.zeros(kin.model.nq)
+        self.dq = np.zeros(kin.model.nv)
+        self._zero = np.zeros(kin.model.nv)
+        self._lam = damping * np.eye(len(kin.rows))
+        self._flat = kin.model.nq == kin.model.nv  # q + dq is the integration
+
+    def reset(self, q: np.ndarray) -> None:
+        self.q[:] = q
+        self.dq[:] = 0.0
+
+    def track(self, pose: np.ndarray, velocity: np.ndarray) -> None:
+        k = self.kin
+        k.update(self.q, self._zero)
+        J = k.J
+        W = np.linalg.inv(J @ J.T + self._lam)
+        step = J.T @ (W @ (pose - k.pose))
+        if self._flat:
+            self.q += step
+        else:
+            self.q[:] = pin.integrate(self.model, self.q, step)
+        np.dot(J.T, W @ velocity, out=self.dq)
