@@ -31,6 +31,7 @@ import socket
 import sys
 import uuid
 from collections import deque
+from operator import itemgetter
 from pathlib import Path
 
 import numpy as np
@@ -258,6 +259,7 @@ class RerunSink(Telemetry):
 
         # Preallocated rows: one sample is a handful of float copies.
         self._sig_keys = list(WRENCH) + list(axes) + [attractor_name(a) for a in axes]
+        self._get_sig = itemgetter(*self._sig_keys)  # one C call instead of a comprehension
         n, nb = self.batch, len(self._moving)
         self._t = np.zeros(n)
         self._tick = np.zeros(n, dtype=np.int64)
@@ -337,7 +339,7 @@ class RerunSink(Telemetry):
         i = self._n
         self._t[i] = t
         self._tick[i] = self._k
-        self._sig[i] = [signals[k] for k in self._sig_keys]
+        self._sig[i] = self._get_sig(signals)
         self._xpos[i] = self._d.xpos[self._moving]
         self._xquat[i] = self._d.xquat[self._moving]
         if self._model is not None:
