@@ -4,9 +4,9 @@ order by accident).
 
 Guards are analysed symbolically, not sampled: each is put in disjunctive normal form
 over *atoms* ``term op constant`` (``z0 - z > 6 mm``, ``layer == 7``, ``kind == 'ring'``,
-a boolean variable), and two guards are exclusive when every pair of their conjunctions
+a boolean variable; ``a < b`` between two terms reads as ``a - b < 0``), and two guards are exclusive when every pair of their conjunctions
 contradicts on some term (disjoint intervals, different required values). Anything the
-analysis cannot read (``a < b`` between two signals, a call) is taken as "may hold", so
+analysis cannot read (a call, ``==`` between two names) is taken as "may hold", so
 the check errs on the side of asking for a priority; it never misses an overlap.
 """
 
@@ -87,6 +87,9 @@ def dnf(node, neg: bool = False):
                 alts.append(_atom(a, opcls, vb))
             elif ka and not kb:
                 alts.append(_atom(b, _FLIP[opcls], va))
+            elif not ka and not kb and opcls not in (ast.Eq, ast.NotEq):
+                # a op b between two names: the atom (a - b) op 0 (layer > layers)
+                alts.append(_atom(ast.BinOp(a, ast.Sub(), b), opcls, 0.0))
             else:
                 alts.append([[]])
         for p in alts:

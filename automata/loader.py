@@ -215,7 +215,7 @@ def _scenarios(ctx: Ctx, root: MDict, task: Task) -> list[ScenarioSpec]:
     if not isinstance(lst, MList):
         raise ctx.val_loc(root, "scenarios").error("scenarios must be a list")
     out, names = [], set()
-    states = task.all_states()
+    states = {p for s in task.all_states().values() for p in (s.name, s.path)}  # visited: paths
     events = set(task.detectors) | set(det.BUILTIN_EVENTS) | {"fault"}
     for i, node in enumerate(lst):
         m = ctx.mapping(node, "scenario", lst.locs[i])

@@ -21,6 +21,7 @@ BEHAVIOUR_KEYS = ("use", "skill", "params", "force", "stiffness", "damping")
 MERGED = ("params", "force", "stiffness", "damping")
 TRANSITION_KEYS = ("on", "if", "do", "to", "resume", "history", "priority")
 HISTORY = ("shallow", "deep")
+DIRECTIONS = ("+x", "-x", "+y", "-y")
 
 
 def expand_template(ctx: Ctx, m: MDict, templates: MDict | None, used: set, state: str) -> MDict:
@@ -91,6 +92,10 @@ def _param(ctx: Ctx, pm: MDict, k: str, quantity: str, what: str):
         if v not in ctx.axes:
             raise ctx.val_loc(pm, k).error(
                 f"{what}: {v!r} is not an axis of the robot ({', '.join(ctx.axes)})")
+        return v
+    if quantity == "direction":
+        if v not in DIRECTIONS:
+            raise ctx.val_loc(pm, k).error(f"{what}: {v!r} is not a direction ({', '.join(DIRECTIONS)})")
         return v
     kinds = ("force", "torque") if quantity == "force" else (quantity,)
     try:  # a plain value: the unit message names units ("expects m/s, got mm")

@@ -1,0 +1,139 @@
+# yaml-language-server: $schema=../runs/task.schema.json
+# 004 ch. 5: a peg through six loose, stacked layers, each with a hole at an unknown
+# place, programmed as Fig. 5.10 codes it: two behaviours, SEARCH and MOVE, reused for
+# every layer through the variable `layer`. SEARCH has the three substates of Fig. 5.5
+# (boundary location, search initialisation, rectangular search); boundary location
+# runs at most once, never on layer 1 (condition P), where the hole's position is known.
+# A found hole records z0 = Z and advances `layer`; the next contacted layer checks it:
+# the peg went down a layer (Z - z0 ≈ 11 mm) -> a fresh search of the next layer, else
+# the hole was false -> layer-- and back to the suspended search, which continues where
+# it stopped (Fig. 5.8). Holes aligned is seen from position alone (Fig. 5.9).
+# z points up here (004's points down), so "went down" is z0 - z > 0.
+name: multi-tier
+robot: adeptone
+controller:
+  type: nac
+  stiffness: {x: 2000 N/m, y: 2000 N/m, z: 2000 N/m, rz: 20 N*m/rad}
+  damping:   {x: 300 N*s/m, y: 300 N*s/m, z: 600 N*s/m, rz: 2 N*m*s/rad}
+
+scene:
+  fixture: multi_tier            # issue 6 builds it; until then the scenarios are skipped
+  seed: 1
+  params:
+    layers: 6
+    layer_thickness: 11 mm
+    hole_diameter: 58 mm
+    peg_diameter: 51 mm
+    container_inner: 190 mm
+task_frame: {origin: [0.55 m, 0.25 m, 0.40 m]}   # layer 1's hole (known), on its top
+start: {x: 0 mm, y: 0 mm, z: 30 mm, rz: 0 deg}
+
+variables:
+  layer: 1                       # the layer being searched (S_layer) or reached (M_layer)
+  layers: 6                      # `--set layers=4` for a shorter stack
+  thickness: 11 mm
+  z0: 0 mm                       # height at the last found hole
+  located: false                 # boundary location done (it runs once)
+  hole_x: 0 mm                   # the search starts here: layer 1's known hole, then
+  hole_y: 0 mm                   #   the container's centre once located
+  xmin: 0 mm
+  xmax: 0 mm
+  ymin: 0 mm
+  ymax: 0 mm
+  tops: []                       # memory of the heights where holes were found (§5.6)
+
+detectors:
+  contacted_layer: {signal: fz, above: 25 N, hold: 10 ms}        # MOVE presses 30 N
+  found_hole:      {edge: fz, falls_from: 15 N, to: 3 N, hold: 20 ms}   # SEARCH presses 20 N
+  holes_aligned:   {signal: z0 - z, above: thickness + 2 mm}      # position alone
+  # a wall across the sweep; an edge, so the wall the peg just left does not count
+  wall_x:          {edge: abs(fx), rises_from: 5 N, to: 15 N, hold: 10 ms}
+  wall_y:          {edge: abs(fy), rises_from: 5 N, to: 15 N, hold: 10 ms}
+  too_long:        {after: 300 s}
+
+behaviours:
+  move_down:  {skill: press, params: {axis: z, force: -30 N}}
+  wall_sweep: {skill: sweep, params: {direction: +x, speed: 20 mm/s, distance: 200 mm}}
+
+initial: approach
+states:
+  approach:                      # M1: only contacted layer is possible
+    behaviour: move_down
+    transitions:
+      - {on: contacted_layer, to: search}
+      - {on: too_long, to: fault}
+
+  search:                        # SEARCH(layer)
+    initial:
+      - {if: layer > 1 and not located, to: boundary_location}     # condition P
+      - {to: search_initialisation}
+    transitions:
+      - {on: too_long, to: fault}
+    states:
+      boundary_location:         # drag to each wall in turn; no downward force
+        initial: to_xmax
+        states:
+          to_xmax:
+            behaviour: {use: wall_sweep, params: {direction: +x}}
+            transitions:
+              - {on: wall_x, do: [xmax = x], to: to_xmin}
+              - {on: done, to: fault}
+          to_xmin:
+            behaviour: {use: wall_sweep, params: {direction: -x}}
+            transitions:
+              - {on: wall_x, do: [xmin = x], to: to_ymax}
+              - {on: done, to: fault}
+          to_ymax:
+            behaviour: {use: wall_sweep, params: {direction: +y}}
+            transitions:
+              - {on: wall_y, do: [ymax = y], to: to_ymin}
+              - {on: done, to: fault}
+          to_ymin:
+            behaviour: {use: wall_sweep, params: {direction: -y}}
+            transitions:
+              - on: wall_y
+                do: [ymin = y, located = true, hole_x = (xmin + xmax) / 2, hole_y = (ymin + ymax) / 2]
+                to: search_initialisation
+              - {on: done, to: fault}
+      search_initialisation:     # lead the peg to where the search starts, pressing 20 N
+        behaviour:
+          skill: goto
+          params: {x: hole_x, y: hole_y, speed: 10 mm/s}
+          force: {z: -20 N}
+        transitions:
+          - {on: found_hole, do: [z0 = z, layer += 1, "tops = tops + [z]"], to: move}
+          - {on: done, to: rectangular_search}
+      rectangular_search:        # Fig. 5.6
+        behaviour:
+          skill: rect_search
+          params: {step: 5 mm, speed: 10 mm/s, max_half_side: 60 mm}
+          force: {z: -20 N}
+        transitions:
+          - {on: found_hole, do: [z0 = z, layer += 1, "tops = tops + [z]"], to: move}
+          - {on: done, to: fault}        # searched the whole container: no hole
+
+  move:                          # MOVE(layer)
+    behaviour: move_down
+    transitions:
+      - {on: contacted_layer, if: layer > layers and z0 - z > 6 mm, to: accept}
+      - on: contacted_layer                         # true found hole: search the next layer
+        if: layer <= layers and z0 - z > 6 mm
+        do: [reset(search)]
+        to: search
+      - on: contacted_layer                         # false found hole: back where it was
+        if: z0 - z <= 6 mm
+        do: [layer -= 1]
+        to: search
+        resume: true
+      - {on: holes_aligned, do: [z0 = z0 - thickness, layer += 1], to: move}
+      - {on: too_long, to: fault}
+
+  accept: {final: true}
+  fault: {final: true}
+
+scenarios:
+  - name: nominal
+    seeds: [1, 2, 3]
+    expect: {outcome: accept, time_below: 300 s, peak_force_below: 120 N,
+             visited: [approach, search, search.search_initialisation, move,
+                       search.boundary_location, move, accept]}
