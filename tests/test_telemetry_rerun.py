@@ -253,3 +253,19 @@ def test_cli_errors(tmp_path, monkeypatch, capsys):
     assert cli.main(["run", str(TASK), "--viewer", "--log", str(tmp_path / "e.jsonl")]) == 2
     assert "needs a display" in capsys.readouterr().err
     assert not (tmp_path / "e.jsonl").exists()
+
+
+def test_a_supervisor_fault_is_an_error_entry(tmp_path):
+    rrd, log = tmp_path / "f.rrd", tmp_path / "f.events.jsonl"
+    run = Run(load_task(TASK), seed=1, telemetry=Fanout(EventLogSink(log), RerunSink(save=rrd)))
+    run.safety.limits.max_force = 12.0  # below the 15 N the approach presses with
+    result = run.execute()
+    assert result.outcome == "fault"
+    rec = Recording(rrd)
+    levels = [v[0] for _, _, v in rec.rows("/events", "TextLog:level")]
+    texts = [v[0] for _, _, v in rec.rows("/events", "TextLog:text")]
+    fault = run.executor.events[-1]
+    assert fault.reason and levels[-1] == "ERROR" and fault.reason in texts[-1]
+    assert set(levels[:-1]) <= {"INFO"}
+    assert json.loads(rec.rows("/events", "event")[-1][2][0])["reason"] == fault.reason
+    assert [v[0] for _, _, v in rec.rows("/automaton/state", "StateChange:state")][-1] == "fault"
