@@ -29,6 +29,7 @@ import json
 import os
 import socket
 import sys
+import time
 import uuid
 from collections import deque
 from operator import itemgetter
@@ -50,8 +51,11 @@ APP_ID = "chamfer"
 # Arrow length: 2 mm per newton, so the ~10-20 N of a search reads as 2-4 cm.
 WRENCH_SCALE = 0.002
 _NS = 1e9
-_INDEX_META = {"sim_time": {b"rerun:kind": b"index", b"rerun:index_name": b"sim_time"},
-               "tick": {b"rerun:kind": b"index", b"rerun:index_name": b"tick"}}
+# Timelines: simulated time, the tick number, and the wall clock (on hardware the one that
+# matters; in simulation it shows the real-time factor).
+TIMELINES = ("sim_time", "tick", "wall_time")
+_INDEX_META = {name: {b"rerun:kind": b"index", b"rerun:index_name": name.encode()}
+               for name in TIMELINES}
 
 
 def grpc_url(addr: str) -> str:
@@ -167,8 +171,7 @@ class RerunSink(Telemetry):
         try:
             rec, r = self.rec, event_record(ev)
             # The loop reports an event just before the tick() of the same tick.
-            rec.set_time("sim_time", duration=ev.t)
-            rec.set_time("tick", sequence=self._k + 1)
+            self._set_time(ev.t, self._k + 1)
             rec.log(EVENTS, rr.TextLog(_event_text(r), level=_event_level(r)),
                     rr.AnyValues(event=json.dumps(r)))
             env = self._env  # the signal set of this very tick
@@ -250,8 +253,7 @@ class RerunSink(Telemetry):
         self._depth = depth
         self._k = 0
         t0 = float(robot.time)
-        rec.set_time("sim_time", duration=t0)
-        rec.set_time("tick", sequence=0)
+        self._set_time(t0, 0)
         self._log_task(run)
         log_scene(rec, self._m, self._d)
         self._log_styles(axes)
@@ -263,6 +265,7 @@ class RerunSink(Telemetry):
         n, nb = self.batch, len(self._moving)
         self._t = np.zeros(n)
         self._tick = np.zeros(n, dtype=np.int64)
+        self._wall = np.zeros(n)
         self._sig = np.zeros((n, len(self._sig_keys)))
         self._xpos = np.zeros((n, nb, 3))
         self._xquat = np.zeros((n, nb, 4))
@@ -331,14 +334,19 @@ class RerunSink(Telemetry):
         parts = (state or "").split(SEPARATOR)
         lanes = [SEPARATOR.join(parts[: i + 1]) if i < len(parts) and state else ""
                  for i in range(self._depth)]
+        self._set_time(t, k)
+        self.rec.log(STATE, rr.StateChange(state=lanes))
+
+    def _set_time(self, t, k) -> None:
         self.rec.set_time("sim_time", duration=t)
         self.rec.set_time("tick", sequence=k)
-        self.rec.log(STATE, rr.StateChange(state=lanes))
+        self.rec.set_time("wall_time", timestamp=time.time())
 
     def _sample(self, t, signals) -> None:
         i = self._n
         self._t[i] = t
         self._tick[i] = self._k
+        self._wall[i] = time.time()
         self._sig[i] = self._get_sig(signals)
         self._xpos[i] = self._d.xpos[self._moving]
         self._xquat[i] = self._d.xquat[self._moving]
@@ -356,7 +364,8 @@ class RerunSink(Telemetry):
             while self._pending:
                 self._pending.popleft()()
         index = [pa.array((self._t[:n] * _NS).astype(np.int64), pa.duration("ns")),
-                 pa.array(self._tick[:n].copy())]
+                 pa.array(self._tick[:n].copy()),
+                 pa.array((self._wall[:n] * _NS).astype(np.int64), pa.timestamp("ns"))]
         sig = self._sig[:n].copy()
         xpos, xquat = self._xpos[:n].copy(), xyzw(self._xquat[:n])
         mpose = self._mpose[:n].copy() if self._model is not None else None
@@ -366,7 +375,7 @@ class RerunSink(Telemetry):
 
     def _send(self, index, columns) -> None:
         fields = [pa.field(name, a.type, metadata=_INDEX_META[name])
-                  for name, a in zip(("sim_time", "tick"), index)]
+                  for name, a in zip(TIMELINES, index)]
         fields += [f for f, _ in columns]
         batch = pa.RecordBatch.from_arrays(index + [a for _, a in columns], schema=pa.schema(fields))
         rr.send_record_batch(batch, recording=self.rec)

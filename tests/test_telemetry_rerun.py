@@ -169,6 +169,13 @@ def test_series_are_decimated_samples_of_the_ticks(recorded):
         assert t == pytest.approx(probe.rows[k]["t"], abs=1e-9) and v == [probe.rows[k]["fz"]]
     assert [v for _, _, v in z] == [[probe.rows[k]["z"]] for k, _, _ in z]
     assert max(abs(v[0]) for _, _, v in fz) > 8  # the contact is in the data, not zeros
+    # The wall clock is a third timeline, on the batched series and the events alike.
+    for entity in ("/signals/force/fz", "/events", "/automaton/state"):
+        chunks = [c for c in rec.chunks if c.entity_path == entity]
+        assert all("wall_time" in c.timeline_names for c in chunks if not c.is_static), entity
+    walls = [w for c in rec.chunks if c.entity_path == "/signals/force/fz" and not c.is_static
+             for w in c.to_record_batch().column("wall_time").cast("int64").to_pylist()]
+    assert walls == sorted(walls) and 0 < (walls[-1] - walls[0]) / 1e9 < result.wall_time
 
 
 def test_markers_bodies_and_wrench_arrow(recorded):
