@@ -2,7 +2,9 @@
 
     chamfer run TASK [--json] [--seed N] [--controller nac|implicit] [--set k=v] [--realtime]
                 [--viewer] [--connect ADDR] [--save PATH] [--view-rate HZ]
-    chamfer validate TASK [--strict]
+    chamfer validate TASK [--strict] [--set k=v]
+    chamfer schema
+    chamfer graph TASK [--format mermaid|dot]
     chamfer view RECORDING.rrd
 
 Bad input (a task file that does not load) prints one line, ``file:line:col: message``,
@@ -44,20 +46,48 @@ class _Exit(Exception):
     """Bad input: message printed as is, exit code 2."""
 
 
-def cmd_validate(args) -> int:
-    from chamfer.automata import TaskError, validate
+def _checked(path: str, overrides, action):
+    """Run ``action(path, overrides)`` on a task file; any failure is one located line
+    (a bug in the loader included: the user still gets ``file:1:1:``, not a traceback)."""
+    from chamfer.automata import TaskError
 
-    if not Path(args.task).is_file():
-        raise _Exit(f"{args.task}: no such task file")
+    if not Path(path).is_file():
+        raise _Exit(f"{path}: no such task file")
     try:
-        warnings = validate(args.task)
+        return action(path, overrides)
     except TaskError as e:
         raise _Exit(str(e)) from None
+    except Exception as e:  # noqa: BLE001 - last line of defence, see docstring
+        raise _Exit(f"{path}:1:1: internal error while checking the task file: "
+                    f"{type(e).__name__}: {e}") from None
+
+
+def cmd_validate(args) -> int:
+    from chamfer.automata import validate
+
+    warnings = _checked(args.task, _parse_sets(args.set), validate)
     for w in warnings:
         print(w, file=sys.stderr)
     if warnings and args.strict:
+        print(f"{args.task}: {len(warnings)} warnings (--strict: errors)", file=sys.stderr)
         return EXIT_USAGE
     print(f"{args.task}: ok" + (f" ({len(warnings)} warnings)" if warnings else ""))
+    return 0
+
+
+def cmd_schema(args) -> int:
+    from chamfer.automata.jsonschema import task_schema
+
+    print(json.dumps(task_schema(), indent=2))
+    return 0
+
+
+def cmd_graph(args) -> int:
+    from chamfer.automata import load_task
+    from chamfer.automata.graph import render
+
+    task = _checked(args.task, _parse_sets(args.set), load_task)
+    print(render(task, args.format), end="")
     return 0
 
 
@@ -145,7 +175,19 @@ def main(argv: list[str] | None = None) -> int:
     p = sub.add_parser("validate", help="load and check a task file")
     p.add_argument("task")
     p.add_argument("--strict", action="store_true", help="treat warnings as errors")
+    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                   help="override a task variable or parameter before checking")
     p.set_defaults(func=cmd_validate)
+
+    p = sub.add_parser("schema", help="print the JSON Schema of task files (for editors)")
+    p.set_defaults(func=cmd_schema)
+
+    p = sub.add_parser("graph", help="draw the task's statechart (mermaid or dot)")
+    p.add_argument("task")
+    p.add_argument("--format", choices=("mermaid", "dot"), default="mermaid")
+    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                   help="override a task variable or parameter")
+    p.set_defaults(func=cmd_graph)
 
     args = parser.parse_args(argv)
     try:

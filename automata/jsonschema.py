@@ -1,0 +1,123 @@
+"""A JSON Schema (draft 2020-12) for task files, for editors: completion of keys, skill
+and detector names, and inline errors, through yaml-language-server's modeline
+``# yaml-language-server: $schema=<path or URL>``.
+
+It is generated from the loader's own tables (keys, skills and their parameters,
+detector kinds), so it cannot drift from what ``load_task`` accepts; what a schema cannot
+say (units that fit the quantity, names that resolve, reachability) stays with
+``chamfer validate``.
+"""
+
+from __future__ import annotations
+
+from ..skills import REGISTRY as SKILLS
+from . import detectors as det
+from .loader import CONTROLLER_TYPES, EXPECT_KEYS, SCENARIO_KEYS, TOP_KEYS
+from .signals import ALL_AXES, ROBOT_AXES
+from .states import BEHAVIOUR_KEYS, DIRECTIONS, HISTORY, STATE_KEYS, TRANSITION_KEYS
+
+VALUE = {"description": "a number, or a value with units such as '30 N', '11 mm', '20 ms'",
+         "type": ["number", "string"]}
+EXPR = {"description": "an expression (restricted: arithmetic, comparisons, and/or/not, "
+                       "abs min max clip len norm, in)", "type": ["string", "number", "boolean"]}
+NAME = {"type": "string", "pattern": "^[A-Za-z][A-Za-z0-9_]*$"}
+ACTIONS = {"description": "assignments (z0 = z, layer += 1) and reset(state)",
+           "oneOf": [{"type": "string"}, {"type": "array", "items": {"type": "string"}}]}
+
+
+def _obj(props: dict, required=(), extra=False) -> dict:
+    out = {"type": "object", "properties": props, "additionalProperties": extra}
+    if required:
+        out["required"] = list(required)
+    return out
+
+
+def _axes(value=VALUE) -> dict:
+    return _obj({a: value for a in ALL_AXES})
+
+
+def _skill_params(name) -> dict:
+    props = {}
+    for k, p in SKILLS[name].params.items():
+        if p.quantity == "axis":
+            props[k] = {"enum": list(ALL_AXES), "description": p.doc}
+        elif p.quantity == "direction":
+            props[k] = {"enum": list(DIRECTIONS), "description": p.doc}
+        else:
+            props[k] = dict(EXPR, description=f"{p.doc} ({p.quantity})")
+    return _obj(props)
+
+
+def _behaviour() -> dict:
+    props = {"use": {"type": "string", "description": "a template of 'behaviours:'"},
+             "skill": {"enum": sorted(SKILLS)}, "params": {"type": "object"},
+             "force": _axes(), "stiffness": _axes(), "damping": _axes()}
+    assert set(props) == set(BEHAVIOUR_KEYS)
+    per_skill = [{"if": {"properties": {"skill": {"const": n}}, "required": ["skill"]},
+                  "then": {"properties": {"params": _skill_params(n)}}} for n in sorted(SKILLS)]
+    return dict(_obj(props), allOf=per_skill)
+
+
+def _detector() -> dict:
+    keys = sorted({k for cls in det.REGISTRY.values() for k in cls.keys} | {"kind"})
+    props = {k: EXPR for k in keys}
+    props["kind"] = {"enum": list(det.REGISTRY)}
+    for k in ("all", "any"):
+        props[k] = {"type": "array", "items": {"type": "string"}, "minItems": 2}
+    return dict(_obj(props), description="; ".join(
+        f"{k}: {', '.join(c.keys)}" for k, c in det.REGISTRY.items()))
+
+
+def task_schema() -> dict:
+    transition = _obj({"on": {"type": "string"}, "if": EXPR, "do": ACTIONS, "to": {"type": "string"},
+                       "resume": {"type": "boolean"}, "history": {"enum": list(HISTORY)},
+                       "priority": {"type": "integer"}}, required=("on", "to"))
+    assert set(transition["properties"]) == set(TRANSITION_KEYS)
+    choice = _obj({"if": EXPR, "to": {"type": "string"}}, required=("to",))
+    state = _obj({"behaviour": {"oneOf": [{"type": "string"}, {"$ref": "#/$defs/behaviour"}]},
+                  "transitions": {"type": "array", "items": {"$ref": "#/$defs/transition"}},
+                  "final": {"type": "boolean"},
+                  "states": {"type": "object", "additionalProperties": {"$ref": "#/$defs/state"}},
+                  "initial": {"oneOf": [{"type": "string"}, {"type": "array", "items": choice}]},
+                  "entry": ACTIONS, "exit": ACTIONS})
+    assert set(state["properties"]) == set(STATE_KEYS)
+    expect = _obj({"outcome": {"enum": ["accept", "fault"]}, "time_below": VALUE,
+                   "peak_force_below": VALUE, "visited": {"type": "array", "items": {"type": "string"}},
+                   "events": {"type": "array", "items": {"type": "string"}}})
+    assert set(expect["properties"]) == set(EXPECT_KEYS)
+    scenario = _obj({"name": {"type": "string"}, "seed": {"type": "integer"},
+                     "seeds": {"type": "array", "items": {"type": "integer"}},
+                     "params": {"type": "object"}, "expect": expect}, required=("name",))
+    assert set(scenario["properties"]) == set(SCENARIO_KEYS)
+    top = {
+        "name": {"type": "string"},
+        "robot": {"enum": list(ROBOT_AXES)},
+        "controller": _obj({"type": {"enum": list(CONTROLLER_TYPES)}, "stiffness": _axes(),
+                            "damping": _axes(), "params": {"type": "object"}},
+                           required=("type", "stiffness", "damping")),
+        "scene": _obj({"fixture": {"type": "string"}, "seed": {"type": "integer"},
+                       "params": {"type": "object", "additionalProperties": VALUE}}),
+        "task_frame": _obj({"origin": {"type": "array", "items": VALUE, "minItems": 3, "maxItems": 3},
+                            "yaw": VALUE}),
+        "start": _axes(),
+        "variables": {"type": "object", "propertyNames": NAME, "additionalProperties": {
+            "description": "a number, a value with units, true/false, a string or a list",
+            "type": ["number", "string", "boolean", "array"]}},
+        "detectors": {"type": "object", "propertyNames": NAME,
+                      "additionalProperties": {"$ref": "#/$defs/detector"}},
+        "behaviours": {"type": "object", "propertyNames": NAME,
+                       "additionalProperties": {"$ref": "#/$defs/behaviour"}},
+        "initial": {"type": "string"},
+        "states": {"type": "object", "propertyNames": NAME,
+                   "additionalProperties": {"$ref": "#/$defs/state"}},
+        "scenarios": {"type": "array", "items": scenario},
+        "max_time": VALUE,
+        "include": {"oneOf": [{"type": "string"}, {"type": "array", "items": {"type": "string"}}]},
+    }
+    assert set(top) == set(TOP_KEYS)
+    schema = _obj(top, required=("robot", "controller", "initial", "states"))
+    schema.update({"$schema": "https://json-schema.org/draft/2020-12/schema",
+                   "$id": "https://chamfer.dev/task.schema.json", "title": "Chamfer task file",
+                   "$defs": {"behaviour": _behaviour(), "detector": _detector(),
+                             "transition": transition, "state": state}})
+    return schema
