@@ -59,6 +59,7 @@ class Run:
     """Everything one execution of a task needs, wired together."""
 
     def __init__(self, task, *, seed: int | None = None, controller: str | None = None,
+                 robot: str | None = None, link: str | None = None,
                  max_time: float | None = None, realtime: bool = False,
                  telemetry: Telemetry | None = None, wrench_cutoff: float = 50.0,
                  profile: bool = False):
@@ -72,7 +73,10 @@ class Run:
 
         self.scene = build_scene(task.scene.fixture, task.scene.params, self.seed,
                                  tuple(self.frame.origin))
-        self.robot = ROBOTS[task.robot](self.scene, self._start_world(task.start))
+        # robot: the task's, or --robot; link: None (in process) or udp://127.0.0.1:PORT
+        self.robot_name = robot or task.robot
+        self.robot = ROBOTS[self.robot_name](self.scene, self._start_world(task.start),
+                                             **({"link": link} if link else {}))
         self.axes = self.robot.axes
         self.kin = Kinematics(self.robot.model, self.robot.tool_frame, self.robot.axis_rows, self.frame)
 

@@ -189,6 +189,11 @@ class AdeptOne(Robot):
         path = identified["path"].parent / identified["actuators_file"]
         self.actuators = ActuatorSet.load(path, MOTORS)
         self.compensate = compensate
+        if hasattr(motors, "limit"):
+            # a link carries raw commands: allow what compensation needs at the limits
+            L = self.motor_limit
+            motors.limit = np.maximum(np.abs(self.actuators.command_for(L)),
+                                      np.abs(self.actuators.command_for(-L)))
 
     def __getattr__(self, name):
         # only reached for names the adapter lacks: simulation extras of the plant
@@ -221,6 +226,10 @@ class AdeptOne(Robot):
         to the motor limits, through the compensation."""
         desired = np.clip(np.asarray(desired, float), -self.motor_limit, self.motor_limit)
         self.motors.write(self.actuators.command_for(desired) if self.compensate else desired)
+
+    def set_enabled(self, mask) -> None:
+        """Amplifier enable per motor (all on by default)."""
+        self.motors.set_enabled(mask)
 
     def read_motors(self) -> RobotState:
         return self.motors.read()

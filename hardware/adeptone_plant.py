@@ -50,10 +50,16 @@ class AdeptOnePlant(MujocoRobot):
         super().__init__(scene, description, q0, motors=MOTORS)
         self.faults = plant_faults(self.mj_model)
         self.last_command = np.zeros(self.n)
+        self.enabled = np.ones(self.n)
+
+    def set_enabled(self, mask) -> None:
+        """Amplifier enable per motor: a disabled motor produces nothing, not even its
+        offset (004 measured gravity loads 'with the motor power turned off')."""
+        self.enabled = np.asarray(mask, bool).astype(float)
 
     def write(self, command) -> None:
         self.last_command = np.asarray(command, float)
-        super().write(self.faults.produced(self.last_command))
+        super().write(self.faults.produced(self.last_command) * self.enabled)
 
     @property
     def produced(self) -> np.ndarray:

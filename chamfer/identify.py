@@ -1,0 +1,122 @@
+"""`chamfer identify --robot adeptone`: run 004 ch. 3's identification on the robot and
+write what it found to the files the adapter and the controller load.
+
+    chamfer identify --robot adeptone                 # identify, write scenes/ files
+    chamfer identify --robot adeptone --check 1-5     # 5 hidden perturbed plants: table
+
+The algorithms are in hardware/identification.py; this is glue: build the robot in an
+empty-ish scene (the peg-in-hole fixture, tool well above the plate), run, report, write.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import numpy as np
+
+from chamfer.hardware import make_adeptone
+from chamfer.hardware.adeptone import IDENTIFIED_PATH, load_identified
+from chamfer.hardware.adeptone_plant import MOTORS
+from chamfer.hardware.identification import DragRig, identify
+from chamfer.scenes import build_scene
+
+# 004 ch. 3's identified values, motor space (robot with its own gripper; ours carries
+# the 0.33 kg peg): friction, gravity load, inertia, and the actuator characterisation.
+REF_004 = {"friction": [8.0, 4.5, 12.0, 0.37], "gravity": [0.0, 0.0, 51.0, 0.21],
+           "inertia": [6.5, 2.1, 18.0, float("nan")],
+           "dead_band": [3.0, 2.0, 0.0, 0.0], "scale": [1.0, 1.0, 4 / 3, float("nan")]}
+POSE = (0.55, 0.25, 0.50, 0.3)   # tool 100 mm above the plate, mid-stroke room both ways
+
+
+def run_once(seed: int, perturb: bool):
+    from chamfer.hardware.identification_check import perturb_plant, plant_truth
+
+    scene = build_scene("peg_in_hole", {}, seed, (0.55, 0.25, 0.40))
+    if perturb:
+        perturb_plant(scene.mj_model, np.random.default_rng(seed))
+    robot = make_adeptone(scene, POSE)
+    truth = plant_truth(robot.motors) if perturb else None
+    result = identify(robot, DragRig(robot))
+    return robot, result, truth
+
+
+def write_results(robot, result, path: Path = IDENTIFIED_PATH) -> None:
+    """Motor values and the joint-space friction the controller feeds forward (each
+    joint moving alone: F_j = sum_i F_i |T^-1_ij|) into adeptone.yaml, the
+    characterisation into the file it names."""
+    ident = load_identified(path)
+    Tinv = np.linalg.inv(robot.T)
+    joint_friction = np.abs(Tinv).T @ result.friction
+    text = path.read_text()
+    for key, values in (("friction", joint_friction), ("motor_friction", result.friction),
+                        ("motor_gravity", result.gravity), ("motor_inertia", result.inertia)):
+        line = f"{key}: [{', '.join(f'{v:.4g}' for v in values)}]"
+        pat = re.compile(rf"^{key}: \[[^\]]*\]", re.M)
+        text = pat.sub(line, text) if pat.search(text) else text + line + "  # with the tool, at the identification pose\n"
+    path.write_text(text)
+    result.actuators.dump(path.parent / ident["actuators_file"], MOTORS,
+                          "# AdeptOne actuator characterisation (hardware/actuators.py model),\n"
+                          "# written by `chamfer identify --robot adeptone`. Units: N m; N for m3.")
+
+
+def _row(name, values, fmt="{:8.4g}"):
+    return f"  {name:22s}" + "".join(fmt.format(v) for v in values)
+
+
+def check(seeds) -> int:
+    """Identify perturbed hidden plants; compare with the truth (issue 5's tolerances)."""
+    worst = {"friction": 0.0, "gravity": 0.0, "inertia": 0.0, "dead_band": 0.0, "scale3": 0.0}
+    for seed in seeds:
+        _, r, t = run_once(seed, perturb=True)
+        rel = lambda a, b: np.abs(np.asarray(a) - b) / np.maximum(np.abs(b), 1e-9)  # noqa: E731
+        fr, gr, ir = rel(r.friction, t["friction"]), rel(r.gravity[2:], t["gravity"][2:]), rel(r.inertia, t["inertia"])
+        db = np.abs([a.dead_band - b.dead_band for a, b in zip(r.actuators.actuators, t["actuators"])])
+        s3 = rel(r.actuators.actuators[2].scale, t["actuators"][2].scale)
+        print(f"seed {seed}: motor       m1      m2      m3      m4")
+        print(_row("friction id / true", r.friction) + "  /" + "".join(f"{v:8.4g}" for v in t["friction"]))
+        print(_row("gravity id / true", r.gravity) + "  /" + "".join(f"{v:8.4g}" for v in t["gravity"]))
+        print(_row("inertia id / true", r.inertia) + "  /" + "".join(f"{v:8.4g}" for v in t["inertia"]))
+        print(_row("dead band id / true", [a.dead_band for a in r.actuators.actuators]) + "  /"
+              + "".join(f"{a.dead_band:8.4g}" for a in t["actuators"]))
+        print(_row("scale id / true", [a.scale for a in r.actuators.actuators]) + "  /"
+              + "".join(f"{a.scale:8.4g}" for a in t["actuators"]))
+        print(_row("offset, sat m4 id/true", [r.actuators.actuators[3].offset, r.actuators.actuators[3].saturation,
+                                              t["actuators"][3].offset, t["actuators"][3].saturation]), flush=True)
+        for k, v in (("friction", fr.max()), ("gravity", gr.max()), ("inertia", ir.max()),
+                     ("dead_band", db.max()), ("scale3", float(s3))):
+            worst[k] = max(worst[k], float(v))
+    limits = {"friction": 0.05, "gravity": 0.05, "inertia": 0.05, "dead_band": 0.2, "scale3": 0.02}
+    print("worst over seeds (limit): " + ", ".join(
+        f"{k} {worst[k]:.3g} ({limits[k]})" for k in worst))
+    return 0 if all(worst[k] <= limits[k] for k in worst) else 1
+
+
+def report(robot, r) -> None:
+    print("motor                      m1      m2      m3      m4")
+    print(_row("friction", r.friction) + "   004:" + "".join(f"{v:6.3g}" for v in REF_004["friction"]))
+    print(_row("gravity load", r.gravity) + "   004:" + "".join(f"{v:6.3g}" for v in REF_004["gravity"]))
+    print(_row("apparent inertia", r.inertia) + "   004:" + "".join(f"{v:6.3g}" for v in REF_004["inertia"]))
+    a = r.actuators.actuators
+    print(_row("dead band", [x.dead_band for x in a]) + "   004:" + "".join(f"{v:6.3g}" for v in REF_004["dead_band"]))
+    print(_row("scale", [x.scale for x in a]) + "   004:" + "".join(f"{v:6.3g}" for v in REF_004["scale"]))
+    print(_row("offset", [x.offset for x in a]) + "   004: m4 +0.3")
+    print(_row("saturation", [x.saturation for x in a]) + "   004: m4 4.3 (at a 2.7 command)")
+
+
+def parse_seeds(text: str) -> list[int]:
+    a, _, b = text.partition("-")
+    return list(range(int(a), int(b or a) + 1))
+
+
+def main(args) -> int:
+    if args.robot != "adeptone":
+        raise KeyError(args.robot)
+    if args.check:
+        return check(parse_seeds(args.check))
+    robot, result, _ = run_once(args.seed, perturb=False)
+    report(robot, result)
+    if not args.dry_run:
+        write_results(robot, result)
+        print(f"  wrote {IDENTIFIED_PATH} and its actuators file")
+    return 0

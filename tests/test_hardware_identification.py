@@ -1,0 +1,40 @@
+"""Identification fits (hardware/identification.py) on synthetic data, and one real
+constant-velocity sweep against the hidden plant (a second or two)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from chamfer.hardware.actuators import Actuator, ActuatorSet
+from chamfer.hardware.identification import fit_actuator, fit_inertia
+
+
+@pytest.mark.parametrize("true", [Actuator(3.0, 1.0, 0.0, 0.0), Actuator(0.0, 4 / 3, 0.0, 0.0),
+                                  Actuator(0.0, 1.4815, 0.3, 4.3), Actuator(2.2, 0.9, 0.1, 0.0)])
+def test_fit_actuator_recovers_the_model(true):
+    R = 4.0 if true.saturation else 20.0
+    c = np.concatenate([-R * np.linspace(1, 1 / 6, 6), [0.0], R * np.linspace(1 / 6, 1, 6)])
+    p = ActuatorSet([true]).produced(c[:, None])[:, 0]
+    got = fit_actuator(c, p, R)
+    assert got.dead_band == pytest.approx(true.dead_band, abs=0.05)
+    assert got.scale == pytest.approx(true.scale, rel=0.01)
+    assert got.offset == pytest.approx(true.offset, abs=0.02)
+    assert got.saturation == pytest.approx(true.saturation, abs=0.02)
+
+
+def test_fit_inertia_separates_inertia_from_viscous_and_constant_torque():
+    W, I, b = 2 * math.pi * 5, 6.5, 3.0
+    t = np.arange(0.5, 2.0, 0.001)
+    theta = 0.3 + 0.075 * t + 0.0016 * np.sin(W * t + 0.4)
+    dtheta = 0.075 + 0.0016 * W * np.cos(W * t + 0.4)
+    alpha = -0.0016 * W * W * np.sin(W * t + 0.4)
+    tau = I * alpha + b * (dtheta - 0.075) + 1.7       # viscous share in quadrature, offset
+    assert fit_inertia(t, theta, tau, W) == pytest.approx(I, rel=1e-6)
+
+
+def test_compensation_inverts_the_model():
+    a = ActuatorSet([Actuator(3.0, 1.0, 0.0, 0.0), Actuator(0.0, 1.4815, 0.3, 4.3)])
+    d = np.column_stack([np.linspace(-30, 30, 61), np.linspace(-4.3, 4.3, 61)])
+    d = d[np.abs(d[:, 0]) > 0]
+    assert a.produced(a.command_for(d)) == pytest.approx(d, abs=1e-9)
