@@ -122,7 +122,7 @@ def cmd_run(args) -> int:
         telemetry = Fanout(telemetry, viewer)
     try:
         run = Run(task, seed=seed, controller=args.controller, realtime=args.realtime,
-                  max_time=args.max_time, telemetry=telemetry)
+                  max_time=args.max_time, telemetry=telemetry, robot=args.robot, link=args.link)
     except KeyError as e:
         raise _Exit(f"{args.task}: unknown {e.args[0]!r}") from None
     result = run.execute()
@@ -145,6 +145,15 @@ def cmd_view(args) -> int:
     return subprocess.call([sys.executable, "-m", "rerun", args.recording])
 
 
+def cmd_identify(args) -> int:
+    from .identify import main as identify_main
+
+    try:
+        return identify_main(args)
+    except KeyError as e:
+        raise _Exit(f"chamfer identify: unknown robot {e.args[0]!r}") from None
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="chamfer", description=__doc__.split("\n")[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -159,6 +168,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--realtime", action="store_true", help="pace simulated time to wall time")
     p.add_argument("--max-time", type=float, help="stop after this many simulated seconds")
     p.add_argument("--log", help="event log path (JSON lines)")
+    p.add_argument("--robot", help="override the task's robot (hardware ROBOTS registry)")
+    p.add_argument("--link", metavar="URL",
+                   help="reach the robot's servo computer (or its emulator) at udp://127.0.0.1:PORT")
     p.add_argument("--viewer", action="store_true", help="stream the run to a new Rerun viewer")
     p.add_argument("--connect", metavar="ADDR",
                    help="stream to a running Rerun viewer (host:port or rerun+http:// URL)")
@@ -171,6 +183,14 @@ def main(argv: list[str] | None = None) -> int:
     p = sub.add_parser("view", help="open a Rerun recording (.rrd) in the viewer")
     p.add_argument("recording")
     p.set_defaults(func=cmd_view)
+
+    p = sub.add_parser("identify", help="identify the robot (004 ch. 3) and write its files")
+    p.add_argument("--robot", default="adeptone")
+    p.add_argument("--seed", type=int, default=1, help="scene seed")
+    p.add_argument("--check", metavar="SEEDS",
+                   help="e.g. 1-5: identify hidden perturbed plants, compare with their truth")
+    p.add_argument("--dry-run", action="store_true", help="report, do not write the files")
+    p.set_defaults(func=cmd_identify)
 
     p = sub.add_parser("validate", help="load and check a task file")
     p.add_argument("task")
