@@ -96,6 +96,10 @@ class Controller(ABC):
     def friction_compensation(self, tau: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """Coulomb feed-forward for the impedance torque ``tau`` at joint velocity ``dq``.
 
+        Laws pass as ``tau`` the torque of their *position* axes only: on a force axis
+        at rest against a surface, compensation in the torque direction would add F to
+        the commanded force (12 N on the AdeptOne's z), where stiction may act either way.
+
         torque:   F sign(τ)              (002 eq. 3.15) stiff: always error-reducing
         velocity: F sign(q̇)              (002 eq. 3.16) compliant, but nothing at rest
         blend:    w F sign(q̇) + (1 − w) F sign(τ), w = min(|q̇| / t, 1)  (002 Fig. 3.4)

@@ -65,6 +65,6 @@ class ExternalHybrid(Controller):
         f = b.stiffness * (ref - kin.pose) + b.damping * (vref - kin.velocity)
         tau = kin.J.T @ f
         if self.friction_mode != "none":
-            tau += self.friction_compensation(tau, dq)
+            tau += self.friction_compensation(kin.J.T @ np.where(fa, 0.0, f), dq)
         tau += self.gravity(q)
         return self.clip(tau)

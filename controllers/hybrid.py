@@ -72,13 +72,14 @@ class HybridPositionForce(Controller):
             SJ = J * s[:, None]
             SJW = SJ * self._inv_h
             A = SJW @ SJ.T
-            A[np.diag_indices_from(A)] += 1.0 - s + self._lam
-            x = np.linalg.solve(A, np.stack((e, de), axis=1))
-            dqe, dqv = SJW.T @ x[:, 0], SJW.T @ x[:, 1]
+            A.flat[:: len(s) + 1] += 1.0 - s + self._lam
+            P = SJW.T @ np.linalg.inv(A)  # (SJ)⁺, W-weighted
         else:
-            x = np.linalg.solve(J, np.stack((e, de), axis=1))
-            dqe, dqv = x[:, 0], x[:, 1]
+            P = np.linalg.inv(J)
+        dqe, dqv = P @ e, P @ de
         tau = self.kp * dqe + self.kv * dqv
+        if self.friction_mode != "none":
+            tau += self.friction_compensation(tau, dq)
 
         # force loop on the force axes; the integral runs only there (reset elsewhere)
         ferr = b.force + wrench  # f_d − f with f = −wrench
@@ -88,7 +89,5 @@ class HybridPositionForce(Controller):
         np.minimum(np.maximum(integ, -self.integral_limit, out=integ), self.integral_limit, out=integ)
         fcmd = b.force + self.kf * ferr + integ - b.damping * kin.velocity
         tau += J.T @ (fcmd * fa)
-        if self.friction_mode != "none":
-            tau += self.friction_compensation(tau, dq)
         tau += self.gravity(q)
         return self.clip(tau)

@@ -10,6 +10,8 @@ compensated by default (blended, 002 Fig. 3.4): without it this is implicit forc
 control (implicit.py).
 """
 
+import numpy as np
+
 from .base import Controller
 
 
@@ -19,8 +21,10 @@ class CartesianImpedance(Controller):
 
     def compute(self, q, dq, wrench, behaviour):
         kin = self.kin
-        tau = kin.J.T @ behaviour.virtual_force(kin.pose, kin.velocity)
+        f = behaviour.virtual_force(kin.pose, kin.velocity)
+        tau = kin.J.T @ f
         if self.friction_mode != "none":
-            tau += self.friction_compensation(tau, dq)
+            tau += self.friction_compensation(
+                kin.J.T @ np.where(behaviour.force_axis, 0.0, f), dq)
         tau += self.gravity(q)
         return self.clip(tau)

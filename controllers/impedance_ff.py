@@ -48,12 +48,13 @@ class ImpedanceForceFeedback(Controller):
         kin = self.kin
         J = kin.J
         Lam, Minv = self.task_inertia(q, J)
-        acc = (behaviour.virtual_force(kin.pose, kin.velocity) + wrench) * self.inv_inertia
+        f = behaviour.virtual_force(kin.pose, kin.velocity)
+        acc = (f + wrench) * self.inv_inertia
         acc += behaviour.attractor_acceleration
         tau = J.T @ (Lam @ acc - wrench)
         if self.redundant:
             tau += self.nullspace(J, Lam, Minv, -self.dn * dq)
         if self.friction_mode != "none":
-            tau += self.friction_compensation(tau, dq)
+            tau += self.friction_compensation(J.T @ np.where(behaviour.force_axis, 0.0, f), dq)
         tau += pin.nonLinearEffects(self.model, self.data, q, dq)
         return self.clip(tau)

@@ -40,11 +40,13 @@ class OperationalSpaceImpedance(Controller):
         J = kin.J
         Lam, Minv = self.task_inertia(q, J)
         f = behaviour.virtual_force(kin.pose, kin.velocity)
+        if self.friction_mode != "none":
+            tau_f = self.friction_compensation(J.T @ np.where(behaviour.force_axis, 0.0, f), dq)
         f += Lam @ behaviour.attractor_acceleration
         tau = J.T @ f
         if self.redundant:
             tau += self.nullspace(J, Lam, Minv, self.kn * (self.q_posture - q) - self.dn * dq)
         if self.friction_mode != "none":
-            tau += self.friction_compensation(tau, dq)
+            tau += tau_f
         tau += self.gravity(q)
         return self.clip(tau)

@@ -38,9 +38,9 @@ class ActiveStiffness(Controller):
         K = np.where(fa, 0.0, b.stiffness)
         JtK = J.T * K
         tau = (JtK @ J) @ (t.q - q)
+        if self.friction_mode != "none":  # in the direction of the spring torque alone
+            tau += self.friction_compensation(tau, dq)
         tau += (J.T * b.damping) @ (J @ (t.dq - dq))
         tau += J.T @ np.where(fa, b.force, 0.0)
-        if self.friction_mode != "none":
-            tau += self.friction_compensation(tau, dq)
         tau += self.gravity(q)
         return self.clip(tau)
