@@ -70,6 +70,9 @@ def _add(a, b):
 _UNIT_ALT = "|".join(re.escape(u) for u in sorted(UNITS, key=len, reverse=True))
 _LITERAL_RE = re.compile(
     rf"(?<![A-Za-z0-9_.])((?:\d+(?:\.\d*)?|\.\d+)(?:[eE][-+]?\d+)?)\s*({_UNIT_ALT})(?![A-Za-z0-9_])")
+_UNKNOWN_UNIT_RE = re.compile(
+    r"(?<![A-Za-z0-9_.])((?:\d+(?:\.\d*)?|\.\d+)(?:[eE][-+]?\d+)?)(?![eE][-+]?\d|[\d.])\s*([A-Za-z][A-Za-z0-9]*(?:[*/][A-Za-z]+)*)")
+_WORDS = {"and", "or", "not", "in", "is", "if", "else", "for"}
 _STRING_RE = re.compile(r"""('[^'\\]*'|"[^"\\]*")""")
 _PLACEHOLDER = "_q{}_"
 
@@ -158,6 +161,11 @@ def _substitute_units(text: str) -> tuple[str, dict[str, tuple[float, str]]]:
 
     parts = _STRING_RE.split(text.replace("·", "*"))
     out = [p if i % 2 else _LITERAL_RE.sub(repl, p) for i, p in enumerate(parts)]
+    for i in range(0, len(out), 2):  # a number still followed by a word: a unit we do not know
+        for m in _UNKNOWN_UNIT_RE.finditer(out[i]):
+            if m.group(2) not in _WORDS:
+                raise ExpressionError(f"unknown unit {m.group(2)!r} in {m.group(0).strip()!r}",
+                                      m.start())
     return "".join(out), consts
 
 
@@ -284,8 +292,11 @@ class _Compiler:
         return self._fold(g, all(p[1] is not None for p in parts), "bool")
 
     def v_Call(self, node, depth):
-        if not isinstance(node.func, ast.Name) or node.func.id not in FUNCTIONS:
-            fname = node.func.id if isinstance(node.func, ast.Name) else "an attribute"
+        if not isinstance(node.func, ast.Name):
+            self.visit(node.func, depth)  # rejects lambdas, attributes, ... with their name
+            raise ExpressionError("only abs, min, max, clip, len and norm can be called", _col(node))
+        if node.func.id not in FUNCTIONS:
+            fname = node.func.id
             raise ExpressionError(f"function {fname!r} not allowed (allowed: {', '.join(FUNCTIONS)})",
                                   _col(node))
         if node.keywords:

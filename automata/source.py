@@ -123,13 +123,13 @@ def parse_yaml(text: str, file: str):
         raise TaskError(file, 1, 1, "YAML nested too deeply") from None
 
 
-def read_text(path, file: str, where: Loc | None = None) -> str:
+def read_text(path, file: str, where: Loc | None = None, name: str | None = None) -> str:
     try:
         return Path(path).read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as e:
         why = getattr(e, "strerror", None) or str(e)
         if where is not None:
-            raise where.error(f"cannot read included file {str(path)!r}: {why}") from None
+            raise where.error(f"cannot read included file {name or str(path)!r}: {why}") from None
         raise TaskError(file, 1, 1, f"cannot read task file: {why}") from None
 
 
@@ -156,9 +156,9 @@ def apply_includes(root: MDict, file: str, chain: tuple[str, ...] = ()) -> list[
         path = Path(file).parent / item
         key = str(path.resolve())
         if key in chain or str(Path(file).resolve()) == key:
-            raise loc.error(f"include {item!r} includes itself")
+            raise loc.error(f"include {item!r} forms a cycle (it is already being included)")
         sub_file = str(path)
-        sub = parse_yaml(read_text(path, file, loc), sub_file)
+        sub = parse_yaml(read_text(path, file, loc, item), sub_file)
         if not isinstance(sub, MDict):
             raise loc.error(f"included file {item!r} must be a mapping of sections")
         read.append(sub_file)

@@ -1,0 +1,2 @@
+include: loop_b.yaml
+robot: adeptone

@@ -1,0 +1,102 @@
+"""Property test with a seeded mutator: thousands of random corruptions of valid task
+files (lines deleted, duplicated, swapped, re-indented; tokens replaced by other tokens
+or by hostile ones; characters inserted or dropped). Every case must either load, or
+raise TaskError with a one-line ``file:line:col: message`` whose line exists; a case
+that loads must also check, draw, compile and run a few ticks without an exception
+outside the executor's fault path. Anything else (KeyError, TypeError, a traceback) is
+a loader bug, and the failing case is printed so it can be replayed."""
+
+import random
+import re
+from pathlib import Path
+
+import numpy as np
+
+from chamfer.automata import Executor, TaskError, compile_task
+from chamfer.automata.graph import render
+from chamfer.automata.loader import load_task_text
+from chamfer.automata.signals import SignalBuilder
+from chamfer.automata.validate import check
+
+ROOT = Path(__file__).parent.parent
+SOURCES = [ROOT / "tasks" / "peg_in_hole.yaml", ROOT / "tasks" / "multi_tier.yaml",
+           ROOT / "tests" / "data" / "minimal.yaml"]
+HOSTILE = ["__import__('os')", "().__class__", "lambda: 1", "**", "9 ** 9 ** 9", "1e999", "-1e308",
+           "nan", "[", "]", "{", "}", ":", "&a", "*a", "!!python/object:os.system", "'", '"', "\t",
+           "- ", "~", "null", "true", "0", "-0", "reset(search)", "reset(nowhere)", "layer[0]",
+           "x.real", "len(tops)", "tops + [1]", "'s' * 9", "not", "and", "in", "mm", "N*m", "deg",
+           "Hz", "1 s", "-15 N", "resume: true", "history: shallow", "priority: 1", "use: nope",
+           "if: true", "{on: done, to: fault}", "states: {}", "initial: []", "final: true", "<<: *a"]
+TOKEN = re.compile(r"[A-Za-z_][A-Za-z0-9_]*|\d+(?:\.\d+)?|[^\sA-Za-z0-9_]")
+CASES = 2000
+
+
+def mutate(text: str, rng: random.Random, vocab: list[str]) -> str:
+    lines = text.splitlines()
+    for _ in range(rng.randint(1, 3)):
+        if not lines:
+            break
+        i = rng.randrange(len(lines))
+        op = rng.randrange(7)
+        if op == 0:
+            del lines[i]
+        elif op == 1:
+            lines.insert(i, lines[i])
+        elif op == 2:
+            j = rng.randrange(len(lines))
+            lines[i], lines[j] = lines[j], lines[i]
+        elif op == 3:
+            lines[i] = (" " * rng.choice([1, 2, 4])) + lines[i] if rng.random() < 0.5 else lines[i].lstrip()
+        elif op in (4, 5):
+            toks = list(TOKEN.finditer(lines[i]))
+            if toks:
+                m = rng.choice(toks)
+                new = rng.choice(HOSTILE if op == 5 else vocab)
+                lines[i] = lines[i][:m.start()] + new + lines[i][m.end():]
+        else:
+            k = rng.randrange(len(lines[i]) + 1)
+            if rng.random() < 0.5:
+                lines[i] = lines[i][:k] + rng.choice(" :,{}[]#'\"-\t*&!|>") + lines[i][k:]
+            else:
+                lines[i] = lines[i][:k] + lines[i][k + 1:]
+    return "\n".join(lines) + "\n"
+
+
+def exercise(task) -> None:
+    check(task)
+    render(task, "mermaid")
+    render(task, "dot")
+    ex = Executor(compile_task(task), task.axes)
+    sb = SignalBuilder(task.axes)
+    n = len(task.axes)
+    pose = np.zeros(n)
+    ex.start(sb.build(0.0, pose, np.zeros(n), np.zeros(6)), pose)
+    for k in range(1, 30):
+        fz = 40.0 if k % 10 < 5 else 0.0
+        ex.tick(sb.build(k * 0.01, pose, np.zeros(n), [0, 0, fz, 0, 0, 0]), pose)
+
+
+def test_mutated_task_files_never_raise_anything_but_located_task_errors():
+    rng = random.Random(20240611)
+    texts = [p.read_text() for p in SOURCES]
+    vocab = sorted({t for text in texts for t in TOKEN.findall(text)})
+    loaded = errors = 0
+    for case in range(CASES):
+        text = mutate(rng.choice(texts), rng, vocab)
+        try:
+            task = load_task_text(text, "m.yaml")
+        except TaskError as e:
+            errors += 1
+            s = str(e)
+            assert "\n" not in s and re.match(r"^(m\.yaml|<override [^>]*>):\d+:\d+: \S", s), (case, s)
+            assert 1 <= e.line <= text.count("\n") + 1, (case, s)
+            continue
+        except Exception as e:  # noqa: BLE001 - the property under test
+            raise AssertionError(f"case {case}: {type(e).__name__}: {e}\n---\n{text}") from e
+        loaded += 1
+        try:
+            exercise(task)
+        except Exception as e:  # noqa: BLE001
+            raise AssertionError(f"case {case} loads but fails: {type(e).__name__}: {e}\n---\n{text}") from e
+    # both outcomes are exercised in quantity (a mutator that only breaks YAML proves little)
+    assert errors > CASES // 4 and loaded > CASES // 20, (errors, loaded)
