@@ -95,7 +95,11 @@ def dnf(node, neg: bool = False):
         for p in alts:
             out = [x + y for x, y in itertools.product(out, p)]
         return out
-    if isinstance(node, ast.Name) and not _const(node)[0]:
+    known, value = _const(node)
+    if known and isinstance(value, bool) or isinstance(node, ast.Constant) and isinstance(node.value, bool):
+        value = node.value if isinstance(node, ast.Constant) else value
+        return [[]] if value != neg else []  # true: may hold; false: never
+    if isinstance(node, ast.Name) and not known:
         return [[(ast.dump(node), "eq", not neg)]]
     return [[]]
 

@@ -96,6 +96,7 @@ class Executor:
                              for ev in sp.events] for path, sp in p.states.items()}
         self._active: list = []
         self._leaf: str | None = None
+        self._config: tuple = ()      # the active states (root ... leaf), also mid-transition
         self._skill = None
 
     # ------------------------------------------------------------------ public
@@ -198,6 +199,7 @@ class Executor:
         self._record_history(src_chain)
         for path in reversed(src_chain[k:]):
             self._exit(path)
+        self._config = src_chain[:k]
         assigned = self._run(tp.actions)
         self._enter_path(dst_chain[:k], tp.dest, tp.history)
         self.events.append(Event(ev, t, src, self._leaf, dict(d.values), assigned=assigned))
@@ -222,12 +224,14 @@ class Executor:
                 target = states[remembered].chain
                 restore.update(target if history == "deep" else (remembered,))
         for path in target[len(active):]:
+            self._config = states[path].chain
             self._enter(path, path in restore)
         leaf = target[-1]
         while states[leaf].children:  # initial substates, choices evaluated now
             leaf = self._initial_child(states[leaf])
             self._enter(leaf, False)
         self._leaf = leaf
+        self._config = states[leaf].chain
 
     def _initial_child(self, sp) -> str:
         env = self.env
@@ -286,13 +290,18 @@ class Executor:
     def _reset(self, path: str) -> None:
         """Forget suspended skills and history at and below ``path`` (never the running
         ones: a reset of an active state takes effect on its next entry)."""
-        active = set(self.program.states[self._leaf].chain) if self._leaf else set()
+        active = set(self._config)
+        below = path + "."
         for p in self.program.states:
-            if p == path or p.startswith(path + "."):
+            if p == path or p.startswith(below):
                 if p not in active:
                     self._skills.pop(p, None)
                 self._deep.pop(p, None)
                 self._shallow.pop(p, None)
+        # an ancestor's deep history that pointed inside: it now re-enters ``path`` afresh
+        for a, leaf in list(self._deep.items()):
+            if leaf.startswith(below):
+                self._deep[a] = path
 
     def _refresh(self) -> None:
         """Cache the active chain's detectors, skill and per-axis arrays."""

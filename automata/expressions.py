@@ -197,7 +197,9 @@ class _Compiler:
             if len(v) > MAX_STR:
                 raise ExpressionError(f"string longer than {MAX_STR} characters", _col(node))
             return _const(v), v, "str"
-        if isinstance(v, bool) or not isinstance(v, (int, float)):
+        if isinstance(v, bool):
+            return _const(v), v, "bool"
+        if not isinstance(v, (int, float)):
             raise ExpressionError(f"{v!r} not allowed in expressions", _col(node))
         v = float(v)
         return _const(v), v, "number"
