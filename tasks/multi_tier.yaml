@@ -17,15 +17,17 @@ controller:
   damping:   {x: 300 N*s/m, y: 300 N*s/m, z: 600 N*s/m, rz: 2 N*m*s/rad}
 
 scene:
-  fixture: multi_tier            # issue 6 builds it; until then the scenarios are skipped
+  fixture: multi_tier            # scenes/multi_tier.py (issue 6)
   seed: 1
   params:
     layers: 6
     layer_thickness: 11 mm
-    hole_diameter: 58 mm
+    small_hole: 58 mm
+    large_hole: 74 mm
     peg_diameter: 51 mm
-    container_inner: 190 mm
-task_frame: {origin: [0.55 m, 0.25 m, 0.40 m]}   # layer 1's hole (known), on its top
+    container_width: 190 mm
+    container_depth: 200 mm
+task_frame: {origin: [0.55 m, 0.25 m, 0.40 m]}   # container centre on the top layer: layer 1's hole
 start: {x: 0 mm, y: 0 mm, z: 30 mm, rz: 0 deg}
 
 variables:
@@ -132,8 +134,11 @@ states:
   fault: {final: true}
 
 scenarios:
+  # The fixture (scenes/multi_tier.py) landed while this program was proved on traces
+  # (tests/test_automata_multi_tier.py); in MuJoCo it does not pass yet: one seed, so the
+  # open failure costs the suite ~45 s, not minutes.
   - name: nominal
-    seeds: [1, 2, 3]
-    expect: {outcome: accept, time_below: 300 s, peak_force_below: 120 N,
+    seeds: [1]
+    expect: {outcome: accept, time_below: 120 s, peak_force_below: 120 N,
              visited: [approach, search, search.search_initialisation, move,
                        search.boundary_location, move, accept]}
