@@ -6,6 +6,7 @@
     chamfer schema
     chamfer graph TASK [--format mermaid|dot]
     chamfer view RECORDING.rrd
+    chamfer sweep TASK [--trials N] [--controller nac,implicit] [--jobs 2] [--seed S] [--out F]
 
 Bad input (a task file that does not load) prints one line, ``file:line:col: message``,
 and exits with code 2, without a traceback.
@@ -32,14 +33,9 @@ def _parse_sets(items: list[str]) -> dict[str, str]:
 
 
 def _load(path: str, overrides=None):
-    from chamfer.automata import TaskError, load_task
+    from chamfer.automata import load_task
 
-    if not Path(path).is_file():
-        raise _Exit(f"{path}: no such task file")
-    try:
-        return load_task(path, overrides)
-    except TaskError as e:
-        raise _Exit(str(e)) from None
+    return _checked(path, overrides, load_task)
 
 
 class _Exit(Exception):
@@ -123,8 +119,14 @@ def cmd_run(args) -> int:
     try:
         run = Run(task, seed=seed, controller=args.controller, realtime=args.realtime,
                   max_time=args.max_time, telemetry=telemetry, robot=args.robot, link=args.link)
-    except KeyError as e:
-        raise _Exit(f"{args.task}: unknown {e.args[0]!r}") from None
+    except (KeyError, ValueError, RuntimeError) as e:
+        # The scene or robot refused the task's parameters (unknown fixture parameter,
+        # a start pose out of reach, a pre-flight interpenetration): point at the scene.
+        telemetry.close()
+        loc = task.locs.get("scene")
+        where = f"{args.task}:{loc.line}:{loc.col}" if loc else args.task
+        msg = e.args[0] if isinstance(e, KeyError) and e.args else e
+        raise _Exit(f"{where}: cannot build the run: {msg}") from None
     result = run.execute()
     if args.json:
         print(json.dumps(result.as_dict(), indent=None, default=float))
@@ -134,6 +136,34 @@ def cmd_run(args) -> int:
         if args.save:
             print(f"  recording {args.save}  (chamfer view {args.save})")
     return 0 if result.outcome == "accept" else 1
+
+
+def cmd_sweep(args) -> int:
+    from . import sweep
+
+    overrides = _parse_sets(args.set)
+    task = _load(args.task, overrides)
+    controllers = [c.strip() for c in args.controller.split(",") if c.strip()] or [task.controller.type]
+    from chamfer.controllers import REGISTRY
+
+    unknown = [c for c in controllers if c not in REGISTRY]
+    if unknown:
+        raise _Exit(f"chamfer sweep: unknown controller {unknown[0]!r} (known: {', '.join(REGISTRY)})")
+    if args.trials < 1 or args.jobs < 1:
+        raise _Exit("chamfer sweep: --trials and --jobs must be at least 1")
+    seed = task.scene.seed if args.seed is None else args.seed
+    trials = sweep.plan(args.task, controllers, args.trials, seed, overrides, args.max_time)
+    results = sweep.execute(trials, jobs=args.jobs)
+    rows = sweep.summarise(results)
+    print(f"{task.name}: {args.trials} trials per controller, seeds {seed}..{seed + args.trials - 1}\n")
+    print(sweep.format_table(rows))
+    if args.out:
+        try:
+            sweep.write(results, rows, Path(args.out))
+        except ValueError as e:
+            raise _Exit(f"chamfer sweep: {e}") from None
+        print(f"\nresults {args.out}")
+    return 0
 
 
 def cmd_view(args) -> int:
@@ -179,6 +209,17 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--view-rate", type=float, default=100.0, metavar="HZ",
                    help="rate of the logged poses and time series (default 100 Hz)")
     p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser("sweep", help="randomised trials per controller, with statistics")
+    p.add_argument("task")
+    p.add_argument("--trials", type=int, default=10)
+    p.add_argument("--controller", default="", help="comma-separated laws (default: the task's)")
+    p.add_argument("--jobs", type=int, default=2, help="worker processes")
+    p.add_argument("--seed", type=int, help="first scene seed (default: the task file's)")
+    p.add_argument("--max-time", type=float, help="simulated seconds per trial")
+    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE")
+    p.add_argument("--out", help="write every trial to a .csv or .json file")
+    p.set_defaults(func=cmd_sweep)
 
     p = sub.add_parser("view", help="open a Rerun recording (.rrd) in the viewer")
     p.add_argument("recording")

@@ -1,0 +1,44 @@
+"""`chamfer sweep`: deterministic for a seed, same scenes for every controller, statistics."""
+
+import math
+from pathlib import Path
+
+from chamfer import sweep
+
+TASK = Path(__file__).parent.parent / "tasks" / "peg_in_hole.yaml"
+
+
+def test_plan_gives_every_controller_the_same_seeds():
+    trials = sweep.plan(TASK, ["nac", "implicit"], 3, 40)
+    assert [t.seed for t in trials if t.controller == "nac"] == [40, 41, 42]
+    assert [t.seed for t in trials if t.controller == "implicit"] == [40, 41, 42]
+
+
+def test_summary_counts_successes_and_names_the_failures():
+    rows = sweep.summarise([
+        {"controller": "nac", "outcome": "accept", "sim_time": 8.0, "peak_force": 14.0, "fault": ""},
+        {"controller": "nac", "outcome": "accept", "sim_time": 10.0, "peak_force": 16.0, "fault": ""},
+        {"controller": "ifc", "outcome": "fault", "sim_time": 30.0, "peak_force": 15.0, "fault": "",
+         "last_event": "done", "last_state": "search"},
+        {"controller": "ifc", "outcome": "fault", "sim_time": 3.0, "peak_force": 250.0,
+         "fault": "contact force 250.0 N above the limit 200 N", "last_event": "fault", "last_state": "search"},
+        {"controller": "ifc", "outcome": "fault", "sim_time": 31.0, "peak_force": 15.0, "fault": "",
+         "last_event": "done", "last_state": "search"},
+    ])
+    nac, ifc = rows
+    assert (nac["successes"], nac["trials"]) == (2, 2)
+    assert nac["time_mean"] == 9.0 and math.isclose(nac["time_std"], math.sqrt(2))
+    assert ifc["successes"] == 0 and math.isnan(ifc["time_mean"])
+    assert ifc["common_failure"] == "done in search (2)"
+    assert "nac" in sweep.format_table(rows)
+
+
+def test_a_small_sweep_is_deterministic(tmp_path):
+    trials = sweep.plan(TASK, ["nac"], 2, 5, max_time=4.0)
+    a = sweep.execute(trials, jobs=1, progress=None)
+    b = sweep.execute(trials, jobs=1, progress=None)
+    strip = lambda rs: [{k: v for k, v in r.items() if k != "wall_time"} for r in rs]
+    assert strip(a) == strip(b)
+    out = tmp_path / "r.csv"
+    sweep.write(a, sweep.summarise(a), out)
+    assert out.read_text().splitlines()[0].startswith("controller,trial,seed,outcome")
