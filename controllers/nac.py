@@ -33,7 +33,7 @@ class NAC(Controller):
     def __init__(self, model, kin, dt, friction, effort_limit, *,
                  springs: str = "model", servo_bandwidth: float = 8.0,
                  servo_damping: float = 1.0, friction_velocity: float = 0.01,
-                 max_model_lead: float = 0.05, **params):
+                 max_model_lead: float = 0.05, exact_model_lead: float = 5e-3, **params):
         super().__init__(model, kin, dt, friction, effort_limit, **params)
         if springs not in ("model", "robot"):
             raise ValueError("springs must be 'model' (eq. 4.5) or 'robot' (eq. 4.1)")
@@ -44,13 +44,16 @@ class NAC(Controller):
         # Coulomb feed-forward F·sign(ω_model), smoothed below friction_velocity (rad/s, m/s)
         self._inv_friction_velocity = 1.0 / friction_velocity
         self.max_model_lead = max_model_lead  # rad (m): the model may not run off the robot
+        self.exact_model_lead = exact_model_lead  # rad (m): see _model_kinematics
         self.q_model = np.zeros(model.nq)
         self.dq_model = np.zeros(model.nv)
+        self._model_pose = np.zeros(len(kin.rows))
         self.kp = self.kv = None
 
     def reset(self, q, dq):
         self.q_model[:] = q
         self.dq_model[:] = dq
+        self._model_pose = self.kin.pose.copy()
         # Joint servo gains from the model's inertia at the start: each joint a critically
         # damped second-order loop at servo_bandwidth (Hz). Stiff, as NAC requires.
         H = pin.crba(self.model, self.data, q)
@@ -61,17 +64,38 @@ class NAC(Controller):
 
     @property
     def model_pose(self):
-        return self.model_kin.pose
+        return self._model_pose
+
+    def _model_kinematics(self, q):
+        """Task pose, velocity and Jacobian of the model.
+
+        The robot tracks the model under stiff PD (on the default task the model leads by
+        0.8 mrad median, 2 mrad at most), so the model's kinematics follow from the robot's
+        (computed this tick anyway) to first order: pose_m = pose + J (q_m - q),
+        v_m = J dq_m, J_m = J. What that neglects is O(|q_m - q|^2 * arm length): 2e-5 m
+        at the 5 mrad default of exact_model_lead, 0.04 N through a 2000 N/m spring.
+        Beyond it (a jam, a saturated motor) they are evaluated exactly. Saves a second
+        pinocchio evaluation per tick, the largest cost of the law.
+        """
+        lead = self.q_model - q
+        if np.abs(lead).max() > self.exact_model_lead:
+            mk = self.model_kin
+            mk.update(self.q_model, self.dq_model)
+            return mk.pose, mk.velocity, mk.J
+        J = self.kin.J
+        return self.kin.pose + J @ lead, J @ self.dq_model, J
 
     def compute(self, q, dq, wrench, behaviour):
-        mk = self.model_kin
-        mk.update(self.q_model, self.dq_model)
-        at = mk if self.springs == "model" else self.kin
-        f_vir = behaviour.virtual_force(at.pose, at.velocity)
+        pose_m, vel_m, J_m = self._model_kinematics(q)
+        self._model_pose = pose_m
+        if self.springs == "model":
+            f_vir = behaviour.virtual_force(pose_m, vel_m)
+        else:
+            f_vir = behaviour.virtual_force(self.kin.pose, self.kin.velocity)
 
         # Model dynamics (4.2)-(4.3), integrated semi-implicitly (velocity first).
         Minv = pin.computeMinverse(self.model, self.data, self.q_model)
-        self.dq_model += Minv @ (mk.J.T @ (f_vir + wrench)) * self.dt
+        self.dq_model += Minv @ (J_m.T @ (f_vir + wrench)) * self.dt
         self.q_model += self.dq_model * self.dt
         # Anti wind-up: a robot held back (a jam, a saturated motor) must not let the
         # model run away, or it would lunge when released.

@@ -185,6 +185,7 @@ class AdeptOne(Robot):
         self.dt = motors.dt
         self.T = coupling(float(identified["screw_lead"]))
         self.Tt = self.T.T.copy()
+        self._j34 = float(self.T[2, 3])  # the bolt's share of z: what T does, as one number
         self.motor_limit = np.asarray(identified["motor_limit"], float)
         path = identified["path"].parent / identified["actuators_file"]
         self.actuators = ActuatorSet.load(path, MOTORS)
@@ -202,9 +203,13 @@ class AdeptOne(Robot):
         return getattr(self.motors, name)
 
     def read(self) -> RobotState:
+        # q = T psi, written out: T is the identity but for z = psi3 + J34 psi4, and this
+        # runs every tick (two 4 x 4 products cost more than two scalar updates). The
+        # motors' state is a fresh copy, so it becomes the joint state in place.
         s = self.motors.read()
-        T = self.T
-        return RobotState(s.t, T @ s.q, T @ s.dq, s.wrench)
+        s.q[2] += self._j34 * s.q[3]
+        s.dq[2] += self._j34 * s.dq[3]
+        return s
 
     def motor_torques(self, tau) -> np.ndarray:
         """Desired motor torques for joint torques ``tau`` (power balance psi^T tau_psi =
@@ -219,12 +224,16 @@ class AdeptOne(Robot):
         return self.motor_torques(J.T @ np.asarray(wrench, float))
 
     def write(self, tau) -> None:
-        self.write_motors(self.Tt @ np.asarray(tau, float))
+        # tau_psi = T^T tau, written out: the bolt also carries J34 times the z force.
+        t = np.array(tau, float)
+        t[3] += self._j34 * t[2]
+        self.write_motors(t)
 
     def write_motors(self, desired) -> None:
         """Desired motor torques (motor space: identification, motor-level tests), clipped
         to the motor limits, through the compensation."""
-        desired = np.clip(np.asarray(desired, float), -self.motor_limit, self.motor_limit)
+        lim = self.motor_limit
+        desired = np.minimum(np.maximum(np.asarray(desired, float), -lim), lim)
         self.motors.write(self.actuators.command_for(desired) if self.compensate else desired)
 
     def set_enabled(self, mask) -> None:

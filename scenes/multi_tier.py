@@ -4,13 +4,15 @@ Six 160 × 170 × 11 mm layers lie in a 190 × 200 mm container. Each has one ro
 58 or 74 mm, somewhere in it; the layers slide in x-y and turn about z under the peg,
 against friction, until a wall stops them. The peg (51 mm) must find each hole in turn.
 
-Layer friction is joint friction (``frictionloss`` on each layer's x, y and yaw), not
-layer-on-layer contact: six stacked beds in face contact made 24 contacts and cost
-~200 µs a step, where the robot's own step costs ~25 µs. The price: a layer's friction
-does not grow with the load the peg puts on it. It is set above what a pressing,
-sliding peg drags a layer with (μ · 20 N ≈ 6 N), as the load-grown friction of 004's
-plexiglass stack was, so a searched layer stays put while layers above it, pushed by
-the peg's shaft, slide to the walls.
+Layers rest on each other: each layer's "bed" box lies on the bed below, so a layer's
+friction grows with what presses on it. That matters to the program: the layer being
+searched carries the peg's 20 N and stays put under the sliding peg, while the layers
+above it, carrying only their own weight, slide with the peg's shaft to the walls
+(boundary location). Layer-on-layer friction (plexiglass, 0.6) is set above peg-on-layer
+friction (0.3) so the searched layer holds with margin. MuJoCo's soft friction lets a
+loaded contact creep below its friction limit; this scene uses elliptic friction cones
+with impratio 100, MuJoCo's documented remedy: a layer pushed with 6 N under a 20 N press
+creeps 0.02 mm/s instead of 1.2 mm/s (pyramidal, impratio 1).
 
 Frame: ``task_frame_origin`` is the nominal centre of the container at the height of
 the top layer's upper face. Layer 1 is the top one. As in 004 (state S1, "the controller
@@ -20,8 +22,8 @@ the seed, as is where each lower layer lies in the container.
 
 Contact groups, so that only meaningful pairs are tested (and paid for):
   PART_BIT  the peg and the hole geometry of every layer (nothing else tests the holes);
-  BED_BIT   each layer's "bed" box (its full footprint) and the container walls, which
-            stop it. Beds never touch each other or the peg (it would block the holes).
+  BED_BIT   each layer's "bed" box (its full footprint), the bed below it, the container
+            floor and walls. The peg never touches a bed (it would block the holes).
 """
 
 from __future__ import annotations
@@ -50,9 +52,8 @@ DEFAULTS: dict[str, float] = {
     "peg_diameter": 0.051,         # m
     "peg_length": 0.120,           # m: long enough to pass all six layers
     "layer_density": 1190.0,       # kg/m^3, plexiglass
-    "layer_friction": 0.3,         # contact friction of the peg on a layer
-    "layer_drag_force": 10.0,      # N, friction against sliding a layer (x, y)
-    "layer_drag_torque": 1.0,      # N·m, friction against turning it
+    "layer_friction": 0.6,         # plexiglass on plexiglass (layer on layer, on the container)
+    "peg_friction": 0.3,           # the peg on a layer's hole geometry
     "segments": 24,                # wedge boxes around each hole
     "wrist_stiffness": 5.0e4,      # N/m, passive compliance above the peg
     "wrist_damping": 200.0,        # N·s/m
@@ -97,7 +98,7 @@ def add_container(spec: mujoco.MjSpec, origin, p: dict[str, float]) -> None:
 
     def add(name, half, centre):
         body.add_geom(name=name, type=_BOX, size=list(half), pos=list(centre),
-                      contype=0, conaffinity=BED_BIT | 1,
+                      contype=BED_BIT, conaffinity=BED_BIT | 1,
                       friction=[p["layer_friction"], 0.005, 0.0001],
                       solref=[0.002, 1], solimp=[0.95, 0.99, 0.0005, 0.5, 2], rgba=CONTAINER_RGBA)
 
@@ -121,30 +122,24 @@ def add_layer(spec: mujoco.MjSpec, k: int, origin, layout: dict, p: dict[str, fl
     set_inertial(body, mass, [0, 0, -0.5 * t],
                  [mass * (dpt ** 2 + t ** 2) / 12, mass * (w ** 2 + t ** 2) / 12,
                   mass * (w ** 2 + dpt ** 2) / 12])
-    # MuJoCo's friction loss is a soft constraint: below its limit a layer creeps at a
-    # rate set by the constraint's impedance. At the defaults a 6 N push (60 % of the
-    # drag) crept 5.7 mm in 0.3 s; the stiffest reference (2 timesteps) and a tight
-    # impedance bring that to 0.06 mm.
-    stiff = dict(solref_friction=[0.002, 1.0], solimp_friction=[0.99, 0.999, 0.001, 0.5, 2.0])
-    for axis, name in (([1, 0, 0], "x"), ([0, 1, 0], "y")):
-        body.add_joint(name=f"layer{k}_{name}", type=_SLIDE, axis=axis,
-                       frictionloss=p["layer_drag_force"], damping=1.0, **stiff)
-    body.add_joint(name=f"layer{k}_yaw", type=_HINGE, axis=[0, 0, 1],
-                   frictionloss=p["layer_drag_torque"], damping=0.01, **stiff)
+    for axis, name in (([1, 0, 0], "x"), ([0, 1, 0], "y"), ([0, 0, 1], "z")):
+        body.add_joint(name=f"layer{k}_{name}", type=_SLIDE, axis=axis)
+    body.add_joint(name=f"layer{k}_yaw", type=_HINGE, axis=[0, 0, 1])
     friction = [p["layer_friction"], 0.005, 0.0001]
     contact = dict(solref=[0.002, 1], solimp=[0.95, 0.99, 0.0005, 0.5, 2], margin=0, gap=0)
     # The bed sits in a welded child body: MuJoCo filters pairs body by body, and with
-    # the bed in the layer body every wall-layer pair would run the layer's 29 geoms
-    # through the midphase. Drawn invisible (group 3): the hole boxes show the layer.
+    # the bed in the layer body every layer pair would run its 29 x 29 geom pairs through
+    # the midphase (~20 µs a step each). Drawn invisible (group 3): the holes show it.
     support = body.add_body(name=f"layer{k}_support")
     set_inertial(support, 1e-3, [0, 0, -0.5 * t], [1e-6, 1e-6, 1e-6])
     support.add_geom(name=f"layer{k}_bed", type=_BOX, size=[0.5 * w, 0.5 * dpt, 0.5 * t],
-                     pos=[0, 0, -0.5 * t], contype=BED_BIT, conaffinity=0,
+                     pos=[0, 0, -0.5 * t], contype=BED_BIT, conaffinity=BED_BIT,
                      friction=friction, group=3, rgba=[0, 0, 0, 0], **contact)
     for i, b in enumerate(holed_plate(w, dpt, t, layout["hole_in_layer"], layout["hole_diameter"],
                                       int(p["segments"]))):
         body.add_geom(name=f"layer{k}_hole{i}", type=_BOX, size=list(b.half), pos=list(b.centre),
-                      quat=b.quat, contype=0, conaffinity=PART_BIT, friction=friction,
+                      quat=b.quat, contype=0, conaffinity=PART_BIT,
+                      friction=[p["peg_friction"], 0.005, 0.0001],
                       rgba=LAYER_RGBA, **contact)
 
 
@@ -155,6 +150,8 @@ def build_multi_tier(params: dict[str, float] | None, seed: int, task_frame_orig
     layout = draw_layout(p, np.random.default_rng(seed))
 
     spec = load_robot_spec(robot)
+    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC  # see the module doc: creep
+    spec.option.impratio = 100.0
     peg_mass = add_peg(spec, p["peg_diameter"], p["peg_length"])
     robot_xml = spec.to_xml()  # robot + tool only, rigid: the controller's model
     add_wrist_compliance(spec.body("peg"), p["wrist_stiffness"], p["wrist_damping"], peg_mass)

@@ -51,6 +51,7 @@ class Skill(ABC):
     def start(self, pose: np.ndarray, t: float) -> None:
         """Begin afresh with the attractor at ``pose`` (the robot's pose on entry)."""
         self.origin = np.array(pose, dtype=float)
+        self.still = np.zeros_like(self.origin)  # a zero attractor velocity, allocated once
         self.elapsed = 0.0
         self._t_last = t
         self.done = False

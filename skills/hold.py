@@ -10,4 +10,4 @@ class Hold(Skill):
     params = {}
 
     def attractor(self):
-        return self.origin, np.zeros_like(self.origin)
+        return self.origin, self.still

@@ -19,7 +19,7 @@ class Press(Skill):
     }
 
     def attractor(self):
-        return self.origin, np.zeros_like(self.origin)
+        return self.origin, self.still
 
     def axis_forces(self) -> dict[str, float]:
         return {self.p["axis"]: self.p["force"]}

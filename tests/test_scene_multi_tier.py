@@ -20,7 +20,7 @@ def scene():
 
 def layer_joints(m, k):
     return [m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"layer{k}_{a}")]
-            for a in ("x", "y", "yaw")]
+            for a in ("x", "y", "z", "yaw")]
 
 
 def settle(m, d, seconds, before_step=None):
@@ -63,7 +63,7 @@ def test_a_pushed_layer_slides_to_the_wall_and_stops(scene):
     x0 = d.qpos[jx]
 
     def push(d):
-        d.xfrc_applied[body, 0] = 15.0  # N along +x, above its 10 N drag
+        d.xfrc_applied[body, 0] = 8.0  # N along +x, above its friction (~4 N under layer 1)
 
     settle(m, d, 1.0, push)
     play = 0.5 * (DEFAULTS["container_width"] - DEFAULTS["layer_width"])
@@ -72,22 +72,23 @@ def test_a_pushed_layer_slides_to_the_wall_and_stops(scene):
     assert abs(d.qvel[jx]) < 1e-3
 
 
-def test_a_layer_holds_against_a_push_below_its_drag(scene):
-    """A push below the layer's friction (what a sliding, pressing peg drags it with)
-    leaves it in place; one above slides it."""
+def test_friction_grows_with_the_load_on_a_layer(scene):
+    """A push that slides an unloaded layer barely moves one pressed down as the peg
+    presses it in a search (soft contacts creep a little)."""
     m = scene.mj_model
     moved = []
-    for push in (0.6 * DEFAULTS["layer_drag_force"], 1.5 * DEFAULTS["layer_drag_force"]):
+    for press in (0.0, 20.0):
         d = mujoco.MjData(m)
         body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "layer1")
         jx = layer_joints(m, 1)[0]
 
         def act(d):
-            d.xfrc_applied[body, 0] = push
+            d.xfrc_applied[body, 0] = 6.0  # what a peg sliding at 20 N drags it with
+            d.xfrc_applied[body, 2] = -press
 
         settle(m, d, 0.3, act)
         moved.append(abs(d.qpos[jx]))
-    assert moved[0] < 2e-4 and moved[1] > 0.01
+    assert moved[0] > 0.01 and moved[1] < 1e-4
 
 
 def test_holes_are_checked(scene):
