@@ -65,25 +65,52 @@ LAYER_RGBA = [0.70, 0.80, 0.90, 0.55]  # plexiglass
 CONTAINER_RGBA = [0.45, 0.40, 0.35, 1.0]
 
 
-def draw_layout(p: dict[str, float], rng: np.random.Generator) -> list[dict]:
+def draw_layout(p: dict[str, float], rng: np.random.Generator, tries: int = 10000) -> list[dict]:
     """Per layer (top first): hole diameter, hole centre in the layer, layer centre in
-    the container (x, y), all in metres, container-centred."""
+    the container (x, y), all in metres, container-centred.
+
+    Layouts are drawn until the assembly is possible: a peg inside the holes of the
+    layers above can reach each lower hole (see ``reachable``). Deterministic per rng.
+    """
     n = int(p["layers"])
-    play_x = 0.5 * (p["container_width"] - p["layer_width"])
-    play_y = 0.5 * (p["container_depth"] - p["layer_depth"])
-    out = [{"hole_diameter": p["small_hole"], "hole_in_layer": (0.0, 0.0), "layer_xy": (0.0, 0.0)}]
-    for _ in range(1, n):
-        large = rng.random() < p["large_hole_fraction"]
-        rho = p["max_hole_offset"] * math.sqrt(rng.random())  # uniform over the disc
-        phi = rng.uniform(0.0, 2.0 * math.pi)
-        out.append({
-            "hole_diameter": p["large_hole"] if large else p["small_hole"],
-            "hole_in_layer": (rho * math.cos(phi), rho * math.sin(phi)),
-            # anywhere the layer can lie, 0.5 mm short of the walls (no initial contact)
-            "layer_xy": (rng.uniform(-1, 1) * max(play_x - 5e-4, 0.0),
-                         rng.uniform(-1, 1) * max(play_y - 5e-4, 0.0)),
-        })
-    return out
+    play = (0.5 * (p["container_width"] - p["layer_width"]),
+            0.5 * (p["container_depth"] - p["layer_depth"]))
+    top = {"hole_diameter": p["small_hole"], "hole_in_layer": (0.0, 0.0), "layer_xy": (0.0, 0.0)}
+    for _ in range(tries):
+        out = [top]
+        for _ in range(1, n):
+            large = rng.random() < p["large_hole_fraction"]
+            rho = p["max_hole_offset"] * math.sqrt(rng.random())  # uniform over the disc
+            phi = rng.uniform(0.0, 2.0 * math.pi)
+            out.append({
+                "hole_diameter": p["large_hole"] if large else p["small_hole"],
+                "hole_in_layer": (rho * math.cos(phi), rho * math.sin(phi)),
+                # anywhere the layer can lie, 0.5 mm short of the walls (no initial contact)
+                "layer_xy": (rng.uniform(-1, 1) * max(play[0] - 5e-4, 0.0),
+                             rng.uniform(-1, 1) * max(play[1] - 5e-4, 0.0)),
+            })
+        if all(reachable(out[:k], out[k], play, p["peg_diameter"]) for k in range(1, n)):
+            return out
+    raise ValueError(f"no feasible multi-tier layout in {tries} draws: holes too far apart "
+                     "for the layers' play (reduce max_hole_offset)")
+
+
+def reachable(above: list[dict], layer: dict, play, peg_diameter: float, margin: float = 5e-4) -> bool:
+    """Can a peg inside the holes of every layer in ``above`` reach ``layer``'s hole?
+
+    A peg in layer j's hole lies within its clearance of hole_j + c, where c is where the
+    layer lies, anywhere in the container's play box: the peg can be at P if P - hole_j
+    is within that clearance of the box. ``layer``'s hole is taken where it lies now.
+    """
+    hx = layer["layer_xy"][0] + layer["hole_in_layer"][0]
+    hy = layer["layer_xy"][1] + layer["hole_in_layer"][1]
+    for j in above:
+        clearance = 0.5 * (j["hole_diameter"] - peg_diameter) - margin
+        dx = abs(hx - j["hole_in_layer"][0]) - play[0]
+        dy = abs(hy - j["hole_in_layer"][1]) - play[1]
+        if math.hypot(max(dx, 0.0), max(dy, 0.0)) > clearance:
+            return False
+    return True
 
 
 def add_container(spec: mujoco.MjSpec, origin, p: dict[str, float]) -> None:

@@ -45,6 +45,20 @@ def test_layout_follows_the_seed_and_the_first_hole_is_known():
     assert [l["top_z"] for l in a] == pytest.approx([0.40 - 0.011 * k for k in range(6)])
 
 
+def test_every_drawn_layout_can_be_assembled():
+    """The peg, inside the holes above, can reach every lower hole (rejection sampling)."""
+    from chamfer.scenes.multi_tier import draw_layout, reachable
+
+    p = dict(DEFAULTS)
+    play = (0.015, 0.015)
+    for seed in range(40):
+        lay = draw_layout(p, np.random.default_rng(seed))
+        assert all(reachable(lay[:k], lay[k], play, p["peg_diameter"]) for k in range(1, 6))
+    # and the check itself refuses a hole out of reach of layer 1's (centred, 3.5 mm)
+    far = {"layer_xy": (0.0, 0.0), "hole_in_layer": (0.025, 0.0), "hole_diameter": 0.058}
+    assert not reachable([lay[0]], far, play, p["peg_diameter"])
+
+
 def test_stack_rests_still(scene):
     m = scene.mj_model
     d = mujoco.MjData(m)
