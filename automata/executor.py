@@ -141,18 +141,8 @@ class Executor:
                 self._fire(fired, t)
         except RUNTIME_ERRORS as e:  # a guard or action that divides by zero, ...
             self.fault(f"expression error: {e}", t)
-        sk = self._skill
-        att, vel = sk.update(t)
-        af = sk.axis_forces()
-        if af:
-            force, mask = self._force.copy(), self._mask.copy()
-            for ax, v in af.items():
-                i = self._idx[ax]
-                force[i] = v
-                mask[i] = True
-        else:
-            force, mask = self._force, self._mask
-        return Behaviour(att, vel, self._stiff, self._damp, force, mask)
+        att, vel = self._skill.update(t)
+        return Behaviour(att, vel, self._stiff, self._damp, self._force, self._mask, self._no_acc)
 
     def fault(self, reason: str, t: float) -> None:
         """Safety supervisor: go to ``fault`` from anywhere; recorded as an event. The
@@ -311,4 +301,14 @@ class Executor:
         self._skill = next(self._skills[path] for path in reversed(sp.chain)
                            if path in self._skills)
         self._stiff, self._damp = sp.stiffness, sp.damping
-        self._force, self._mask = sp.force, sp.force_mask
+        # A skill's own force setpoints (press) join the state's; they are fixed while
+        # the skill runs, so they are merged here, once, not every tick.
+        af = self._skill.axis_forces()
+        if af:
+            self._force, self._mask = sp.force.copy(), sp.force_mask.copy()
+            for ax, v in af.items():
+                self._force[self._idx[ax]] = v
+                self._mask[self._idx[ax]] = True
+        else:
+            self._force, self._mask = sp.force, sp.force_mask
+        self._no_acc = np.zeros(len(self.axes))

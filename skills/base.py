@@ -76,7 +76,8 @@ class Skill(ABC):
             self._t_last = t
 
     def axis_forces(self) -> dict[str, float]:
-        """Force setpoints this skill imposes, by task-axis name (press uses it)."""
+        """Force setpoints this skill imposes, by task-axis name (press uses it). Read
+        when the skill's state becomes active and held while it stays so."""
         return {}
 
     def _begin(self) -> None:  # hook for skills with state beyond elapsed time
