@@ -2,15 +2,12 @@
 plate with a round hole, its centre drawn uniformly within ±position_uncertainty (x, y)
 of the task-frame origin.
 
-The hole cannot be one mesh (MuJoCo collides a mesh's convex hull), so the plate is a
-ring of boxes whose inner faces are tangent to the hole circle: the hole is a regular
-polygon circumscribing the circle, so the narrowest opening is exactly hole_diameter.
-Boxes may overlap each other (one static body: no self-contacts), none enters the circle.
+The plate is made of boxes by ``scenes.geometry.holed_plate`` (a hole cannot be one
+mesh: MuJoCo collides a mesh's convex hull); its narrowest opening is exactly
+hole_diameter.
 """
 
 from __future__ import annotations
-
-import math
 
 import mujoco
 import numpy as np
@@ -18,6 +15,7 @@ import numpy as np
 from . import preflight
 from .base import (FIXTURE_BODY, PART_BIT, TOOL_MOUNT_BODY, Scene, add_floor, add_peg, add_wrist_compliance,
                    contact_class, load_robot_spec, merge_params, set_inertial)
+from .geometry import holed_plate
 
 DEFAULTS: dict[str, float] = {
     "peg_diameter": 0.051,        # m
@@ -25,7 +23,7 @@ DEFAULTS: dict[str, float] = {
     "plate_thickness": 0.011,     # m
     "position_uncertainty": 0.015,  # m, half-width of the uniform draw in x and y
     "peg_length": 0.060,          # m
-    "plate_radius": 0.13,         # m, outer extent of the ring of boxes
+    "plate_size": 0.26,           # m, side of the square plate, centred on the hole
     "segments": 24,               # boxes around the hole (polygon corners +0.25 mm)
     "wrist_stiffness": 5.0e4,     # N/m, passive compliance (RCC) above the peg, per axis
     "wrist_damping": 200.0,       # N·s/m
@@ -34,30 +32,23 @@ _BOX = mujoco.mjtGeom.mjGEOM_BOX
 
 
 def add_plate(spec: mujoco.MjSpec, centre_top, hole_d: float, thickness: float,
-              outer_r: float, segments: int) -> None:
-    """Plate with a hole, top face at centre_top[2], on four legs standing on the floor."""
+              size: float, segments: int) -> None:
+    """A square plate with the hole at its centre (scenes/geometry.py), top face at
+    centre_top[2], on four legs standing on the floor."""
     cx, cy, top = map(float, centre_top)
     body = spec.worldbody.add_body(name=FIXTURE_BODY, pos=[cx, cy, top])  # no joint: welded
     set_inertial(body, 2.0, [0, 0, -0.5 * thickness], [0.01, 0.01, 0.02])
     cls = contact_class(spec)
-    r_in = 0.5 * hole_d
-    radial_half = 0.5 * (outer_r - r_in)
-    # Half-width enough to cover the sector out to outer_r (outer_r * sin(pi/N)), so
-    # neighbouring boxes leave no gap; width does not matter at the inner face.
-    tangential_half = outer_r * math.sin(math.pi / segments) * 1.05
-    for k in range(segments):
-        a = 2 * math.pi * k / segments
-        rc = r_in + radial_half
+    for k, b in enumerate(holed_plate(size, size, thickness, (0.0, 0.0), hole_d, segments)):
         body.add_geom(cls, name=f"plate_{k}", type=_BOX, contype=0, conaffinity=PART_BIT,
-                      size=[radial_half, tangential_half, 0.5 * thickness],
-                      pos=[rc * math.cos(a), rc * math.sin(a), -0.5 * thickness],
-                      quat=[math.cos(a / 2), 0, 0, math.sin(a / 2)], rgba=[0.55, 0.45, 0.35, 1])
-    # Legs on the plate's diagonals, outside the hole's neighbourhood, floor to underside:
-    # the space under the hole is open so the peg can pass through.
+                      size=list(b.half), pos=list(b.centre), quat=b.quat,
+                      rgba=[0.55, 0.45, 0.35, 1])
+    # Legs near the plate's corners, floor to underside: the space under the hole is
+    # open so the peg can pass through.
     leg_h = top - thickness
     if leg_h <= 0.0:
         raise ValueError("plate top must be above the floor by more than its thickness")
-    s = 0.7 * outer_r
+    s = 0.4 * size
     for i, (sx, sy) in enumerate([(1, 1), (-1, 1), (-1, -1), (1, -1)]):
         body.add_geom(cls, name=f"leg_{i}", type=_BOX, contype=0, conaffinity=PART_BIT,
                       size=[0.01, 0.01, 0.5 * leg_h],
@@ -98,7 +89,7 @@ def build_peg_in_hole(params: dict[str, float] | None, seed: int, task_frame_ori
     robot_xml = spec.to_xml()  # robot + tool only, rigid: the controller's model
     add_wrist_compliance(spec.body("peg"), p["wrist_stiffness"], p["wrist_damping"], peg_mass)
     add_floor(spec)
-    add_plate(spec, centre, p["hole_diameter"], p["plate_thickness"], p["plate_radius"],
+    add_plate(spec, centre, p["hole_diameter"], p["plate_thickness"], p["plate_size"],
               int(p["segments"]))
     m = spec.compile()
 
