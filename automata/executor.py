@@ -50,6 +50,13 @@ class Event:
     assigned: dict = field(default_factory=dict)  # variables its actions set, new values
 
 
+class _Given:
+    """An event delivered from outside (``Executor.dispatch``) with the values it saw."""
+
+    def __init__(self, values: dict):
+        self.values = values
+
+
 class _Done:
     """The built-in ``done`` event: fires once when the owning state's skill is done."""
 
@@ -161,6 +168,14 @@ class Executor:
         snap = {k: float(env[k]) for k in self._snapshot}
         self.events.append(Event("fault", t, src, self._leaf, snap, reason=str(reason)))
         self._refresh()
+
+    def dispatch(self, event: str, t: float, values: dict | None = None) -> bool:
+        """Deliver ``event`` at ``t`` as if its detector had fired: for replaying an event
+        log, for tools, and for checking the executor against the reference statechart
+        (automata/machine.py). True if a transition was taken."""
+        n = len(self.events)
+        self._fire([(event, _Given(values or {}))], t)
+        return len(self.events) > n
 
     # ------------------------------------------------------------ internals
     def _fire(self, fired, t):
