@@ -65,7 +65,7 @@ class StateProgram:
     transitions: list[TransitionProgram] = field(default_factory=list)
     by_event: dict[str, list[TransitionProgram]] = field(default_factory=dict)
     chain: tuple[str, ...] = ()  # root ... self
-
+    controller: str | None = None  # the law while active: its own, else its parent's
 
 @dataclass
 class Program:
@@ -124,7 +124,8 @@ def compile_task(task: Task) -> Program:
             skill_params=dict(b.params) if b else {},
             stiffness=_frozen(stiff), damping=_frozen(damp), force=_frozen(force),
             force_mask=_frozen(mask), events=events, entry=list(st.entry), exit=list(st.exit),
-            chain=(parent.chain if parent else ()) + (st.path,))
+            chain=(parent.chain if parent else ()) + (st.path,),
+            controller=st.controller or (parent.controller if parent else None))
         states[st.path] = sp
         specs[st.path] = st
         for c in st.states.values():

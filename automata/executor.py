@@ -112,6 +112,12 @@ class Executor:
         return self._leaf
 
     @property
+    def controller(self) -> str | None:
+        """The law the active state asks for (``controller:`` in the task), or None for
+        the task's own."""
+        return self.program.states[self._leaf].controller if self._leaf else None
+
+    @property
     def variables(self) -> dict:
         return {k: self.env[k] for k in self._var_names}
 

@@ -79,7 +79,8 @@ def task_schema() -> dict:
                   "final": {"type": "boolean"},
                   "states": {"type": "object", "additionalProperties": {"$ref": "#/$defs/state"}},
                   "initial": {"oneOf": [{"type": "string"}, {"type": "array", "items": choice}]},
-                  "entry": ACTIONS, "exit": ACTIONS})
+                  "entry": ACTIONS, "exit": ACTIONS,
+                  "controller": {"enum": list(CONTROLLER_TYPES)}})
     assert set(state["properties"]) == set(STATE_KEYS)
     expect = _obj({"outcome": {"enum": ["accept", "fault"]}, "time_below": VALUE,
                    "peak_force_below": VALUE, "visited": {"type": "array", "items": {"type": "string"}},

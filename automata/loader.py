@@ -17,6 +17,7 @@ from .errors import TaskError
 from .expressions import MAX_ITEMS, MAX_STR, kind_of_value
 from .schema import ControllerSpec, DetectorSpec, Expect, ScenarioSpec, SceneSpec, Task, TaskFrameSpec
 from .signals import ROBOT_AXES, signal_kinds
+from ..controllers import REGISTRY as LAWS
 from .source import MDict, MList, apply_includes, apply_overrides, parse_yaml, read_text
 from .states import parse_behaviour, parse_states, resolve
 from .units import UnitError, parse_quantity
@@ -24,7 +25,7 @@ from .units import UnitError, parse_quantity
 TOP_KEYS = ("name", "robot", "controller", "scene", "task_frame", "start", "variables",
             "detectors", "behaviours", "initial", "states", "scenarios", "max_time", "include")
 DEFAULT_MAX_TIME = 120.0
-CONTROLLER_TYPES = ("nac", "implicit", "stiffness", "impedance", "hybrid", "pd")
+CONTROLLER_TYPES = tuple(LAWS)  # the laws of controllers.REGISTRY, by name
 SCENARIO_KEYS = ("name", "seed", "seeds", "params", "expect")
 EXPECT_KEYS = ("outcome", "time_below", "peak_force_below", "visited", "events")
 OUTCOMES = ("accept", "fault")

@@ -106,6 +106,7 @@ class StateSpec:
     initial_choices: list[tuple[Expr | None, str, Loc]] = field(default_factory=list)
     entry: list[Action] = field(default_factory=list)   # ``entry:`` actions
     exit: list[Action] = field(default_factory=list)    # ``exit:`` actions
+    controller: str | None = None  # the law while active (None: the parent's, the task's)
     loc: Loc | None = None
 
     def walk(self):

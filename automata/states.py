@@ -16,7 +16,7 @@ from .schema import SEPARATOR, BehaviourSpec, Loc, Reset, StateSpec, Task, Trans
 from .source import MDict, MList
 from .units import UnitError, parse_value
 
-STATE_KEYS = ("behaviour", "transitions", "final", "states", "initial", "entry", "exit")
+STATE_KEYS = ("behaviour", "transitions", "final", "states", "initial", "entry", "exit", "controller")
 BEHAVIOUR_KEYS = ("use", "skill", "params", "force", "stiffness", "damping")
 MERGED = ("params", "force", "stiffness", "damping")
 TRANSITION_KEYS = ("on", "if", "do", "to", "resume", "history", "priority")
@@ -192,6 +192,14 @@ def parse_states(ctx: Ctx, node, loc: Loc, prefix: str, seen: dict[str, Loc],
             if not isinstance(sm["final"], bool):
                 raise ctx.val_loc(sm, "final").error(f"final must be true or false, got {show(sm['final'])}")
             st.final = sm["final"]
+        if "controller" in sm:  # the law while this state (or a substate) is active
+            from ..controllers import REGISTRY as LAWS
+
+            law = ctx.string(sm, "controller", f"controller of state {name!r}")
+            if law not in LAWS:
+                raise ctx.val_loc(sm, "controller").error(
+                    f"state {name!r}: unknown controller {law!r} (known: {', '.join(LAWS)}){suggest(law, LAWS)}")
+            st.controller = law
         if "behaviour" in sm:
             bnode = sm["behaviour"]
             bloc = ctx.val_loc(sm, "behaviour")

@@ -19,6 +19,7 @@ from chamfer.automata import Executor, compile_task
 from chamfer.automata.signals import WRENCH, attractor_name, velocity_name
 from chamfer.controllers import REGISTRY as CONTROLLERS
 from chamfer.controllers import Behaviour, Kinematics, TaskFrame
+from chamfer.controllers.switch import Switch
 from chamfer.hardware import ROBOTS
 from chamfer.scenes import build_scene
 
@@ -81,11 +82,20 @@ class Run:
         self.kin = Kinematics(self.robot.model, self.robot.tool_frame, self.robot.axis_rows, self.frame)
 
         spec = task.controller
+        program = compile_task(task)
         self.controller_name = controller or spec.type
-        self.controller = CONTROLLERS[self.controller_name](
-            self.robot.model, self.kin, self.robot.dt, self.robot.friction,
-            self.robot.effort_limit, **spec.params)
-        self.executor = Executor(compile_task(task), self.axes)
+        arm = (self.robot.model, self.kin, self.robot.dt, self.robot.friction, self.robot.effort_limit)
+        # States may name their own law (`controller:` in a state); then a Switch holds
+        # them all and cross-fades at the change. `--controller` runs everything under one.
+        state_laws = {sp.controller for sp in program.states.values() if sp.controller}
+        if controller is None and state_laws - {self.controller_name}:
+            laws = {self.controller_name: spec.params} | {n: {} for n in state_laws - {self.controller_name}}
+            self.controller = Switch(*arm, laws=laws, initial=self.controller_name)
+            self._switch: Switch | None = self.controller
+        else:
+            self.controller = CONTROLLERS[self.controller_name](*arm, **spec.params)
+            self._switch = None
+        self.executor = Executor(program, self.axes)
         self.safety = SafetySupervisor()
         self.max_time = max_time or task.max_time
         # After a fault the robot holds still (springs to where it stopped) this long
@@ -121,6 +131,7 @@ class Run:
         hold_until: float | None = None
         ticks = 0
         profile = self.profile
+        switch, default_law = self._switch, self.controller_name
         clock = time.perf_counter_ns
         wall0 = time.perf_counter()
 
@@ -160,6 +171,10 @@ class Run:
                 else:
                     behaviour = ex.tick(signals, kin.pose)
                 signals.update(zip(self._attractor_names, behaviour.attractor.tolist()))
+                if switch is not None:
+                    law = ex.controller or default_law
+                    if law != switch.active_name:
+                        switch.select(law, state.q, state.dq)
                 t5 = clock()
                 tau = ctrl.compute(state.q, state.dq, wrench[self._wrench_rows], behaviour)
                 t6 = clock()
