@@ -46,7 +46,12 @@ variables:
 
 detectors:
   contacted_layer: {signal: fz, above: 25 N, hold: 10 ms}        # MOVE presses 30 N
-  found_hole:      {edge: fz, falls_from: 15 N, to: 3 N, hold: 20 ms}   # SEARCH presses 20 N
+  # found hole: the 20 N SEARCH press falls away, or the peg sinks: dragged against the
+  # walls of the holes above, a peg that has found its hole can slide down on friction
+  # with the force never dropping cleanly (seen on seeds 5 and 6)
+  force_dropped:   {edge: fz, falls_from: 15 N, to: 3 N, hold: 20 ms}
+  sank:            {change: z, from: entry, by: -3 mm}
+  found_hole:      {any: [force_dropped, sank]}
   holes_aligned:   {signal: z0 - z, above: thickness + 2 mm}      # position alone
   # a wall across the sweep; an edge, so the wall the peg just left does not count
   wall_x:          {edge: abs(fx), rises_from: 5 N, to: 15 N, hold: 10 ms}
@@ -136,10 +141,11 @@ states:
 
 scenarios:
   # Layouts are random but always assemblable (scenes/multi_tier.py draws until every
-  # lower hole is in reach of the peg through the holes above). Over seeds 1-8, 6 accept
-  # (mean 22.5 s); seeds 5 and 6 exhaust the rectangular search on a lower layer.
+  # lower hole is in reach of the peg through the holes above). `chamfer sweep
+  # tasks/multi_tier.yaml --trials 20`: 20/20 accept, mean 24.8 s (σ 5.6), peak 53 N.
+  # Seeds 5 and 6 failed before `sank` joined `found_hole`: kept as regressions.
   - name: nominal
-    seeds: [1, 2, 3, 4]
+    seeds: [1, 2, 5, 6]
     expect: {outcome: accept, time_below: 60 s, peak_force_below: 80 N,
              visited: [approach, search, search.search_initialisation, move,
                        search.boundary_location, move, accept]}

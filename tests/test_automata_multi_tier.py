@@ -79,7 +79,7 @@ def test_fig_5_11_false_found_hole_then_true_one_then_next_layers():
     suspended_elapsed = ex._skills[S + "rectangular_search"].elapsed
     fh = ex.events[-1]
     assert (fh.name, fh.source, fh.dest) == ("found_hole", S + "rectangular_search", "move")
-    assert fh.values["peak"] == 20.0 and fh.values["signal"] == 0.0
+    assert fh.values["force_dropped.peak"] == 20.0 and fh.values["force_dropped.signal"] == 0.0
     assert fh.assigned == {"z0": -0.001, "layer": 2.0, "tops": (-0.001,)}
     # (3a) immediately the force spikes: contacted layer; (3b) the peg has not gone
     # down a layer (z0 - Z = 0.5 mm < 6 mm): the found hole was false -> layer--, back
