@@ -88,7 +88,11 @@ def task_schema() -> dict:
     assert set(expect["properties"]) == set(EXPECT_KEYS)
     scenario = _obj({"name": {"type": "string"}, "seed": {"type": "integer"},
                      "seeds": {"type": "array", "items": {"type": "integer"}},
-                     "params": {"type": "object"}, "expect": expect}, required=("name",))
+                     "params": {"type": "object"}, "expect": expect,
+                     "inject": {"type": "array", "items": _obj(
+                         {"at": VALUE, "for": VALUE, "signal": {"enum": ["fx", "fy", "fz", "tx", "ty", "tz"]},
+                          "value": VALUE, "add": VALUE}, required=("at", "signal"))}},
+                    required=("name",))
     assert set(scenario["properties"]) == set(SCENARIO_KEYS)
     top = {
         "name": {"type": "string"},

@@ -7,17 +7,19 @@ resolves its names; ``determinism`` rejects transitions that could both fire.
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Any
 
+from ..controllers import REGISTRY as LAWS
 from . import detectors as det
 from .context import IDENT, Ctx, show, suggest
 from .determinism import check_determinism
 from .errors import TaskError
 from .expressions import MAX_ITEMS, MAX_STR, kind_of_value
-from .schema import ControllerSpec, DetectorSpec, Expect, ScenarioSpec, SceneSpec, Task, TaskFrameSpec
+from .schema import (ControllerSpec, DetectorSpec, Expect, Injection, ScenarioSpec, SceneSpec, Task,
+                     TaskFrameSpec)
 from .signals import ROBOT_AXES, signal_kinds
-from ..controllers import REGISTRY as LAWS
 from .source import MDict, MList, apply_includes, apply_overrides, parse_yaml, read_text
 from .states import parse_behaviour, parse_states, resolve
 from .units import UnitError, parse_quantity
@@ -26,7 +28,9 @@ TOP_KEYS = ("name", "robot", "controller", "scene", "task_frame", "start", "vari
             "detectors", "behaviours", "initial", "states", "scenarios", "max_time", "include")
 DEFAULT_MAX_TIME = 120.0
 CONTROLLER_TYPES = tuple(LAWS)  # the laws of controllers.REGISTRY, by name
-SCENARIO_KEYS = ("name", "seed", "seeds", "params", "expect")
+SCENARIO_KEYS = ("name", "seed", "seeds", "params", "expect", "inject")
+INJECT_KEYS = ("at", "for", "signal", "value", "add")
+WRENCH_SIGNALS = ("fx", "fy", "fz", "tx", "ty", "tz")
 EXPECT_KEYS = ("outcome", "time_below", "peak_force_below", "visited", "events")
 OUTCOMES = ("accept", "fault")
 REQUIRED_FINALS = ("accept", "fault")
@@ -209,6 +213,39 @@ def _detector_kind(ctx: Ctx, m: MDict, name):
     return spec, kinds[0]
 
 
+def _injections(ctx: Ctx, m: MDict, scenario: str) -> list[Injection]:
+    """``inject: [{at: 5 s, for: 60 ms, signal: fz, value: 0 N}, ...]``: sensor faults."""
+    lst = m["inject"]
+    if not isinstance(lst, MList):
+        raise ctx.val_loc(m, "inject").error(f"scenario {scenario!r}: inject must be a list")
+    out = []
+    for i, node in enumerate(lst):
+        im = ctx.mapping(node, "injection", lst.locs[i])
+        ctx.check_keys(im, INJECT_KEYS, "injection")
+        for k in ("at", "signal"):
+            ctx.require(im, k, "injection")
+        sig = ctx.string(im, "signal", "injection signal")
+        if sig not in WRENCH_SIGNALS:
+            raise ctx.val_loc(im, "signal").error(
+                f"injection signal must be one of {', '.join(WRENCH_SIGNALS)}, got {sig!r}"
+                f"{suggest(sig, WRENCH_SIGNALS)}")
+        kind = "force" if sig[0] == "f" else "torque"
+        modes = [k for k in ("value", "add") if k in im]
+        if len(modes) != 1:
+            raise im.loc.error("injection: give exactly one of 'value' or 'add'")
+        mode = modes[0]
+        if mode == "value" and im["value"] == "nan":  # a dead sensor channel
+            amount = math.nan
+        else:
+            amount = ctx.value(im, mode, kind, f"injection {mode}")
+        at = ctx.value(im, "at", "time", "injection at")
+        duration = ctx.value(im, "for", "time", "injection for") if "for" in im else 0.0
+        if at < 0 or duration < 0:
+            raise im.loc.error("injection: 'at' and 'for' must not be negative")
+        out.append(Injection(at, duration, sig, **{mode: amount}))
+    return out
+
+
 def _scenarios(ctx: Ctx, root: MDict, task: Task) -> list[ScenarioSpec]:
     if "scenarios" not in root:
         return []
@@ -244,6 +281,8 @@ def _scenarios(ctx: Ctx, root: MDict, task: Task) -> list[ScenarioSpec]:
                     raise ctx.key_loc(pm, k).error(
                         f"scenario {sc.name!r}: unknown scene parameter {k!r}{suggest(k, task.scene.params)}")
                 sc.params[k] = ctx.value(pm, k, task.scene.param_kinds[k], f"scene parameter {k}")
+        if "inject" in m:
+            sc.inject = _injections(ctx, m, sc.name)
         if "expect" in m:
             em = ctx.mapping(m["expect"], "expect", ctx.val_loc(m, "expect"))
             ctx.check_keys(em, EXPECT_KEYS, "expect")

@@ -124,12 +124,26 @@ class Expect:
     events: list[str] = field(default_factory=list)
 
 
+@dataclass(frozen=True)
+class Injection:
+    """A fault injected into the sensed wrench (task axes) from ``at`` for ``duration``:
+    the component ``signal`` (fx ... tz) is set to ``value`` or has ``add`` added (NaN
+    is a value: a dead sensor). Before filtering, as a real sensor fault would be."""
+
+    at: float
+    duration: float
+    signal: str
+    value: float | None = None
+    add: float | None = None
+
+
 @dataclass
 class ScenarioSpec:
     name: str
     seeds: list[int] = field(default_factory=list)
     params: dict[str, float] = field(default_factory=dict)  # scene parameter overrides
     expect: Expect = field(default_factory=Expect)
+    inject: list[Injection] = field(default_factory=list)
     loc: Loc | None = None
 
 

@@ -23,6 +23,7 @@ from chamfer.controllers.switch import Switch
 from chamfer.hardware import ROBOTS
 from chamfer.scenes import build_scene
 
+from .faults import Injector
 from .safety import SafetySupervisor
 from .telemetry import Telemetry
 
@@ -63,7 +64,7 @@ class Run:
                  robot: str | None = None, link: str | None = None,
                  max_time: float | None = None, realtime: bool = False,
                  telemetry: Telemetry | None = None, wrench_cutoff: float = 50.0,
-                 profile: bool = False):
+                 profile: bool = False, inject=(), scene_params: dict | None = None):
         self.task = task
         self.seed = task.scene.seed if seed is None else seed
         self.realtime = realtime
@@ -72,8 +73,9 @@ class Run:
         self.telemetry = telemetry or Telemetry()
         self.frame = TaskFrame(task.task_frame.origin, task.task_frame.yaw)
 
-        self.scene = build_scene(task.scene.fixture, task.scene.params, self.seed,
-                                 tuple(self.frame.origin))
+        # A scenario may override scene parameters and inject sensor faults.
+        params = dict(task.scene.params) | dict(scene_params or {})
+        self.scene = build_scene(task.scene.fixture, params, self.seed, tuple(self.frame.origin))
         # robot: the task's, or --robot; link: None (in process) or udp://127.0.0.1:PORT
         self.robot_name = robot or task.robot
         self.robot = ROBOTS[self.robot_name](self.scene, self._start_world(task.start),
@@ -104,6 +106,7 @@ class Run:
         # First-order low-pass on the sensed wrench (contact forces from a stiff simulated
         # contact, like a real F/T sensor, are noisy at 1 kHz).
         self.alpha = 1.0 - math.exp(-2 * math.pi * wrench_cutoff * self.robot.dt)
+        self.injector = Injector(inject, self.robot.dt) if inject else None
         self._wrench_rows = list(self.robot.axis_rows)
         self._velocity_names = [velocity_name(a) for a in self.axes]
         self._attractor_names = [attractor_name(a) for a in self.axes]
@@ -132,6 +135,7 @@ class Run:
         ticks = 0
         profile = self.profile
         switch, default_law = self._switch, self.controller_name
+        injector = self.injector
         clock = time.perf_counter_ns
         wall0 = time.perf_counter()
 
@@ -150,7 +154,10 @@ class Run:
                 t1 = clock()
                 kin.update(state.q, state.dq)
                 t2 = clock()
-                wrench += self.alpha * (R6t @ state.wrench - wrench)
+                raw = R6t @ state.wrench
+                if injector is not None:
+                    injector(state.t, raw)
+                wrench += self.alpha * (raw - wrench)
                 self._fill(signals, state.t, kin, wrench)
                 if signals["f_norm"] > peak:
                     peak = signals["f_norm"]

@@ -33,5 +33,5 @@ def unmet(expect, result: RunResult) -> list[str]:
 
 
 def run_scenario(task, scenario, seed: int) -> tuple[RunResult, list[str]]:
-    result = Run(task, seed=seed).execute()
+    result = Run(task, seed=seed, inject=scenario.inject, scene_params=scenario.params).execute()
     return result, unmet(scenario.expect, result)

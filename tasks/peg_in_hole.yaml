@@ -63,3 +63,8 @@ scenarios:
     seeds: [1, 2, 3, 4, 5, 6, 7, 8, 9, 10]
     expect: {outcome: accept, time_below: 30 s, peak_force_below: 80 N,
              visited: [approach, search, insert, accept]}
+  - name: false found hole          # 004 Fig. 5.11: a sensor dropout mid-search
+    seeds: [1, 4]
+    inject: [{at: 5 s, for: 80 ms, signal: fz, value: 0 N}]
+    expect: {outcome: accept, time_below: 30 s, peak_force_below: 80 N,
+             visited: [approach, search, insert, search, insert, accept]}
