@@ -1,6 +1,6 @@
 """The `chamfer` command.
 
-    chamfer run TASK [--json] [--seed N] [--controller nac|implicit] [--set k=v] [--realtime]
+    chamfer run TASK [--json] [--seed N] [--scenario NAME] [--controller LAW] [--set k=v] [--realtime]
                 [--viewer] [--connect ADDR] [--save PATH] [--view-rate HZ]
     chamfer validate TASK [--strict] [--set k=v]
     chamfer schema
@@ -95,7 +95,14 @@ def cmd_run(args) -> int:
     from .telemetry import EventLogSink
 
     task = _load(args.task, _parse_sets(args.set))
-    seed = task.scene.seed if args.seed is None else args.seed
+    scenario = None
+    if args.scenario:  # reproduce one of the task's scenarios: its params, faults, seed
+        scenario = next((s for s in task.scenarios if s.name == args.scenario), None)
+        if scenario is None:
+            known = ", ".join(s.name for s in task.scenarios) or "none"
+            raise _Exit(f"{args.task}: no scenario {args.scenario!r} (scenarios: {known})")
+    seed = args.seed if args.seed is not None else (
+        scenario.seeds[0] if scenario and scenario.seeds else task.scene.seed)
     log = Path(args.log) if args.log else Path("runs") / f"{Path(args.task).stem}-seed{seed}.events.jsonl"
     if args.save and not args.log:  # the plain event log goes beside the recording
         log = Path(args.save).with_suffix(".events.jsonl")
@@ -118,7 +125,9 @@ def cmd_run(args) -> int:
         telemetry = Fanout(telemetry, viewer)
     try:
         run = Run(task, seed=seed, controller=args.controller, realtime=args.realtime,
-                  max_time=args.max_time, telemetry=telemetry, robot=args.robot, link=args.link)
+                  max_time=args.max_time, telemetry=telemetry, robot=args.robot, link=args.link,
+                  inject=scenario.inject if scenario else (),
+                  scene_params=scenario.params if scenario else None)
     except (KeyError, ValueError, RuntimeError) as e:
         # The scene or robot refused the task's parameters (unknown fixture parameter,
         # a start pose out of reach, a pre-flight interpenetration): point at the scene.
@@ -128,6 +137,11 @@ def cmd_run(args) -> int:
         msg = e.args[0] if isinstance(e, KeyError) and e.args else e
         raise _Exit(f"{where}: cannot build the run: {msg}") from None
     result = run.execute()
+    problems = []
+    if scenario is not None:
+        from .scenarios import unmet
+
+        problems = unmet(scenario.expect, result)
     if args.json:
         print(json.dumps(result.as_dict(), indent=None, default=float))
     else:
@@ -135,6 +149,10 @@ def cmd_run(args) -> int:
         print(f"  event log {log}")
         if args.save:
             print(f"  recording {args.save}  (chamfer view {args.save})")
+        if scenario is not None:
+            print(f"  scenario  {scenario.name}: " + ("as expected" if not problems else "; ".join(problems)))
+    if scenario is not None:
+        return 1 if problems else 0
     return 0 if result.outcome == "accept" else 1
 
 
@@ -196,6 +214,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                    help="override a task variable or parameter")
     p.add_argument("--realtime", action="store_true", help="pace simulated time to wall time")
+    p.add_argument("--scenario", help="run one of the task's scenarios (its params, injected faults, "
+                                      "first seed) and check its expectations")
     p.add_argument("--max-time", type=float, help="stop after this many simulated seconds")
     p.add_argument("--log", help="event log path (JSON lines)")
     p.add_argument("--robot", help="override the task's robot (hardware ROBOTS registry)")
