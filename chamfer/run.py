@@ -120,8 +120,6 @@ class Run:
 
     def execute(self) -> RunResult:
         robot, kin, ctrl, ex, tel = self.robot, self.kin, self.controller, self.executor, self.telemetry
-        dt = robot.dt
-        axes = self.axes
         R6t = self.frame.R6t
         wrench = np.zeros(6)
         # The executor's own environment is the signal set: filled in place, never copied.
