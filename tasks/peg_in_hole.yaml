@@ -68,3 +68,8 @@ scenarios:
     inject: [{at: 5 s, for: 80 ms, signal: fz, value: 0 N}]
     expect: {outcome: accept, time_below: 30 s, peak_force_below: 80 N,
              visited: [approach, search, insert, search, insert, accept]}
+  - name: hole too tight            # the peg cannot go in: the search runs out, the program faults
+    seeds: [3]
+    params: {hole_diameter: 51.2 mm}
+    expect: {outcome: fault, time_below: 40 s, peak_force_below: 80 N,
+             visited: [approach, search, fault], events: [contact, done]}
