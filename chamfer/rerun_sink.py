@@ -294,7 +294,9 @@ class RerunSink(Telemetry):
         except (OSError, TypeError):
             pass
         params = {k: float(v) for k, v in task.scene.params.items()}
-        variables = {k: float(v) for k, v in run.executor.variables.items()}
+        # variables may be booleans, strings and lists (the memory of layers seen, §5.6)
+        variables = {k: v if isinstance(v, (bool, str, tuple, list)) else float(v)
+                     for k, v in run.executor.variables.items()}
         md = [f"# {task.name}", "",
               f"- file: `{task.path}`", f"- seed: {run.seed}",
               f"- controller: {run.controller_name}", f"- fixture: {task.scene.fixture}",

@@ -276,3 +276,16 @@ def test_a_supervisor_fault_is_an_error_entry(tmp_path):
     assert set(levels[:-1]) <= {"INFO"}
     assert json.loads(rec.rows("/events", "event")[-1][2][0])["reason"] == fault.reason
     assert [v[0] for _, _, v in rec.rows("/automaton/state", "StateChange:state")][-1] == "fault"
+
+
+def test_tasks_with_list_and_bool_variables_record(tmp_path):
+    """multi_tier keeps `tops: []` and `located: false`: the task description must take
+    them (a float() of the list once switched recording off at the start)."""
+    from chamfer.automata import load_task as load
+
+    sink = RerunSink(save=tmp_path / "mt.rrd", rate=100.0)
+    run = Run(load(TASK.parent / "multi_tier.yaml"), seed=1, max_time=0.3, telemetry=sink)
+    run.execute()
+    assert sink.error is None
+    (_, _, (text,)), = Recording(tmp_path / "mt.rrd").rows("/task", "TextDocument:text")
+    assert '"tops": []' in text and '"located": false' in text
