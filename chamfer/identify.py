@@ -60,7 +60,7 @@ def write_results(robot, result, path: Path = IDENTIFIED_PATH) -> None:
                           "# written by `chamfer identify --robot adeptone`. Units: N m; N for m3.")
 
 
-def _row(name, values, fmt="{:8.4g}"):
+def _row(name, values, fmt=" {:9.4g}"):
     return f"  {name:22s}" + "".join(fmt.format(v) for v in values)
 
 
@@ -93,7 +93,7 @@ def check(seeds) -> int:
 
 
 def report(robot, r) -> None:
-    print("motor                      m1      m2      m3      m4")
+    print("  motor                        m1        m2        m3        m4")
     print(_row("friction", r.friction) + "   004:" + "".join(f"{v:6.3g}" for v in REF_004["friction"]))
     print(_row("gravity load", r.gravity) + "   004:" + "".join(f"{v:6.3g}" for v in REF_004["gravity"]))
     print(_row("apparent inertia", r.inertia) + "   004:" + "".join(f"{v:6.3g}" for v in REF_004["inertia"]))
