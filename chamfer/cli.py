@@ -189,6 +189,11 @@ def cmd_view(args) -> int:
 
     if not Path(args.recording).is_file():
         raise _Exit(f"{args.recording}: no such recording")
+    from .rerun_sink import display_available
+
+    if not display_available():
+        raise _Exit(f"chamfer view: the Rerun viewer needs a display (DISPLAY/WAYLAND_DISPLAY "
+                    f"unset); copy {args.recording} to a machine with one and run `rerun {Path(args.recording).name}`")
     # The viewer ships in the rerun-sdk wheel; `python -m rerun` finds it in this environment.
     return subprocess.call([sys.executable, "-m", "rerun", args.recording])
 

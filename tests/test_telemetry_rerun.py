@@ -260,6 +260,9 @@ def test_cli_errors(tmp_path, monkeypatch, capsys):
     assert cli.main(["run", str(TASK), "--viewer", "--log", str(tmp_path / "e.jsonl")]) == 2
     assert "needs a display" in capsys.readouterr().err
     assert not (tmp_path / "e.jsonl").exists()
+    (tmp_path / "r.rrd").write_bytes(b"")
+    assert cli.main(["view", str(tmp_path / "r.rrd")]) == 2  # no display: one clear line
+    assert "needs a display" in capsys.readouterr().err
 
 
 def test_a_supervisor_fault_is_an_error_entry(tmp_path):
