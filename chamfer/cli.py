@@ -95,6 +95,14 @@ def cmd_run(args) -> int:
     from .telemetry import EventLogSink
 
     task = _load(args.task, _parse_sets(args.set))
+    from chamfer.hardware import ROBOTS
+
+    from chamfer.controllers import REGISTRY as LAWS
+
+    if args.robot and args.robot not in ROBOTS:
+        raise _Exit(f"chamfer: unknown robot {args.robot!r} (known: {', '.join(ROBOTS)})")
+    if args.controller and args.controller not in LAWS:
+        raise _Exit(f"chamfer: unknown controller {args.controller!r} (known: {', '.join(LAWS)})")
     scenario = None
     if args.scenario:  # reproduce one of the task's scenarios: its params, faults, seed
         scenario = next((s for s in task.scenarios if s.name == args.scenario), None)

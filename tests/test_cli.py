@@ -74,3 +74,10 @@ def test_run_reproduces_a_scenario_and_checks_it(tmp_path):
     assert "search → insert → search" in r.stdout and "as expected" in r.stdout
     r = chamfer("run", TASK, "--scenario", "nope", cwd=tmp_path)
     assert r.returncode == 2 and "no scenario 'nope'" in r.stderr
+
+
+def test_unknown_robot_or_controller_is_one_line(tmp_path):
+    for flag, value in (("--robot", "kinova_x"), ("--controller", "nak")):
+        r = chamfer("run", TASK, flag, value, cwd=tmp_path)
+        assert r.returncode == 2 and "Traceback" not in r.stderr
+        assert r.stderr.strip().startswith(f"chamfer: unknown {flag[2:]} {value!r}")
