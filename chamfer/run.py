@@ -114,9 +114,9 @@ class Run:
         self._hold_damping = np.array([spec.damping[a] for a in self.axes])
 
     def _start_world(self, start) -> tuple[float, ...]:
-        pose = np.array([start.get(a, 0.0) for a in ("x", "y", "z")])
-        p = self.frame.origin + self.frame.R @ pose
-        return (p[0], p[1], p[2], start.get("rz", 0.0) + self.frame.yaw)
+        """The task's start pose (task frame; x, y, z, rz) in world coordinates."""
+        axes = ("x", "y", "z", "rz")
+        return tuple(self.frame.to_world(np.array([start.get(a, 0.0) for a in axes]), axes))
 
     def execute(self) -> RunResult:
         robot, kin, ctrl, ex, tel = self.robot, self.kin, self.controller, self.executor, self.telemetry

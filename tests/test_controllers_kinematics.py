@@ -40,3 +40,9 @@ def test_velocity_is_the_derivative_of_the_pose(arm):
     k.update(pin.integrate(model, q, dq * h), dq)
     # linear axes only: on a 6-axis arm the yaw angle is not the integral of ω_z
     assert ((k.pose - p0) / h)[:3] == pytest.approx(v[:3], rel=1e-4, abs=1e-6)
+
+
+def test_task_frame_to_world():
+    f = TaskFrame((1.0, 2.0, 3.0), math.pi / 2)
+    w = f.to_world(np.array([0.1, 0.0, 0.02, 0.3]), ("x", "y", "z", "rz"))
+    assert w == pytest.approx([1.0, 2.1, 3.02, 0.3 + math.pi / 2])  # task x is world y
