@@ -1,0 +1,53 @@
+"""`chamfer schema` as an editor uses it: every task file we ship validates against it,
+and a file the loader rejects for its shape is rejected by the schema too."""
+
+import json
+from pathlib import Path
+
+import re
+
+import jsonschema
+import pytest
+import yaml
+
+from chamfer.automata.jsonschema import task_schema
+
+
+class Yaml12(yaml.SafeLoader):
+    """Booleans as YAML 1.2 (and yaml-language-server) read them: only true/false. PyYAML's
+    1.1 rules would turn the key ``on:`` into True."""
+
+
+Yaml12.yaml_implicit_resolvers = {
+    k: [(tag, rx) for tag, rx in v if tag != "tag:yaml.org,2002:bool"]
+    for k, v in yaml.SafeLoader.yaml_implicit_resolvers.items()}
+Yaml12.add_implicit_resolver("tag:yaml.org,2002:bool",
+                             re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"), list("tTfF"))
+
+
+def load(path):
+    return yaml.load(path.read_text(), Loader=Yaml12)
+
+ROOT = Path(__file__).parent.parent
+TASKS = sorted((ROOT / "tasks").glob("*.yaml"))
+
+
+@pytest.fixture(scope="module")
+def validator():
+    schema = task_schema()
+    jsonschema.Draft202012Validator.check_schema(schema)
+    return jsonschema.Draft202012Validator(schema)
+
+
+@pytest.mark.parametrize("path", TASKS, ids=lambda p: p.name)
+def test_shipped_task_files_validate(validator, path):
+    errors = sorted(validator.iter_errors(load(path)), key=str)
+    assert not errors, "\n".join(f"{'/'.join(map(str, e.path))}: {e.message}" for e in errors[:5])
+
+
+def test_shape_errors_are_caught(validator):
+    doc = load(TASKS[0])
+    doc["controller"]["type"] = "nak"
+    doc["states"][next(iter(doc["states"]))]["behavior"] = {}  # American spelling: unknown key
+    messages = [e.message for e in validator.iter_errors(doc)]
+    assert any("nak" in m for m in messages) and any("behavior" in m for m in messages)
