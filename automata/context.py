@@ -72,6 +72,14 @@ class Ctx:
                 raise self.key_loc(m, k).error(
                     f"unknown key {k!r} in {what} (allowed: {', '.join(allowed)}){suggest(k, allowed)}")
 
+    def one_of(self, m: MDict, keys: tuple[str, str], what: str, alternatives: str | None = None) -> str:
+        """The one of ``keys`` that ``m`` gives; an error naming them if it gives none or both."""
+        given = [k for k in keys if k in m]
+        if len(given) != 1:
+            alternatives = alternatives or f"'{keys[0]}' or '{keys[1]}'"
+            raise m.loc.error(f"{what}: give exactly one of {alternatives}")
+        return given[0]
+
     def require(self, m: MDict, key: str, what: str) -> None:
         if key not in m:
             raise m.loc.error(f"{what} needs {key!r}")

@@ -148,11 +148,7 @@ class Threshold(_Held):
     @classmethod
     def parse(cls, name, spec, ctx):
         ctx.require(spec, "signal", f"detector {name!r}")
-        sides = [k for k in ("above", "below") if k in spec]
-        if len(sides) != 1:
-            raise ctx.loc_of(spec).error(
-                f"detector {name!r}: give exactly one of 'above' or 'below'")
-        side = sides[0]
+        side = ctx.one_of(spec, ("above", "below"), f"detector {name!r}")
         sig = _quantity_expr(ctx, spec, "signal", name)
         thr = ctx.expr(spec, side, sig.kind, f"detector {name!r} {side}")
         hyst = 0.0
@@ -208,17 +204,15 @@ class Edge(_Held):
 
     @classmethod
     def parse(cls, name, spec, ctx):
-        sides = [k for k in ("falls_from", "rises_from") if k in spec]
-        if len(sides) != 1:
-            raise spec.loc.error(f"detector {name!r}: give exactly one of 'falls_from' or 'rises_from'")
+        side = ctx.one_of(spec, ("falls_from", "rises_from"), f"detector {name!r}")
         ctx.require(spec, "to", f"detector {name!r}")
         sig = _quantity_expr(ctx, spec, "edge", name)
-        frm = ctx.expr(spec, sides[0], sig.kind, f"detector {name!r} {sides[0]}")
+        frm = ctx.expr(spec, side, sig.kind, f"detector {name!r} {side}")
         to = ctx.expr(spec, "to", sig.kind, f"detector {name!r} to")
-        falls = sides[0] == "falls_from"
+        falls = side == "falls_from"
         if frm.const is not None and to.const is not None and (frm.const < to.const if falls else frm.const > to.const):
             raise ctx.val_loc(spec, "to").error(
-                f"detector {name!r}: 'to' must be {'below' if falls else 'above'} '{sides[0]}'")
+                f"detector {name!r}: 'to' must be {'below' if falls else 'above'} '{side}'")
         return {"signal": sig, "from": frm, "to": to, "falls": falls, "hold": _hold(ctx, spec, name),
                 "lowpass": _lowpass(ctx, spec, name), "names": sig.names | frm.names | to.names}
 
@@ -257,16 +251,15 @@ class Change(_Held):
     @classmethod
     def parse(cls, name, spec, ctx):
         ctx.require(spec, "from", f"detector {name!r}")
-        sides = [k for k in ("by", "beyond") if k in spec]
-        if len(sides) != 1:
-            raise spec.loc.error(f"detector {name!r}: give exactly one of 'by' (signed) or 'beyond' (either way)")
+        side = ctx.one_of(spec, ("by", "beyond"), f"detector {name!r}",
+                          "'by' (signed) or 'beyond' (either way)")
         sig = _quantity_expr(ctx, spec, "change", name)
         ref = None
         if spec["from"] != "entry":
             ref = ctx.expr(spec, "from", sig.kind, f"detector {name!r} from")
-        amount = ctx.expr(spec, sides[0], sig.kind, f"detector {name!r} {sides[0]}")
+        amount = ctx.expr(spec, side, sig.kind, f"detector {name!r} {side}")
         names = sig.names | amount.names | (ref.names if ref else frozenset())
-        return {"signal": sig, "from": ref, "amount": amount, "signed": sides[0] == "by",
+        return {"signal": sig, "from": ref, "amount": amount, "signed": side == "by",
                 "hold": _hold(ctx, spec, name), "lowpass": _lowpass(ctx, spec, name), "names": names}
 
     def __init__(self, name, options):

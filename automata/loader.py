@@ -230,10 +230,7 @@ def _injections(ctx: Ctx, m: MDict, scenario: str) -> list[Injection]:
                 f"injection signal must be one of {', '.join(WRENCH_SIGNALS)}, got {sig!r}"
                 f"{suggest(sig, WRENCH_SIGNALS)}")
         kind = "force" if sig[0] == "f" else "torque"
-        modes = [k for k in ("value", "add") if k in im]
-        if len(modes) != 1:
-            raise im.loc.error("injection: give exactly one of 'value' or 'add'")
-        mode = modes[0]
+        mode = ctx.one_of(im, ("value", "add"), "injection")
         if mode == "value" and im["value"] == "nan":  # a dead sensor channel
             amount = math.nan
         else:
