@@ -97,12 +97,10 @@ def cmd_run(args) -> int:
     task = _load(args.task, _parse_sets(args.set))
     from chamfer.hardware import ROBOTS
 
-    from chamfer.controllers import REGISTRY as LAWS
-
     if args.robot and args.robot not in ROBOTS:
         raise _Exit(f"chamfer: unknown robot {args.robot!r} (known: {', '.join(ROBOTS)})")
-    if args.controller and args.controller not in LAWS:
-        raise _Exit(f"chamfer: unknown controller {args.controller!r} (known: {', '.join(LAWS)})")
+    if args.controller:
+        args.controller = _law(args.controller, "chamfer")
     scenario = None
     if args.scenario:  # reproduce one of the task's scenarios: its params, faults, seed
         scenario = next((s for s in task.scenarios if s.name == args.scenario), None)
@@ -164,17 +162,24 @@ def cmd_run(args) -> int:
     return 0 if result.outcome == "accept" else 1
 
 
+def _law(name: str, prog: str) -> str:
+    """A control law's registry name from what the user typed (a name or an alias)."""
+    from chamfer.controllers import ALIASES, REGISTRY, canonical
+
+    try:
+        return canonical(name)
+    except KeyError:
+        known = ", ".join([*REGISTRY, *(f"{a} (= {n})" for a, n in ALIASES.items())])
+        raise _Exit(f"{prog}: unknown controller {name!r} (known: {known})") from None
+
+
 def cmd_sweep(args) -> int:
     from . import sweep
 
     overrides = _parse_sets(args.set)
     task = _load(args.task, overrides)
-    controllers = [c.strip() for c in args.controller.split(",") if c.strip()] or [task.controller.type]
-    from chamfer.controllers import REGISTRY
-
-    unknown = [c for c in controllers if c not in REGISTRY]
-    if unknown:
-        raise _Exit(f"chamfer sweep: unknown controller {unknown[0]!r} (known: {', '.join(REGISTRY)})")
+    names = [c.strip() for c in args.controller.split(",") if c.strip()] or [task.controller.type]
+    controllers = [_law(c, "chamfer sweep") for c in names]
     if args.trials < 1 or args.jobs < 1:
         raise _Exit("chamfer sweep: --trials and --jobs must be at least 1")
     seed = task.scene.seed if args.seed is None else args.seed

@@ -26,5 +26,16 @@ REGISTRY: dict[str, type[Controller]] = {cls.name: cls for cls in (
     PositionControl,            # computed torque baseline
 )}
 
+# Other names the literature uses for a law (004 writes "IFC" for implicit force control).
+ALIASES = {"ifc": "implicit"}
+
+
+def canonical(name: str) -> str:
+    """The registry name of a law given its name or an alias; KeyError if unknown."""
+    name = ALIASES.get(name, name)
+    if name not in REGISTRY:
+        raise KeyError(name)
+    return name
+
 __all__ = ["Behaviour", "Controller", "JointTarget", "Kinematics", "TaskFrame", "Switch",
-           "REGISTRY"]
+           "ALIASES", "REGISTRY", "canonical"]

@@ -81,3 +81,12 @@ def test_unknown_robot_or_controller_is_one_line(tmp_path):
         r = chamfer("run", TASK, flag, value, cwd=tmp_path)
         assert r.returncode == 2 and "Traceback" not in r.stderr
         assert r.stderr.strip().startswith(f"chamfer: unknown {flag[2:]} {value!r}")
+
+
+def test_the_literature_alias_of_a_law_is_accepted_and_unknown_names_list_it(tmp_path):
+    from chamfer.controllers import canonical
+
+    assert canonical("ifc") == "implicit" and canonical("nac") == "nac"
+    r = chamfer("sweep", TASK, "--controller", "nac,ifcc", "--trials", "1", cwd=tmp_path)
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert "unknown controller 'ifcc'" in r.stderr and "ifc (= implicit)" in r.stderr
