@@ -48,7 +48,10 @@ DEFAULTS: dict[str, float] = {
     "small_hole": 0.058,           # m
     "large_hole": 0.074,           # m
     "large_hole_fraction": 0.5,    # chance that a lower layer's hole is the large one
-    "max_hole_offset": 0.0275,     # m, hole centre from its layer's centre (a disc)
+    "max_hole_offset": 0.0275,     # m, hole centre from its layer's centre (a disc); with
+                                   #   the layers' 15 mm play, up to 004's 42.5 mm eccentricity
+    "min_eccentricity": 0.0,       # m, lower holes at least this far from the container's
+                                   #   centre at the start (worst-case scenarios)
     "peg_diameter": 0.051,         # m
     "peg_length": 0.120,           # m: long enough to pass all six layers
     "layer_density": 1190.0,       # kg/m^3, plexiglass
@@ -89,10 +92,17 @@ def draw_layout(p: dict[str, float], rng: np.random.Generator, tries: int = 1000
                 "layer_xy": (rng.uniform(-1, 1) * max(play[0] - 5e-4, 0.0),
                              rng.uniform(-1, 1) * max(play[1] - 5e-4, 0.0)),
             })
-        if all(reachable(out[:k], out[k], play, p["peg_diameter"]) for k in range(1, n)):
+        if all(reachable(out[:k], out[k], play, p["peg_diameter"]) for k in range(1, n)) \
+                and all(eccentricity(lay) >= p["min_eccentricity"] for lay in out[1:]):
             return out
     raise ValueError(f"no feasible multi-tier layout in {tries} draws: holes too far apart "
-                     "for the layers' play (reduce max_hole_offset)")
+                     "for the layers' play (reduce max_hole_offset or min_eccentricity)")
+
+
+def eccentricity(layer: dict) -> float:
+    """How far a layer's hole lies from the container's centre (m)."""
+    return math.hypot(layer["layer_xy"][0] + layer["hole_in_layer"][0],
+                      layer["layer_xy"][1] + layer["hole_in_layer"][1])
 
 
 def reachable(above: list[dict], layer: dict, play, peg_diameter: float, margin: float = 5e-4) -> bool:
@@ -105,7 +115,8 @@ def reachable(above: list[dict], layer: dict, play, peg_diameter: float, margin:
     hx = layer["layer_xy"][0] + layer["hole_in_layer"][0]
     hy = layer["layer_xy"][1] + layer["hole_in_layer"][1]
     for j in above:
-        clearance = 0.5 * (j["hole_diameter"] - peg_diameter) - margin
+        # a hole barely wider than the peg (a jam scenario) pins the peg to it, no more
+        clearance = max(0.5 * (j["hole_diameter"] - peg_diameter) - margin, 0.0)
         dx = abs(hx - j["hole_in_layer"][0]) - play[0]
         dy = abs(hy - j["hole_in_layer"][1]) - play[1]
         if math.hypot(max(dx, 0.0), max(dy, 0.0)) > clearance:

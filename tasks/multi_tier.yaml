@@ -27,6 +27,9 @@ scene:
     peg_diameter: 51 mm
     container_width: 190 mm
     container_depth: 200 mm
+    max_hole_offset: 27.5 mm     # in its layer; with the 15 mm play: 004's 42.5 mm eccentricity
+    min_eccentricity: 0 mm       # worst cases: lower holes at least this far off centre
+    large_hole_fraction: 0.5     # chance a lower layer's hole is 74 mm rather than 58 mm
 task_frame: {origin: [0.55 m, 0.25 m, 0.40 m]}   # container centre on the top layer: layer 1's hole
 start: {x: 40 mm, y: 0 mm, z: 30 mm, rz: 0 deg}   # M1 lands on layer 1, beside its known hole
 
@@ -149,3 +152,22 @@ scenarios:
     expect: {outcome: accept, time_below: 60 s, peak_force_below: 80 N,
              visited: [approach, search, search.search_initialisation, move,
                        search.boundary_location, move, accept]}
+  - name: worst-case eccentricity   # every lower hole 12-22 mm off the container's centre
+    seeds: [4, 7]
+    params: {min_eccentricity: 12 mm}
+    expect: {outcome: accept, time_below: 90 s, peak_force_below: 80 N,
+             visited: [approach, search, move, search.boundary_location, move, accept]}
+  # 004 Fig. 5.11: a dropout mid-search of layer 2. The next contact is too high, so
+  # layer -= 1 and the suspended search resumes. Blind for 80 ms, NAC presses on towards
+  # its 20 N and the layer meets it with 85-90 N; easing off from there, the force dips
+  # once more, a second false found hole, recovered the same way (seed 1).
+  - name: false found hole
+    seeds: [1]
+    inject: [{at: 14 s, for: 80 ms, signal: fz, value: 0 N}]
+    expect: {outcome: accept, time_below: 60 s, peak_force_below: 120 N,
+             visited: [search.rectangular_search, move, search.rectangular_search, move, accept]}
+  - name: hole too tight            # layer 1's hole 0.2 mm over the peg: it jams on the rim
+    seeds: [1]                      # the search runs out and the program faults
+    params: {small_hole: 51.2 mm, large_hole_fraction: 0, layers: 2}
+    expect: {outcome: fault, time_below: 120 s, peak_force_below: 80 N,
+             visited: [approach, search, search.rectangular_search, fault], events: [done]}

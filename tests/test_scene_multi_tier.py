@@ -120,3 +120,15 @@ def test_holed_plate_refuses_a_hole_that_does_not_fit():
     assert len(holed_plate(0.16, 0.17, 0.011, (0.0, 0.0), 0.058)) == 4 + 24
     with pytest.raises(ValueError, match="does not fit"):
         holed_plate(0.16, 0.17, 0.011, (0.05, 0.0), 0.074)
+
+
+def test_worst_case_layouts_keep_their_holes_off_centre_and_stay_assemblable():
+    from chamfer.scenes.multi_tier import draw_layout, eccentricity, reachable
+
+    p = dict(DEFAULTS, min_eccentricity=0.012)
+    play = (0.015, 0.015)
+    layout = draw_layout(p, np.random.default_rng(4))
+    assert all(eccentricity(lay) >= 0.012 for lay in layout[1:])
+    assert all(reachable(layout[:k], layout[k], play, p["peg_diameter"]) for k in range(1, len(layout)))
+    with pytest.raises(ValueError, match="min_eccentricity"):
+        draw_layout(dict(DEFAULTS, min_eccentricity=0.030), np.random.default_rng(4), tries=200)
