@@ -106,8 +106,10 @@ def task_schema() -> dict:
                             "yaw": VALUE}),
         "start": _axes(),
         "variables": {"type": "object", "propertyNames": NAME, "additionalProperties": {
-            "description": "a number, a value with units, true/false, a string or a list",
-            "type": ["number", "string", "boolean", "array"]}},
+            "description": "a number, a value with units, true/false, a string, a list, or "
+                           "{scene: <scene parameter>} to start from the scene's value",
+            "anyOf": [{"type": ["number", "string", "boolean", "array"]},
+                      _obj({"scene": {"type": "string"}}, required=("scene",))]}},
         "detectors": {"type": "object", "propertyNames": NAME,
                       "additionalProperties": {"$ref": "#/$defs/detector"}},
         "behaviours": {"type": "object", "propertyNames": NAME,

@@ -114,19 +114,41 @@ def _task_frame(ctx: Ctx, root: MDict) -> TaskFrameSpec:
     return tf
 
 
-def _variables(ctx: Ctx, root: MDict, signals: dict[str, str]):
+def _variables(ctx: Ctx, root: MDict, signals: dict[str, str], scene: SceneSpec):
     """Numbers with units, booleans, strings and lists (of plain values). A string that
-    starts like a number is a quantity (so a unit typo is an error, not a string)."""
-    values, kinds = {}, {}
+    starts like a number is a quantity (so a unit typo is an error, not a string).
+
+    ``{scene: name}`` starts a variable from a scene parameter: the part's nominal design
+    (how many layers, how thick), which the program may know, stated once. Returns the
+    values, their kinds and those bindings."""
+    values, kinds, bound = {}, {}, {}
     if "variables" not in root:
-        return values, kinds
+        return values, kinds, bound
     m = ctx.mapping(root["variables"], "variables", ctx.val_loc(root, "variables"))
     for k in m:
         ctx.ident(m, k, "variable")
         if k in signals:
             raise ctx.key_loc(m, k).error(f"variable {k!r} has the name of a signal")
-        values[k], kinds[k] = _variable_value(ctx, m, k)
-    return values, kinds
+        if isinstance(m[k], MDict):
+            bound[k] = _scene_binding(ctx, m, k, scene)
+            values[k], kinds[k] = scene.params[bound[k]], scene.param_kinds[bound[k]]
+        else:
+            values[k], kinds[k] = _variable_value(ctx, m, k)
+    return values, kinds, bound
+
+
+def _scene_binding(ctx: Ctx, m, k, scene: SceneSpec) -> str:
+    b = m[k]
+    if list(b) != ["scene"] or not isinstance(b["scene"], str):
+        raise ctx.val_loc(m, k).error(f"variable {k!r}: a mapping is not a value (use a number, "
+                                      "a value with units, true/false, a string, a list, or "
+                                      "{scene: <scene parameter>})")
+    name = b["scene"]
+    if name not in scene.params:
+        raise ctx.val_loc(b, "scene").error(
+            f"variable {k!r}: no scene parameter {name!r} (scene params: "
+            f"{', '.join(scene.params) or 'none'}){suggest(name, scene.params)}")
+    return name
 
 
 def _variable_value(ctx: Ctx, m, k):
@@ -357,7 +379,7 @@ def _load(text, file, overrides, axes) -> Task:
     if "start" in root:
         sm = ctx.mapping(root["start"], "start", ctx.val_loc(root, "start"))
         start = ctx.axis_values(sm, "length", "start")
-    variables, vkinds = _variables(ctx, root, signals)
+    variables, vkinds, scene_variables = _variables(ctx, root, signals, scene)
     ctx.variables = dict(vkinds)
     ctx.names = {**signals, **vkinds}
     detectors = _detectors(ctx, root)
@@ -378,7 +400,7 @@ def _load(text, file, overrides, axes) -> Task:
                 variable_kinds=vkinds, detectors=detectors, initial=initial, states=states,
                 scenarios=[], path=file, locs={k: root.kloc[k] for k in root},
                 behaviours={k: templates.kloc[k] for k in templates} if templates else {},
-                used_templates=used, includes=includes)
+                used_templates=used, includes=includes, scene_variables=scene_variables)
     resolve(task)
     check_determinism(task)
     task.scenarios = _scenarios(ctx, root, task)

@@ -168,6 +168,9 @@ class Task:
     behaviours: dict[str, Loc] = field(default_factory=dict)  # templates, where defined
     used_templates: set[str] = field(default_factory=set)
     includes: list[str] = field(default_factory=list)  # files read through ``include:``
+    # variables that start from a scene parameter (``layers: {scene: layers}``): the run
+    # sets them from the parameters the scene is actually built with (scenario, --set)
+    scene_variables: dict[str, str] = field(default_factory=dict)
 
     @property
     def task_frame_origin(self) -> tuple[float, ...]:

@@ -85,6 +85,8 @@ class Run:
 
         spec = task.controller
         program = compile_task(task)
+        for var, param in task.scene_variables.items():  # the scene as built, not as written
+            program.variables[var] = params[param]
         self.controller_name = controller or spec.type
         arm = (self.robot.model, self.kin, self.robot.dt, self.robot.friction, self.robot.effort_limit)
         # States may name their own law (`controller:` in a state); then a Switch holds

@@ -35,8 +35,8 @@ start: {x: 40 mm, y: 0 mm, z: 30 mm, rz: 0 deg}   # M1 lands on layer 1, beside 
 
 variables:
   layer: 1                       # the layer being searched (S_layer) or reached (M_layer)
-  layers: 6                      # `--set layers=4` for a shorter stack
-  thickness: 11 mm
+  layers: {scene: layers}        # the stack as designed: `--set scene.params.layers=4`
+  thickness: {scene: layer_thickness}
   z0: 0 mm                       # height at the last found hole
   located: false                 # boundary location done (it runs once)
   hole_x: 0 mm                   # the search starts here: layer 1's known hole, then

@@ -215,3 +215,32 @@ def test_validate_warnings(tmp_path):
     assert any("'limbo' is not final and has no outgoing transition" in x for x in w), w
     assert not any("'limbo' is unreachable" in x for x in w)
     assert all(x.startswith(f"{path}:") for x in w)
+
+
+def test_a_variable_can_start_from_a_scene_parameter(tmp_path):
+    path, _ = broken(tmp_path, "  depth: 9 mm", "  depth: {scene: plate_thickness}")
+    t = load_task(path)
+    assert t.scene_variables == {"depth": "plate_thickness"}
+    assert t.variables["depth"] == pytest.approx(0.011) and t.variable_kinds["depth"] == "length"
+    # --set of the scene parameter moves the variable with it; --set of the variable unbinds it
+    assert load_task(path, {"scene.params.plate_thickness": "8 mm"}).variables["depth"] == pytest.approx(0.008)
+    assert load_task(path, {"depth": "6 mm"}).scene_variables == {}
+
+
+@pytest.mark.parametrize("new,message", [
+    ("{scene: plate_thicknes}", "no scene parameter 'plate_thicknes'"),
+    ("{scene: plate_thickness, x: 1}", "a mapping is not a value"),
+    ("{scene: 3}", "a mapping is not a value"),
+])
+def test_a_scene_bound_variable_names_a_real_parameter(tmp_path, new, message):
+    path, line = broken(tmp_path, "  depth: 9 mm", f"  depth: {new}")
+    e = load_error(path)
+    assert e.line == line and message in str(e)
+
+
+def test_the_run_starts_a_scene_bound_variable_from_the_scene_it_builds():
+    from chamfer.run import Run
+
+    task = load_task(REPO_TASKS / "multi_tier.yaml")
+    assert Run(task, seed=1).executor.variables["layers"] == 6
+    assert Run(task, seed=1, scene_params={"layers": 2}).executor.variables["layers"] == 2
