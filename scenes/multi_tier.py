@@ -33,7 +33,7 @@ import math
 import mujoco
 import numpy as np
 
-from . import preflight
+from . import display, preflight
 from .base import (FIXTURE_BODY, PART_BIT, TOOL_MOUNT_BODY, Scene, add_floor, add_peg, add_wrist_compliance,
                    load_robot_spec, merge_params, set_inertial)
 from .geometry import holed_plate
@@ -175,10 +175,12 @@ def add_layer(spec: mujoco.MjSpec, k: int, origin, layout: dict, p: dict[str, fl
                      friction=friction, group=3, rgba=[0, 0, 0, 0], **contact)
     for i, b in enumerate(holed_plate(w, dpt, t, layout["hole_in_layer"], layout["hole_diameter"],
                                       int(p["segments"]))):
-        body.add_geom(name=f"layer{k}_hole{i}", type=_BOX, size=list(b.half), pos=list(b.centre),
-                      quat=b.quat, contype=0, conaffinity=PART_BIT,
-                      friction=[p["peg_friction"], 0.005, 0.0001],
-                      rgba=LAYER_RGBA, **contact)
+        display.hide(body.add_geom(name=f"layer{k}_hole{i}", type=_BOX, size=list(b.half),
+                                   pos=list(b.centre), quat=b.quat, contype=0, conaffinity=PART_BIT,
+                                   friction=[p["peg_friction"], 0.005, 0.0001],
+                                   rgba=LAYER_RGBA, **contact))
+    profile = display.plate_profile(w, dpt, [display.circle(layout["hole_in_layer"], layout["hole_diameter"])])
+    display.attach(spec, body, f"layer{k}_mesh", display.extrude(profile, t), LAYER_RGBA)
 
 
 def build_multi_tier(params: dict[str, float] | None, seed: int, task_frame_origin,

@@ -15,6 +15,7 @@ import numpy as np
 from . import preflight
 from .base import (FIXTURE_BODY, PART_BIT, TOOL_MOUNT_BODY, Scene, add_floor, add_peg, add_wrist_compliance,
                    contact_class, load_robot_spec, merge_params, set_inertial)
+from . import display
 from .geometry import holed_plate
 
 DEFAULTS: dict[str, float] = {
@@ -39,10 +40,12 @@ def add_plate(spec: mujoco.MjSpec, centre_top, hole_d: float, thickness: float,
     body = spec.worldbody.add_body(name=FIXTURE_BODY, pos=[cx, cy, top])  # no joint: welded
     set_inertial(body, 2.0, [0, 0, -0.5 * thickness], [0.01, 0.01, 0.02])
     cls = contact_class(spec)
+    rgba = [0.55, 0.45, 0.35, 1]
     for k, b in enumerate(holed_plate(size, size, thickness, (0.0, 0.0), hole_d, segments)):
-        body.add_geom(cls, name=f"plate_{k}", type=_BOX, contype=0, conaffinity=PART_BIT,
-                      size=list(b.half), pos=list(b.centre), quat=b.quat,
-                      rgba=[0.55, 0.45, 0.35, 1])
+        display.hide(body.add_geom(cls, name=f"plate_{k}", type=_BOX, contype=0, conaffinity=PART_BIT,
+                                   size=list(b.half), pos=list(b.centre), quat=b.quat, rgba=rgba))
+    profile = display.plate_profile(size, size, [display.circle((0.0, 0.0), hole_d)])
+    display.attach(spec, body, "plate_mesh", display.extrude(profile, thickness), rgba)
     # Legs near the plate's corners, floor to underside: the space under the hole is
     # open so the peg can pass through.
     leg_h = top - thickness

@@ -16,6 +16,7 @@ from rerun.chunk import RrdReader
 from chamfer import cli
 from chamfer.automata import load_task
 from chamfer.rerun_sink import WRENCH_SCALE, RerunSink, grpc_url
+from chamfer.rerun_scene import VISIBLE_GROUPS
 from chamfer.run import Run
 from chamfer.telemetry import EventLogSink, Fanout, Telemetry
 
@@ -88,7 +89,7 @@ def test_expected_entities(recorded):
                 "/world/peg", "/world/peg/peg", "/world/link1", "/world/link2", "/world/quill",
                 "/world/fixture", "/world/task_frame/attractor", "/world/task_frame/model",
                 "/world/task_frame/wrench", "/signals/events/fz", "/signals/events/z"}
-    expected |= {f"/world/fixture/plate_{i}" for i in range(24)}
+    expected.add("/world/fixture/plate_mesh")  # the display mesh, not the collision boxes
     expected |= {f"/signals/{g}/{n}" for g, names in
                  [("force", "fx fy fz"), ("torque", "tx ty tz"), ("position", "x y z rz"),
                   ("attractor", "ax ay az arz")] for n in names.split()}
@@ -96,7 +97,9 @@ def test_expected_entities(recorded):
     assert rec.reader.blueprints(), "no default blueprint in the file"
     geoms = [e for e in rec.entities if e.count("/") == 3 and e.startswith("/world/")
              and not e.startswith("/world/task_frame")]
-    assert len(geoms) + 1 == m.ngeom  # every geom of the model, the floor directly under world
+    visible = [g for g in range(m.ngeom) if m.geom_group[g] in VISIBLE_GROUPS and m.geom_rgba[g][3] > 0]
+    assert len(geoms) + 1 == len(visible) < m.ngeom  # the floor sits directly under world
+    assert "/world/fixture/plate_0" not in rec.entities  # collision boxes stay hidden
 
 
 def test_scene_matches_the_model(recorded):
@@ -111,10 +114,12 @@ def test_scene_matches_the_model(recorded):
     r, g, b, a = (np.round(m.geom_rgba[peg] * 255)).astype(int)
     assert colors[0] == (int(r) << 24) | (int(g) << 16) | (int(b) << 8) | int(a)  # RGBA packed
 
-    plate = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "plate_5")
-    (_, _, half), = rec.rows("/world/fixture/plate_5", "Boxes3D:half_sizes")
-    (_, _, pos), = rec.rows("/world/fixture/plate_5", "Transform3D:translation")
-    assert half[0] == pytest.approx(m.geom_size[plate][:3], rel=1e-6)
+    plate = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "plate_mesh")
+    (_, _, verts), = rec.rows("/world/fixture/plate_mesh", "Mesh3D:vertex_positions")
+    (_, _, pos), = rec.rows("/world/fixture/plate_mesh", "Transform3D:translation")
+    mesh = m.geom_dataid[plate]
+    va, vn = m.mesh_vertadr[mesh], m.mesh_vertnum[mesh]
+    assert np.asarray(verts).reshape(-1, 3) == pytest.approx(m.mesh_vert[va:va + vn], abs=1e-7)
     assert pos[0] == pytest.approx(m.geom_pos[plate], abs=1e-6)
     # The fixture does not move: its pose is logged once, static, where MuJoCo has it.
     fixture = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "fixture")
