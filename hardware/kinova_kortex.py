@@ -1,0 +1,493 @@
+"""The real Kinova Gen3 Lite in low-level current mode, through Kinova's ``kortex_api``.
+
+002 ch. 4.1.1: Kortex's high-level mode only takes positions and velocities; its
+low-level mode takes a motor current per actuator at 1 kHz, without the high-level
+protections. ``KortexArm`` is that low-level side behind ``CurrentModeArm``, so the
+adapter that runs on the simulated plant runs here unchanged.
+
+What the arm is told, in order (the calls and their names are Kinova's: the
+``108-Gen3_torque_control`` example and ``utilities.py`` of Kinovarobotics/kortex, and
+the 002 authors' own client, tud-amr/mobile-manipulator-compliance):
+
+start
+  1. TCP transport to port 10000 (configuration calls) and UDP to 10001 (the 1 kHz
+     cyclic channel), a ``RouterClient`` and a session (``CreateSessionInfo``) on each.
+  2. The actuators' device ids from ``DeviceManager.ReadAllDevices`` (actuator device
+     types, in their ``order``): on the Gen3 Lite they are not simply 1..6 (002's
+     client hard-codes 1, 2, 3, 4, 5, 7).
+  3. One ``RefreshFeedback``; every actuator's command starts at what it measures
+     (position, and the current it draws now) so that nothing jumps.
+  4. ``SetServoingMode(LOW_LEVEL_SERVOING)``, a first frame through ``Refresh``, then per
+     actuator: its command re-aligned to the newest measurement, a frame, and
+     ``SetControlMode(CURRENT)`` for its device id.
+each cycle (``write``)
+  the currents into ``current_motor``, the position command re-aligned to the measured
+  one (Kinova's example does this so that a lost link ends in a following-error fault
+  and the actuator's own position hold rather than in a runaway), ``frame_id`` + 1
+  (wrapping at 65535) copied to every ``command_id``, ``Refresh`` paced to the period.
+stop (idempotent; on normal exit, on a fault, on Ctrl-C, from ``atexit``/``__exit__``)
+  every actuator back to ``POSITION`` (its command first aligned to the measurement),
+  ``SetServoingMode(SINGLE_LEVEL_SERVOING)`` (the high level, which holds position),
+  both sessions closed, both transports disconnected. Every step runs even when an
+  earlier one failed; the failures are kept in ``stop_errors``.
+
+Watchdog: a cycle is *missed* when ``Refresh`` raises or returns more than one period
+after its deadline. ``max_missed`` missed cycles in a row, a non-finite current
+command, or ``max_missed`` periods without any ``write`` (a stalled controller; a
+background thread watches) fault the arm: it is stopped at once, ``read()`` then returns
+non-finite readings (the safety supervisor turns them into a fault, as with the
+AdeptOne link) and ``write()`` sends nothing. Counts are in ``stats``.
+
+Units at this interface are SI (rad, rad/s, A). Kortex reports degrees in [0, 360) and
+degrees per second; positions are unwrapped into continuous angles (the first reading
+is folded into (-180, 180], the Gen3 Lite's joint ranges lie inside it).
+
+``kortex_api`` is optional: Kinova ships it as a wheel, not on PyPI. Without it,
+constructing ``KortexArm`` raises ``KortexUnavailable`` with the install line.
+"""
+
+from __future__ import annotations
+
+import atexit
+import collections
+import collections.abc
+import importlib
+import math
+import threading
+import time
+from dataclasses import dataclass, field
+from types import SimpleNamespace
+
+import numpy as np
+
+from .current_mode import ActuatorFeedback, CurrentModeArm
+
+TCP_PORT = 10000   # Kortex: configuration and high-level calls
+UDP_PORT = 10001   # Kortex: BaseCyclic at 1 kHz
+DEFAULT_IP = "192.168.1.10"
+FRAME_ID_MAX = 65535
+SERVO_ENABLE = 1   # ActuatorCyclic CommandFlags: servoing enabled
+ACTUATOR_TYPES = ("BIG_ACTUATOR", "MEDIUM_ACTUATOR", "SMALL_ACTUATOR", "XBIG_ACTUATOR")
+
+INSTALL_HINT = (
+    "the real Kinova backend needs Kinova's kortex_api, which is not installed: "
+    "download the wheel from Kinova's artifactory "
+    "(https://artifactory.kinovaapps.com/artifactory/generic-public/kortex/API/2.6.0/"
+    "kortex_api-2.6.0.post3-py3-none-any.whl) and run "
+    "`pip install protobuf==3.20.3 deprecated && "
+    "pip install kortex_api-2.6.0.post3-py3-none-any.whl --no-deps`")
+
+
+class KortexUnavailable(RuntimeError):
+    """kortex_api is not importable; the message says how to install it."""
+
+
+class KortexError(RuntimeError):
+    """The arm cannot be brought into current mode (wrong actuator count, a call failed)."""
+
+
+def load_kortex_api() -> SimpleNamespace:
+    """The kortex_api names this backend uses, imported where Kinova's examples import
+    them from (so a stand-in in ``sys.modules`` is found the same way)."""
+    # Kinova's own utilities.py does this for Python >= 3.10: the wheel's protobuf 3.x
+    # still looks for these two names in ``collections``.
+    for name in ("MutableMapping", "MutableSequence"):
+        if not hasattr(collections, name):
+            setattr(collections, name, getattr(collections.abc, name))
+    try:
+        imp = importlib.import_module
+        stubs = "kortex_api.autogen.client_stubs."
+        messages = imp("kortex_api.autogen.messages")
+        return SimpleNamespace(
+            TCPTransport=imp("kortex_api.TCPTransport").TCPTransport,
+            UDPTransport=imp("kortex_api.UDPTransport").UDPTransport,
+            RouterClient=imp("kortex_api.RouterClient").RouterClient,
+            RouterClientSendOptions=imp("kortex_api.RouterClient").RouterClientSendOptions,
+            SessionManager=imp("kortex_api.SessionManager").SessionManager,
+            BaseClient=imp(stubs + "BaseClientRpc").BaseClient,
+            BaseCyclicClient=imp(stubs + "BaseCyclicClientRpc").BaseCyclicClient,
+            ActuatorConfigClient=imp(stubs + "ActuatorConfigClientRpc").ActuatorConfigClient,
+            DeviceManagerClient=imp(stubs + "DeviceManagerClientRpc").DeviceManagerClient,
+            Session_pb2=messages.Session_pb2,
+            Base_pb2=messages.Base_pb2,
+            BaseCyclic_pb2=messages.BaseCyclic_pb2,
+            ActuatorConfig_pb2=messages.ActuatorConfig_pb2,
+            Common_pb2=messages.Common_pb2,
+        )
+    except ImportError as e:   # ModuleNotFoundError, or a submodule the wheel lacks
+        raise KortexUnavailable(f"{INSTALL_HINT} ({e})") from None
+    except AttributeError as e:  # an installed kortex_api without a name used here
+        raise KortexUnavailable(f"kortex_api is installed but lacks {e}; {INSTALL_HINT}") from None
+
+
+@dataclass
+class CycleStats:
+    """What the cyclic channel did; ``missed_in_a_row`` feeds the watchdog."""
+
+    cycles: int = 0            # Refresh calls made by write()
+    refresh_errors: int = 0    # Refresh raised (timeout, KServerException, ...)
+    late: int = 0              # Refresh returned more than one period after its deadline
+    missed_in_a_row: int = 0
+    max_missed_in_a_row: int = 0
+    stalls: int = 0            # the stall thread found no write for max_missed periods
+    router_errors: int = 0     # reported through RouterClient's error callback
+    worst_cycle_s: float = 0.0  # longest Refresh round trip seen
+
+    def as_dict(self) -> dict:
+        return dict(vars(self))
+
+
+def _wrap180(deg: float) -> float:
+    """Fold an angle in degrees into (-180, 180]."""
+    d = math.fmod(deg, 360.0)
+    if d > 180.0:
+        d -= 360.0
+    elif d <= -180.0:
+        d += 360.0
+    return d
+
+
+@dataclass
+class _Unwrapper:
+    """Kortex's [0, 360) degrees -> continuous radians, one joint at a time."""
+
+    last_deg: np.ndarray | None = None
+    q: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+    def update(self, deg: np.ndarray) -> np.ndarray:
+        if self.last_deg is None:
+            self.q = np.radians([_wrap180(d) for d in deg])
+        else:
+            step = [_wrap180(d - p) for d, p in zip(deg, self.last_deg)]
+            self.q = self.q + np.radians(step)
+        self.last_deg = deg.copy()
+        return self.q.copy()
+
+
+class KortexArm(CurrentModeArm):
+    """The Gen3 Lite's ``n`` actuators in Kortex low-level current mode at period ``dt``.
+
+    ``api`` is the namespace ``load_kortex_api()`` returns (tests pass a stand-in; by
+    default the real package is imported). ``clock``/``sleep`` pace the cycle (monotonic
+    time by default). ``device_ids`` overrides the discovered actuator ids.
+    ``max_current`` (A, scalar or per actuator) clips every command if given.
+    ``stall_thread=False`` leaves out the background stall watchdog.
+    """
+
+    def __init__(self, ip: str = DEFAULT_IP, username: str = "admin", password: str = "admin",
+                 *, n: int = 6, dt: float = 0.001, max_missed: int = 10,
+                 device_ids=None, max_current=None, cyclic_timeout_ms: int = 3,
+                 session_inactivity_timeout_ms: int = 10000,
+                 connection_inactivity_timeout_ms: int = 2000,
+                 stall_thread: bool = True, startup_timeout: float = 0.5,
+                 api=None, clock=time.monotonic, sleep=time.sleep, log=print):
+        self.api = api if api is not None else load_kortex_api()
+        self.ip, self.username, self.password = ip, username, password
+        self.n, self.dt = n, dt
+        self.max_missed = max_missed
+        self.device_ids = None if device_ids is None else [int(i) for i in device_ids]
+        self.max_current = None if max_current is None else np.broadcast_to(
+            np.asarray(max_current, float), (n,)).copy()
+        self.cyclic_timeout_ms = cyclic_timeout_ms
+        self.session_timeouts = (session_inactivity_timeout_ms, connection_inactivity_timeout_ms)
+        self.stall_thread = stall_thread
+        self.startup_timeout = startup_timeout   # s allowed from start() to the first write
+        self.clock, self.sleep, self.log = clock, sleep, log
+
+        self.stats = CycleStats()
+        self.faulted = False
+        self.fault_reason: str | None = None
+        self.stop_errors: list[str] = []
+        self._started = self._stopped = False
+        self._low_level = False              # servoing switched to LOW_LEVEL by us
+        self._mode_touched: set[int] = set()  # actuator indices we may have switched
+        self._transports: list = []
+        self._sessions: list = []
+        self._lock = threading.RLock()       # one Refresh or stop at a time
+        self._stall_stop = threading.Event()
+        self._stall: threading.Thread | None = None
+        self._unwrap = _Unwrapper()
+        self._feedback = None
+        self._t0 = 0.0
+        self._t_feedback = 0.0
+        self._deadline: float | None = None
+        self._last_write = 0.0
+        self._written = False
+        self.last_error: Exception | None = None
+
+    # ---------------------------------------------------------------- lifecycle
+    def __enter__(self) -> "KortexArm":
+        self.start()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.stop()
+
+    def start(self) -> None:
+        if self._started:
+            raise KortexError("KortexArm.start() called twice; make a new KortexArm")
+        self._started = True
+        atexit.register(self.stop)
+        try:
+            self._connect()
+            self._enter_current_mode()
+        except BaseException:     # a failed call, a wrong arm, or Ctrl-C half way
+            self.stop()
+            raise
+        self._last_write = self.clock()
+        if self.stall_thread:
+            self._stall = threading.Thread(target=self._watch_stall, name="kortex-stall",
+                                           daemon=True)
+            self._stall.start()
+
+    def _connect(self) -> None:
+        a = self.api
+        tcp, udp = a.TCPTransport(), a.UDPTransport()
+        tcp_router = a.RouterClient(tcp, self._router_error)
+        udp_router = a.RouterClient(udp, self._router_error)
+        for transport, router, port in ((tcp, tcp_router, TCP_PORT), (udp, udp_router, UDP_PORT)):
+            transport.connect(self.ip, port)
+            self._transports.append(transport)
+            info = a.Session_pb2.CreateSessionInfo()
+            info.username = self.username
+            info.password = self.password
+            info.session_inactivity_timeout, info.connection_inactivity_timeout = self.session_timeouts
+            manager = a.SessionManager(router)
+            manager.CreateSession(info)
+            self._sessions.append(manager)
+        self.base = a.BaseClient(tcp_router)
+        self.actuator_config = a.ActuatorConfigClient(tcp_router)
+        self.base_cyclic = a.BaseCyclicClient(udp_router)
+        self._device_manager = a.DeviceManagerClient(tcp_router)
+        self._send_options = a.RouterClientSendOptions()
+        self._send_options.andForget = False
+        self._send_options.delay_ms = 0
+        self._send_options.timeout_ms = self.cyclic_timeout_ms
+
+    def _discover_device_ids(self) -> list[int]:
+        types = {getattr(self.api.Common_pb2, name) for name in ACTUATOR_TYPES
+                 if hasattr(self.api.Common_pb2, name)}
+        handles = self._device_manager.ReadAllDevices().device_handle
+        found = sorted((h.order, h.device_identifier) for h in handles if h.device_type in types)
+        return [device_id for _, device_id in found]
+
+    def _enter_current_mode(self) -> None:
+        a = self.api
+        ids = self.device_ids if self.device_ids is not None else self._discover_device_ids()
+        if len(ids) != self.n:
+            raise KortexError(f"expected {self.n} actuators, the arm reports {len(ids)} "
+                              f"(device ids {ids})")
+        self.device_ids = ids
+        feedback = self.base_cyclic.RefreshFeedback()
+        if len(feedback.actuators) != self.n:
+            raise KortexError(f"expected {self.n} actuators in the cyclic feedback, "
+                              f"got {len(feedback.actuators)}")
+        self._take(feedback)
+        self.command = a.BaseCyclic_pb2.Command()
+        for k in range(self.n):
+            c = self.command.actuators.add()
+            c.flags = SERVO_ENABLE
+        self._align_to_measured(current_too=True)
+
+        servo = a.Base_pb2.ServoingModeInformation()
+        servo.servoing_mode = a.Base_pb2.LOW_LEVEL_SERVOING
+        self._low_level = True            # from here on stop() must go back
+        self.base.SetServoingMode(servo)
+        self._refresh_now()                # the first frame, equal to the measurement
+
+        current = a.ActuatorConfig_pb2.ControlModeInformation()
+        current.control_mode = a.ActuatorConfig_pb2.ControlMode.Value("CURRENT")
+        for k, device_id in enumerate(ids):
+            # each actuator switches with its command equal to its newest measurement
+            self._realign()
+            self._mode_touched.add(k)
+            self.actuator_config.SetControlMode(current, device_id)
+        self._t0 = self.clock()
+        self._t_feedback = self._t0
+
+    # ---------------------------------------------------------------- the cycle
+    def read(self) -> ActuatorFeedback:
+        if self.faulted or self._feedback is None:
+            nan = np.full(self.n, np.nan)
+            return ActuatorFeedback(self._t_feedback - self._t0, nan, nan.copy(), nan.copy())
+        fb = self._feedback
+        return ActuatorFeedback(self._t_feedback - self._t0, self._q.copy(),
+                                np.radians([a.velocity for a in fb.actuators]),
+                                np.array([a.current_motor for a in fb.actuators], float))
+
+    def write(self, current) -> None:
+        c = np.asarray(current, float)
+        with self._lock:
+            if self.faulted or self._stopped:
+                return                       # never command an arm we handed back
+            if c.shape != (self.n,) or not np.all(np.isfinite(c)):
+                self._fault(f"current command {c!r} is not {self.n} finite values")
+                return
+            if self.max_current is not None:
+                c = np.clip(c, -self.max_current, self.max_current)
+            try:
+                self._cycle(c)
+            except KeyboardInterrupt:
+                self.stop()
+                raise
+            self._last_write = self.clock()
+            self._written = True
+
+    def _cycle(self, c: np.ndarray) -> None:
+        now = self.clock()
+        if self._deadline is None:
+            self._deadline = now
+        wait = self._deadline - now
+        if wait > 2e-4:
+            self.sleep(wait - 2e-4)          # sleep most of it, spin the rest
+        while self.clock() < self._deadline:
+            pass
+        self._align_to_measured(current_too=False)
+        for k in range(self.n):
+            self.command.actuators[k].current_motor = float(c[k])
+        t_sent = self.clock()
+        missed = False
+        try:
+            self._refresh_now()
+        except Exception as e:               # a timeout, KServerException, a lost socket
+            self.stats.refresh_errors += 1
+            missed = True
+            self.last_error = e
+        t_back = self.clock()
+        self.stats.cycles += 1
+        self.stats.worst_cycle_s = max(self.stats.worst_cycle_s, t_back - t_sent)
+        if t_back - self._deadline > self.dt:
+            self.stats.late += 1
+            missed = True
+            self._deadline = t_back          # resynchronise; never send a burst to catch up
+        self._deadline += self.dt
+        if missed:
+            self.stats.missed_in_a_row += 1
+            self.stats.max_missed_in_a_row = max(self.stats.max_missed_in_a_row,
+                                                 self.stats.missed_in_a_row)
+            if self.stats.missed_in_a_row >= self.max_missed:
+                self._fault(f"watchdog: {self.stats.missed_in_a_row} cycles in a row missed "
+                            f"({self.stats.refresh_errors} Refresh errors, {self.stats.late} late)")
+        else:
+            self.stats.missed_in_a_row = 0
+
+    def _refresh_now(self) -> None:
+        """One frame out (frame id + 1 on every actuator), the feedback it returns in."""
+        cmd = self.command
+        cmd.frame_id = (cmd.frame_id + 1) % (FRAME_ID_MAX + 1)
+        for a in cmd.actuators:
+            a.command_id = cmd.frame_id
+        self._take(self.base_cyclic.Refresh(cmd, 0, self._send_options))
+
+    def _take(self, feedback) -> None:
+        self._feedback = feedback
+        self._t_feedback = self.clock()
+        self._q = self._unwrap.update(np.array([a.position for a in feedback.actuators], float))
+
+    def _realign(self) -> None:
+        """A fresh measurement, then a frame that commands exactly it: what every
+        actuator is sent right before its control mode changes (the configuration call
+        before it took milliseconds, during which actuators in current mode moved)."""
+        self._take(self.base_cyclic.RefreshFeedback(0, self._send_options))
+        self._align_to_measured(current_too=True)
+        self._refresh_now()
+
+    def _align_to_measured(self, current_too: bool) -> None:
+        for cmd, fb in zip(self.command.actuators, self._feedback.actuators):
+            cmd.position = fb.position       # degrees, as Kortex reports them
+            if current_too:
+                cmd.current_motor = fb.current_motor
+
+    # ---------------------------------------------------------------- faults and stop
+    def _fault(self, reason: str) -> None:
+        if not self.faulted:
+            self.faulted = True
+            self.fault_reason = reason
+            self.log(f"kortex: {reason}; returning the arm to high-level servoing")
+        self.stop()
+
+    def _watch_stall(self) -> None:
+        limit = self.max_missed * self.dt
+        while not self._stall_stop.wait(limit / 2):
+            allowed = limit if self._written else max(limit, self.startup_timeout)
+            if self.clock() - self._last_write <= allowed:
+                continue
+            with self._lock:    # re-checked under the lock: a write may just have landed
+                if self._stopped:
+                    return
+                if self.clock() - self._last_write > allowed:
+                    self.stats.stalls += 1
+                    self._fault(f"watchdog: no current command for {allowed * 1e3:.0f} ms "
+                                "(the controller stalled)")
+                    return
+
+    def _router_error(self, exception) -> None:
+        self.stats.router_errors += 1
+
+    def stop(self) -> None:
+        """Hand the arm back to the high level; safe to call any number of times."""
+        with self._lock:
+            if self._stopped or not self._started:
+                self._stopped = self._stopped or not self._started
+                return
+            self._stopped = True
+            self._stall_stop.set()
+            interrupted = None
+            a = self.api
+
+            def step(what, call):
+                nonlocal interrupted
+                try:
+                    call()
+                except KeyboardInterrupt as e:     # finish handing back first
+                    interrupted = e
+                    self.stop_errors.append(f"{what}: interrupted")
+                except Exception as e:
+                    self.stop_errors.append(f"{what}: {type(e).__name__}: {e}")
+
+            if self._mode_touched:
+                position = a.ActuatorConfig_pb2.ControlModeInformation()
+                position.control_mode = a.ActuatorConfig_pb2.ControlMode.Value("POSITION")
+
+                for k in sorted(self._mode_touched):
+                    # as on the way in: a fresh frame at the measurement right before each
+                    # switch, so the position loop takes over where the actuator is
+                    step("align commands before POSITION", self._realign)
+                    step(f"SetControlMode(POSITION) on device {self.device_ids[k]}",
+                         lambda d=self.device_ids[k]: self._retry(
+                             lambda: self.actuator_config.SetControlMode(position, d)))
+            if self._low_level:
+                servo = a.Base_pb2.ServoingModeInformation()
+                servo.servoing_mode = a.Base_pb2.SINGLE_LEVEL_SERVOING
+                step("SetServoingMode(SINGLE_LEVEL_SERVOING)",
+                     lambda: self._retry(lambda: self.base.SetServoingMode(servo)))
+            for manager in reversed(self._sessions):
+                options = a.RouterClientSendOptions()
+                options.timeout_ms = 1000
+                step("CloseSession", lambda m=manager, o=options: m.CloseSession(o))
+            for transport in reversed(self._transports):
+                step("disconnect", transport.disconnect)
+            try:
+                atexit.unregister(self.stop)
+            except Exception:
+                pass
+            if self.stop_errors:
+                self.log("kortex: stop: " + "; ".join(self.stop_errors))
+            if interrupted is not None:
+                raise interrupted
+
+    @staticmethod
+    def _retry(call, tries: int = 3):
+        for k in range(tries):
+            try:
+                return call()
+            except Exception:
+                if k == tries - 1:
+                    raise
+
+
+def make_kortex_arm(ip: str = DEFAULT_IP, username: str = "admin", password: str = "admin",
+                    **kw) -> KortexArm:
+    """Factory for a registry (``--robot kinova-real``): a ``KortexArm``, not yet started.
+    Raises ``KortexUnavailable`` (one line) when kortex_api is missing."""
+    return KortexArm(ip, username, password, **kw)

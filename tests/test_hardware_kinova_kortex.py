@@ -1,0 +1,357 @@
+"""The real-arm backend (issue 8 item 6) against the kortex_api stand-in: the calls it
+makes, in order and content, on start, every cycle, and every way of stopping."""
+
+import math
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from chamfer.hardware import kinova_kortex
+from chamfer.hardware.kinova_kortex import (KortexArm, KortexError, KortexUnavailable,
+                                            make_kortex_arm)
+from kortex_standin import (CURRENT, LOW_LEVEL_SERVOING, POSITION, SINGLE_LEVEL_SERVOING,
+                            FakeClock, StandInArm)
+
+IDS = [1, 2, 3, 4, 5, 7]  # 002's client: the Gen3 Lite's actuator device ids
+
+
+@pytest.fixture
+def standin(monkeypatch):
+    s = StandInArm(device_ids=IDS)
+    s.install(monkeypatch)
+    return s
+
+
+def make(standin, **kw):
+    kw.setdefault("stall_thread", False)
+    return KortexArm("192.168.1.10", "admin", "secret", clock=standin.clock,
+                     sleep=standin.clock.sleep, log=lambda *a: None, **kw)
+
+
+def stop_calls(standin, since=0):
+    return [c for c in standin.calls[since:] if c[0] != "BaseCyclic.Refresh"]
+
+
+def assert_handed_back(standin, ids=IDS, since=0):
+    """Every actuator in POSITION, then single-level servoing, then both sessions closed
+    and both transports disconnected, in that order."""
+    calls = stop_calls(standin, since)
+    names = [c[0] for c in calls]
+    positions = [c for c in calls if c[0] == "ActuatorConfig.SetControlMode" and c[1] == POSITION]
+    assert sorted(c[2] for c in positions) == sorted(ids)
+    i_servo = len(names) - 1 - names[::-1].index("Base.SetServoingMode")   # the last one
+    assert calls[i_servo][1] == SINGLE_LEVEL_SERVOING
+    assert max(i for i, c in enumerate(calls) if c in positions) < i_servo
+    tail = names[i_servo + 1:]
+    assert tail == ["SessionManager.CloseSession", "SessionManager.CloseSession",
+                    "UDPTransport.disconnect", "TCPTransport.disconnect"]
+    assert standin.servoing == SINGLE_LEVEL_SERVOING
+    assert all(m == POSITION for m in standin.mode.values())
+    assert standin.sessions_open == 0
+    assert not any(standin.connected.values())
+
+
+def test_without_kortex_api_the_error_says_how_to_install(monkeypatch):
+    monkeypatch.setitem(sys.modules, "kortex_api", None)  # import kortex_api -> ImportError
+    for build in (KortexArm, make_kortex_arm):
+        with pytest.raises(KortexUnavailable) as e:
+            build()
+        msg = str(e.value)
+        assert "\n" not in msg
+        assert "kortex_api" in msg and "pip install" in msg and ".whl" in msg
+        assert "artifactory.kinovaapps.com" in msg
+
+
+def test_start_connects_logs_in_and_enters_current_mode_without_a_jump(standin):
+    arm = make(standin)
+    arm.start()
+    names = standin.names()
+    assert standin.calls[0] == ("TCPTransport.connect", "192.168.1.10", 10000)
+    sessions = [c for c in standin.calls if c[0] == "SessionManager.CreateSession"]
+    assert [s[1] for s in sessions] == ["tcp", "udp"]
+    for s in sessions:
+        assert s[2]["username"] == "admin" and s[2]["password"] == "secret"
+        assert s[2]["session_inactivity_timeout"] > 0 and s[2]["connection_inactivity_timeout"] > 0
+    assert ("UDPTransport.connect", "192.168.1.10", 10001) in standin.calls
+    # ids found from the device list (sorted by order, interconnect left out)
+    assert arm.device_ids == IDS
+    i_feedback = names.index("BaseCyclic.RefreshFeedback")
+    i_low = names.index("Base.SetServoingMode")
+    assert standin.calls[i_low][1] == LOW_LEVEL_SERVOING
+    assert i_feedback < i_low
+    modes = [(i, c) for i, c in enumerate(standin.calls) if c[0] == "ActuatorConfig.SetControlMode"]
+    assert [c[1] for _, c in modes] == [CURRENT] * 6
+    assert [c[2] for _, c in modes] == IDS
+    for i, _ in modes:          # a fresh measurement and a frame right before every switch
+        assert i > i_low
+        assert [x[0] for x in standin.calls[i - 2:i]] == ["BaseCyclic.RefreshFeedback",
+                                                          "BaseCyclic.Refresh"]
+    # the first frame is the measurement: position (degrees as reported) and current
+    first = standin.frames[0]["actuators"]
+    assert [a["position"] for a in first] == pytest.approx([350.0, 15.0, 80.0, 300.0, 2.0, 179.0])
+    assert [a["current_motor"] for a in first] == pytest.approx(standin.hold_current)
+    assert all(a["flags"] == 1 for a in first)
+    assert standin.jumps == []
+    assert all(standin.mode[d] == CURRENT for d in IDS)
+    arm.stop()
+
+
+def test_each_cycle_sends_the_currents_with_the_next_frame_id(standin):
+    arm = make(standin)
+    arm.start()
+    fb = arm.read()
+    assert fb.q == pytest.approx(np.radians([-10.0, 15.0, 80.0, -60.0, 2.0, 179.0]))
+    n0 = len(standin.frames)
+    currents = [np.array([0.1, -0.2, 0.05, 0.0, 0.3, -0.1]) * (1 + 0.1 * k) + standin.hold_current
+                for k in range(20)]
+    for c in currents:
+        before = arm.read()
+        arm.write(c)
+        frame = standin.frames[-1]
+        assert [a["current_motor"] for a in frame["actuators"]] == pytest.approx(c)
+        # the position command is where the actuator was last measured (in degrees)
+        assert np.radians([a["position"] for a in frame["actuators"]]) == pytest.approx(
+            np.mod(before.q, 2 * np.pi))
+        assert frame["timeout_ms"] == 3
+    ids = [f["frame_id"] for f in standin.frames]
+    assert ids == list(range(1, len(ids) + 1))
+    for f in standin.frames:
+        assert all(a["command_id"] == f["frame_id"] for a in f["actuators"])
+    assert len(standin.frames) - n0 == 20
+    fb = arm.read()
+    assert fb.current == pytest.approx(currents[-1])
+    assert fb.dq == pytest.approx(np.radians(standin.velocity))
+    assert standin.jumps == []
+    assert arm.stats.cycles == 20 and arm.stats.missed_in_a_row == 0
+    arm.stop()
+
+
+def test_frame_id_wraps_at_65535(standin):
+    arm = make(standin)
+    arm.start()
+    arm.command.frame_id = 65534
+    arm.write(np.zeros(6))
+    arm.write(np.zeros(6))
+    assert [f["frame_id"] for f in standin.frames[-2:]] == [65535, 0]
+    arm.stop()
+
+
+def test_positions_unwrap_across_0_and_180_degrees(standin):
+    arm = make(standin)
+    arm.start()
+    # joint 1 starts at 350 deg (-10), joint 6 at 179: drive both across the seam and back
+    q = [arm.read().q.copy()]
+    hold = np.array(standin.hold_current)
+    for k in range(60):
+        c = hold.copy()
+        c[[0, 5]] += 5.0 if k < 30 else -5.0     # 200 deg/s/A: 1 deg per cycle
+        arm.write(c)
+        q.append(arm.read().q.copy())
+    q = np.array(q)
+    steps = np.diff(q, axis=0)
+    assert np.max(np.abs(steps)) < math.radians(1.5)           # no 2 pi jumps
+    assert q[30, 0] == pytest.approx(math.radians(-10 + 30), abs=1e-9)
+    assert q[30, 5] == pytest.approx(math.radians(179 + 30), abs=1e-9)   # past 180: continuous
+    assert q[-1, 0] == pytest.approx(math.radians(-10), abs=1e-9)
+    arm.stop()
+
+
+def test_stop_hands_the_arm_back_and_is_idempotent(standin):
+    arm = make(standin)
+    arm.start()
+    for _ in range(5):
+        arm.write(np.array(standin.hold_current) - 0.2)    # all turning at 40 deg/s
+    mark = len(standin.calls)
+    arm.stop()
+    assert_handed_back(standin, since=mark)
+    # each actuator leaves current mode right after a fresh measurement and a frame
+    # commanding exactly it
+    for i, c in enumerate(standin.calls):
+        if c[0] == "ActuatorConfig.SetControlMode" and i >= mark:
+            assert [x[0] for x in standin.calls[i - 2:i]] == ["BaseCyclic.RefreshFeedback",
+                                                              "BaseCyclic.Refresh"]
+    assert standin.jumps == []
+    n = len(standin.calls)
+    arm.stop()
+    arm.stop()
+    arm.write(np.zeros(6))            # nothing goes to an arm handed back
+    assert len(standin.calls) == n
+
+
+def test_an_exception_in_the_loop_hands_the_arm_back(standin):
+    with pytest.raises(RuntimeError, match="controller bug"):
+        with make(standin) as arm:
+            for k in range(10):
+                arm.write(np.zeros(6))
+                if k == 3:
+                    raise RuntimeError("controller bug")
+    assert_handed_back(standin)
+
+
+def test_ctrl_c_inside_refresh_hands_the_arm_back(standin):
+    arm = make(standin)
+    arm.start()
+    standin.interrupt_at = len(standin.frames) + 4
+    with pytest.raises(KeyboardInterrupt):
+        for _ in range(10):
+            arm.write(np.zeros(6))
+    assert_handed_back(standin)
+
+
+def test_ctrl_c_during_start_hands_back_what_was_switched(standin):
+    # interrupt the frame sent before the third actuator's switch to CURRENT
+    standin.interrupt_at = 3
+    with pytest.raises(KeyboardInterrupt):
+        make(standin).start()
+    switched = [c[2] for c in standin.calls
+                if c[0] == "ActuatorConfig.SetControlMode" and c[1] == CURRENT]
+    assert switched == IDS[:2]
+    assert_handed_back(standin, ids=IDS[:2])
+
+
+def test_watchdog_faults_after_max_missed_refresh_errors(standin):
+    arm = make(standin, max_missed=5)
+    arm.start()
+    base = standin._refreshes
+    # four errors in a row are survived; the counter resets on a good frame
+    standin.refresh_errors = set(range(base + 2, base + 6))
+    for _ in range(8):
+        arm.write(np.zeros(6))
+    assert not arm.faulted
+    assert arm.stats.refresh_errors == 4 and arm.stats.max_missed_in_a_row == 4
+    assert arm.stats.missed_in_a_row == 0
+    # five in a row fault and stop
+    base = standin._refreshes
+    standin.refresh_errors = set(range(base, base + 100))
+    for _ in range(5):
+        arm.write(np.zeros(6))
+    assert arm.faulted and "5 cycles in a row" in arm.fault_reason
+    assert arm.stats.refresh_errors == 9
+    assert_handed_back(standin)
+    n = len(standin.calls)
+    arm.write(np.zeros(6))
+    assert len(standin.calls) == n
+    fb = arm.read()
+    assert not np.isfinite(fb.q).any() and not np.isfinite(fb.current).any()
+
+
+def test_watchdog_faults_on_late_cycles(standin):
+    arm = make(standin, max_missed=3)
+    arm.start()
+    base = standin._refreshes
+    standin.late = {base + k: 0.004 for k in range(2, 5)}   # 4 ms round trips at 1 kHz
+    for _ in range(6):
+        arm.write(np.zeros(6))
+    assert arm.stats.late == 3 and arm.stats.refresh_errors == 0
+    assert arm.faulted and "missed" in arm.fault_reason
+    assert_handed_back(standin)
+
+
+def test_cycles_are_paced_to_the_period(standin):
+    arm = make(standin)
+    arm.start()
+    t = []
+    for _ in range(50):
+        arm.write(np.zeros(6))
+        t.append(standin.clock.t)
+    period = np.diff(t)
+    assert period == pytest.approx(np.full(49, 0.001), abs=5e-5)
+    assert arm.stats.late == 0
+    arm.stop()
+
+
+def test_non_finite_current_faults_without_sending_it(standin):
+    arm = make(standin)
+    arm.start()
+    arm.write(np.zeros(6))
+    n = len(standin.frames)
+    arm.write(np.array([0.0, np.nan, 0, 0, 0, 0]))
+    # only stop()'s frames went out, one per actuator before its switch to POSITION,
+    # with the currents measured (what the last good write drove: 0 A), never the NaN
+    assert len(standin.frames) == n + 6
+    assert [a["current_motor"] for a in standin.frames[n]["actuators"]] == [0.0] * 6
+    assert all(np.isfinite(a["current_motor"]) for f in standin.frames for a in f["actuators"])
+    assert arm.faulted and "finite" in arm.fault_reason
+    assert_handed_back(standin)
+
+
+def test_max_current_clips_the_command(standin):
+    arm = make(standin, max_current=[1.0, 1.0, 1.0, 0.5, 0.5, 0.5])
+    arm.start()
+    arm.write(np.array([3.0, -3.0, 0.2, 0.9, -0.9, 0.1]))
+    sent = [a["current_motor"] for a in standin.frames[-1]["actuators"]]
+    assert sent == pytest.approx([1.0, -1.0, 0.2, 0.5, -0.5, 0.1])
+    arm.stop()
+
+
+def test_a_stalled_controller_is_caught_by_the_watchdog_thread(monkeypatch):
+    # real time here: a background thread must notice that no write came
+    clock = type("RealClock", (), {"__call__": lambda self: time.monotonic(),
+                                   "sleep": lambda self, s: None})()
+    standin = StandInArm(device_ids=IDS, clock=clock)
+    standin.install(monkeypatch)
+    arm = KortexArm(clock=time.monotonic, sleep=time.sleep, stall_thread=True, max_missed=10,
+                    startup_timeout=0.05, log=lambda *a: None)
+    arm.start()
+    for _ in range(5):
+        arm.write(np.zeros(6))
+    assert not arm.faulted
+    deadline = time.monotonic() + 2.0
+    while not arm.faulted and time.monotonic() < deadline:
+        time.sleep(0.01)
+    assert arm.faulted and "stalled" in arm.fault_reason and arm.stats.stalls == 1
+    assert_handed_back(standin)
+
+
+def test_no_first_write_within_the_startup_timeout_faults(monkeypatch):
+    clock = type("RealClock", (), {"__call__": lambda self: time.monotonic(),
+                                   "sleep": lambda self, s: None})()
+    standin = StandInArm(device_ids=IDS, clock=clock)
+    standin.install(monkeypatch)
+    arm = KortexArm(stall_thread=True, startup_timeout=0.05, log=lambda *a: None)
+    arm.start()
+    deadline = time.monotonic() + 2.0
+    while not arm.faulted and time.monotonic() < deadline:
+        time.sleep(0.01)
+    assert arm.faulted and "stalled" in arm.fault_reason
+    assert_handed_back(standin)
+
+
+def test_wrong_actuator_count_is_refused_before_low_level(standin):
+    with pytest.raises(KortexError, match="expected 7 actuators"):
+        make(standin, n=7).start()
+    assert "Base.SetServoingMode" not in standin.names()
+    assert standin.sessions_open == 0 and not any(standin.connected.values())
+
+
+def test_stop_goes_on_when_a_step_fails(standin):
+    arm = make(standin)
+    arm.start()
+    arm.write(np.zeros(6))
+    standin.fail["Base.SetServoingMode"] = TimeoutError("no answer")
+    arm.stop()
+    assert standin.names().count("Base.SetServoingMode") == 1 + 3   # enter, then 3 tries
+    assert any("SetServoingMode" in e for e in arm.stop_errors)
+    assert standin.sessions_open == 0 and not any(standin.connected.values())
+    assert all(m == POSITION for m in standin.mode.values())
+
+
+def test_device_ids_can_be_given(standin):
+    arm = make(standin, device_ids=IDS)
+    arm.start()
+    assert "DeviceManager.ReadAllDevices" not in standin.names()
+    arm.stop()
+
+
+def test_stop_is_registered_with_atexit(standin, monkeypatch):
+    registered, unregistered = [], []
+    monkeypatch.setattr(kinova_kortex.atexit, "register", registered.append)
+    monkeypatch.setattr(kinova_kortex.atexit, "unregister", unregistered.append)
+    arm = make(standin)
+    arm.start()
+    assert registered == [arm.stop]
+    registered[0]()                    # what the interpreter does at exit
+    assert_handed_back(standin)
+    assert unregistered == [arm.stop]
