@@ -25,7 +25,8 @@ each cycle (``write``)
   one (Kinova's example does this so that a lost link ends in a following-error fault
   and the actuator's own position hold rather than in a runaway), ``frame_id`` + 1
   (wrapping at 65535) copied to every ``command_id``, ``Refresh`` paced to the period.
-stop (idempotent; on normal exit, on a fault, on Ctrl-C, from ``atexit``/``__exit__``)
+stop (idempotent; on normal exit, on a fault, on Ctrl-C, on SIGTERM, from
+``atexit``/``__exit__``)
   every actuator back to ``POSITION`` (its command first aligned to the measurement),
   ``SetServoingMode(SINGLE_LEVEL_SERVOING)`` (the high level, which holds position),
   both sessions closed, both transports disconnected. Every step runs even when an
@@ -53,6 +54,8 @@ import collections
 import collections.abc
 import importlib
 import math
+import os
+import signal
 import threading
 import time
 from dataclasses import dataclass, field
@@ -180,6 +183,7 @@ class KortexArm(CurrentModeArm):
                  session_inactivity_timeout_ms: int = 10000,
                  connection_inactivity_timeout_ms: int = 2000,
                  stall_thread: bool = True, startup_timeout: float = 0.5,
+                 handle_sigterm: bool = True,
                  api=None, clock=time.monotonic, sleep=time.sleep, log=print):
         self.api = api if api is not None else load_kortex_api()
         self.ip, self.username, self.password = ip, username, password
@@ -192,6 +196,8 @@ class KortexArm(CurrentModeArm):
         self.session_timeouts = (session_inactivity_timeout_ms, connection_inactivity_timeout_ms)
         self.stall_thread = stall_thread
         self.startup_timeout = startup_timeout   # s allowed from start() to the first write
+        self.handle_sigterm = handle_sigterm
+        self._old_sigterm = None
         self.clock, self.sleep, self.log = clock, sleep, log
 
         self.stats = CycleStats()
@@ -228,6 +234,7 @@ class KortexArm(CurrentModeArm):
             raise KortexError("KortexArm.start() called twice; make a new KortexArm")
         self._started = True
         atexit.register(self.stop)
+        self._catch_sigterm()
         try:
             self._connect()
             self._enter_current_mode()
@@ -327,7 +334,7 @@ class KortexArm(CurrentModeArm):
                 c = np.clip(c, -self.max_current, self.max_current)
             try:
                 self._cycle(c)
-            except KeyboardInterrupt:
+            except (KeyboardInterrupt, SystemExit):    # Ctrl-C, or SIGTERM (below)
                 self.stop()
                 raise
             self._last_write = self.clock()
@@ -421,12 +428,37 @@ class KortexArm(CurrentModeArm):
                                 "(the controller stalled)")
                     return
 
+    def _catch_sigterm(self) -> None:
+        """``kill`` ends Python without ``atexit`` or ``finally``; while the arm is ours,
+        SIGTERM raises SystemExit instead, so the arm is handed back on the way out.
+        Only from the main thread and only over the default handler (a program that
+        installed its own keeps it)."""
+        if not self.handle_sigterm or threading.current_thread() is not threading.main_thread():
+            return
+        if signal.getsignal(signal.SIGTERM) is not signal.SIG_DFL:
+            return
+
+        def on_sigterm(signum, frame):
+            if self._stopped:          # handed back already (by the watchdog thread)
+                self._release_sigterm()
+                os.kill(os.getpid(), signum)   # so the default action happens after all
+                return
+            raise SystemExit(128 + signum)
+        self._old_sigterm = signal.signal(signal.SIGTERM, on_sigterm)
+
+    def _release_sigterm(self) -> None:
+        if self._old_sigterm is not None and threading.current_thread() is threading.main_thread():
+            signal.signal(signal.SIGTERM, self._old_sigterm)
+            self._old_sigterm = None
+
     def _router_error(self, exception) -> None:
         self.stats.router_errors += 1
 
     def stop(self) -> None:
         """Hand the arm back to the high level; safe to call any number of times."""
         with self._lock:
+            if self._stopped:
+                self._release_sigterm()   # stopped from the watchdog thread, which could not
             if self._stopped or not self._started:
                 self._stopped = self._stopped or not self._started
                 return
@@ -439,7 +471,7 @@ class KortexArm(CurrentModeArm):
                 nonlocal interrupted
                 try:
                     call()
-                except KeyboardInterrupt as e:     # finish handing back first
+                except (KeyboardInterrupt, SystemExit) as e:     # finish handing back first
                     interrupted = e
                     self.stop_errors.append(f"{what}: interrupted")
                 except Exception as e:
@@ -471,6 +503,7 @@ class KortexArm(CurrentModeArm):
                 atexit.unregister(self.stop)
             except Exception:
                 pass
+            self._release_sigterm()
             if self.stop_errors:
                 self.log("kortex: stop: " + "; ".join(self.stop_errors))
             if interrupted is not None:
@@ -486,8 +519,16 @@ class KortexArm(CurrentModeArm):
                     raise
 
 
-def make_kortex_arm(ip: str = DEFAULT_IP, username: str = "admin", password: str = "admin",
-                    **kw) -> KortexArm:
+def make_kortex_arm(ip: str | None = None, username: str | None = None,
+                    password: str | None = None, **kw) -> KortexArm:
     """Factory for a registry (``--robot kinova-real``): a ``KortexArm``, not yet started.
-    Raises ``KortexUnavailable`` (one line) when kortex_api is missing."""
-    return KortexArm(ip, username, password, **kw)
+
+    The address and login come from the arguments, else from ``CHAMFER_KINOVA_IP``,
+    ``CHAMFER_KINOVA_USER`` and ``CHAMFER_KINOVA_PASSWORD`` (so no password goes on a
+    command line), else Kinova's factory defaults. Raises ``KortexUnavailable`` (a
+    one-line RuntimeError, which ``chamfer run`` reports as one line, exit 2) when
+    kortex_api is missing."""
+    env = os.environ.get
+    return KortexArm(ip or env("CHAMFER_KINOVA_IP", DEFAULT_IP),
+                     username or env("CHAMFER_KINOVA_USER", "admin"),
+                     password or env("CHAMFER_KINOVA_PASSWORD", "admin"), **kw)

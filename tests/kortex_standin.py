@@ -151,6 +151,7 @@ class StandInArm:
         self.refresh_errors: set[int] = set()
         self.late: dict[int, float] = {}
         self.interrupt_at: int | None = None
+        self.sigterm_at: int | None = None
         self.fail: dict[str, BaseException] = {}
         self.connected: dict[int, bool] = {}
         self.sessions_open = 0
@@ -187,6 +188,10 @@ class StandInArm:
         self.clock.sleep(self.rtt + self.late.get(index, 0.0))
         if index == self.interrupt_at:
             raise KeyboardInterrupt
+        if index == self.sigterm_at:
+            import os
+            import signal
+            os.kill(os.getpid(), signal.SIGTERM)   # as `kill PID` from a shell
         if index in self.refresh_errors:
             raise TimeoutError("Refresh timed out")
         self.frames.append(snap)
@@ -242,26 +247,21 @@ class StandInArm:
         arm = self
 
         class TCPTransport:
+            name = "TCPTransport"
             kind = "tcp"
 
             def connect(self, ip, port):
-                arm.record("TCPTransport.connect", ip, port)
+                arm.record(f"{self.name}.connect", ip, port)
+                self.port = port
                 arm.connected[port] = True
 
             def disconnect(self):
-                arm.record("TCPTransport.disconnect")
-                arm.connected[10000] = False
+                arm.record(f"{self.name}.disconnect")
+                arm.connected[self.port] = False
 
         class UDPTransport(TCPTransport):
+            name = "UDPTransport"
             kind = "udp"
-
-            def connect(self, ip, port):
-                arm.record("UDPTransport.connect", ip, port)
-                arm.connected[port] = True
-
-            def disconnect(self):
-                arm.record("UDPTransport.disconnect")
-                arm.connected[10001] = False
 
         class RouterClientSendOptions:
             def __init__(self):

@@ -2,7 +2,9 @@
 makes, in order and content, on start, every cycle, and every way of stopping."""
 
 import math
+import signal
 import sys
+import threading
 import time
 
 import numpy as np
@@ -15,6 +17,13 @@ from kortex_standin import (CURRENT, LOW_LEVEL_SERVOING, POSITION, SINGLE_LEVEL_
                             FakeClock, StandInArm)
 
 IDS = [1, 2, 3, 4, 5, 7]  # 002's client: the Gen3 Lite's actuator device ids
+
+
+@pytest.fixture(autouse=True)
+def sigterm_handler_is_given_back():
+    before = signal.getsignal(signal.SIGTERM)
+    yield
+    assert signal.getsignal(signal.SIGTERM) is before, "SIGTERM handler left installed"
 
 
 @pytest.fixture
@@ -59,6 +68,9 @@ def test_without_kortex_api_the_error_says_how_to_install(monkeypatch):
         with pytest.raises(KortexUnavailable) as e:
             build()
         msg = str(e.value)
+        # a RuntimeError: what `chamfer run` turns into one line and exit 2 when a robot
+        # factory refuses to build
+        assert isinstance(e.value, RuntimeError)
         assert "\n" not in msg
         assert "kortex_api" in msg and "pip install" in msg and ".whl" in msg
         assert "artifactory.kinovaapps.com" in msg
@@ -200,6 +212,22 @@ def test_ctrl_c_inside_refresh_hands_the_arm_back(standin):
     assert_handed_back(standin)
 
 
+def test_sigterm_hands_the_arm_back_and_restores_the_handler(standin):
+    if signal.getsignal(signal.SIGTERM) is not signal.SIG_DFL:
+        pytest.skip("SIGTERM already handled in this process")
+    arm = make(standin)
+    arm.start()
+    assert signal.getsignal(signal.SIGTERM) is not signal.SIG_DFL
+    standin.sigterm_at = len(standin.frames) + 3
+    with pytest.raises(SystemExit) as e:
+        for _ in range(10):
+            arm.write(np.zeros(6))
+            time.sleep(0)        # where Python runs signal handlers at the latest
+    assert e.value.code == 128 + signal.SIGTERM
+    assert_handed_back(standin)
+    assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
+
+
 def test_ctrl_c_during_start_hands_back_what_was_switched(standin):
     # interrupt the frame sent before the third actuator's switch to CURRENT
     standin.interrupt_at = 3
@@ -303,6 +331,9 @@ def test_a_stalled_controller_is_caught_by_the_watchdog_thread(monkeypatch):
         time.sleep(0.01)
     assert arm.faulted and "stalled" in arm.fault_reason and arm.stats.stalls == 1
     assert_handed_back(standin)
+    n = len(standin.calls)
+    arm.stop()          # the adapter's close(): nothing more is sent
+    assert len(standin.calls) == n
 
 
 def test_no_first_write_within_the_startup_timeout_faults(monkeypatch):
@@ -317,6 +348,7 @@ def test_no_first_write_within_the_startup_timeout_faults(monkeypatch):
         time.sleep(0.01)
     assert arm.faulted and "stalled" in arm.fault_reason
     assert_handed_back(standin)
+    arm.stop()
 
 
 def test_wrong_actuator_count_is_refused_before_low_level(standin):
@@ -355,3 +387,34 @@ def test_stop_is_registered_with_atexit(standin, monkeypatch):
     registered[0]()                    # what the interpreter does at exit
     assert_handed_back(standin)
     assert unregistered == [arm.stop]
+
+
+def test_the_factory_takes_the_login_from_the_environment(standin, monkeypatch):
+    monkeypatch.setenv("CHAMFER_KINOVA_IP", "10.0.0.7")
+    monkeypatch.setenv("CHAMFER_KINOVA_USER", "op")
+    monkeypatch.setenv("CHAMFER_KINOVA_PASSWORD", "pw")
+    arm = make_kortex_arm(clock=standin.clock, sleep=standin.clock.sleep, stall_thread=False,
+                          log=lambda *a: None)
+    arm.start()
+    assert standin.calls[0] == ("TCPTransport.connect", "10.0.0.7", 10000)
+    session = next(c for c in standin.calls if c[0] == "SessionManager.CreateSession")
+    assert (session[2]["username"], session[2]["password"]) == ("op", "pw")
+    arm.stop()
+
+
+def test_sigterm_after_a_stop_from_another_thread_does_the_default(standin, monkeypatch):
+    if signal.getsignal(signal.SIGTERM) is not signal.SIG_DFL:
+        pytest.skip("SIGTERM already handled in this process")
+    arm = make(standin)
+    arm.start()
+    t = threading.Thread(target=arm.stop)   # as the watchdog thread does
+    t.start()
+    t.join()
+    assert_handed_back(standin)
+    handler = signal.getsignal(signal.SIGTERM)
+    assert handler is not signal.SIG_DFL      # only the main thread may put it back
+    kills = []
+    monkeypatch.setattr(kinova_kortex.os, "kill", lambda pid, sig: kills.append(sig))
+    handler(signal.SIGTERM, None)            # no SystemExit: the arm is not ours any more
+    assert kills == [signal.SIGTERM]
+    assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
