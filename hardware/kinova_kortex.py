@@ -60,6 +60,7 @@ import threading
 import time
 from dataclasses import dataclass, field
 from types import SimpleNamespace
+from urllib.parse import urlparse
 
 import numpy as np
 
@@ -236,8 +237,19 @@ class KortexArm(CurrentModeArm):
         atexit.register(self.stop)
         self._catch_sigterm()
         try:
-            self._connect()
-            self._enter_current_mode()
+            try:
+                self._connect()
+            except Exception as e:   # unreachable, refused, wrong login: one line
+                raise KortexError(f"cannot connect to the Kinova at {self.ip} "
+                                  f"(ports {TCP_PORT}/{UDP_PORT}) as {self.username!r}: "
+                                  f"{type(e).__name__}: {e}".replace("\n", " ")) from e
+            try:
+                self._enter_current_mode()
+            except KortexError:
+                raise
+            except Exception as e:
+                raise KortexError(f"the Kinova at {self.ip} refused low-level current mode: "
+                                  f"{type(e).__name__}: {e}".replace("\n", " ")) from e
         except BaseException:     # a failed call, a wrong arm, or Ctrl-C half way
             self.stop()
             raise
@@ -532,3 +544,14 @@ def make_kortex_arm(ip: str | None = None, username: str | None = None,
     return KortexArm(ip or env("CHAMFER_KINOVA_IP", DEFAULT_IP),
                      username or env("CHAMFER_KINOVA_USER", "admin"),
                      password or env("CHAMFER_KINOVA_PASSWORD", "admin"), **kw)
+
+
+def arm_for_link(link: str, **kw) -> KortexArm:
+    """The arm a ``--link kortex://[USER@]IP`` names (for the Kinova robot factory: the
+    simulated plant without a link, this with one). The password comes from
+    ``CHAMFER_KINOVA_PASSWORD``; a malformed link is a one-line ValueError."""
+    u = urlparse(link)
+    if u.scheme != "kortex" or not u.hostname or u.port or u.path not in ("", "/"):
+        raise ValueError(f"link {link!r}: expected kortex://IP or kortex://USER@IP "
+                         f"(Kortex's own ports {TCP_PORT}/{UDP_PORT} are used)")
+    return make_kortex_arm(u.hostname, u.username, u.password, **kw)

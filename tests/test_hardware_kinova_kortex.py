@@ -12,7 +12,7 @@ import pytest
 
 from chamfer.hardware import kinova_kortex
 from chamfer.hardware.kinova_kortex import (KortexArm, KortexError, KortexUnavailable,
-                                            make_kortex_arm)
+                                            arm_for_link, make_kortex_arm)
 from kortex_standin import (CURRENT, LOW_LEVEL_SERVOING, POSITION, SINGLE_LEVEL_SERVOING,
                             FakeClock, StandInArm)
 
@@ -418,3 +418,32 @@ def test_sigterm_after_a_stop_from_another_thread_does_the_default(standin, monk
     handler(signal.SIGTERM, None)            # no SystemExit: the arm is not ours any more
     assert kills == [signal.SIGTERM]
     assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
+
+
+def test_a_link_names_the_arm(standin, monkeypatch):
+    monkeypatch.setenv("CHAMFER_KINOVA_PASSWORD", "pw")
+    arm = arm_for_link("kortex://op@10.0.0.9", clock=standin.clock, sleep=standin.clock.sleep,
+                       stall_thread=False, log=lambda *a: None)
+    assert (arm.ip, arm.username, arm.password) == ("10.0.0.9", "op", "pw")
+    for bad in ("udp://127.0.0.1:5000", "kortex://10.0.0.9:10000", "kortex://"):
+        with pytest.raises(ValueError, match="expected kortex://"):
+            arm_for_link(bad)
+
+
+def test_an_unreachable_arm_is_one_line_and_nothing_is_left_open(standin):
+    standin.fail["UDPTransport.connect"] = ConnectionRefusedError("[Errno 111]\nrefused")
+    arm = make(standin)
+    with pytest.raises(KortexError) as e:
+        arm.start()
+    assert isinstance(e.value, RuntimeError) and "\n" not in str(e.value)
+    assert "cannot connect to the Kinova at 192.168.1.10" in str(e.value)
+    assert standin.sessions_open == 0 and not any(standin.connected.values())
+    assert "Base.SetServoingMode" not in standin.names()
+
+
+def test_a_refused_mode_change_is_one_line_and_hands_back(standin):
+    from kortex_standin import KServerException
+    standin.fail["ActuatorConfig.SetControlMode"] = KServerException("WRONG_SERVOING_MODE")
+    with pytest.raises(KortexError, match="refused low-level current mode"):
+        make(standin).start()
+    assert standin.servoing == SINGLE_LEVEL_SERVOING and standin.sessions_open == 0
