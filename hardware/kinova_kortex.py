@@ -327,6 +327,9 @@ class KortexArm(CurrentModeArm):
     # ---------------------------------------------------------------- the cycle
     def read(self) -> ActuatorFeedback:
         if self.faulted or self._feedback is None:
+            # no usable reading: NaN, and time goes on a period per read (as on the
+            # AdeptOne link), so a run loop waiting out its fault hold still ends
+            self._t_feedback += self.dt
             nan = np.full(self.n, np.nan)
             return ActuatorFeedback(self._t_feedback - self._t0, nan, nan.copy(), nan.copy())
         fb = self._feedback

@@ -263,6 +263,9 @@ def test_watchdog_faults_after_max_missed_refresh_errors(standin):
     assert len(standin.calls) == n
     fb = arm.read()
     assert not np.isfinite(fb.q).any() and not np.isfinite(fb.current).any()
+    # time goes on a period per read, so the run loop's fault hold ends
+    t = [arm.read().t for _ in range(3)]
+    assert np.diff([fb.t] + t) == pytest.approx([0.001] * 3)
 
 
 def test_watchdog_faults_on_late_cycles(standin):
