@@ -11,10 +11,12 @@ from .base import Scene, robot_path
 from .multi_tier import build_multi_tier
 from .peg_in_hole import build_peg_in_hole
 from .preflight import PreflightError
+from .sun_gear import build_sun_gear
 
 FIXTURES = {
     "peg_in_hole": build_peg_in_hole,
     "multi_tier": build_multi_tier,
+    "sun_gear": build_sun_gear,
 }
 
 

@@ -1,11 +1,14 @@
 """Attractor behaviours. A new skill is one file here plus one line in REGISTRY."""
 
 from .base import Param, Skill
+from .gear_hunt import GearHunt
 from .hold import Hold
 from .press import Press
+from .screw_insert import ScrewInsert
 from .search_moves import Goto, RectSearch, Sweep
 from .spiral import Spiral
 
 REGISTRY: dict[str, type[Skill]] = {cls.name: cls for cls in (Hold, Press, Spiral, Sweep, Goto, RectSearch)}
+REGISTRY.update({cls.name: cls for cls in (GearHunt, ScrewInsert)})  # 004 §4.4, sun gear
 
 __all__ = ["Param", "Skill", "REGISTRY"]

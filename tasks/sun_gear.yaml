@@ -1,0 +1,136 @@
+# yaml-language-server: $schema=../runs/task.schema.json
+# 004 §4.4: a helical sun gear into three planets held by their confining ring, on a
+# simulated AdeptOne. The planets' rotation is unknown (up to a full tooth pitch) and
+# they float radially; the sun must find the phase, then go in turning with its helix.
+# The strategy is 004's: a light downward force while hunting in z rotation, +1 tooth
+# pitch then -2 pitches, repeated; when a forward (+rz) turn brings a descent in z, stop
+# hunting and finish with rotation coordinated with descent; light forces and
+# reversals clear jams. Inserted is seen from the height alone.
+# z points up here (004's points down), so 004's "clockwise" is +rz and "went down"
+# is z0 - z > 0.
+name: sun-gear
+robot: adeptone
+controller:
+  type: nac                  # nac | implicit
+  stiffness: {x: 2000 N/m, y: 2000 N/m, z: 2000 N/m, rz: 20 N*m/rad}
+  damping:   {x: 300 N*s/m, y: 300 N*s/m, z: 600 N*s/m, rz: 2 N*m*s/rad}
+
+scene:
+  fixture: sun_gear          # scenes/sun_gear.py
+  seed: 1
+  params:
+    sun_teeth: 15
+    planet_teeth: 15
+    module: 2.5 mm
+    helix_angle: 15 deg
+    backlash: 0.8 mm
+    radial_play: 0.3 mm
+    position_uncertainty: 0.5 mm
+    confining_ring: 1
+    burr: 0 mm               # planet 0 made too thick (the jammed scenario)
+    phase_fraction: -1       # -1: the planets' phase drawn from the seed (scenarios fix it)
+    radial_fraction: -2      # -2: each planet's radial float drawn from the seed
+
+task_frame: {origin: [0.55 m, 0.25 m, 0.40 m]}   # nominal gear centre, top of the planets
+start: {x: 0 mm, y: 0 mm, z: 6 mm, rz: 0 deg}
+
+variables:
+  z0: 0 mm                   # height of the sun's bottom when it met the planets
+  pitch: 24 deg              # 360 deg / 15 teeth
+  lead: 0.82 deg             # the helix turns the sun this much per mm of descent (design)
+  depth: 8 mm                # the sun's bottom this far below the planets' top: assembled
+  engage: 1.5 mm             # a forward turn that brings this much descent: meshed
+  jams: 0
+
+detectors:
+  contact:   {signal: fz, above: 6 N, hold: 20 ms}
+  meshed:    {signal: z0 - z, above: engage, hold: 30 ms}
+  inserted:  {signal: z, below: -depth}     # below the planets' nominal top: in
+  # wind-up: the rz spring loads the sun while it does not turn (tz is the environment's
+  # torque on the sun, against the attractor's pull)
+  wound_up:  {signal: abs(tz), above: 1.2 N*m, hold: 50 ms}
+  stuck:     {stall: "abs(vz)", below: 0.5 mm/s, force: abs(tz), above: 0.6 N*m, hold: 400 ms}
+  pressed:   {signal: fz, above: 10 N, hold: 50 ms}
+  overload:  {signal: abs(tz), above: 3 N*m, hold: 20 ms}   # dangerous torque: stop
+  too_long:  {after: 20 s}                  # in any one state
+
+max_time: 40 s
+initial: approach
+states:
+  approach:
+    behaviour: {skill: press, params: {axis: z, force: -15 N}, damping: {z: 1500 N*s/m}}
+    transitions:
+      - {on: contact, do: [z0 = z], to: hunt}
+      - {on: inserted, to: accept}                 # the phase happened to be right
+      - {on: too_long, to: fault}
+
+  hunt:                      # light downward force, +1 / -2 pitches
+    behaviour:
+      skill: gear_hunt
+      params: {pitch: pitch, speed: 30 deg/s, forward: 1, back: 2, max_turn: 150 deg}
+      force: {z: -12 N}
+    transitions:
+      - {on: meshed, to: insert}
+      - {on: inserted, to: accept}
+      - {on: wound_up, do: [jams += 1], to: reverse}
+      - {on: overload, to: fault}
+      - {on: done, to: fault}                       # flange limit reached: no mesh
+      - {on: too_long, to: fault}
+
+  insert:                    # rotation coordinated with descent, on springs
+    behaviour:
+      skill: screw_insert
+      params: {depth: depth + 2 mm + z, turn: (depth + 2 mm + z) / 1 mm * lead, speed: 5 mm/s}
+    transitions:
+      - {on: inserted, to: accept}
+      - {on: stuck, do: [jams += 1], to: unscrew}
+      - {on: pressed, if: z > -1 mm, do: [z0 = z], to: hunt}   # false mesh: still on the tips
+      - {on: overload, to: fault}
+      - {on: done, do: [jams += 1], to: unscrew}    # the attractor got there, the sun did not
+      - {on: too_long, to: fault}
+
+  unscrew:                   # reversal: back out along the helix, then go in again
+    behaviour:
+      skill: screw_insert
+      params: {depth: -1.5 mm, turn: -1.5 * lead, speed: 5 mm/s}
+    transitions:
+      - {on: done, if: jams < 6, to: insert}
+      - {on: done, if: jams >= 6, to: fault}
+      - {on: inserted, to: accept}
+      - {on: overload, to: fault}
+      - {on: too_long, to: fault}
+
+  reverse:                   # a wound-up hunt: relieve the spring, lift, hunt afresh
+    behaviour:
+      skill: screw_insert
+      params: {depth: -1 mm, turn: 0 deg, speed: 5 mm/s}
+    transitions:
+      - {on: done, if: jams < 6, to: hunt}
+      - {on: done, if: jams >= 6, to: fault}
+      - {on: overload, to: fault}
+      - {on: too_long, to: fault}
+
+  accept: {final: true}
+  fault: {final: true}
+
+scenarios:
+  - name: nominal
+    seeds: [1, 2, 3]
+    expect: {outcome: accept, time_below: 15 s, peak_force_below: 60 N,
+             visited: [approach, accept]}
+  - name: worst phase and play       # teeth tip on tip, every planet pushed in to its play
+    seeds: [4]
+    params: {phase_fraction: 0.5, radial_fraction: -1}
+    expect: {outcome: accept, time_below: 15 s, peak_force_below: 60 N,
+             visited: [approach, hunt, insert, accept], events: [contact, meshed, inserted]}
+  - name: false contact              # a 40 N spike on the way down fires contact 4 mm
+    seeds: [5]                       # too high; the light hunt force carries the sun on
+    inject: [{at: 150 ms, for: 40 ms, signal: fz, add: 40 N}]   # down, where the descent
+    expect: {outcome: accept, time_below: 20 s, peak_force_below: 80 N,  # reads as meshed:
+             visited: [approach, hunt, insert, accept],           # the screw insertion's
+             events: [contact, meshed, inserted]}                 # turn finds the mesh
+  - name: jammed                     # a burr on a planet: the teeth cannot pass; retries
+    seeds: [6]                       # run out and the program faults, the sun held still
+    params: {burr: 4 mm}
+    expect: {outcome: fault, time_below: 40 s, peak_force_below: 80 N,
+             visited: [approach, hunt, fault]}
