@@ -71,6 +71,7 @@ UDP_PORT = 10001   # Kortex: BaseCyclic at 1 kHz
 DEFAULT_IP = "192.168.1.10"
 FRAME_ID_MAX = 65535
 SERVO_ENABLE = 1   # ActuatorCyclic CommandFlags: servoing enabled
+STOP_CALL_TIMEOUT_MS = 1000   # each configuration call while handing back (Kinova: 1000 for CloseSession)
 ACTUATOR_TYPES = ("BIG_ACTUATOR", "MEDIUM_ACTUATOR", "SMALL_ACTUATOR", "XBIG_ACTUATOR")
 
 INSTALL_HINT = (
@@ -135,6 +136,7 @@ class CycleStats:
     max_missed_in_a_row: int = 0
     stalls: int = 0            # the stall thread found no write for max_missed periods
     router_errors: int = 0     # reported through RouterClient's error callback
+    session_timeouts: int = 0  # SessionManager's keep-alive found the arm silent
     worst_cycle_s: float = 0.0  # longest Refresh round trip seen
 
     def as_dict(self) -> dict:
@@ -271,7 +273,9 @@ class KortexArm(CurrentModeArm):
             info.username = self.username
             info.password = self.password
             info.session_inactivity_timeout, info.connection_inactivity_timeout = self.session_timeouts
-            manager = a.SessionManager(router)
+            # the session's keep-alive thread calls this when the arm went silent for the
+            # session inactivity timeout (the cyclic watchdog normally fires long before)
+            manager = a.SessionManager(router, connectionTimeoutCallback=self._session_timeout)
             manager.CreateSession(info)
             self._sessions.append(manager)
         self.base = a.BaseClient(tcp_router)
@@ -469,6 +473,9 @@ class KortexArm(CurrentModeArm):
     def _router_error(self, exception) -> None:
         self.stats.router_errors += 1
 
+    def _session_timeout(self) -> None:
+        self.stats.session_timeouts += 1
+
     def stop(self) -> None:
         """Hand the arm back to the high level; safe to call any number of times."""
         with self._lock:
@@ -492,6 +499,10 @@ class KortexArm(CurrentModeArm):
                 except Exception as e:
                     self.stop_errors.append(f"{what}: {type(e).__name__}: {e}")
 
+            # Configuration calls default to a 10 s timeout; handing back must stay quick
+            # when the link is gone (6 actuators x 3 tries x 10 s would be minutes).
+            quick = a.RouterClientSendOptions()
+            quick.timeout_ms = STOP_CALL_TIMEOUT_MS
             if self._mode_touched:
                 position = a.ActuatorConfig_pb2.ControlModeInformation()
                 position.control_mode = a.ActuatorConfig_pb2.ControlMode.Value("POSITION")
@@ -502,16 +513,14 @@ class KortexArm(CurrentModeArm):
                     step("align commands before POSITION", self._realign)
                     step(f"SetControlMode(POSITION) on device {self.device_ids[k]}",
                          lambda d=self.device_ids[k]: self._retry(
-                             lambda: self.actuator_config.SetControlMode(position, d)))
+                             lambda: self.actuator_config.SetControlMode(position, d, quick)))
             if self._low_level:
                 servo = a.Base_pb2.ServoingModeInformation()
                 servo.servoing_mode = a.Base_pb2.SINGLE_LEVEL_SERVOING
                 step("SetServoingMode(SINGLE_LEVEL_SERVOING)",
-                     lambda: self._retry(lambda: self.base.SetServoingMode(servo)))
+                     lambda: self._retry(lambda: self.base.SetServoingMode(servo, 0, quick)))
             for manager in reversed(self._sessions):
-                options = a.RouterClientSendOptions()
-                options.timeout_ms = 1000
-                step("CloseSession", lambda m=manager, o=options: m.CloseSession(o))
+                step("CloseSession", lambda m=manager: m.CloseSession(quick))
             for transport in reversed(self._transports):
                 step("disconnect", transport.disconnect)
             try:
@@ -525,7 +534,7 @@ class KortexArm(CurrentModeArm):
                 raise interrupted
 
     @staticmethod
-    def _retry(call, tries: int = 3):
+    def _retry(call, tries: int = 2):
         for k in range(tries):
             try:
                 return call()

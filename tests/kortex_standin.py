@@ -155,6 +155,7 @@ class StandInArm:
         self.fail: dict[str, BaseException] = {}
         self.connected: dict[int, bool] = {}
         self.sessions_open = 0
+        self.session_timeout_callbacks: list = []
         self._refreshes = 0
 
     def record(self, name, *args):
@@ -222,8 +223,8 @@ class StandInArm:
             if self.mode[d] == CURRENT:
                 self.position[k] = (self.position[k] + self.velocity[k] * seconds) % 360.0
 
-    def set_control_mode(self, info, device_id):
-        self.record("ActuatorConfig.SetControlMode", info.control_mode, device_id)
+    def set_control_mode(self, info, device_id, timeout_ms=10000):
+        self.record("ActuatorConfig.SetControlMode", info.control_mode, device_id, timeout_ms)
         if self.servoing != LOW_LEVEL_SERVOING:
             raise KServerException("control mode changes need low-level servoing")
         self.advance(self.config_latency / 2)    # the call reaches the arm
@@ -278,8 +279,9 @@ class StandInArm:
                 self.errorCallback = errorCallback
 
         class SessionManager:
-            def __init__(self, router):
+            def __init__(self, router, connectionTimeoutCallback=None):
                 self.router = router
+                arm.session_timeout_callbacks.append(connectionTimeoutCallback)
 
             def CreateSession(self, info):
                 arm.record("SessionManager.CreateSession", self.router.transport.kind,
@@ -287,7 +289,8 @@ class StandInArm:
                 arm.sessions_open += 1
 
             def CloseSession(self, options=None):
-                arm.record("SessionManager.CloseSession", self.router.transport.kind)
+                arm.record("SessionManager.CloseSession", self.router.transport.kind,
+                           _timeout(options))
                 arm.sessions_open -= 1
 
         class BaseClient:
@@ -295,7 +298,7 @@ class StandInArm:
                 assert router.transport.kind == "tcp", "BaseClient belongs on the TCP router"
 
             def SetServoingMode(self, info, deviceId=0, options=None):
-                arm.record("Base.SetServoingMode", info.servoing_mode)
+                arm.record("Base.SetServoingMode", info.servoing_mode, _timeout(options))
                 arm.servoing = info.servoing_mode
 
             def GetServoingMode(self, deviceId=0, options=None):
@@ -318,7 +321,7 @@ class StandInArm:
                 assert router.transport.kind == "tcp"
 
             def SetControlMode(self, controlmodeinformation, deviceId=0, options=None):
-                arm.set_control_mode(controlmodeinformation, deviceId)
+                arm.set_control_mode(controlmodeinformation, deviceId, _timeout(options))
 
         class DeviceManagerClient:
             def __init__(self, router):
@@ -395,6 +398,11 @@ class StandInArm:
             monkeypatch.delitem(sys.modules, name)
         for name, mod in self.modules().items():
             monkeypatch.setitem(sys.modules, name, mod)
+
+
+def _timeout(options) -> int:
+    """The timeout a call was given (RouterClientSendOptions' default: 10000 ms)."""
+    return 10000 if options is None else options.timeout_ms
 
 
 def _diff(a: float, b: float) -> float:

@@ -53,6 +53,9 @@ def assert_handed_back(standin, ids=IDS, since=0):
     i_servo = len(names) - 1 - names[::-1].index("Base.SetServoingMode")   # the last one
     assert calls[i_servo][1] == SINGLE_LEVEL_SERVOING
     assert max(i for i, c in enumerate(calls) if c in positions) < i_servo
+    # quick timeouts while handing back, so a dead link does not hold the exit for minutes
+    assert all(c[-1] <= 1000 for c in positions) and calls[i_servo][-1] <= 1000
+    assert all(c[-1] <= 1000 for c in calls if c[0] == "SessionManager.CloseSession")
     tail = names[i_servo + 1:]
     assert tail == ["SessionManager.CloseSession", "SessionManager.CloseSession",
                     "UDPTransport.disconnect", "TCPTransport.disconnect"]
@@ -107,6 +110,10 @@ def test_start_connects_logs_in_and_enters_current_mode_without_a_jump(standin):
     assert all(a["flags"] == 1 for a in first)
     assert standin.jumps == []
     assert all(standin.mode[d] == CURRENT for d in IDS)
+    # the sessions' keep-alive reports a silent arm to us
+    for callback in standin.session_timeout_callbacks:
+        callback()
+    assert arm.stats.session_timeouts == 2
     arm.stop()
 
 
@@ -367,7 +374,7 @@ def test_stop_goes_on_when_a_step_fails(standin):
     arm.write(np.zeros(6))
     standin.fail["Base.SetServoingMode"] = TimeoutError("no answer")
     arm.stop()
-    assert standin.names().count("Base.SetServoingMode") == 1 + 3   # enter, then 3 tries
+    assert standin.names().count("Base.SetServoingMode") == 1 + 2   # enter, then 2 tries
     assert any("SetServoingMode" in e for e in arm.stop_errors)
     assert standin.sessions_open == 0 and not any(standin.connected.values())
     assert all(m == POSITION for m in standin.mode.values())
