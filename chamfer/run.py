@@ -87,7 +87,8 @@ class Run:
         program = compile_task(task)
         for var, param in task.scene_variables.items():  # the scene as built, not as written
             program.variables[var] = params[param]
-        self.controller_name = controller or spec.type
+        # a robot may run a task's law as its own equivalent (hardware/kinova.py: laws)
+        self.controller_name = controller or getattr(self.robot, "law_for", str)(spec.type)
         arm = (self.robot.model, self.kin, self.robot.dt, self.robot.friction, self.robot.effort_limit)
         # States may name their own law (`controller:` in a state); then a Switch holds
         # them all and cross-fades at the change. `--controller` runs everything under one.

@@ -1,6 +1,7 @@
 """Compliant control laws behind one interface. A new law: one file + one registry line."""
 
 from .base import Controller
+from .current_impedance import CurrentImpedance
 from .behaviour import Behaviour
 from .external import ExternalHybrid
 from .hybrid import HybridPositionForce
@@ -21,6 +22,7 @@ REGISTRY: dict[str, type[Controller]] = {cls.name: cls for cls in (
     CartesianImpedance,         # 001 eq. 15.9
     ImpedanceForceFeedback,     # 001 eq. 15.13/15.16
     OperationalSpaceImpedance,  # 002 eq. 3.11-3.14
+    CurrentImpedance,           # 002 eq. 3.11-3.16, rotations held (6-DOF, no F/T)
     HybridPositionForce,        # 001 eq. 15.21, 15.26
     ExternalHybrid,             # 001 eq. 15.28
     PositionControl,            # computed torque baseline

@@ -5,11 +5,13 @@
 
 from .adeptone import AdeptOne, ScaraKinematics, describe_adeptone, make_adeptone
 from .adeptone_plant import AdeptOnePlant
+from .kinova import make_kinova
 from .mujoco_backend import MujocoRobot, RobotDescription
 from .robot import Robot, RobotState
 
 ROBOTS = {
     "adeptone": make_adeptone,
+    "kinova": make_kinova,
 }
 
 __all__ = ["ROBOTS", "AdeptOne", "AdeptOnePlant", "MujocoRobot", "Robot", "RobotDescription", "RobotState",

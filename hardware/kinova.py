@@ -1,7 +1,19 @@
-"""Kinova Gen3 Lite: the controller's pinocchio model, from the same MJCF as the plant.
+"""Kinova Gen3 Lite: the controller's pinocchio model and the adapter over current mode.
 
-Issue 8, item 1 (the model) only. The robot is not in ``ROBOTS`` yet: there is no
-current-mode plant, calibration or adapter (items 2-6).
+``kinova_model`` builds pinocchio from the same MJCF as the plant (issue 8 item 1).
+``Kinova`` is the ``Robot`` the run loop drives, over any ``CurrentModeArm`` (the
+simulated plant of hardware/kinova_plant.py, or the real arm's kortex backend):
+
+    read:  q, dq, measured current  ->  q, dq, and the environment's wrench on the tool
+           estimated from the currents and the model (hardware/kinova_wrench.py)
+    write: joint torques  ->  clipped to the effort limits  ->  currents c = r * tau
+           (002 eq. 3.13, r the calibrated current/torque ratios)
+
+Gravity and friction compensation are the control law's (it holds the calibrated model:
+COMs corrected as calibration found them, ``friction`` the calibrated Coulomb torques),
+so every law in controllers/ runs on this arm the same way it runs on the AdeptOne.
+The calibration file (scenes/kinova_calibration.yaml) is what ``chamfer calibrate
+--robot kinova`` wrote; the plant's truth is never read here.
 """
 
 from __future__ import annotations
@@ -9,17 +21,36 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+import math
+
 import mujoco
+import numpy as np
 import pinocchio as pin
+import yaml
 
 from chamfer.scenes.base import HERE as SCENES_DIR
 
 from .adeptone import pinocchio_from_mjcf_text, repair_site_frames
+from .current_mode import CurrentModeArm
+from .mujoco_backend import RobotDescription
+from .robot import Robot, RobotState
 
 XML_PATH = SCENES_DIR / "kinova_gen3_lite.xml"
 JOINTS = tuple(f"joint_{i}" for i in range(1, 7))
 EE_BODY = "end_effector_link"
 TOOL_FRAME = "tool_frame"  # the published tool frame; scenes' "tool" site is the part's tip
+LINK_BODIES = ("shoulder", "arm", "forearm", "lower_wrist", "upper_wrist", "end_effector_link")
+CALIBRATION_PATH = SCENES_DIR / "kinova_calibration.yaml"
+# Where the arm stands for a fixture task: its base this far from the task frame's origin
+# (world axes), on a pedestal (not modelled: no collision geometry). The peg-in-hole frame
+# at (0.55, 0.25, 0.40) m is out of reach from the world origin, and a wrist-down tool
+# reaches 0.20-0.30 m out only below about 0.3 m above the base. The fixture stays where
+# the task puts it.
+MOUNT_FROM_TASK = (-0.30, 0.0, -0.20)
+# The fixture tasks' axes; the two rotations left over are held by the law
+AXES, AXIS_ROWS = ("x", "y", "z", "rz"), (0, 1, 2, 5)
+# An elbow-up, wrist-down guess for the start-pose IK (rad)
+IK_GUESS = (-0.16, -0.18, 1.38, 1.57, 1.58, 1.41)
 
 
 def _is_path(source) -> bool:
@@ -49,3 +80,169 @@ def kinova_model(xml_text_or_path: str | Path = XML_PATH,
     if not model.existFrame(tool_frame):
         raise ValueError(f"pinocchio model has no frame {tool_frame!r}")
     return model, model.getFrameId(tool_frame)
+
+
+# -- calibration file --------------------------------------------------------------------
+
+def load_calibration(path: Path = CALIBRATION_PATH) -> dict:
+    """ratio (A/N m), friction (A), com_offset {body: [x, y, z] m, link frame}."""
+    path = Path(path)
+    if not path.exists():
+        raise FileNotFoundError(f"{path}: no Kinova calibration; run `chamfer calibrate --robot kinova`")
+    with open(path) as f:
+        data = yaml.safe_load(f)
+    for key in ("ratio", "friction"):
+        arr = np.asarray(data.get(key), float).reshape(-1)
+        if arr.size != 6 or not np.all(np.isfinite(arr)) or (key == "ratio" and np.any(arr <= 0)):
+            raise ValueError(f"{path}: '{key}' must be 6 finite numbers" + (" > 0" if key == "ratio" else ""))
+        data[key] = arr
+    data["com_offset"] = {k: np.asarray(v, float).reshape(3) for k, v in (data.get("com_offset") or {}).items()}
+    data["path"] = path
+    return data
+
+
+def apply_com_offsets(model: pin.Model, offsets: dict) -> None:
+    """Move link COMs by ``offsets`` (body frame = joint frame in an MJCF import)."""
+    for body, off in offsets.items():
+        if not model.existBodyName(body) and body not in LINK_BODIES:
+            raise ValueError(f"unknown link {body!r}")
+        jid = model.frames[model.getFrameId(body)].parentJoint
+        Y = model.inertias[jid]
+        model.inertias[jid] = pin.Inertia(Y.mass, Y.lever + np.asarray(off, float), Y.inertia)
+
+
+def mount_model(model: pin.Model, position) -> None:
+    """Stand the arm's base at ``position`` (world): the first joint's placement and the
+    frames fixed to the world move with it."""
+    M = pin.SE3(np.eye(3), np.asarray(position, float))
+    model.jointPlacements[1] = M * model.jointPlacements[1]
+    for fid, frame in enumerate(model.frames):
+        if fid > 0 and frame.parentJoint == 0:
+            frame.placement = M * frame.placement
+            model.frames[fid] = frame
+
+
+def mount_mujoco(m: mujoco.MjModel, position) -> None:
+    """The same in the compiled plant: the base body is welded to the world."""
+    m.body_pos[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "base")] = position
+
+
+def inverse_kinematics(model: pin.Model, frame: int, target: pin.SE3, q0=IK_GUESS,
+                       iters: int = 200, tol: float = 1e-9) -> np.ndarray:
+    """Joint positions placing ``frame`` at ``target`` (damped Newton on the SE(3) log,
+    inside the joint limits). Raises ValueError when it does not converge."""
+    data = model.createData()
+    q = np.array(q0, float)
+    lo, hi = model.lowerPositionLimit, model.upperPositionLimit
+    for _ in range(iters):
+        pin.framesForwardKinematics(model, data, q)
+        iMd = data.oMf[frame].actInv(target)
+        err = pin.log6(iMd).vector  # in the frame: what moves it onto the target
+        if err @ err < tol * tol:
+            return q
+        J = pin.computeFrameJacobian(model, data, q, frame, pin.ReferenceFrame.LOCAL)
+        J = -pin.Jlog6(iMd.inverse()) @ J
+        q = np.clip(q - J.T @ np.linalg.solve(J @ J.T + 1e-6 * np.eye(6), err), lo, hi)
+    raise ValueError(f"start pose {target.translation.round(4).tolist()} out of the arm's reach")
+
+
+def pose_target(pose_world) -> pin.SE3:
+    """(x, y, z, rz) with the tool hanging straight down (its site frame z up), yaw rz."""
+    x, y, z, rz = map(float, pose_world)
+    c, s = math.cos(rz), math.sin(rz)
+    return pin.SE3(np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]), np.array([x, y, z]))
+
+
+def describe_kinova(robot_xml: str, tool_site: str, calibration: dict, mount=None) -> RobotDescription:
+    """The controller's model: nominal MJCF + tool, COMs corrected as calibrated, stood
+    at ``mount``; friction as torque = calibrated current / ratio."""
+    model, fid = kinova_model(robot_xml, tool_site)
+    apply_com_offsets(model, calibration["com_offset"])
+    if mount is not None:
+        mount_model(model, mount)
+    return RobotDescription(
+        name="kinova", model=model, tool_frame=fid, joints=JOINTS, axes=AXES, axis_rows=AXIS_ROWS,
+        effort_limit=np.array(model.effortLimit, float),
+        friction=calibration["friction"] / calibration["ratio"], identified=calibration)
+
+
+# -- the adapter -------------------------------------------------------------------------
+
+class Kinova(Robot):
+    """The Gen3 Lite as the controller sees it, over any ``CurrentModeArm``.
+
+    ``laws``: the law a task names is run as this robot's current-based impedance
+    (controllers/current_impedance.py) when it needs what a 6-DOF, sensorless arm under a
+    4-axis task lacks: NAC servos every joint to a joint-space model the task steers in
+    four directions only, so the two rotations it leaves free would drift (run.py asks
+    ``law_for``). Simulation extras (mj_model, mj_data, time) come from the arm.
+    """
+
+    laws = {"nac": "current_impedance", "implicit": "current_impedance",
+            "opspace": "current_impedance", "impedance": "current_impedance"}
+
+    def __init__(self, arm: CurrentModeArm, description: RobotDescription, calibration: dict,
+                 observer=None):
+        from .kinova_wrench import WrenchObserver
+
+        self.arm = arm
+        description.adopt(self)
+        self.dt = arm.dt
+        self.ratio = np.asarray(calibration["ratio"], float)
+        self.observer = observer or WrenchObserver(self.model, self.tool_frame, self.friction, self.dt)
+        self.last_torque = np.zeros(6)
+        self._closed = False
+        arm.start()
+
+    def law_for(self, name: str) -> str:
+        return self.laws.get(name, name)
+
+    def __getattr__(self, name):
+        if name == "arm":
+            raise AttributeError(name)
+        return getattr(self.arm, name)
+
+    def read(self) -> RobotState:
+        fb = self.arm.read()
+        wrench = self.observer.update(fb.q, fb.dq, fb.current / self.ratio)
+        return RobotState(fb.t, fb.q, fb.dq, wrench)
+
+    def write(self, tau) -> None:
+        lim = self.effort_limit
+        t = np.minimum(np.maximum(np.asarray(tau, float), -lim), lim)
+        self.last_torque = t
+        self.arm.write(self.ratio * t)
+
+    def close(self) -> None:
+        if not self._closed:
+            self._closed = True
+            self.arm.stop()
+
+
+def make_kinova(scene, start_pose_world=None, calibration: dict | None = None, arm_seed: int = 0,
+                truth=None) -> Kinova:
+    """The Gen3 Lite (the simulated arm ``arm_seed``) in ``scene``'s fixture, standing on
+    a pedestal by the task frame, its tool at ``start_pose_world`` = (x, y, z, rz), hanging
+    straight down, at rest. The scene is rebuilt around this arm (same fixture, params,
+    seed: the same hidden placement) when it was built for another robot."""
+    from chamfer.scenes import FIXTURES, preflight
+
+    from .kinova_plant import ArmTruth, KinovaPlant
+
+    cal = load_calibration() if calibration is None else calibration
+    if scene.robot != "kinova_gen3_lite":
+        scene = FIXTURES[scene.fixture](scene.params, scene.seed, scene.task_frame_origin,
+                                        robot="kinova_gen3_lite")
+    o = scene.task_frame_origin
+    mount = np.asarray(o, float) + MOUNT_FROM_TASK
+    mount_mujoco(scene.mj_model, mount)
+    description = describe_kinova(scene.robot_xml, scene.tool_site, cal, mount)
+    if start_pose_world is None:
+        q0 = np.array(IK_GUESS)
+    else:
+        q0 = inverse_kinematics(description.model, description.tool_frame, pose_target(start_pose_world))
+    plant = KinovaPlant(scene, q0, truth or ArmTruth.draw(arm_seed), seed=scene.seed)
+    preflight.check_no_interpenetration(plant.mj_model, plant.mj_data, "base", scene.fixture_body)
+    robot = Kinova(plant, description, cal)
+    robot.scene = scene
+    return robot

@@ -1,0 +1,121 @@
+"""Current-based operational-space impedance for an arm without torque or F/T sensors
+(002 §3.2-3.3, eq. 3.11-3.16), with the rotations the task leaves free held stiff.
+
+    f = Λ ẍ_d − K e − D ė                        (3.11; passivity-based, no force feedback)
+    τ = Jᵀ f + g(q) + N τ₂ + τ_friction           (3.10, 3.13 before the ratios)
+    τ₂ = K_n (q_n − q) − D_n q̇,  N = I − Jᵀ J^{M+ T}   (3.14, dynamically consistent)
+    τ_friction: F sign(τ) at rest, F sign(q̇) moving, blended by a threshold velocity
+                (3.15, 3.16, Fig. 3.4; controllers/base.py)
+
+The adapter turns τ into currents c = r ⊙ τ (3.13). g and F come from the calibrated
+model, so the law is only as good as the calibration.
+
+The task: the behaviour's axes (for the fixture tasks x, y, z, rz) plus, on a 6-DOF arm,
+the rotations about x and y the task does not name, held at the tool's orientation at
+reset by ``hold_stiffness`` / ``hold_damping`` (a tilted peg jams). With all six held
+the nullspace is empty; with fewer (002's experiment 2 tracks position only) the posture
+task keeps the arm near ``posture`` (default: the configuration at reset).
+
+Damping and stiffness are limited to what an explicit 1 kHz loop keeps stable on the
+arm's own task inertia (``_gains``; κ = ``stability``, 0.3). The tool's yaw on this arm
+is one light wrist joint (2e-4 kg m²), so an AdeptOne-sized 2 N m s/rad would diverge:
+the limit makes it 0.06; x and y move 0.35 kg at the tool, so 300 N s/m becomes ~100.
+"""
+
+import numpy as np
+import pinocchio as pin
+
+from .base import Controller, per_axis
+
+
+class CurrentImpedance(Controller):
+    name = "current_impedance"
+    default_friction_mode = "blend"
+
+    def __init__(self, model, kin, dt, friction, effort_limit, *,
+                 hold_stiffness=100.0, hold_damping=1.0, nullspace_stiffness=0.2,
+                 nullspace_damping=0.1, posture=None, hold_rotations=True,
+                 stability=0.3, friction_scale=0.8, friction_threshold=0.2, **params):
+        # Compensate a fraction of the calibrated friction: where compensation exceeds the
+        # friction really acting (a calibration a few % high, the soft onset of stiction at
+        # low speed) the blend's velocity part is negative damping, F/t below the
+        # threshold, and the light wrist joints limit-cycle.
+        friction = float(friction_scale) * np.asarray(friction, float)
+        super().__init__(model, kin, dt, friction, effort_limit,
+                         friction_threshold=friction_threshold, **params)
+        rows = list(kin.rows)
+        self.held = [r for r in (3, 4) if r not in rows] if hold_rotations else []
+        self.n_task = len(rows) + len(self.held)
+        self.redundant = model.nv > self.n_task
+        self.kh, self.dh = float(hold_stiffness), float(hold_damping)
+        self.kn = per_axis(nullspace_stiffness, model.nv, "nullspace_stiffness")
+        self.dn = per_axis(nullspace_damping, model.nv, "nullspace_damping")
+        self.q_posture = None if posture is None else per_axis(posture, model.nq, "posture")
+        self._fixed_posture = posture is not None
+        self.kappa = float(stability)
+        self.z_hold = np.array([0.0, 0.0, 1.0])
+        self._Jc = np.zeros((self.n_task, model.nv))
+        self._n = len(rows)
+
+    def reset(self, q, dq):
+        super().reset(q, dq)
+        if not self._fixed_posture:
+            self.q_posture = np.array(q, float)
+        pin.framesForwardKinematics(self.model, self.data, q)
+        self.z_hold = self.data.oMf[self.kin.fid].rotation[:, 2].copy()
+
+    def _gains(self, A, behaviour):
+        """Stiffness and damping per task direction, limited for an explicit loop at dt.
+
+        Under f = −D ẋ the task velocity obeys ẋ' = −A D ẋ: stable at step dt only while
+        dt ρ(A D) < 2. Each direction is first limited on its own (D_i ≤ κ / (A_ii dt),
+        K_i ≤ (κ / dt)² / (4 A_ii)), then all together if their coupling still exceeds
+        2κ / dt (ρ from the symmetric D^½ A D^½)."""
+        n = self._n
+        k = np.empty(self.n_task)
+        d = np.empty(self.n_task)
+        k[:n], d[:n] = behaviour.stiffness, behaviour.damping
+        k[n:], d[n:] = self.kh, self.dh
+        a = np.diag(A)
+        r = self.kappa / self.dt
+        np.minimum(d, r / a, out=d)
+        np.minimum(k, 0.25 * r * r / a, out=k)
+        sd = np.sqrt(d)
+        rho = np.linalg.eigvalsh(sd[:, None] * A * sd[None, :])[-1]
+        if rho > 2.0 * r:
+            d *= 2.0 * r / rho
+        return k, d
+
+    def compute(self, q, dq, wrench, behaviour):
+        kin, n = self.kin, self._n
+        Jc = self._Jc
+        Jc[:n] = kin.J
+        if self.held:
+            J6 = pin.computeFrameJacobian(self.model, self.data, q, kin.fid,
+                                          pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+            Jc[n:] = J6[self.held]
+        Minv = pin.computeMinverse(self.model, self.data, q)
+        A = Jc @ (Minv @ Jc.T)          # inverse task inertia, Λ = A⁻¹
+        Lam = np.linalg.inv(A)
+        Kall, Dall = self._gains(A, behaviour)
+        K, D = Kall[:n], Dall[:n]
+        v = kin.velocity
+        spring = K * (behaviour.attractor - kin.pose) + D * (behaviour.attractor_velocity - v)
+        f_task = np.where(behaviour.force_axis, behaviour.force - D * v, spring)
+        f = np.empty(self.n_task)
+        f[:n] = f_task
+        if self.held:
+            # tilt of the tool axis from its held direction, as a rotation vector (world)
+            z = self.data.oMf[kin.fid].rotation[:, 2]
+            tilt = np.cross(z, self.z_hold)
+            f[n:] = Kall[n:] * tilt[[r - 3 for r in self.held]] - Dall[n:] * (Jc[n:] @ dq)
+        pos = f.copy()
+        pos[:n] = np.where(behaviour.force_axis, 0.0, f_task)
+        f[:n] += Lam[:n, :n] @ behaviour.attractor_acceleration
+        tau = Jc.T @ f
+        if self.redundant:
+            tau += self.nullspace(Jc, Lam, Minv, self.kn * (self.q_posture - q) - self.dn * dq)
+        if self.friction_mode != "none":
+            tau += self.friction_compensation(Jc.T @ pos, dq)
+        tau += self.gravity(q)
+        return self.clip(tau)

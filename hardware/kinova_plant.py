@@ -1,0 +1,143 @@
+"""The simulated Gen3 Lite in current mode: a MuJoCo arm that takes motor currents.
+
+The plant is one physical arm, drawn from a seed (think of it as the serial number). It
+differs from the nominal model (scenes/kinova_gen3_lite.xml) the way 002 found the real
+arm to (Tables 6.1-6.3), and none of it is visible to the adapter, the calibration or the
+estimator, which only see ``CurrentModeArm`` (q, dq, measured current):
+
+- current/torque ratio r (A per N m) per actuator: one value per actuator size (large
+  joint 2; medium joints 1 and 3; small joints 4-6: the assumption 002 §2.4 makes to
+  calibrate the joints without gravity torque), drawn within +-5 % of 002 Table 6.2, and a
+  0.1 % unit-to-unit spread;
+- Coulomb friction per joint, 0.8-1.2 x 002 Tables 6.2/6.3 (as current), applied as
+  MuJoCo joint ``frictionloss`` (a true stiction constraint, not a smooth model);
+- COM offsets of the seven link coordinates 002 Table 6.1 corrected, each 0.6-1.2 x the
+  difference measured there, either sign (in the link's own frame);
+- measurement noise on the reported current (white, ``noise`` A standard deviation).
+
+Produced torque = commanded current / r (the drive's current loop is ideal), clipped to
+the effort limits; the reported current is the command plus noise.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from .current_mode import ActuatorFeedback, CurrentModeArm
+from .mujoco_backend import MujocoRobot, RobotDescription
+
+JOINTS = tuple(f"joint_{i}" for i in range(1, 7))
+# 002 Table 6.2 (joints 1-4 of the thesis = indices 1-4) and 6.3 (indices 0, 5), averages
+TABLE_RATIO = np.array([1.028151, 0.307416, 1.028151, 1.907429, 2.037300, 1.972365])  # A / N m
+TABLE_FRICTION = np.array([0.531819, 1.477590, 0.669460, 0.301255, 0.373231, 0.592300])  # A
+SIZES = ("medium", "large", "medium", "small", "small", "small")
+SIZE_RATIO = {"large": 0.307416, "medium": 1.028151, "small": 1.972365}
+# 002 Table 6.1: the COM coordinates calibrated and how far they moved (mm)
+COM_COORDS = (("upper_wrist", 1, 11.76), ("lower_wrist", 1, 7.66), ("forearm", 0, 37.33),
+              ("arm", 0, 28.29), ("upper_wrist", 0, 8.34), ("upper_wrist", 2, 10.81),
+              ("lower_wrist", 0, 7.34))
+DEFAULT_NOISE = 0.02  # A
+
+
+@dataclass
+class ArmTruth:
+    """What one simulated arm really is (tests and reports only)."""
+
+    ratio: np.ndarray                     # A / N m
+    friction: np.ndarray                  # A (friction torque = friction / ratio)
+    com_offset: dict = field(default_factory=dict)   # body -> (3,) m, in the body frame
+    noise: float = DEFAULT_NOISE          # A, std of the current measurement
+
+    @property
+    def friction_torque(self) -> np.ndarray:
+        return self.friction / self.ratio
+
+    @classmethod
+    def draw(cls, seed: int, noise: float = DEFAULT_NOISE) -> "ArmTruth":
+        rng = np.random.default_rng([8, seed])
+        size = {s: SIZE_RATIO[s] * rng.uniform(0.95, 1.05) for s in ("large", "medium", "small")}
+        ratio = np.array([size[s] for s in SIZES]) * (1 + rng.normal(0, 0.001, 6))
+        friction = TABLE_FRICTION * rng.uniform(0.8, 1.2, 6)
+        offsets: dict[str, np.ndarray] = {}
+        for body, axis, mm in COM_COORDS:
+            v = offsets.setdefault(body, np.zeros(3))
+            v[axis] = rng.choice((-1.0, 1.0)) * rng.uniform(0.6, 1.2) * mm * 1e-3
+        return cls(ratio, friction, offsets, noise)
+
+    def nominal(self) -> "ArmTruth":
+        return ArmTruth(TABLE_RATIO.copy(), TABLE_FRICTION.copy(), {}, self.noise)
+
+
+def apply_truth(m: mujoco.MjModel, truth: ArmTruth) -> None:
+    """Make the compiled model this arm: COM offsets and joint friction (in place)."""
+    for body, off in truth.com_offset.items():
+        m.body_ipos[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, body)] += off
+    for k, name in enumerate(JOINTS):
+        j = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)
+        m.dof_frictionloss[m.jnt_dofadr[j]] = truth.friction_torque[k]
+        # stiction as hard as the 1 ms step allows (MuJoCo's default 20 ms time constant
+        # lets a joint creep at a fraction of F)
+        m.dof_solref[m.jnt_dofadr[j]] = (2 * m.opt.timestep, 1.0)
+    mujoco.mj_setConst(m, mujoco.MjData(m))  # subtree masses/COMs derived from ipos
+
+
+class KinovaPlant(CurrentModeArm):
+    """The Gen3 Lite of ``truth`` in ``scene`` (a Scene or a bare MjModel of the arm),
+    servoed by current. ``sim`` is the MuJoCo backend underneath (its F/T sensor is the
+    simulation's ground truth, for checking the estimate only)."""
+
+    def __init__(self, scene, q0, truth: ArmTruth, seed: int = 0, tool_site: str = "tool"):
+        m = scene if isinstance(scene, mujoco.MjModel) else scene.mj_model
+        apply_truth(m, truth)
+        limit = np.array([m.jnt_actfrcrange[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, j), 1]
+                          for j in JOINTS])
+        desc = RobotDescription("kinova_plant", None, -1, JOINTS, (), (), limit, np.zeros(6), {})
+        kw = {"tool_site": tool_site} if isinstance(scene, mujoco.MjModel) else {}
+        self.sim = MujocoRobot(scene, desc, q0, **kw)
+        self.truth = truth
+        self.n = 6
+        self.dt = self.sim.dt
+        self.limit = limit
+        self._inv_ratio = 1.0 / truth.ratio
+        self._rng = np.random.default_rng([80, seed])
+        # the current that holds the arm at q0 (the sim's reset holds it with true torques)
+        self._current = self.sim._ctrl * truth.ratio
+        self.running = False
+
+    @property
+    def mj_model(self):
+        return self.sim.mj_model
+
+    @property
+    def mj_data(self):
+        return self.sim.mj_data
+
+    @property
+    def time(self) -> float:
+        return self.sim.time
+
+    def start(self) -> None:
+        self.running = True
+
+    def read(self) -> ActuatorFeedback:
+        d = self.sim.mj_data
+        noise = self._rng.normal(0.0, self.truth.noise, 6) if self.truth.noise > 0 else 0.0
+        return ActuatorFeedback(d.time, self.sim._qpos.copy(), self.sim._qvel.copy(),
+                                self._current + noise)
+
+    def write(self, current) -> None:
+        self._current = np.asarray(current, float).copy()
+        tau = self._current * self._inv_ratio
+        self.sim.write(np.minimum(np.maximum(tau, -self.limit), self.limit))
+
+    def stop(self) -> None:
+        # simulation: "high-level servoing" = the arm stops being driven
+        self.running = False
+        self.sim.close()
+
+    def true_wrench(self) -> np.ndarray:
+        """Ground truth environment wrench on the tool (one tick late; checks only)."""
+        return self.sim._environment_wrench()

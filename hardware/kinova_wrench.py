@@ -1,0 +1,71 @@
+"""Force without a sensor: the environment's wrench on the tool from motor currents.
+
+A generalized-momentum observer (De Luca's residual) on the calibrated model:
+
+    p = M(q) q̇,   ṗ = τ_m + τ_f + Cᵀ(q, q̇) q̇ − g(q) + τ_ext
+    r = K_O (p − p₀ − ∫ (τ_m + τ_f + Cᵀ q̇ − g + r) dt)      ->  r ≈ τ_ext (first order, 1/K_O)
+
+τ_m is the measured current over the calibrated ratio. It needs no acceleration, and the
+arm's own inertia and Coriolis forces drop out, so moving without contact reads ~0.
+
+Friction τ_f is the part a model cannot know: moving, it is −F sign(q̇) (calibrated F);
+at rest it is anything in [−F, F]. Below the velocity threshold the estimate blends to
+the least external torque consistent with the currents (static friction takes up to F of
+the net torque; only the excess is the environment's), the same blend 002 §3.3 uses for
+compensation. So a light arm at rest with friction compensation reads ~0, and pressing
+on a surface reads the force it presses with.
+
+The joint residual becomes a wrench through the tool Jacobian: τ_ext = Jᵀ w (6 x 6, square
+on this arm; damped near singularities). w is the environment's force on the tool at the
+tool point, world axes (the ``RobotState.wrench`` convention).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+
+class WrenchObserver:
+    def __init__(self, model: pin.Model, tool_frame: int, friction: np.ndarray, dt: float,
+                 gain: float = 40.0, velocity_threshold: float = 0.002):
+        self.model = model
+        self.data = model.createData()
+        self.fid = tool_frame
+        self.F = np.asarray(friction, float)
+        self.dt = dt
+        self.K = gain
+        self._inv_vt = 1.0 / velocity_threshold
+        self.r = np.zeros(model.nv)
+        self.integral = None
+        self.p0 = None
+        self._damp = 1e-6 * np.eye(6)
+
+    def reset(self) -> None:
+        self.integral = None
+
+    def joint_residual(self, q, dq, tau_m) -> np.ndarray:
+        model, data = self.model, self.data
+        M = pin.crba(model, data, q)
+        M = np.triu(M) + np.triu(M, 1).T
+        p = M @ dq
+        C = pin.computeCoriolisMatrix(model, data, q, dq)
+        g = pin.computeGeneralizedGravity(model, data, q)
+        # friction: velocity direction when moving, least external torque at rest
+        w = np.minimum(np.abs(dq) * self._inv_vt, 1.0)
+        static = np.clip(tau_m - g, -self.F, self.F)
+        tau_f = -(w * self.F * np.sign(dq) + (1.0 - w) * static)
+        if self.integral is None:
+            self.integral = np.zeros_like(p)
+            self.p0 = p.copy()
+            self.r[:] = 0.0
+        self.integral += (tau_m + tau_f + C.T @ dq - g + self.r) * self.dt
+        self.r = self.K * (p - self.p0 - self.integral)
+        return self.r
+
+    def update(self, q, dq, tau_m) -> np.ndarray:
+        r = self.joint_residual(q, dq, tau_m)
+        J = pin.computeFrameJacobian(self.model, self.data, q, self.fid,
+                                     pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        # w = J^-T r = (J J^T)^-1 J r, damped for the near-singular poses
+        return np.linalg.solve(J @ J.T + self._damp, J @ r)

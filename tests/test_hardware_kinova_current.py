@@ -1,0 +1,122 @@
+"""Kinova in current mode (issue 8 items 2, 4, 5): the hidden plant, the adapter's
+currents, the wrench estimated from currents, and peg-in-hole on this arm."""
+
+import mujoco
+import numpy as np
+import pytest
+
+from chamfer.controllers import REGISTRY, Behaviour, Kinematics, TaskFrame
+from chamfer.hardware import ROBOTS
+from chamfer.hardware.kinova import load_calibration
+from chamfer.hardware.kinova_plant import TABLE_FRICTION, TABLE_RATIO, ArmTruth, KinovaPlant
+from chamfer.scenes import build_scene
+from chamfer.scenes.base import robot_path
+
+ORIGIN = (0.55, 0.25, 0.40)
+START = (0.55, 0.25, 0.45, 0.0)
+
+
+def test_truth_differs_from_nominal_like_002():
+    a, b = ArmTruth.draw(1), ArmTruth.draw(2)
+    assert not np.allclose(a.ratio, b.ratio)
+    for t in (a, b):
+        rel = t.ratio / TABLE_RATIO
+        assert np.all(np.abs(rel - 1) < 0.09) and np.any(np.abs(rel - 1) > 0.005)
+        assert np.all((t.friction > 0.79 * TABLE_FRICTION) & (t.friction < 1.21 * TABLE_FRICTION))
+        mm = np.abs(np.concatenate(list(t.com_offset.values()))) * 1e3
+        assert mm.max() < 45 and np.sort(mm)[-7] > 3  # seven coordinates, 002 Table 6.1 sizes
+        # same-size actuators share their ratio (002 §2.4) to 0.1 %
+        assert abs(t.ratio[0] / t.ratio[2] - 1) < 0.005 and abs(t.ratio[5] / t.ratio[3] - 1) < 0.005
+
+
+def test_plant_torque_is_current_over_true_ratio_and_reports_noisy_current():
+    m = mujoco.MjModel.from_xml_path(str(robot_path("kinova_gen3_lite")))
+    truth = ArmTruth.draw(3, noise=0.05)
+    plant = KinovaPlant(m, np.zeros(6), truth, tool_site="tool_frame")
+    plant.start()
+    c = np.array([0.5, -0.2, 0.3, 0.1, -0.1, 0.05])
+    plant.write(c)
+    assert plant.sim._ctrl == pytest.approx(c / truth.ratio)
+    plant.write(np.full(6, 100.0))  # far beyond the effort limits: clipped
+    assert plant.sim._ctrl == pytest.approx(plant.limit)
+    reads = np.array([plant.read().current for _ in range(400)])
+    assert reads.mean(axis=0) == pytest.approx(np.full(6, 100.0), abs=0.02)
+    assert reads.std(axis=0) == pytest.approx(np.full(6, 0.05), rel=0.2)
+    # joint friction is the truth's, as torque
+    assert m.dof_frictionloss == pytest.approx(truth.friction_torque)
+    plant.stop()
+    plant.stop()  # idempotent
+
+
+@pytest.fixture(scope="module")
+def held_arm():
+    scene = build_scene("peg_in_hole", {}, 1, ORIGIN)
+    robot = ROBOTS["kinova"](scene, START)
+    kin = Kinematics(robot.model, robot.tool_frame, robot.axis_rows, TaskFrame(ORIGIN))
+    ctrl = REGISTRY["current_impedance"](robot.model, kin, robot.dt, robot.friction, robot.effort_limit)
+    s = robot.read()
+    kin.update(s.q, s.dq)
+    ctrl.reset(s.q, s.dq)
+    return robot, kin, ctrl
+
+
+def _hold(robot, kin, ctrl, ticks, pose, push=None, circle=0.0):
+    """Hold the tool at ``pose`` (or circle it there, radius ``circle``, 1 rad/s)."""
+    m, d = robot.mj_model, robot.mj_data
+    peg = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "peg")
+    b = Behaviour.hold(pose, [2000, 2000, 2000, 20], [300, 300, 300, 2])
+    est, tru = [], []
+    for k in range(ticks):
+        a = k * robot.dt
+        b.attractor[:2] = pose[:2] + circle * np.array([np.cos(a) - 1, np.sin(a)])
+        b.attractor_velocity[:2] = circle * np.array([-np.sin(a), np.cos(a)])
+        s = robot.read()
+        kin.update(s.q, s.dq)
+        if push is not None:
+            # a known force at the peg's tip (xfrc_applied acts at the body's COM: add the moment)
+            tip = d.site_xpos[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "tool")]
+            d.xfrc_applied[peg, :3] = push
+            d.xfrc_applied[peg, 3:] = np.cross(tip - d.xipos[peg], push)
+        robot.write(ctrl.compute(s.q, s.dq, s.wrench[[0, 1, 2, 5]], b))
+        est.append(s.wrench)
+        tru.append(robot.arm.true_wrench())
+    d.xfrc_applied[:] = 0
+    return np.array(est), np.array(tru)
+
+
+def test_adapter_currents_are_calibrated_ratio_times_torque(held_arm):
+    robot, kin, ctrl = held_arm
+    cal = load_calibration()
+    tau = np.array([0.1, 2.0, 1.0, 0.2, 0.1, 0.05])
+    robot.write(tau)
+    assert robot.arm._current == pytest.approx(cal["ratio"] * tau)
+    assert robot.friction == pytest.approx(cal["friction"] / cal["ratio"])
+
+
+def test_wrench_from_currents_at_rest_and_under_a_known_push(held_arm):
+    robot, kin, ctrl = held_arm
+    pose = kin.pose.copy()
+    est, tru = _hold(robot, kin, ctrl, 600, pose)
+    assert np.abs(tru[-100:, :3]).max() < 0.5             # nothing touches the peg
+    assert np.abs(est[-100:, :3].mean(axis=0)).max() < 2.0  # and the estimate says so
+    # A known push while the tool circles (joints moving: friction is -F sign(dq), known
+    # up to its calibration). At rest the friction is anywhere in [-F, F] and the
+    # estimate can only be the least force consistent with the currents.
+    push = np.array([4.0, -3.0, -12.0])
+    est, tru = _hold(robot, kin, ctrl, 2500, pose, push, circle=0.02)
+    got = est[500:, :3].mean(axis=0)
+    assert got == pytest.approx(push, abs=3.5)
+    assert np.linalg.norm(got - push) < 0.3 * np.linalg.norm(push)
+    assert np.linalg.norm(tru[500:, :3].mean(axis=0) - push) < 0.5  # the push is what we think
+
+
+def test_peg_in_hole_accepts_on_the_kinova():
+    from chamfer.automata import load_task
+    from chamfer.run import Run
+
+    task = load_task("tasks/peg_in_hole.yaml")
+    result = Run(task, seed=2, robot="kinova").execute()
+    assert result.outcome == "accept", result.events
+    assert result.visited[:2] == ["approach", "search"] and result.visited[-1] == "accept"
+    assert result.controller == "current_impedance"
+    assert result.peak_force < 80
