@@ -123,12 +123,14 @@ scenarios:
     params: {phase_fraction: 0.5, radial_fraction: -1}
     expect: {outcome: accept, time_below: 15 s, peak_force_below: 60 N,
              visited: [approach, hunt, insert, accept], events: [contact, meshed, inserted]}
-  - name: false contact              # a 40 N spike on the way down fires contact 4 mm
-    seeds: [5]                       # too high; the light hunt force carries the sun on
-    inject: [{at: 150 ms, for: 40 ms, signal: fz, add: 40 N}]   # down, where the descent
-    expect: {outcome: accept, time_below: 20 s, peak_force_below: 80 N,  # reads as meshed:
-             visited: [approach, hunt, insert, accept],           # the screw insertion's
-             events: [contact, meshed, inserted]}                 # turn finds the mesh
+  - name: false contact              # 004 Fig. 5.11 for gears: a 40 N spike on the way
+    seeds: [5, 6]                    # down fires contact 4 mm too high; the light hunt
+    params: {phase_fraction: 0.5}    # force carries the sun down, which reads as meshed;
+    inject: [{at: 150 ms, for: 40 ms, signal: fz, add: 40 N}]   # the insertion then
+    expect: {outcome: accept, time_below: 20 s, peak_force_below: 80 N,  # presses on the
+             visited: [approach, hunt, insert, hunt, insert, accept],   # tips (tip on tip
+             events: [contact, meshed, pressed, inserted]}              # phase): false
+                                                                        # mesh, hunt again
   - name: jammed                     # a burr on a planet: the teeth cannot pass; retries
     seeds: [6]                       # run out and the program faults, the sun held still
     params: {burr: 4 mm}
