@@ -220,6 +220,22 @@ def cmd_identify(args) -> int:
         raise _Exit(f"chamfer identify: unknown robot {e.args[0]!r}") from None
 
 
+def cmd_servo(args) -> int:
+    from chamfer.hardware.servo_link.emulator import run_emulator
+
+    from .run import task_world
+
+    task = _load(args.task, _parse_sets(args.set))
+    seed = task.scene.seed if args.seed is None else args.seed
+    _, scene, start = task_world(task, seed)
+    try:
+        return run_emulator(scene, start, args)
+    except OSError as e:
+        raise _Exit(f"chamfer servo: port {args.port}: {e.strerror}") from None
+    except ValueError as e:
+        raise _Exit(f"chamfer servo: {e}") from None
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="chamfer", description=__doc__.split("\n")[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -270,6 +286,21 @@ def main(argv: list[str] | None = None) -> int:
                    help="e.g. 1-5: identify hidden perturbed plants, compare with their truth")
     p.add_argument("--dry-run", action="store_true", help="report, do not write the files")
     p.set_defaults(func=cmd_identify)
+
+    p = sub.add_parser("servo", help="emulate the robot's servo computer for `run --link` (AdeptOne)")
+    p.add_argument("task")
+    p.add_argument("--port", type=int, required=True)
+    p.add_argument("--seed", type=int, help="scene seed (default: the task file's; match `run`)")
+    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE")
+    p.add_argument("--seconds", type=float, default=120.0, help="serve at most this long")
+    p.add_argument("--drop", type=float, default=0.0,
+                   help="fraction of incoming commands to discard (lossy-link test)")
+    p.add_argument("--watchdog", type=int, default=5,
+                   help="missed periods in a row before the servo latches a fault")
+    p.add_argument("--limit", help="the servo's own |command| limits, L1,L2,L3,L4")
+    p.add_argument("--rt", action="store_true", help="SCHED_FIFO priority if the OS allows it")
+    p.add_argument("--json", action="store_true", help="print the counts as JSON")
+    p.set_defaults(func=cmd_servo)
 
     p = sub.add_parser("validate", help="load and check a task file")
     p.add_argument("task")

@@ -57,6 +57,17 @@ class RunResult:
         return d
 
 
+def task_world(task, seed: int, scene_params: dict | None = None):
+    """The task's frame, its scene built for ``seed`` and the start pose (x, y, z, rz) in
+    world coordinates: what the robot side needs, in process or in a servo emulator."""
+    frame = TaskFrame(task.task_frame.origin, task.task_frame.yaw)
+    params = dict(task.scene.params) | dict(scene_params or {})
+    scene = build_scene(task.scene.fixture, params, seed, tuple(frame.origin))
+    axes = ("x", "y", "z", "rz")
+    start = tuple(frame.to_world(np.array([task.start.get(a, 0.0) for a in axes]), axes))
+    return frame, scene, start
+
+
 class Run:
     """Everything one execution of a task needs, wired together."""
 
@@ -71,15 +82,11 @@ class Run:
         # With profile=True every tick's phase split (ns) is kept, for bench/tick.py.
         self.profile: list[tuple[int, ...]] | None = [] if profile else None
         self.telemetry = telemetry or Telemetry()
-        self.frame = TaskFrame(task.task_frame.origin, task.task_frame.yaw)
-
         # A scenario may override scene parameters and inject sensor faults.
-        params = dict(task.scene.params) | dict(scene_params or {})
-        self.scene = build_scene(task.scene.fixture, params, self.seed, tuple(self.frame.origin))
+        self.frame, self.scene, start = task_world(task, self.seed, scene_params)
         # robot: the task's, or --robot; link: None (in process) or udp://127.0.0.1:PORT
         self.robot_name = robot or task.robot
-        self.robot = ROBOTS[self.robot_name](self.scene, self._start_world(task.start),
-                                             **({"link": link} if link else {}))
+        self.robot = ROBOTS[self.robot_name](self.scene, start, **({"link": link} if link else {}))
         self.axes = self.robot.axes
         self.kin = Kinematics(self.robot.model, self.robot.tool_frame, self.robot.axis_rows, self.frame)
 
@@ -115,11 +122,6 @@ class Run:
         self._attractor_names = [attractor_name(a) for a in self.axes]
         self._hold_stiffness = np.array([spec.stiffness[a] for a in self.axes])
         self._hold_damping = np.array([spec.damping[a] for a in self.axes])
-
-    def _start_world(self, start) -> tuple[float, ...]:
-        """The task's start pose (task frame; x, y, z, rz) in world coordinates."""
-        axes = ("x", "y", "z", "rz")
-        return tuple(self.frame.to_world(np.array([start.get(a, 0.0) for a in axes]), axes))
 
     def execute(self) -> RunResult:
         robot, kin, ctrl, ex, tel = self.robot, self.kin, self.controller, self.executor, self.telemetry
@@ -164,7 +166,8 @@ class Run:
                     peak = signals["f_norm"]
                 t3 = clock()
                 n_events = len(ex.events)
-                reason = self.safety.check(signals, state.q, state.dq)
+                # the robot's own fault first (a lost link): its readings are stale then
+                reason = robot.fault or self.safety.check(signals, state.q, state.dq)
                 if reason:
                     if not ex.final:
                         fault_reason = reason

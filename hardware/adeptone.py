@@ -202,6 +202,11 @@ class AdeptOne(Robot):
             raise AttributeError(name)
         return getattr(self.motors, name)
 
+    @property
+    def fault(self) -> str | None:
+        """The motors' (their link's) reason to stop, or None."""
+        return self.motors.fault
+
     def read(self) -> RobotState:
         # q = T psi, written out: T is the identity but for z = psi3 + J34 psi4, and this
         # runs every tick (two 4 x 4 products cost more than two scalar updates). The
@@ -267,7 +272,7 @@ def make_adeptone(scene, start_pose_world=None, identified: dict | None = None,
                                             scene.fixture_body)
         motors = plant
     else:
-        from .udp_link import UdpServoClient
+        from .servo_link import UdpServoClient
 
         motors = UdpServoClient.connect(link, n=len(MOTORS))
     return AdeptOne(motors, description, kin, ident, compensate)

@@ -48,6 +48,9 @@ class Robot(ABC):
     dt: float
     effort_limit: np.ndarray
     friction: np.ndarray
+    # Why the robot itself cannot go on (a lost servo link, a drive fault), or None. The
+    # run loop faults with this reason; a simulation never sets it.
+    fault: str | None = None
 
     @abstractmethod
     def read(self) -> RobotState: ...

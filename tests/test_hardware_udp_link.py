@@ -1,0 +1,251 @@
+"""The controller's side of the servo link (UdpServoClient) against a scripted servo
+socket, then against the real emulator in its own process: detection and counting of
+lost, late and out-of-order states, link loss within 3 periods with its reason, and a
+short real loopback run of the peg-in-hole over the link."""
+
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from chamfer.hardware.servo_link import protocol as P
+from chamfer.hardware.servo_link.client import UdpServoClient
+
+ROOT = Path(__file__).parent.parent
+TASK = ROOT / "tasks" / "peg_in_hole.yaml"
+
+
+class ScriptedServo:
+    """A bare socket playing the servo: the test says which states go out, in what order."""
+
+    def __init__(self):
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.bind(("127.0.0.1", 0))
+        self.sock.settimeout(1.0)
+        self.addr = self.sock.getsockname()
+        self.peer = None
+        self.buf = bytearray(P.STATE.size)
+
+    def expect(self):
+        """The next command (the BYEs of a closed client before it are passed over)."""
+        while True:
+            data, self.peer = self.sock.recvfrom(512)
+            cmd = P.decode_command(data)
+            if cmd["flags"] != P.BYE:
+                return cmd
+
+    def send(self, seq, flags=0, limit=(1.0,) * 4, version=P.VERSION, ack=0):
+        P.encode_state(self.buf, flags, seq, ack, 0, seq * 0.001, 0.0, (seq * 1.0,) * 4, (0,) * 4,
+                       (0,) * 6, limit)
+        if version != P.VERSION:
+            P.HEADER.pack_into(self.buf, 0, P.STATE_MAGIC, version)
+        self.sock.sendto(self.buf, self.peer)
+
+    def close(self):
+        self.sock.close()
+
+
+@pytest.fixture
+def servo():
+    s = ScriptedServo()
+    yield s
+    s.close()
+
+
+def client_in_loop(servo):
+    """A client whose loop runs: one idle read answered with state 1, one command sent."""
+    c = UdpServoClient(servo.addr, limit=(1.0,) * 4)
+    c._send(c._zero, P.HELLO)
+    assert servo.expect()["flags"] == P.HELLO
+    servo.send(1)
+    c._wait_state(c.clock() + 1.0, idle=True)
+    c.write(np.zeros(4))
+    cmd = servo.expect()
+    assert cmd["period"] == 1 and cmd["flags"] == 0
+    return c
+
+
+def test_lost_late_and_out_of_order_states_are_detected_and_counted(servo):
+    c = client_in_loop(servo)
+    try:
+        servo.send(2)
+        assert c.read().t == pytest.approx(0.002) and c.stats.lost == 0
+        servo.send(4)                                  # 3 lost
+        assert c.read().q[0] == 4.0 and c.stats.lost == 1
+        servo.send(3)                                  # 3 arrives after 4: dropped
+        servo.send(5)
+        time.sleep(0.002)
+        assert c.read().q[0] == 5.0 and c.stats.out_of_order == 1
+        servo.send(6)
+        servo.send(7)                                  # two waiting: 6 was overtaken
+        time.sleep(0.002)
+        assert c.read().q[0] == 7.0 and c.stats.late == 1
+        c.write(np.zeros(4))
+        assert servo.expect()["period"] == 7           # the command is for the state used
+        assert c.fault is None and c.stats.states == 5   # 2, 4, 5, 6, 7
+    finally:
+        c.close()
+
+
+def test_silence_is_link_lost_after_3_periods_and_no_torque_goes_out_after(servo):
+    c = client_in_loop(servo)
+    try:
+        servo.send(2)
+        c.read()
+        t0 = time.monotonic()
+        s = c.read()                                   # the servo says nothing more
+        waited = time.monotonic() - t0
+        assert c.fault == "link lost: no state from the servo for 3 periods"
+        assert waited >= 0.0025                        # it did wait 2.5 to 3.5 periods first
+        assert s.q[0] == 2.0                           # the last state, not invented data
+        assert c.read().t == pytest.approx(s.t + 0.001)  # time goes on so the run can end
+        c.write(np.full(4, 0.5))
+        cmd = servo.expect()
+        assert cmd["flags"] == P.HOLD and cmd["command"] == (0.0,) * 4
+    finally:
+        c.close()
+
+
+def test_servo_watchdog_and_limit_mismatch_fault_with_their_reason(servo):
+    c = client_in_loop(servo)
+    servo.send(2, flags=P.FAULT)
+    c.read()
+    assert c.fault.startswith("servo fault: its watchdog latched")
+    c.close()
+    c = client_in_loop(servo)
+    servo.send(2, limit=(1.0, 1.0, 0.5, 1.0))
+    c.read()
+    assert "servo limits" in c.fault and "0.5" in c.fault
+    c.close()
+
+
+def test_a_servo_of_another_version_is_refused_at_connect(servo):
+    c = UdpServoClient(servo.addr)
+    try:
+        c._send(c._zero, P.HELLO)
+        servo.expect()
+        servo.send(1, version=P.VERSION + 1)
+        with pytest.raises(ConnectionError, match=f"speaks protocol version {P.VERSION + 1}; "
+                                                  f"this controller speaks {P.VERSION}"):
+            c._wait_state(c.clock() + 1.0, idle=True)
+    finally:
+        c.close()
+
+
+def test_injected_drops_are_counted_apart(servo):
+    c = client_in_loop(servo)
+    c._drop = 0.5                      # as ?drop=0.5 would, from here on
+    try:
+        for k in range(2, 40):
+            servo.send(k)
+        time.sleep(0.01)
+        c.read()
+        assert 5 < c.stats.dropped < 33 and c.stats.out_of_order == 0
+    finally:
+        c.close()
+
+
+# -- against the emulator, in its own process ----------------------------------------------
+
+def free_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def start_emulator(*extra):
+    port = free_port()
+    p = subprocess.Popen([sys.executable, "-m", "chamfer.cli", "servo", str(TASK), "--port", str(port),
+                          "--seconds", "30", "--json", *extra],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)
+    return p, f"udp://127.0.0.1:{port}"
+
+
+def finish(p):
+    try:
+        out, err = p.communicate(timeout=10)
+    except subprocess.TimeoutExpired:
+        p.kill()
+        out, err = p.communicate()
+    return out, err
+
+
+def steady_session(link, cycles=200, attempts=5):
+    """A client whose loop has run ``cycles`` periods in a row without a fault. On this
+    shared 2-core machine a stall can fault the link first; then a new session is opened
+    (HELLO: the servo resets its watchdog), at most ``attempts`` times."""
+    old = None
+    for _ in range(attempts):
+        c = UdpServoClient.connect(link + "?rt=1", timeout=20.0)
+        if old is not None:
+            old.close()          # after the new HELLO: the servo ignores a stranger's BYE
+        good = 0
+        while good < cycles and c.fault is None:
+            c.read()
+            c.write(np.zeros(4))
+            good += 1
+        if c.fault is None:
+            return c
+        old = c
+    pytest.fail(f"no steady session in {attempts} attempts: {old.fault}")
+
+
+@pytest.mark.parametrize("how", ["kill", "stop"])
+def test_a_killed_or_hung_emulator_faults_the_controller_within_3_periods(how):
+    p, link = start_emulator("--rt")
+    c = None
+    try:
+        c = steady_session(link)
+        os.kill(p.pid, signal.SIGKILL if how == "kill" else signal.SIGSTOP)
+        seq_at_kill = c._last_seq
+        cycles = 0
+        while c.fault is None and cycles < 20:
+            c.read()
+            c.write(np.zeros(4))
+            cycles += 1
+        assert c.fault is not None and c.fault.startswith("link lost"), c.fault
+        # a state already on its way when the servo died counts as a cycle too
+        assert cycles + (c._last_seq - seq_at_kill) <= 3
+    finally:
+        if c is not None:
+            c.close()
+        if how == "stop":
+            os.kill(p.pid, signal.SIGKILL)
+        finish(p)
+
+
+def test_a_short_loopback_run_is_the_in_process_run_when_no_period_is_missed():
+    """Over the link the servo applies each command in the period it was computed for,
+    as the in-process simulation does: with no missed period the run is the same run,
+    to the last bit. A stall of this shared machine can miss a period; then the run is
+    repeated (at most 5 times), and the accounting must close whatever happened."""
+    import json
+
+    from chamfer.automata import load_task
+    from chamfer.run import Run
+
+    task = load_task(TASK)
+    reference = Run(task, robot="adeptone", max_time=0.3).execute()
+    for _ in range(5):
+        p, link = start_emulator("--rt")
+        run = Run(task, robot="adeptone", link=link + "?rt=1", max_time=0.3)
+        result = run.execute()
+        servo = json.loads(finish(p)[0].splitlines()[-1])
+        stats = run.robot.link_stats
+        assert servo["applied"] + servo["missed"] + servo["holds"] + servo["braked"] == servo["periods"]
+        assert stats["servo_missed"] <= servo["missed"]
+        assert stats["cmd_late"] <= servo["late"] and servo["out_of_order"] == 0
+        if result.fault is None and servo["missed"] == 0:
+            break
+    else:
+        pytest.fail(f"5 loopback runs missed periods: {servo}, last fault {result.fault}")
+    assert result.outcome == reference.outcome == "timeout"
+    assert result.ticks == reference.ticks and result.sim_time == reference.sim_time
+    assert result.final_pose == reference.final_pose
+    assert stats["states"] == result.ticks - 1 and stats["lost"] == 0   # counted from the first command
