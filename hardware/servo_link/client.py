@@ -247,13 +247,15 @@ class UdpServoClient(Robot):
         if self._closed:
             return
         self._closed = True
-        if self._in_loop:
-            self._rt.__exit__(None, None, None)
         try:
+            # BYE first, while still at loop priority: the servo would otherwise count the
+            # periods until it comes as missed and may latch its watchdog
             for _ in range(3):           # UDP: say it more than once
                 self._send(self._zero, BYE)
         except OSError:
             pass
+        if self._in_loop:
+            self._rt.__exit__(None, None, None)
         self.sock.close()
 
     @property

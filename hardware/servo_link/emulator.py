@@ -85,7 +85,7 @@ def serve(servo: Servo, port: int, *, max_seconds: float = 120.0, idle_timeout: 
             if what == "reply":
                 sock.sendto(servo.packet(), addr)
             elif what == "armed":
-                boundary = now
+                boundary = -1.0       # the clock starts when the first state leaves
             elif what == "bye":
                 end = "bye"
             if waiting_for == servo.seq and servo._pending is not None and n_turn < n_max:
@@ -115,6 +115,10 @@ def serve(servo: Servo, port: int, *, max_seconds: float = 120.0, idle_timeout: 
                 sock.sendto(servo.packet(), servo.client)
                 sent_at = clock()
                 waiting_for = servo.seq
+                if boundary < 0:
+                    # the first step runs cold (first-call costs of the plant: ~0.5 ms
+                    # here); counting the period from its end keeps that off the budget
+                    boundary = sent_at
                 deadline = boundary + dt
                 # wait for the command: sleep in select, take packets as they come
                 while True:
@@ -146,6 +150,7 @@ def serve(servo: Servo, port: int, *, max_seconds: float = 120.0, idle_timeout: 
         sock.close()
         servo.plant.close()
     counts.update(servo.counts)
+    counts["missed_at"] = servo.missed_at
     counts["turnaround_us"] = percentiles_us(turnaround[:n_turn])
     counts["lateness_us"] = percentiles_us(lateness[:n_late])
     counts["seconds"] = servo.seq * dt

@@ -53,6 +53,7 @@ class Servo:
         self._in_a_row = 0
         self._state = plant.read()
         self.buf = bytearray(STATE.size)
+        self.missed_at: list[int] = []
         self.counts = dict(periods=0, applied=0, missed=0, late=0, lost=0, out_of_order=0,
                            holds=0, braked=0, clipped=0, bad=0, other_version=0, watchdog_faults=0)
 
@@ -151,6 +152,8 @@ class Servo:
             u = self.safe_action(s.q, s.dq, None)
             flags |= MISSED
             c["missed"] += 1
+            if len(self.missed_at) < 20:
+                self.missed_at.append(self.seq)     # for reports: where the misses were
             self._in_a_row += 1
             self._ack, self._t_echo = 0, 0.0
             if self._in_a_row >= self.watchdog:
