@@ -98,11 +98,10 @@ def test_silence_is_link_lost_after_3_periods_and_no_torque_goes_out_after(servo
     try:
         servo.send(2)
         c.read()
-        t0 = time.monotonic()
+        last = c._last_at                              # when state 2 came
         s = c.read()                                   # the servo says nothing more
-        waited = time.monotonic() - t0
         assert c.fault == "link lost: no state from the servo for 3 periods"
-        assert waited >= 0.0025                        # it did wait 2.5 to 3.5 periods first
+        assert time.monotonic() - last >= 0.0035       # it gave the 3 periods (+ half) first
         assert s.q[0] == 2.0                           # the last state, not invented data
         assert c.read().t == pytest.approx(s.t + 0.001)  # time goes on so the run can end
         c.write(np.full(4, 0.5))
