@@ -104,8 +104,10 @@ def serve(servo: Servo, port: int, *, max_seconds: float = 120.0, idle_timeout: 
                 if servo.client is not None and now - last_rx > idle_timeout:
                     counts["end"] = "idle"
                     break
-                if boundary is None:
-                    # no session, or open but idle: the plant is frozen; answer as asked
+                if boundary is None or servo.idle:
+                    # no session, or open but idle (a new HELLO too): the plant is frozen,
+                    # the clock stopped; answer as asked
+                    boundary = None if servo.idle else boundary
                     select.select([sock], [], [], 0.02)
                     if take(clock()) == "bye":
                         counts["end"] = "bye"
