@@ -82,7 +82,10 @@ class Kinematics:
         np.dot(self._Rt, H[:3, 3], out=self._lin_pose)
         self._lin_pose -= self._Rt_origin
         for i in self._rz:
-            self.pose[i] = math.atan2(H[1, 0], H[0, 0]) - self.frame.yaw
+            # continuous through ±180°: the turn nearest the last pose (a key turned half
+            # a turn must not read a 360° jump, which the springs would try to undo)
+            a = math.atan2(H[1, 0], H[0, 0]) - self.frame.yaw
+            self.pose[i] = a + 2 * math.pi * round((self.pose[i] - a) / (2 * math.pi))
         np.dot(self.J, dq, out=self.velocity)
 
 

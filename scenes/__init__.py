@@ -8,6 +8,7 @@ here.
 from __future__ import annotations
 
 from .base import Scene, robot_path
+from .keyed_maze import build_keyed_maze
 from .multi_tier import build_multi_tier
 from .peg_in_hole import build_peg_in_hole
 from .preflight import PreflightError
@@ -17,6 +18,7 @@ FIXTURES = {
     "peg_in_hole": build_peg_in_hole,
     "multi_tier": build_multi_tier,
     "sun_gear": build_sun_gear,
+    "keyed_maze": build_keyed_maze,
 }
 
 

@@ -48,6 +48,24 @@ def holed_plate(width: float, depth: float, thickness: float, hole_xy: tuple[flo
         raise ValueError(f"a {hole_diameter * 1e3:.1f} mm hole at ({hx * 1e3:.1f}, {hy * 1e3:.1f}) mm "
                          f"does not fit in a {width * 1e3:.0f} x {depth * 1e3:.0f} mm plate")
     hz, zc = 0.5 * thickness, -0.5 * thickness
+    boxes = frame_boxes(width, depth, thickness, hole_xy, s)
+    for k in range(segments):
+        a = 2.0 * math.pi * k / segments
+        c, si = math.cos(a), math.sin(a)
+        reach = s / max(abs(c), abs(si))   # hole centre to the square's edge along a
+        radial_half = 0.5 * (reach - r)
+        rc = r + radial_half
+        tangential_half = reach * math.tan(math.pi / segments) * 1.05  # no gaps between wedges
+        boxes.append(Box((radial_half, tangential_half, hz),
+                         (hx + rc * c, hy + rc * si, zc), a))
+    return boxes
+
+
+def frame_boxes(width: float, depth: float, thickness: float, centre: tuple[float, float],
+                s: float) -> list[Box]:
+    """Four boxes covering the plate outside the square of half-side ``s`` at ``centre``."""
+    hx, hy = centre
+    hz, zc = 0.5 * thickness, -0.5 * thickness
     x0, x1, y0, y1 = -0.5 * width, 0.5 * width, -0.5 * depth, 0.5 * depth
     boxes = []
 
@@ -60,14 +78,51 @@ def holed_plate(width: float, depth: float, thickness: float, hole_xy: tuple[flo
     frame(hx + s, x1, y0, y1)              # right
     frame(hx - s, hx + s, y0, hy - s)      # in front of the square
     frame(hx - s, hx + s, hy + s, y1)      # behind
+    return boxes
 
-    for k in range(segments):
-        a = 2.0 * math.pi * k / segments
-        c, si = math.cos(a), math.sin(a)
-        reach = s / max(abs(c), abs(si))   # hole centre to the square's edge along a
-        radial_half = 0.5 * (reach - r)
-        rc = r + radial_half
-        tangential_half = reach * math.tan(math.pi / segments) * 1.05  # no gaps between wedges
-        boxes.append(Box((radial_half, tangential_half, hz),
-                         (hx + rc * c, hy + rc * si, zc), a))
+
+def profiled_plate(width: float, depth: float, thickness: float, hole_xy: tuple[float, float],
+                   profile: list[tuple[float, float, float]], max_segment: float = math.radians(15),
+                   edge_segment: float = math.radians(4), rim: float = 0.003) -> list[Box]:
+    """A plate whose opening has a radius that depends on the angle: ``profile`` lists
+    (from, to, radius) intervals (rad, anticlockwise from +x, together covering the full
+    turn): a round hole with slots cut out of its edge (004 Fig. 5.12's keyed layers).
+
+    Each interval is filled with wedges whose inner faces are tangent to its radius. A
+    wedge beside a wider interval stops exactly at the interval's edge on that side
+    on that side, and no wedge's inner face passes that edge (else it would stand in the
+    slot); elsewhere wedges overlap their neighbours so no gap opens. The wedges beside an edge span at most ``edge_segment``: a slot's side
+    wall is then radial to within that angle.
+    """
+    hx, hy = hole_xy
+    s = max(r for _, _, r in profile) + rim
+    w_max = s * math.sqrt(2.0) * math.tan(0.5 * max_segment) * 1.05
+    if abs(hx) + s + w_max > 0.5 * width or abs(hy) + s + w_max > 0.5 * depth:
+        raise ValueError(f"a {2 * s * 1e3:.1f} mm opening at ({hx * 1e3:.1f}, {hy * 1e3:.1f}) mm "
+                         f"does not fit in a {width * 1e3:.0f} x {depth * 1e3:.0f} mm plate")
+    if abs(sum(b - a for a, b, _ in profile) - 2 * math.pi) > 1e-9:
+        raise ValueError("profile intervals must cover the full turn")
+    hz, zc = 0.5 * thickness, -0.5 * thickness
+    boxes = frame_boxes(width, depth, thickness, hole_xy, s)
+    n = len(profile)
+    for i, (a0, a1, r) in enumerate(profile):
+        wider_before = profile[i - 1][2] > r + 1e-9
+        wider_after = profile[(i + 1) % n][2] > r + 1e-9
+        span = a1 - a0
+        # edge pieces small, the middle in pieces of at most max_segment
+        edge = min(edge_segment, span / 3)
+        k = max(1, math.ceil((span - 2 * edge) / max_segment))
+        cuts = [a0, a0 + edge] + [a0 + edge + (span - 2 * edge) * j / k for j in range(1, k)] + [a1 - edge, a1]
+        for j, (b0, b1) in enumerate(zip(cuts, cuts[1:])):
+            a, half = 0.5 * (b0 + b1), 0.5 * (b1 - b0)
+            c, si = math.cos(a), math.sin(a)
+            reach = s / max(abs(c), abs(si))
+            free = reach * math.tan(half) * 1.05   # no gap to a neighbour of the same radius
+            # beside a wider interval, the inner corner may reach its edge, no further
+            lo = min(free, r * math.tan(min(a - a0, 1.4))) if wider_before else free   # clockwise
+            hi = min(free, r * math.tan(min(a1 - a, 1.4))) if wider_after else free
+            radial_half = 0.5 * (reach - r)
+            rc, tc = r + radial_half, 0.5 * (hi - lo)
+            boxes.append(Box((radial_half, 0.5 * (hi + lo), hz),
+                             (hx + rc * c - tc * si, hy + rc * si + tc * c, zc), a))
     return boxes

@@ -68,29 +68,38 @@ LAYER_RGBA = [0.70, 0.80, 0.90, 0.55]  # plexiglass
 CONTAINER_RGBA = [0.45, 0.40, 0.35, 1.0]
 
 
-def draw_layout(p: dict[str, float], rng: np.random.Generator, tries: int = 10000) -> list[dict]:
+def draw_layout(p: dict[str, float], rng: np.random.Generator, tries: int = 10000,
+                diameters: list[float] | None = None) -> list[dict]:
     """Per layer (top first): hole diameter, hole centre in the layer, layer centre in
     the container (x, y), all in metres, container-centred.
 
     Layouts are drawn until the assembly is possible: a peg inside the holes of the
     layers above can reach each lower hole (see ``reachable``). Deterministic per rng.
+    ``diameters`` (one per layer) fixes the holes' sizes instead of drawing them; a
+    ``max_layer_offset`` in ``p`` keeps lower layers that near the container's centre
+    (by default they lie anywhere it allows).
     """
-    n = int(p["layers"])
+    n = int(p["layers"]) if diameters is None else len(diameters)
     play = (0.5 * (p["container_width"] - p["layer_width"]),
             0.5 * (p["container_depth"] - p["layer_depth"]))
-    top = {"hole_diameter": p["small_hole"], "hole_in_layer": (0.0, 0.0), "layer_xy": (0.0, 0.0)}
+    # anywhere the layer can lie, 0.5 mm short of the walls (no initial contact)
+    spread = [min(max(a - 5e-4, 0.0), p.get("max_layer_offset", a)) for a in play]
+    top = {"hole_diameter": p["small_hole"] if diameters is None else diameters[0],
+           "hole_in_layer": (0.0, 0.0), "layer_xy": (0.0, 0.0)}
     for _ in range(tries):
         out = [top]
-        for _ in range(1, n):
-            large = rng.random() < p["large_hole_fraction"]
+        for k in range(1, n):
+            if diameters is None:
+                large = rng.random() < p["large_hole_fraction"]
+                diameter = p["large_hole"] if large else p["small_hole"]
+            else:
+                diameter = diameters[k]
             rho = p["max_hole_offset"] * math.sqrt(rng.random())  # uniform over the disc
             phi = rng.uniform(0.0, 2.0 * math.pi)
             out.append({
-                "hole_diameter": p["large_hole"] if large else p["small_hole"],
+                "hole_diameter": diameter,
                 "hole_in_layer": (rho * math.cos(phi), rho * math.sin(phi)),
-                # anywhere the layer can lie, 0.5 mm short of the walls (no initial contact)
-                "layer_xy": (rng.uniform(-1, 1) * max(play[0] - 5e-4, 0.0),
-                             rng.uniform(-1, 1) * max(play[1] - 5e-4, 0.0)),
+                "layer_xy": (rng.uniform(-1, 1) * spread[0], rng.uniform(-1, 1) * spread[1]),
             })
         if all(reachable(out[:k], out[k], play, p["peg_diameter"]) for k in range(1, n)) \
                 and all(eccentricity(lay) >= p["min_eccentricity"] for lay in out[1:]):
@@ -148,8 +157,11 @@ def add_container(spec: mujoco.MjSpec, origin, p: dict[str, float]) -> None:
     add("wall_y+", (0.5 * cw, 0.5 * t, 0.5 * wall_h), (0, 0.5 * cd + 0.5 * t, zc))
 
 
-def add_layer(spec: mujoco.MjSpec, k: int, origin, layout: dict, p: dict[str, float]) -> None:
-    """Layer ``k`` (1 = top): a body free in x, y, z and yaw, a bed box, hole boxes."""
+def add_layer(spec: mujoco.MjSpec, k: int, origin, layout: dict, p: dict[str, float],
+              boxes=None, openings=None) -> None:
+    """Layer ``k`` (1 = top): a body free in x, y, z and yaw, a bed box, hole boxes
+    (``boxes`` from scenes.geometry, in the layer's frame, with ``openings``, their 2-D
+    outlines for the display mesh; default a round hole)."""
     ox, oy, oz = map(float, origin)
     t, w, dpt = p["layer_thickness"], p["layer_width"], p["layer_depth"]
     lx, ly = layout["layer_xy"]
@@ -173,13 +185,15 @@ def add_layer(spec: mujoco.MjSpec, k: int, origin, layout: dict, p: dict[str, fl
     support.add_geom(name=f"layer{k}_bed", type=_BOX, size=[0.5 * w, 0.5 * dpt, 0.5 * t],
                      pos=[0, 0, -0.5 * t], contype=BED_BIT, conaffinity=BED_BIT,
                      friction=friction, group=3, rgba=[0, 0, 0, 0], **contact)
-    for i, b in enumerate(holed_plate(w, dpt, t, layout["hole_in_layer"], layout["hole_diameter"],
-                                      int(p["segments"]))):
+    if boxes is None:
+        boxes = holed_plate(w, dpt, t, layout["hole_in_layer"], layout["hole_diameter"], int(p["segments"]))
+        openings = [display.circle(layout["hole_in_layer"], layout["hole_diameter"])]
+    for i, b in enumerate(boxes):
         display.hide(body.add_geom(name=f"layer{k}_hole{i}", type=_BOX, size=list(b.half),
                                    pos=list(b.centre), quat=b.quat, contype=0, conaffinity=PART_BIT,
                                    friction=[p["peg_friction"], 0.005, 0.0001],
                                    rgba=LAYER_RGBA, **contact))
-    profile = display.plate_profile(w, dpt, [display.circle(layout["hole_in_layer"], layout["hole_diameter"])])
+    profile = display.plate_profile(w, dpt, openings)
     display.attach(spec, body, f"layer{k}_mesh", display.extrude(profile, t), LAYER_RGBA)
 
 

@@ -97,3 +97,14 @@ def probe_cylinder(m, d, geoms, centre, radius: float, z_bottom: float, z_top: f
         if fcl.collide(probe, fcl_object(m, d, g), req, fcl.CollisionResult()):
             return True
     return False
+
+
+def probe_box(m, d, geoms, centre, half, yaw: float = 0.0) -> bool:
+    """True if a box (half-sizes ``half``, centre, turned ``yaw`` about z) collides with
+    any of ``geoms``: e.g. a peg's key, to check that a slot lets it through."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    probe = fcl.CollisionObject(fcl.Box(*(2.0 * np.asarray(half, float))),
+                                fcl.Transform(rot, np.asarray(centre, float)))
+    req = fcl.CollisionRequest()
+    return any(fcl.collide(probe, fcl_object(m, d, g), req, fcl.CollisionResult()) for g in geoms)

@@ -4,11 +4,13 @@ from .base import Param, Skill
 from .gear_hunt import GearHunt
 from .hold import Hold
 from .press import Press
+from .rotational_search import RotationalSearch
 from .screw_insert import ScrewInsert
 from .search_moves import Goto, RectSearch, Sweep
 from .spiral import Spiral
 
 REGISTRY: dict[str, type[Skill]] = {cls.name: cls for cls in (Hold, Press, Spiral, Sweep, Goto, RectSearch)}
 REGISTRY.update({cls.name: cls for cls in (GearHunt, ScrewInsert)})  # 004 §4.4, sun gear
+REGISTRY[RotationalSearch.name] = RotationalSearch  # 004 §5.6, keyed maze
 
 __all__ = ["Param", "Skill", "REGISTRY"]

@@ -1,0 +1,74 @@
+"""Rotational search: the key's turn about z, alone or over a square x-y spiral (004
+§5.6: "besides the search in the horizontal plane, the strategy has to include a
+rotational search for aligning the key on the peg with the slots").
+
+The attractor's rz first turns from where the skill starts to the band
+``heading ± amplitude`` at ``rate``, then sweeps the band back and forth (a triangle
+wave). With ``max_half_side`` > 0 the x-y attractor walks the rectangular search of
+``rect_search`` (004 Fig. 5.6) meanwhile, and the skill is done when that is; without
+it x-y stay put and the skill is done after ``sweeps`` full sweeps of the band (with
+``amplitude`` 0: on arrival at ``heading``, a plain guarded turn).
+
+The band should be swept at least once while the peg crosses a hole's capture zone:
+``2·amplitude/rate`` well below (hole clearance)/``speed``. rz is the task frame's last
+axis (x, y, z, rz on the SCARA; x … rz on a 6-axis arm).
+"""
+
+import math
+
+from .base import Param
+from .search_moves import RectSearch
+
+
+class RotationalSearch(RectSearch):
+    name = "rotational_search"
+    params = {
+        "heading": Param("angle", None, "centre of the swept band (task-frame rz)"),
+        "amplitude": Param("angle", 0.0, "half-width of the band"),
+        "rate": Param("angular_speed", math.radians(30), "turning speed"),
+        "sweeps": Param("number", 1.0, "full sweeps of the band when there is no x-y search"),
+        "step": Param("length", 0.004, "x-y: growth of the rectangle's side every two legs"),
+        "speed": Param("speed", 0.005, "x-y attractor speed"),
+        "max_half_side": Param("length", 0.0, "x-y: done when the rectangle is this large; 0: no x-y"),
+    }
+
+    def _begin(self):
+        h, a = self.p["heading"], abs(self.p["amplitude"])
+        rz0 = self.origin[-1]
+        # to the nearer edge of the band first; the sweeps start from there
+        self.edge = h - a if rz0 <= h else h + a
+        self.slew = abs(self.edge - rz0) / self.p["rate"]
+        self.up = self.edge <= h  # from the lower edge the sweep goes up first
+        if hasattr(self, "_t_end"):
+            del self._t_end
+
+    def _rz(self, t: float) -> tuple[float, float]:
+        rate, a = self.p["rate"], abs(self.p["amplitude"])
+        rz0 = self.origin[-1]
+        if t < self.slew:
+            sign = 1.0 if self.edge >= rz0 else -1.0
+            return rz0 + sign * rate * t, sign * rate
+        if a == 0.0:
+            return self.edge, 0.0
+        u = (t - self.slew) * rate / (2 * a)  # half-sweeps done
+        k, f = divmod(u, 1.0)
+        going_up = self.up == (int(k) % 2 == 0)
+        h = self.p["heading"]
+        start = self.edge if int(k) % 2 == 0 else 2 * h - self.edge
+        s = 1.0 if going_up else -1.0
+        return start + s * 2 * a * f, s * rate
+
+    def attractor(self):
+        t = self.elapsed
+        if self.p["max_half_side"] > 0:
+            pose, vel = super().attractor()
+            if self.done:  # the spiral has run out: rz stays where it was then
+                self._t_end = min(getattr(self, "_t_end", t), t)
+        else:
+            pose, vel = self.origin.copy(), self.still.copy()
+            self._t_end = self.slew + self.p["sweeps"] * 4 * abs(self.p["amplitude"]) / self.p["rate"]
+            self.done = t >= self._t_end
+        rz, w = self._rz(min(t, getattr(self, "_t_end", t)))
+        pose[-1] = rz
+        vel[-1] = 0.0 if self.done else w
+        return pose, vel

@@ -1,0 +1,125 @@
+"""The keyed maze (004 §5.6) as geometry: orders that can be assembled, slots of the
+asked tolerance where the order puts them, a key that turns freely only in a C layer,
+and the multi-tier pieces it is built from."""
+
+import math
+from collections import Counter
+
+import mujoco
+import numpy as np
+import pytest
+
+from chamfer.scenes import build_scene
+from chamfer.scenes.geometry import holed_plate, profiled_plate
+from chamfer.scenes.keyed_maze import DEFAULTS, draw_order, feasible, key_fits, slot_half_angle
+from chamfer.scenes.base import PART_BIT, merge_params
+from chamfer.scenes import preflight
+
+ORIGIN = (0.55, 0.25, 0.40)
+
+
+def free_headings(scene, k, step_deg=1.0):
+    """Headings (deg) at which a centred peg's key passes layer k."""
+    m = scene.mj_model
+    d = mujoco.MjData(m)
+    mujoco.mj_kinematics(m, d)
+    bid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"layer{k}")
+    holes = [g for g in preflight.collidable_geoms(m, [bid]) if m.geom_conaffinity[g] == PART_BIT]
+    layer = scene.truth["layers"][k - 1]
+    return [h for h in np.arange(-180, 180, step_deg)
+            if key_fits(m, d, holes, layer["hole_centre"], layer["top_z"], math.radians(h), scene.params)]
+
+
+def test_orders_follow_the_seed_and_can_be_assembled():
+    p = merge_params(DEFAULTS, {})
+    orders = [tuple(draw_order(p, np.random.default_rng(s))) for s in range(200)]
+    assert orders[:5] == [tuple(draw_order(p, np.random.default_rng(s))) for s in range(5)]
+    for o in orders:
+        assert o[0] == "C" and o[-1] == "C" and len(o) == 6
+        assert Counter(k[:2] for k in o) == {"C": 3, "SS": 2, "DS": 1}
+        assert feasible(list(o))
+    assert len(set(orders)) > 15          # many different mazes
+    assert any(o[o.index("DS") + 1] == "SS-" for o in orders)  # the backtracking case occurs
+    # SS slots facing both ways with no C between: refused
+    assert not feasible(["C", "SS+", "SS-", "C"])
+    assert not feasible(["C", "SS+", "DS", "SS-", "C"])
+    assert feasible(["C", "SS+", "C", "SS-", "C"]) and feasible(["C", "DS", "SS-", "C"])
+
+
+def test_layer_code_fixes_the_order_and_bad_codes_are_refused():
+    s = build_scene("keyed_maze", {"layer_code": 124131}, 1, ORIGIN)
+    assert s.truth["order"] == ["C", "DS", "SS-", "C", "SS+", "C"]
+    for code, msg in ((125, "digits"), (214, "top and bottom"), (13441, "both ways")):
+        with pytest.raises(ValueError, match=msg):
+            build_scene("keyed_maze", {"layer_code": code}, 1, ORIGIN)
+    with pytest.raises(KeyError, match="unknown scene parameters"):
+        build_scene("keyed_maze", {"layer_kode": 1}, 1, ORIGIN)
+
+
+def test_slots_have_the_asked_tolerance_and_direction():
+    s = build_scene("keyed_maze", {"layer_code": 124131}, 1, ORIGIN)
+    ds, ss_minus, c, ss_plus = (free_headings(s, k) for k in (2, 3, 4, 5))
+    assert len(c) == 360                                  # C: the key turns freely
+    # SS: 5° of turn (±2.5°, 1° grid) on its own side only
+    assert ss_plus == [-2.0, -1.0, 0.0, 1.0, 2.0]
+    assert ss_minus == [-180.0, -179.0, -178.0, 178.0, 179.0]
+    # DS: two slots along x, each letting the key turn ~64° (90° less the key's width)
+    near0 = [h for h in ds if abs(h) < 90]
+    assert len(ds) == 2 * len(near0) and 60 <= len(near0) <= 68
+    assert max(near0) == -min(near0)
+
+
+def test_a_jammed_layer_lets_the_key_through_nowhere():
+    s = build_scene("keyed_maze", {"layer_code": 124131, "jammed_layer": 5}, 1, ORIGIN)
+    assert free_headings(s, 5, step_deg=2.0) == []
+    assert len(free_headings(s, 3, step_deg=2.0)) > 0
+    with pytest.raises(ValueError, match="not a slotted layer"):
+        build_scene("keyed_maze", {"layer_code": 124131, "jammed_layer": 4}, 1, ORIGIN)
+
+
+def test_preflight_refuses_a_slot_that_is_not_as_asked():
+    s = build_scene("keyed_maze", {"layer_code": 131}, 1, ORIGIN)
+    m = s.mj_model
+    d = mujoco.MjData(m)
+    mujoco.mj_kinematics(m, d)
+    from chamfer.scenes.keyed_maze import check_slots
+    check_slots(m, d, s.truth, s.params)
+    wider = dict(s.params, slot_tolerance=math.radians(8))   # claim more turn than was built
+    with pytest.raises(preflight.PreflightError, match="layer 2"):
+        check_slots(m, d, s.truth, wider)
+
+
+def test_key_is_flush_with_the_peg_bottom_and_the_stack_rests():
+    s = build_scene("keyed_maze", {}, 2, ORIGIN)
+    m = s.mj_model
+    d = mujoco.MjData(m)
+    mujoco.mj_kinematics(m, d)
+    key = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "key")
+    tip = d.site_xpos[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "tool")]
+    half = m.geom_size[key]
+    assert d.geom_xpos[key][2] - half[2] == pytest.approx(tip[2], abs=1e-9)        # flush
+    outer = np.hypot(*(d.geom_xpos[key][:2] - tip[:2])) + half[0]
+    assert outer == pytest.approx(0.0255 + 0.009, abs=1e-9)                       # juts 9 mm
+    assert 2 * half[1] == pytest.approx(0.013) and 2 * half[2] == pytest.approx(0.009)
+    q0 = d.qpos.copy()
+    for _ in range(300):
+        mujoco.mj_step(m, d)
+    layer_q = [m.jnt_qposadr[j] for j in range(m.njnt) if (mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j) or "").startswith("layer")]
+    assert np.abs(d.qpos[layer_q] - q0[layer_q]).max() < 2e-5
+
+
+def test_profiled_plate_keeps_out_of_the_opening():
+    """No box enters the opening the profile describes (sampled on its boundary)."""
+    r, big, a = 0.029, 0.0395, math.radians(15.45)
+    boxes = profiled_plate(0.16, 0.17, 0.011, (0.0, 0.0), [(-a, a, big), (a, 2 * math.pi - a, r)])
+    def inside(b, x, y):
+        c, s = math.cos(b.yaw), math.sin(b.yaw)
+        dx, dy = x - b.centre[0], y - b.centre[1]
+        return abs(c * dx + s * dy) < b.half[0] - 1e-9 and abs(-s * dx + c * dy) < b.half[1] - 1e-9
+    for th in np.linspace(0, 2 * math.pi, 721):
+        rad = big if abs(math.remainder(th, 2 * math.pi)) < a else r
+        x, y = 0.999 * rad * math.cos(th), 0.999 * rad * math.sin(th)
+        assert not any(inside(b, x, y) for b in boxes), math.degrees(th)
+    # the round-hole builder multi_tier uses is unchanged: 4 frame boxes + 24 wedges
+    assert len(holed_plate(0.16, 0.17, 0.011, (0.0, 0.0), 0.058)) == 28
+    assert slot_half_angle(merge_params(DEFAULTS, {})) == pytest.approx(math.asin(6.5 / 29) + math.radians(2.5))

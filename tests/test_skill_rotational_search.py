@@ -1,0 +1,57 @@
+"""rotational_search: a guarded turn, a swept band, and a band over an x-y rectangle."""
+
+import math
+
+import numpy as np
+import pytest
+
+from chamfer.skills import REGISTRY
+
+
+def run(skill, t1, dt=1e-3):
+    return np.array([skill.update(t)[0] for t in np.arange(0.0, t1, dt)])
+
+
+def test_a_turn_goes_to_its_heading_at_its_rate_and_is_done_there():
+    s = REGISTRY["rotational_search"](heading=math.radians(100), rate=math.radians(50))
+    s.start(np.array([0.1, 0.2, 0.3, math.radians(40)]), 0.0)
+    path = run(s, 2.0)
+    assert np.all(path[:, :3] == [0.1, 0.2, 0.3])
+    k = int(round(1.2 / 1e-3))  # 60° at 50°/s
+    assert math.degrees(path[k - 200, 3]) == pytest.approx(40 + 50 * 1.0, abs=0.1)
+    assert math.degrees(path[-1, 3]) == pytest.approx(100, abs=1e-9)
+    assert s.done and s.update(3.0)[1][3] == 0.0
+
+
+def test_a_band_is_swept_within_its_edges_then_done():
+    s = REGISTRY["rotational_search"](heading=0.0, amplitude=math.radians(15), rate=math.radians(60), sweeps=2)
+    s.start(np.zeros(4), 0.0)
+    path = np.degrees(run(s, 3.0)[:, 3])
+    assert path.min() == pytest.approx(-15, abs=0.1) and path.max() == pytest.approx(15, abs=0.1)
+    # slew 15° (0.25 s) then two sweeps of 60° (2 s): done at 2.25 s
+    t = 0.0
+    s2 = REGISTRY["rotational_search"](heading=0.0, amplitude=math.radians(15), rate=math.radians(60), sweeps=2)
+    s2.start(np.zeros(4), 0.0)
+    while not s2.done:
+        s2.update(t)
+        t += 1e-3
+    assert t == pytest.approx(2.25, abs=2e-3)
+
+
+def test_a_band_over_the_rectangle_suspends_and_resumes_where_it_was():
+    kw = dict(heading=0.0, amplitude=math.radians(10), rate=math.radians(90), step=0.004, speed=0.008,
+              max_half_side=0.006)
+    a = REGISTRY["rotational_search"](**kw)
+    a.start(np.zeros(4), 0.0)
+    whole = run(a, 7.0)
+    rect = REGISTRY["rect_search"](step=0.004, speed=0.008, max_half_side=0.006)
+    rect.start(np.zeros(4), 0.0)
+    assert np.allclose(whole[:, :3], run(rect, 7.0)[:, :3])   # x-y walk rect_search's path
+    assert a.done and rect.done
+    assert np.degrees(np.abs(whole[:, 3])).max() == pytest.approx(10, abs=0.1)
+    b = REGISTRY["rotational_search"](**kw)
+    b.start(np.zeros(4), 0.0)
+    b.update(1.0)
+    b.suspend(1.0)
+    b.resume(5.0)  # four seconds away: the attractor picks up where it was
+    assert np.allclose(b.update(5.5)[0], a.update(1.5)[0])
