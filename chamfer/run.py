@@ -130,7 +130,8 @@ class Run:
         # The executor's own environment is the signal set: filled in place, never copied.
         signals: dict[str, float] = ex.env
         totals = [0] * len(PHASES)
-        peak = 0.0
+        peak = 0.0  # N, of the filtered contact force (without injected sensor faults)
+        contact = np.zeros(3)
         outcome = None
         fault_reason = None
         hold: Behaviour | None = None
@@ -159,11 +160,14 @@ class Run:
                 t2 = clock()
                 raw = R6t @ state.wrench
                 if injector is not None:
+                    # the peak is the part's, not the faked sensor's: filter the truth too
+                    contact += self.alpha * (raw[:3] - contact)
                     injector(state.t, raw)
                 wrench += self.alpha * (raw - wrench)
                 self._fill(signals, state.t, kin, wrench)
-                if signals["f_norm"] > peak:
-                    peak = signals["f_norm"]
+                f = signals["f_norm"] if injector is None else math.sqrt(contact @ contact)
+                if f > peak:
+                    peak = f
                 t3 = clock()
                 n_events = len(ex.events)
                 # the robot's own fault first (a lost link): its readings are stale then

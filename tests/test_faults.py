@@ -10,6 +10,7 @@ from chamfer.automata import load_task
 from chamfer.automata.schema import Injection
 from chamfer.faults import Injector
 from chamfer.run import Run
+from chamfer.telemetry import Telemetry
 
 TASK = Path(__file__).parent.parent / "tasks" / "peg_in_hole.yaml"
 
@@ -39,3 +40,19 @@ def test_a_dropout_during_the_search_is_a_false_found_hole_that_is_recovered():
     assert r.events[first_drop]["t"] == pytest.approx(5.03, abs=0.01)  # 30 ms into the dropout
     assert names[first_drop + 1] == "contact" and r.events[first_drop + 1]["to"] == "search"
     assert r.outcome == "accept"
+
+
+class SensedFz(Telemetry):
+    def __init__(self):
+        self.fz = []
+
+    def tick(self, t, signals, behaviour, state):
+        self.fz.append(signals["fz"])
+
+
+def test_a_faked_spike_moves_the_signals_but_not_the_reported_peak_contact_force():
+    spike = [Injection(0.1, 0.03, "fz", value=60.0)]      # in free air, before any contact
+    seen = SensedFz()
+    r = Run(load_task(TASK), seed=1, max_time=0.3, inject=spike, telemetry=seen).execute()
+    assert max(seen.fz) > 40.0                   # the program saw the spike ...
+    assert r.peak_force < 5.0                    # ... the peg touched nothing
