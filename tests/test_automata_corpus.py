@@ -9,14 +9,19 @@ import pytest
 
 from chamfer.automata import TaskError, load_task, validate
 from chamfer.cli import main
+from chamfer.controllers import REGISTRY as LAWS
+from chamfer.skills import REGISTRY as SKILLS
 
 BROKEN = sorted((Path(__file__).parent / "data" / "broken").glob("*.yaml"))
 
 
 def expected(path: Path) -> tuple[str, str]:
+    """The expected line; ``{laws}`` and ``{skills}`` stand for the registries' names
+    (the message lists them, and every new law or skill would otherwise change it)."""
     head = path.read_text().splitlines()[0]
     kind, _, rest = head.partition(": ")
     assert kind in ("# expect", "# expect-warning"), head
+    rest = rest.replace("{laws}", ", ".join(LAWS)).replace("{skills}", ", ".join(sorted(SKILLS)))
     return kind[2:], rest
 
 

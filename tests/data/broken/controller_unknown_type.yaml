@@ -1,4 +1,4 @@
-# expect: 4:9: unknown controller type 'nack' (known: nac, implicit, stiffness, impedance, impedance_ff, opspace, hybrid, external, position); did you mean 'nac'?
+# expect: 4:9: unknown controller type 'nack' (known: {laws}); did you mean 'nac'?
 robot: adeptone
 controller:
   type: nack

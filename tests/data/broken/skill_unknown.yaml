@@ -1,4 +1,4 @@
-# expect: 25:18: unknown skill 'spiarl' (known: goto, hold, press, rect_search, spiral, sweep); did you mean 'spiral'?
+# expect: 25:18: unknown skill 'spiarl' (known: {skills}); did you mean 'spiral'?
 robot: adeptone
 controller:
   type: nac

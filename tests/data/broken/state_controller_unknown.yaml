@@ -1,4 +1,4 @@
-# expect: 33:17: state 'insert': unknown controller 'impedence' (known: nac, implicit, stiffness, impedance, impedance_ff, opspace, hybrid, external, position); did you mean 'impedance'?
+# expect: 33:17: state 'insert': unknown controller 'impedence' (known: {laws}); did you mean 'impedance'?
 robot: adeptone
 controller:
   type: nac
