@@ -148,10 +148,15 @@ def cmd_run(args) -> int:
         from .scenarios import unmet
 
         problems = unmet(scenario.expect, result)
+    link = getattr(run.robot, "link_stats", None)  # over a servo link: what the link saw
     if args.json:
-        print(json.dumps(result.as_dict(), indent=None, default=float))
+        print(json.dumps(result.as_dict() | ({"link": link} if link else {}), indent=None, default=float))
     else:
         print(format_summary(result, signal_kinds(task.axes) | task.variable_kinds))
+        if link:
+            from chamfer.hardware.servo_link.client import format_link_stats
+
+            print(f"  link      {format_link_stats(link)}")
         print(f"  event log {log}")
         if args.save:
             print(f"  recording {args.save}  (chamfer view {args.save})")
@@ -295,7 +300,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seconds", type=float, default=120.0, help="serve at most this long")
     p.add_argument("--drop", type=float, default=0.0,
                    help="fraction of incoming commands to discard (lossy-link test)")
-    p.add_argument("--watchdog", type=int, default=5,
+    p.add_argument("--watchdog", type=int, default=10,
                    help="missed periods in a row before the servo latches a fault")
     p.add_argument("--limit", help="the servo's own |command| limits, L1,L2,L3,L4")
     p.add_argument("--rt", action="store_true", help="SCHED_FIFO priority if the OS allows it")

@@ -4,7 +4,7 @@ The AdeptOne adapter sits on it exactly as on the in-process plant. ``read`` pac
 loop: it blocks until the servo's next state. ``write`` sends the command for the period
 of the state just read. What can go wrong is detected and counted (``stats``):
 
-    lost          states never seen (gaps in the servo's seq)
+    lost          states never seen (gaps in the servo's seq; injected drops included)
     late          states that came but were overtaken by a newer one before the
                   controller got to them (the controller was late)
     out_of_order  states older than one already used (dropped)
@@ -53,6 +53,15 @@ class LinkStats:
         d["rtt_us"] = ({"p50": float(np.percentile(v, 50)), "p99": float(np.percentile(v, 99)),
                         "max": float(v.max())} if len(v) else {})
         return d
+
+
+def format_link_stats(d: dict) -> str:
+    rtt = d.get("rtt_us") or {}
+    return (f"{d['states']} states; lost {d['lost']}, late {d['late']}, out of order "
+            f"{d['out_of_order']}, dropped {d['dropped']}; servo: {d['servo_missed']} periods on "
+            f"its safe action, commands late {d['cmd_late']}, lost {d['cmd_lost']}, out of order "
+            f"{d['cmd_ooo']}; round trip p99 {rtt.get('p99', math.nan):.0f} µs, "
+            f"max {rtt.get('max', math.nan):.0f} µs")
 
 
 class UdpServoClient(Robot):

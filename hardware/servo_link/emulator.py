@@ -159,7 +159,7 @@ def serve(servo: Servo, port: int, *, max_seconds: float = 120.0, idle_timeout: 
     return counts
 
 
-def adeptone_servo(scene, q0, *, watchdog: int = 5, limit=None):
+def adeptone_servo(scene, q0, *, watchdog: int = 10, limit=None):
     """The AdeptOne's servo computer over the plant in ``scene``, started at joint
     position ``q0``. Its safe action is its own: gravity (from the identified model, the
     tool included) mapped to the motors, motor damping, and a position brake after a

@@ -29,7 +29,7 @@ class Servo:
     servo's own fallback (``brake_at`` None: gravity hold + damping; a position: brake
     there); ``limit``: the servo's own |command| limits (it echoes min(theirs, ours))."""
 
-    def __init__(self, plant, safe_action, *, watchdog: int = 5, limit=None):
+    def __init__(self, plant, safe_action, *, watchdog: int = 10, limit=None):
         self.plant = plant
         self.safe_action = safe_action
         self.watchdog = watchdog
