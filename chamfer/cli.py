@@ -241,6 +241,15 @@ def cmd_servo(args) -> int:
         raise _Exit(f"chamfer servo: {e}") from None
 
 
+def cmd_calibrate(args) -> int:
+    from .calibrate import main as calibrate_main
+
+    try:
+        return calibrate_main(args)
+    except KeyError as e:
+        raise _Exit(f"chamfer calibrate: unknown robot {e.args[0]!r} (calibrate knows: kinova)") from None
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="chamfer", description=__doc__.split("\n")[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -306,6 +315,14 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--rt", action="store_true", help="SCHED_FIFO priority if the OS allows it")
     p.add_argument("--json", action="store_true", help="print the counts as JSON")
     p.set_defaults(func=cmd_servo)
+
+    p = sub.add_parser("calibrate", help="calibrate the Kinova's ratios, friction, COMs (002 ch. 2)")
+    p.add_argument("--robot", default="kinova")
+    p.add_argument("--seed", type=int, default=0, help="which simulated arm")
+    p.add_argument("--speed", type=float, default=0.5, help="sweep velocity (rad/s)")
+    p.add_argument("--check", metavar="SEEDS", help="e.g. 1-10: calibrate hidden arms, compare with their truth")
+    p.add_argument("--dry-run", action="store_true", help="report, do not write the file")
+    p.set_defaults(func=cmd_calibrate)
 
     p = sub.add_parser("validate", help="load and check a task file")
     p.add_argument("task")

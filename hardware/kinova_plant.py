@@ -11,8 +11,8 @@ estimator, which only see ``CurrentModeArm`` (q, dq, measured current):
   0.1 % unit-to-unit spread;
 - Coulomb friction per joint, 0.8-1.2 x 002 Tables 6.2/6.3 (as current), applied as
   MuJoCo joint ``frictionloss`` (a true stiction constraint, not a smooth model);
-- COM offsets of the seven link coordinates 002 Table 6.1 corrected, each 0.6-1.2 x the
-  difference measured there, either sign (in the link's own frame);
+- COM offsets of six of the seven link coordinates 002 Table 6.1 corrected (see
+  COM_COORDS), each 0.6-1.2 x the difference measured there, either sign (link frame);
 - measurement noise on the reported current (white, ``noise`` A standard deviation).
 
 Produced torque = commanded current / r (the drive's current loop is ideal), clipped to
@@ -36,9 +36,12 @@ TABLE_FRICTION = np.array([0.531819, 1.477590, 0.669460, 0.301255, 0.373231, 0.5
 SIZES = ("medium", "large", "medium", "small", "small", "small")
 SIZE_RATIO = {"large": 0.307416, "medium": 1.028151, "small": 1.972365}
 # 002 Table 6.1: the COM coordinates calibrated and how far they moved (mm)
+# Upper wrist z (10.81 mm there) is left out: it moves the upper wrist's mass along joint
+# 5's axis, which is the lower wrist's x, so no gravity sweep tells it from lower wrist x
+# (002 Fig. 6.1b saw the two change together). The plant's offset along that line is
+# all lower wrist x, where calibration puts it.
 COM_COORDS = (("upper_wrist", 1, 11.76), ("lower_wrist", 1, 7.66), ("forearm", 0, 37.33),
-              ("arm", 0, 28.29), ("upper_wrist", 0, 8.34), ("upper_wrist", 2, 10.81),
-              ("lower_wrist", 0, 7.34))
+              ("arm", 0, 28.29), ("upper_wrist", 0, 8.34), ("lower_wrist", 0, 7.34))
 DEFAULT_NOISE = 0.02  # A
 
 

@@ -1,7 +1,12 @@
-# Kinova Gen3 Lite calibration (002 ch. 2), loaded by hardware/kinova.py.
-# Placeholder: 002 Tables 6.2/6.3 averages, no COM corrections. `chamfer calibrate
-# --robot kinova` overwrites it with what it measured on the arm.
+# Kinova Gen3 Lite calibration (002 ch. 2), written by `chamfer calibrate --robot
+# kinova`; loaded by hardware/kinova.py. arm: which simulated arm (its seed).
+# ratio: A per N m; friction: A (Coulomb, as current); com_offset: m, added to the
+# nominal COM of each link, in the link's frame.
 arm: 0
-ratio: [1.028151, 0.307416, 1.028151, 1.907429, 2.0373, 1.972365]     # A per N m
-friction: [0.531819, 1.47759, 0.669460, 0.301255, 0.373231, 0.5923]    # A
-com_offset: {}                                                           # m, link frames
+ratio: [1.0779, 0.301289, 1.0779, 1.93613, 1.94098, 1.93856]
+friction: [0.526893, 1.32482, 0.605102, 0.263156, 0.327024, 0.666579]
+com_offset:
+  upper_wrist: [0.006847, 0.00884361, 0.0]
+  lower_wrist: [-0.00573811, -0.0072769, 0.0]
+  forearm: [-0.0368741, 0.0, 0.0]
+  arm: [0.0321377, 0.0, 0.0]

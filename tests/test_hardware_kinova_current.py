@@ -24,7 +24,7 @@ def test_truth_differs_from_nominal_like_002():
         assert np.all(np.abs(rel - 1) < 0.09) and np.any(np.abs(rel - 1) > 0.005)
         assert np.all((t.friction > 0.79 * TABLE_FRICTION) & (t.friction < 1.21 * TABLE_FRICTION))
         mm = np.abs(np.concatenate(list(t.com_offset.values()))) * 1e3
-        assert mm.max() < 45 and np.sort(mm)[-7] > 3  # seven coordinates, 002 Table 6.1 sizes
+        assert mm.max() < 45 and np.sort(mm)[-6] > 3  # six coordinates, 002 Table 6.1 sizes
         # same-size actuators share their ratio (002 §2.4) to 0.1 %
         assert abs(t.ratio[0] / t.ratio[2] - 1) < 0.005 and abs(t.ratio[5] / t.ratio[3] - 1) < 0.005
 
@@ -105,8 +105,8 @@ def test_wrench_from_currents_at_rest_and_under_a_known_push(held_arm):
     push = np.array([4.0, -3.0, -12.0])
     est, tru = _hold(robot, kin, ctrl, 2500, pose, push, circle=0.02)
     got = est[500:, :3].mean(axis=0)
-    assert got == pytest.approx(push, abs=3.5)
-    assert np.linalg.norm(got - push) < 0.3 * np.linalg.norm(push)
+    assert got == pytest.approx(push, abs=2.0)
+    assert np.linalg.norm(got - push) < 0.15 * np.linalg.norm(push)
     assert np.linalg.norm(tru[500:, :3].mean(axis=0) - push) < 0.5  # the push is what we think
 
 
