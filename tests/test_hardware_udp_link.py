@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from chamfer.hardware.servo_link import protocol as P
-from chamfer.hardware.servo_link.client import UdpServoClient
+from chamfer.hardware.servo_link.client import LinkError, UdpServoClient
 
 ROOT = Path(__file__).parent.parent
 TASK = ROOT / "tasks" / "peg_in_hole.yaml"
@@ -130,7 +130,7 @@ def test_a_servo_of_another_version_is_refused_at_connect(servo):
         c._send(c._zero, P.HELLO)
         servo.expect()
         servo.send(1, version=P.VERSION + 1)
-        with pytest.raises(ConnectionError, match=f"speaks protocol version {P.VERSION + 1}; "
+        with pytest.raises(LinkError, match=f"speaks protocol version {P.VERSION + 1}; "
                                                   f"this controller speaks {P.VERSION}"):
             c._wait_state(c.clock() + 1.0, idle=True)
     finally:

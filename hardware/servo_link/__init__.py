@@ -7,8 +7,8 @@ emulator.py  ``serve``: a Servo over the MuJoCo plant on a real-time clock, own 
 realtime.py  collector off, tight sleeps, optional SCHED_FIFO for the 1 kHz loops
 """
 
-from .client import LinkStats, UdpServoClient
+from .client import LinkError, LinkStats, UdpServoClient
 from .protocol import VERSION, ProtocolError, parse_link
 from .servo import Servo
 
-__all__ = ["VERSION", "LinkStats", "ProtocolError", "Servo", "UdpServoClient", "parse_link"]
+__all__ = ["VERSION", "LinkError", "LinkStats", "ProtocolError", "Servo", "UdpServoClient", "parse_link"]

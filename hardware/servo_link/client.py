@@ -37,6 +37,11 @@ from .realtime import RealtimeSection
 DEFAULT_LIMIT = (38.0, 33.0, 200.0, 4.3)
 
 
+class LinkError(RuntimeError):
+    """The link cannot be opened: no servo, another protocol version, other limits.
+    (A RuntimeError: ``chamfer run`` reports it in one line, exit code 2.)"""
+
+
 class LinkStats:
     FIELDS = ("states", "lost", "late", "out_of_order", "dropped", "bad", "servo_missed",
               "cmd_late", "cmd_lost", "cmd_ooo")
@@ -105,14 +110,15 @@ class UdpServoClient(Robot):
         try:
             while c._last is None:
                 if c.clock() > deadline:
-                    raise ConnectionError(f"no servo answers on {link}")
+                    raise LinkError(f"no servo answers on {link} within {timeout:g} s (start one: "
+                                    f"chamfer servo TASK --port {addr[1]})")
                 c._send(c._zero, HELLO)
                 c._wait_state(c.clock() + 0.05, idle=True)
                 if c.fault is not None and c._last is None:
                     c.fault = None          # nobody there yet: keep asking until timeout
             if c.fault is not None:
-                raise ConnectionError(f"{link}: {c.fault}")
-        except ConnectionError:
+                raise LinkError(f"{link}: {c.fault}")
+        except LinkError:
             c.close()
             raise
         return c
@@ -172,7 +178,7 @@ class UdpServoClient(Robot):
                 st.bad += 1
                 continue
             if version != VERSION:
-                raise ConnectionError(f"the servo at udp://{self.addr[0]}:{self.addr[1]} speaks "
+                raise LinkError(f"the servo at udp://{self.addr[0]}:{self.addr[1]} speaks "
                                       f"protocol version {version}; this controller speaks {VERSION}")
             if nbytes != STATE.size:
                 st.bad += 1

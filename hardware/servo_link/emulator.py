@@ -47,7 +47,6 @@ def serve(servo: Servo, port: int, *, max_seconds: float = 120.0, idle_timeout: 
     incoming datagrams (a lossy link, seeded). ``ready()`` is called once the port is
     bound (tests start the controller then)."""
     sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
     sock.bind(("127.0.0.1", port))
     sock.setblocking(False)
     rng = random.Random(seed)
