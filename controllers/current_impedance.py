@@ -35,7 +35,8 @@ class CurrentImpedance(Controller):
     def __init__(self, model, kin, dt, friction, effort_limit, *,
                  hold_stiffness=100.0, hold_damping=1.0, nullspace_stiffness=0.2,
                  nullspace_damping=0.1, posture=None, hold_rotations=True,
-                 stability=0.3, friction_scale=0.8, friction_threshold=0.2, **params):
+                 stability=0.3, friction_scale=0.8, friction_threshold=0.2, torque_band=0.05,
+                 **params):
         # Compensate a fraction of the calibrated friction: where compensation exceeds the
         # friction really acting (a calibration a few % high, the soft onset of stiction at
         # low speed) the blend's velocity part is negative damping, F/t below the
@@ -43,6 +44,8 @@ class CurrentImpedance(Controller):
         friction = float(friction_scale) * np.asarray(friction, float)
         super().__init__(model, kin, dt, friction, effort_limit,
                          friction_threshold=friction_threshold, **params)
+        # torque-direction compensation's smoothed sign: tanh over torque_band x F
+        self._inv_tau_band = 1.0 / (float(torque_band) * self.friction + 1e-9)
         rows = list(kin.rows)
         self.held = [r for r in (3, 4) if r not in rows] if hold_rotations else []
         self.n_task = len(rows) + len(self.held)
@@ -81,9 +84,12 @@ class CurrentImpedance(Controller):
         np.minimum(d, r / a, out=d)
         np.minimum(k, 0.25 * r * r / a, out=k)
         sd = np.sqrt(d)
-        rho = np.linalg.eigvalsh(sd[:, None] * A * sd[None, :])[-1]
-        if rho > 2.0 * r:
-            d *= 2.0 * r / rho
+        S = sd[:, None] * A * sd[None, :]
+        # Gershgorin's bound first (cheap); the eigenvalue only when it is not enough
+        if np.abs(S).sum(axis=1).max() > 2.0 * r:
+            rho = np.linalg.eigvalsh(S)[-1]
+            if rho > 2.0 * r:
+                d *= 2.0 * r / rho
         return k, d
 
     def compute(self, q, dq, wrench, behaviour):
@@ -96,7 +102,8 @@ class CurrentImpedance(Controller):
             Jc[n:] = J6[self.held]
         Minv = pin.computeMinverse(self.model, self.data, q)
         A = Jc @ (Minv @ Jc.T)          # inverse task inertia, Λ = A⁻¹
-        Lam = np.linalg.inv(A)
+        feed = behaviour.attractor_acceleration.any()
+        Lam = np.linalg.inv(A) if (feed or self.redundant) else None
         Kall, Dall = self._gains(A, behaviour)
         K, D = Kall[:n], Dall[:n]
         v = kin.velocity
@@ -111,7 +118,8 @@ class CurrentImpedance(Controller):
             f[n:] = Kall[n:] * tilt[[r - 3 for r in self.held]] - Dall[n:] * (Jc[n:] @ dq)
         pos = f.copy()
         pos[:n] = np.where(behaviour.force_axis, 0.0, f_task)
-        f[:n] += Lam[:n, :n] @ behaviour.attractor_acceleration
+        if feed:
+            f += Lam[:, :n] @ behaviour.attractor_acceleration  # Λ ẍ_d, held rows at rest
         tau = Jc.T @ f
         if self.redundant:
             tau += self.nullspace(Jc, Lam, Minv, self.kn * (self.q_posture - q) - self.dn * dq)

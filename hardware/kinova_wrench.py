@@ -40,17 +40,18 @@ class WrenchObserver:
         self.integral = None
         self.p0 = None
         self._damp = 1e-6 * np.eye(6)
+        self._zero = np.zeros(model.nv)
 
     def reset(self) -> None:
         self.integral = None
 
     def joint_residual(self, q, dq, tau_m) -> np.ndarray:
         model, data = self.model, self.data
-        M = pin.crba(model, data, q)
-        M = np.triu(M) + np.triu(M, 1).T
-        p = M @ dq
+        g = pin.computeGeneralizedGravity(model, data, q).copy()
+        # p = M(q) q̇ as inverse dynamics at rest with q̇ for the acceleration: RNEA
+        # (q, 0, q̇) = M q̇ + g, cheaper than assembling M
+        p = pin.rnea(model, data, q, self._zero, dq) - g
         C = pin.computeCoriolisMatrix(model, data, q, dq)
-        g = pin.computeGeneralizedGravity(model, data, q)
         # friction: velocity direction when moving, least external torque at rest
         w = np.minimum(np.abs(dq) * self._inv_vt, 1.0)
         static = np.clip(tau_m - g, -self.F, self.F)

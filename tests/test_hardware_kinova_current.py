@@ -120,3 +120,22 @@ def test_peg_in_hole_accepts_on_the_kinova():
     assert result.visited[:2] == ["approach", "search"] and result.visited[-1] == "accept"
     assert result.controller == "current_impedance"
     assert result.peak_force < 80
+
+
+def test_law_limits_gains_to_what_the_1khz_loop_keeps_stable(held_arm):
+    """An AdeptOne-sized rz damping on the Kinova's light wrist roll would diverge: the
+    law limits every direction, and their coupling, to dt rho(A D) <= 2 kappa."""
+    robot, kin, ctrl = held_arm
+    s = robot.read()
+    kin.update(s.q, s.dq)
+    import pinocchio as pin
+
+    J6 = pin.computeFrameJacobian(robot.model, ctrl.data, s.q, kin.fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+    Jc = np.vstack([kin.J, J6[[3, 4]]])
+    A = Jc @ pin.computeMinverse(robot.model, ctrl.data, s.q) @ Jc.T
+    b = Behaviour.hold(kin.pose, [2000, 2000, 2000, 20], [300, 300, 1500, 2])
+    k, d = ctrl._gains(A, b)
+    rho = np.abs(np.linalg.eigvals(A @ np.diag(d))).max()
+    assert rho * robot.dt <= 2 * ctrl.kappa + 1e-9
+    assert d[3] < 0.2 < 2   # the yaw damping is the one cut hardest
+    assert k[0] == 2000 and k[4] == ctrl.kh  # stiffness within its limits is left alone
