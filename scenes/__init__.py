@@ -8,6 +8,7 @@ here.
 from __future__ import annotations
 
 from .base import Scene, robot_path
+from .forward_clutch import build_forward_clutch
 from .keyed_maze import build_keyed_maze
 from .multi_tier import build_multi_tier
 from .peg_in_hole import build_peg_in_hole
@@ -19,6 +20,7 @@ FIXTURES = {
     "multi_tier": build_multi_tier,
     "sun_gear": build_sun_gear,
     "keyed_maze": build_keyed_maze,
+    "forward_clutch": build_forward_clutch,
 }
 
 

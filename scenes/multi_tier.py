@@ -247,16 +247,10 @@ def check_layers(m: mujoco.MjModel, d: mujoco.MjData, truth: dict, tol: float = 
     for k, layer in enumerate(truth["layers"], start=1):
         bid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"layer{k}")
         holes = [g for g in preflight.collidable_geoms(m, [bid]) if m.geom_conaffinity[g] == PART_BIT]
-        c, r, top = layer["hole_centre"], 0.5 * layer["hole_diameter"], layer["top_z"]
-        zb, zt = top - 0.9 * t, top - 0.1 * t
-        if preflight.probe_cylinder(m, d, holes, c, r - tol, zb, zt):
-            raise preflight.PreflightError(f"layer {k}: hole narrower than {2 * r * 1e3:.1f} mm")
-        if not preflight.probe_cylinder(m, d, holes, c, r + tol, zb, zt):
-            raise preflight.PreflightError(f"layer {k}: hole wider than {2 * r * 1e3:.1f} mm")
+        preflight.check_round_opening(m, d, holes, layer["hole_centre"], 0.5 * layer["hole_diameter"],
+                                      layer["top_z"], t, f"layer {k}: hole", tol)
     fixture = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, FIXTURE_BODY)
     walls = preflight.collidable_geoms(m, [fixture])
     beds = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, f"layer{k}_bed")
             for k in range(1, len(truth["layers"]) + 1)]
-    bad = preflight.penetrations(m, d, beds, walls, tol=1e-5)
-    if bad:
-        raise preflight.PreflightError(f"a layer starts {bad[0][2] * 1e3:.2f} mm inside the container")
+    preflight.check_resting(m, d, beds, walls, "a layer")

@@ -108,3 +108,24 @@ def probe_box(m, d, geoms, centre, half, yaw: float = 0.0) -> bool:
                                 fcl.Transform(rot, np.asarray(centre, float)))
     req = fcl.CollisionRequest()
     return any(fcl.collide(probe, fcl_object(m, d, g), req, fcl.CollisionResult()) for g in geoms)
+
+
+def check_round_opening(m, d, geoms, centre, radius: float, top: float, thickness: float,
+                        what: str, tol: float = 2e-5) -> None:
+    """Raise PreflightError unless the opening through ``geoms`` (a hole, a bore) centred
+    at ``centre`` is exactly ``radius``: a cylinder ``tol`` narrower passes its middle
+    80 % of ``thickness`` below ``top``, one ``tol`` wider does not. ``what`` names it in
+    the message ("layer 3: hole")."""
+    zb, zt = top - 0.9 * thickness, top - 0.1 * thickness
+    if probe_cylinder(m, d, geoms, centre, radius - tol, zb, zt):
+        raise PreflightError(f"{what} narrower than {2e3 * radius:.2f} mm")
+    if not probe_cylinder(m, d, geoms, centre, radius + tol, zb, zt):
+        raise PreflightError(f"{what} wider than {2e3 * radius:.2f} mm")
+
+
+def check_resting(m, d, parts, fixture, what: str, tol: float = 1e-5) -> None:
+    """Raise PreflightError if any of the geoms ``parts`` (loose parts: layers, rings)
+    starts inside one of ``fixture``'s geoms by more than ``tol``."""
+    bad = penetrations(m, d, parts, fixture, tol)
+    if bad:
+        raise PreflightError(f"{what} starts {bad[0][2] * 1e3:.2f} mm inside the fixture")

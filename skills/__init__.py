@@ -8,9 +8,11 @@ from .rotational_search import RotationalSearch
 from .screw_insert import ScrewInsert
 from .search_moves import Goto, RectSearch, Sweep
 from .spiral import Spiral
+from .twist_spiral import TwistSpiral
 
 REGISTRY: dict[str, type[Skill]] = {cls.name: cls for cls in (Hold, Press, Spiral, Sweep, Goto, RectSearch)}
 REGISTRY.update({cls.name: cls for cls in (GearHunt, ScrewInsert)})  # 004 §4.4, sun gear
 REGISTRY[RotationalSearch.name] = RotationalSearch  # 004 §5.6, keyed maze
+REGISTRY[TwistSpiral.name] = TwistSpiral  # 004 §4.3, forward clutch
 
 __all__ = ["Param", "Skill", "REGISTRY"]

@@ -45,19 +45,23 @@ class Spiral(Skill):
             th = max(th, 0.0)
         return th
 
-    def attractor(self):
-        s = self.p["speed"] * self.elapsed
+    def offset(self, s: float) -> tuple[float, float, float, float]:
+        """Point (dx, dy) from the centre and velocity (vx, vy) at arc length ``s``;
+        marks the skill done past max_radius."""
         self.theta = th = self._theta_at(s)
         r = self.a * th
         if r >= self.p["max_radius"]:
             self.done = True
         c, si = math.cos(th), math.sin(th)
-        pose = self.origin.copy()
-        pose[0] += r * c
-        pose[1] += r * si
         # d/dt of (aθ cosθ, aθ sinθ) with dθ/dt = v / (a sqrt(1+θ²))
         dth = self.p["speed"] / (self.a * math.sqrt(1.0 + th * th))
+        return r * c, r * si, self.a * (c - th * si) * dth, self.a * (si + th * c) * dth
+
+    def attractor(self):
+        dx, dy, vx, vy = self.offset(self.p["speed"] * self.elapsed)
+        pose = self.origin.copy()
+        pose[0] += dx
+        pose[1] += dy
         vel = np.zeros_like(pose)
-        vel[0] = self.a * (c - th * si) * dth
-        vel[1] = self.a * (si + th * c) * dth
+        vel[0], vel[1] = vx, vy
         return pose, vel

@@ -1,0 +1,138 @@
+# yaml-language-server: $schema=../runs/task.schema.json
+# 004 §4.3: the forward clutch. A toothed hub on the flange goes into five loose toothed
+# rings (clutch plates) whose offsets (up to 1.6 mm) and phases are unknown; the
+# assembly tolerance is 0.23 mm radially. The strategy is 004's blind 3-D search: a
+# light downward force, an x-y spiral about the housing's known axis while the flange
+# turns from one rotation limit to the other. The program knows how far the hub has
+# gone (from its height alone) and uses it as 004 §5 proposes: a ring at a time it
+# splits the search into SEARCH (spiral + turn until the hub's plain pilot drops into
+# the ring's bore: concentric within 0.23 mm) and TURN (x-y held, turning until the
+# teeth pass and the hub lands on the next ring), and from ring 3 on it turns with a
+# stiffer rotational spring: "the maximum torque output on the flange and the virtual
+# rotational stiffness were increased to overcome the binding friction" of the rings
+# already on the hub. The flange's rz stays within ±170° of the task frame (the pose's
+# rz is an angle in (-180°, 180°]); the flange joint (±277°) is not reached.
+name: forward-clutch
+robot: adeptone
+controller:
+  type: nac
+  stiffness: {x: 50000 N/m, y: 50000 N/m, z: 2000 N/m, rz: 20 N*m/rad}
+  damping:   {x: 600 N*s/m, y: 600 N*s/m, z: 600 N*s/m, rz: 1 N*m*s/rad}
+
+scene:
+  fixture: forward_clutch        # scenes/forward_clutch.py
+  seed: 1
+  params:
+    rings: 5
+    radial_clearance: 0.23 mm      # pilot to bore (004)
+    eccentricity: 1.6 mm           # how far a ring may lie off the housing axis (004)
+    ring_pitch: 6 mm               # ring top to ring top
+    pilot_length: 2 mm
+    min_offset: 0 mm               # worst case: = eccentricity
+    jam_ring: 0                    # k: ring k's lugs too wide (a jammed part)
+task_frame: {origin: [0.55 m, 0.25 m, 0.40 m]}   # housing axis, top face of ring 1
+start: {x: 0 mm, y: 0 mm, z: 8 mm, rz: 0 deg}
+
+variables:
+  ring: 1                        # the ring being searched
+  rings: {scene: rings}
+  pitch: {scene: ring_pitch}     # ring top to ring top
+  pilot: {scene: pilot_length}   # plain hub below the teeth
+  z0: 0 mm                       # height where the hub met the current ring
+
+detectors:
+  contact:      {signal: fz, above: 8 N, hold: 10 ms}
+  centred:      {signal: z0 - z, above: 0.5 * pilot}          # the pilot fell into the bore
+  deeper:       {signal: z0 - z, above: pitch - 1 mm}          # teeth through the ring
+  next_ring:    {all: [deeper, contact]}                       # and down on the next one
+  inserted:     {signal: -z, above: rings * pitch - 1 mm}     # hub down on the housing floor
+  too_long:     {after: 30 s}
+
+behaviours:
+  spiral_search:                 # SEARCH: spiral about the housing axis, flange turning
+    skill: twist_spiral
+    params: {x: 0 mm, y: 0 mm, clearance: 0.23 mm, speed: 20 mm/s, max_radius: 2.0 mm,
+             max_rate: 20 rad/s, turn_speed: 3 rad/s, rz_min: -170 deg, rz_max: 170 deg}
+    force: {z: -10 N}            # light: less friction, less lag behind the spiral
+  twist:                         # TURN: x-y held where the pilot caught, the flange turning
+    skill: twist_spiral
+    params: {max_radius: 0 mm, clearance: 0.23 mm, turn_speed: 3 rad/s,
+             rz_min: -170 deg, rz_max: 170 deg, max_reversals: 2}
+    force: {z: -20 N}
+
+initial: approach
+states:
+  approach:
+    behaviour: {skill: press, params: {axis: z, force: -15 N}, damping: {z: 1500 N*s/m}}
+    transitions:
+      # ring 1's top is nominally at z = 0: a contact well above it is false (a force
+      # spike, an obstacle the program has no business with): keep approaching
+      - {on: contact, if: z > 1 mm, to: approach}
+      - {on: contact, if: z <= 1 mm and z >= -1 mm, do: [z0 = z], to: shallow}
+      - {on: contact, if: z < -1 mm, do: [z0 = z + pilot], to: shallow}   # straight into the bore
+      - {on: too_long, to: fault}
+
+  shallow:                       # rings 1 and 2: little friction to turn against
+    behaviour: {stiffness: {rz: 20 N*m/rad}}
+    initial: search
+    transitions:
+      - {on: too_long, to: fault}
+    states:
+      search:
+        behaviour: spiral_search
+        transitions:
+          - {on: centred, to: turn}
+          - {on: done, to: fault}              # spiral exhausted: no bore found
+      turn:
+        behaviour: twist
+        transitions:
+          - {on: inserted, if: ring >= rings, to: accept}
+          - {on: next_ring, if: ring < rings and ring < 2, do: [ring += 1, z0 = z0 - pitch], to: shallow}
+          - {on: next_ring, if: ring < rings and ring >= 2, do: [ring += 1, z0 = z0 - pitch], to: deep}
+          - {on: done, to: fault}              # every phase swept twice, the teeth never passed
+
+  deep:                          # rings 3..: the rings on the hub turn with it, against friction
+    behaviour: {stiffness: {rz: 40 N*m/rad}}
+    initial: deep_search
+    transitions:
+      - {on: too_long, to: fault}
+    states:
+      deep_search:
+        behaviour: spiral_search
+        transitions:
+          - {on: centred, to: deep_turn}
+          - {on: done, to: fault}
+      deep_turn:
+        behaviour: twist
+        transitions:
+          - {on: inserted, if: ring >= rings, to: accept}
+          - {on: next_ring, if: ring < rings, do: [ring += 1, z0 = z0 - pitch], to: deep}
+          - {on: done, to: fault}
+
+  accept: {final: true}
+  fault: {final: true}
+
+scenarios:
+  # `chamfer sweep tasks/forward_clutch.yaml --trials 20 --controller nac,implicit`:
+  # see README (forward clutch) for the table beside 004's NAC 3.6 s (σ 0.78).
+  - name: nominal
+    seeds: [1, 2, 3]
+    expect: {outcome: accept, time_below: 12 s, peak_force_below: 80 N,
+             visited: [approach, shallow, shallow.search, shallow.turn, shallow.search, shallow.turn,
+                       deep, deep.deep_search, deep.deep_turn, accept],
+             events: [contact, centred, next_ring, inserted]}
+  - name: worst-case offsets     # every ring 1.6 mm off the housing axis
+    seeds: [4]
+    params: {min_offset: 1.6 mm}
+    expect: {outcome: accept, time_below: 15 s, peak_force_below: 80 N,
+             visited: [approach, shallow, deep, accept]}
+  - name: false contact          # a 40 N spike on fz while the hub is still in the air
+    seeds: [5]
+    inject: [{at: 0.3 s, for: 30 ms, signal: fz, add: 40 N}]
+    expect: {outcome: accept, time_below: 12 s, peak_force_below: 80 N,
+             visited: [approach, approach, shallow, deep, accept]}
+  - name: jammed ring            # ring 3's lugs are too wide for the hub's gaps
+    seeds: [6]
+    params: {jam_ring: 3}
+    expect: {outcome: fault, time_below: 20 s, peak_force_below: 80 N,
+             visited: [approach, shallow, deep, deep.deep_turn, fault], events: [done]}
