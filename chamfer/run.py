@@ -93,7 +93,7 @@ class Run:
         spec = task.controller
         program = compile_task(task)
         for var, param in task.scene_variables.items():  # the scene as built, not as written
-            program.variables[var] = params[param]
+            program.variables[var] = self.scene.params[param]
         # a robot may run a task's law as its own equivalent (hardware/kinova.py: laws)
         self.controller_name = controller or getattr(self.robot, "law_for", str)(spec.type)
         arm = (self.robot.model, self.kin, self.robot.dt, self.robot.friction, self.robot.effort_limit)
