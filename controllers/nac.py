@@ -80,6 +80,9 @@ class NAC(Controller):
         lead = self.q_model - q
         if np.abs(lead).max() > self.exact_model_lead:
             mk = self.model_kin
+            # rz is kept continuous against the last pose it computed: seed it with the
+            # robot's, or a model evaluated rarely reads a turn of 200° as -160°
+            mk.pose[:] = self.kin.pose
             mk.update(self.q_model, self.dq_model)
             return mk.pose, mk.velocity, mk.J
         J = self.kin.J
