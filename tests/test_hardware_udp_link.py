@@ -111,6 +111,24 @@ def test_silence_is_link_lost_after_3_periods_and_no_torque_goes_out_after(servo
         c.close()
 
 
+def test_a_stall_of_the_controller_itself_is_not_link_lost(servo):
+    """The controller finds the socket empty, then its process stalls past the deadline
+    while the servo's state comes in: that state is taken, the link is fine."""
+    c = client_in_loop(servo)
+    real = c.clock
+
+    def stalled():
+        servo.send(2)
+        time.sleep(0.002)
+        c.clock = real
+        return real() + 1.0               # woke up long after the deadline
+    try:
+        c.clock = stalled
+        assert c.read().q[0] == 2.0 and c.fault is None
+    finally:
+        c.close()
+
+
 def test_servo_watchdog_and_limit_mismatch_fault_with_their_reason(servo):
     c = client_in_loop(servo)
     servo.send(2, flags=P.FAULT)

@@ -159,8 +159,10 @@ class UdpServoClient(Robot):
             except (BlockingIOError, InterruptedError):
                 if got:
                     return True
-                wait = deadline - self.clock()
-                if wait <= 0 or not select.select([self.sock], [], [], wait)[0]:
+                # past the deadline still look once: if it was *this* process that
+                # stalled, the servo's states are waiting here, and the link is fine
+                wait = max(deadline - self.clock(), 0.0)
+                if not select.select([self.sock], [], [], wait)[0]:
                     return False
                 continue
             except ConnectionRefusedError:
