@@ -113,9 +113,10 @@ class CurrentImpedance(Controller):
         f[:n] = f_task
         if self.held:
             # tilt of the tool axis from its held direction, as a rotation vector (world)
-            z = self.data.oMf[kin.fid].rotation[:, 2]
-            tilt = np.cross(z, self.z_hold)
-            f[n:] = Kall[n:] * tilt[[r - 3 for r in self.held]] - Dall[n:] * (Jc[n:] @ dq)
+            zx, zy, zz = self.data.oMf[kin.fid].rotation[:, 2].tolist()
+            hx, hy, hz = self.z_hold.tolist()
+            tilt = (zy * hz - zz * hy, zz * hx - zx * hz)  # (z x z_hold) x, y; np.cross costs 50 µs
+            f[n:] = Kall[n:] * [tilt[r - 3] for r in self.held] - Dall[n:] * (Jc[n:] @ dq)
         pos = f.copy()
         pos[:n] = np.where(behaviour.force_axis, 0.0, f_task)
         if feed:
