@@ -54,7 +54,7 @@ class WrenchObserver:
         C = pin.computeCoriolisMatrix(model, data, q, dq)
         # friction: velocity direction when moving, least external torque at rest
         w = np.minimum(np.abs(dq) * self._inv_vt, 1.0)
-        static = np.clip(tau_m - g, -self.F, self.F)
+        static = np.minimum(np.maximum(tau_m - g, -self.F), self.F)  # np.clip is slower here
         tau_f = -(w * self.F * np.sign(dq) + (1.0 - w) * static)
         if self.integral is None:
             self.integral = np.zeros_like(p)
@@ -68,5 +68,10 @@ class WrenchObserver:
         r = self.joint_residual(q, dq, tau_m)
         J = pin.computeFrameJacobian(self.model, self.data, q, self.fid,
                                      pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
-        # w = J^-T r = (J J^T)^-1 J r, damped for the near-singular poses
+        # w = J^-T r (J is square on this arm); damped least squares near a singularity
+        try:
+            if abs(np.linalg.det(J)) > 1e-4:
+                return np.linalg.solve(J.T, r)
+        except np.linalg.LinAlgError:
+            pass
         return np.linalg.solve(J @ J.T + self._damp, J @ r)
