@@ -2,7 +2,7 @@
 (printed table; run by hand, ideally at a quiet moment: other sessions' load shows).
 
     python bench/udp_link.py [--rt] [--seconds 60] [--cases accept,steady,drop_cmd,drop_state,kill]
-                             [--watchdog N] [--wait-load L]
+                             [--watchdog N] [--missed N] [--wait-load L]
 
 Each case starts the emulator (``chamfer servo``) in its own process and runs the
 controller side here, through the AdeptOne adapter, as ``chamfer run --link`` does:
@@ -49,12 +49,15 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
+MISSED = ""          # link option ?missed=N (main sets it)
+
+
 def emulator(rt: bool, seconds: float, *extra):
     port = free_port()
     cmd = [sys.executable, "-m", "chamfer.cli", "servo", str(TASK), "--port", str(port),
            "--seconds", str(seconds + 60), "--json", *(["--rt"] if rt else []), *extra]
     p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)
-    return p, f"udp://127.0.0.1:{port}?rt={int(rt)}"
+    return p, f"udp://127.0.0.1:{port}?rt={int(rt)}{MISSED}"
 
 
 def servo_counts(p) -> dict:
@@ -93,6 +96,7 @@ def kill_case(task, rt):
             break
     before = c.fault
     os.kill(p.pid, signal.SIGKILL)
+    p.wait()
     seq, cycles, t0 = c._last_seq, 0, time.monotonic()
     while c.fault is None and cycles < 50:
         c.read()
@@ -128,12 +132,17 @@ def main() -> int:
     ap.add_argument("--seconds", type=float, default=60.0, help="length of the steady case")
     ap.add_argument("--cases", default="accept,steady,drop_cmd,drop_state,kill")
     ap.add_argument("--watchdog", type=int, default=10)
+    ap.add_argument("--missed", type=int, default=3,
+                    help="periods without a state before the controller calls the link lost")
     ap.add_argument("--wait-load", type=float, default=0.0, metavar="L",
                     help="before each case wait (up to 10 min) for the 1-min load to fall below L")
     a = ap.parse_args()
+    global MISSED
+    MISSED = f"&missed={a.missed}" if a.missed != 3 else ""
     task = load_task(TASK)
     wd = ("--watchdog", str(a.watchdog))
-    print(f"servo link bench, rt={a.rt}, watchdog {a.watchdog} periods, 2-core shared machine "
+    print(f"servo link bench, rt={a.rt}, servo watchdog {a.watchdog} periods, link lost after "
+          f"{a.missed} silent periods, 2-core shared machine "
           f"(figures ±25 %; load = 1-min average at the start of the row)\n")
     print(HEADER)
     for case in a.cases.split(","):

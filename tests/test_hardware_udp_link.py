@@ -104,6 +104,7 @@ def test_silence_is_link_lost_after_3_periods_and_no_torque_goes_out_after(servo
         assert time.monotonic() - last >= 0.0035       # it gave the 3 periods (+ half) first
         assert s.q[0] == 2.0                           # the last state, not invented data
         assert c.read().t == pytest.approx(s.t + 0.001)  # time goes on so the run can end
+        assert servo.expect()["flags"] == P.PING      # it asked once, half a period late
         c.write(np.full(4, 0.5))
         cmd = servo.expect()
         assert cmd["flags"] == P.HOLD and cmd["command"] == (0.0,) * 4
@@ -220,6 +221,7 @@ def test_a_killed_or_hung_emulator_faults_the_controller_within_3_periods(how):
     try:
         c = steady_session(link)
         os.kill(p.pid, signal.SIGKILL if how == "kill" else signal.SIGSTOP)
+        os.waitpid(p.pid, os.WUNTRACED if how == "stop" else 0)   # dead, or stopped, now
         seq_at_kill = c._last_seq
         cycles = 0
         while c.fault is None and cycles < 20:
@@ -227,6 +229,8 @@ def test_a_killed_or_hung_emulator_faults_the_controller_within_3_periods(how):
             c.write(np.zeros(4))
             cycles += 1
         assert c.fault is not None and c.fault.startswith("link lost"), c.fault
+        # killed: its host refuses the PING at once; stopped: 3 periods of silence
+        assert ("connection refused" if how == "kill" else "for 3 periods") in c.fault
         # a state already on its way when the servo died counts as a cycle too
         assert cycles + (c._last_seq - seq_at_kill) <= 3
     finally:
@@ -234,6 +238,9 @@ def test_a_killed_or_hung_emulator_faults_the_controller_within_3_periods(how):
             c.close()
         if how == "stop":
             os.kill(p.pid, signal.SIGKILL)
+            os.waitpid(p.pid, 0)
+        else:
+            p.returncode = -9       # reaped above
         finish(p)
 
 

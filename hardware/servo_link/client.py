@@ -30,7 +30,7 @@ import time
 import numpy as np
 
 from ..robot import Robot, RobotState
-from .protocol import (BYE, CMD, FAULT, HELLO, HOLD, MISSED, STATE, STATE_MAGIC, VERSION,
+from .protocol import (BYE, CMD, FAULT, HELLO, HOLD, MISSED, PING, STATE, STATE_MAGIC, VERSION,
                        HEADER, encode_command, parse_link)
 from .realtime import RealtimeSection
 
@@ -112,10 +112,12 @@ class UdpServoClient(Robot):
                 if c.clock() > deadline:
                     raise LinkError(f"no servo answers on {link} within {timeout:g} s (start one: "
                                     f"chamfer servo TASK --port {addr[1]})")
+                asked = c.clock()
                 c._send(c._zero, HELLO)
-                c._wait_state(c.clock() + 0.05, idle=True)
+                c._wait_state(asked + 0.05, idle=True)
                 if c.fault is not None and c._last is None:
-                    c.fault = None          # nobody there yet: keep asking until timeout
+                    c.fault = None          # nobody there yet: ask again, 20 times a second
+                    time.sleep(max(asked + 0.05 - c.clock(), 0.0))
             if c.fault is not None:
                 raise LinkError(f"{link}: {c.fault}")
         except LinkError:
@@ -153,17 +155,27 @@ class UdpServoClient(Robot):
         ``idle``: before the loop runs the servo repeats its (frozen) state on request."""
         got = False
         rx, st = self._rx, self.stats
+        # a state overdue by half a period: PING the servo; if its process is gone its
+        # host answers ICMP port unreachable, and the next receive says so at once
+        probe = None if idle else self._last_at + 1.5 * self.dt
         while True:
             try:
                 nbytes = self.sock.recv_into(rx)
             except (BlockingIOError, InterruptedError):
                 if got:
                     return True
+                now = self.clock()
+                if probe is not None and now >= probe:
+                    probe = None
+                    self._send(self._zero, PING)
+                    if self.fault is not None:
+                        return False
                 # past the deadline still look once: if it was *this* process that
                 # stalled, the servo's states are waiting here, and the link is fine
-                wait = max(deadline - self.clock(), 0.0)
-                if not select.select([self.sock], [], [], wait)[0]:
-                    return False
+                until = deadline if probe is None else min(probe, deadline)
+                if not select.select([self.sock], [], [], max(until - now, 0.0))[0]:
+                    if probe is None or self.clock() >= deadline:
+                        return False
                 continue
             except ConnectionRefusedError:
                 self._lose("the servo is not there (connection refused)")

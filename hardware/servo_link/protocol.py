@@ -14,6 +14,8 @@ COMMAND, controller -> servo, 96 bytes, ``CMD`` = "<4sHHIIIdB3x4d4d":
                                 HOLD 2: heartbeat only, no torque (the servo answers
                                         with its state; armed, it applies its safe action)
                                 BYE 4: close the session (the servo brakes)
+                                PING 8: a state is overdue, are you there? (no
+                                        effect; a dead servo's host answers ICMP)
       8   4  seq        u32     +1 per command sent: gaps = commands lost on the way
      12   4  period     u32     the servo period the command is for = seq of the state
                                 it was computed from; applied in that period or never
@@ -67,7 +69,7 @@ STATE = struct.Struct("<4sHHIIIdd4d4d6d4dIIII")
 HEADER = struct.Struct("<4sH")
 CMD_MAGIC, STATE_MAGIC = b"CHMC", b"CHMS"
 # command flags
-HELLO, HOLD, BYE = 1, 2, 4
+HELLO, HOLD, BYE, PING = 1, 2, 4, 8
 # state flags
 MISSED, FAULT, IDLE, CLIPPED = 1, 2, 4, 8
 N_MOTORS = 4

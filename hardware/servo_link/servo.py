@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 
-from .protocol import (BYE, CLIPPED, CMD, CMD_MAGIC, FAULT, HEADER, HELLO, HOLD, IDLE, MISSED,
+from .protocol import (BYE, CLIPPED, CMD, CMD_MAGIC, FAULT, HEADER, HELLO, HOLD, IDLE, MISSED, PING,
                        STATE, VERSION, encode_state)
 
 
@@ -90,6 +90,8 @@ class Servo:
             c["lost"] += seq - self.last_cmd_seq - 1
         self.last_cmd_seq = seq
         self.heartbeat = heartbeat
+        if flags & PING:
+            return None
         if flags & BYE:
             self.closed = True
             self._brake_at = self._state.q.copy()
