@@ -90,11 +90,15 @@ def make_arm(arm_seed: int):
     return Kinova(plant, desc, cal)
 
 
-def run(spring: float, passes: int, arm_seed: int, friction_mode: str = "blend") -> dict:
+def run(spring: float, passes: int, arm_seed: int, friction_mode: str = "blend",
+        frictionless: bool = False) -> dict:
     robot = make_arm(arm_seed)
     m, d = robot.mj_model, robot.mj_data
     kin = Kinematics(robot.model, robot.tool_frame, (0, 1, 2), TaskFrame())
     friction = robot.friction.copy()
+    if frictionless:  # the reference: what the law does when there is no friction at all
+        m.dof_frictionloss[:] = 0.0
+        friction[:] = 0.0
     friction[5] = 0.0   # joint 6 is locked by its posture spring: nothing to compensate
     ctrl = REGISTRY["current_impedance"](
         robot.model, kin, robot.dt, friction, robot.effort_limit, hold_rotations=False,
@@ -158,15 +162,18 @@ def main(argv=None) -> int:
     ap.add_argument("--passes", type=int, default=2, help="half circles (002 did 4)")
     ap.add_argument("--arm", type=int, default=0, help="simulated arm (match the calibration file)")
     ap.add_argument("--friction", default="blend", help="friction compensation mode")
+    ap.add_argument("--frictionless", action="store_true",
+                    help="reference: no joint friction in the plant, none compensated")
     args = ap.parse_args(argv)
     cal = load_calibration()
     if int(cal.get("arm", -1)) != args.arm:
         print(f"note: {cal['path'].name} is for arm {cal.get('arm')}, running arm {args.arm}")
-    print(f"002 experiment 2, simulated arm {args.arm}, {args.passes} passes, K = {K:g} N/m, D = {D:g} N s/m")
+    print(f"002 experiment 2, simulated arm {args.arm}, {args.passes} passes, K = {K:g} N/m, D = {D:g} N s/m"
+          + (", frictionless plant" if args.frictionless else ""))
     print("  spring    free-motion error (mm)   f vs e (N/mm)             f = K e + D e' + c      max pull  RTF")
     print("  (N/mm)    mean    max     samples  slope   (intercept N)    K (N/mm)  D (N s/m)  n  (N)")
     for k in SPRINGS:
-        r = run(k, args.passes, args.arm, args.friction)
+        r = run(k, args.passes, args.arm, args.friction, args.frictionless)
         print(f"  {k / 1000:5.2f}    {r['free_mean'] * 1e3:6.2f}  {r['free_max'] * 1e3:6.2f}   {r['n_free']:6d}"
               f"   {r['slope'] / 1000:7.4f} ({r['intercept']:+6.3f})     {r['k_fit'] / 1000:7.4f}  {r['d_fit']:6.2f}  {r['n_fit']:5d}"
               f"  {r['max_pull']:5.2f}  {r['rtf']:4.1f}", flush=True)

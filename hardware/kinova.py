@@ -220,11 +220,15 @@ class Kinova(Robot):
 
 
 def make_kinova(scene, start_pose_world=None, calibration: dict | None = None, arm_seed: int = 0,
-                truth=None) -> Kinova:
+                truth=None, link: str | None = None) -> Kinova:
     """The Gen3 Lite (the simulated arm ``arm_seed``) in ``scene``'s fixture, standing on
     a pedestal by the task frame, its tool at ``start_pose_world`` = (x, y, z, rz), hanging
     straight down, at rest. The scene is rebuilt around this arm (same fixture, params,
-    seed: the same hidden placement) when it was built for another robot."""
+    seed: the same hidden placement) when it was built for another robot.
+
+    ``link="kortex://[USER@]IP"``: the real arm (hardware/kinova_kortex.py) instead of the
+    simulated one, same adapter; it must stand where MOUNT_FROM_TASK says, and already be
+    at the start pose (low-level servoing starts where the arm is)."""
     from chamfer.scenes import FIXTURES, preflight
 
     from .kinova_plant import ArmTruth, KinovaPlant
@@ -241,6 +245,12 @@ def make_kinova(scene, start_pose_world=None, calibration: dict | None = None, a
         q0 = np.array(IK_GUESS)
     else:
         q0 = inverse_kinematics(description.model, description.tool_frame, pose_target(start_pose_world))
+    if link is not None:
+        from .kinova_kortex import arm_for_link
+
+        robot = Kinova(arm_for_link(link), description, cal)
+        robot.scene = scene
+        return robot
     plant = KinovaPlant(scene, q0, truth or ArmTruth.draw(arm_seed), seed=scene.seed)
     preflight.check_no_interpenetration(plant.mj_model, plant.mj_data, "base", scene.fixture_body)
     robot = Kinova(plant, description, cal)

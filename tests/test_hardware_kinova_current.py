@@ -139,3 +139,18 @@ def test_law_limits_gains_to_what_the_1khz_loop_keeps_stable(held_arm):
     assert rho * robot.dt <= 2 * ctrl.kappa + 1e-9
     assert d[3] < 0.2 < 2   # the yaw damping is the one cut hardest
     assert k[0] == 2000 and k[4] == ctrl.kh  # stiffness within its limits is left alone
+
+
+def test_a_kortex_link_builds_the_real_arm_behind_the_same_adapter():
+    """--link kortex://IP swaps the simulated arm for hardware/kinova_kortex.py; without
+    kortex_api that is the backend's one-line install message, and a wrong link is named."""
+    import importlib.util
+
+    from chamfer.hardware.kinova import make_kinova
+
+    scene = build_scene("peg_in_hole", {}, 1, ORIGIN)
+    with pytest.raises(ValueError, match="expected kortex://"):
+        make_kinova(scene, START, link="udp://127.0.0.1:5")
+    if importlib.util.find_spec("kortex_api") is None:
+        with pytest.raises(RuntimeError, match="kortex_api"):
+            make_kinova(scene, START, link="kortex://192.0.2.1")
