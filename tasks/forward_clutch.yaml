@@ -31,7 +31,7 @@ scene:
     min_offset: 0 mm               # worst case: = eccentricity
     jam_ring: 0                    # k: ring k's lugs too wide (a jammed part)
 task_frame: {origin: [0.55 m, 0.25 m, 0.40 m]}   # housing axis, top face of ring 1
-start: {x: 0 mm, y: 0 mm, z: 8 mm, rz: 0 deg}
+start: {x: 0 mm, y: 0 mm, z: 3 mm, rz: 0 deg}
 
 variables:
   ring: 1                        # the ring being searched
@@ -39,6 +39,7 @@ variables:
   pitch: {scene: ring_pitch}     # ring top to ring top
   pilot: {scene: pilot_length}   # plain hub below the teeth
   z0: 0 mm                       # height where the hub met the current ring
+  passes: 0                      # spirals run on this ring without finding its bore
 
 detectors:
   contact:      {signal: fz, above: 8 N, hold: 10 ms}
@@ -53,7 +54,8 @@ behaviours:
     skill: twist_spiral
     params: {x: 0 mm, y: 0 mm, clearance: 0.23 mm, speed: 20 mm/s, max_radius: 2.0 mm,
              max_rate: 20 rad/s, turn_speed: 3 rad/s, rz_min: -170 deg, rz_max: 170 deg}
-    force: {z: -10 N}            # light: less friction, less lag behind the spiral
+    force: {z: -20 N}            # light, but above the joint-3 nut's 12 N stiction (implicit
+                                 # force control does not compensate it)
   twist:                         # TURN: x-y held where the pilot caught, the flange turning
     skill: twist_spiral
     params: {max_radius: 0 mm, clearance: 0.23 mm, turn_speed: 3 rad/s,
@@ -82,13 +84,15 @@ states:
         behaviour: spiral_search
         transitions:
           - {on: centred, to: turn}
-          - {on: done, to: fault}              # spiral exhausted: no bore found
+          # 004: the hand lags the attractor, so one spiral may miss the bore: repeat it
+          - {on: done, if: passes < 2, do: [passes += 1], to: search}
+          - {on: done, if: passes >= 2, to: fault}   # three spirals without the bore
       turn:
         behaviour: twist
         transitions:
           - {on: inserted, if: ring >= rings, to: accept}
-          - {on: next_ring, if: ring < rings and ring < 2, do: [ring += 1, z0 = z0 - pitch], to: shallow}
-          - {on: next_ring, if: ring < rings and ring >= 2, do: [ring += 1, z0 = z0 - pitch], to: deep}
+          - {on: next_ring, if: ring < rings and ring < 2, do: [ring += 1, z0 = z0 - pitch, passes = 0], to: shallow}
+          - {on: next_ring, if: ring < rings and ring >= 2, do: [ring += 1, z0 = z0 - pitch, passes = 0], to: deep}
           - {on: done, to: fault}              # every phase swept twice, the teeth never passed
 
   deep:                          # rings 3..: the rings on the hub turn with it, against friction
@@ -101,12 +105,13 @@ states:
         behaviour: spiral_search
         transitions:
           - {on: centred, to: deep_turn}
-          - {on: done, to: fault}
+          - {on: done, if: passes < 2, do: [passes += 1], to: deep_search}
+          - {on: done, if: passes >= 2, to: fault}
       deep_turn:
         behaviour: twist
         transitions:
           - {on: inserted, if: ring >= rings, to: accept}
-          - {on: next_ring, if: ring < rings, do: [ring += 1, z0 = z0 - pitch], to: deep}
+          - {on: next_ring, if: ring < rings, do: [ring += 1, z0 = z0 - pitch, passes = 0], to: deep}
           - {on: done, to: fault}
 
   accept: {final: true}
@@ -128,7 +133,7 @@ scenarios:
              visited: [approach, shallow, deep, accept]}
   - name: false contact          # a 40 N spike on fz while the hub is still in the air
     seeds: [5]
-    inject: [{at: 0.3 s, for: 30 ms, signal: fz, add: 40 N}]
+    inject: [{at: 0.1 s, for: 30 ms, signal: fz, add: 40 N}]
     expect: {outcome: accept, time_below: 12 s, peak_force_below: 80 N,
              visited: [approach, approach, shallow, deep, accept]}
   - name: jammed ring            # ring 3's lugs are too wide for the hub's gaps
