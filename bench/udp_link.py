@@ -83,18 +83,25 @@ def run_case(task, rt, max_time, servo_extra=(), link_extra=""):
 
 
 def kill_case(task, rt):
-    """Hold the start pose for 1 s over the link, then kill the emulator."""
+    """Hold the start pose for 0.3 s over the link (a new session if a stall faulted it,
+    up to 5), then kill the emulator: cycles until the controller faults, and why."""
     from chamfer.hardware.servo_link.client import UdpServoClient
 
     load = load1()
     p, link = emulator(rt, 10)
-    c = UdpServoClient.connect(link, timeout=20)
-    for _ in range(1000):
-        c.read()
-        c.write(np.zeros(4))
-        if c.fault:
+    c, before = None, []
+    for _ in range(5):
+        old, c = c, UdpServoClient.connect(link, timeout=20)
+        if old is not None:
+            old.close()                  # after the new HELLO: the servo ignores it
+        for _ in range(300):
+            c.read()
+            c.write(np.zeros(4))
+            if c.fault:
+                before.append(c.fault)
+                break
+        if c.fault is None:
             break
-    before = c.fault
     os.kill(p.pid, signal.SIGKILL)
     p.wait()
     seq, cycles, t0 = c._last_seq, 0, time.monotonic()
@@ -106,7 +113,7 @@ def kill_case(task, rt):
     stats = c.link_stats
     c.close()
     p.communicate()
-    return load, before, c.fault, cycles + (c._last_seq - seq), ms, stats
+    return load, "; ".join(before), c.fault, cycles + (c._last_seq - seq), ms, stats
 
 
 def row(name, load, outcome, sim, stats, servo) -> str:
@@ -171,8 +178,8 @@ def main() -> int:
             print(row(case, load, out, r.sim_time, st, sv))
         elif case == "kill":
             load, before, fault, cycles, ms, st = kill_case(task, a.rt)
-            print(f"{'kill':<11}{load:5.1f}  {str(fault):<40.40} after {cycles} cycles "
-                  f"({ms:.1f} ms){'; faulted before the kill: ' + before if before else ''}")
+            print(f"{'kill':<11}{load:5.1f}  {fault} after {cycles} cycles "
+                  f"({ms:.1f} ms){f'; {len(before)} sessions faulted before it' if before else ''}")
         else:
             raise SystemExit(f"unknown case {case!r}")
         sys.stdout.flush()
