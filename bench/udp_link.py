@@ -8,8 +8,8 @@ Each case starts the emulator (``chamfer servo``) in its own process and runs th
 controller side here, through the AdeptOne adapter, as ``chamfer run --link`` does:
 
     accept      tasks/peg_in_hole.yaml to its end, beside the in-process run
-    steady      the same task held in contact for --seconds (insertion depth out of
-                reach, max_time = --seconds): the long no-miss run
+    steady      the same task held in contact for --seconds (the contact threshold out
+                of reach: the peg pressed on the plate, max_time = --seconds): the long run
     drop_cmd    accept, the servo discarding 5 % of the commands it receives
     drop_state  accept, the controller discarding 5 % of the states it receives
     kill        steady loop, then SIGKILL to the emulator: cycles until the controller
@@ -164,7 +164,10 @@ def main() -> int:
             print(f"{'':<11}       in process: {ref.outcome} at {ref.sim_time:.3f} s; over the link "
                   f"{r.outcome} at {r.sim_time:.3f} s, {r.wall_time:.2f} s wall")
         elif case == "steady":
-            steady = load_task(TASK, {"depth": "60 mm"})   # never 'inserted': presses on
+            # contact never 'detected': the approach presses the peg on the plate (15 N)
+            # for the whole run, which ends by max_time
+            steady = load_task(TASK, {"detectors.contact.above": "1000 N",
+                                      "detectors.too_long.after": f"{a.seconds + 10} s"})
             load, r, st, sv = run_case(steady, a.rt, a.seconds, wd)
             out = r.outcome if r.outcome != "fault" else f"fault: {r.fault}"
             print(row(case, load, out, r.sim_time, st, sv))
