@@ -113,7 +113,7 @@ def kill_case(task, rt):
     stats = c.link_stats
     c.close()
     p.communicate()
-    return load, "; ".join(before), c.fault, cycles + (c._last_seq - seq), ms, stats
+    return load, before, c.fault, cycles + (c._last_seq - seq), ms, stats
 
 
 def row(name, load, outcome, sim, stats, servo) -> str:

@@ -141,6 +141,13 @@ def test_servo_watchdog_and_limit_mismatch_fault_with_their_reason(servo):
     c.read()
     assert "servo limits" in c.fault and "0.5" in c.fault
     c.close()
+    # before the loop runs, a reply to an older HELLO (other limits) is no fault
+    c = UdpServoClient(servo.addr, limit=(1.0,) * 4)
+    c._send(c._zero, P.HELLO)
+    servo.expect()
+    servo.send(1, limit=(2.0,) * 4)
+    assert c._wait_state(c.clock() + 1.0, idle=True) and c.fault is None
+    c.close()
 
 
 def test_a_servo_of_another_version_is_refused_at_connect(servo):

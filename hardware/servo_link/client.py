@@ -220,7 +220,9 @@ class UdpServoClient(Robot):
         st.cmd_late, st.cmd_lost, st.cmd_ooo = f[26], f[27], f[28]
         if flags & FAULT:
             self.fault = self.fault or "servo fault: its watchdog latched (commands missing)"
-        if f[22:26] != self.limit and self.fault is None:
+        # limits are checked once the loop runs: an idle reply may answer a HELLO sent
+        # before the adapter set them; the first command carries them
+        if self._in_loop and f[22:26] != self.limit and self.fault is None:
             self.fault = (f"servo limits {list(f[22:26])} differ from the controller's "
                           f"{list(self.limit)}")
         self._last = RobotState(f[6], np.array(f[8:12]), np.array(f[12:16]), np.array(f[16:22]))
