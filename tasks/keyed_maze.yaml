@@ -1,0 +1,238 @@
+# yaml-language-server: $schema=../runs/task.schema.json
+# 004 §5.6: a keyed peg through a maze of loose layers of three kinds: C (74 mm circle),
+# SS (58 mm circle, one small slot: 5° of turn), DS (58 mm circle, two opposing 90° slots),
+# in an order the program does not know, C on top and at the bottom, slots along x.
+# The multi-tier program (Fig. 5.10: SEARCH and MOVE reused through `layer`, found hole
+# records z0 and is checked by the next contact, holes aligned from position) gains:
+#  - layer identification: on each new layer the key sits inside the layer just passed;
+#    turning it until it is stopped (a torque against the turn) measures the free turn: about 5° in
+#    an SS slot, about 65° in a DS slot, unbounded in a C. Its middle is the slot's
+#    direction.
+#  - memory: `seen` lists the kinds identified, top down; `above`, `heading`, `amp` are
+#    what the search of the next layer needs from it.
+#  - rotational search: the key sweeps a band about `heading` while the peg walks a
+#    rectangular search in x-y; below a C both bands, about 0° and 180°, are tried.
+#  - backtracking: below a DS the key can only turn within the slot it came down; when
+#    that band holds no slot (an SS facing the other way), the peg goes back up into
+#    the C above, turns half a turn and comes down the DS's other slot.
+# z points up (004's points down): "went down" is z0 - z > 0.
+name: keyed-maze
+robot: adeptone
+controller:
+  type: nac
+  stiffness: {x: 2000 N/m, y: 2000 N/m, z: 2000 N/m, rz: 20 N*m/rad}
+  damping:   {x: 300 N*s/m, y: 300 N*s/m, z: 600 N*s/m, rz: 2 N*m*s/rad}
+
+scene:
+  fixture: keyed_maze            # scenes/keyed_maze.py
+  seed: 1
+  params:
+    layer_thickness: 11 mm
+    small_hole: 58 mm
+    large_hole: 74 mm
+    peg_diameter: 51 mm
+    key_width: 13 mm
+    key_thickness: 9 mm
+    slot_tolerance: 5 deg
+    double_slot_width: 90 deg
+    layer_code: 0                # 0: the order from the seed (scenarios fix one)
+    jammed_layer: 0
+task_frame: {origin: [0.55 m, 0.25 m, 0.40 m]}   # container centre on the top layer: layer 1's hole
+start: {x: 40 mm, y: 0 mm, z: 30 mm, rz: 0 deg}   # lands on layer 1 beside its known hole, key along +x
+
+variables:
+  layer: 1                       # the layer being searched (S_layer) or reached (M_layer)
+  layers: 6
+  thickness: 11 mm
+  z0: 0 mm                       # height at the last found hole
+  zb: 0 mm                       # height where a backtrack began
+  sx: 0 mm                       # where the search of this layer began (x-y)
+  sy: 0 mm
+  seen: []                       # memory: kinds of the layers identified, top down
+  above: free                    # kind of the layer the key is in: free, C, SS, DS
+  identified: true               # the layer the key is in is known (layer 1: nothing above)
+  flipped: false                 # backtracked already on this layer
+  heading: 0 deg                 # centre of the rotational search's band
+  amp: 12 deg                    #   and its half-width
+  rz_hi: 0 deg                   # where the key was stopped turning up
+  reach: 10 mm                   # x-y search: half side of the rectangle
+  key_turn: 70 deg               # a turn this far unstopped: a C (a DS slot allows ~65°)
+
+detectors:
+  contacted_layer: {signal: fz, above: 25 N, hold: 10 ms}        # MOVE presses 30 N
+  force_dropped:   {edge: fz, falls_from: 15 N, to: 3 N, hold: 20 ms}
+  sank:            {change: z, from: entry, by: -3 mm}
+  found_hole:      {any: [force_dropped, sank]}
+  holes_aligned:   {signal: z0 - z, above: thickness + 2 mm}      # position alone
+  # the key stopped by a slot's wall: the torque against the turn rises (signed, so the
+  # torque left from the stop the other way does not count)
+  stopped_up:      {signal: tz, below: -0.8 N*m, hold: 10 ms}
+  stopped_down:    {signal: tz, above: 0.8 N*m, hold: 10 ms}
+  lifted:          {change: z, from: entry, by: thickness + 2 mm}
+  too_long:        {after: 240 s}
+
+behaviours:
+  move_down: {skill: press, params: {axis: z, force: -30 N}}
+  turn:      {skill: rotational_search, params: {heading: rz + key_turn, rate: 60 deg/s}, force: {z: -20 N}}
+  band:
+    skill: rotational_search
+    params: {heading: heading, amplitude: amp, rate: 90 deg/s, step: 4 mm, speed: 8 mm/s,
+             max_half_side: reach}
+    force: {z: -20 N}
+    stiffness: {x: 4000 N/m, y: 4000 N/m}
+
+initial: approach
+states:
+  approach:
+    behaviour: move_down
+    transitions:
+      - {on: contacted_layer, to: search}
+      - {on: too_long, to: fault}
+
+  search:                        # SEARCH(layer)
+    initial:
+      - {if: layer == 1, to: known_hole}
+      - {if: not identified, to: identify}
+      - {to: band_a}
+    transitions:
+      - {on: too_long, to: fault}
+    states:
+      known_hole:                # S1: the top layer's hole is known (004 §5.5.1)
+        behaviour:
+          skill: goto
+          params: {x: 0 mm, y: 0 mm, speed: 10 mm/s}
+          force: {z: -20 N}
+        transitions:
+          - {on: found_hole, do: [z0 = z, layer += 1], to: move}
+          - {on: done, to: band_a}
+      identify:                  # which kind of layer is the key in?
+        initial: turn_up
+        states:
+          turn_up:
+            behaviour: turn
+            transitions:
+              - {on: stopped_up, do: [rz_hi = rz], to: turn_down}
+              - on: done                                   # never stopped: a C
+                do: [above = 'C', "seen = seen + ['C']", identified = true, amp = 12 deg,
+                     "heading = rz - (rz + 180 deg) % (360 deg) + 180 deg"]   # slots along x: the whole turn nearest rz
+                to: band_a
+          turn_down:
+            behaviour: {use: turn, params: {heading: rz - 2 * key_turn}}
+            transitions:
+              - on: stopped_down
+                if: rz_hi - rz < 25 deg
+                do: [above = 'SS', "seen = seen + ['SS']", identified = true,
+                     heading = (rz_hi + rz) / 2, amp = 1 deg]
+                to: band_a
+              - on: stopped_down
+                if: rz_hi - rz >= 25 deg
+                do: [above = 'DS', "seen = seen + ['DS']", identified = true,
+                     heading = (rz_hi + rz) / 2, amp = 15 deg]
+                to: band_a
+              - {on: done, to: fault}                      # stopped one way only: no kind we know
+      band_a:                    # rotational search about heading
+        behaviour: band
+        transitions:
+          - {on: found_hole, do: [z0 = z, layer += 1], to: move}
+          - {on: done, if: above == 'C' or above == 'free', to: recentre}
+          - {on: done, if: above == 'DS' and not flipped, to: backtrack}
+          - {on: done, if: above == 'SS' or above == 'DS' and flipped, to: fault}
+      recentre:                  # back to where this layer's search began
+        behaviour:
+          skill: goto
+          params: {x: sx, y: sy, speed: 15 mm/s}
+          force: {z: -20 N}
+        transitions:
+          - {on: found_hole, do: [z0 = z, layer += 1], to: move}
+          - {on: done, to: band_b}
+      band_b:                    # below a C: the other direction
+        behaviour: {use: band, params: {heading: heading + 180 deg}}
+        transitions:
+          - {on: found_hole, do: [z0 = z, layer += 1], to: move}
+          - {on: done, to: fault}
+
+  backtrack:                     # up into the C above the DS, half a turn, down its other slot
+    initial: back
+    transitions:
+      - {on: too_long, to: fault}
+    states:
+      back:                      # to where this layer's search began
+        behaviour:
+          skill: goto
+          params: {x: sx, y: sy, speed: 10 mm/s}
+          force: {z: -20 N}
+        transitions:
+          - {on: done, do: [zb = z], to: lift}
+      lift:
+        behaviour: {skill: press, params: {axis: z, force: 20 N}}
+        transitions:
+          - {on: lifted, to: half_turn}
+      half_turn:
+        behaviour: {skill: rotational_search, params: {heading: heading + 180 deg, rate: 60 deg/s}}
+        transitions:
+          - {on: done, to: redescend}
+      redescend:
+        behaviour: move_down
+        transitions:
+          - on: contacted_layer
+            if: z - zb < 3 mm                              # back on the layer below the DS
+            do: [flipped = true, heading = heading + 180 deg, reset(search)]
+            to: search
+          - {on: contacted_layer, if: z - zb >= 3 mm, to: reenter}  # on the DS: key beside its slot
+      reenter:                   # sweep the key over the DS's other slot until it drops in
+        behaviour:
+          skill: rotational_search
+          params: {heading: heading + 180 deg, amplitude: 30 deg, rate: 60 deg/s, sweeps: 3}
+          force: {z: -20 N}
+        transitions:
+          - {on: found_hole, to: redescend}
+          - {on: done, to: fault}                          # the DS would not take the key
+
+  move:                          # MOVE(layer)
+    behaviour: move_down
+    transitions:
+      - {on: contacted_layer, if: layer > layers and z0 - z > 6 mm, to: accept}
+      - on: contacted_layer                         # true found hole: the next layer
+        if: layer <= layers and z0 - z > 6 mm
+        do: [reset(search), identified = false, flipped = false, sx = x, sy = y]
+        to: search
+      - on: contacted_layer                         # false found hole: back where it was
+        if: z0 - z <= 6 mm
+        do: [layer -= 1]
+        to: search
+        resume: true
+      - {on: holes_aligned, do: [z0 = z0 - thickness, layer += 1, "seen = seen + ['?']"], to: move}
+      - {on: too_long, to: fault}
+
+  accept: {final: true}
+  fault: {final: true}
+
+scenarios:
+  # Orders are random but always passable (scenes/keyed_maze.py); `layer_code` fixes one
+  # (digits top down: 1 C, 2 DS, 3 SS +x, 4 SS -x).
+  - name: nominal
+    seeds: [3, 5]
+    expect: {outcome: accept, time_below: 90 s, peak_force_below: 80 N,
+             visited: [approach, search.known_hole, move, search.identify.turn_up, search.band_a, move, accept]}
+  - name: worst-case order          # C DS SS- C SS- C: the DS is entered by its +x slot,
+    seeds: [1]                      # the SS- below needs the other: back to where the
+    params: {layer_code: 124141}    # search began, up into the C, half a turn, down again
+    expect: {outcome: accept, time_below: 120 s, peak_force_below: 80 N,
+             visited: [search.identify.turn_down, search.band_a, backtrack.back, backtrack.lift,
+                       backtrack.half_turn, backtrack.redescend, search.band_a, move, accept],
+             events: [stopped_up, stopped_down, lifted]}
+  - name: both bands                # C SS+ C SS- DS C: below the second C the key still
+    seeds: [2]                      # points along +x; the band about 0° runs out, the one
+    params: {layer_code: 131421}    # about 180° finds the SS-
+    expect: {outcome: accept, time_below: 120 s, peak_force_below: 80 N,
+             visited: [search.identify.turn_up, search.band_a, search.recentre, search.band_b, move, accept]}
+  - name: false found hole          # 004 Fig. 5.11: a -25 N spike on fz mid-search fires
+    seeds: [5]                      # found hole; the next contact is near z0, so the hole
+    inject: [{at: 9 s, for: 60 ms, signal: fz, add: -25 N}]   # was false: layer-- and the
+    expect: {outcome: accept, time_below: 40 s, peak_force_below: 80 N,  # band resumes
+             visited: [search.band_a, move, search.band_a, move, accept]}
+  - name: jammed layer              # layer 2's slot narrower than the key: both bands run
+    seeds: [1]                      # out, the program faults, the peg held still
+    params: {layer_code: 131241, jammed_layer: 2}
+    expect: {outcome: fault, time_below: 60 s, peak_force_below: 80 N,
+             visited: [search.identify.turn_up, search.band_a, search.recentre, search.band_b, fault]}
