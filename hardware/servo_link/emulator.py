@@ -42,8 +42,8 @@ def serve(servo: Servo, port: int, *, max_seconds: float = 120.0, idle_timeout: 
           ready=None, clock=time.monotonic) -> dict:
     """Serve one session on 127.0.0.1:``port``; returns counts and timing.
 
-    Ends on BYE, after ``idle_timeout`` s without a datagram from the controller (once a
-    session is open), or after ``max_seconds``. ``drop`` discards that fraction of the
+    Ends on BYE, after ``idle_timeout`` s without a datagram from the controller (10 s
+    before its first command), or after ``max_seconds``. ``drop`` discards that fraction of the
     incoming datagrams (a lossy link, seeded). ``ready()`` is called once the port is
     bound (tests start the controller then)."""
     sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -100,7 +100,10 @@ def serve(servo: Servo, port: int, *, max_seconds: float = 120.0, idle_timeout: 
                 if now - t_start > max_seconds:
                     counts["end"] = "max_seconds"
                     break
-                if servo.client is not None and now - last_rx > idle_timeout:
+                # before its first command the controller may still be setting up
+                # (compiling the task, building its law): give it 10 s, not 1
+                quiet = idle_timeout if not servo.idle else max(idle_timeout, 10.0)
+                if servo.client is not None and now - last_rx > quiet:
                     counts["end"] = "idle"
                     break
                 if boundary is None or servo.idle:
