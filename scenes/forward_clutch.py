@@ -66,7 +66,7 @@ DEFAULTS: dict[str, float] = {
     "min_offset": 0.0,             # m, rings lie at least this far off (worst case: = eccentricity)
     "pilot_length": 0.002,         # m, plain hub below the teeth
     "chamfer": 0.001,              # m, 45° lead-in on the hub teeth's lower side edges
-    "hub_length": 0.050,           # m, pilot included
+    "hub_length": 0.0,             # m, pilot included; 0: long enough for the stack
     "ring_density": 7800.0,        # kg/m^3, steel core plates
     "ring_friction": 0.6,          # ring on its separator plate (friction material)
     "hub_friction": 0.3,           # hub on ring teeth, steel on steel, oiled
@@ -270,6 +270,8 @@ def add_housing(spec: mujoco.MjSpec, origin, p: dict[str, float]) -> float:
 def build_forward_clutch(params: dict[str, float] | None, seed: int, task_frame_origin,
                          robot: str = "adeptone") -> Scene:
     p = merge_params(DEFAULTS, params)
+    if p["hub_length"] <= 0:  # reaches the housing floor with 20 mm to spare above ring 1
+        p["hub_length"] = p["rings"] * p["ring_pitch"] + 0.020
     check_params(p)
     origin = np.asarray(task_frame_origin, float).reshape(3)
     rings = draw_rings(p, np.random.default_rng(seed))

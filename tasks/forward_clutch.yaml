@@ -38,6 +38,8 @@ variables:
   rings: {scene: rings}
   pitch: {scene: ring_pitch}     # ring top to ring top
   pilot: {scene: pilot_length}   # plain hub below the teeth
+  play: {scene: eccentricity}    # how far a ring may lie off the housing axis
+  tolerance: {scene: radial_clearance}
   z0: 0 mm                       # height where the hub met the current ring
   passes: 0                      # spirals run on this ring without finding its bore
 
@@ -52,7 +54,7 @@ detectors:
 behaviours:
   spiral_search:                 # SEARCH: spiral about the housing axis, flange turning
     skill: twist_spiral
-    params: {x: 0 mm, y: 0 mm, clearance: 0.23 mm, speed: 20 mm/s, max_radius: 2.0 mm,
+    params: {x: 0 mm, y: 0 mm, clearance: tolerance, speed: 20 mm/s, max_radius: play + 0.4 mm,
              max_rate: 20 rad/s, turn_speed: 3 rad/s, rz_min: -170 deg, rz_max: 170 deg}
     force: {z: -20 N}            # light, but above the joint-3 nut's 12 N stiction (implicit
                                  # force control does not compensate it)
