@@ -111,6 +111,8 @@ states:
           turn_up:
             behaviour: turn
             transitions:
+              - {on: found_hole, do: [z0 = z, layer += 1, "seen = seen + ['?']"], to: move}   # the
+                                                   # turn found the slot below: the key dropped in
               - {on: stopped_up, do: [rz_hi = rz], to: turn_down}
               - on: done                                   # never stopped: a C
                 do: [above = 'C', "seen = seen + ['C']", identified = true, amp = 12 deg,
@@ -119,6 +121,7 @@ states:
           turn_down:
             behaviour: {use: turn, params: {heading: rz - 2 * key_turn}}
             transitions:
+              - {on: found_hole, do: [z0 = z, layer += 1, "seen = seen + ['?']"], to: move}
               - on: stopped_down
                 if: rz_hi - rz < 25 deg
                 do: [above = 'SS', "seen = seen + ['SS']", identified = true,
