@@ -55,7 +55,7 @@ behaviours:
   spiral_search:                 # SEARCH: spiral about the housing axis, flange turning
     skill: twist_spiral
     params: {x: 0 mm, y: 0 mm, clearance: tolerance, speed: 20 mm/s, max_radius: play + 0.4 mm,
-             max_rate: 20 rad/s, turn_speed: 3 rad/s, rz_min: -170 deg, rz_max: 170 deg}
+             max_rate: 30 rad/s, turn_speed: 3 rad/s, rz_min: -170 deg, rz_max: 170 deg}
     force: {z: -20 N}            # light, but above the joint-3 nut's 12 N stiction (implicit
                                  # force control does not compensate it)
   twist:                         # TURN: x-y held where the pilot caught, the flange turning
