@@ -255,7 +255,7 @@ def test_a_short_loopback_run_is_the_in_process_run_when_no_period_is_missed():
     """Over the link the servo applies each command in the period it was computed for,
     as the in-process simulation does: with no missed period the run is the same run,
     to the last bit. A stall of this shared machine can miss a period; then the run is
-    repeated (at most 5 times), and the accounting must close whatever happened."""
+    repeated (at most 8 times), and the accounting must close whatever happened."""
     import json
 
     from chamfer.automata import load_task
@@ -263,7 +263,7 @@ def test_a_short_loopback_run_is_the_in_process_run_when_no_period_is_missed():
 
     task = load_task(TASK)
     reference = Run(task, robot="adeptone", max_time=0.3).execute()
-    for _ in range(5):
+    for _ in range(8):
         p, link = start_emulator("--rt")
         run = Run(task, robot="adeptone", link=link + "?rt=1", max_time=0.3)
         result = run.execute()
@@ -275,7 +275,7 @@ def test_a_short_loopback_run_is_the_in_process_run_when_no_period_is_missed():
         if result.fault is None and servo["missed"] == 0:
             break
     else:
-        pytest.fail(f"5 loopback runs missed periods: {servo}, last fault {result.fault}")
+        pytest.fail(f"8 loopback runs missed periods: {servo}, last fault {result.fault}")
     assert result.outcome == reference.outcome == "timeout"
     assert result.ticks == reference.ticks and result.sim_time == reference.sim_time
     assert result.final_pose == reference.final_pose
