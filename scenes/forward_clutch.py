@@ -43,8 +43,10 @@ import math
 
 import mujoco
 import numpy as np
+import shapely.geometry as sg
+import shapely.ops
 
-from . import preflight
+from . import display, preflight
 from .base import (ALUMINIUM_DENSITY, FIXTURE_BODY, PART_BIT, TOOL_MOUNT_BODY, TOOL_SITE, Scene,
                    add_floor, add_wrist_compliance, contact_class, load_robot_spec, merge_params,
                    set_inertial, tool_mount)
@@ -177,6 +179,20 @@ def add_hub(spec: mujoco.MjSpec, p: dict[str, float]) -> tuple[mujoco.MjsBody, f
     return body, body.mass
 
 
+def add_hub_display(spec: mujoco.MjSpec, hub: mujoco.MjsBody, p: dict[str, float]) -> None:
+    """The hub as it looks: pilot and toothed length as meshes, its boxes hidden. Plant
+    only (added after the controller's model is written out)."""
+    for g in hub.geoms:
+        if g.contype:
+            display.hide(g)
+        elif g.name == "hub_core":
+            g.group = display.COLLISION_GROUP  # the mesh shows the core
+    L, pl = p["hub_length"], p["pilot_length"]
+    display.attach(spec, hub, "hub_teeth_mesh", display.extrude(hub_profile(p), L - pl), HUB_RGBA)
+    display.attach(spec, hub, "hub_pilot_mesh",
+                   display.extrude(display.circle((0.0, 0.0), 2 * p["hub_radius"]), pl, -(L - pl)), HUB_RGBA)
+
+
 def ring_boxes(p: dict[str, float], lug_half: float) -> list[tuple[list, list, float]]:
     """(half sizes, centre, yaw) of a ring's lugs and root walls in the ring frame (ring
     top at z = 0, lug k at angle (k + 1/2) · 2pi / hub_teeth · hub_teeth / ring_teeth)."""
@@ -199,6 +215,31 @@ def ring_boxes(p: dict[str, float], lug_half: float) -> list[tuple[list, list, f
         rc = r_root + wall_half_r
         out.append(([wall_half_r, half_t, hz], [rc * math.cos(b), rc * math.sin(b), zc], b))
     return out
+
+
+def ring_profile(p: dict[str, float], lug_half: float):
+    """The ring as it looks (shapely, ring frame): a disc, its bore cut to the root
+    radius, the lugs left standing in it."""
+    nh, nr = int(p["hub_teeth"]), int(p["ring_teeth"])
+    r_tip = p["hub_radius"] + p["radial_clearance"]
+    r_root = p["hub_radius"] + p["tooth_height"] + p["tip_clearance"]
+    lugs = []
+    for k in range(nr):
+        a = k * 2 * math.pi / nr + math.pi / nh
+        rc = 0.5 * (r_tip + r_root + 0.001)
+        lugs.append(display.rectangle((rc * math.cos(a), rc * math.sin(a)), r_root + 0.001 - r_tip,
+                                      2 * lug_half, a))
+    bore = display.circle((0.0, 0.0), 2 * r_root).difference(sg.MultiPolygon(lugs))
+    return display.circle((0.0, 0.0), 2 * p["ring_outer_radius"]).difference(bore)
+
+
+def hub_profile(p: dict[str, float]):
+    """The hub's toothed section as it looks (shapely, hub frame)."""
+    r, h, w, n = p["hub_radius"], p["tooth_height"], p["hub_tooth_width"], int(p["hub_teeth"])
+    teeth = [display.rectangle(((r + 0.5 * h - 0.0005) * math.cos(a), (r + 0.5 * h - 0.0005) * math.sin(a)),
+                               h + 0.001, w, a)
+             for a in (2 * math.pi * i / n for i in range(n))]
+    return shapely.ops.unary_union([display.circle((0.0, 0.0), 2 * r), *teeth])
 
 
 def add_ring(spec: mujoco.MjSpec, k: int, origin, ring: dict, p: dict[str, float],
@@ -235,9 +276,11 @@ def add_ring(spec: mujoco.MjSpec, k: int, origin, ring: dict, p: dict[str, float
                      friction=friction, group=3, rgba=[0, 0, 0, 0], **_CONTACT)
     for i, (half, centre, yaw) in enumerate(ring_boxes(p, lug_half)):
         kind = "lug" if i % 2 == 0 else "root"
-        body.add_geom(name=f"ring{k}_{kind}{i // 2}", type=_BOX, size=half, pos=centre,
-                      quat=_quat_z(yaw), contype=0, conaffinity=PART_BIT,
-                      friction=[p["hub_friction"], 0.005, 0.0001], rgba=RING_RGBA, **_CONTACT)
+        display.hide(body.add_geom(name=f"ring{k}_{kind}{i // 2}", type=_BOX, size=half, pos=centre,
+                                   quat=_quat_z(yaw), contype=0, conaffinity=PART_BIT,
+                                   friction=[p["hub_friction"], 0.005, 0.0001], rgba=RING_RGBA,
+                                   **_CONTACT))
+    display.attach(spec, body, f"ring{k}_mesh", display.extrude(ring_profile(p, lug_half), t), RING_RGBA)
 
 
 def add_housing(spec: mujoco.MjSpec, origin, p: dict[str, float]) -> float:
@@ -282,6 +325,7 @@ def build_forward_clutch(params: dict[str, float] | None, seed: int, task_frame_
     hub, hub_mass = add_hub(spec, p)
     robot_xml = spec.to_xml()  # robot + tool only, rigid: the controller's model
     add_wrist_compliance(hub, p["wrist_stiffness"], p["wrist_damping"], hub_mass)
+    add_hub_display(spec, hub, p)
     add_floor(spec)
     floor_z = add_housing(spec, origin, p)
     lug = lug_half_width(p, p["tooth_clearance"])

@@ -9,6 +9,7 @@ import fcl
 import mujoco
 import numpy as np
 import pytest
+from shapely.geometry import Point
 
 from chamfer.scenes import FIXTURES, PreflightError, build_scene
 from chamfer.scenes import preflight
@@ -164,3 +165,27 @@ def test_rings_rest_slide_to_their_limit_and_hold_under_load(scene):
     d = mujoco.MjData(m)
     settle(m, d, 0.2, lambda d: d.xfrc_applied.__setitem__((body, 5), 0.05))
     assert abs(d.qpos[ring_dofs(m, 2)[3]] - q0[ring_dofs(m, 2)[3]]) > 0.05
+
+
+def test_display_meshes_stand_in_for_the_boxes(scene):
+    """The hub and each ring show as their true outline (trimesh extrusions, visual
+    only); the collision boxes they stand for are hidden (group 3), physics unchanged."""
+    from chamfer.scenes.forward_clutch import hub_profile, ring_profile
+
+    m, p = scene.mj_model, scene.params
+    names = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_MESH, i) for i in range(m.nmesh)]
+    assert names == ["hub_teeth_mesh", "hub_pilot_mesh"] + [f"ring{k}_mesh" for k in range(1, 6)]
+    for g in range(m.ngeom):
+        if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH:
+            assert m.geom_contype[g] == 0 and m.geom_conaffinity[g] == 0 and m.geom_group[g] == 1
+        elif m.geom_contype[g] & 8 or m.geom_conaffinity[g] == 8:
+            assert m.geom_group[g] == 3
+    # the outlines: a ring is its disc less the bore between the lugs; a lug reaches the bore
+    ring = ring_profile(p, lug_half_width(p, p["tooth_clearance"]))
+    r_tip = p["hub_radius"] + p["radial_clearance"]
+    assert ring.bounds[2] == pytest.approx(p["ring_outer_radius"], rel=1e-3)
+    assert ring.distance(Point(0, 0)) == pytest.approx(r_tip, abs=2e-6)
+    hub = hub_profile(p)
+    assert hub.bounds[2] == pytest.approx(p["hub_radius"] + p["tooth_height"], abs=1e-6)
+    assert hub.area == pytest.approx(math.pi * p["hub_radius"] ** 2
+                                     + p["hub_teeth"] * p["hub_tooth_width"] * p["tooth_height"], rel=0.02)
