@@ -280,3 +280,32 @@ def test_a_short_loopback_run_is_the_in_process_run_when_no_period_is_missed():
     assert result.ticks == reference.ticks and result.sim_time == reference.sim_time
     assert result.final_pose == reference.final_pose
     assert stats["states"] == result.ticks - 1 and stats["lost"] == 0   # counted from the first command
+
+
+def test_the_adeptone_servo_safe_action_holds_the_arm_where_zero_torque_drops_it():
+    """The servo's own fallback (identified gravity through the identified actuator
+    model, motor damping; a brake after a fault) on the real plant: 0.3 s of it keeps the
+    quill within 0.1 mm, where 0.3 s of zero torque lets it fall tens of mm."""
+    from chamfer.automata import load_task
+    from chamfer.hardware.adeptone import ScaraKinematics
+    from chamfer.hardware.servo_link.emulator import adeptone_servo
+    from chamfer.run import task_world
+
+    _, scene, start = task_world(load_task(TASK), 1)
+    q0 = ScaraKinematics.from_model(scene.mj_model, scene.tool_site).inverse(start)
+    drift = {}
+    for mode in ("safe", "brake", "zero"):
+        s = adeptone_servo(scene, q0, watchdog=10**6)
+        s.idle = False                       # as after a first command
+        if mode == "brake":
+            s.faulted, s._brake_at = True, s._state.q.copy()
+        psi0 = s._state.q.copy()
+        for _ in range(300):
+            if mode == "zero":
+                s.plant.write(np.zeros(4))
+                s._state = s.plant.read()
+            else:
+                s.step()
+        drift[mode] = abs(s._state.q[2] - psi0[2])     # the nut: quill travel, m
+    assert drift["safe"] < 1e-4 and drift["brake"] < 1e-4, drift
+    assert drift["zero"] > 5e-3, drift
