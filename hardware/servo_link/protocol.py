@@ -11,8 +11,9 @@ COMMAND, controller -> servo, 96 bytes, ``CMD`` = "<4sHHIIIdB3x4d4d":
       0   4  magic      4s      b"CHMC"
       4   2  version    u16     VERSION; the servo ignores any other (and says so)
       6   2  flags      u16     HELLO 1: open a session (limits taken, servo answers)
-                                HOLD 2: heartbeat only, no torque (the servo answers
-                                        with its state; armed, it applies its safe action)
+                                HOLD 2: heartbeat only, no torque (idle, the servo
+                                        answers with its state; armed, it brakes: holds
+                                        the position where the HOLD came)
                                 BYE 4: close the session (the servo brakes)
                                 PING 8: a state is overdue, are you there? (no
                                         effect; a dead servo's host answers ICMP)
