@@ -57,6 +57,8 @@ variables:
   rz_hi: 0 deg                   # where the key was stopped turning up
   reach: 10 mm                   # x-y search: half side of the rectangle
   key_turn: 70 deg               # a turn this far unstopped: a C (a DS slot allows ~65°)
+  dir: 1                         # identification turns this way first (+1 up, -1 down)
+  turn: 180 deg                  # the backtrack's half turn, toward rz = 0
 
 detectors:
   contacted_layer: {signal: fz, above: 25 N, hold: 10 ms}        # MOVE presses 30 N
@@ -66,14 +68,14 @@ detectors:
   holes_aligned:   {signal: z0 - z, above: thickness + 2 mm}      # position alone
   # the key stopped by a slot's wall: the torque against the turn rises (signed, so the
   # torque left from the stop the other way does not count)
-  stopped_up:      {signal: tz, below: -0.8 N*m, hold: 10 ms}
-  stopped_down:    {signal: tz, above: 0.8 N*m, hold: 10 ms}
+  stopped_up:      {signal: dir * tz, below: -0.8 N*m, hold: 10 ms}
+  stopped_down:    {signal: dir * tz, above: 0.8 N*m, hold: 10 ms}
   lifted:          {change: z, from: entry, by: thickness + 2 mm}
   too_long:        {after: 240 s}
 
 behaviours:
   move_down: {skill: press, params: {axis: z, force: -30 N}}
-  turn:      {skill: rotational_search, params: {heading: rz + key_turn, rate: 60 deg/s}, force: {z: -20 N}}
+  turn:      {skill: rotational_search, params: {heading: rz + dir * key_turn, rate: 60 deg/s}, force: {z: -20 N}}
   band:
     skill: rotational_search
     params: {heading: heading, amplitude: amp, rate: 90 deg/s, step: 4 mm, speed: 8 mm/s,
@@ -107,6 +109,8 @@ states:
           - {on: done, to: band_a}
       identify:                  # which kind of layer is the key in?
         initial: turn_up
+        # the wrist turns ±277°: turn toward rz = 0 first (dir -1 above 90°)
+        entry: ["dir = 1 - 2 * clip((rz - 90 deg) / (1 deg), 0, 1)"]
         states:
           turn_up:
             behaviour: turn
@@ -115,20 +119,19 @@ states:
                                                    # turn found the slot below: the key dropped in
               - {on: stopped_up, do: [rz_hi = rz], to: turn_down}
               - on: done                                   # never stopped: a C
-                do: [above = 'C', "seen = seen + ['C']", identified = true, amp = 12 deg,
-                     "heading = rz - (rz + 180 deg) % (360 deg) + 180 deg"]   # slots along x: the whole turn nearest rz
+                do: [above = 'C', "seen = seen + ['C']", identified = true, heading = 0 deg, amp = 12 deg]
                 to: band_a
           turn_down:
-            behaviour: {use: turn, params: {heading: rz - 2 * key_turn}}
+            behaviour: {use: turn, params: {heading: rz - dir * 2 * key_turn}}
             transitions:
               - {on: found_hole, do: [z0 = z, layer += 1, "seen = seen + ['?']"], to: move}
               - on: stopped_down
-                if: rz_hi - rz < 25 deg
+                if: dir * (rz_hi - rz) < 25 deg
                 do: [above = 'SS', "seen = seen + ['SS']", identified = true,
                      heading = (rz_hi + rz) / 2, amp = 1 deg]
                 to: band_a
               - on: stopped_down
-                if: rz_hi - rz >= 25 deg
+                if: dir * (rz_hi - rz) >= 25 deg
                 do: [above = 'DS', "seen = seen + ['DS']", identified = true,
                      heading = (rz_hi + rz) / 2, amp = 15 deg]
                 to: band_a
@@ -156,6 +159,7 @@ states:
 
   backtrack:                     # up into the C above the DS, half a turn, down its other slot
     initial: back
+    entry: ["turn = 180 deg - 360 deg * clip(heading / (1 deg), 0, 1)"]   # toward rz = 0
     transitions:
       - {on: too_long, to: fault}
     states:
@@ -171,7 +175,7 @@ states:
         transitions:
           - {on: lifted, to: half_turn}
       half_turn:
-        behaviour: {skill: rotational_search, params: {heading: heading + 180 deg, rate: 60 deg/s}}
+        behaviour: {skill: rotational_search, params: {heading: heading + turn, rate: 60 deg/s}}
         transitions:
           - {on: done, to: redescend}
       redescend:
@@ -179,13 +183,13 @@ states:
         transitions:
           - on: contacted_layer
             if: z - zb < 3 mm                              # back on the layer below the DS
-            do: [flipped = true, heading = heading + 180 deg, reset(search)]
+            do: [flipped = true, heading = heading + turn, reset(search)]
             to: search
           - {on: contacted_layer, if: z - zb >= 3 mm, to: reenter}  # on the DS: key beside its slot
       reenter:                   # sweep the key over the DS's other slot until it drops in
         behaviour:
           skill: rotational_search
-          params: {heading: heading + 180 deg, amplitude: 30 deg, rate: 60 deg/s, sweeps: 3}
+          params: {heading: heading + turn, amplitude: 30 deg, rate: 60 deg/s, sweeps: 3}
           force: {z: -20 N}
         transitions:
           - {on: found_hole, to: redescend}
