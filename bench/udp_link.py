@@ -2,7 +2,7 @@
 (printed table; run by hand, ideally at a quiet moment: other sessions' load shows).
 
     python bench/udp_link.py [--rt] [--seconds 60] [--cases accept,steady,drop_cmd,drop_state,kill]
-                             [--watchdog N] [--missed N] [--wait-load L]
+                             [--watchdog N] [--missed N] [--client-spin S] [--wait-load L]
 
 Each case starts the emulator (``chamfer servo``) in its own process and runs the
 controller side here, through the AdeptOne adapter, as ``chamfer run --link`` does:
@@ -49,7 +49,7 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
-MISSED = ""          # link option ?missed=N (main sets it)
+LINK_OPTS = ""       # link options (&missed=N, &spin=S; main sets them)
 
 
 def emulator(rt: bool, seconds: float, *extra):
@@ -57,7 +57,7 @@ def emulator(rt: bool, seconds: float, *extra):
     cmd = [sys.executable, "-m", "chamfer.cli", "servo", str(TASK), "--port", str(port),
            "--seconds", str(seconds + 60), "--json", *(["--rt"] if rt else []), *extra]
     p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)
-    return p, f"udp://127.0.0.1:{port}?rt={int(rt)}{MISSED}"
+    return p, f"udp://127.0.0.1:{port}?rt={int(rt)}{LINK_OPTS}"
 
 
 def servo_counts(p) -> dict:
@@ -141,15 +141,17 @@ def main() -> int:
     ap.add_argument("--watchdog", type=int, default=10)
     ap.add_argument("--missed", type=int, default=3,
                     help="periods without a state before the controller calls the link lost")
+    ap.add_argument("--client-spin", type=float, default=0.0,
+                    help="s the controller busy-polls either side of a state's expected arrival")
     ap.add_argument("--wait-load", type=float, default=0.0, metavar="L",
                     help="before each case wait (up to 10 min) for the 1-min load to fall below L")
     a = ap.parse_args()
-    global MISSED
-    MISSED = f"&missed={a.missed}" if a.missed != 3 else ""
+    global LINK_OPTS
+    LINK_OPTS = f"&missed={a.missed}&spin={a.client_spin}"
     task = load_task(TASK)
     wd = ("--watchdog", str(a.watchdog))
     print(f"servo link bench, rt={a.rt}, servo watchdog {a.watchdog} periods, link lost after "
-          f"{a.missed} silent periods, 2-core shared machine "
+          f"{a.missed} silent periods, controller polls ±{a.client_spin * 1e3:g} ms, 2-core shared machine "
           f"(figures ±25 %; load = 1-min average at the start of the row)\n")
     print(HEADER)
     for case in a.cases.split(","):

@@ -72,10 +72,11 @@ def format_link_stats(d: dict) -> str:
 class UdpServoClient(Robot):
     def __init__(self, addr, n: int = 4, dt: float = 0.001, limit=DEFAULT_LIMIT, *,
                  drop: float = 0.0, seed: int = 0, rt: bool = False, max_missed: int = 3,
-                 clock=time.monotonic):
+                 spin: float = 0.0, clock=time.monotonic):
         self.addr = addr
         self.n, self.dt = n, dt
         self.max_missed = max_missed
+        self.spin = spin
         self.clock = clock
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.bind(("127.0.0.1", 0))
@@ -158,6 +159,10 @@ class UdpServoClient(Robot):
         # a state overdue by half a period: PING the servo; if its process is gone its
         # host answers ICMP port unreachable, and the next receive says so at once
         probe = None if idle else self._last_at + 1.5 * self.dt
+        # around the state's expected arrival poll instead of sleeping (``spin`` s either
+        # side): a process, and a virtual CPU, woken from sleep starts late and cold
+        expect = self._last_at + self.dt
+        spin_lo, spin_hi = (0.0, 0.0) if idle else (expect - self.spin, expect + self.spin)
         while True:
             try:
                 nbytes = self.sock.recv_into(rx)
@@ -170,11 +175,15 @@ class UdpServoClient(Robot):
                     self._send(self._zero, PING)
                     if self.fault is not None:
                         return False
+                if spin_lo <= now < spin_hi:
+                    continue
+                until = deadline if probe is None else min(probe, deadline)
+                if now < spin_lo:
+                    until = min(until, spin_lo)
                 # past the deadline still look once: if it was *this* process that
                 # stalled, the servo's states are waiting here, and the link is fine
-                until = deadline if probe is None else min(probe, deadline)
                 if not select.select([self.sock], [], [], max(until - now, 0.0))[0]:
-                    if probe is None or self.clock() >= deadline:
+                    if self.clock() >= deadline:
                         return False
                 continue
             except ConnectionRefusedError:

@@ -130,16 +130,17 @@ def parse_link(link: str) -> tuple[tuple[str, int], dict]:
 
     drop: fraction of incoming states the controller discards (a lossy-link test, seeded
     by seed); rt: run the controller's loop at real-time priority if the OS allows it;
-    missed: periods without a state before the link counts as lost (default 3)."""
+    missed: periods without a state before the link counts as lost (default 3); spin: s
+    of busy-polling either side of a state's expected arrival (default 0: sleep)."""
     u = urlparse(link)
     if u.scheme != "udp" or u.hostname != "127.0.0.1" or not u.port:
         raise ValueError(f"link {link!r}: expected udp://127.0.0.1:PORT (loopback only)")
     opts = {}
     for key, values in parse_qs(u.query, strict_parsing=bool(u.query)).items():
         conv = {"drop": float, "seed": int, "rt": lambda v: v not in ("0", "false"),
-                "missed": int}.get(key)
+                "missed": int, "spin": float}.get(key)
         if conv is None:
-            raise ValueError(f"link {link!r}: unknown option {key!r} (drop, seed, rt, missed)")
+            raise ValueError(f"link {link!r}: unknown option {key!r} (drop, seed, rt, missed, spin)")
         try:
             opts[key] = conv(values[-1])
         except ValueError:
