@@ -10,8 +10,9 @@
 # teeth pass and the hub lands on the next ring), and from ring 3 on it turns with a
 # stiffer rotational spring: "the maximum torque output on the flange and the virtual
 # rotational stiffness were increased to overcome the binding friction" of the rings
-# already on the hub. The flange's rz stays within ±170° of the task frame (the pose's
-# rz is an angle in (-180°, 180°]); the flange joint (±277°) is not reached.
+# already on the hub. The turn runs from one flange limit to the other: at this arm pose
+# rz = q1 + q2 + q4 with q1 + q2 = 68.6°, so rz from -190° to +328° is the flange joint
+# q4 from -259° to +259°, 18° inside its ±277° range; the start (rz 69°) is q4 = 0.
 name: forward-clutch
 robot: adeptone
 controller:
@@ -31,7 +32,7 @@ scene:
     min_offset: 0 mm               # worst case: = eccentricity
     jam_ring: 0                    # k: ring k's lugs too wide (a jammed part)
 task_frame: {origin: [0.55 m, 0.25 m, 0.40 m]}   # housing axis, top face of ring 1
-start: {x: 0 mm, y: 0 mm, z: 3 mm, rz: 0 deg}
+start: {x: 0 mm, y: 0 mm, z: 3 mm, rz: 69 deg}
 
 variables:
   ring: 1                        # the ring being searched
@@ -55,13 +56,13 @@ behaviours:
   spiral_search:                 # SEARCH: spiral about the housing axis, flange turning
     skill: twist_spiral
     params: {x: 0 mm, y: 0 mm, clearance: tolerance, speed: 20 mm/s, max_radius: play + 0.4 mm,
-             max_rate: 30 rad/s, turn_speed: 3 rad/s, rz_min: -170 deg, rz_max: 170 deg}
+             max_rate: 30 rad/s, turn_speed: 3 rad/s, rz_min: -190 deg, rz_max: 328 deg}
     force: {z: -20 N}            # light, but above the joint-3 nut's 12 N stiction (implicit
                                  # force control does not compensate it)
   twist:                         # TURN: x-y held where the pilot caught, the flange turning
     skill: twist_spiral
     params: {max_radius: 0 mm, clearance: 0.23 mm, turn_speed: 3 rad/s,
-             rz_min: -170 deg, rz_max: 170 deg, max_reversals: 2}
+             rz_min: -190 deg, rz_max: 328 deg, max_reversals: 2}
     force: {z: -20 N}
 
 initial: approach
