@@ -46,8 +46,10 @@ variables:
   thickness: 11 mm
   z0: 0 mm                       # height at the last found hole
   zb: 0 mm                       # height where a backtrack began
-  sx: 0 mm                       # where the search of this layer began (x-y)
+  sx: 0 mm                       # where the peg met this layer (x-y)
   sy: 0 mm
+  cx: 0 mm                       # where the searches start: the container's nominal centre
+  cy: 0 mm                       #   (the task frame's origin), near which the holes lie
   seen: []                       # memory: kinds of the layers identified, top down
   above: free                    # kind of the layer the key is in: free, C, SS, DS
   identified: true               # the layer the key is in is known (layer 1: nothing above)
@@ -120,7 +122,7 @@ states:
               - {on: stopped_up, do: [rz_hi = rz], to: turn_down}
               - on: done                                   # never stopped: a C
                 do: [above = 'C', "seen = seen + ['C']", identified = true, heading = 0 deg, amp = 12 deg]
-                to: band_a
+                to: centre
           turn_down:
             behaviour: {use: turn, params: {heading: rz - dir * 2 * key_turn}}
             transitions:
@@ -129,13 +131,21 @@ states:
                 if: dir * (rz_hi - rz) < 25 deg
                 do: [above = 'SS', "seen = seen + ['SS']", identified = true,
                      heading = (rz_hi + rz) / 2, amp = 1 deg]
-                to: band_a
+                to: centre
               - on: stopped_down
                 if: dir * (rz_hi - rz) >= 25 deg
                 do: [above = 'DS', "seen = seen + ['DS']", identified = true,
                      heading = (rz_hi + rz) / 2, amp = 15 deg]
-                to: band_a
+                to: centre
               - {on: done, to: fault}                      # stopped one way only: no kind we know
+      centre:                    # to where the searches start
+        behaviour:
+          skill: goto
+          params: {x: cx, y: cy, speed: 15 mm/s}
+          force: {z: -20 N}
+        transitions:
+          - {on: found_hole, do: [z0 = z, layer += 1], to: move}
+          - {on: done, to: band_a}
       band_a:                    # rotational search about heading
         behaviour: band
         transitions:
@@ -143,10 +153,10 @@ states:
           - {on: done, if: above == 'C' or above == 'free', to: recentre}
           - {on: done, if: above == 'DS' and not flipped, to: backtrack}
           - {on: done, if: above == 'SS' or above == 'DS' and flipped, to: fault}
-      recentre:                  # back to where this layer's search began
+      recentre:                  # back to where the searches start
         behaviour:
           skill: goto
-          params: {x: sx, y: sy, speed: 15 mm/s}
+          params: {x: cx, y: cy, speed: 15 mm/s}
           force: {z: -20 N}
         transitions:
           - {on: found_hole, do: [z0 = z, layer += 1], to: move}
@@ -163,7 +173,7 @@ states:
     transitions:
       - {on: too_long, to: fault}
     states:
-      back:                      # to where this layer's search began
+      back:                      # to where the peg met this layer
         behaviour:
           skill: goto
           params: {x: sx, y: sy, speed: 10 mm/s}
