@@ -130,7 +130,7 @@ states:
               - on: stopped_down
                 if: dir * (rz_hi - rz) < 25 deg
                 do: [above = 'SS', "seen = seen + ['SS']", identified = true,
-                     heading = (rz_hi + rz) / 2, amp = 1 deg]
+                     heading = (rz_hi + rz) / 2, amp = 4 deg]   # past the slot: turns the loose layer a little
                 to: centre
               - on: stopped_down
                 if: dir * (rz_hi - rz) >= 25 deg
