@@ -59,16 +59,26 @@ def _checked(path: str, overrides, action):
 
 
 def cmd_validate(args) -> int:
+    """Check every file given; each bad one is its own located line, exit 2 if any is."""
     from chamfer.automata import validate
 
-    warnings = _checked(args.task, _parse_sets(args.set), validate)
-    for w in warnings:
-        print(w, file=sys.stderr)
-    if warnings and args.strict:
-        print(f"{args.task}: {len(warnings)} warnings (--strict: errors)", file=sys.stderr)
-        return EXIT_USAGE
-    print(f"{args.task}: ok" + (f" ({len(warnings)} warnings)" if warnings else ""))
-    return 0
+    overrides = _parse_sets(args.set)
+    status = 0
+    for path in args.task:
+        try:
+            warnings = _checked(path, overrides, validate)
+        except _Exit as e:
+            print(str(e), file=sys.stderr)
+            status = EXIT_USAGE
+            continue
+        for w in warnings:
+            print(w, file=sys.stderr)
+        if warnings and args.strict:
+            print(f"{path}: {len(warnings)} warnings (--strict: errors)", file=sys.stderr)
+            status = EXIT_USAGE
+            continue
+        print(f"{path}: ok" + (f" ({len(warnings)} warnings)" if warnings else ""))
+    return status
 
 
 def cmd_schema(args) -> int:
@@ -324,8 +334,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--dry-run", action="store_true", help="report, do not write the file")
     p.set_defaults(func=cmd_calibrate)
 
-    p = sub.add_parser("validate", help="load and check a task file")
-    p.add_argument("task")
+    p = sub.add_parser("validate", help="load and check task files")
+    p.add_argument("task", nargs="+")
     p.add_argument("--strict", action="store_true", help="treat warnings as errors")
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                    help="override a task variable or parameter before checking")

@@ -90,3 +90,13 @@ def test_the_literature_alias_of_a_law_is_accepted_and_unknown_names_list_it(tmp
     r = chamfer("sweep", TASK, "--controller", "nac,ifcc", "--trials", "1", cwd=tmp_path)
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert "unknown controller 'ifcc'" in r.stderr and "ifc (= implicit)" in r.stderr
+
+
+def test_validate_checks_every_file_given_and_fails_if_any_is_bad(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(TASK.read_text().replace("skill: spiral", "skill: spirale"))
+    r = chamfer("validate", TASK, bad, tmp_path / "missing.yaml", cwd=tmp_path)
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert r.stdout.strip() == f"{TASK}: ok"
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 2 and "unknown skill 'spirale'" in lines[0] and "no such task file" in lines[1]
