@@ -10,9 +10,11 @@ from .search_moves import Goto, RectSearch, Sweep
 from .spiral import Spiral
 from .twist_spiral import TwistSpiral
 
-REGISTRY: dict[str, type[Skill]] = {cls.name: cls for cls in (Hold, Press, Spiral, Sweep, Goto, RectSearch)}
-REGISTRY.update({cls.name: cls for cls in (GearHunt, ScrewInsert)})  # 004 §4.4, sun gear
-REGISTRY[RotationalSearch.name] = RotationalSearch  # 004 §5.6, keyed maze
-REGISTRY[TwistSpiral.name] = TwistSpiral  # 004 §4.3, forward clutch
+REGISTRY: dict[str, type[Skill]] = {cls.name: cls for cls in (
+    Hold, Press, Spiral, Sweep, Goto, RectSearch,
+    GearHunt, ScrewInsert,      # 004 §4.4, sun gear
+    RotationalSearch,           # 004 §5.6, keyed maze
+    TwistSpiral,                # 004 §4.3, forward clutch
+)}
 
 __all__ = ["Param", "Skill", "REGISTRY"]
