@@ -193,15 +193,22 @@ def cmd_sweep(args) -> int:
 
     overrides = _parse_sets(args.set)
     task = _load(args.task, overrides)
-    names = [c.strip() for c in args.controller.split(",") if c.strip()] or [task.controller.type]
-    controllers = [_law(c, "chamfer sweep") for c in names]
+    names = [c.strip() for c in args.controller.split(",") if c.strip()]
+    # without --controller: the task's law, as the robot runs it (the Kinova maps nac to
+    # its current-based impedance)
+    controllers = [_law(c, "chamfer sweep") for c in names] or [None]
+    from chamfer.hardware import ROBOTS
+
+    if args.robot and args.robot not in ROBOTS:
+        raise _Exit(f"chamfer sweep: unknown robot {args.robot!r} (known: {', '.join(ROBOTS)})")
     if args.trials < 1 or args.jobs < 1:
         raise _Exit("chamfer sweep: --trials and --jobs must be at least 1")
     seed = task.scene.seed if args.seed is None else args.seed
-    trials = sweep.plan(args.task, controllers, args.trials, seed, overrides, args.max_time)
+    trials = sweep.plan(args.task, controllers, args.trials, seed, overrides, args.max_time, args.robot)
     results = sweep.execute(trials, jobs=args.jobs)
     rows = sweep.summarise(results)
-    print(f"{task.name}: {args.trials} trials per controller, seeds {seed}..{seed + args.trials - 1}\n")
+    print(f"{task.name} on {args.robot or task.robot}: {args.trials} trials per controller, "
+          f"seeds {seed}..{seed + args.trials - 1}\n")
     print(sweep.format_table(rows))
     if args.out:
         try:
@@ -292,6 +299,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("task")
     p.add_argument("--trials", type=int, default=10)
     p.add_argument("--controller", default="", help="comma-separated laws (default: the task's)")
+    p.add_argument("--robot", help="run on this robot instead of the task's (adeptone, kinova)")
     p.add_argument("--jobs", type=int, default=2, help="worker processes")
     p.add_argument("--seed", type=int, help="first scene seed (default: the task file's)")
     p.add_argument("--max-time", type=float, help="simulated seconds per trial")

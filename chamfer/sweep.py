@@ -26,10 +26,11 @@ FIELDS = ("controller", "trial", "seed", "outcome", "sim_time", "wall_time", "pe
 class Trial:
     path: str
     overrides: tuple[tuple[str, str], ...]
-    controller: str
+    controller: str | None   # None: the task's law (as the robot runs it)
     index: int
     seed: int
     max_time: float | None
+    robot: str | None = None  # None: the task's robot
 
 
 def run_trial(trial: Trial) -> dict:
@@ -38,8 +39,9 @@ def run_trial(trial: Trial) -> dict:
     from chamfer.run import Run
 
     task = load_task(trial.path, dict(trial.overrides))
-    r = Run(task, seed=trial.seed, controller=trial.controller, max_time=trial.max_time).execute()
-    return {"controller": trial.controller, "trial": trial.index, "seed": trial.seed,
+    r = Run(task, seed=trial.seed, controller=trial.controller, robot=trial.robot,
+            max_time=trial.max_time).execute()
+    return {"controller": r.controller, "trial": trial.index, "seed": trial.seed,
             "outcome": r.outcome, "sim_time": r.sim_time, "wall_time": r.wall_time,
             "peak_force": r.peak_force, "fault": r.fault or "",
             "last_event": r.events[-1]["name"] if r.events else "",
@@ -48,10 +50,11 @@ def run_trial(trial: Trial) -> dict:
                            else r.visited[-1] if r.visited else "")}
 
 
-def plan(path: str, controllers: list[str], trials: int, seed: int,
-         overrides: dict[str, str] | None = None, max_time: float | None = None) -> list[Trial]:
+def plan(path: str, controllers: list[str | None], trials: int, seed: int,
+         overrides: dict[str, str] | None = None, max_time: float | None = None,
+         robot: str | None = None) -> list[Trial]:
     ov = tuple(sorted((overrides or {}).items()))
-    return [Trial(str(path), ov, c, i, seed + i, max_time)
+    return [Trial(str(path), ov, c, i, seed + i, max_time, robot)
             for c in controllers for i in range(trials)]
 
 
@@ -73,20 +76,29 @@ def execute(trials: list[Trial], jobs: int = 2, progress=sys.stderr) -> list[dic
         progress.flush()
 
     tick()
+    finished: list[tuple[int, dict]] = []
     if jobs <= 1:
-        for t in trials:
-            results.append(run_trial(t))
+        for i, t in enumerate(trials):
+            finished.append(_indexed((i, t)))
+            results.append(finished[-1][1])
             tick()
     else:
         ctx = mp.get_context("spawn")  # MuJoCo and pinocchio are not fork-safe
         with ctx.Pool(jobs) as pool:
-            for r in pool.imap_unordered(run_trial, trials):
+            for i, r in pool.imap_unordered(_indexed, enumerate(trials)):
+                finished.append((i, r))
                 results.append(r)
                 tick()
     if progress is not None:
         progress.write("\n")
-    order = list(dict.fromkeys(t.controller for t in trials))
-    return sorted(results, key=lambda r: (order.index(r["controller"]), r["trial"]))
+    return [r for _, r in sorted(finished, key=lambda ir: ir[0])]  # in plan order
+
+
+def _indexed(item: tuple[int, Trial]) -> tuple[int, dict]:
+    """run_trial keeping the trial's place in the plan (results arrive in any order, and
+    a law the robot chose is known only from the result)."""
+    i, trial = item
+    return i, run_trial(trial)
 
 
 def _failure(r: dict) -> str:
@@ -120,10 +132,11 @@ def summarise(results: list[dict]) -> list[dict]:
 
 
 def format_table(rows: list[dict]) -> str:
-    head = f"{'controller':<12}{'success':>10}{'time mean':>11}{'σ':>7}{'peak F':>9}{'max F':>8}  most common failure"
+    w = max([12, *(len(r["controller"]) + 2 for r in rows)])  # current_impedance is long
+    head = f"{'controller':<{w}}{'success':>10}{'time mean':>11}{'σ':>7}{'peak F':>9}{'max F':>8}  most common failure"
     lines = [head, "-" * len(head)]
     for r in rows:
-        lines.append(f"{r['controller']:<12}{r['successes']:>5}/{r['trials']:<4}"
+        lines.append(f"{r['controller']:<{w}}{r['successes']:>5}/{r['trials']:<4}"
                      f"{r['time_mean']:>9.2f} s{r['time_std']:>7.2f}{r['peak_force_mean']:>7.1f} N"
                      f"{r['peak_force_max']:>6.1f} N  {r['common_failure']}")
     return "\n".join(lines)

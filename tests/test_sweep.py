@@ -42,3 +42,11 @@ def test_a_small_sweep_is_deterministic(tmp_path):
     out = tmp_path / "r.csv"
     sweep.write(a, sweep.summarise(a), out)
     assert out.read_text().splitlines()[0].startswith("controller,trial,seed,outcome")
+
+
+def test_a_sweep_on_another_robot_reports_the_law_that_robot_ran():
+    trials = sweep.plan(TASK, [None], 1, 3, max_time=0.3, robot="kinova")
+    assert trials[0].robot == "kinova" and trials[0].controller is None
+    (r,) = sweep.execute(trials, jobs=1, progress=None)
+    assert r["controller"] == "current_impedance"   # the Kinova's law for a nac task
+    assert "current_impedance" in sweep.format_table(sweep.summarise([r])).splitlines()[2]
