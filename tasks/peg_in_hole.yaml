@@ -32,6 +32,8 @@ detectors:
   contact:       {signal: fz, above: 8 N, hold: 20 ms}
   force_dropped: {signal: fz, below: 2 N, hold: 30 ms}
   inserted:      {signal: z0 - z, above: depth}
+  # the plate's top is the task frame's z = 0: a peg this far below it is in, touched or not
+  in_hole:       {signal: z, below: -depth}
   too_long:      {after: 60 s}
 
 initial: approach
@@ -40,6 +42,7 @@ states:
     behaviour: {skill: press, params: {axis: z, force: -15 N}, damping: {z: 1500 N*s/m}}
     transitions:
       - {on: contact, do: [z0 = z], to: search}
+      - {on: in_hole, to: accept}                # the hole was right below: in, untouched
       - {on: too_long, to: fault}
   search:
     behaviour:
@@ -68,6 +71,9 @@ scenarios:
     inject: [{at: 5 s, for: 80 ms, signal: fz, value: 0 N}]
     expect: {outcome: accept, time_below: 30 s, peak_force_below: 80 N,
              visited: [approach, search, insert, search, insert, accept]}
+  - name: hole right below          # seed 16 draws the hole within the clearance of the start
+    seeds: [16]
+    expect: {outcome: accept, time_below: 10 s, peak_force_below: 80 N, visited: [approach, accept]}
   - name: hole too tight            # the peg cannot go in: the search runs out, the program faults
     seeds: [3]
     params: {hole_diameter: 51.2 mm}
