@@ -331,6 +331,8 @@ def main(argv: list[str] | None = None) -> int:
                    help="missed periods in a row before the servo latches a fault")
     p.add_argument("--limit", help="the servo's own |command| limits, L1,L2,L3,L4")
     p.add_argument("--rt", action="store_true", help="SCHED_FIFO priority if the OS allows it")
+    p.add_argument("--lockstep", action="store_true",
+                   help="simulation only: each period waits for its command (no wall clock)")
     p.add_argument("--json", action="store_true", help="print the counts as JSON")
     p.set_defaults(func=cmd_servo)
 

@@ -254,8 +254,11 @@ def test_a_killed_or_hung_emulator_faults_the_controller_within_3_periods(how):
 def test_a_short_loopback_run_is_the_in_process_run_when_no_period_is_missed():
     """Over the link the servo applies each command in the period it was computed for,
     as the in-process simulation does: with no missed period the run is the same run,
-    to the last bit. A stall of this shared machine can miss a period; then the run is
-    repeated (at most 8 times), and the accounting must close whatever happened."""
+    to the last bit. The servo runs lockstep (a period ends when its command is in), so
+    this checks protocol, servo rules and adapter over a real socket without depending
+    on this shared machine's scheduling; keeping 1 kHz is bench/udp_link.py's question
+    (a version of this test on the wall clock missed periods in 8 tries out of 8 in a
+    full CI run)."""
     import json
 
     from chamfer.automata import load_task
@@ -263,20 +266,15 @@ def test_a_short_loopback_run_is_the_in_process_run_when_no_period_is_missed():
 
     task = load_task(TASK)
     reference = Run(task, robot="adeptone", max_time=0.3).execute()
-    for _ in range(8):
-        p, link = start_emulator("--rt")
-        run = Run(task, robot="adeptone", link=link + "?rt=1", max_time=0.3)
-        result = run.execute()
-        servo = json.loads(finish(p)[0].splitlines()[-1])
-        stats = run.robot.link_stats
-        assert servo["applied"] + servo["missed"] + servo["holds"] + servo["braked"] == servo["periods"]
-        assert stats["servo_missed"] <= servo["missed"]
-        assert stats["cmd_late"] <= servo["late"] and servo["out_of_order"] == 0
-        if result.fault is None and servo["missed"] == 0:
-            break
-    else:
-        pytest.fail(f"8 loopback runs missed periods: {servo}, last fault {result.fault}")
-    assert result.outcome == reference.outcome == "timeout"
+    p, link = start_emulator("--lockstep")
+    # silent periods mean nothing without a clock: only a dead servo loses the link
+    run = Run(task, robot="adeptone", link=link + "?missed=1000", max_time=0.3)
+    result = run.execute()
+    servo = json.loads(finish(p)[0].splitlines()[-1])
+    stats = run.robot.link_stats
+    assert servo["applied"] + servo["missed"] + servo["holds"] + servo["braked"] == servo["periods"]
+    assert servo["missed"] == 0 and servo["late"] == 0 and servo["out_of_order"] == 0
+    assert result.fault is None and result.outcome == reference.outcome == "timeout"
     assert result.ticks == reference.ticks and result.sim_time == reference.sim_time
     assert result.final_pose == reference.final_pose
     assert stats["states"] == result.ticks - 1 and stats["lost"] == 0   # counted from the first command

@@ -39,13 +39,18 @@ def percentiles_us(values) -> dict:
 
 def serve(servo: Servo, port: int, *, max_seconds: float = 120.0, idle_timeout: float = 1.0,
           drop: float = 0.0, seed: int = 0, spin: float = 0.0002, rt: bool = False,
-          ready=None, clock=time.monotonic) -> dict:
+          lockstep: bool = False, ready=None, clock=time.monotonic) -> dict:
     """Serve one session on 127.0.0.1:``port``; returns counts and timing.
 
     Ends on BYE, after ``idle_timeout`` s without a datagram from the controller (10 s
     before its first command), or after ``max_seconds``. ``drop`` discards that fraction of the
     incoming datagrams (a lossy link, seeded). ``ready()`` is called once the port is
-    bound (tests start the controller then)."""
+    bound (tests start the controller then).
+
+    ``lockstep`` (simulation only): a period ends when its command is in, not on the
+    clock, so no period can be missed. It checks the protocol, the servo's rules and
+    the adapter over a real socket without depending on this machine's scheduling;
+    whether the link keeps 1 kHz is the bench's question (bench/udp_link.py)."""
     sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     sock.bind(("127.0.0.1", port))
     sock.setblocking(False)
@@ -123,6 +128,16 @@ def serve(servo: Servo, port: int, *, max_seconds: float = 120.0, idle_timeout: 
                     # the first step runs cold (first-call costs of the plant: ~0.5 ms
                     # here); counting the period from its end keeps that off the budget
                     boundary = sent_at
+                if lockstep:
+                    r = True
+                    while r and servo._pending is None and not servo.closed:
+                        r, _, _ = select.select([sock], [], [], idle_timeout)
+                        if r and take(clock()) == "bye":
+                            break
+                    if servo.closed:
+                        counts["end"] = "bye"
+                        break
+                    continue  # silent past idle_timeout: the loop's idle check ends it
                 deadline = boundary + dt
                 # wait for the command: sleep in select, take packets as they come
                 while True:
@@ -207,7 +222,8 @@ def run_emulator(scene, start_world, a) -> int:
                                         scene.fixture_body)
     print(f"servo emulator on udp://127.0.0.1:{a.port} (protocol {STATE.size}-byte states, "
           f"{1 / servo.dt:.0f} Hz)", flush=True)
-    counts = serve(servo, a.port, max_seconds=a.seconds, drop=a.drop, seed=0, rt=a.rt)
+    counts = serve(servo, a.port, max_seconds=a.seconds, drop=a.drop, seed=0, rt=a.rt,
+                   lockstep=getattr(a, "lockstep", False))
     print(json.dumps(counts) if a.json else format_counts(counts), flush=True)
     return 0
 
