@@ -85,16 +85,11 @@ def write(cal, seed: int, path=CALIBRATION_PATH) -> None:
         yaml.safe_dump(cal.as_yaml_dict(seed), f, sort_keys=False, default_flow_style=None)
 
 
-def parse_seeds(text: str) -> list[int]:
-    a, _, b = text.partition("-")
-    return list(range(int(a), int(b or a) + 1))
-
-
 def main(args) -> int:
     if args.robot != "kinova":
         raise KeyError(args.robot)
     if args.check:
-        return check(parse_seeds(args.check), args.speed)
+        return check(args.check, args.speed)
     _, cal = run_once(args.seed, args.speed)
     report(cal)
     if not args.dry_run:

@@ -188,6 +188,18 @@ def _law(name: str, prog: str) -> str:
         raise _Exit(f"{prog}: unknown controller {name!r} (known: {known})") from None
 
 
+def seed_range(text: str) -> list[int]:
+    """``--check 1-10`` (or ``3``): the seeds of the hidden plants or arms to check."""
+    a, _, b = text.partition("-")
+    try:
+        first, last = int(a), int(b or a)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected N or N-M, got {text!r}") from None
+    if last < first:
+        raise argparse.ArgumentTypeError(f"empty seed range {text!r}")
+    return list(range(first, last + 1))
+
+
 def cmd_sweep(args) -> int:
     from . import sweep
 
@@ -314,7 +326,7 @@ def main(argv: list[str] | None = None) -> int:
     p = sub.add_parser("identify", help="identify the robot (004 ch. 3) and write its files")
     p.add_argument("--robot", default="adeptone")
     p.add_argument("--seed", type=int, default=1, help="scene seed")
-    p.add_argument("--check", metavar="SEEDS",
+    p.add_argument("--check", metavar="SEEDS", type=seed_range,
                    help="e.g. 1-5: identify hidden perturbed plants, compare with their truth")
     p.add_argument("--dry-run", action="store_true", help="report, do not write the files")
     p.set_defaults(func=cmd_identify)
@@ -340,7 +352,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--robot", default="kinova")
     p.add_argument("--seed", type=int, default=0, help="which simulated arm")
     p.add_argument("--speed", type=float, default=0.5, help="sweep velocity (rad/s)")
-    p.add_argument("--check", metavar="SEEDS", help="e.g. 1-10: calibrate hidden arms, compare with their truth")
+    p.add_argument("--check", metavar="SEEDS", type=seed_range, help="e.g. 1-10: calibrate hidden arms, compare with their truth")
     p.add_argument("--dry-run", action="store_true", help="report, do not write the file")
     p.set_defaults(func=cmd_calibrate)
 

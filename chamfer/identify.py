@@ -104,16 +104,11 @@ def report(robot, r) -> None:
     print(_row("saturation", [x.saturation for x in a]) + "   004: m4 4.3 (at a 2.7 command)")
 
 
-def parse_seeds(text: str) -> list[int]:
-    a, _, b = text.partition("-")
-    return list(range(int(a), int(b or a) + 1))
-
-
 def main(args) -> int:
     if args.robot != "adeptone":
         raise KeyError(args.robot)
     if args.check:
-        return check(parse_seeds(args.check))
+        return check(args.check)
     robot, result, _ = run_once(args.seed, perturb=False)
     report(robot, result)
     if not args.dry_run:
