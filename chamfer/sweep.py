@@ -59,39 +59,37 @@ def plan(path: str, controllers: list[str | None], trials: int, seed: int,
 
 
 def execute(trials: list[Trial], jobs: int = 2, progress=sys.stderr) -> list[dict]:
-    """Run every trial; ``jobs`` > 1 uses that many worker processes."""
-    results: list[dict] = []
+    """Run every trial; ``jobs`` > 1 uses that many worker processes. Results come back
+    in plan order (workers finish in any order)."""
+    finished: list[tuple[int, dict]] = []   # (place in the plan, result)
     t0 = time.perf_counter()
 
     def tick():
         if progress is None:
             return
-        n, total = len(results), len(trials)
+        n, total = len(finished), len(trials)
         width = 30
-        done = int(width * n / total)
-        ok = sum(r["outcome"] == "accept" for r in results)
+        bar = int(width * n / total)
+        ok = sum(r["outcome"] == "accept" for _, r in finished)
         eta = (time.perf_counter() - t0) / n * (total - n) if n else 0.0
-        progress.write(f"\r[{'#' * done}{'.' * (width - done)}] {n}/{total}  accept {ok}  "
+        progress.write(f"\r[{'#' * bar}{'.' * (width - bar)}] {n}/{total}  accept {ok}  "
                        f"eta {eta:5.0f} s")
         progress.flush()
 
     tick()
-    finished: list[tuple[int, dict]] = []
     if jobs <= 1:
-        for i, t in enumerate(trials):
-            finished.append(_indexed((i, t)))
-            results.append(finished[-1][1])
+        for item in enumerate(trials):
+            finished.append(_indexed(item))
             tick()
     else:
         ctx = mp.get_context("spawn")  # MuJoCo and pinocchio are not fork-safe
         with ctx.Pool(jobs) as pool:
-            for i, r in pool.imap_unordered(_indexed, enumerate(trials)):
-                finished.append((i, r))
-                results.append(r)
+            for item in pool.imap_unordered(_indexed, enumerate(trials)):
+                finished.append(item)
                 tick()
     if progress is not None:
         progress.write("\n")
-    return [r for _, r in sorted(finished, key=lambda ir: ir[0])]  # in plan order
+    return [r for _, r in sorted(finished, key=lambda ir: ir[0])]
 
 
 def _indexed(item: tuple[int, Trial]) -> tuple[int, dict]:
