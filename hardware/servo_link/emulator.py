@@ -92,7 +92,7 @@ def serve(servo: Servo, port: int, *, max_seconds: float = 120.0, idle_timeout: 
                 boundary = -1.0       # the clock starts when the first state leaves
             elif what == "bye":
                 end = "bye"
-            if waiting_for == servo.seq and servo._pending is not None and n_turn < n_max:
+            if waiting_for == servo.seq and servo.command_in and n_turn < n_max:
                 turnaround[n_turn] = now - sent_at
                 n_turn += 1
                 waiting_for = -1
@@ -130,7 +130,7 @@ def serve(servo: Servo, port: int, *, max_seconds: float = 120.0, idle_timeout: 
                     boundary = sent_at
                 if lockstep:
                     r = True
-                    while r and servo._pending is None and not servo.closed:
+                    while r and not servo.command_in and not servo.closed:
                         r, _, _ = select.select([sock], [], [], idle_timeout)
                         if r and take(clock()) == "bye":
                             break

@@ -57,6 +57,11 @@ class Servo:
         self.counts = dict(periods=0, applied=0, missed=0, late=0, lost=0, out_of_order=0,
                            holds=0, braked=0, clipped=0, bad=0, other_version=0, watchdog_faults=0)
 
+    @property
+    def command_in(self) -> bool:
+        """The command for the coming period (``seq``) has arrived."""
+        return self._pending is not None
+
     # -- datagrams in --------------------------------------------------------------------
 
     def receive(self, data, addr) -> str | None:
