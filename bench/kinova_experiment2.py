@@ -1,9 +1,9 @@
 """002's experiment 2 (§5.2, §6.2) replayed on the simulated Gen3 Lite (printed table).
 
-    python bench/kinova_experiment2.py [--passes 2] [--arm 0]
+    python bench/kinova_experiment2.py [--passes 4] [--arm 0] [--no-load] [--frictionless]
 
 The arm (the simulated arm ``--arm``, with the calibration scenes/kinova_calibration.yaml
-holds for it) tracks a target moving on half a circle of radius 0.315 m about its base
+holds for it, or calibrated first when the file is another arm's) tracks a target moving on half a circle of radius 0.315 m about its base
 axis at the height of 002's preferred pose (Table 5.1), 9 s from end to end with 2 s
 stops at both ends and in the middle (Table 5.3: ~0.1 m/s). A spring, slack within
 0.26 m of a pulley 0.145 m in front of the base, pulls the gripper back when the target
@@ -11,7 +11,9 @@ takes it further: 0.01, 0.04 and 0.12 N/mm. The law is current_impedance on posi
 only (x, y, z), 002 Table 5.2's gains: K = 40 N/m, D = 3 N s/m, nullspace 0.2 N m/rad,
 0.1 N m s/rad to the Table 5.1 posture; joint 6 (it cannot move the tip) held by its
 posture spring, as 002 locked it. Unlike 002 the target's velocity and acceleration
-are fed forward (002 set them to 0 "for simplicity").
+are fed forward (002 set them to 0 "for simplicity"), and friction is compensated in
+the direction of the net load, the law's torque plus the one the observer saw the
+environment apply (``--no-load``: 002's, the law's torque alone).
 
 Reported per spring: mean / max tracking error while the gripper is inside the slack
 circle (no interaction), and the stiffness: spring force against the position error
@@ -23,7 +25,9 @@ from __future__ import annotations
 
 import argparse
 import math
+import tempfile
 import time
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -38,8 +42,6 @@ SEGMENT, STOP, RAMP = 4.5, 2.0, 0.5                 # s: half of the 9 s travers
 SPRINGS = (10.0, 40.0, 120.0)                       # N/m = 0.01, 0.04, 0.12 N/mm
 K, D = 40.0, 3.0                                    # Table 5.2
 DIAG = None
-BAND = 0.001                                        # tanh band of the torque-direction part (x F)
-THRESHOLD = 0.2                                     # rad/s, friction blend (002 Fig. 3.4)
 
 
 class Target:
@@ -81,18 +83,32 @@ class Target:
         return pos, vel, acc, tl < SEGMENT
 
 
-def make_arm(arm_seed: int):
+def calibration_for(arm_seed: int) -> dict:
+    """The calibration file when it is this arm's, else this arm calibrated now (002 ch. 2,
+    as `chamfer calibrate --robot kinova --seed N` would, without writing the file)."""
+    cal = load_calibration()
+    if int(cal.get("arm", -1)) == arm_seed:
+        return cal
+    from chamfer.calibrate import run_once, write
+
+    print(f"  calibrating simulated arm {arm_seed} ({cal['path'].name} is arm {cal.get('arm')})", flush=True)
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "calibration.yaml"
+        write(run_once(arm_seed)[1], arm_seed, path)
+        return load_calibration(path)
+
+
+def make_arm(arm_seed: int, cal: dict):
     m = mujoco.MjModel.from_xml_path(str(XML_PATH))
     plant = KinovaPlant(m, POSTURE, ArmTruth.draw(arm_seed), seed=arm_seed, tool_site="tool_frame")
-    cal = load_calibration()
     desc = describe_kinova(XML_PATH.read_text(), "tool_frame", cal)
     desc.axes, desc.axis_rows = ("x", "y", "z"), (0, 1, 2)
     return Kinova(plant, desc, cal)
 
 
-def run(spring: float, passes: int, arm_seed: int, friction_mode: str = "blend",
-        frictionless: bool = False) -> dict:
-    robot = make_arm(arm_seed)
+def run(spring: float, passes: int, arm_seed: int, cal: dict, friction_mode: str = "blend",
+        frictionless: bool = False, load: bool = True) -> dict:
+    robot = make_arm(arm_seed, cal)
     m, d = robot.mj_model, robot.mj_data
     kin = Kinematics(robot.model, robot.tool_frame, (0, 1, 2), TaskFrame())
     friction = robot.friction.copy()
@@ -103,8 +119,7 @@ def run(spring: float, passes: int, arm_seed: int, friction_mode: str = "blend",
     ctrl = REGISTRY["current_impedance"](
         robot.model, kin, robot.dt, friction, robot.effort_limit, hold_rotations=False,
         posture=POSTURE, nullspace_stiffness=[0.2] * 5 + [2.0], nullspace_damping=[0.1] * 6,
-        friction_scale=1.0, friction_mode=friction_mode, friction_threshold=THRESHOLD,
-        torque_band=BAND)
+        friction_mode=friction_mode, friction_load=load)
     s = robot.read()
     kin.update(s.q, s.dq)
     ctrl.reset(s.q, s.dq)
@@ -131,7 +146,7 @@ def run(spring: float, passes: int, arm_seed: int, friction_mode: str = "blend",
         f = -spring * stretch * r / dist if stretch > 0 else np.zeros(3)
         d.xfrc_applied[body, :3] = f
         d.xfrc_applied[body, 3:] = np.cross(tip - d.xipos[body], f)
-        robot.write(ctrl.compute(s.q, s.dq, s.wrench[:3], b))
+        robot.write(ctrl.compute(s.q, s.dq, s.wrench[:3], b, s.load))
         if t < SEGMENT + STOP:
             continue  # the approach to the first end does not count
         err = kin.pose - pos
@@ -159,21 +174,22 @@ def run(spring: float, passes: int, arm_seed: int, friction_mode: str = "blend",
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--passes", type=int, default=2, help="half circles (002 did 4)")
-    ap.add_argument("--arm", type=int, default=0, help="simulated arm (match the calibration file)")
+    ap.add_argument("--passes", type=int, default=4, help="half circles (002 did 4)")
+    ap.add_argument("--arm", type=int, default=0, help="simulated arm (calibrated first unless the file is its)")
     ap.add_argument("--friction", default="blend", help="friction compensation mode")
     ap.add_argument("--frictionless", action="store_true",
                     help="reference: no joint friction in the plant, none compensated")
+    ap.add_argument("--no-load", dest="load", action="store_false",
+                    help="002's torque direction sign(tau), without the estimated load")
     args = ap.parse_args(argv)
-    cal = load_calibration()
-    if int(cal.get("arm", -1)) != args.arm:
-        print(f"note: {cal['path'].name} is for arm {cal.get('arm')}, running arm {args.arm}")
+    cal = calibration_for(args.arm)
     print(f"002 experiment 2, simulated arm {args.arm}, {args.passes} passes, K = {K:g} N/m, D = {D:g} N s/m"
-          + (", frictionless plant" if args.frictionless else ""))
+          + (", frictionless plant" if args.frictionless else "")
+          + ("" if args.load else ", friction compensated in the torque direction (no load)"))
     print("  spring    free-motion error (mm)   f vs e (N/mm)             f = K e + D e' + c      max pull  RTF")
     print("  (N/mm)    mean    max     samples  slope   (intercept N)    K (N/mm)  D (N s/m)  n  (N)")
     for k in SPRINGS:
-        r = run(k, args.passes, args.arm, args.friction, args.frictionless)
+        r = run(k, args.passes, args.arm, cal, args.friction, args.frictionless, args.load)
         print(f"  {k / 1000:5.2f}    {r['free_mean'] * 1e3:6.2f}  {r['free_max'] * 1e3:6.2f}   {r['n_free']:6d}"
               f"   {r['slope'] / 1000:7.4f} ({r['intercept']:+6.3f})     {r['k_fit'] / 1000:7.4f}  {r['d_fit']:6.2f}  {r['n_fit']:5d}"
               f"  {r['max_pull']:5.2f}  {r['rtf']:4.1f}", flush=True)

@@ -191,7 +191,7 @@ class Run:
                     if law != switch.active_name:
                         switch.select(law, state.q, state.dq)
                 t5 = clock()
-                tau = ctrl.compute(state.q, state.dq, wrench[self._wrench_rows], behaviour)
+                tau = ctrl.compute(state.q, state.dq, wrench[self._wrench_rows], behaviour, state.load)
                 t6 = clock()
                 robot.write(tau)
                 t7 = clock()

@@ -82,8 +82,9 @@ class Controller(ABC):
 
     @abstractmethod
     def compute(self, q: np.ndarray, dq: np.ndarray, wrench: np.ndarray,
-                behaviour: Behaviour) -> np.ndarray:
-        """Joint torques for this tick."""
+                behaviour: Behaviour, load: np.ndarray | None = None) -> np.ndarray:
+        """Joint torques for this tick. ``load``: the environment's torque on each joint
+        where the robot estimates it (``RobotState.load``), else None."""
 
     @property
     def model_pose(self) -> np.ndarray | None:
@@ -93,7 +94,8 @@ class Controller(ABC):
     def gravity(self, q: np.ndarray) -> np.ndarray:
         return pin.computeGeneralizedGravity(self.model, self.data, q)
 
-    def friction_compensation(self, tau: np.ndarray, dq: np.ndarray) -> np.ndarray:
+    def friction_compensation(self, tau: np.ndarray, dq: np.ndarray,
+                              load: np.ndarray | None = None) -> np.ndarray:
         """Coulomb feed-forward for the impedance torque ``tau`` at joint velocity ``dq``.
 
         Laws pass as ``tau`` the torque of their *position* axes only: on a force axis
@@ -103,11 +105,18 @@ class Controller(ABC):
         torque:   F sign(τ)              (002 eq. 3.15) stiff: always error-reducing
         velocity: F sign(q̇)              (002 eq. 3.16) compliant, but nothing at rest
         blend:    w F sign(q̇) + (1 − w) F sign(τ), w = min(|q̇| / t, 1)  (002 Fig. 3.4)
+
+        ``load`` (optional) is the environment's joint torque on the position axes. The
+        torque direction is then the net load's, sign(τ + load): the way the joint would
+        move without friction. Without it, a joint the environment holds off its attractor
+        is pushed back with F and stiction keeps it there, so the arm is stiffer than
+        commanded (up to 2F; 24 % at 0.04 N/mm on the Gen3 Lite, 002's experiment 2).
         """
         mode = self.friction_mode
         if mode == "velocity":
             return self.friction * np.sign(dq)
-        tdir = np.tanh(tau * self._inv_tau_band)
+        net = tau if load is None else tau + load
+        tdir = np.tanh(net * self._inv_tau_band)
         if mode == "torque":
             return self.friction * tdir
         w = np.minimum(np.abs(dq) * self._inv_threshold, 1.0)

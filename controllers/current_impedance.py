@@ -7,6 +7,16 @@
     τ_friction: F sign(τ) at rest, F sign(q̇) moving, blended by a threshold velocity
                 (3.15, 3.16, Fig. 3.4; controllers/base.py)
 
+The torque direction at rest is the net load's, τ + τ_ext, with τ_ext the joint torque
+the adapter estimates from the currents (``RobotState.load``, hardware/kinova_wrench.py),
+not τ alone as in 002.
+At rest the estimate cannot tell the environment from stiction (it reads the least
+external torque, which the compensation itself decides), so each joint keeps the load
+it saw when it last moved faster than ``load_speed``; a held load below ``load_deadband``
+x F (the estimate's error in free motion) counts as none. Without this the arm is stiffer
+than commanded by up to 2F at the joints: 24 % at 0.04 N/mm in 002's experiment 2
+(bench/kinova_experiment2.py).
+
 The adapter turns τ into currents c = r ⊙ τ (3.13). g and F come from the calibrated
 model, so the law is only as good as the calibration.
 
@@ -35,17 +45,24 @@ class CurrentImpedance(Controller):
     def __init__(self, model, kin, dt, friction, effort_limit, *,
                  hold_stiffness=100.0, hold_damping=1.0, nullspace_stiffness=0.2,
                  nullspace_damping=0.1, posture=None, hold_rotations=True,
-                 stability=0.3, friction_scale=0.8, friction_threshold=0.2, torque_band=0.05,
-                 **params):
-        # Compensate a fraction of the calibrated friction: where compensation exceeds the
-        # friction really acting (a calibration a few % high, the soft onset of stiction at
-        # low speed) the blend's velocity part is negative damping, F/t below the
-        # threshold, and the light wrist joints limit-cycle.
+                 stability=0.3, friction_scale=1.0, friction_threshold=0.007, torque_band=0.001,
+                 friction_load=True, load_speed=0.02, load_deadband=0.05, **params):
+        # Friction defaults, measured in 002's experiment 2 (bench/kinova_experiment2.py,
+        # six simulated arms): all of the calibrated F (friction_scale); a joint counts as
+        # moving from 7 mrad/s (friction_threshold; at 3 mrad/s the velocity part's -2F/t
+        # slope limit-cycles, at 0.2 rad/s a joint the environment drags slowly gets the
+        # torque direction, against its motion); the torque direction's tanh over 0.1 % of
+        # F (torque_band), a sign without chatter. The 7 mrad/s assume velocity readings
+        # quieter than that (the simulated arm's are exact).
         friction = float(friction_scale) * np.asarray(friction, float)
         super().__init__(model, kin, dt, friction, effort_limit,
                          friction_threshold=friction_threshold, **params)
         # torque-direction compensation's smoothed sign: tanh over torque_band x F
         self._inv_tau_band = 1.0 / (float(torque_band) * self.friction + 1e-9)
+        self.friction_load = bool(friction_load)
+        self.load_speed = float(load_speed)
+        self._load_band = float(load_deadband) * self.friction
+        self._load = np.zeros(model.nv)   # environment's joint torque, held at rest
         rows = list(kin.rows)
         self.held = [r for r in (3, 4) if r not in rows] if hold_rotations else []
         self.n_task = len(rows) + len(self.held)
@@ -62,6 +79,7 @@ class CurrentImpedance(Controller):
 
     def reset(self, q, dq):
         super().reset(q, dq)
+        self._load[:] = 0.0
         if not self._fixed_posture:
             self.q_posture = np.array(q, float)
         pin.framesForwardKinematics(self.model, self.data, q)
@@ -92,7 +110,16 @@ class CurrentImpedance(Controller):
                 d *= 2.0 * r / rho
         return k, d
 
-    def compute(self, q, dq, wrench, behaviour):
+    def held_load(self, load, dq):
+        """The environment's torque on each joint (``RobotState.load``) as last seen
+        moving, less the dead band; None when the robot does not estimate it."""
+        if load is None:
+            return None
+        np.copyto(self._load, load, where=np.abs(dq) > self.load_speed)
+        h = self._load
+        return np.sign(h) * np.maximum(np.abs(h) - self._load_band, 0.0)
+
+    def compute(self, q, dq, wrench, behaviour, load=None):
         kin, n = self.kin, self._n
         Jc = self._Jc
         Jc[:n] = kin.J
@@ -125,6 +152,7 @@ class CurrentImpedance(Controller):
         if self.redundant:
             tau += self.nullspace(Jc, Lam, Minv, self.kn * (self.q_posture - q) - self.dn * dq)
         if self.friction_mode != "none":
-            tau += self.friction_compensation(Jc.T @ pos, dq)
+            held = self.held_load(load, dq) if self.friction_load else None
+            tau += self.friction_compensation(Jc.T @ pos, dq, held)
         tau += self.gravity(q)
         return self.clip(tau)

@@ -44,7 +44,7 @@ class ExternalHybrid(Controller):
         self.integral[:] = 0.0
         self._was_force[:] = False
 
-    def compute(self, q, dq, wrench, behaviour):
+    def compute(self, q, dq, wrench, behaviour, load=None):
         kin, b = self.kin, behaviour
         fa = b.force_axis
         if (fa != self._was_force).any():

@@ -59,7 +59,7 @@ class HybridPositionForce(Controller):
         self.kv = 2.0 * self._zeta * self._w * h
         self._inv_h = 1.0 / h
 
-    def compute(self, q, dq, wrench, behaviour):
+    def compute(self, q, dq, wrench, behaviour, load=None):
         kin, b = self.kin, behaviour
         J = kin.J
         fa = b.force_axis

@@ -19,7 +19,7 @@ class CartesianImpedance(Controller):
     name = "impedance"
     default_friction_mode = "blend"
 
-    def compute(self, q, dq, wrench, behaviour):
+    def compute(self, q, dq, wrench, behaviour, load=None):
         kin = self.kin
         f = behaviour.virtual_force(kin.pose, kin.velocity)
         tau = kin.J.T @ f

@@ -44,7 +44,7 @@ class ImpedanceForceFeedback(Controller):
         self.inertia = inertia
         self.inv_inertia = 1.0 / inertia
 
-    def compute(self, q, dq, wrench, behaviour):
+    def compute(self, q, dq, wrench, behaviour, load=None):
         kin = self.kin
         J = kin.J
         Lam, Minv = self.task_inertia(q, J)

@@ -88,7 +88,7 @@ class NAC(Controller):
         J = self.kin.J
         return self.kin.pose + J @ lead, J @ self.dq_model, J
 
-    def compute(self, q, dq, wrench, behaviour):
+    def compute(self, q, dq, wrench, behaviour, load=None):
         pose_m, vel_m, J_m = self._model_kinematics(q)
         self._model_pose = pose_m
         if self.springs == "model":

@@ -35,7 +35,7 @@ class OperationalSpaceImpedance(Controller):
         super().reset(q, dq)
         self.q_posture[:] = q
 
-    def compute(self, q, dq, wrench, behaviour):
+    def compute(self, q, dq, wrench, behaviour, load=None):
         kin = self.kin
         J = kin.J
         Lam, Minv = self.task_inertia(q, J)

@@ -29,7 +29,7 @@ class PositionControl(Controller):
         super().reset(q, dq)
         self.target.reset(q)
 
-    def compute(self, q, dq, wrench, behaviour):
+    def compute(self, q, dq, wrench, behaviour, load=None):
         t = self.target
         t.track(behaviour.attractor, behaviour.attractor_velocity)
         M = pin.crba(self.model, self.data, q)

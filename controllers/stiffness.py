@@ -29,7 +29,7 @@ class ActiveStiffness(Controller):
         super().reset(q, dq)
         self.target.reset(q)
 
-    def compute(self, q, dq, wrench, behaviour):
+    def compute(self, q, dq, wrench, behaviour, load=None):
         kin, b, t = self.kin, behaviour, self.target
         fa = b.force_axis
         # force axes: the set-point follows the robot (no spring), no target velocity

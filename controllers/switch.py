@@ -76,9 +76,9 @@ class Switch(Controller):
         f.force_axis, f.attractor_acceleration = b.force_axis, b.attractor_acceleration
         return f
 
-    def compute(self, q, dq, wrench, behaviour):
+    def compute(self, q, dq, wrench, behaviour, load=None):
         b = self._smooth(behaviour)
-        tau = self.active.compute(q, dq, wrench, b).copy()
+        tau = self.active.compute(q, dq, wrench, b, load).copy()
         if self.previous is not None:
             self._t += self.dt
             s = min(self._t / self.blend_time, 1.0)
@@ -86,6 +86,6 @@ class Switch(Controller):
                 self.previous = None
             else:
                 s = s * s * (3.0 - 2.0 * s)  # smooth step: no jump in the torque rate either
-                old = self.previous.compute(q, dq, wrench, b)
+                old = self.previous.compute(q, dq, wrench, b, load)
                 tau = old + s * (tau - old)
         return self.clip(tau)

@@ -205,7 +205,7 @@ class Kinova(Robot):
     def read(self) -> RobotState:
         fb = self.arm.read()
         wrench = self.observer.update(fb.q, fb.dq, fb.current / self.ratio)
-        return RobotState(fb.t, fb.q, fb.dq, wrench)
+        return RobotState(fb.t, fb.q, fb.dq, wrench, self.observer.r)
 
     def write(self, tau) -> None:
         lim = self.effort_limit

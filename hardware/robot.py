@@ -20,12 +20,17 @@ class RobotState:
     ``wrench`` is the force and moment the *environment* exerts on the tool, at the tool
     point, in world axes: [fx, fy, fz, tx, ty, tz] (N, N·m). Pressing the tool down on a
     table gives fz > 0. The tool's own weight is already removed.
+
+    ``load`` is the environment's torque on each joint (N·m), for a robot that senses
+    force through its joints rather than a wrist sensor (the Gen3 Lite's momentum
+    observer); None otherwise. It holds the moments ``wrench``'s task rows leave out.
     """
 
     t: float
     q: np.ndarray
     dq: np.ndarray
     wrench: np.ndarray
+    load: np.ndarray | None = None
 
 
 class Robot(ABC):

@@ -240,6 +240,21 @@ def test_friction_compensation_modes_against_coulomb_friction(mode, rest_error_m
         assert err > 0.002  # stalled by friction, as 002 Fig. 3.1 shows
 
 
+def test_friction_compensation_follows_the_net_load_when_one_is_given():
+    """At rest the torque direction is sign(tau + load): a joint the environment pushes
+    harder than the law pulls is compensated the environment's way (002's sign(tau)
+    would push back against it and let stiction hold the joint off its equilibrium)."""
+    model, fid, rows = one_axis(1.0)
+    kin = Kinematics(model, fid, rows)
+    ctrl = REGISTRY["impedance"](model, kin, DT, [2.0], [1e6], friction_mode="blend")
+    rest, tau = np.zeros(1), np.array([1.0])
+    assert ctrl.friction_compensation(tau, rest)[0] == pytest.approx(2.0, rel=1e-3)
+    assert ctrl.friction_compensation(tau, rest, np.array([-1.5]))[0] == pytest.approx(-2.0, rel=1e-3)
+    assert ctrl.friction_compensation(tau, rest, np.array([-0.5]))[0] == pytest.approx(2.0, rel=1e-3)
+    # moving, the velocity direction rules whatever the load
+    assert ctrl.friction_compensation(tau, np.array([-1.0]), np.array([0.8]))[0] == pytest.approx(-2.0, rel=1e-3)
+
+
 def test_torque_rate_limit():
     model, fid, rows = one_axis(1.0)
     kin = Kinematics(model, fid, rows)

@@ -122,6 +122,52 @@ def test_peg_in_hole_accepts_on_the_kinova():
     assert result.peak_force < 80
 
 
+def _soft_stiffness_under_push(push, friction_load, K=40.0, ticks=4000):
+    """Commanded K / measured: the tool circles (30 mm, 2 rad/s, so the joints move and
+    the observer sees the load) on a 40 N/m spring while a known push comes on."""
+    scene = build_scene("peg_in_hole", {}, 1, ORIGIN)
+    robot = ROBOTS["kinova"](scene, START)
+    kin = Kinematics(robot.model, robot.tool_frame, robot.axis_rows, TaskFrame(ORIGIN))
+    ctrl = REGISTRY["current_impedance"](robot.model, kin, robot.dt, robot.friction, robot.effort_limit,
+                                         friction_load=friction_load)
+    s = robot.read()
+    kin.update(s.q, s.dq)
+    ctrl.reset(s.q, s.dq)
+    m, d = robot.mj_model, robot.mj_data
+    peg = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "peg")
+    site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "tool")
+    pose = kin.pose.copy()
+    b = Behaviour.hold(pose, [K, K, K, 2.0], [3, 3, 3, 0.05])
+    push = np.asarray(push, float)
+    u = push / np.linalg.norm(push)
+    r, w, deflection = 0.03, 2.0, []
+    for k in range(ticks):
+        c, sn = np.cos(w * k * robot.dt), np.sin(w * k * robot.dt)
+        b.attractor[:2] = pose[:2] + r * np.array([c - 1, sn])
+        b.attractor_velocity[:2] = r * w * np.array([-sn, c])
+        b.attractor_acceleration[:2] = -r * w * w * np.array([c, sn])
+        s = robot.read()
+        kin.update(s.q, s.dq)
+        f = min(k / 1000, 1.0) * push
+        tip = d.site_xpos[site]
+        d.xfrc_applied[peg, :3] = f
+        d.xfrc_applied[peg, 3:] = np.cross(tip - d.xipos[peg], f)
+        robot.write(ctrl.compute(s.q, s.dq, s.wrench[[0, 1, 2, 5]], b, s.load))
+        if k > 1500:
+            deflection.append((kin.pose[:3] - b.attractor[:3]) @ u)
+    robot.close()
+    return np.linalg.norm(push) / K / np.mean(deflection)
+
+
+def test_soft_impedance_gives_the_commanded_stiffness_under_a_load():
+    """002's experiment 2 in small (bench/kinova_experiment2.py is the full one): with
+    friction compensated along the net load the arm yields K; along the law's torque
+    alone stiction holds it near the attractor, here ~1.8 x stiffer."""
+    for push in ([1.2, 0, 0], [0, 0, 1.2]):
+        assert _soft_stiffness_under_push(push, True) == pytest.approx(1.0, abs=0.1)
+    assert _soft_stiffness_under_push([1.2, 0, 0], False) > 1.4
+
+
 def test_law_limits_gains_to_what_the_1khz_loop_keeps_stable(held_arm):
     """An AdeptOne-sized rz damping on the Kinova's light wrist roll would diverge: the
     law limits every direction, and their coupling, to dt rho(A D) <= 2 kappa."""
