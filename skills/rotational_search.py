@@ -5,7 +5,9 @@ rotational search for aligning the key on the peg with the slots").
 The attractor's rz first turns from where the skill starts to the band
 ``heading ± amplitude`` at ``rate``, then sweeps the band back and forth (a triangle
 wave). With ``max_half_side`` > 0 the x-y attractor walks the rectangular search of
-``rect_search`` (004 Fig. 5.6) meanwhile, and the skill is done when that is; without
+``rect_search`` (004 Fig. 5.6) meanwhile, from where the key reaches the band (the
+spiral's start is often right over the hole: a key still turning toward the band would
+leave it unaligned), and the skill is done when that is; without
 it x-y stay put and the skill is done after ``sweeps`` full sweeps of the band (with
 ``amplitude`` 0: on arrival at ``heading``, a plain guarded turn).
 
@@ -38,6 +40,7 @@ class RotationalSearch(RectSearch):
         # to the nearer edge of the band first; the sweeps start from there
         self.edge = h - a if rz0 <= h else h + a
         self.slew = abs(self.edge - rz0) / self.p["rate"]
+        self.delay = self.slew  # x-y waits for the key to reach the band
         self.up = self.edge <= h  # from the lower edge the sweep goes up first
         if hasattr(self, "_t_end"):
             del self._t_end

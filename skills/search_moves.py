@@ -24,18 +24,22 @@ _DIRECTIONS = {"+x": (1.0, 0.0), "-x": (-1.0, 0.0), "+y": (0.0, 1.0), "-y": (0.0
 
 
 class _PlanarPath(Skill):
-    """A path in x-y walked at ``speed``; subclasses give the point at arc length s."""
+    """A path in x-y walked at ``speed``, from ``delay`` seconds after the skill starts;
+    subclasses give the point at arc length s."""
+
+    delay = 0.0
 
     def point(self, s: float) -> tuple[float, float, float, float]:  # x, y, ux, uy
         raise NotImplementedError
 
     def attractor(self):
-        s = self.p["speed"] * self.elapsed
+        walking = self.elapsed > self.delay
+        s = self.p["speed"] * (self.elapsed - self.delay) if walking else 0.0
         x, y, ux, uy = self.point(s)
         pose = self.origin.copy()
         pose[0], pose[1] = x, y
         vel = np.zeros_like(pose)
-        if not self.done:
+        if walking and not self.done:
             vel[0], vel[1] = ux * self.p["speed"], uy * self.p["speed"]
         return pose, vel
 

@@ -60,7 +60,7 @@ variables:
   reach: 10 mm                   # x-y search: half side of the rectangle
   key_turn: 70 deg               # a turn this far unstopped: a C (a DS slot allows ~65°)
   dir: 1                         # identification turns this way first (+1 up, -1 down)
-  turn: 180 deg                  # the backtrack's half turn, toward rz = 0
+  turn: 180 deg                  # the backtrack's half turn, toward rz = 0 (+-180 deg)
 
 detectors:
   contacted_layer: {signal: fz, above: 25 N, hold: 10 ms}        # MOVE presses 30 N
@@ -129,8 +129,10 @@ states:
               - {on: found_hole, do: [z0 = z, layer += 1, "seen = seen + ['?']"], to: move}
               - on: stopped_down
                 if: dir * (rz_hi - rz) < 25 deg
+                # the stops turn the loose layer a little: the free turn measures ~5-20 deg,
+                # and the slot below lies somewhere in it
                 do: [above = 'SS', "seen = seen + ['SS']", identified = true,
-                     heading = (rz_hi + rz) / 2, amp = 4 deg]   # past the slot: turns the loose layer a little
+                     heading = (rz_hi + rz) / 2, "amp = max(4 deg, abs(rz_hi - rz) / 2)"]
                 to: centre
               - on: stopped_down
                 if: dir * (rz_hi - rz) >= 25 deg
@@ -151,7 +153,8 @@ states:
         transitions:
           - {on: found_hole, do: [z0 = z, layer += 1], to: move}
           - {on: done, if: above == 'C' or above == 'free', to: recentre}
-          - {on: done, if: above == 'DS' and not flipped, to: backtrack}
+          - {on: done, if: above == 'DS' and not flipped and heading > 0 deg, do: [turn = -180 deg], to: backtrack}
+          - {on: done, if: above == 'DS' and not flipped and heading <= 0 deg, do: [turn = 180 deg], to: backtrack}
           - {on: done, if: above == 'SS' or above == 'DS' and flipped, to: fault}
       recentre:                  # back to where the searches start
         behaviour:
@@ -167,9 +170,8 @@ states:
           - {on: found_hole, do: [z0 = z, layer += 1], to: move}
           - {on: done, to: fault}
 
-  backtrack:                     # up into the C above the DS, half a turn, down its other slot
-    initial: back
-    entry: ["turn = 180 deg - 360 deg * clip(heading / (1 deg), 0, 1)"]   # toward rz = 0
+  backtrack:                     # up into the C above the DS, half a turn (toward rz = 0:
+    initial: back                # band_a sets turn), down its other slot
     transitions:
       - {on: too_long, to: fault}
     states:

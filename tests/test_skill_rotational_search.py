@@ -46,7 +46,9 @@ def test_a_band_over_the_rectangle_suspends_and_resumes_where_it_was():
     whole = run(a, 7.0)
     rect = REGISTRY["rect_search"](step=0.004, speed=0.008, max_half_side=0.006)
     rect.start(np.zeros(4), 0.0)
-    assert np.allclose(whole[:, :3], run(rect, 7.0)[:, :3])   # x-y walk rect_search's path
+    slew = int(round(10 / 90 / 1e-3))  # x-y wait for the key to reach the band's edge
+    assert np.all(whole[:slew, :3] == 0.0)
+    assert np.allclose(whole[slew:, :3], run(rect, 7.0 - slew * 1e-3)[:, :3], atol=1e-5)
     assert a.done and rect.done
     assert np.degrees(np.abs(whole[:, 3])).max() == pytest.approx(10, abs=0.1)
     b = REGISTRY["rotational_search"](**kw)
@@ -55,3 +57,16 @@ def test_a_band_over_the_rectangle_suspends_and_resumes_where_it_was():
     b.suspend(1.0)
     b.resume(5.0)  # four seconds away: the attractor picks up where it was
     assert np.allclose(b.update(5.5)[0], a.update(1.5)[0])
+
+
+def test_the_rectangle_starts_where_the_key_reaches_the_band():
+    """A band half a turn away: the peg stays over the spiral's start (often the hole,
+    after a recentre) until the key is there, not already 4 mm off when it arrives."""
+    s = REGISTRY["rotational_search"](heading=math.pi, amplitude=math.radians(12), rate=math.radians(90),
+                                      step=0.004, speed=0.008, max_half_side=0.01)
+    s.start(np.array([0.002, 0.003, 0.0, 0.0]), 0.0)
+    path = run(s, 3.0)
+    reached = int(np.argmax(np.degrees(path[:, 3]) >= 180 - 12 - 1e-9))
+    assert reached == pytest.approx(168 / 90 / 1e-3, abs=2)
+    assert np.allclose(path[:reached, :2], [0.002, 0.003])
+    assert np.hypot(*(path[reached + 500, :2] - [0.002, 0.003])) > 0.003  # then it walks
