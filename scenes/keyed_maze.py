@@ -53,7 +53,8 @@ DEFAULTS: dict[str, float] = {
     "max_layer_offset": 0.002,     # m, a lower layer's centre from the container's
     "layer_code": 0,               # 0: order from the seed; else digits, see the module doc
     "jammed_layer": 0,             # 1-based layer whose slots are too narrow for the key
-}
+    "layers": 0,                   # derived, the layers built (from layer_code or the counts);
+}                                  #   given (a rebuild of this scene), it must agree
 TYPES = {1: "C", 2: "DS", 3: "SS+", 4: "SS-"}
 
 
@@ -146,6 +147,8 @@ def build_keyed_maze(params: dict[str, float] | None, seed: int, task_frame_orig
     jammed = int(p["jammed_layer"])
     if jammed and not (1 <= jammed <= len(order) and order[jammed - 1] != "C"):
         raise ValueError(f"jammed_layer {jammed}: not a slotted layer of {order}")
+    if p["layers"] and int(p["layers"]) != len(order):
+        raise ValueError(f"layers {p['layers']:g}: this maze has {len(order)} ({''.join(order)})")
     p["layers"] = len(order)
     diameters = [p["large_hole"] if k == "C" else p["small_hole"] for k in order]
     layout = multi_tier.draw_layout(p, rng, diameters=diameters)

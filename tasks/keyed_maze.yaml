@@ -37,12 +37,13 @@ scene:
     double_slot_width: 90 deg
     layer_code: 0                # 0: the order from the seed (scenarios fix one)
     jammed_layer: 0
+    layers: 0                    # 0: as many as the maze has (its counts or layer_code)
 task_frame: {origin: [0.55 m, 0.25 m, 0.40 m]}   # container centre on the top layer: layer 1's hole
 start: {x: 40 mm, y: 0 mm, z: 30 mm, rz: 0 deg}   # lands on layer 1 beside its known hole, key along +x
 
 variables:
   layer: 1                       # the layer being searched (S_layer) or reached (M_layer)
-  layers: 6
+  layers: {scene: layers}       # how many the maze has (its counts or layer_code)
   thickness: 11 mm
   z0: 0 mm                       # height at the last found hole
   zb: 0 mm                       # height where a backtrack began

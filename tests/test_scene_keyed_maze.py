@@ -56,6 +56,17 @@ def test_layer_code_fixes_the_order_and_bad_codes_are_refused():
         build_scene("keyed_maze", {"layer_kode": 1}, 1, ORIGIN)
 
 
+def test_layers_is_derived_and_a_scene_rebuilds_from_its_own_params():
+    """`layers` is the count built (the program binds it: {scene: layers}); a scene built
+    again from its params (the Kinova rebuilds the fixture around its arm) is the same."""
+    s = build_scene("keyed_maze", {"circle_layers": 4}, 1, ORIGIN)
+    assert s.params["layers"] == 7 == len(s.truth["order"])
+    again = build_scene("keyed_maze", s.params, s.seed, ORIGIN)
+    assert again.truth["order"] == s.truth["order"]
+    with pytest.raises(ValueError, match="this maze has 7"):
+        build_scene("keyed_maze", {"circle_layers": 4, "layers": 6}, 1, ORIGIN)
+
+
 def test_slots_have_the_asked_tolerance_and_direction():
     s = build_scene("keyed_maze", {"layer_code": 124131}, 1, ORIGIN)
     ds, ss_minus, c, ss_plus = (free_headings(s, k) for k in (2, 3, 4, 5))
