@@ -87,6 +87,16 @@ def merge_params(defaults: dict[str, float], given: dict[str, float] | None) -> 
     return out
 
 
+def derive(p: dict[str, float], name: str, value: float, what: str) -> None:
+    """Set the derived parameter ``name`` (part of the design, e.g. a tooth pitch, that a
+    program may bind with ``{scene: name}``). 0 takes ``value``; a given value (a scene
+    rebuilt from its own params) must agree with it."""
+    given = p.get(name, 0.0)
+    if given and not math.isclose(given, value, rel_tol=1e-9):
+        raise ValueError(f"{name} {given:g}: {what} gives {value:g}")
+    p[name] = float(value)
+
+
 def add_floor(spec: mujoco.MjSpec) -> None:
     spec.worldbody.add_geom(contact_class(spec), name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE,
                             size=[2, 2, 0.05], rgba=[0.5, 0.55, 0.6, 1])

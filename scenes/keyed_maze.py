@@ -35,7 +35,7 @@ import shapely.geometry as sg
 
 from . import display, multi_tier, preflight
 from .base import (FIXTURE_BODY, PART_BIT, TOOL_MOUNT_BODY, Scene, add_floor, add_peg, add_wrist_compliance,
-                   load_robot_spec, merge_params)
+                   derive, load_robot_spec, merge_params)
 from .geometry import holed_plate, profiled_plate
 
 DEFAULTS: dict[str, float] = {
@@ -147,9 +147,7 @@ def build_keyed_maze(params: dict[str, float] | None, seed: int, task_frame_orig
     jammed = int(p["jammed_layer"])
     if jammed and not (1 <= jammed <= len(order) and order[jammed - 1] != "C"):
         raise ValueError(f"jammed_layer {jammed}: not a slotted layer of {order}")
-    if p["layers"] and int(p["layers"]) != len(order):
-        raise ValueError(f"layers {p['layers']:g}: this maze has {len(order)} ({''.join(order)})")
-    p["layers"] = len(order)
+    derive(p, "layers", len(order), f"this maze ({' '.join(order)})")
     diameters = [p["large_hole"] if k == "C" else p["small_hole"] for k in order]
     layout = multi_tier.draw_layout(p, rng, diameters=diameters)
 

@@ -46,7 +46,7 @@ import numpy as np
 
 from . import preflight
 from .base import (ALUMINIUM_DENSITY, FIXTURE_BODY, PART_BIT, TOOL_MOUNT_BODY, TOOL_SITE, Scene,
-                   add_floor, add_wrist_compliance, contact_class, load_robot_spec, merge_params,
+                   add_floor, add_wrist_compliance, contact_class, derive, load_robot_spec, merge_params,
                    set_inertial, tool_mount)
 
 DEFAULTS: dict[str, float] = {
@@ -74,6 +74,9 @@ DEFAULTS: dict[str, float] = {
     "steel_density": 7800.0,       # kg/m^3
     "wrist_stiffness": 5.0e4,      # N/m, passive compliance (RCC) above the sun
     "wrist_damping": 200.0,        # N·s/m
+    # derived (0: from the above; given, they must agree), for the program to bind:
+    "tooth_pitch": 0.0,            # rad, 2 pi / sun_teeth
+    "turn_per_mm": 0.0,            # rad, the helix's turn of the sun per mm of descent
 }
 DEPTHS = (0.1, 0.5, 0.9)  # where along the face the clearance is measured (fractions)
 _BOX, _CYL = mujoco.mjtGeom.mjGEOM_BOX, mujoco.mjtGeom.mjGEOM_CYLINDER
@@ -360,6 +363,9 @@ def build_sun_gear(params: dict[str, float] | None, seed: int, task_frame_origin
     origin = np.asarray(task_frame_origin, float).reshape(3)
     rng = np.random.default_rng(seed)
     pitch = 2.0 * math.pi / int(p["sun_teeth"])
+    lead = math.tan(p["helix_angle"]) / (0.5 * p["module"] * p["sun_teeth"])  # rad per m
+    derive(p, "tooth_pitch", pitch, "sun_teeth")
+    derive(p, "turn_per_mm", lead * 1e-3, "helix_angle, module and sun_teeth")
     phase = rng.uniform(0.0, pitch)                         # the set's unknown rotation
     radial = rng.uniform(-1.0, 1.0, size=3) * p["radial_play"]  # where each planet floats
     if p["phase_fraction"] >= 0:
@@ -385,7 +391,7 @@ def build_sun_gear(params: dict[str, float] | None, seed: int, task_frame_origin
         "pitch": pitch, "tooth_thickness": form.thickness, "sun_mass": sun_mass,
         # the sun's rz at which its teeth enter the gaps, wrapped to +- half a pitch
         "mesh_rz": (entry + 0.5 * pitch) % pitch - 0.5 * pitch,
-        "lead": math.tan(p["helix_angle"]) / (0.5 * p["module"] * p["sun_teeth"]),  # rad per m
+        "lead": lead,  # rad per m
         "top_z": float(origin[2]),
     }
     d = mujoco.MjData(m)

@@ -30,14 +30,16 @@ scene:
     burr: 0 mm               # planet 0 made too thick (the jammed scenario)
     phase_fraction: -1       # -1: the planets' phase drawn from the seed (scenarios fix it)
     radial_fraction: -2      # -2: each planet's radial float drawn from the seed
+    tooth_pitch: 0 deg       # 0: derived, 360 deg / sun_teeth
+    turn_per_mm: 0 deg       # 0: derived, the helix's turn per mm of descent
 
 task_frame: {origin: [0.55 m, 0.25 m, 0.40 m]}   # nominal gear centre, top of the planets
 start: {x: 0 mm, y: 0 mm, z: 6 mm, rz: 0 deg}
 
 variables:
   z0: 0 mm                   # height of the sun's bottom when it met the planets
-  pitch: 24 deg              # 360 deg / 15 teeth
-  lead: 0.82 deg             # the helix turns the sun this much per mm of descent (design)
+  pitch: {scene: tooth_pitch}  # the design's (360 deg / sun teeth)
+  lead: {scene: turn_per_mm}   # the helix turns the sun this much per mm of descent
   depth: 8 mm                # the sun's bottom this far below the planets' top: assembled
   engage: 1.5 mm             # a forward turn that brings this much descent: meshed
   jams: 0

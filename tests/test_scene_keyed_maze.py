@@ -63,7 +63,7 @@ def test_layers_is_derived_and_a_scene_rebuilds_from_its_own_params():
     assert s.params["layers"] == 7 == len(s.truth["order"])
     again = build_scene("keyed_maze", s.params, s.seed, ORIGIN)
     assert again.truth["order"] == s.truth["order"]
-    with pytest.raises(ValueError, match="this maze has 7"):
+    with pytest.raises(ValueError, match="layers 6: this maze .* gives 7"):
         build_scene("keyed_maze", {"circle_layers": 4, "layers": 6}, 1, ORIGIN)
 
 

@@ -44,6 +44,19 @@ def test_registry_and_parameter_errors():
         build_scene("sun_gear", {"backlash": 0.01}, 0, ORIGIN)
 
 
+def test_pitch_and_helix_turn_are_derived_for_the_program(scene):
+    """tooth_pitch and turn_per_mm (the task binds them) follow the teeth and the helix;
+    a rebuild from the scene's own params agrees, a contradicting value is refused."""
+    assert scene.params["tooth_pitch"] == pytest.approx(math.radians(24))
+    assert math.degrees(scene.params["turn_per_mm"]) == pytest.approx(0.819, abs=1e-3)  # tan 15° / 18.75 mm
+    assert scene.params["turn_per_mm"] == pytest.approx(scene.truth["lead"] * 1e-3)
+    s18 = build_scene("sun_gear", {"sun_teeth": 18, "planet_teeth": 18}, 1, ORIGIN)
+    assert s18.params["tooth_pitch"] == pytest.approx(math.radians(20))
+    assert build_scene("sun_gear", s18.params, 1, ORIGIN).params == s18.params
+    with pytest.raises(ValueError, match="tooth_pitch .* sun_teeth gives"):
+        build_scene("sun_gear", {"sun_teeth": 18, "planet_teeth": 18, "tooth_pitch": math.radians(24)}, 1, ORIGIN)
+
+
 def test_phase_play_and_centre_drawn_from_the_seed():
     a = build_scene("sun_gear", {}, 7, ORIGIN).truth
     b = build_scene("sun_gear", {}, 7, ORIGIN).truth
