@@ -46,6 +46,9 @@ class RunResult:
     timing_us: dict[str, float] = field(default_factory=dict)  # median-free means per tick
     final_pose: list[float] = field(default_factory=list)
     truth: dict = field(default_factory=dict)  # the scene's ground truth, for reports only
+    # joint -> fraction of ticks its torque was at the effort limit (joints that ever were):
+    # a task asking more force than the arm has where it is
+    saturation: dict[str, float] = field(default_factory=dict)
 
     @property
     def real_time_factor(self) -> float:
@@ -141,6 +144,8 @@ class Run:
         switch, default_law = self._switch, self.controller_name
         injector = self.injector
         clock = time.perf_counter_ns
+        at_limit = 0.999 * robot.effort_limit
+        saturated = np.zeros(len(at_limit), dtype=np.int64)
         wall0 = time.perf_counter()
 
         state = robot.read()
@@ -195,6 +200,7 @@ class Run:
                 t6 = clock()
                 robot.write(tau)
                 t7 = clock()
+                saturated += np.abs(tau) >= at_limit
                 ticks += 1
                 split = ((t1 - t0) + (t7 - t6), t2 - t1, t3 - t2, t4 - t3, t5 - t4, t6 - t5)
                 totals = [a + b for a, b in zip(totals, split)]
@@ -233,7 +239,13 @@ class Run:
             visited=list(ex.visited), events=[_event_dict(e) for e in ex.events],
             peak_force=peak, fault=fault_reason,
             timing_us={k: v / 1e3 / max(ticks, 1) for k, v in zip(PHASES, totals)},
-            final_pose=[float(v) for v in kin.pose], truth=_plain(self.scene.truth))
+            final_pose=[float(v) for v in kin.pose], truth=_plain(self.scene.truth),
+            saturation=self._saturation(saturated, ticks))
+
+    def _saturation(self, counts, ticks) -> dict[str, float]:
+        names = getattr(getattr(self.robot, "description", None), "joints", None)
+        names = names or [f"joint {k + 1}" for k in range(len(counts))]
+        return {n: int(c) / ticks for n, c in zip(names, counts) if c and ticks}
 
     def _fill(self, signals, t, kin, wrench):
         """The flat signal set the detectors read (automata/signals.py names them)."""

@@ -44,6 +44,10 @@ def format_summary(r, kinds: dict[str, str] | None = None, max_events: int = 20)
             lines.append(f"    {e['t']:8.3f} s  {e['name']:<16} {e['from']} → {e['to']:<10} "
                          f"{_fmt_values(e['values'], kinds)}")
     lines.append(f"  peak contact force {r.peak_force:.1f} N")
+    limited = {j: f for j, f in r.saturation.items() if f >= 0.01}
+    if limited:
+        lines.append("  effort    " + ", ".join(f"{j} at its limit {f:.0%} of the time" for j, f in limited.items())
+                     + " (the task asks more than the arm has there)")
     if r.fault:
         lines.append(f"  fault     {r.fault}")
     t = r.timing_us

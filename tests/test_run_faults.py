@@ -63,6 +63,20 @@ def test_force_limit_faults(task):
     assert r.visited[-1] == "fault"
 
 
+def test_a_joint_held_at_its_effort_limit_is_reported(task):
+    """The quill's 200 N cut to 45 N, less than the 54 N its weight needs: j3 sits at its
+    limit until the peg rests on the plate (then 15 N of pressing leaves 39 N), and the
+    summary says so."""
+    from chamfer.summary import format_summary
+
+    run = Run(task, seed=1, max_time=3.0)
+    run.robot.effort_limit[2] = 45.0   # the controller clips at the same array
+    r = run.execute()
+    assert set(r.saturation) == {"j3"} and 0.05 < r.saturation["j3"] < 1.0
+    assert "j3 at its limit" in format_summary(r)
+    assert Run(task, seed=1, max_time=3.0).execute().saturation == {}
+
+
 def test_ctrl_c_stops_the_run_and_flushes_the_log(task, tmp_path):
     class Interrupt(Telemetry):
         def tick(self, t, signals, behaviour, state):
