@@ -1,6 +1,7 @@
 """002's experiment 2 (§5.2, §6.2) replayed on the simulated Gen3 Lite (printed table).
 
-    python bench/kinova_experiment2.py [--passes 4] [--arm 0] [--no-load] [--frictionless]
+    python bench/kinova_experiment2.py [--passes 4] [--arm 0 | --arms 0-5] [--velocity-noise 0.003]
+                                       [--no-load] [--frictionless]
 
 The arm (the simulated arm ``--arm``, with the calibration scenes/kinova_calibration.yaml
 holds for it, or calibrated first when the file is another arm's) tracks a target moving on half a circle of radius 0.315 m about its base
@@ -98,17 +99,19 @@ def calibration_for(arm_seed: int) -> dict:
         return load_calibration(path)
 
 
-def make_arm(arm_seed: int, cal: dict):
+def make_arm(arm_seed: int, cal: dict, velocity_noise: float = 0.0):
     m = mujoco.MjModel.from_xml_path(str(XML_PATH))
-    plant = KinovaPlant(m, POSTURE, ArmTruth.draw(arm_seed), seed=arm_seed, tool_site="tool_frame")
+    truth = ArmTruth.draw(arm_seed)
+    truth.velocity_noise = velocity_noise
+    plant = KinovaPlant(m, POSTURE, truth, seed=arm_seed, tool_site="tool_frame")
     desc = describe_kinova(XML_PATH.read_text(), "tool_frame", cal)
     desc.axes, desc.axis_rows = ("x", "y", "z"), (0, 1, 2)
     return Kinova(plant, desc, cal)
 
 
 def run(spring: float, passes: int, arm_seed: int, cal: dict, friction_mode: str = "blend",
-        frictionless: bool = False, load: bool = True) -> dict:
-    robot = make_arm(arm_seed, cal)
+        frictionless: bool = False, load: bool = True, velocity_noise: float = 0.0) -> dict:
+    robot = make_arm(arm_seed, cal, velocity_noise)
     m, d = robot.mj_model, robot.mj_data
     kin = Kinematics(robot.model, robot.tool_frame, (0, 1, 2), TaskFrame())
     friction = robot.friction.copy()
@@ -173,26 +176,44 @@ def run(spring: float, passes: int, arm_seed: int, cal: dict, friction_mode: str
 
 
 def main(argv=None) -> int:
+    from chamfer.cli import seed_range
+
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--passes", type=int, default=4, help="half circles (002 did 4)")
     ap.add_argument("--arm", type=int, default=0, help="simulated arm (calibrated first unless the file is its)")
+    ap.add_argument("--arms", type=seed_range, help="several simulated arms, e.g. 0-5, and their ranges")
+    ap.add_argument("--velocity-noise", type=float, default=0.0, metavar="RAD_S",
+                    help="white noise on the arm's joint velocity readings (std, rad/s)")
     ap.add_argument("--friction", default="blend", help="friction compensation mode")
     ap.add_argument("--frictionless", action="store_true",
                     help="reference: no joint friction in the plant, none compensated")
     ap.add_argument("--no-load", dest="load", action="store_false",
                     help="002's torque direction sign(tau), without the estimated load")
     args = ap.parse_args(argv)
-    cal = calibration_for(args.arm)
-    print(f"002 experiment 2, simulated arm {args.arm}, {args.passes} passes, K = {K:g} N/m, D = {D:g} N s/m"
-          + (", frictionless plant" if args.frictionless else "")
-          + ("" if args.load else ", friction compensated in the torque direction (no load)"))
-    print("  spring    free-motion error (mm)   f vs e (N/mm)             f = K e + D e' + c      max pull  RTF")
-    print("  (N/mm)    mean    max     samples  slope   (intercept N)    K (N/mm)  D (N s/m)  n  (N)")
-    for k in SPRINGS:
-        r = run(k, args.passes, args.arm, cal, args.friction, args.frictionless, args.load)
-        print(f"  {k / 1000:5.2f}    {r['free_mean'] * 1e3:6.2f}  {r['free_max'] * 1e3:6.2f}   {r['n_free']:6d}"
-              f"   {r['slope'] / 1000:7.4f} ({r['intercept']:+6.3f})     {r['k_fit'] / 1000:7.4f}  {r['d_fit']:6.2f}  {r['n_fit']:5d}"
-              f"  {r['max_pull']:5.2f}  {r['rtf']:4.1f}", flush=True)
+    arms = list(args.arms) if args.arms else [args.arm]
+    results = []
+    for arm in arms:
+        cal = calibration_for(arm)
+        print(f"002 experiment 2, simulated arm {arm}, {args.passes} passes, K = {K:g} N/m, D = {D:g} N s/m"
+              + (", frictionless plant" if args.frictionless else "")
+              + ("" if args.load else ", friction compensated in the torque direction (no load)")
+              + (f", velocity noise {args.velocity_noise * 1e3:g} mrad/s" if args.velocity_noise else ""))
+        print("  spring    free-motion error (mm)   f vs e (N/mm)             f = K e + D e' + c      max pull  RTF")
+        print("  (N/mm)    mean    max     samples  slope   (intercept N)    K (N/mm)  D (N s/m)  n  (N)")
+        for k in SPRINGS:
+            r = run(k, args.passes, arm, cal, args.friction, args.frictionless, args.load, args.velocity_noise)
+            results.append(r)
+            print(f"  {k / 1000:5.2f}    {r['free_mean'] * 1e3:6.2f}  {r['free_max'] * 1e3:6.2f}   {r['n_free']:6d}"
+                  f"   {r['slope'] / 1000:7.4f} ({r['intercept']:+6.3f})     {r['k_fit'] / 1000:7.4f}  {r['d_fit']:6.2f}  {r['n_fit']:5d}"
+                  f"  {r['max_pull']:5.2f}  {r['rtf']:4.1f}", flush=True)
+    if len(arms) > 1:
+        def span(key, rows, scale):
+            v = [r[key] * scale for r in rows]
+            return f"{min(v):.4g}-{max(v):.4g}"
+        same = [r for r in results if r["spring"] == K]
+        print(f"arms {arms[0]}-{arms[-1]}: slope for the {K / 1000:.2f} N/mm spring {span('slope', same, 1e-3)} N/mm, "
+              f"every spring {span('slope', results, 1e-3)}; free error mean {span('free_mean', results, 1e3)} mm, "
+              f"max {span('free_max', results, 1e3)} mm")
     print(f"  commanded stiffness {K / 1000:.3f} N/mm; 002 measured ~5 mm free error, slope 0.0419 N/mm")
     return 0
 

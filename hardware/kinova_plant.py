@@ -13,7 +13,9 @@ estimator, which only see ``CurrentModeArm`` (q, dq, measured current):
   MuJoCo joint ``frictionloss`` (a true stiction constraint, not a smooth model);
 - COM offsets of six of the seven link coordinates 002 Table 6.1 corrected (see
   COM_COORDS), each 0.6-1.2 x the difference measured there, either sign (link frame);
-- measurement noise on the reported current (white, ``noise`` A standard deviation).
+- measurement noise on the reported current (white, ``noise`` A standard deviation), and
+  optionally on the reported joint velocities (``velocity_noise`` rad/s; 0 by default:
+  the real arm's is not measured, and the friction blend's 7 mrad/s assume it is small).
 
 Produced torque = commanded current / r (the drive's current loop is ideal), clipped to
 the effort limits; the reported current is the command plus noise.
@@ -53,6 +55,7 @@ class ArmTruth:
     friction: np.ndarray                  # A (friction torque = friction / ratio)
     com_offset: dict = field(default_factory=dict)   # body -> (3,) m, in the body frame
     noise: float = DEFAULT_NOISE          # A, std of the current measurement
+    velocity_noise: float = 0.0           # rad/s, std of the joint velocity measurement
 
     @property
     def friction_torque(self) -> np.ndarray:
@@ -128,8 +131,10 @@ class KinovaPlant(CurrentModeArm):
     def read(self) -> ActuatorFeedback:
         d = self.sim.mj_data
         noise = self._rng.normal(0.0, self.truth.noise, 6) if self.truth.noise > 0 else 0.0
-        return ActuatorFeedback(d.time, self.sim._qpos.copy(), self.sim._qvel.copy(),
-                                self._current + noise)
+        dq = self.sim._qvel.copy()
+        if self.truth.velocity_noise > 0:
+            dq += self._rng.normal(0.0, self.truth.velocity_noise, 6)
+        return ActuatorFeedback(d.time, self.sim._qpos.copy(), dq, self._current + noise)
 
     def write(self, current) -> None:
         self._current = np.asarray(current, float).copy()

@@ -42,6 +42,10 @@ def test_plant_torque_is_current_over_true_ratio_and_reports_noisy_current():
     reads = np.array([plant.read().current for _ in range(400)])
     assert reads.mean(axis=0) == pytest.approx(np.full(6, 100.0), abs=0.02)
     assert reads.std(axis=0) == pytest.approx(np.full(6, 0.05), rel=0.2)
+    assert np.array_equal(plant.read().dq, plant.sim._qvel)  # velocities exact by default
+    truth.velocity_noise = 0.003
+    dq = np.array([plant.read().dq - plant.sim._qvel for _ in range(400)])
+    assert dq.std(axis=0) == pytest.approx(np.full(6, 0.003), rel=0.2)
     # joint friction is the truth's, as torque
     assert m.dof_frictionloss == pytest.approx(truth.friction_torque)
     plant.stop()
