@@ -9,6 +9,8 @@ axes ``("x", "y", "z", "rz")`` the names are:
   fx fy fz tx ty tz     environment wrench on the tool, always all six        [N, N*m]
   f_norm                |(fx, fy, fz)|                                        [N]
   ax ay az arz          attractor pose (``a`` + axis name)                    [m, rad]
+  rz_room_up            how far the tool can still turn about z, up and down,  [rad]
+  rz_room_down            before the joint that turns it most meets its limit
 
 The executor adds ``t_state`` and the task variables itself.
 """
@@ -54,6 +56,8 @@ def signal_kinds(axes) -> dict[str, str]:
     kinds["f_norm"] = "force"
     for a in axes:
         kinds[attractor_name(a)] = axis_kind("length", a)
+    if "rz" in axes:
+        kinds["rz_room_up"] = kinds["rz_room_down"] = "angle"
     return kinds
 
 

@@ -111,7 +111,11 @@ class Run:
             self.controller = CONTROLLERS[self.controller_name](*arm, **spec.params)
             self._switch = None
         self.executor = Executor(program, self.axes)
-        self.safety = SafetySupervisor()
+        model = self.robot.model
+        names = getattr(getattr(self.robot, "description", None), "joints", ())
+        self.safety = SafetySupervisor(
+            joint_limits=(model.lowerPositionLimit, model.upperPositionLimit) if model.nq == model.nv else None,
+            joint_names=names, prismatic=[j.shortname().startswith("JointModelP") for j in model.joints[1:]])
         self.max_time = max_time or task.max_time
         # After a fault the robot holds still (springs to where it stopped) this long
         # before the run ends, so the recording shows it come to rest.
@@ -123,6 +127,12 @@ class Run:
         self._wrench_rows = list(self.robot.axis_rows)
         self._velocity_names = [velocity_name(a) for a in self.axes]
         self._attractor_names = [attractor_name(a) for a in self.axes]
+        # the tool's turning room about z (rz_room_up/down): the joint that turns it most
+        # at the start (a SCARA's or a hanging arm's wrist) against its position limits
+        self._rz_row = self.axes.index("rz") if "rz" in self.axes else None
+        self._wrist = None  # found at the first tick
+        self._joint_lo = np.asarray(self.robot.model.lowerPositionLimit, float)
+        self._joint_hi = np.asarray(self.robot.model.upperPositionLimit, float)
         self._hold_stiffness = np.array([spec.stiffness[a] for a in self.axes])
         self._hold_damping = np.array([spec.damping[a] for a in self.axes])
 
@@ -152,7 +162,14 @@ class Run:
         kin.update(state.q, state.dq)
         ctrl.reset(state.q, state.dq)
         wrench[:] = R6t @ state.wrench
+        if self._rz_row is not None:
+            # the wrist: most yaw per metre of tool travel (a SCARA's j1 and j2 turn the
+            # tool too, but carry it round; the wrist turns it in place)
+            J = kin.J
+            travel = np.linalg.norm(J[[i for i, a in enumerate(self.axes) if a in ("x", "y", "z")]], axis=0)
+            self._wrist = int(np.argmax(np.abs(J[self._rz_row]) / (travel + 1e-3)))
         self._fill(signals, state.t, kin, wrench)
+        self._rz_room(signals, state.q, kin)
         signals.update(zip(self._attractor_names, kin.pose.tolist()))  # attractor at the tool
         ex.start(signals, kin.pose.copy())
         tel.start(self)
@@ -170,6 +187,7 @@ class Run:
                     injector(state.t, raw)
                 wrench += self.alpha * (raw - wrench)
                 self._fill(signals, state.t, kin, wrench)
+                self._rz_room(signals, state.q, kin)
                 f = signals["f_norm"] if injector is None else math.sqrt(contact @ contact)
                 if f > peak:
                     peak = f
@@ -246,6 +264,21 @@ class Run:
         names = getattr(getattr(self.robot, "description", None), "joints", None)
         names = names or [f"joint {k + 1}" for k in range(len(counts))]
         return {n: int(c) / ticks for n, c in zip(names, counts) if c and ticks}
+
+    def _rz_room(self, signals, q, kin) -> None:
+        """rz_room_up/down: the tool's turn about z left before the wrist's limits (its
+        joint's room over its share of the tool's yaw rate)."""
+        if self._wrist is None:
+            return
+        k = self._wrist
+        rate = float(kin.J[self._rz_row, k])
+        if rate == 0.0:  # the wrist no longer turns the tool (a singular pose)
+            signals["rz_room_up"] = signals["rz_room_down"] = 0.0
+            return
+        up, down = self._joint_hi[k] - q[k], q[k] - self._joint_lo[k]
+        if rate < 0:
+            up, down = down, up
+        signals["rz_room_up"], signals["rz_room_down"] = up / abs(rate), down / abs(rate)
 
     def _fill(self, signals, t, kin, wrench):
         """The flat signal set the detectors read (automata/signals.py names them)."""

@@ -17,11 +17,28 @@ import numpy as np
 class Limits:
     max_force: float = 200.0  # N, |f| of the sensed contact force
     workspace: float = 0.25  # m, half-width of the box around the task-frame origin
+    # a joint this near its position limit (fraction of its range: 1.5° of the Kinova's
+    # ±149° wrist, 1 mm of the AdeptOne's quill) faults: the real arm's hard stop or its
+    # firmware's limit would stop it there, so a run that leans on the limit is no success
+    joint_margin: float = 0.005
 
 
 class SafetySupervisor:
-    def __init__(self, limits: Limits | None = None):
+    def __init__(self, limits: Limits | None = None, joint_limits=None, joint_names=(),
+                 prismatic=()):
+        """``joint_limits``: (lower, upper) positions per joint, or None (not checked);
+        ``prismatic``: which joints are (their positions print in mm, the others in deg)."""
         self.limits = limits or Limits()
+        self._lo = self._hi = None
+        if joint_limits is not None:
+            lo, hi = (np.asarray(a, float) for a in joint_limits)
+            finite = np.isfinite(lo) & np.isfinite(hi)
+            margin = self.limits.joint_margin * np.where(finite, hi - lo, 0.0)
+            self._lo = np.where(finite, lo + margin, -np.inf)
+            self._hi = np.where(finite, hi - margin, np.inf)
+            self._names = list(joint_names) or [f"joint {k + 1}" for k in range(len(lo))]
+            self._prismatic = list(prismatic) or [False] * len(lo)
+            self._joint_limits = (lo, hi)
 
     def check(self, signals: dict[str, float], q: np.ndarray, dq: np.ndarray) -> str | None:
         """The reason to stop, or None when everything is within limits.
@@ -36,6 +53,14 @@ class SafetySupervisor:
             return "non-finite joint state"
         if f > self.limits.max_force:
             return f"contact force {f:.1f} N above the limit {self.limits.max_force:.0f} N"
+        if self._lo is not None:
+            out = (q < self._lo) | (q > self._hi)
+            if out.any():
+                k = int(np.argmax(out))
+                limit = self._joint_limits[1 if q[k] > self._hi[k] else 0][k]
+                scale, unit = (1e3, "mm") if self._prismatic[k] else (180 / math.pi, "deg")
+                return (f"{self._names[k]} at {q[k] * scale:.1f} {unit}, at its limit "
+                        f"({limit * scale:.1f} {unit})")
         reach = max(abs(signals["x"]), abs(signals["y"]), abs(signals["z"]))
         if reach > self.limits.workspace:
             return f"tool {reach * 1000:.0f} mm from the task frame, beyond the workspace limit"

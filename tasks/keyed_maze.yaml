@@ -61,7 +61,7 @@ variables:
   reach: 10 mm                   # x-y search: half side of the rectangle
   key_turn: 70 deg               # a turn this far unstopped: a C (a DS slot allows ~65°)
   dir: 1                         # identification turns this way first (+1 up, -1 down)
-  turn: 180 deg                  # the backtrack's half turn, toward rz = 0 (+-180 deg)
+  turn: 180 deg                  # the backtrack's half turn, +-180 deg: where the wrist has room
 
 detectors:
   contacted_layer: {signal: fz, above: 25 N, hold: 10 ms}        # MOVE presses 30 N
@@ -154,8 +154,9 @@ states:
         transitions:
           - {on: found_hole, do: [z0 = z, layer += 1], to: move}
           - {on: done, if: above == 'C' or above == 'free', to: recentre}
-          - {on: done, if: above == 'DS' and not flipped and heading > 0 deg, do: [turn = -180 deg], to: backtrack}
-          - {on: done, if: above == 'DS' and not flipped and heading <= 0 deg, do: [turn = 180 deg], to: backtrack}
+          # the half turn goes the way the wrist has room for it (and the sweep after it)
+          - {on: done, if: above == 'DS' and not flipped and rz_room_up >= rz_room_down, do: [turn = 180 deg], to: backtrack}
+          - {on: done, if: above == 'DS' and not flipped and rz_room_up < rz_room_down, do: [turn = -180 deg], to: backtrack}
           - {on: done, if: above == 'SS' or above == 'DS' and flipped, to: fault}
       recentre:                  # back to where the searches start
         behaviour:
@@ -171,8 +172,8 @@ states:
           - {on: found_hole, do: [z0 = z, layer += 1], to: move}
           - {on: done, to: fault}
 
-  backtrack:                     # up into the C above the DS, half a turn (toward rz = 0:
-    initial: back                # band_a sets turn), down its other slot
+  backtrack:                     # up into the C above the DS, half a turn (band_a sets
+    initial: back                # turn), down its other slot
     transitions:
       - {on: too_long, to: fault}
     states:

@@ -253,7 +253,7 @@ def test_nested_states(tmp_path):
 def test_signal_names():
     assert signal_names(AXES) == ("t", "t_state", "x", "y", "z", "rz", "vx", "vy", "vz", "wz",
                                   "fx", "fy", "fz", "tx", "ty", "tz", "f_norm",
-                                  "ax", "ay", "az", "arz")
+                                  "ax", "ay", "az", "arz", "rz_room_up", "rz_room_down")
 
 
 def test_t_state_is_available_to_expressions(tmp_path):

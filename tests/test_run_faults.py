@@ -77,6 +77,37 @@ def test_a_joint_held_at_its_effort_limit_is_reported(task):
     assert Run(task, seed=1, max_time=3.0).execute().saturation == {}
 
 
+def test_a_joint_at_its_position_limit_faults(task):
+    """j1 given 10 mrad of room either side of where it starts: as the search swings the
+    arm, the supervisor faults before the joint gets past (the real arm would hit its
+    stop), and names the joint, in degrees (a prismatic one in mm)."""
+    from chamfer.safety import SafetySupervisor
+
+    run = Run(task, seed=1, max_time=5.0)
+    q0 = run.robot.read().q
+    sup = run.safety
+    lo, hi = (a.copy() for a in sup._joint_limits)
+    lo[0], hi[0] = q0[0] - 0.01, q0[0] + 0.01
+    run.safety = SafetySupervisor(joint_limits=(lo, hi), joint_names=sup._names, prismatic=sup._prismatic)
+    r = run.execute()
+    assert r.outcome == "fault" and r.fault.startswith("j1 at ") and "at its limit" in r.fault
+    assert "deg" in r.fault
+    q = q0.copy()
+    q[2] = lo[2]  # the quill at its lower stop
+    assert "mm" in run.safety.check({"f_norm": 0.0, "x": 0.0, "y": 0.0, "z": 0.0}, q, np.zeros(4))
+
+
+def test_the_tools_turning_room_is_a_signal(task):
+    """rz_room_up/down: the AdeptOne's j4 (not j1 or j2, which turn the tool too but carry
+    it round) against its ±277°; a task chooses a half turn by them (keyed_maze.yaml)."""
+    run = Run(task, seed=1, max_time=0.01)
+    run.execute()
+    env, q = run.executor.env, run.robot.read().q
+    assert run._wrist == 3
+    assert math.degrees(env["rz_room_up"]) == pytest.approx(277 - math.degrees(q[3]), abs=0.5)
+    assert math.degrees(env["rz_room_up"] + env["rz_room_down"]) == pytest.approx(554, abs=1)
+
+
 def test_ctrl_c_stops_the_run_and_flushes_the_log(task, tmp_path):
     class Interrupt(Telemetry):
         def tick(self, t, signals, behaviour, state):

@@ -1,4 +1,4 @@
-# expect: 10:21: unknown name 'fzz' (signals and variables: arz, ax, ay, az, depth, f_norm, fx, fy, fz, layer, rz, t, t_state, tops, tx, ty, tz, vx, vy, vz, wz, x, y, z, z0)
+# expect: 10:21: unknown name 'fzz' (signals and variables: arz, ax, ay, az, depth, f_norm, fx, fy, fz, layer, rz, rz_room_down, rz_room_up, t, t_state, tops, tx, ty, tz, vx, vy, vz, wz, x, y, z, z0)
 robot: adeptone
 controller:
   type: nac
