@@ -10,7 +10,7 @@ axes ``("x", "y", "z", "rz")`` the names are:
   f_norm                |(fx, fy, fz)|                                        [N]
   ax ay az arz          attractor pose (``a`` + axis name)                    [m, rad]
   rz_room_up            how far the tool can still turn about z, up and down,  [rad]
-  rz_room_down            before the joint that turns it most meets its limit
+  rz_room_down            before its wrist (the joint turning it in place) meets a limit
 
 The executor adds ``t_state`` and the task variables itself.
 """

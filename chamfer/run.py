@@ -112,10 +112,14 @@ class Run:
             self._switch = None
         self.executor = Executor(program, self.axes)
         model = self.robot.model
-        names = getattr(getattr(self.robot, "description", None), "joints", ())
+        self._joint_names = (getattr(getattr(self.robot, "description", None), "joints", None)
+                             or [f"joint {k + 1}" for k in range(model.nv)])
+        self._joint_lo = np.asarray(model.lowerPositionLimit, float)
+        self._joint_hi = np.asarray(model.upperPositionLimit, float)
         self.safety = SafetySupervisor(
-            joint_limits=(model.lowerPositionLimit, model.upperPositionLimit) if model.nq == model.nv else None,
-            joint_names=names, prismatic=[j.shortname().startswith("JointModelP") for j in model.joints[1:]])
+            joint_limits=(self._joint_lo, self._joint_hi) if model.nq == model.nv else None,
+            joint_names=self._joint_names,
+            prismatic=[j.shortname().startswith("JointModelP") for j in model.joints[1:]])
         self.max_time = max_time or task.max_time
         # After a fault the robot holds still (springs to where it stopped) this long
         # before the run ends, so the recording shows it come to rest.
@@ -127,12 +131,10 @@ class Run:
         self._wrench_rows = list(self.robot.axis_rows)
         self._velocity_names = [velocity_name(a) for a in self.axes]
         self._attractor_names = [attractor_name(a) for a in self.axes]
-        # the tool's turning room about z (rz_room_up/down): the joint that turns it most
-        # at the start (a SCARA's or a hanging arm's wrist) against its position limits
+        # the tool's turning room about z (rz_room_up/down): its wrist (found at the first
+        # tick) against the wrist's position limits
         self._rz_row = self.axes.index("rz") if "rz" in self.axes else None
         self._wrist = None  # found at the first tick
-        self._joint_lo = np.asarray(self.robot.model.lowerPositionLimit, float)
-        self._joint_hi = np.asarray(self.robot.model.upperPositionLimit, float)
         self._hold_stiffness = np.array([spec.stiffness[a] for a in self.axes])
         self._hold_damping = np.array([spec.damping[a] for a in self.axes])
 
@@ -261,9 +263,7 @@ class Run:
             saturation=self._saturation(saturated, ticks))
 
     def _saturation(self, counts, ticks) -> dict[str, float]:
-        names = getattr(getattr(self.robot, "description", None), "joints", None)
-        names = names or [f"joint {k + 1}" for k in range(len(counts))]
-        return {n: int(c) / ticks for n, c in zip(names, counts) if c and ticks}
+        return {n: int(c) / ticks for n, c in zip(self._joint_names, counts) if c and ticks}
 
     def _rz_room(self, signals, q, kin) -> None:
         """rz_room_up/down: the tool's turn about z left before the wrist's limits (its
