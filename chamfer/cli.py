@@ -217,18 +217,29 @@ def cmd_sweep(args) -> int:
         raise _Exit("chamfer sweep: --trials and --jobs must be at least 1")
     seed = task.scene.seed if args.seed is None else args.seed
     trials = sweep.plan(args.task, controllers, args.trials, seed, overrides, args.max_time, args.robot)
-    results = sweep.execute(trials, jobs=args.jobs)
+    from .pool import PoolError, make_pool
+
+    try:   # before any trial runs: a bad path or address loses nothing
+        out = sweep.Writer(Path(args.out)) if args.out else None
+        pool = make_pool(args.jobs, args.ray)
+    except (ValueError, PoolError) as e:
+        raise _Exit(f"chamfer sweep: {e}") from None
+    status = 0
+    try:
+        with pool:
+            results = sweep.execute(trials, pool=pool, on_result=out.add if out else None)
+    except sweep.Interrupted as stop:
+        results, status = stop.results, 130   # the shell's code for Ctrl-C
     rows = sweep.summarise(results)
     print(f"{task.name} on {args.robot or task.robot}: {args.trials} trials per controller, "
-          f"seeds {seed}..{seed + args.trials - 1}\n")
-    print(sweep.format_table(rows))
-    if args.out:
-        try:
-            sweep.write(results, rows, Path(args.out))
-        except ValueError as e:
-            raise _Exit(f"chamfer sweep: {e}") from None
+          f"seeds {seed}..{seed + args.trials - 1}"
+          + (f" (interrupted: {len(results)} of {len(trials)} finished)" if status else "") + "\n")
+    if rows:
+        print(sweep.format_table(rows))
+    if out:
+        out.finish(results, rows)
         print(f"\nresults {args.out}")
-    return 0
+    return status
 
 
 def cmd_view(args) -> int:
@@ -313,6 +324,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--controller", default="", help="comma-separated laws (default: the task's)")
     p.add_argument("--robot", help="run on this robot instead of the task's (adeptone, kinova)")
     p.add_argument("--jobs", type=int, default=2, help="worker processes")
+    p.add_argument("--ray", metavar="ADDRESS",
+                   help="run the trials as Ray tasks: local, auto or HOST:PORT (pip install 'chamfer[ray]')")
     p.add_argument("--seed", type=int, help="first scene seed (default: the task file's)")
     p.add_argument("--max-time", type=float, help="simulated seconds per trial")
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE")

@@ -1,8 +1,9 @@
 """Randomised trials of one task under one or more controllers (`chamfer sweep`).
 
 Trial i of a sweep with seed S runs the scene drawn from seed S + i, so a sweep is
-deterministic for its seed and two controllers meet the same scenes. Trials run in
-worker processes (the simulation is single-threaded); results come back as plain dicts.
+deterministic for its seed and two controllers meet the same scenes, wherever the trials
+run (chamfer.pool: worker processes or a Ray cluster; the simulation is single-threaded).
+Results come back as plain dicts.
 """
 
 from __future__ import annotations
@@ -10,7 +11,6 @@ from __future__ import annotations
 import csv
 import json
 import math
-import multiprocessing as mp
 import statistics
 import sys
 import time
@@ -54,53 +54,62 @@ def plan(path: str, controllers: list[str | None], trials: int, seed: int,
          overrides: dict[str, str] | None = None, max_time: float | None = None,
          robot: str | None = None) -> list[Trial]:
     ov = tuple(sorted((overrides or {}).items()))
+    path = Path(path).resolve()   # workers (a Ray node's) need not share our directory
     return [Trial(str(path), ov, c, i, seed + i, max_time, robot)
             for c in controllers for i in range(trials)]
 
 
-def execute(trials: list[Trial], jobs: int = 2, progress=sys.stderr) -> list[dict]:
-    """Run every trial; ``jobs`` > 1 uses that many worker processes. Results come back
-    in plan order (workers finish in any order)."""
-    finished: list[tuple[int, dict]] = []   # (place in the plan, result)
-    t0 = time.perf_counter()
+class Interrupted(KeyboardInterrupt):
+    """Ctrl-C during a sweep; ``results`` are the trials finished before it (plan order)."""
 
-    def tick():
-        if progress is None:
-            return
-        n, total = len(finished), len(trials)
-        width = 30
-        bar = int(width * n / total)
-        ok = sum(r["outcome"] == "accept" for _, r in finished)
-        eta = (time.perf_counter() - t0) / n * (total - n) if n else 0.0
-        progress.write(f"\r[{'#' * bar}{'.' * (width - bar)}] {n}/{total}  accept {ok}  "
-                       f"eta {eta:5.0f} s")
-        progress.flush()
-
-    tick()
-    if jobs <= 1:
-        for item in enumerate(trials):
-            finished.append(_indexed(item))
-            tick()
-    else:
-        ctx = mp.get_context("spawn")  # MuJoCo and pinocchio are not fork-safe
-        with ctx.Pool(jobs) as pool:
-            for item in pool.imap_unordered(_indexed, enumerate(trials)):
-                finished.append(item)
-                tick()
-    if progress is not None:
-        progress.write("\n")
-    return [r for _, r in sorted(finished, key=lambda ir: ir[0])]
+    def __init__(self, results: list[dict]):
+        super().__init__()
+        self.results = results
 
 
-def _indexed(item: tuple[int, Trial]) -> tuple[int, dict]:
-    """run_trial keeping the trial's place in the plan (results arrive in any order, and
-    a law the robot chose is known only from the result)."""
-    i, trial = item
-    return i, run_trial(trial)
+def execute(trials: list[Trial], jobs: int = 2, progress=sys.stderr, pool=None,
+            on_result=None) -> list[dict]:
+    """Run every trial on ``pool`` (chamfer.pool; default: ``jobs`` worker processes) and
+    return the results in plan order (workers finish in any order). ``on_result(r)`` sees
+    each as it finishes. A trial whose worker died is an ``error`` with the reason; on
+    Ctrl-C the pool stops and ``Interrupted`` carries the finished trials."""
+    from .pool import Failed, make_pool
+    from .progress import Progress
+
+    finished: dict[int, dict] = {}
+    own = pool is None
+    if own:
+        pool = make_pool(jobs)
+    try:
+        with Progress(len(trials), "trials", progress) as bar:
+            for i, r in pool.map(run_trial, trials):
+                if isinstance(r, Failed):
+                    r = failed(trials[i], r.reason)
+                elif r["outcome"] == "interrupted":   # Ctrl-C inside an in-process run
+                    raise KeyboardInterrupt
+                finished[i] = r
+                bar.advance(success=r["outcome"] == "accept")
+                if on_result is not None:
+                    on_result(r)
+    except KeyboardInterrupt:
+        raise Interrupted([finished[i] for i in sorted(finished)]) from None
+    finally:
+        if own:
+            pool.close()
+    return [finished[i] for i in sorted(finished)]
+
+
+def failed(trial: Trial, reason: str) -> dict:
+    """The row of a trial that returned no result (its worker died, or it raised)."""
+    return {"controller": trial.controller or "", "trial": trial.index, "seed": trial.seed,
+            "outcome": "error", "sim_time": math.nan, "wall_time": math.nan,
+            "peak_force": math.nan, "fault": reason, "last_event": "", "last_state": ""}
 
 
 def _failure(r: dict) -> str:
     """A short, countable name for how a trial failed."""
+    if r["outcome"] == "error":   # no result: the worker's fate, not the task's
+        return "error: " + r["fault"].split(":")[0]
     if r["fault"]:  # the safety supervisor: its reason without the numbers
         return "supervisor: " + r["fault"].split(" above")[0].split(" beyond")[0].split(":")[0]
     if r["outcome"] == "fault":  # the program's own way to fault
@@ -135,18 +144,85 @@ def format_table(rows: list[dict]) -> str:
     lines = [head, "-" * len(head)]
     for r in rows:
         lines.append(f"{r['controller']:<{w}}{r['successes']:>5}/{r['trials']:<4}"
-                     f"{r['time_mean']:>9.2f} s{r['time_std']:>7.2f}{r['peak_force_mean']:>7.1f} N"
-                     f"{r['peak_force_max']:>6.1f} N  {r['common_failure']}")
+                     f"{_num(r['time_mean'], 9, 2, ' s')}{_num(r['time_std'], 7, 2)}"
+                     f"{_num(r['peak_force_mean'], 7, 1, ' N')}{_num(r['peak_force_max'], 6, 1, ' N')}"
+                     f"  {r['common_failure']}")
     return "\n".join(lines)
 
 
+def _num(v: float, width: int, digits: int, unit: str = "") -> str:
+    """A table cell; a statistic over no successes is a dash, not nan."""
+    if not math.isfinite(v):
+        return f"{'-':>{width}}{' ' * len(unit)}"
+    return f"{v:>{width}.{digits}f}{unit}"
+
+
+class Writer:
+    """``--out``: opened (so checked writable) before any trial runs, filled as trials
+    finish (a CSV row each; the JSON file rewritten whole, at most once a second), and
+    finished in plan order with the summary. JSON is strict: a value that is not finite
+    (a mean over no successes) is null."""
+
+    def __init__(self, out: Path):
+        self.out = Path(out)
+        if self.out.suffix not in (".csv", ".json"):
+            raise ValueError(f"{out}: --out must end in .csv or .json")
+        self._results: list[dict] = []
+        self._written = 0.0
+        try:
+            self._file = open(self.out, "w", newline="")
+        except OSError as e:
+            raise ValueError(f"{out}: cannot write: {e.strerror or e}") from None
+        if self.out.suffix == ".csv":
+            self._csv = csv.DictWriter(self._file, fieldnames=FIELDS, extrasaction="ignore")
+            self._csv.writeheader()
+            self._file.flush()
+        else:
+            self._file.close()
+            self._dump([], [])
+
+    def add(self, result: dict) -> None:
+        self._results.append(result)
+        if self.out.suffix == ".csv":
+            self._csv.writerow(_csv_row(result))
+            self._file.flush()
+        elif time.monotonic() - self._written > 1.0:
+            self._dump([], self._results)
+
+    def finish(self, results: list[dict], rows: list[dict]) -> None:
+        if self.out.suffix == ".csv":
+            self._file.seek(0)
+            self._file.truncate()
+            self._csv.writeheader()
+            self._csv.writerows(_csv_row(r) for r in results)
+            self._file.close()
+        else:
+            self._dump(rows, results)
+
+    def _dump(self, rows: list[dict], results: list[dict]) -> None:
+        text = json.dumps({"summary": strict(rows), "trials": strict(results)}, indent=1,
+                          allow_nan=False)
+        tmp = self.out.with_name(f".{self.out.name}.part")
+        tmp.write_text(text)
+        tmp.replace(self.out)   # a reader never sees half a file
+        self._written = time.monotonic()
+
+
+def strict(value):
+    """A JSON-ready copy in which non-finite numbers are None (JSON has no NaN)."""
+    if isinstance(value, dict):
+        return {k: strict(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [strict(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def _csv_row(r: dict) -> dict:
+    return {k: "" if isinstance(v, float) and not math.isfinite(v) else v for k, v in r.items()}
+
+
 def write(results: list[dict], rows: list[dict], out: Path) -> None:
-    if out.suffix == ".csv":
-        with open(out, "w", newline="") as f:
-            w = csv.DictWriter(f, fieldnames=FIELDS)
-            w.writeheader()
-            w.writerows(results)
-    elif out.suffix == ".json":
-        out.write_text(json.dumps({"summary": rows, "trials": results}, indent=1, default=float))
-    else:
-        raise ValueError(f"{out}: --out must end in .csv or .json")
+    """All of a finished sweep at once (see Writer)."""
+    Writer(out).finish(results, rows)

@@ -50,3 +50,21 @@ def test_a_sweep_on_another_robot_reports_the_law_that_robot_ran():
     (r,) = sweep.execute(trials, jobs=1, progress=None)
     assert r["controller"] == "current_impedance"   # the Kinova's law for a nac task
     assert "current_impedance" in sweep.format_table(sweep.summarise([r])).splitlines()[2]
+
+
+def test_progress_shows_count_and_successes_on_a_terminal_and_nothing_elsewhere():
+    import io
+
+    from rich.console import Console
+
+    from chamfer.progress import Progress
+
+    term = io.StringIO()
+    with Progress(4, "trials", console=Console(file=term, force_terminal=True, width=100)) as bar:
+        for ok in (True, False, True):
+            bar.advance(success=ok)
+    assert "3/4" in term.getvalue() and "2 ok" in term.getvalue()
+    pipe = io.StringIO()
+    with Progress(4, "trials", pipe) as bar:
+        bar.advance(success=True)
+    assert pipe.getvalue() == "" and (bar.done, bar.successes) == (1, 1)

@@ -1,0 +1,239 @@
+"""Where trials run: in this process, in worker processes, or as tasks on a Ray cluster.
+
+A pool maps a function over work items and yields ``(index, result)`` as each item
+finishes, in any order. A worker that dies mid-item (killed, out of memory, a crash in
+native code) or an item that raises does not end the batch: that item comes back as
+``Failed`` with the reason and the others go on. ``KeyboardInterrupt`` in the caller
+stops the workers and cancels what is outstanding; the results already yielded are the
+caller's to keep.
+
+The function must be importable by name (a module-level function): worker processes
+start fresh (spawn: MuJoCo and pinocchio are not fork-safe) and Ray ships it by name.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import signal
+import socket
+from collections import deque
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass
+from multiprocessing.connection import wait
+
+
+@dataclass(frozen=True)
+class Failed:
+    """An item that came back without a result: its worker died, or it raised."""
+
+    reason: str
+
+
+class PoolError(RuntimeError):
+    """The pool cannot start (e.g. a Ray address that does not answer)."""
+
+
+class Serial:
+    """Items one after another in this process (``--jobs 1``)."""
+
+    workers = 1
+
+    def map(self, fn: Callable, items: Sequence) -> Iterator[tuple[int, object]]:
+        for i, item in enumerate(items):
+            yield i, _call(fn, item)
+
+    def close(self) -> None:
+        pass
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+def _serve(conn) -> None:
+    """A worker process: run items from the parent until it sends None. Ctrl-C is the
+    parent's to handle (the terminal sends SIGINT to the whole process group)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    while True:
+        job = conn.recv()
+        if job is None:
+            return
+        fn, i, item = job
+        conn.send((i, _call(fn, item)))
+
+
+def _call(fn: Callable, item):
+    try:
+        return fn(item)
+    except Exception as e:  # noqa: BLE001 - the item's failure, reported as its result
+        return Failed(f"{type(e).__name__}: {e}")
+
+
+def _death(code: int | None) -> str:
+    if code is not None and code < 0:
+        try:
+            return f"worker process killed by {signal.Signals(-code).name}"
+        except ValueError:
+            return f"worker process killed by signal {-code}"
+    return f"worker process exited with code {code}"
+
+
+class Processes:
+    """``jobs`` worker processes, kept for the pool's life (a fresh one replaces a worker
+    that died), each fed one item at a time so a death costs only that item."""
+
+    def __init__(self, jobs: int):
+        self.workers = jobs
+        self._ctx = mp.get_context("spawn")
+        self._procs: list = []   # [process, connection, (index) or None]
+
+    def _start(self):
+        parent, child = self._ctx.Pipe()
+        p = self._ctx.Process(target=_serve, args=(child,), daemon=True)
+        p.start()
+        child.close()
+        entry = [p, parent, None]
+        self._procs.append(entry)
+        return entry
+
+    def map(self, fn: Callable, items: Sequence) -> Iterator[tuple[int, object]]:
+        todo = deque(range(len(items)))
+        while len(self._procs) < min(self.workers, len(items)):
+            self._start()
+        for entry in self._procs:
+            entry[2] = None
+
+        def feed(entry) -> None:
+            if todo and entry[2] is None:
+                i = todo.popleft()
+                entry[2] = i
+                entry[1].send((fn, i, items[i]))
+
+        for entry in list(self._procs):
+            feed(entry)
+        while any(e[2] is not None for e in self._procs):
+            busy = [e for e in self._procs if e[2] is not None]
+            ready = set(wait([e[1] for e in busy] + [e[0].sentinel for e in busy]))
+            for entry in busy:
+                proc, conn, i = entry
+                if conn in ready:
+                    try:
+                        j, result = conn.recv()
+                    except (EOFError, OSError):   # died while sending: handled below
+                        pass
+                    else:
+                        entry[2] = None
+                        yield j, result
+                        feed(entry)
+                        continue
+                if proc.sentinel in ready or not proc.is_alive():
+                    proc.join()
+                    conn.close()
+                    self._procs.remove(entry)
+                    yield i, Failed(_death(proc.exitcode))
+                    if todo:
+                        feed(self._start())
+
+    def close(self) -> None:
+        for proc, conn, i in self._procs:
+            try:
+                if i is None:
+                    conn.send(None)   # idle: a clean exit
+                else:
+                    proc.terminate()  # interrupted mid-item
+            except OSError:
+                pass
+        for proc, conn, _ in self._procs:
+            proc.join(timeout=5)
+            if proc.is_alive():
+                proc.kill()
+                proc.join()
+            conn.close()
+        self._procs = []
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+class Ray:
+    """Items as Ray tasks, one CPU each, no retries (a retried trial would hide a crash).
+
+    ``address``: ``local`` starts Ray in this process with ``cpus`` CPUs, ``auto`` joins
+    the cluster this machine belongs to, ``HOST:PORT`` that cluster's head. The cluster's
+    workers need chamfer installed and the task files at the same paths."""
+
+    def __init__(self, address: str, cpus: int | None = None):
+        try:
+            import ray
+        except ImportError:
+            raise PoolError("Ray is not installed (pip install 'chamfer[ray]')") from None
+        self._ray = ray
+        host, sep, port = address.rpartition(":")
+        if address not in ("local", "auto"):
+            if not sep or not port.isdigit():
+                raise PoolError(f"--ray expects local, auto or HOST:PORT, got {address!r}")
+            # ray.init retries an unreachable head for a minute: ask the port first
+            try:
+                socket.create_connection((host or "127.0.0.1", int(port)), timeout=3).close()
+            except OSError as e:
+                raise PoolError(f"no Ray cluster at {address}: {e.strerror or e}") from None
+        import logging
+
+        kwargs = dict(logging_level=logging.ERROR, log_to_driver=False, configure_logging=True)
+        try:
+            if address == "local":
+                ray.init(num_cpus=cpus, include_dashboard=False, **kwargs)
+            else:
+                ray.init(address=address, **kwargs)
+        except (ConnectionError, RuntimeError, ValueError) as e:
+            raise PoolError(f"cannot join the Ray cluster at {address}: {str(e).splitlines()[0]}") from None
+        self.workers = max(1, int(ray.cluster_resources().get("CPU", 1)))
+        self._remote = None
+
+    def map(self, fn: Callable, items: Sequence) -> Iterator[tuple[int, object]]:
+        ray = self._ray
+        if self._remote is None:
+            self._remote = ray.remote(num_cpus=1, max_retries=0)(_call)
+        refs = {self._remote.remote(fn, item): i for i, item in enumerate(items)}
+        try:
+            while refs:
+                done, _ = ray.wait(list(refs), num_returns=1)
+                for ref in done:
+                    i = refs.pop(ref)
+                    try:
+                        result = ray.get(ref)
+                    except ray.exceptions.RayError as e:   # the worker or its node died
+                        result = Failed(_ray_reason(e))
+                    yield i, result
+        finally:
+            for ref in refs:   # Ctrl-C or the caller stopped early: cancel the rest
+                ray.cancel(ref, force=True)
+
+    def close(self) -> None:
+        self._ray.shutdown()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+def _ray_reason(e: Exception) -> str:
+    name = type(e).__name__
+    first = next((line.strip() for line in str(e).splitlines() if line.strip()), "")
+    if "WorkerCrashed" in name or "died" in first.lower():
+        return f"Ray worker died ({name})"
+    return f"{name}: {first}"[:200]
+
+
+def make_pool(jobs: int = 1, ray: str | None = None):
+    """The pool a command line asks for: ``--ray ADDRESS``, else ``--jobs N``."""
+    if ray:
+        return Ray(ray, cpus=jobs)
+    return Serial() if jobs <= 1 else Processes(jobs)

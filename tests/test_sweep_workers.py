@@ -1,0 +1,133 @@
+"""A sweep survives its workers: a dead worker is its trial's failure, Ctrl-C keeps the
+finished trials, --out is checked before any trial runs and its JSON is strict."""
+
+import csv
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from chamfer import cli, sweep
+from chamfer.pool import Failed, Processes, Serial
+
+TASK = Path(__file__).parent.parent / "tasks" / "peg_in_hole.yaml"
+SWEEP = [sys.executable, "-m", "chamfer.cli", "sweep", str(TASK), "--seed", "1", "--max-time", "3"]
+
+
+def _die_on_two(n: int) -> int:
+    """A work item whose worker is killed (as by the OOM killer or `kill -9`)."""
+    if n == 2:
+        os.kill(os.getpid(), signal.SIGKILL)
+    if n == 3:
+        raise ValueError("bad item")
+    return n * 10
+
+
+def test_a_killed_worker_fails_only_its_item_and_is_replaced():
+    with Processes(2) as pool:
+        got = dict(pool.map(_die_on_two, [0, 1, 2, 3, 4, 5]))
+        assert got[2] == Failed("worker process killed by SIGKILL")
+        assert got[3] == Failed("ValueError: bad item")
+        assert {i: got[i] for i in (0, 1, 4, 5)} == {0: 0, 1: 10, 4: 40, 5: 50}
+        assert dict(pool.map(_die_on_two, [7])) == {0: 70}   # the pool is still whole
+    assert dict(Serial().map(_die_on_two, [3, 1])) == {0: Failed("ValueError: bad item"), 1: 10}
+
+
+def _rows(path: Path) -> list[dict]:
+    return list(csv.DictReader(path.open())) if path.exists() else []
+
+
+def _wait(predicate, timeout=120.0):
+    end = time.monotonic() + timeout
+    while not predicate():
+        assert time.monotonic() < end, "timed out"
+        time.sleep(0.05)
+
+
+def _workers(pid: int) -> list[int]:
+    """The spawned worker processes of ``pid`` (not its resource tracker)."""
+    out = []
+    for d in Path("/proc").iterdir():
+        if not d.name.isdigit():
+            continue
+        try:
+            ppid = int((d / "stat").read_text().rsplit(")", 1)[1].split()[1])
+            cmd = (d / "cmdline").read_bytes()
+        except (OSError, IndexError, ValueError):
+            continue
+        if ppid == pid and b"spawn_main" in cmd:
+            out.append(int(d.name))
+    return out
+
+
+def test_kill_9_of_a_worker_is_that_trials_failure_and_the_sweep_finishes(tmp_path):
+    out = tmp_path / "r.csv"
+    proc = subprocess.Popen([*SWEEP, "--trials", "4", "--jobs", "2", "--out", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        _wait(lambda: len(_rows(out)) >= 1)   # both workers are now inside a trial
+        os.kill(_workers(proc.pid)[0], signal.SIGKILL)
+        stdout, stderr = proc.communicate(timeout=120)
+    finally:
+        proc.kill()
+    assert proc.returncode == 0, stderr
+    rows = _rows(out)
+    assert sorted(int(r["trial"]) for r in rows) == [0, 1, 2, 3]
+    dead = [r for r in rows if r["outcome"] == "error"]
+    assert len(dead) == 1 and dead[0]["fault"] == "worker process killed by SIGKILL"
+    assert "error: worker process killed by SIGKILL (1)" in stdout
+
+
+def _strict_json(text: str):
+    def refuse(name):
+        raise ValueError(f"not JSON: {name}")
+    return json.loads(text, parse_constant=refuse)
+
+
+@pytest.mark.parametrize("jobs", ["1", "2"])
+def test_ctrl_c_stops_cleanly_and_keeps_the_finished_trials(tmp_path, jobs):
+    out = tmp_path / "r.json"
+    # its own process group, signalled as a terminal does on Ctrl-C
+    proc = subprocess.Popen([*SWEEP, "--trials", "8", "--jobs", jobs, "--out", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    try:
+        _wait(lambda: out.exists() and _strict_json(out.read_text())["trials"])
+        os.killpg(proc.pid, signal.SIGINT)
+        stdout, stderr = proc.communicate(timeout=60)
+    finally:
+        proc.kill()
+    assert proc.returncode == 130
+    assert "Traceback" not in stderr, stderr
+    data = _strict_json(out.read_text())
+    done = len(data["trials"])
+    assert 1 <= done < 8 and data["summary"][0]["trials"] == done
+    assert f"interrupted: {done} of 8 finished" in stdout
+    assert not _workers(proc.pid)
+
+
+def test_an_unwritable_out_fails_before_any_trial(tmp_path, capsys):
+    for bad in (tmp_path / "no" / "dir" / "r.json", tmp_path, tmp_path / "r.txt"):
+        assert cli.main(["sweep", str(TASK), "--trials", "50", "--out", str(bad)]) == 2
+        captured = capsys.readouterr()
+        assert captured.out == "" and len(captured.err.strip().splitlines()) == 1, captured.err
+
+
+def test_out_json_is_strict_and_csv_has_no_nan(tmp_path):
+    trial = sweep.plan(TASK, ["nac"], 1, 3)[0]
+    results = [sweep.failed(trial, "worker process killed by SIGKILL")]
+    rows = sweep.summarise(results)
+    assert math.isnan(rows[0]["time_mean"])
+    sweep.write(results, rows, tmp_path / "r.json")
+    data = _strict_json((tmp_path / "r.json").read_text())
+    assert data["summary"][0]["time_mean"] is None and data["trials"][0]["sim_time"] is None
+    assert data["summary"][0]["common_failure"] == "error: worker process killed by SIGKILL (1)"
+    sweep.write(results, rows, tmp_path / "r.csv")
+    (row,) = _rows(tmp_path / "r.csv")
+    assert row["sim_time"] == "" and row["outcome"] == "error"
