@@ -229,14 +229,12 @@ def make_kinova(scene, start_pose_world=None, calibration: dict | None = None, a
     ``link="kortex://[USER@]IP"``: the real arm (hardware/kinova_kortex.py) instead of the
     simulated one, same adapter; it must stand where MOUNT_FROM_TASK says, and already be
     at the start pose (low-level servoing starts where the arm is)."""
-    from chamfer.scenes import FIXTURES, preflight
+    from chamfer.scenes import preflight
 
     from .kinova_plant import ArmTruth, KinovaPlant
 
     cal = load_calibration() if calibration is None else calibration
-    if scene.robot != "kinova_gen3_lite":
-        scene = FIXTURES[scene.fixture](scene.params, scene.seed, scene.task_frame_origin,
-                                        robot="kinova_gen3_lite")
+    scene = scene.for_robot("kinova_gen3_lite")
     o = scene.task_frame_origin
     mount = np.asarray(o, float) + MOUNT_FROM_TASK
     mount_mujoco(scene.mj_model, mount)

@@ -1,37 +1,33 @@
 """Scenes: robot models (MJCF) and fixture builders.
 
 ``build_scene(fixture, params, seed, task_frame_origin)`` looks the fixture up in
-``FIXTURES``; a new fixture is one module with a ``build_<name>`` function plus one line
-here.
+``FIXTURES``; a new fixture is one module with a ``Fixture`` subclass (scenes/fixture.py:
+its geometry and its declared ``params``) plus one line here.
 """
 
 from __future__ import annotations
 
 from .base import Scene, robot_path
-from .forward_clutch import build_forward_clutch
-from .keyed_maze import build_keyed_maze
-from .multi_tier import build_multi_tier
-from .peg_in_hole import build_peg_in_hole
+from .fixture import Fixture, Param
+from .forward_clutch import ForwardClutch
+from .keyed_maze import KeyedMaze
+from .multi_tier import MultiTier
+from .peg_in_hole import PegInHole
 from .preflight import PreflightError
-from .sun_gear import build_sun_gear
+from .sun_gear import SunGear
 
-FIXTURES = {
-    "peg_in_hole": build_peg_in_hole,
-    "multi_tier": build_multi_tier,
-    "sun_gear": build_sun_gear,
-    "keyed_maze": build_keyed_maze,
-    "forward_clutch": build_forward_clutch,
-}
+FIXTURES: dict[str, type[Fixture]] = {f.name: f for f in (
+    PegInHole, MultiTier, SunGear, KeyedMaze, ForwardClutch)}
 
 
 def build_scene(fixture: str, params: dict[str, float] | None, seed: int,
                 task_frame_origin, robot: str = "adeptone") -> Scene:
-    """Compile robot + tool + fixture + floor. Params are SI floats (m, kg, ...)."""
+    """Compile robot + part + fixture + floor. Params are SI floats (m, kg, ...)."""
     try:
         builder = FIXTURES[fixture]
     except KeyError:
         raise KeyError(f"unknown fixture {fixture!r}; known: {sorted(FIXTURES)}") from None
-    return builder(params, seed, task_frame_origin, robot=robot)
+    return builder(params, seed, task_frame_origin, robot=robot).build()
 
 
-__all__ = ["FIXTURES", "PreflightError", "Scene", "build_scene", "robot_path"]
+__all__ = ["FIXTURES", "Fixture", "Param", "PreflightError", "Scene", "build_scene", "robot_path"]

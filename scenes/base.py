@@ -8,6 +8,7 @@ geometry is generated from parameters, never hand-edited XML.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -53,6 +54,16 @@ class Scene:
     ft_site: str = FT_SITE
     tool_mount_body: str = TOOL_MOUNT_BODY
     fixture_body: str = FIXTURE_BODY
+    # the same scene (fixture, params, seed: the same hidden placement) around another
+    # robot: rebuild(robot_name) -> Scene
+    rebuild: Callable[[str], "Scene"] | None = field(default=None, repr=False)
+
+    def for_robot(self, robot: str) -> "Scene":
+        if robot == self.robot:
+            return self
+        if self.rebuild is None:
+            raise ValueError(f"scene {self.fixture!r} cannot be rebuilt for {robot}")
+        return self.rebuild(robot)
 
 
 def robot_path(robot: str) -> Path:
@@ -73,18 +84,6 @@ def contact_class(spec: mujoco.MjSpec) -> mujoco.MjsDefault:
     if default is None:
         raise ValueError("robot MJCF must define default class 'contact'")
     return default
-
-
-def merge_params(defaults: dict[str, float], given: dict[str, float] | None) -> dict[str, float]:
-    """Defaults overridden by ``given``; unknown names are an error (a typo must not
-    silently fall back to a default)."""
-    given = dict(given or {})
-    unknown = set(given) - set(defaults)
-    if unknown:
-        raise KeyError(f"unknown scene parameters {sorted(unknown)}; known: {sorted(defaults)}")
-    out = dict(defaults)
-    out.update({k: float(v) for k, v in given.items()})
-    return out
 
 
 def derive(p: dict[str, float], name: str, value: float, what: str) -> None:

@@ -47,36 +47,35 @@ import shapely.geometry as sg
 import shapely.ops
 
 from . import display, preflight
-from .base import (ALUMINIUM_DENSITY, FIXTURE_BODY, PART_BIT, TOOL_MOUNT_BODY, TOOL_SITE, Scene,
-                   add_floor, add_wrist_compliance, contact_class, load_robot_spec, merge_params,
-                   set_inertial, tool_mount)
+from .base import ALUMINIUM_DENSITY, FIXTURE_BODY, PART_BIT, TOOL_SITE, contact_class, set_inertial, tool_mount
+from .fixture import Fixture, Param, defaults
 
-DEFAULTS: dict[str, float] = {
-    "rings": 5,
-    "hub_radius": 0.030,           # m, the pilot's radius (the hub's root radius)
-    "tooth_height": 0.003,         # m, radial
-    "hub_teeth": 12,
-    "hub_tooth_width": 0.007,      # m, tangential
-    "ring_teeth": 6,               # lugs per ring (divides hub_teeth)
-    "radial_clearance": 0.00023,   # m, bore radius minus pilot radius (004: 0.23 mm)
-    "tooth_clearance": 0.00023,    # m, least gap each side of a lug in its hub gap
-    "tip_clearance": 0.0005,       # m, hub tooth tip to the ring's root wall
-    "ring_thickness": 0.003,       # m
-    "ring_pitch": 0.006,           # m, ring top to ring top (a separator plate between)
-    "ring_outer_radius": 0.045,    # m
-    "eccentricity": 0.0016,        # m, how far a ring may lie off the housing axis (004)
-    "min_offset": 0.0,             # m, rings lie at least this far off (worst case: = eccentricity)
-    "pilot_length": 0.002,         # m, plain hub below the teeth
-    "chamfer": 0.001,              # m, 45° lead-in on the hub teeth's lower side edges
-    "hub_length": 0.0,             # m, pilot included; 0: long enough for the stack
-    "ring_density": 7800.0,        # kg/m^3, steel core plates
-    "ring_friction": 0.6,          # ring on its separator plate (friction material)
-    "hub_friction": 0.3,           # hub on ring teeth, steel on steel, oiled
-    "jam_ring": 0,                 # 0: none; k: ring k's lugs are too wide (a jammed part)
-    "jam_interference": 0.0004,    # m, how much too wide
-    "wrist_stiffness": 5.0e4,      # N/m, passive compliance (RCC) above the hub
-    "wrist_damping": 200.0,        # N·s/m
+PARAMS: dict[str, Param] = {
+    "rings": Param("number", 5, "clutch plates in the stack"),
+    "hub_radius": Param("length", 0.030, "the pilot's radius (the hub's root radius)"),
+    "tooth_height": Param("length", 0.003, "the hub teeth's radial height"),
+    "hub_teeth": Param("number", 12, "teeth around the hub"),
+    "hub_tooth_width": Param("length", 0.007, "a hub tooth's tangential width"),
+    "ring_teeth": Param("number", 6, "lugs per ring (divides hub_teeth)"),
+    "radial_clearance": Param("length", 0.00023, "bore radius minus pilot radius (004: 0.23 mm)"),
+    "tooth_clearance": Param("length", 0.00023, "least gap each side of a lug in its hub gap"),
+    "tip_clearance": Param("length", 0.0005, "hub tooth tip to the ring's root wall"),
+    "ring_thickness": Param("length", 0.003, "a ring's thickness"),
+    "ring_pitch": Param("length", 0.006, "ring top to ring top (a separator plate between)"),
+    "ring_outer_radius": Param("length", 0.045, "a ring's outer radius"),
+    "eccentricity": Param("length", 0.0016, "how far a ring may lie off the housing axis (004)"),
+    "min_offset": Param("length", 0.0, "rings lie at least this far off (worst case: = eccentricity)"),
+    "pilot_length": Param("length", 0.002, "plain hub below the teeth"),
+    "chamfer": Param("length", 0.001, "45° lead-in on the hub teeth's lower side edges"),
+    "hub_length": Param("length", 0.0, "pilot included; 0: long enough for the stack"),
+    "ring_density": Param("number", 7800.0, "steel core plates (kg/m^3)"),
+    "ring_friction": Param("number", 0.6, "ring on its separator plate (friction material)"),
+    "hub_friction": Param("number", 0.3, "hub on ring teeth, steel on steel, oiled"),
+    "jam_ring": Param("number", 0, "0: none; k: ring k's lugs are too wide (a jammed part)"),
+    "jam_interference": Param("length", 0.0004, "how much too wide"),
 }
+DEFAULTS = defaults(PARAMS)  # SI values
+
 BED_BIT = 2
 _BOX, _CYL = mujoco.mjtGeom.mjGEOM_BOX, mujoco.mjtGeom.mjGEOM_CYLINDER
 _SLIDE, _HINGE = mujoco.mjtJoint.mjJNT_SLIDE, mujoco.mjtJoint.mjJNT_HINGE
@@ -310,49 +309,53 @@ def add_housing(spec: mujoco.MjSpec, origin, p: dict[str, float]) -> float:
     return oz + floor_top
 
 
-def build_forward_clutch(params: dict[str, float] | None, seed: int, task_frame_origin,
-                         robot: str = "adeptone") -> Scene:
-    p = merge_params(DEFAULTS, params)
-    if p["hub_length"] <= 0:  # reaches the housing floor with 20 mm to spare above ring 1
-        p["hub_length"] = p["rings"] * p["ring_pitch"] + 0.020
-    check_params(p)
-    origin = np.asarray(task_frame_origin, float).reshape(3)
-    rings = draw_rings(p, np.random.default_rng(seed))
+class ForwardClutch(Fixture):
+    name = "forward_clutch"
+    params = PARAMS
+    part_body = "hub"
+    elliptic_cones = True  # loaded contacts must not creep (multi_tier.py: the same remedy)
 
-    spec = load_robot_spec(robot)
-    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC  # loaded contacts must not creep
-    spec.option.impratio = 100.0                      # (multi_tier.py: the same remedy)
-    hub, hub_mass = add_hub(spec, p)
-    robot_xml = spec.to_xml()  # robot + tool only, rigid: the controller's model
-    add_wrist_compliance(hub, p["wrist_stiffness"], p["wrist_damping"], hub_mass)
-    add_hub_display(spec, hub, p)
-    add_floor(spec)
-    floor_z = add_housing(spec, origin, p)
-    lug = lug_half_width(p, p["tooth_clearance"])
-    for k, ring in enumerate(rings, start=1):
-        jam = k == int(p["jam_ring"])
-        add_ring(spec, k, origin, ring, p,
-                 lug_half_width(p, -p["jam_interference"]) if jam else lug)
-    m = spec.compile()
+    def prepare(self, rng):
+        p = self.p
+        if p["hub_length"] <= 0:  # reaches the housing floor with 20 mm to spare above ring 1
+            p["hub_length"] = p["rings"] * p["ring_pitch"] + 0.020
+        check_params(p)
+        self.rings = draw_rings(p, rng)
 
-    truth = {
-        "rings": [{"top_z": float(origin[2] - (k - 1) * p["ring_pitch"]),
-                   "centre": np.array([origin[0] + r["offset"][0], origin[1] + r["offset"][1]]),
-                   "offset": np.array(r["offset"]), "phase": r["phase"],
-                   "jammed": k == int(p["jam_ring"])}
-                  for k, r in enumerate(rings, start=1)],
-        "hub_mass": hub_mass, "hub_length": p["hub_length"], "floor_z": floor_z,
-        "radial_clearance": p["radial_clearance"], "tooth_clearance": p["tooth_clearance"],
-        "inserted_depth": float(origin[2] - floor_z),  # tool point on the floor
-    }
-    d = mujoco.MjData(m)
-    mujoco.mj_kinematics(m, d)
-    preflight.check_no_interpenetration(m, d, TOOL_MOUNT_BODY, FIXTURE_BODY)
-    for k in range(1, len(rings) + 1):
-        preflight.check_no_interpenetration(m, d, TOOL_MOUNT_BODY, f"ring{k}")
-    check_rings(m, d, truth, p)
-    return Scene(mj_model=m, robot=robot, robot_xml=robot_xml, fixture="forward_clutch",
-                 params=p, seed=seed, task_frame_origin=origin, truth=truth)
+    def add_part(self, spec):
+        _, mass = add_hub(spec, self.p)
+        return mass
+
+    def add_part_display(self, spec, part):
+        add_hub_display(spec, part, self.p)
+
+    def add_fixture(self, spec):
+        p, origin = self.p, self.origin
+        self.floor_z = add_housing(spec, origin, p)
+        lug = lug_half_width(p, p["tooth_clearance"])
+        for k, ring in enumerate(self.rings, start=1):
+            jam = k == int(p["jam_ring"])
+            add_ring(spec, k, origin, ring, p,
+                     lug_half_width(p, -p["jam_interference"]) if jam else lug)
+
+    def truth(self, m):
+        p, origin = self.p, self.origin
+        return {
+            "rings": [{"top_z": float(origin[2] - (k - 1) * p["ring_pitch"]),
+                       "centre": np.array([origin[0] + r["offset"][0], origin[1] + r["offset"][1]]),
+                       "offset": np.array(r["offset"]), "phase": r["phase"],
+                       "jammed": k == int(p["jam_ring"])}
+                      for k, r in enumerate(self.rings, start=1)],
+            "hub_mass": self.part_mass, "hub_length": p["hub_length"], "floor_z": self.floor_z,
+            "radial_clearance": p["radial_clearance"], "tooth_clearance": p["tooth_clearance"],
+            "inserted_depth": float(origin[2] - self.floor_z),  # tool point on the floor
+        }
+
+    def check(self, m, d, truth):
+        check_rings(m, d, truth, self.p)
+
+    def loose_bodies(self):
+        return [f"ring{k}" for k in range(1, len(self.rings) + 1)]
 
 
 def check_params(p: dict[str, float]) -> None:

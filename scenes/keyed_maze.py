@@ -34,27 +34,28 @@ import numpy as np
 import shapely.geometry as sg
 
 from . import display, multi_tier, preflight
-from .base import (FIXTURE_BODY, PART_BIT, TOOL_MOUNT_BODY, Scene, add_floor, add_peg, add_wrist_compliance,
-                   derive, load_robot_spec, merge_params)
+from .base import PART_BIT, add_peg, derive
+from .fixture import Fixture, Param, defaults
 from .geometry import holed_plate, profiled_plate
 
-DEFAULTS: dict[str, float] = {
-    **{k: v for k, v in multi_tier.DEFAULTS.items() if k not in ("layers", "large_hole_fraction")},
-    "circle_layers": 3,            # C, among them the top and the bottom one
-    "small_slot_layers": 2,        # SS
-    "double_slot_layers": 1,       # DS
-    "key_width": 0.013,            # m
-    "key_thickness": 0.009,        # m, flush with the peg's bottom face
-    "key_reach": 0.009,            # m, how far the key juts out of the peg
-    "slot_tolerance": math.radians(5.0),      # turn the key has in an SS slot, peg centred
-    "double_slot_width": math.radians(90.0),  # each DS slot's angular width
-    "slot_reach": 0.0395,          # m, a slot's outer radius (key tip + the peg's play)
-    "max_hole_offset": 0.002,      # m, hole centre from its layer's centre
-    "max_layer_offset": 0.002,     # m, a lower layer's centre from the container's
-    "layer_code": 0,               # 0: order from the seed; else digits, see the module doc
-    "jammed_layer": 0,             # 1-based layer whose slots are too narrow for the key
-    "layers": 0,                   # derived, the layers built (from layer_code or the counts);
-}                                  #   given (a rebuild of this scene), it must agree
+PARAMS: dict[str, Param] = {
+    **{k: v for k, v in multi_tier.PARAMS.items() if k not in ("layers", "large_hole_fraction")},
+    "circle_layers": Param("number", 3, "C layers, among them the top and the bottom one"),
+    "small_slot_layers": Param("number", 2, "SS layers (one small slot)"),
+    "double_slot_layers": Param("number", 1, "DS layers (two opposing slots)"),
+    "key_width": Param("length", 0.013, "the key's width"),
+    "key_thickness": Param("length", 0.009, "the key's thickness, flush with the peg's bottom face"),
+    "key_reach": Param("length", 0.009, "how far the key juts out of the peg"),
+    "slot_tolerance": Param("angle", math.radians(5.0), "turn the key has in an SS slot, peg centred"),
+    "double_slot_width": Param("angle", math.radians(90.0), "each DS slot's angular width"),
+    "slot_reach": Param("length", 0.0395, "a slot's outer radius (key tip + the peg's play)"),
+    "max_hole_offset": Param("length", 0.002, "hole centre from its layer's centre"),
+    "max_layer_offset": Param("length", 0.002, "a lower layer's centre from the container's"),
+    "layer_code": Param("number", 0, "0: order from the seed; else digits, see the module doc"),
+    "jammed_layer": Param("number", 0, "1-based layer whose slots are too narrow for the key"),
+    "layers": Param("number", 0, "derived: the layers built (from layer_code or the counts); given, it must agree"),
+}
+DEFAULTS = defaults(PARAMS)  # SI values
 TYPES = {1: "C", 2: "DS", 3: "SS+", 4: "SS-"}
 
 
@@ -138,54 +139,45 @@ def add_key(spec: mujoco.MjSpec, p: dict[str, float]) -> None:
                  rgba=[0.85, 0.55, 0.3, 1], contype=1 | PART_BIT)
 
 
-def build_keyed_maze(params: dict[str, float] | None, seed: int, task_frame_origin,
-                     robot: str = "adeptone") -> Scene:
-    p = merge_params(DEFAULTS, params)
-    origin = np.asarray(task_frame_origin, float).reshape(3)
-    rng = np.random.default_rng(seed)
-    order = draw_order(p, rng)
-    jammed = int(p["jammed_layer"])
-    if jammed and not (1 <= jammed <= len(order) and order[jammed - 1] != "C"):
-        raise ValueError(f"jammed_layer {jammed}: not a slotted layer of {order}")
-    derive(p, "layers", len(order), f"this maze ({' '.join(order)})")
-    diameters = [p["large_hole"] if k == "C" else p["small_hole"] for k in order]
-    layout = multi_tier.draw_layout(p, rng, diameters=diameters)
+class KeyedMaze(Fixture):
+    name = "keyed_maze"
+    params = PARAMS
+    elliptic_cones = True  # creep: see scenes/multi_tier.py
 
-    spec = load_robot_spec(robot)
-    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC  # creep: see scenes/multi_tier.py
-    spec.option.impratio = 100.0
-    peg_mass = add_peg(spec, p["peg_diameter"], p["peg_length"])
-    add_key(spec, p)
-    robot_xml = spec.to_xml()  # robot + keyed peg, rigid: the controller's model
-    add_wrist_compliance(spec.body("peg"), p["wrist_stiffness"], p["wrist_damping"], peg_mass)
-    add_floor(spec)
-    multi_tier.add_container(spec, origin, p)
-    for k, (kind, lay) in enumerate(zip(order, layout), start=1):
-        boxes, outline = layer_boxes(kind, p, lay["hole_in_layer"], k == jammed)
-        multi_tier.add_layer(spec, k, origin, lay, p, boxes, [outline])
-    m = spec.compile()
+    def prepare(self, rng):
+        p = self.p
+        self.order = order = draw_order(p, rng)
+        self.jammed = jammed = int(p["jammed_layer"])
+        if jammed and not (1 <= jammed <= len(order) and order[jammed - 1] != "C"):
+            raise ValueError(f"jammed_layer {jammed}: not a slotted layer of {order}")
+        derive(p, "layers", len(order), f"this maze ({' '.join(order)})")
+        diameters = [p["large_hole"] if k == "C" else p["small_hole"] for k in order]
+        self.layout = multi_tier.draw_layout(p, rng, diameters=diameters)
 
-    t = p["layer_thickness"]
-    layers = []
-    for k, (kind, lay) in enumerate(zip(order, layout), start=1):
-        (lx, ly), (hx, hy) = lay["layer_xy"], lay["hole_in_layer"]
-        layers.append({
-            "type": kind, "top_z": float(origin[2] - (k - 1) * t), "hole_diameter": lay["hole_diameter"],
-            "hole_centre": np.array([origin[0] + lx + hx, origin[1] + ly + hy]),  # at t = 0
-            "layer_centre": np.array([origin[0] + lx, origin[1] + ly]),
-        })
-    truth = {"order": order, "layers": layers, "jammed_layer": jammed,
-             "peg_diameter": p["peg_diameter"], "peg_length": p["peg_length"], "peg_mass": peg_mass,
-             "layer_thickness": t, "container_floor_z": float(origin[2] - len(order) * t)}
-    d = mujoco.MjData(m)
-    mujoco.mj_kinematics(m, d)
-    multi_tier.check_layers(m, d, truth)
-    check_slots(m, d, truth, p)
-    preflight.check_no_interpenetration(m, d, TOOL_MOUNT_BODY, FIXTURE_BODY)
-    for k in range(1, len(order) + 1):
-        preflight.check_no_interpenetration(m, d, TOOL_MOUNT_BODY, f"layer{k}")
-    return Scene(mj_model=m, robot=robot, robot_xml=robot_xml, fixture="keyed_maze",
-                 params=p, seed=seed, task_frame_origin=origin, truth=truth)
+    def add_part(self, spec):
+        mass = add_peg(spec, self.p["peg_diameter"], self.p["peg_length"])
+        add_key(spec, self.p)
+        return mass
+
+    def add_fixture(self, spec):
+        multi_tier.add_container(spec, self.origin, self.p)
+        for k, (kind, lay) in enumerate(zip(self.order, self.layout), start=1):
+            boxes, outline = layer_boxes(kind, self.p, lay["hole_in_layer"], k == self.jammed)
+            multi_tier.add_layer(spec, k, self.origin, lay, self.p, boxes, [outline])
+
+    def truth(self, m):
+        p, t = self.p, self.p["layer_thickness"]
+        return {"order": self.order, "layers": multi_tier.layer_truth(self.origin, self.layout, t, self.order),
+                "jammed_layer": self.jammed, "peg_diameter": p["peg_diameter"],
+                "peg_length": p["peg_length"], "peg_mass": self.part_mass, "layer_thickness": t,
+                "container_floor_z": float(self.origin[2] - len(self.order) * t)}
+
+    def check(self, m, d, truth):
+        multi_tier.check_layers(m, d, truth)
+        check_slots(m, d, truth, self.p)
+
+    def loose_bodies(self):
+        return [f"layer{k}" for k in range(1, len(self.order) + 1)]
 
 
 def key_fits(m, d, geoms, centre, top_z: float, heading: float, p: dict[str, float],

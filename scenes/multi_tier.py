@@ -34,33 +34,31 @@ import mujoco
 import numpy as np
 
 from . import display, preflight
-from .base import (FIXTURE_BODY, PART_BIT, TOOL_MOUNT_BODY, Scene, add_floor, add_peg, add_wrist_compliance,
-                   load_robot_spec, merge_params, set_inertial)
+from .base import FIXTURE_BODY, PART_BIT, add_peg, set_inertial
+from .fixture import Fixture, Param, defaults
 from .geometry import holed_plate
 
-DEFAULTS: dict[str, float] = {
-    "layers": 6,
-    "layer_width": 0.160,          # m, x
-    "layer_depth": 0.170,          # m, y
-    "layer_thickness": 0.011,      # m
-    "container_width": 0.190,      # m, inside, x
-    "container_depth": 0.200,      # m, inside, y
-    "small_hole": 0.058,           # m
-    "large_hole": 0.074,           # m
-    "large_hole_fraction": 0.5,    # chance that a lower layer's hole is the large one
-    "max_hole_offset": 0.0275,     # m, hole centre from its layer's centre (a disc); with
-                                   #   the layers' 15 mm play, up to 004's 42.5 mm eccentricity
-    "min_eccentricity": 0.0,       # m, lower holes at least this far from the container's
-                                   #   centre at the start (worst-case scenarios)
-    "peg_diameter": 0.051,         # m
-    "peg_length": 0.120,           # m: long enough to pass all six layers
-    "layer_density": 1190.0,       # kg/m^3, plexiglass
-    "layer_friction": 0.6,         # plexiglass on plexiglass (layer on layer, on the container)
-    "peg_friction": 0.3,           # the peg on a layer's hole geometry
-    "segments": 24,                # wedge boxes around each hole
-    "wrist_stiffness": 5.0e4,      # N/m, passive compliance above the peg
-    "wrist_damping": 200.0,        # N·s/m
+PARAMS: dict[str, Param] = {
+    "layers": Param("number", 6, "layers in the stack"),
+    "layer_width": Param("length", 0.160, "a layer's size along x"),
+    "layer_depth": Param("length", 0.170, "a layer's size along y"),
+    "layer_thickness": Param("length", 0.011, "a layer's thickness"),
+    "container_width": Param("length", 0.190, "the container's inside along x"),
+    "container_depth": Param("length", 0.200, "the container's inside along y"),
+    "small_hole": Param("length", 0.058, "the small hole's diameter"),
+    "large_hole": Param("length", 0.074, "the large hole's diameter"),
+    "large_hole_fraction": Param("number", 0.5, "chance that a lower layer's hole is the large one"),
+    "max_hole_offset": Param("length", 0.0275, "hole centre from its layer's centre (a disc); with the layers' 15 mm play, up to 004's 42.5 mm eccentricity"),
+    "min_eccentricity": Param("length", 0.0, "lower holes at least this far from the container's centre at the start (worst-case scenarios)"),
+    "peg_diameter": Param("length", 0.051, "the peg's diameter"),
+    "peg_length": Param("length", 0.120, "the peg's length: long enough to pass all six layers"),
+    "layer_density": Param("number", 1190.0, "the layers' density, plexiglass (kg/m^3)"),
+    "layer_friction": Param("number", 0.6, "plexiglass on plexiglass (layer on layer, on the container)"),
+    "peg_friction": Param("number", 0.3, "the peg on a layer's hole geometry"),
+    "segments": Param("number", 24, "wedge boxes around each hole"),
 }
+DEFAULTS = defaults(PARAMS)  # SI values, for code that draws layouts outside a build
+
 BED_BIT = 2
 _BOX = mujoco.mjtGeom.mjGEOM_BOX
 _SLIDE, _HINGE = mujoco.mjtJoint.mjJNT_SLIDE, mujoco.mjtJoint.mjJNT_HINGE
@@ -197,45 +195,48 @@ def add_layer(spec: mujoco.MjSpec, k: int, origin, layout: dict, p: dict[str, fl
     display.attach(spec, body, f"layer{k}_mesh", display.extrude(profile, t), LAYER_RGBA)
 
 
-def build_multi_tier(params: dict[str, float] | None, seed: int, task_frame_origin,
-                     robot: str = "adeptone") -> Scene:
-    p = merge_params(DEFAULTS, params)
-    origin = np.asarray(task_frame_origin, float).reshape(3)
-    layout = draw_layout(p, np.random.default_rng(seed))
+class MultiTier(Fixture):
+    name = "multi_tier"
+    params = PARAMS
+    elliptic_cones = True  # see the module doc: creep
 
-    spec = load_robot_spec(robot)
-    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC  # see the module doc: creep
-    spec.option.impratio = 100.0
-    peg_mass = add_peg(spec, p["peg_diameter"], p["peg_length"])
-    robot_xml = spec.to_xml()  # robot + tool only, rigid: the controller's model
-    add_wrist_compliance(spec.body("peg"), p["wrist_stiffness"], p["wrist_damping"], peg_mass)
-    add_floor(spec)
-    add_container(spec, origin, p)
-    for k, lay in enumerate(layout, start=1):
-        add_layer(spec, k, origin, lay, p)
-    m = spec.compile()
+    def prepare(self, rng):
+        self.layout = draw_layout(self.p, rng)
 
-    t = p["layer_thickness"]
+    def add_part(self, spec):
+        return add_peg(spec, self.p["peg_diameter"], self.p["peg_length"])
+
+    def add_fixture(self, spec):
+        add_container(spec, self.origin, self.p)
+        for k, lay in enumerate(self.layout, start=1):
+            add_layer(spec, k, self.origin, lay, self.p)
+
+    def truth(self, m):
+        p, origin, t = self.p, self.origin, self.p["layer_thickness"]
+        return {"layers": layer_truth(origin, self.layout, t), "peg_diameter": p["peg_diameter"],
+                "peg_length": p["peg_length"], "peg_mass": self.part_mass, "layer_thickness": t,
+                "container_floor_z": float(origin[2] - len(self.layout) * t)}
+
+    def check(self, m, d, truth):
+        check_layers(m, d, truth)
+
+    def loose_bodies(self):
+        return [f"layer{k}" for k in range(1, len(self.layout) + 1)]
+
+
+def layer_truth(origin, layout: list[dict], t: float, kinds=None) -> list[dict]:
+    """Each layer's top, hole and centre in the world (at t = 0), top layer first."""
     layers = []
-    for k, lay in enumerate(layout, start=1):
+    for k, lay in enumerate(layout):
         (lx, ly), (hx, hy) = lay["layer_xy"], lay["hole_in_layer"]
         layers.append({
-            "top_z": float(origin[2] - (k - 1) * t),
+            **({"type": kinds[k]} if kinds else {}),
+            "top_z": float(origin[2] - k * t),
             "hole_diameter": lay["hole_diameter"],
             "hole_centre": np.array([origin[0] + lx + hx, origin[1] + ly + hy]),  # at t = 0
             "layer_centre": np.array([origin[0] + lx, origin[1] + ly]),
         })
-    truth = {"layers": layers, "peg_diameter": p["peg_diameter"], "peg_length": p["peg_length"],
-             "peg_mass": peg_mass, "layer_thickness": t,
-             "container_floor_z": float(origin[2] - p["layers"] * t)}
-    d = mujoco.MjData(m)
-    mujoco.mj_kinematics(m, d)
-    check_layers(m, d, truth)
-    preflight.check_no_interpenetration(m, d, TOOL_MOUNT_BODY, FIXTURE_BODY)
-    for k in range(1, len(layout) + 1):
-        preflight.check_no_interpenetration(m, d, TOOL_MOUNT_BODY, f"layer{k}")
-    return Scene(mj_model=m, robot=robot, robot_xml=robot_xml, fixture="multi_tier",
-                 params=p, seed=seed, task_frame_origin=origin, truth=truth)
+    return layers
 
 
 def check_layers(m: mujoco.MjModel, d: mujoco.MjData, truth: dict, tol: float = 2e-5) -> None:

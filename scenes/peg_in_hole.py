@@ -12,23 +12,21 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from . import preflight
-from .base import (FIXTURE_BODY, PART_BIT, TOOL_MOUNT_BODY, Scene, add_floor, add_peg, add_wrist_compliance,
-                   contact_class, load_robot_spec, merge_params, set_inertial)
-from . import display
+from . import display, preflight
+from .base import FIXTURE_BODY, PART_BIT, add_peg, contact_class, set_inertial
+from .fixture import Fixture, Param, defaults
 from .geometry import holed_plate
 
-DEFAULTS: dict[str, float] = {
-    "peg_diameter": 0.051,        # m
-    "hole_diameter": 0.058,       # m
-    "plate_thickness": 0.011,     # m
-    "position_uncertainty": 0.015,  # m, half-width of the uniform draw in x and y
-    "peg_length": 0.060,          # m
-    "plate_size": 0.26,           # m, side of the square plate, centred on the hole
-    "segments": 24,               # boxes around the hole (polygon corners +0.25 mm)
-    "wrist_stiffness": 5.0e4,     # N/m, passive compliance (RCC) above the peg, per axis
-    "wrist_damping": 200.0,       # N·s/m
+PARAMS: dict[str, Param] = {
+    "peg_diameter": Param("length", 0.051, "the peg's diameter"),
+    "hole_diameter": Param("length", 0.058, "the hole's diameter (its narrowest opening)"),
+    "plate_thickness": Param("length", 0.011, "the plate's thickness"),
+    "position_uncertainty": Param("length", 0.015, "half-width of the hole centre's uniform draw in x and y"),
+    "peg_length": Param("length", 0.060, "the peg's length"),
+    "plate_size": Param("length", 0.26, "side of the square plate, centred on the hole"),
+    "segments": Param("number", 24, "boxes around the hole (polygon corners +0.25 mm)"),
 }
+DEFAULTS = defaults(PARAMS)  # SI values
 _BOX = mujoco.mjtGeom.mjGEOM_BOX
 
 
@@ -75,41 +73,40 @@ def check_hole(m: mujoco.MjModel, d: mujoco.MjData, truth: dict, tol: float = 2e
         raise preflight.PreflightError("hole wider than hole_diameter")
 
 
-def build_peg_in_hole(params: dict[str, float] | None, seed: int, task_frame_origin,
-                      robot: str = "adeptone") -> Scene:
+class PegInHole(Fixture):
     """Robot + peg + plate with a hole + floor. ``task_frame_origin`` is the nominal hole
-    centre on the plate's top surface (world, m); the true centre is drawn from
-    numpy.default_rng(seed)."""
-    p = merge_params(DEFAULTS, params)
-    origin = np.asarray(task_frame_origin, float).reshape(3)
-    rng = np.random.default_rng(seed)
-    u = p["position_uncertainty"]
-    offset = rng.uniform(-u, u, size=2)
-    centre = np.array([origin[0] + offset[0], origin[1] + offset[1], origin[2]])
+    centre on the plate's top surface (world, m); the true centre is drawn from the seed."""
 
-    spec = load_robot_spec(robot)
-    peg_mass = add_peg(spec, p["peg_diameter"], p["peg_length"])
-    robot_xml = spec.to_xml()  # robot + tool only, rigid: the controller's model
-    add_wrist_compliance(spec.body("peg"), p["wrist_stiffness"], p["wrist_damping"], peg_mass)
-    add_floor(spec)
-    add_plate(spec, centre, p["hole_diameter"], p["plate_thickness"], p["plate_size"],
-              int(p["segments"]))
-    m = spec.compile()
+    name = "peg_in_hole"
+    params = PARAMS
 
-    truth = {
-        "hole_centre": centre,                  # on the plate top surface, world
-        "hole_offset": offset,                  # true minus nominal, x and y
-        "plate_top_z": float(origin[2]),
-        "plate_thickness": p["plate_thickness"],
-        "hole_diameter": p["hole_diameter"],
-        "peg_diameter": p["peg_diameter"],
-        "peg_length": p["peg_length"],
-        "peg_mass": peg_mass,
-        "radial_clearance": 0.5 * (p["hole_diameter"] - p["peg_diameter"]),
-    }
-    d = mujoco.MjData(m)
-    mujoco.mj_kinematics(m, d)
-    check_hole(m, d, truth)
-    preflight.check_no_interpenetration(m, d, TOOL_MOUNT_BODY, FIXTURE_BODY)
-    return Scene(mj_model=m, robot=robot, robot_xml=robot_xml, fixture="peg_in_hole",
-                 params=p, seed=seed, task_frame_origin=origin, truth=truth)
+    def prepare(self, rng):
+        u = self.p["position_uncertainty"]
+        self.offset = rng.uniform(-u, u, size=2)
+        self.centre = np.array([self.origin[0] + self.offset[0], self.origin[1] + self.offset[1],
+                                self.origin[2]])
+
+    def add_part(self, spec):
+        return add_peg(spec, self.p["peg_diameter"], self.p["peg_length"])
+
+    def add_fixture(self, spec):
+        p = self.p
+        add_plate(spec, self.centre, p["hole_diameter"], p["plate_thickness"], p["plate_size"],
+                  int(p["segments"]))
+
+    def truth(self, m):
+        p = self.p
+        return {
+            "hole_centre": self.centre,             # on the plate top surface, world
+            "hole_offset": self.offset,             # true minus nominal, x and y
+            "plate_top_z": float(self.origin[2]),
+            "plate_thickness": p["plate_thickness"],
+            "hole_diameter": p["hole_diameter"],
+            "peg_diameter": p["peg_diameter"],
+            "peg_length": p["peg_length"],
+            "peg_mass": self.part_mass,
+            "radial_clearance": 0.5 * (p["hole_diameter"] - p["peg_diameter"]),
+        }
+
+    def check(self, m, d, truth):
+        check_hole(m, d, truth)

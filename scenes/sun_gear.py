@@ -45,39 +45,36 @@ import mujoco
 import numpy as np
 
 from . import preflight
-from .base import (ALUMINIUM_DENSITY, FIXTURE_BODY, PART_BIT, TOOL_MOUNT_BODY, TOOL_SITE, Scene,
-                   add_floor, add_wrist_compliance, contact_class, derive, load_robot_spec, merge_params,
+from .base import (ALUMINIUM_DENSITY, FIXTURE_BODY, PART_BIT, TOOL_SITE, contact_class, derive,
                    set_inertial, tool_mount)
+from .fixture import Fixture, Param, defaults
 
-DEFAULTS: dict[str, float] = {
-    "sun_teeth": 15,               # a multiple of 3: three planets at 120° mesh alike
-    "planet_teeth": 15,
-    "module": 0.0025,              # m: pitch radius = module x teeth / 2
-    "helix_angle": math.radians(15.0),
-    "backlash": 0.0008,            # m, tangential play of a meshed tooth, both sides
-    "sun_face_width": 0.010,       # m, axial length of the sun's teeth
-    "planet_face_width": 0.012,    # m
-    "shaft_length": 0.030,         # m, sun shaft above the teeth (to the flange)
-    "radial_play": 0.0003,         # m, each planet's radial float, ±
-    "position_uncertainty": 0.0005,  # m, carrier centre drawn within ± this in x and y
-    "phase_fraction": -1,          # -1: the set's rotation drawn from the seed; else fixed,
-                                   #   as a fraction of a pitch (worst-case scenarios)
-    "radial_fraction": -2,         # -2: each planet's float drawn; else all at this x play
-    "burr": 0.0,                   # m, extra thickness of planet 0's teeth (a wrong or
-                                   #   damaged part): > backlash, it jams
-    "confining_ring": 1,           # 1: planets' rotations tied (the ring); 0: free
-    "ring_friction": 0.1,          # N·m, the ring's drag on the coupled planets' rotation
-    "ring_inertia": 6e-4,          # kg·m², the ring's inertia seen at the planets' rotation
-    "planet_damping": 0.002,       # N·m·s/rad, on each planet hinge
-    "radial_stiffness": 2000.0,    # N/m, centring of a planet in its play
-    "friction": 0.3,               # steel on steel, dry-ish
-    "steel_density": 7800.0,       # kg/m^3
-    "wrist_stiffness": 5.0e4,      # N/m, passive compliance (RCC) above the sun
-    "wrist_damping": 200.0,        # N·s/m
-    # derived (0: from the above; given, they must agree), for the program to bind:
-    "tooth_pitch": 0.0,            # rad, 2 pi / sun_teeth
-    "turn_per_mm": 0.0,            # rad, the helix's turn of the sun per mm of descent
+PARAMS: dict[str, Param] = {
+    "sun_teeth": Param("number", 15, "a multiple of 3: three planets at 120° mesh alike"),
+    "planet_teeth": Param("number", 15, "teeth of each planet"),
+    "module": Param("length", 0.0025, "pitch radius = module x teeth / 2"),
+    "helix_angle": Param("angle", math.radians(15.0), "the teeth's helix angle"),
+    "backlash": Param("length", 0.0008, "tangential play of a meshed tooth, both sides"),
+    "sun_face_width": Param("length", 0.010, "axial length of the sun's teeth"),
+    "planet_face_width": Param("length", 0.012, "axial length of the planets' teeth"),
+    "shaft_length": Param("length", 0.030, "sun shaft above the teeth (to the flange)"),
+    "radial_play": Param("length", 0.0003, "each planet's radial float, ±"),
+    "position_uncertainty": Param("length", 0.0005, "carrier centre drawn within ± this in x and y"),
+    "phase_fraction": Param("number", -1, "-1: the set's rotation drawn from the seed; else fixed, as a fraction of a pitch (worst-case scenarios)"),
+    "radial_fraction": Param("number", -2, "-2: each planet's float drawn; else all at this x play"),
+    "burr": Param("length", 0.0, "extra thickness of planet 0's teeth (a wrong or damaged part): > backlash, it jams"),
+    "confining_ring": Param("number", 1, "1: planets' rotations tied (the ring); 0: free"),
+    "ring_friction": Param("torque", 0.1, "the ring's drag on the coupled planets' rotation"),
+    "ring_inertia": Param("number", 6e-4, "the ring's inertia seen at the planets' rotation (kg·m²)"),
+    "planet_damping": Param("rot_damping", 0.002, "on each planet hinge"),
+    "radial_stiffness": Param("stiffness", 2000.0, "centring of a planet in its play"),
+    "friction": Param("number", 0.3, "steel on steel, dry-ish"),
+    "steel_density": Param("number", 7800.0, "the gears' density (kg/m^3)"),
+    "tooth_pitch": Param("angle", 0.0, "derived: 2 pi / sun_teeth (0: from the design; given, it must agree)"),
+    "turn_per_mm": Param("angle", 0.0, "derived: the helix's turn of the sun per mm of descent (0: from the design)"),
 }
+DEFAULTS = defaults(PARAMS)  # SI values
+
 DEPTHS = (0.1, 0.5, 0.9)  # where along the face the clearance is measured (fractions)
 _BOX, _CYL = mujoco.mjtGeom.mjGEOM_BOX, mujoco.mjtGeom.mjGEOM_CYLINDER
 _SLIDE, _HINGE = mujoco.mjtJoint.mjJNT_SLIDE, mujoco.mjtJoint.mjJNT_HINGE
@@ -355,48 +352,49 @@ def check_mesh(m: mujoco.MjModel, d: mujoco.MjData, truth: dict, teeth: list[Too
         raise preflight.PreflightError("the sun enters the planets half a pitch off the mesh")
 
 
-def build_sun_gear(params: dict[str, float] | None, seed: int, task_frame_origin,
-                   robot: str = "adeptone") -> Scene:
-    p = merge_params(DEFAULTS, params)
-    if int(p["sun_teeth"]) % 3:
-        raise ValueError(f"sun_teeth must be a multiple of 3 for three planets, got {int(p['sun_teeth'])}")
-    origin = np.asarray(task_frame_origin, float).reshape(3)
-    rng = np.random.default_rng(seed)
-    pitch = 2.0 * math.pi / int(p["sun_teeth"])
-    lead = math.tan(p["helix_angle"]) / (0.5 * p["module"] * p["sun_teeth"])  # rad per m
-    derive(p, "tooth_pitch", pitch, "sun_teeth")
-    derive(p, "turn_per_mm", lead * 1e-3, "helix_angle, module and sun_teeth")
-    phase = rng.uniform(0.0, pitch)                         # the set's unknown rotation
-    radial = rng.uniform(-1.0, 1.0, size=3) * p["radial_play"]  # where each planet floats
-    if p["phase_fraction"] >= 0:
-        phase = p["phase_fraction"] * pitch
-    if p["radial_fraction"] >= -1:
-        radial = np.full(3, p["radial_fraction"] * p["radial_play"])
-    u = p["position_uncertainty"]
-    offset = rng.uniform(-u, u, size=2)
-    centre = np.array([origin[0] + offset[0], origin[1] + offset[1], origin[2]])
-    form = GearForm(p["module"], p["helix_angle"], tooth_thickness(p))
+class SunGear(Fixture):
+    name = "sun_gear"
+    params = PARAMS
+    part_body = "sun"
 
-    spec = load_robot_spec(robot)
-    sun_mass, teeth = add_sun(spec, p, form)
-    robot_xml = spec.to_xml()  # robot + sun only, rigid: the controller's model
-    add_wrist_compliance(spec.body("sun"), p["wrist_stiffness"], p["wrist_damping"], sun_mass)
-    add_floor(spec)
-    add_planetary(spec, centre, p, form, phase, radial)
-    m = spec.compile()
+    def prepare(self, rng):
+        p, origin = self.p, self.origin
+        if int(p["sun_teeth"]) % 3:
+            raise ValueError(f"sun_teeth must be a multiple of 3 for three planets, got {int(p['sun_teeth'])}")
+        self.pitch = pitch = 2.0 * math.pi / int(p["sun_teeth"])
+        self.lead = lead = math.tan(p["helix_angle"]) / (0.5 * p["module"] * p["sun_teeth"])  # rad per m
+        derive(p, "tooth_pitch", pitch, "sun_teeth")
+        derive(p, "turn_per_mm", lead * 1e-3, "helix_angle, module and sun_teeth")
+        self.phase = rng.uniform(0.0, pitch)                         # the set's unknown rotation
+        self.radial = rng.uniform(-1.0, 1.0, size=3) * p["radial_play"]  # where each planet floats
+        if p["phase_fraction"] >= 0:
+            self.phase = p["phase_fraction"] * pitch
+        if p["radial_fraction"] >= -1:
+            self.radial = np.full(3, p["radial_fraction"] * p["radial_play"])
+        u = p["position_uncertainty"]
+        self.offset = rng.uniform(-u, u, size=2)
+        self.centre = np.array([origin[0] + self.offset[0], origin[1] + self.offset[1], origin[2]])
+        self.form = GearForm(p["module"], p["helix_angle"], tooth_thickness(p))
 
-    entry = mesh_angle(p, form, phase, 0.0)
-    truth = {
-        "gear_centre": centre, "centre_offset": offset, "phase": phase, "radial": radial,
-        "pitch": pitch, "tooth_thickness": form.thickness, "sun_mass": sun_mass,
-        # the sun's rz at which its teeth enter the gaps, wrapped to +- half a pitch
-        "mesh_rz": (entry + 0.5 * pitch) % pitch - 0.5 * pitch,
-        "lead": lead,  # rad per m
-        "top_z": float(origin[2]),
-    }
-    d = mujoco.MjData(m)
-    mujoco.mj_kinematics(m, d)
-    check_mesh(m, d, truth, teeth, p, form)
-    preflight.check_no_interpenetration(m, d, TOOL_MOUNT_BODY, FIXTURE_BODY)
-    return Scene(mj_model=m, robot=robot, robot_xml=robot_xml, fixture="sun_gear",
-                 params=p, seed=seed, task_frame_origin=origin, truth=truth)
+    def add_part(self, spec):
+        mass, self.teeth = add_sun(spec, self.p, self.form)
+        return mass
+
+    def add_fixture(self, spec):
+        add_planetary(spec, self.centre, self.p, self.form, self.phase, self.radial)
+
+    def truth(self, m):
+        pitch = self.pitch
+        entry = mesh_angle(self.p, self.form, self.phase, 0.0)
+        return {
+            "gear_centre": self.centre, "centre_offset": self.offset, "phase": self.phase,
+            "radial": self.radial, "pitch": pitch, "tooth_thickness": self.form.thickness,
+            "sun_mass": self.part_mass,
+            # the sun's rz at which its teeth enter the gaps, wrapped to +- half a pitch
+            "mesh_rz": (entry + 0.5 * pitch) % pitch - 0.5 * pitch,
+            "lead": self.lead,  # rad per m
+            "top_z": float(self.origin[2]),
+        }
+
+    def check(self, m, d, truth):
+        check_mesh(m, d, truth, self.teeth, self.p, self.form)

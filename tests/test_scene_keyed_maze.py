@@ -11,8 +11,9 @@ import pytest
 
 from chamfer.scenes import build_scene
 from chamfer.scenes.geometry import holed_plate, profiled_plate
-from chamfer.scenes.keyed_maze import DEFAULTS, draw_order, feasible, key_fits, slot_half_angle
-from chamfer.scenes.base import PART_BIT, merge_params
+from chamfer.scenes.keyed_maze import PARAMS, draw_order, feasible, key_fits, slot_half_angle
+from chamfer.scenes.base import PART_BIT
+from chamfer.scenes.fixture import merge_params
 from chamfer.scenes import preflight
 
 ORIGIN = (0.55, 0.25, 0.40)
@@ -31,7 +32,7 @@ def free_headings(scene, k, step_deg=1.0):
 
 
 def test_orders_follow_the_seed_and_can_be_assembled():
-    p = merge_params(DEFAULTS, {})
+    p = merge_params(PARAMS, {})
     orders = [tuple(draw_order(p, np.random.default_rng(s))) for s in range(200)]
     assert orders[:5] == [tuple(draw_order(p, np.random.default_rng(s))) for s in range(5)]
     for o in orders:
@@ -133,4 +134,4 @@ def test_profiled_plate_keeps_out_of_the_opening():
         assert not any(inside(b, x, y) for b in boxes), math.degrees(th)
     # the round-hole builder multi_tier uses is unchanged: 4 frame boxes + 24 wedges
     assert len(holed_plate(0.16, 0.17, 0.011, (0.0, 0.0), 0.058)) == 28
-    assert slot_half_angle(merge_params(DEFAULTS, {})) == pytest.approx(math.asin(6.5 / 29) + math.radians(2.5))
+    assert slot_half_angle(merge_params(PARAMS, {})) == pytest.approx(math.asin(6.5 / 29) + math.radians(2.5))

@@ -10,7 +10,8 @@ import pytest
 
 from chamfer.scenes import FIXTURES, PreflightError, build_scene
 from chamfer.scenes import sun_gear as sg
-from chamfer.scenes.base import PART_BIT, merge_params
+from chamfer.scenes.base import PART_BIT
+from chamfer.scenes.fixture import merge_params
 
 ORIGIN = (0.55, 0.25, 0.40)
 
@@ -92,7 +93,7 @@ def test_tooth_thickness_gives_the_backlash_asked_along_the_helical_path(scene):
     sg.check_mesh(m, d, scene.truth, teeth, p, form)  # as built
     for wrong in (0.0004, 0.0016):
         with pytest.raises(PreflightError):
-            sg.check_mesh(m, d, scene.truth, teeth, merge_params(sg.DEFAULTS, dict(p, backlash=wrong)), form)
+            sg.check_mesh(m, d, scene.truth, teeth, merge_params(sg.SunGear.params, dict(p, backlash=wrong)), form)
 
 
 def test_the_helix_needs_rotation_coordinated_with_descent(scene):
