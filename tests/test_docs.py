@@ -1,0 +1,58 @@
+"""The docs: the generated reference matches the code, names what the registries hold,
+the site builds strictly, and the getting-started task file does what the page says."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from chamfer import docgen
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def test_committed_reference_pages_are_what_the_code_generates():
+    stale = [name for name, text in docgen.generate().items()
+             if not (docgen.OUT / name).exists() or (docgen.OUT / name).read_text() != text]
+    assert not stale, f"run `python -m chamfer.docgen`: {stale} differ"
+
+
+def test_reference_names_every_registered_skill_detector_signal_law_and_unit():
+    from chamfer.automata.detectors import REGISTRY as DETECTORS
+    from chamfer.automata.signals import signal_kinds
+    from chamfer.automata.units import UNITS
+    from chamfer.controllers import REGISTRY as LAWS
+    from chamfer.skills import REGISTRY as SKILLS
+
+    pages = docgen.generate()
+    for name in SKILLS:
+        assert f"## `{name}`" in pages["skills.md"]
+    for kind in DETECTORS:
+        assert f"| `{kind}` |" in pages["detectors.md"]
+    for name in signal_kinds(("x", "y", "z", "rz")):
+        assert f"| `{name}` |" in pages["signals.md"]
+    for name in LAWS:
+        assert f"## `{name}`" in pages["controllers.md"]
+    for unit in UNITS:
+        assert f"`{unit}`" in pages["units.md"]
+
+
+def test_the_site_builds_strictly(tmp_path):
+    out = subprocess.run([sys.executable, "-m", "mkdocs", "build", "--strict", "--site-dir", str(tmp_path)],
+                         cwd=ROOT, capture_output=True, text=True, env={"NO_MKDOCS_2_WARNING": "1",
+                                                                        "PATH": "/usr/bin:/bin"})
+    assert out.returncode == 0, out.stderr[-3000:]
+    assert (tmp_path / "getting-started" / "index.html").exists()
+    assert len(list((ROOT / "docs").rglob("*.md"))) >= 6
+
+
+@pytest.mark.parametrize("scenario", ["nominal", "hole too tight"])
+def test_the_getting_started_task_file_runs_its_scenarios(scenario):
+    from chamfer.automata import load_task
+    from chamfer.scenarios import run_scenario
+
+    task = load_task(ROOT / "docs" / "examples" / "first_task.yaml")
+    sc = next(s for s in task.scenarios if s.name == scenario)
+    _, problems = run_scenario(task, sc, sc.seeds[0])
+    assert not problems
