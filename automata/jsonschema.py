@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from ..skills import REGISTRY as SKILLS
 from . import detectors as det
-from .loader import CONTROLLER_TYPES, EXPECT_KEYS, SCENARIO_KEYS, TOP_KEYS
+from .loader import CONTROLLER_TYPES, EXPECT_KEYS, SCENARIO_KEYS, STATISTICAL_KEYS, TOP_KEYS
 from .signals import ALL_AXES, ROBOT_AXES
 from .states import BEHAVIOUR_KEYS, DIRECTIONS, HISTORY, STATE_KEYS, TRANSITION_KEYS
 
@@ -84,9 +84,15 @@ def task_schema() -> dict:
     assert set(state["properties"]) == set(STATE_KEYS)
     expect = _obj({"outcome": {"enum": ["accept", "fault"]}, "time_below": VALUE,
                    "peak_force_below": VALUE, "visited": {"type": "array", "items": {"type": "string"}},
-                   "events": {"type": "array", "items": {"type": "string"}}})
-    assert set(expect["properties"]) == set(EXPECT_KEYS)
+                   "events": {"type": "array", "items": {"type": "string"}},
+                   # with trials: N (a statistical scenario)
+                   "success_rate": _obj({"at_least": {"type": "number", "minimum": 0, "maximum": 1},
+                                         "confidence": {"type": "number", "exclusiveMinimum": 0,
+                                                        "exclusiveMaximum": 1}}, required=("at_least",)),
+                   "time_mean_below": VALUE, "time_p95_below": VALUE})
+    assert set(expect["properties"]) == set(EXPECT_KEYS + STATISTICAL_KEYS)
     scenario = _obj({"name": {"type": "string"}, "seed": {"type": "integer"},
+                     "trials": {"type": "integer", "minimum": 1},
                      "seeds": {"type": "array", "items": {"type": "integer"}},
                      "params": {"type": "object"}, "expect": expect,
                      "inject": {"type": "array", "items": _obj(
@@ -96,6 +102,7 @@ def task_schema() -> dict:
     assert set(scenario["properties"]) == set(SCENARIO_KEYS)
     top = {
         "name": {"type": "string"},
+        "description": {"type": "string"},
         "robot": {"enum": list(ROBOT_AXES)},
         "controller": _obj({"type": {"enum": list(CONTROLLER_TYPES)}, "stiffness": _axes(),
                             "damping": _axes(), "params": {"type": "object"}},

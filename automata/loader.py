@@ -24,14 +24,16 @@ from .source import MDict, MList, apply_includes, apply_overrides, parse_yaml, r
 from .states import parse_behaviour, parse_states, resolve
 from .units import UnitError, parse_quantity
 
-TOP_KEYS = ("name", "robot", "controller", "scene", "task_frame", "start", "variables",
+TOP_KEYS = ("name", "description", "robot", "controller", "scene", "task_frame", "start", "variables",
             "detectors", "behaviours", "initial", "states", "scenarios", "max_time", "include")
 DEFAULT_MAX_TIME = 120.0
 CONTROLLER_TYPES = tuple(LAWS)  # the laws of controllers.REGISTRY, by name
-SCENARIO_KEYS = ("name", "seed", "seeds", "params", "expect", "inject")
+SCENARIO_KEYS = ("name", "seed", "seeds", "trials", "params", "expect", "inject")
 INJECT_KEYS = ("at", "for", "signal", "value", "add")
 WRENCH_SIGNALS = ("fx", "fy", "fz", "tx", "ty", "tz")
 EXPECT_KEYS = ("outcome", "time_below", "peak_force_below", "visited", "events")
+STATISTICAL_KEYS = ("success_rate", "time_mean_below", "time_p95_below")  # with trials: N
+RATE_KEYS = ("at_least", "confidence")
 OUTCOMES = ("accept", "fault")
 REQUIRED_FINALS = ("accept", "fault")
 
@@ -265,6 +267,40 @@ def _injections(ctx: Ctx, m: MDict, scenario: str) -> list[Injection]:
     return out
 
 
+def _trials(ctx: Ctx, m: MDict, sc: ScenarioSpec, task: Task) -> None:
+    """``trials: N`` (with ``seed: S``, default the scene's): a statistical scenario over
+    the seeds S .. S+N-1, judged by its success rate rather than seed by seed."""
+    if "seeds" in m:
+        raise ctx.key_loc(m, "seeds").error("give 'trials' (with 'seed', the first) or 'seeds', not both")
+    sc.trials = _int(ctx, m, "trials", "trials")
+    if sc.trials < 1:
+        raise ctx.val_loc(m, "trials").error(f"trials must be at least 1, got {sc.trials}")
+    first = _int(ctx, m, "seed", "seed") if "seed" in m else (task.scene.seed or 0)
+    sc.seeds = list(range(first, first + sc.trials))
+
+
+def _statistical(ctx: Ctx, em: MDict, ex: Expect) -> None:
+    """``success_rate: {at_least: 0.95, confidence: 0.95}``, ``time_mean_below``,
+    ``time_p95_below``: what a statistical scenario asks of its trials together."""
+    if "success_rate" in em:
+        rm = ctx.mapping(em["success_rate"], "success_rate", ctx.val_loc(em, "success_rate"))
+        ctx.check_keys(rm, RATE_KEYS, "success_rate")
+        ctx.require(rm, "at_least", "success_rate")
+        rate = {}
+        for k, default in (("at_least", None), ("confidence", 0.95)):
+            v = ctx.value(rm, k, "number", f"success_rate {k}") if k in rm else default
+            lo_open = k == "confidence"
+            if not (0.0 < v < 1.0 if lo_open else 0.0 <= v <= 1.0):
+                raise ctx.val_loc(rm, k).error(
+                    f"success_rate {k} must be " + ("between 0 and 1 (exclusive)" if lo_open else "between 0 and 1")
+                    + f", got {v:g}")
+            rate[k] = v
+        ex.success_rate = (rate["at_least"], rate["confidence"])
+    for key in ("time_mean_below", "time_p95_below"):
+        if key in em:
+            setattr(ex, key, ctx.value(em, key, "time", key))
+
+
 def _scenarios(ctx: Ctx, root: MDict, task: Task) -> list[ScenarioSpec]:
     if "scenarios" not in root:
         return []
@@ -284,7 +320,9 @@ def _scenarios(ctx: Ctx, root: MDict, task: Task) -> list[ScenarioSpec]:
         names.add(sc.name)
         if "seed" in m and "seeds" in m:
             raise ctx.key_loc(m, "seeds").error("give 'seed' or 'seeds', not both")
-        if "seed" in m:
+        if "trials" in m:
+            _trials(ctx, m, sc, task)
+        elif "seed" in m:
             sc.seeds = [_int(ctx, m, "seed", "seed")]
         elif "seeds" in m:
             seeds = m["seeds"]
@@ -304,8 +342,11 @@ def _scenarios(ctx: Ctx, root: MDict, task: Task) -> list[ScenarioSpec]:
             sc.inject = _injections(ctx, m, sc.name)
         if "expect" in m:
             em = ctx.mapping(m["expect"], "expect", ctx.val_loc(m, "expect"))
-            ctx.check_keys(em, EXPECT_KEYS, "expect")
+            ctx.check_keys(em, EXPECT_KEYS + (STATISTICAL_KEYS if sc.trials else ()),
+                           "expect" if sc.trials else "expect (the rate keys need 'trials: N')")
             ex = Expect()
+            if sc.trials:
+                _statistical(ctx, em, ex)
             if "outcome" in em:
                 ex.outcome = em["outcome"]
                 if ex.outcome not in OUTCOMES:
@@ -364,6 +405,8 @@ def _load(text, file, overrides, axes) -> Task:
     name = root["name"] if "name" in root else Path(file).stem
     if not isinstance(name, str):
         raise ctx.val_loc(root, "name").error("name must be a string")
+    if "description" in root and not isinstance(root["description"], str):
+        raise ctx.val_loc(root, "description").error("description must be a string (one line)")
     robot = ctx.string(root, "robot", "robot")
     if axes is None:
         if robot not in ROBOT_AXES:

@@ -122,6 +122,11 @@ class Expect:
     peak_force_below: float | None = None
     visited: list[str] = field(default_factory=list)
     events: list[str] = field(default_factory=list)
+    # a statistical scenario's (trials: N): the success rate's one-sided lower confidence
+    # bound must reach at_least, (at_least, confidence); the cycle-time limits, seconds
+    success_rate: tuple[float, float] | None = None
+    time_mean_below: float | None = None
+    time_p95_below: float | None = None
 
 
 @dataclass(frozen=True)
@@ -141,6 +146,7 @@ class Injection:
 class ScenarioSpec:
     name: str
     seeds: list[int] = field(default_factory=list)
+    trials: int | None = None  # a statistical scenario: judged by its rate over the seeds
     params: dict[str, float] = field(default_factory=dict)  # scene parameter overrides
     expect: Expect = field(default_factory=Expect)
     inject: list[Injection] = field(default_factory=list)

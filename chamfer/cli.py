@@ -7,6 +7,10 @@
     chamfer graph TASK [--format mermaid|dot]
     chamfer view RECORDING.rrd
     chamfer sweep TASK [--trials N] [--controller nac,implicit] [--jobs 2] [--seed S] [--out F]
+    chamfer test PATH... [--jobs N] [--junit FILE] [-k PATTERN]
+    chamfer examples [--copy DIR]
+
+TASK is a task file or the name of a shipped example (`chamfer examples` lists them).
 
 Bad input (a task file that does not load) prints one line, ``file:line:col: message``,
 and exits with code 2, without a traceback.
@@ -47,8 +51,7 @@ def _checked(path: str, overrides, action):
     (a bug in the loader included: the user still gets ``file:1:1:``, not a traceback)."""
     from chamfer.automata import TaskError
 
-    if not Path(path).is_file():
-        raise _Exit(f"{path}: no such task file")
+    path = str(_task_path(path))
     try:
         return action(path, overrides)
     except TaskError as e:
@@ -56,6 +59,36 @@ def _checked(path: str, overrides, action):
     except Exception as e:  # noqa: BLE001 - last line of defence, see docstring
         raise _Exit(f"{path}:1:1: internal error while checking the task file: "
                     f"{type(e).__name__}: {e}") from None
+
+
+def _task_path(text: str) -> Path:
+    """A task file from what the user typed: a path, or a shipped example's name."""
+    from .examples import NotFound, resolve
+
+    try:
+        return resolve(text)
+    except NotFound as e:
+        raise _Exit(str(e)) from None
+
+
+def cmd_test(args) -> int:
+    from .testing import BadInput
+    from .testing import main as test_main
+
+    try:
+        return test_main(args)
+    except BadInput as e:
+        raise _Exit(str(e)) from None
+
+
+def cmd_examples(args) -> int:
+    from .examples import NotFound
+    from .examples import main as examples_main
+
+    try:
+        return examples_main(args)
+    except NotFound as e:
+        raise _Exit(str(e)) from None
 
 
 def cmd_validate(args) -> int:
@@ -376,6 +409,17 @@ def main(argv: list[str] | None = None) -> int:
                    help="override a task variable or parameter before checking")
     p.set_defaults(func=cmd_validate)
 
+    p = sub.add_parser("test", help="run every scenario of task files (CI): table, JUnit, exit 1 on a failure")
+    p.add_argument("paths", nargs="+", metavar="PATH", help="task files, directories of them, example names")
+    p.add_argument("--jobs", "-j", type=int, default=1, help="worker processes (default 1)")
+    p.add_argument("--junit", metavar="FILE", help="write a JUnit XML report")
+    p.add_argument("-k", metavar="PATTERN", help="only scenarios whose task:scenario matches (glob or substring)")
+    p.set_defaults(func=cmd_test)
+
+    p = sub.add_parser("examples", help="list the shipped task files, or copy them to edit")
+    p.add_argument("--copy", metavar="DIR", help="copy tasks/ and examples/ (with their parts) into DIR")
+    p.set_defaults(func=cmd_examples)
+
     p = sub.add_parser("schema", help="print the JSON Schema of task files (for editors)")
     p.set_defaults(func=cmd_schema)
 
@@ -388,6 +432,8 @@ def main(argv: list[str] | None = None) -> int:
 
     args = parser.parse_args(argv)
     try:
+        if isinstance(getattr(args, "task", None), str):  # run, sweep, graph, servo: a name is an example
+            args.task = str(_task_path(args.task))
         return args.func(args)
     except _Exit as e:
         print(str(e), file=sys.stderr)

@@ -1,0 +1,194 @@
+"""Chamfer in a user's own repository: shipped examples by name, `chamfer test`, the
+pytest plugin, statistical scenarios (the bound's arithmetic), `chamfer examples`."""
+
+import re
+import subprocess
+import sys
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import pytest
+
+from chamfer.examples import catalogue, description, resolve, task_files
+from chamfer.statistical import RateReport, lower_bound, min_trials
+
+ROOT = Path(__file__).parent.parent
+TASK = ROOT / "tasks" / "peg_in_hole.yaml"
+# seed 16 draws the hole under the start: the peg drops in, a short run
+QUICK = "  - name: drop in\n    seeds: [16]\n    expect: {outcome: accept, time_below: 10 s, visited: [approach, accept]}\n"
+
+
+def chamfer(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "chamfer.cli", *map(str, args)],
+                          capture_output=True, text=True, cwd=cwd)
+
+
+def two_files(folder: Path, scenarios: str = QUICK) -> Path:
+    """A user's folder: a task file whose detectors live in a file it includes."""
+    text = TASK.read_text()
+    head, rest = text.split("\ndetectors:\n", 1)
+    detectors, body = rest.split("\ninitial:", 1)
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "common.yaml").write_text("# shared detectors\ndetectors:\n" + detectors)
+    body = body.split("\nscenarios:\n")[0]
+    (folder / "cell.yaml").write_text("include: common.yaml\n" + head + "\ninitial:" + body
+                                      + "\nscenarios:\n" + scenarios)
+    return folder
+
+
+# -- examples by name -------------------------------------------------------------------
+
+def test_shipped_examples_resolve_by_name_and_list_with_descriptions(tmp_path):
+    shipped = catalogue()
+    assert {"peg_in_hole", "multi_tier", "sun_gear"} <= set(shipped)
+    assert resolve("peg_in_hole") == resolve("peg_in_hole.yaml") == resolve("tasks/peg_in_hole") == TASK.resolve()
+    assert shipped["peg_in_hole"].description.startswith("Peg-in-hole on a simulated AdeptOne")
+    r = chamfer("examples", cwd=tmp_path)
+    assert r.returncode == 0
+    lines = r.stdout.splitlines()
+    assert len(lines) == len(shipped) and any(re.match(r"peg_in_hole\s+Peg-in-hole", l) for l in lines)
+
+
+def test_a_name_that_is_neither_file_nor_example_is_one_line_exit_2(tmp_path):
+    for cmd in (("run", "peg_in_hol"), ("validate", "peg_in_hol"), ("graph", "peg_in_hol"),
+                ("sweep", "peg_in_hol"), ("test", "peg_in_hol")):
+        r = chamfer(*cmd, cwd=tmp_path)
+        assert r.returncode == 2, cmd
+        lines = r.stderr.strip().splitlines()
+        assert len(lines) == 1 and "peg_in_hol" in lines[0] and "peg_in_hole" in lines[0], (cmd, r.stderr)
+
+
+def test_validate_and_graph_take_an_example_name(tmp_path):
+    assert chamfer("validate", "peg_in_hole", cwd=tmp_path).returncode == 0
+    assert "approach" in chamfer("graph", "peg_in_hole", cwd=tmp_path).stdout
+
+
+def test_examples_copy_brings_the_files_to_edit(tmp_path):
+    r = chamfer("examples", "--copy", tmp_path / "mine", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    copied = tmp_path / "mine" / "tasks" / "peg_in_hole.yaml"
+    assert copied.read_text() == TASK.read_text()
+    for ex in catalogue().values():  # every example, with what it includes
+        assert (tmp_path / "mine" / ex.qualified).with_suffix(ex.path.suffix).is_file()
+    assert chamfer("validate", *task_files(tmp_path / "mine"), cwd=tmp_path).returncode == 0
+
+
+def test_descriptions_come_from_the_field_or_the_first_comment(tmp_path):
+    f = tmp_path / "a.yaml"
+    f.write_text("# yaml-language-server: $schema=x.json\n# First line, goes on\n# here. Second one.\nrobot: adeptone\n")
+    assert description(f) == "First line, goes on here."
+    f.write_text("# a comment\ndescription: 'Press fit, 3 mm'\nrobot: adeptone\n")
+    assert description(f) == "Press fit, 3 mm"
+
+
+def test_task_files_skip_fragments_and_foreign_yaml(tmp_path):
+    two_files(tmp_path / "cell")
+    (tmp_path / "cell" / ".github").mkdir()
+    (tmp_path / "cell" / ".github" / "ci.yaml").write_text("robot: nope\n")
+    (tmp_path / "cell" / "other.yaml").write_text("jobs: {build: 1}\n")
+    assert [p.name for p in task_files(tmp_path / "cell")] == ["cell.yaml"]
+
+
+# -- chamfer test -----------------------------------------------------------------------
+
+def test_chamfer_test_passes_a_folder_then_names_the_broken_expectation(tmp_path):
+    folder = two_files(tmp_path / "cell", QUICK + QUICK.replace("drop in", "drop in fast")
+                       .replace("time_below: 10 s", "time_below: 0.5 s"))
+    junit = tmp_path / "report.xml"
+    r = chamfer("test", folder, "--jobs", "2", "--junit", junit, cwd=tmp_path)
+    assert r.returncode == 1, r.stdout + r.stderr
+    fails = [l for l in r.stdout.splitlines() if l.startswith("FAIL")]
+    assert len(fails) == 1
+    assert "cell.yaml" in fails[0] and "'drop in fast'" in fails[0] and "seed 16" in fails[0]
+    assert "expected below 0.5 s" in fails[0]
+    assert re.search(r"drop in\s+│\s+1/1", r.stdout)
+    suite = ET.parse(junit).getroot().find("testsuite")
+    assert suite.get("tests") == "2" and suite.get("failures") == "1"
+    # -k selects (a glob here): only the scenario that holds
+    r = chamfer("test", folder / "cell.yaml", "-k", "*in", cwd=tmp_path)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "1/1 scenarios as expected" in r.stdout
+
+
+def test_chamfer_test_bad_input_is_exit_2(tmp_path):
+    assert chamfer("test", tmp_path, cwd=tmp_path).returncode == 2  # no task files
+    folder = two_files(tmp_path / "cell")
+    r = chamfer("test", folder, "-k", "nothing-like-it", cwd=tmp_path)
+    assert r.returncode == 2 and "no scenarios match" in r.stderr
+    (folder / "cell.yaml").write_text((folder / "cell.yaml").read_text().replace("skill: spiral", "skill: spirale"))
+    r = chamfer("test", folder, cwd=tmp_path)
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and "unknown skill 'spirale'" in r.stderr
+
+
+# -- the pytest plugin ------------------------------------------------------------------
+
+def test_plugin_collects_one_test_per_seed_from_the_ini_option(tmp_path):
+    two_files(tmp_path / "tasks", QUICK.replace("seeds: [16]", "seeds: [16, 16000]"))
+    (tmp_path / "pytest.ini").write_text("[pytest]\nchamfer_tasks = tasks\n")
+    r = subprocess.run([sys.executable, "-m", "pytest", "--collect-only", "-q", "-p", "no:cacheprovider"],
+                       capture_output=True, text=True, cwd=tmp_path)
+    ids = [l for l in r.stdout.splitlines() if "::" in l]
+    assert ids == ["tasks/cell.yaml::drop in[seed16]", "tasks/cell.yaml::drop in[seed16000]"], r.stdout
+
+
+def test_plugin_runs_a_seed_and_reports_the_unmet_expectation(tmp_path):
+    folder = two_files(tmp_path / "cells", QUICK.replace("time_below: 10 s", "time_below: 0.5 s"))
+    r = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
+                        "--chamfer-tasks", str(folder), "-x"], capture_output=True, text=True, cwd=tmp_path)
+    assert r.returncode == 1, r.stdout
+    assert "scenario 'drop in' seed 16: took" in r.stdout and "expected below 0.5 s" in r.stdout
+
+
+# -- statistical scenarios --------------------------------------------------------------
+
+def test_clopper_pearson_lower_bound_against_known_values():
+    # every trial a success: (1 - c)^(1/n); 50 successes cannot show 0.95 at 95 %
+    assert lower_bound(50, 50, 0.95) == pytest.approx(0.05 ** (1 / 50), rel=1e-12)
+    assert lower_bound(50, 50, 0.95) == pytest.approx(0.94184, abs=1e-5)
+    # the exact one-sided bound, beta quantile B(alpha; k, n - k + 1)
+    from scipy.stats import beta
+
+    for k, n, c in ((29, 30, 0.95), (27, 30, 0.90), (1, 10, 0.95), (970, 1000, 0.99)):
+        assert lower_bound(k, n, c) == pytest.approx(beta.ppf(1 - c, k, n - k + 1), rel=1e-9)
+    # one failure in 30: the bound p solves P(X >= 29) = 30 p^29 (1 - p) + p^30 = 0.05
+    p = lower_bound(29, 30, 0.95)
+    assert 30 * p**29 * (1 - p) + p**30 == pytest.approx(0.05, rel=1e-9)
+    assert lower_bound(10, 10, 0.95) == pytest.approx(0.74113, abs=1e-5)
+    assert lower_bound(0, 30, 0.95) == 0.0
+    assert min_trials(0.95, 0.95) == 59 and min_trials(0.90, 0.95) == 29
+
+
+def test_rate_report_figures():
+    rep = RateReport(trials=4, successes=3, first_time=2, times=[10.0, 11.0, 12.0, 13.0], at_least=0.5)
+    assert rep.rate == 0.75 and rep.ftt == 0.5
+    assert rep.time_mean == 11.5 and rep.time_3sigma == pytest.approx(11.5 + 3 * 1.2909944, rel=1e-6)
+    assert "3/4 succeeded" in rep.summary() and "first-time-through 0.500" in rep.summary()
+
+
+def test_statistical_scenario_keys_are_checked_where_written(tmp_path):
+    bad = {"trials: 0": "trials must be at least 1",
+           "trials: 5, seeds: [1]": "not both",
+           "trials: 5, expect: {success_rate: {at_least: 1.5}}": "between 0 and 1",
+           "trials: 5, expect: {success_rate: {at_least: 0.9, confidence: 1}}": "between 0 and 1",
+           "trials: 5, expect: {time_mean_below: 3 mm}": "expects s, got mm",
+           "seeds: [1], expect: {success_rate: {at_least: 0.9}}": "need 'trials: N'"}
+    for body, message in bad.items():
+        folder = two_files(tmp_path / f"t{len(body)}", "  - {name: s, " + body + "}\n")
+        r = chamfer("validate", folder / "cell.yaml", cwd=tmp_path)
+        assert r.returncode == 2 and message in r.stderr, (body, r.stderr)
+        assert re.match(rf"{re.escape(str(folder / 'cell.yaml'))}:\d+:\d+: ", r.stderr)
+
+
+def test_statistical_scenario_in_chamfer_test(tmp_path):
+    folder = two_files(tmp_path / "cell", "  - {name: robust, trials: 1, seed: 16, expect: "
+                       "{success_rate: {at_least: 0.05, confidence: 0.9}, time_mean_below: 60 s}}\n"
+                       "  - {name: too sure, trials: 1, seed: 16, expect: {success_rate: {at_least: 0.5}}}\n")
+    r = chamfer("test", folder, "--jobs", "2", cwd=tmp_path)
+    line = next(l for l in r.stdout.splitlines() if l.startswith("cell:robust:"))
+    # one success: the bound is 1 - confidence
+    assert "1/1 succeeded" in line and "bound 0.100" in line and "first-time-through 1.000" in line, r.stdout
+    assert "mean+3sd" in line
+    fail = next(l for l in r.stdout.splitlines() if l.startswith("FAIL"))
+    assert "'too sure'" in fail and "1 trials cannot show it even if all succeed (needs 5)" in fail
+    assert r.returncode == 1
