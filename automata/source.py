@@ -186,31 +186,48 @@ def apply_overrides(root: MDict, overrides: dict[str, str]) -> None:
     name is a variable (``--set layers=4``); a dotted path reaches any value."""
     for key, text in overrides.items():
         where = f"<override {key}>"
-        parts = key.split(".")
-        if len(parts) == 1:
-            variables = root.get("variables")
-            if not isinstance(variables, MDict) or key not in variables:
-                names = ", ".join(variables) if isinstance(variables, MDict) else "none"
-                raise TaskError(where, 1, 1, f"override {key!r}: no variable {key!r} "
-                                f"(variables: {names}); use a dotted path for other values")
-            parts = ["variables", key]
-        node = root
-        for p in parts[:-1]:
-            if isinstance(node, MList) and p.isdigit() and int(p) < len(node):
-                node = node[int(p)]
-            elif isinstance(node, MDict) and p in node:
-                node = node[p]
-            else:
-                raise TaskError(where, 1, 1, f"override {key!r}: no {p!r} in the task file")
-            if not isinstance(node, (MDict, MList)):
-                raise TaskError(where, 1, 1, f"override {key!r}: {p!r} is not a section")
+        node, last = _parent(root, key)
         value = parse_yaml(text, where) if isinstance(text, str) else text
-        last = parts[-1]
         loc = Loc(where, 1, 1)
         if isinstance(node, MList):
-            if not (last.isdigit() and int(last) < len(node)):
-                raise TaskError(where, 1, 1, f"override {key!r}: bad index {last!r}")
             node[int(last)] = value
             node.locs[int(last)] = loc
         else:
             node.put(last, value, node.kloc.get(last, loc), loc)
+
+
+def value_at(root: MDict, key: str):
+    """The value an override ``key`` would replace (TaskError if the file has none)."""
+    node, last = _parent(root, key)
+    if isinstance(node, MList):
+        return node[int(last)]
+    if last not in node:
+        raise TaskError(f"<override {key}>", 1, 1, f"override {key!r}: no {last!r} in the task file")
+    return node[last]
+
+
+def _parent(root: MDict, key: str) -> tuple[MDict | MList, str]:
+    """The section an override ``key`` writes into, and the key or index within it."""
+    where = f"<override {key}>"
+    parts = key.split(".")
+    if len(parts) == 1:
+        variables = root.get("variables")
+        if not isinstance(variables, MDict) or key not in variables:
+            names = ", ".join(variables) if isinstance(variables, MDict) else "none"
+            raise TaskError(where, 1, 1, f"override {key!r}: no variable {key!r} "
+                            f"(variables: {names}); use a dotted path for other values")
+        parts = ["variables", key]
+    node = root
+    for p in parts[:-1]:
+        if isinstance(node, MList) and p.isdigit() and int(p) < len(node):
+            node = node[int(p)]
+        elif isinstance(node, MDict) and p in node:
+            node = node[p]
+        else:
+            raise TaskError(where, 1, 1, f"override {key!r}: no {p!r} in the task file")
+        if not isinstance(node, (MDict, MList)):
+            raise TaskError(where, 1, 1, f"override {key!r}: {p!r} is not a section")
+    last = parts[-1]
+    if isinstance(node, MList) and not (last.isdigit() and int(last) < len(node)):
+        raise TaskError(where, 1, 1, f"override {key!r}: bad index {last!r}")
+    return node, last

@@ -6,7 +6,8 @@
     chamfer schema
     chamfer graph TASK [--format mermaid|dot]
     chamfer view RECORDING.rrd
-    chamfer sweep TASK [--trials N] [--controller nac,implicit] [--jobs 2] [--seed S] [--out F]
+    chamfer sweep TASK [--trials N] [--controller nac,implicit] [--jobs 2 | --ray ADDR] [--seed S] [--out F]
+    chamfer tune TASK --param PATH=LO..HI ... [--seeds K] [--trials N] [--confirm N] [--out best.yaml]
     chamfer test PATH... [--jobs N] [--junit FILE] [-k PATTERN]
     chamfer examples [--copy DIR]
 
@@ -26,8 +27,16 @@ from pathlib import Path
 EXIT_USAGE = 2
 
 
-def _parse_sets(items: list[str]) -> dict[str, str]:
+def _parse_sets(items: list[str], files: list[str] = ()) -> dict[str, str]:
+    """``--set-file F`` (each a mapping, as `chamfer tune --out` writes) then ``--set``."""
     out = {}
+    for f in files or ():
+        from .tune import TuneError, read_set_file
+
+        try:
+            out.update(read_set_file(f))
+        except TuneError as e:
+            raise _Exit(f"chamfer: --set-file {e}") from None
     for item in items:
         key, sep, value = item.partition("=")
         if not sep or not key.strip():
@@ -137,7 +146,7 @@ def cmd_run(args) -> int:
     from .summary import format_summary
     from .telemetry import EventLogSink
 
-    task = _load(args.task, _parse_sets(args.set))
+    task = _load(args.task, _parse_sets(args.set, args.set_file))
     from chamfer.hardware import ROBOTS
 
     if args.robot and args.robot not in ROBOTS:
@@ -236,7 +245,7 @@ def seed_range(text: str) -> list[int]:
 def cmd_sweep(args) -> int:
     from . import sweep
 
-    overrides = _parse_sets(args.set)
+    overrides = _parse_sets(args.set, args.set_file)
     task = _load(args.task, overrides)
     names = [c.strip() for c in args.controller.split(",") if c.strip()]
     # without --controller: the task's law, as the robot runs it (the Kinova maps nac to
@@ -253,6 +262,8 @@ def cmd_sweep(args) -> int:
     from .pool import PoolError, make_pool
 
     try:   # before any trial runs: a bad path or address loses nothing
+        if args.plot and Path(args.plot).suffix.lower() not in (".png", ".svg", ".pdf"):
+            raise ValueError(f"--plot {args.plot}: must end in .png, .svg or .pdf")
         out = sweep.Writer(Path(args.out)) if args.out else None
         pool = make_pool(args.jobs, args.ray)
     except (ValueError, PoolError) as e:
@@ -272,7 +283,33 @@ def cmd_sweep(args) -> int:
     if out:
         out.finish(results, rows)
         print(f"\nresults {args.out}")
+    if args.plot and results:
+        from .plots import plot_sweep
+
+        try:
+            plot_sweep(results, Path(args.plot))
+        except (ValueError, OSError) as e:
+            raise _Exit(f"chamfer sweep: --plot {args.plot}: {e}") from None
+        print(f"plot {args.plot}")
     return status
+
+
+def cmd_tune(args) -> int:
+    from . import tune
+    from .pool import PoolError
+
+    overrides = _parse_sets(args.set, args.set_file)
+    _load(args.task, overrides)
+    if args.controller:
+        args.controller = _law(args.controller, "chamfer tune")
+    from chamfer.hardware import ROBOTS
+
+    if args.robot and args.robot not in ROBOTS:
+        raise _Exit(f"chamfer tune: unknown robot {args.robot!r} (known: {', '.join(ROBOTS)})")
+    try:
+        return tune.main(args, overrides)
+    except (tune.TuneError, PoolError) as e:
+        raise _Exit(f"chamfer tune: {e}") from None
 
 
 def cmd_view(args) -> int:
@@ -334,6 +371,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--controller", help="override the task's controller (nac, implicit)")
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                    help="override a task variable or parameter")
+    p.add_argument("--set-file", action="append", default=[], metavar="FILE",
+                   help="overrides from a YAML mapping (as `chamfer tune --out` writes); --set wins")
     p.add_argument("--realtime", action="store_true", help="pace simulated time to wall time")
     p.add_argument("--scenario", help="run one of the task's scenarios (its params, injected faults, "
                                       "first seed) and check its expectations")
@@ -362,8 +401,40 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seed", type=int, help="first scene seed (default: the task file's)")
     p.add_argument("--max-time", type=float, help="simulated seconds per trial")
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE")
+    p.add_argument("--set-file", action="append", default=[], metavar="FILE",
+                   help="overrides from a YAML mapping (as `chamfer tune --out` writes); --set wins")
     p.add_argument("--out", help="write every trial to a .csv or .json file")
+    p.add_argument("--plot", metavar="FILE.png", help="time histogram per controller, success per seed range")
     p.set_defaults(func=cmd_sweep)
+
+    p = sub.add_parser("tune", help="search parameters for the shortest cycle under a success constraint")
+    p.add_argument("task")
+    p.add_argument("--param", action="append", required=True, metavar="PATH=LO..HI",
+                   help="a --set path and its range in units (speed=5mm/s..40mm/s), integers "
+                        "(passes=1..4) or choices (a|b|c); repeat for more")
+    p.add_argument("--trials", type=int, default=30, help="candidates (a resumed study counts its own)")
+    p.add_argument("--seeds", type=int, default=4, help="trials per candidate, the same seeds for each")
+    p.add_argument("--seed", type=int, help="first tuning seed (default: the task file's)")
+    p.add_argument("--objective", help="expression over time_mean, time_p95, time_std, "
+                                       "peak_force_mean, success_rate (default: time_mean)")
+    p.add_argument("--min-success", type=float, default=1.0,
+                   help="success rate a candidate needs over its seeds (default 1.0)")
+    p.add_argument("--sampler", choices=("tpe", "cmaes"), default="tpe")
+    p.add_argument("--confirm", type=int, default=10,
+                   help="fresh seeds on which the best and the task's own values are re-run")
+    p.add_argument("--jobs", type=int, default=2, help="worker processes")
+    p.add_argument("--ray", metavar="ADDRESS", help="run the trials on Ray: local, auto or HOST:PORT")
+    p.add_argument("--storage", metavar="FILE", help="Optuna journal file: resume the study")
+    p.add_argument("--study", help="study name in --storage (default: the task file's name)")
+    p.add_argument("--controller", help="the law to tune under (default: the task's)")
+    p.add_argument("--robot", help="run on this robot instead of the task's")
+    p.add_argument("--max-time", type=float, help="simulated seconds per trial")
+    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE")
+    p.add_argument("--set-file", action="append", default=[], metavar="FILE",
+                   help="overrides from a YAML mapping (as `chamfer tune --out` writes); --set wins")
+    p.add_argument("--out", metavar="FILE.yaml", help="write the best values (if confirmed)")
+    p.add_argument("--plot", metavar="FILE.png", help="objective by candidate, parameter importance")
+    p.set_defaults(func=cmd_tune)
 
     p = sub.add_parser("view", help="open a Rerun recording (.rrd) in the viewer")
     p.add_argument("recording")
