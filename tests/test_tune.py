@@ -1,0 +1,102 @@
+"""`chamfer tune`: parameters checked against the task file, the objective through the
+restricted evaluator, a small study end to end (resumed from its journal), --set-file."""
+
+import math
+from pathlib import Path
+
+import pytest
+
+from chamfer import cli, tune
+
+TASK = Path(__file__).parent.parent / "tasks" / "peg_in_hole.yaml"
+SPEED = "states.search.behaviour.params.speed"
+
+
+def _tune(*args):
+    return cli.main(["tune", str(TASK), *args])
+
+
+@pytest.mark.parametrize("param, message", [
+    (f"{SPEED}x=5mm/s..40mm/s", "no 'speedx' in the task file"),
+    ("states.nowhere.behaviour.params.speed=5mm/s..40mm/s", "no 'nowhere' in the task file"),
+    ("nosuchvariable=1..3", "no variable 'nosuchvariable'"),
+    (f"{SPEED}=5..40", "the task's value is '15 mm/s'; the range is without units"),
+    (f"{SPEED}=40mm/s..5mm/s", "LO must be below HI"),
+    (f"{SPEED}=5mm/s..5mm/s", "LO must be below HI"),
+    (f"{SPEED}=5mm/s..40N", "are different quantities"),
+    (f"{SPEED}=5mm/s..1e400mm/s", "finite"),
+    (f"{SPEED}=5mm/s", "expected LO..HI or a|b|c"),
+    (f"{SPEED}=a|a", "two or more distinct values"),
+    ("speed", "expects PATH=LO..HI"),
+])
+def test_bad_parameters_are_one_line_exit_2(param, message, capsys):
+    assert _tune("--param", param, "--trials", "1") == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and message in err, err
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--ray", "127.0.0.1:1"], "no Ray cluster at 127.0.0.1:1"),
+    (["--objective", "__import__('os')"], "--objective"),
+    (["--objective", "time_mean > 3"], "is a condition"),
+    (["--objective", "cycle_time"], "--objective"),
+    (["--min-success", "0"], "--min-success"),
+    (["--out", "best.txt"], "must end in .yaml"),
+    (["--out", "/nonexistent/dir/best.yaml"], "cannot write there"),
+])
+def test_bad_options_are_one_line_exit_2(args, message, capsys):
+    assert _tune("--param", f"{SPEED}=5mm/s..40mm/s", "--trials", "1", *args) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and message in err, err
+
+
+def test_parameters_take_the_values_units_integers_and_choices():
+    root_params = tune.read_params(TASK, [f"{SPEED}=5mm/s..0.04m/s"], {})
+    (p,) = root_params
+    assert (p.kind, p.low, p.high, p.unit) == ("float", 5.0, 40.0, "mm/s")
+    assert p.text(12.5) == "12.5 mm/s"
+    assert tune.own_values(TASK, root_params) == {SPEED: pytest.approx(15.0)}
+
+
+def test_the_objective_is_an_expression_over_the_statistics():
+    stats = {"time_mean": 4.0, "time_p95": 6.0, "time_std": 1.0, "peak_force_mean": 20.0,
+             "success_rate": 1.0}
+    assert tune.Objective("0.8 * time_mean + 0.2 * peak_force_mean")(stats) == pytest.approx(7.2)
+    assert tune.Objective(None)(stats) == 4.0
+    assert tune.Objective("time_p95")(stats | {"time_p95": math.nan}) == math.inf
+
+
+def test_statistics_count_failures_at_the_time_limit_only_for_the_optimiser():
+    rs = [{"outcome": "accept", "sim_time": 4.0, "peak_force": 10.0},
+          {"outcome": "accept", "sim_time": 6.0, "peak_force": 20.0},
+          {"outcome": "timeout", "sim_time": 30.0, "peak_force": 12.0}]
+    s = tune.statistics_of(rs)
+    assert (s["time_mean"], s["peak_force_mean"], s["success_rate"]) == (5.0, 15.0, pytest.approx(2 / 3))
+    assert tune.statistics_of(rs, max_time=60.0)["time_mean"] == pytest.approx(70.0 / 3)
+
+
+def test_set_file_is_read_as_overrides_and_set_wins(tmp_path):
+    f = tmp_path / "best.yaml"
+    p = tune.Param(SPEED, "float", 5.0, 40.0, "mm/s")
+    tune.write_best(f, [p], {SPEED: 22.5}, ["a comment"])
+    assert tune.read_set_file(str(f)) == {SPEED: "22.5 mm/s"}
+    assert cli._parse_sets([f"{SPEED}=30 mm/s"], [str(f)]) == {SPEED: "30 mm/s"}
+    (tmp_path / "bad.yaml").write_text("- a\n- b\n")
+    with pytest.raises(cli._Exit, match="expects a mapping"):
+        cli._parse_sets([], [str(tmp_path / "bad.yaml")])
+
+
+def test_a_small_study_finds_values_confirms_them_and_resumes(tmp_path, capsys):
+    journal, best = tmp_path / "s.journal", tmp_path / "best.yaml"
+    common = ["--param", f"{SPEED}=10mm/s..30mm/s", "--seeds", "1", "--seed", "3", "--jobs", "1",
+              "--storage", str(journal), "--out", str(best), "--confirm", "1"]
+    assert _tune("--trials", "2", *common) == 0
+    out = capsys.readouterr().out
+    assert "2 candidates" in out and "confirmation on fresh seeds 4..4" in out
+    assert "tuned " in out and "task's own" in out
+    if best.exists():   # written only when it did at least as well on seed 4
+        assert SPEED in tune.read_set_file(str(best))
+    assert _tune("--trials", "3", *common) == 0   # resumed: one more candidate
+    assert "3 candidates" in capsys.readouterr().out
+    assert _tune("--trials", "3", *common[:-4], "--seeds", "2") == 2   # other settings
+    assert "was made with other settings" in capsys.readouterr().err
