@@ -168,11 +168,6 @@ class Ray:
     workers need chamfer installed and the task files at the same paths."""
 
     def __init__(self, address: str, cpus: int | None = None):
-        try:
-            import ray
-        except ImportError:
-            raise PoolError("Ray is not installed (pip install 'chamfer[ray]')") from None
-        self._ray = ray
         host, sep, port = address.rpartition(":")
         if address not in ("local", "auto"):
             if not sep or not port.isdigit():
@@ -182,6 +177,11 @@ class Ray:
                 socket.create_connection((host or "127.0.0.1", int(port)), timeout=3).close()
             except OSError as e:
                 raise PoolError(f"no Ray cluster at {address}: {e.strerror or e}") from None
+        try:
+            import ray
+        except ImportError:
+            raise PoolError("Ray is not installed (pip install 'chamfer[ray]')") from None
+        self._ray = ray
         import logging
 
         kwargs = dict(logging_level=logging.ERROR, log_to_driver=False, configure_logging=True)
