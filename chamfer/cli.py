@@ -245,6 +245,7 @@ def seed_range(text: str) -> list[int]:
 def cmd_sweep(args) -> int:
     from . import sweep
 
+    args.task = str(_task_path(args.task))   # the workers load the file itself
     overrides = _parse_sets(args.set, args.set_file)
     task = _load(args.task, overrides)
     names = [c.strip() for c in args.controller.split(",") if c.strip()]
@@ -298,6 +299,7 @@ def cmd_tune(args) -> int:
     from . import tune
     from .pool import PoolError
 
+    args.task = str(_task_path(args.task))
     overrides = _parse_sets(args.set, args.set_file)
     _load(args.task, overrides)
     if args.controller:
