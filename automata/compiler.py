@@ -66,6 +66,7 @@ class StateProgram:
     by_event: dict[str, list[TransitionProgram]] = field(default_factory=dict)
     chain: tuple[str, ...] = ()  # root ... self
     controller: str | None = None  # the law while active: its own, else its parent's
+    modifiers: dict[str, dict[str, Any]] = field(default_factory=dict)  # wiggle: its params
 
 @dataclass
 class Program:
@@ -120,12 +121,14 @@ def compile_task(task: Task) -> Program:
             initial=prefix + st.initial if st.initial else None,
             initial_choices=[(g.fn if g is not None else None, prefix + c) for g, c, _ in st.initial_choices],
             final=st.final,
-            skill_cls=SKILLS[b.skill] if b and b.skill else None,
+            # a wiggle without a skill wiggles about the entry pose
+            skill_cls=SKILLS[b.skill] if b and b.skill else SKILLS["hold"] if b and b.modifiers else None,
             skill_params=dict(b.params) if b else {},
             stiffness=_frozen(stiff), damping=_frozen(damp), force=_frozen(force),
             force_mask=_frozen(mask), events=events, entry=list(st.entry), exit=list(st.exit),
             chain=(parent.chain if parent else ()) + (st.path,),
-            controller=st.controller or (parent.controller if parent else None))
+            controller=st.controller or (parent.controller if parent else None),
+            modifiers=dict(b.modifiers) if b else {})
         states[st.path] = sp
         specs[st.path] = st
         for c in st.states.values():

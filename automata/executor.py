@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..controllers.behaviour import Behaviour
+from ..skills import MODIFIERS
 from ..skills import REGISTRY as SKILLS
 from .compiler import FAULT_STATE, Program
 from .expressions import Expr
@@ -267,7 +268,9 @@ class Executor:
             inherits = any(states[a].skill_cls is not None for a in sp.chain[:-1])
             cls = sp.skill_cls or (None if inherits else SKILLS["hold"])
             if cls is not None:
-                sk = cls(**self._params(sp))
+                sk = cls(**self._params(sp.skill_params))
+                for mod, values in sp.modifiers.items():  # wiggle: on top of the skill
+                    sk = MODIFIERS[mod](sk, self.axes, **self._params(values))
                 sk.start(self._pose, t)
                 self._skills[path] = sk
             else:
@@ -275,9 +278,9 @@ class Executor:
         self.final = sp.final
         self.outcome = sp.name if sp.final else None  # "accept" or "fault" (or another final)
 
-    def _params(self, sp) -> dict:
+    def _params(self, values: dict) -> dict:
         env = self.env
-        return {k: (v.fn(env) if isinstance(v, Expr) else v) for k, v in sp.skill_params.items()}
+        return {k: (v.fn(env) if isinstance(v, Expr) else v) for k, v in values.items()}
 
     def _exit(self, path: str) -> None:
         sk = self._skills.get(path)

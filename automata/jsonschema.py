@@ -10,6 +10,7 @@ say (units that fit the quantity, names that resolve, reachability) stays with
 
 from __future__ import annotations
 
+from ..skills import MODIFIERS
 from ..skills import REGISTRY as SKILLS
 from . import detectors as det
 from .loader import CONTROLLER_TYPES, EXPECT_KEYS, SCENARIO_KEYS, STATISTICAL_KEYS, TOP_KEYS
@@ -36,10 +37,12 @@ def _axes(value=VALUE) -> dict:
     return _obj({a: value for a in ALL_AXES})
 
 
-def _skill_params(name) -> dict:
+def _skill_params(name, table=SKILLS) -> dict:
     props = {}
-    for k, p in SKILLS[name].params.items():
-        if p.quantity == "axis":
+    for k, p in table[name].params.items():
+        if p.choices:
+            props[k] = {"enum": list(p.choices), "description": p.doc}
+        elif p.quantity == "axis":
             props[k] = {"enum": list(ALL_AXES), "description": p.doc}
         elif p.quantity == "direction":
             props[k] = {"enum": list(DIRECTIONS), "description": p.doc}
@@ -52,6 +55,7 @@ def _behaviour() -> dict:
     props = {"use": {"type": "string", "description": "a template of 'behaviours:'"},
              "skill": {"enum": sorted(SKILLS)}, "params": {"type": "object"},
              "force": _axes(), "stiffness": _axes(), "damping": _axes()}
+    props |= {mod: _skill_params(mod, MODIFIERS) for mod in MODIFIERS}
     assert set(props) == set(BEHAVIOUR_KEYS)
     per_skill = [{"if": {"properties": {"skill": {"const": n}}, "required": ["skill"]},
                   "then": {"properties": {"params": _skill_params(n)}}} for n in sorted(SKILLS)]

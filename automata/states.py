@@ -9,16 +9,17 @@ and detector is known. A behaviour may start from a named template of ``behaviou
 
 from __future__ import annotations
 
+from ..skills import MODIFIERS
 from ..skills import REGISTRY as SKILLS
 from . import detectors as det
 from .context import IDENT, Ctx, show, suggest
 from .schema import SEPARATOR, BehaviourSpec, Loc, Reset, StateSpec, Task, TransitionSpec
 from .source import MDict, MList
-from .units import UnitError, parse_value
+from .units import UnitError, axis_kind, parse_value
 
 STATE_KEYS = ("behaviour", "transitions", "final", "states", "initial", "entry", "exit", "controller")
-BEHAVIOUR_KEYS = ("use", "skill", "params", "force", "stiffness", "damping")
-MERGED = ("params", "force", "stiffness", "damping")
+BEHAVIOUR_KEYS = ("use", "skill", "params", "force", "stiffness", "damping", *MODIFIERS)
+MERGED = ("params", "force", "stiffness", "damping", *MODIFIERS)
 TRANSITION_KEYS = ("on", "if", "do", "to", "resume", "history", "priority")
 HISTORY = ("shallow", "deep")
 DIRECTIONS = ("+x", "-x", "+y", "-y")
@@ -67,21 +68,42 @@ def parse_behaviour(ctx: Ctx, m: MDict, state: str) -> BehaviourSpec:
     elif "params" in m:
         raise ctx.key_loc(m, "params").error(f"{what}: params without a skill")
     if b.skill:
-        specs = SKILLS[b.skill].params
         pm = ctx.mapping(m.get("params"), f"params of skill {b.skill!r}", ctx.val_loc(m, "params"))
-        for k in pm:
-            if k not in specs:
-                raise ctx.key_loc(pm, k).error(
-                    f"skill {b.skill!r} has no parameter {k!r} (parameters: {', '.join(specs) or 'none'}){suggest(k, specs)}")
-            b.params[k] = _param(ctx, pm, k, specs[k].quantity, f"{b.skill} {k}")
-        missing = [k for k, p in specs.items() if p.default is None and k not in pm]
-        if missing:
-            raise (pm.loc if pm else m.loc).error(f"skill {b.skill!r} needs parameter {missing[0]!r}")
+        b.params = _params(ctx, pm, SKILLS[b.skill].params, f"skill {b.skill!r}", b.skill, m.loc)
+    for mod, cls in MODIFIERS.items():  # wiggle: {...}, on top of the skill's attractor
+        if mod in m:
+            mm = ctx.mapping(m[mod], f"{mod} of {what}", ctx.val_loc(m, mod))
+            b.modifiers[mod] = _params(ctx, mm, cls.params, mod, mod, mm.loc)
     for sect in ("force", "stiffness", "damping"):
         if sect in m:
             sm = ctx.mapping(m[sect], f"{sect} of state {state!r}", ctx.val_loc(m, sect))
             setattr(b, sect, ctx.axis_values(sm, sect, sect))
     return b
+
+
+def _params(ctx: Ctx, pm: MDict, specs: dict, owner: str, short: str, loc: Loc) -> dict:
+    """The values of a parameter table (a skill's, a modifier's), each checked against its
+    declaration; every required one present."""
+    out = {}
+    for k in pm:
+        if k not in specs:
+            raise ctx.key_loc(pm, k).error(
+                f"{owner} has no parameter {k!r} (parameters: {', '.join(specs) or 'none'}){suggest(k, specs)}")
+        spec = specs[k]
+        if spec.choices:
+            if pm[k] not in spec.choices:
+                raise ctx.val_loc(pm, k).error(
+                    f"{short} {k}: {show(pm[k])} is not one of {', '.join(spec.choices)}{suggest(str(pm[k]), spec.choices)}")
+            out[k] = pm[k]
+            continue
+        quantity = spec.quantity
+        if quantity == "axis_length":  # an angle on a rotational axis, a length on the others
+            quantity = axis_kind("length", str(pm["axis"] if "axis" in pm else specs["axis"].default))
+        out[k] = _param(ctx, pm, k, quantity, f"{short} {k}")
+    missing = [k for k, p in specs.items() if p.default is None and k not in pm]
+    if missing:
+        raise (pm.loc if pm else loc).error(f"{owner} needs parameter {missing[0]!r}")
+    return out
 
 
 def _param(ctx: Ctx, pm: MDict, k: str, quantity: str, what: str):

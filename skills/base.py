@@ -19,9 +19,10 @@ import numpy as np
 class Param:
     """One skill parameter as the task file writes it: its quantity and default."""
 
-    quantity: str  # "length", "speed", "angle", "time", "force", "number", ...
-    default: float | None = None  # None: required
+    quantity: str  # "length", "speed", "angle", "time", "force", "number", "choice", ...
+    default: float | str | None = None  # None: required
     doc: str = ""
+    choices: tuple[str, ...] = ()  # a "choice" parameter: one of these names
 
 
 class Skill(ABC):

@@ -5,7 +5,15 @@ accelerations and decelerations of a raster pattern").
 r = a·θ with a = pitch / 2π. Every point of the disc lies within pitch/2 of the path, so a
 hole whose centre may sit anywhere is visited when pitch/2 is below the radial clearance
 (hole radius − peg radius). By default pitch = 1.5 × clearance: a 25 % margin for the
-attractor-to-part lag of soft springs. The attractor moves at a constant path speed.
+attractor-to-part lag of soft springs.
+
+By default the spiral winds out from where the skill starts at a constant path
+``speed``, done at ``max_radius``. ``direction: in`` walks the same spiral backwards:
+a straight move out to its outer end at ``speed``, then inwards, done at the centre (for
+a hole more likely far from the nominal point than near it). ``angular_rate`` > 0 turns
+the spiral at that constant rate instead (θ = rate·t, closed form; the path speed then
+grows with the radius, a·rate·sqrt(1 + θ²)): the slow centre of a spiral a compliant
+arm could not follow at constant speed, at the price of speed outside.
 """
 
 import math
@@ -20,13 +28,22 @@ def _arc_length(a: float, th: float) -> float:
     return 0.5 * a * (th * math.sqrt(1.0 + th * th) + math.asinh(th))
 
 
+# the spiral's geometry, shared with twist_spiral
+PATH_PARAMS = {
+    "clearance": Param("length", None, "radial clearance, hole radius minus peg radius"),
+    "pitch": Param("length", 0.0, "distance between turns; 0: 1.5 × clearance"),
+    "speed": Param("speed", 0.01, "attractor speed along the path"),
+    "max_radius": Param("length", None, "search ends (done) at this radius"),
+}
+
+
 class Spiral(Skill):
     name = "spiral"
-    params = {
-        "clearance": Param("length", None, "radial clearance, hole radius minus peg radius"),
-        "pitch": Param("length", 0.0, "distance between turns; 0: 1.5 × clearance"),
-        "speed": Param("speed", 0.01, "attractor speed along the path"),
-        "max_radius": Param("length", None, "search ends (done) at this radius"),
+    params = PATH_PARAMS | {
+        "direction": Param("choice", "out", "out: from the centre to max_radius; in: from max_radius "
+                           "(reached by a straight move) to the centre", choices=("out", "in")),
+        "angular_rate": Param("angular_speed", 0.0, "turn at this constant rate instead of at a "
+                              "constant path speed; 0: constant speed"),
     }
 
     def _begin(self):
@@ -35,6 +52,8 @@ class Spiral(Skill):
             raise ValueError("spiral pitch must be positive")
         self.a = pitch / (2 * math.pi)
         self.theta = 0.0
+        self.theta_max = self.p["max_radius"] / self.a
+        self.length = _arc_length(self.a, self.theta_max)  # of the whole spiral
 
     def _theta_at(self, s: float) -> float:
         # Newton on arc_length(θ) = s, warm-started from the last θ: two steps suffice
@@ -57,8 +76,41 @@ class Spiral(Skill):
         dth = self.p["speed"] / (self.a * math.sqrt(1.0 + th * th))
         return r * c, r * si, self.a * (c - th * si) * dth, self.a * (si + th * c) * dth
 
+    def _at_angle(self, th: float, dth: float) -> tuple[float, float, float, float]:
+        """Point and velocity at angle θ turning at dθ/dt."""
+        c, si = math.cos(th), math.sin(th)
+        return self.a * th * c, self.a * th * si, self.a * (c - th * si) * dth, self.a * (si + th * c) * dth
+
+    def _inward(self, t: float) -> tuple[float, float, float, float]:
+        """direction: in. The move out to the outer end along its direction, then the
+        spiral from θ_max back to 0."""
+        v, rate, th_max = self.p["speed"], self.p["angular_rate"], self.theta_max
+        lead = self.p["max_radius"]
+        if v * t < lead:
+            c, si = math.cos(th_max), math.sin(th_max)
+            return v * t * c, v * t * si, v * c, v * si
+        t -= lead / v
+        if rate > 0:
+            th = th_max - rate * t
+        else:
+            s = self.length - v * t
+            th = self._theta_at(s) if s > 0 else 0.0
+            rate = v / (self.a * math.sqrt(1.0 + th * th))
+        if th <= 0.0:
+            self.done = True
+            return 0.0, 0.0, 0.0, 0.0
+        self.theta = th
+        return self._at_angle(th, -rate)
+
     def attractor(self):
-        dx, dy, vx, vy = self.offset(self.p["speed"] * self.elapsed)
+        if self.p["direction"] == "in":
+            dx, dy, vx, vy = self._inward(self.elapsed)
+        elif self.p["angular_rate"] > 0:
+            th = min(self.p["angular_rate"] * self.elapsed, self.theta_max)
+            self.done = th >= self.theta_max
+            dx, dy, vx, vy = self._at_angle(th, 0.0 if self.done else self.p["angular_rate"])
+        else:
+            dx, dy, vx, vy = self.offset(self.p["speed"] * self.elapsed)
         pose = self.origin.copy()
         pose[0] += dx
         pose[1] += dy

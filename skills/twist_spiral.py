@@ -20,14 +20,14 @@ import math
 import numpy as np
 
 from .base import Param
-from .spiral import Spiral
+from .spiral import PATH_PARAMS, Spiral
 
 RZ = -1  # rz is the last task axis (x y z rz; x y z rx ry rz)
 
 
 class TwistSpiral(Spiral):
     name = "twist_spiral"
-    params = Spiral.params | {
+    params = PATH_PARAMS | {
         "x": Param("length", math.nan, "spiral centre, task frame; NaN: where the skill starts"),
         "y": Param("length", math.nan, "spiral centre, task frame; NaN: where the skill starts"),
         "turn_speed": Param("angular_speed", 1.0, "flange turning rate"),

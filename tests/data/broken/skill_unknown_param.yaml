@@ -1,4 +1,4 @@
-# expect: 26:20: skill 'spiral' has no parameter 'clearence' (parameters: clearance, pitch, speed, max_radius); did you mean 'clearance'?
+# expect: 26:20: skill 'spiral' has no parameter 'clearence' (parameters: clearance, pitch, speed, max_radius, direction, angular_rate); did you mean 'clearance'?
 robot: adeptone
 controller:
   type: nac

@@ -1,0 +1,75 @@
+# Peg-in-hole with a circle search on a hexagonal lattice: the built-in fixture (a 51 mm
+# peg, a 58 mm hole somewhere within ±15 mm of the nominal centre), searched by
+# concentric hexagons 0.933 × step apart out to the square's corner (15 mm × √2 = 21.2
+# mm), step = 1.5 × the 3.5 mm radial clearance (docs/choosing-a-search.md: every point
+# of the disc then lies within step/2 of the path). `pattern: circles` walks circles.
+name: search-circle
+robot: adeptone
+controller:
+  type: nac
+  stiffness: {x: 2000 N/m, y: 2000 N/m, z: 2000 N/m, rz: 20 N*m/rad}
+  damping:   {x: 300 N*s/m, y: 300 N*s/m, z: 600 N*s/m, rz: 2 N*m*s/rad}
+
+scene:
+  fixture: peg_in_hole
+  seed: 1
+  params:
+    peg_diameter: 51 mm
+    hole_diameter: 58 mm
+    plate_thickness: 11 mm
+    position_uncertainty: 15 mm
+
+task_frame:
+  origin: [0.55 m, 0.25 m, 0.40 m]
+start: {x: 0 mm, y: 0 mm, z: 25 mm, rz: 0 deg}
+
+variables:
+  z0: 0 mm
+  depth: 9 mm
+
+detectors:
+  contact:       {signal: fz, above: 8 N, hold: 20 ms}
+  force_dropped: {signal: fz, below: 2 N, hold: 30 ms}
+  inserted:      {signal: z0 - z, above: depth}
+  in_hole:       {signal: z, below: -depth}
+  too_long:      {after: 60 s}
+
+initial: approach
+states:
+  approach:
+    behaviour: {skill: press, params: {axis: z, force: -15 N}, damping: {z: 1500 N*s/m}}
+    transitions:
+      - {on: contact, do: [z0 = z], to: search}
+      - {on: in_hole, to: accept}
+      - {on: too_long, to: fault}
+  search:
+    behaviour:
+      skill: circle
+      params: {pattern: hexagon, step: 5.25 mm, max_radius: 21.2 mm, speed: 15 mm/s}
+      force: {z: -10 N}
+    transitions:
+      - {on: force_dropped, do: [z0 = z], to: insert}
+      - {on: done, to: fault}    # the disc is covered: no hole in it
+  insert:
+    behaviour: {skill: press, params: {axis: z, force: -20 N}}
+    transitions:
+      - {on: inserted, to: accept}
+      - {on: contact, if: abs(z0 - z) < 2 mm, to: search, resume: true}   # false found hole
+      - {on: too_long, to: fault}
+  accept: {final: true}
+  fault: {final: true}
+
+scenarios:
+  - name: nominal
+    seeds: [1, 2, 3, 4, 5]
+    expect: {outcome: accept, time_below: 30 s, peak_force_below: 80 N,
+             visited: [approach, search, insert, accept]}
+  - name: false found hole          # a sensor dropout mid-search: the rings resume where they were
+    seeds: [4]
+    inject: [{at: 4 s, for: 80 ms, signal: fz, value: 0 N}]
+    expect: {outcome: accept, time_below: 30 s, peak_force_below: 80 N,
+             visited: [approach, search, insert, search, insert, accept]}
+  - name: hole outside the disc     # 27 mm off in y: beyond max_radius, the rings run out
+    seeds: [1]
+    params: {position_uncertainty: 30 mm}
+    expect: {outcome: fault, time_below: 40 s, visited: [approach, search, fault], events: [contact, done]}

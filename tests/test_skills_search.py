@@ -1,0 +1,283 @@
+"""The search patterns (raster, lissajous, circle, spiral's modes) and wiggle: velocity
+against the finite difference of the position, coverage of their area, done, suspend
+and resume, bounded work per tick."""
+
+import math
+import time
+
+import numpy as np
+import pytest
+
+from chamfer.skills import MODIFIERS, REGISTRY
+
+ORIGIN = np.array([0.1, -0.2, 0.3, 0.4])
+DT = 1e-3
+
+CASES = {
+    "raster": ("raster", dict(width=0.02, height=0.012, step=0.003, speed=0.015)),
+    "raster_one_row_step": ("raster", dict(width=0.01, height=0.004, step=0.004, speed=0.02)),
+    "lissajous": ("lissajous", dict(amplitude_x=0.01, amplitude_y=0.008, freq_x=0.3, freq_y=0.33,
+                                    cycles=10.0)),
+    "lissajous_phase": ("lissajous", dict(amplitude_x=0.01, amplitude_y=0.008, freq_x=0.3, freq_y=0.33,
+                                          phase=1.2, cycles=10.0)),
+    "circles": ("circle", dict(pattern="circles", step=0.003, max_radius=0.01, speed=0.015)),
+    "hexagon": ("circle", dict(pattern="hexagon", step=0.003, max_radius=0.01, speed=0.015)),
+    "spiral_in": ("spiral", dict(clearance=0.002, max_radius=0.01, speed=0.015, direction="in")),
+    "spiral_rate": ("spiral", dict(clearance=0.002, max_radius=0.01, angular_rate=2.0)),
+    "spiral_rate_in": ("spiral", dict(clearance=0.002, max_radius=0.01, angular_rate=2.0, direction="in")),
+}
+# (half-width x, half-width y, largest allowed distance from the path) of the area each covers
+AREAS = {
+    "raster": (0.01, 0.006, 0.0015), "raster_one_row_step": (0.005, 0.002, 0.00205),
+    "lissajous": (0.01, 0.008, 1.1 * 0.01 / 10), "lissajous_phase": (0.01, 0.008, 2.1 * 0.01 / 10),
+    "circles": (0.007, 0.007, 0.0015), "hexagon": (0.007, 0.007, 0.0015),
+    # a spiral's last turn covers its disc out to max_radius - pitch/2
+    "spiral_in": (0.006, 0.006, 0.0015), "spiral_rate": (0.006, 0.006, 0.0015),
+    "spiral_rate_in": (0.006, 0.006, 0.0015),
+}
+
+
+def walk(name, params, t_max=200.0, origin=ORIGIN):
+    sk = REGISTRY[name](**params)
+    sk.start(origin, 0.0)
+    poses, vels, t = [], [], 0.0
+    while not sk.done and t < t_max:
+        p, v = sk.update(t)
+        poses.append(p.copy())
+        vels.append(v.copy())
+        t += DT
+    return sk, np.array(poses), np.array(vels)
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_velocity_is_the_derivative_of_the_position(case):
+    name, params = CASES[case]
+    sk, P, V = walk(name, params)
+    assert sk.done, f"{case} never done"
+    fd = (P[2:] - P[:-2]) / (2 * DT)  # central difference, at the samples 1..n-2
+    err = np.abs(fd - V[1:-1]).max(axis=1)
+    scale = np.abs(V).max()
+    # corners (raster, hexagon, lead-ins) make isolated ticks differ; everywhere else they agree
+    assert np.mean(err > 1e-3 * scale) < 0.005, f"{case}: velocity disagrees on {np.mean(err > 1e-3 * scale):.1%}"
+    assert np.median(err) < 1e-4 * scale
+    assert np.all(P[:, 2:] == ORIGIN[2:]), "only x and y move"
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_the_attractor_never_jumps(case):
+    name, params = CASES[case]
+    _, P, V = walk(name, params)
+    step = np.linalg.norm(np.diff(P[:, :2], axis=0), axis=1)
+    assert np.linalg.norm(P[0, :2] - ORIGIN[:2]) < 1e-12, "starts where the skill starts"
+    assert step.max() <= 1.01 * np.linalg.norm(V[:, :2], axis=1).max() * DT + 1e-12
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_every_point_of_the_area_lies_near_the_path(case):
+    name, params = CASES[case]
+    _, P, _ = walk(name, params)
+    hx, hy, within = AREAS[case]
+    path = P[::5, :2] - ORIGIN[:2]
+    grid = np.stack(np.meshgrid(np.linspace(-hx, hx, 31), np.linspace(-hy, hy, 31)), -1).reshape(-1, 2)
+    d = np.array([np.min(np.hypot(*(path - g).T)) for g in grid])
+    assert d.max() < within, f"{case}: a point {d.max() * 1e3:.2f} mm from the path"
+
+
+@pytest.mark.parametrize("case", ["raster", "lissajous_phase", "hexagon", "spiral_in", "spiral_rate"])
+def test_suspended_search_resumes_where_it_was(case):
+    name, params = CASES[case]
+    sk = REGISTRY[name](**params)
+    sk.start(ORIGIN, 0.0)
+    for t in np.arange(0.0, 3.0, DT):
+        sk.update(t)
+    before = sk.update(3.0)[0]
+    sk.suspend(3.0)
+    sk.resume(10.0)
+    assert np.allclose(sk.update(10.0)[0], before)
+    for t in np.arange(10.0, 10.5, DT):
+        sk.update(t)
+    assert np.allclose(sk.update(10.5)[0], _at(name, params, 3.5), atol=1e-9)
+
+
+def _at(name, params, t_end):
+    sk = REGISTRY[name](**params)
+    sk.start(ORIGIN, 0.0)
+    for t in np.arange(0.0, t_end, DT):
+        sk.update(t)
+    return sk.update(t_end)[0]
+
+
+def test_raster_rows_are_evenly_spaced_within_step_and_it_ends_on_the_far_edge():
+    _, P, _ = walk("raster", dict(width=0.02, height=0.01, step=0.003, speed=0.02))
+    ys = np.unique(np.round(P[:, 1] - ORIGIN[1], 9)[np.abs(np.diff(P[:, 0], prepend=0)) > 1e-6])
+    rows = ys[np.isin(np.round(ys, 6), np.round(np.linspace(-0.005, 0.005, 5), 6))]
+    assert len(rows) >= 5  # 10 mm at most 3 mm apart: 5 rows, 2.5 mm apart
+    assert P[-1, 1] - ORIGIN[1] == pytest.approx(0.005)
+
+
+def test_spiral_defaults_are_unchanged():
+    # the default spiral (out, constant speed) is today's: same attractor on every tick
+    a = REGISTRY["spiral"](clearance=0.0035, speed=0.015, max_radius=0.023)
+    b = REGISTRY["spiral"](clearance=0.0035, speed=0.015, max_radius=0.023, direction="out", angular_rate=0.0)
+    a.start(ORIGIN, 0.0)
+    b.start(ORIGIN, 0.0)
+    for t in np.arange(0.0, 2.0, DT):
+        pa, va = a.update(t)
+        pb, vb = b.update(t)
+        assert np.array_equal(pa, pb) and np.array_equal(va, vb)
+
+
+def test_spiral_in_reaches_the_outer_end_first_and_is_done_at_the_centre():
+    sk, P, _ = walk("spiral", dict(clearance=0.002, max_radius=0.01, speed=0.015, direction="in"))
+    r = np.hypot(*(P[:, :2] - ORIGIN[:2]).T)
+    assert r.max() == pytest.approx(0.01, abs=2e-5)
+    k = int(np.argmax(r))
+    assert np.all(np.diff(r[k:][::50]) <= 1e-9), "winds inwards"
+    assert r[-1] < 1e-4 and sk.done
+
+
+def test_constant_angular_rate_spiral_turns_at_its_rate():
+    _, P, _ = walk("spiral", dict(clearance=0.002, max_radius=0.01, angular_rate=2.0))
+    theta = np.unwrap(np.arctan2(*(P[100:, :2] - ORIGIN[:2]).T[::-1]))
+    assert np.median(np.diff(theta)) / DT == pytest.approx(2.0, rel=1e-3)
+
+
+def test_per_tick_work_does_not_grow_along_the_search():
+    # closed forms: a tick late in a large search costs what an early one does
+    for name, params in (("raster", dict(width=0.2, height=0.2, step=0.001, speed=0.5)),
+                         ("circle", dict(pattern="hexagon", step=0.001, max_radius=0.1, speed=0.5)),
+                         ("circle", dict(step=0.001, max_radius=0.1, speed=0.5))):
+        sk = REGISTRY[name](**params)
+        sk.start(ORIGIN, 0.0)
+        costs = []
+        for t0 in (1.0, 60.0):
+            c0 = time.perf_counter()
+            for k in range(2000):
+                sk.update(t0 + k * DT)
+            costs.append(time.perf_counter() - c0)
+        assert not sk.done
+        assert costs[1] < 3 * costs[0] + 2e-3, f"{name}: {costs}"
+
+
+def test_wiggle_adds_a_sinusoid_on_its_axis_and_keeps_the_skill_s_state():
+    axes = ("x", "y", "z", "rz")
+    inner = REGISTRY["press"](axis="z", force=-20.0)
+    w = MODIFIERS["wiggle"](inner, axes, axis="rz", amplitude=math.radians(2), frequency=3.0)
+    w.start(ORIGIN, 0.0)
+    assert w.axis_forces() == {"z": -20.0} and w.started and not w.done
+    P, V = zip(*[(p.copy(), v.copy()) for p, v in (w.update(t) for t in np.arange(0, 1, DT))])
+    P, V = np.array(P), np.array(V)
+    assert np.allclose(P[:, :3], ORIGIN[:3])
+    assert P[0, 3] == ORIGIN[3]  # starts at zero offset: no jump
+    assert np.abs(P[:, 3] - ORIGIN[3]).max() == pytest.approx(math.radians(2), rel=1e-3)
+    fd = (P[2:, 3] - P[:-2, 3]) / (2 * DT)
+    assert np.allclose(fd, V[1:-1, 3], atol=1e-4 * np.abs(V[:, 3]).max())
+    assert np.array_equal(inner.origin, ORIGIN), "the wrapped skill's own arrays are not touched"
+    w.suspend(1.0)
+    w.resume(5.0)  # in phase after the pause
+    assert w.update(5.0)[0][3] == pytest.approx(ORIGIN[3] + math.radians(2) * math.sin(2 * math.pi * 3.0 * 1.0))
+
+
+def test_wiggle_passes_done_through():
+    inner = REGISTRY["raster"](width=0.002, height=0.002, step=0.002, speed=0.05)
+    w = MODIFIERS["wiggle"](inner, ("x", "y", "z", "rz"), axis="x", amplitude=0.0005, frequency=2.0)
+    w.start(ORIGIN, 0.0)
+    t = 0.0
+    while not w.done and t < 5:
+        w.update(t)
+        t += DT
+    assert w.done and inner.done
+
+
+@pytest.mark.parametrize("name,params,match", [
+    ("raster", dict(width=0.0, height=0.01, step=0.002), "positive"),
+    ("circle", dict(step=-0.001, max_radius=0.01), "positive"),
+    ("lissajous", dict(amplitude_x=0.01, amplitude_y=0.01, freq_x=0.0), "positive"),
+])
+def test_degenerate_patterns_are_refused_on_start(name, params, match):
+    sk = REGISTRY[name](**params)
+    with pytest.raises(ValueError, match=match):
+        sk.start(ORIGIN, 0.0)
+
+
+# ----------------------------------------------------------------- in a task file
+from pathlib import Path  # noqa: E402
+
+from chamfer.automata import Executor, TaskError, compile_task  # noqa: E402
+from chamfer.automata.jsonschema import task_schema  # noqa: E402
+from chamfer.automata.loader import load_task_text  # noqa: E402
+from chamfer.automata.signals import SignalBuilder  # noqa: E402
+
+HEAD = (Path(__file__).parent / "data" / "minimal.yaml").read_text().split("variables:")[0]
+AXES = ("x", "y", "z", "rz")
+
+
+def _task(states: str, templates: str = ""):
+    return load_task_text(HEAD + "variables: {amp: 1 deg}\ndetectors:\n  contact: {signal: fz, above: 8 N}\n"
+                          + templates + "initial: s\nstates:\n" + states
+                          + "  accept: {final: true}\n  fault: {final: true}\n", "t.yaml")
+
+
+def _attractors(task, seconds):
+    ex = Executor(compile_task(task), AXES)
+    sb = SignalBuilder(AXES)
+    pose = np.zeros(4)
+    ex.start(sb.build(0.0, pose, np.zeros(4), [0.0] * 6), pose)
+    out = []
+    for k in range(1, int(seconds / DT) + 1):
+        b = ex.tick(sb.build(k * DT, pose, np.zeros(4), [0.0] * 6), pose)
+        out.append((b.attractor.copy(), b.force.copy(), b.force_axis.copy()))
+    return ex, out
+
+
+def test_wiggle_inside_a_behaviour_wiggles_the_skill_s_attractor():
+    t = _task("  s:\n    behaviour:\n      skill: press\n      params: {axis: z, force: -20 N}\n"
+              "      wiggle: {axis: rz, amplitude: amp * 2, frequency: 3 Hz}\n"
+              "    transitions: [{on: contact, to: accept}]\n")
+    ex, out = _attractors(t, 1.0)
+    rz = np.array([a[3] for a, _, _ in out])
+    assert np.abs(rz).max() == pytest.approx(math.radians(2), rel=1e-3)  # the expression, on entry
+    assert out[-1][1][2] == -20.0 and out[-1][2][2], "the press's force still applies"
+    assert np.all(np.array([a[:3] for a, _, _ in out]) == 0.0)
+
+
+def test_wiggle_without_a_skill_wiggles_about_the_entry_pose_and_merges_from_a_template():
+    t = _task("  s:\n    behaviour: {use: jiggle, wiggle: {amplitude: 0.5 mm}}\n"
+              "    transitions: [{on: contact, to: accept}]\n",
+              "behaviours:\n  jiggle: {wiggle: {axis: x, amplitude: 1 mm, frequency: 2 Hz}}\n")
+    _, out = _attractors(t, 1.0)
+    x = np.array([a[0] for a, _, _ in out])
+    assert np.abs(x).max() == pytest.approx(0.0005, rel=1e-3)
+
+
+def test_wiggle_params_are_read_with_their_units():
+    t = _task("  s:\n    behaviour:\n      skill: raster\n      params: {width: 10 mm, height: 10 mm, step: 2 mm}\n"
+              "      wiggle: {axis: rz, amplitude: 1 deg, frequency: 1 Hz}\n"
+              "    transitions: [{on: contact, to: accept}, {on: done, to: fault}]\n")
+    assert t.states["s"].behaviour.modifiers == {"wiggle": {"axis": "rz", "amplitude": pytest.approx(math.radians(1)),
+                                                            "frequency": 1.0}}
+
+
+@pytest.mark.parametrize("body,message", [
+    ("wiggle: {axis: rz, amplitude: 2 mm, frequency: 3 Hz}", "wiggle amplitude expects rad, got mm"),
+    ("wiggle: {axis: x, amplitude: 2 deg, frequency: 3 Hz}", "wiggle amplitude expects m, got deg"),
+    ("wiggle: {axis: rz, amplitude: 2 deg}", "wiggle needs parameter 'frequency'"),
+    ("wiggle: {axis: rz, amplitude: 2 deg, frequency: 3 Hz, phase: 1}", "wiggle has no parameter 'phase'"),
+    ("wiggle: {axis: q, amplitude: 2 deg, frequency: 3 Hz}", "'q' is not an axis"),
+    ("skill: circle\n      params: {pattern: hex, step: 2 mm, max_radius: 9 mm}",
+     "circle pattern: 'hex' is not one of circles, hexagon; did you mean 'hexagon'?"),
+    ("skill: spiral\n      params: {clearance: 2 mm, max_radius: 9 mm, direction: inward}",
+     "spiral direction: 'inward' is not one of out, in"),
+])
+def test_bad_wiggles_and_choices_name_the_line(body, message):
+    with pytest.raises(TaskError) as info:
+        _task(f"  s:\n    behaviour:\n      {body}\n    transitions: [{{on: contact, to: accept}}]\n")
+    assert message in str(info.value)
+    assert info.value.line >= 10
+
+
+def test_the_json_schema_knows_wiggle_and_the_choices():
+    b = task_schema()["$defs"]["behaviour"]
+    assert set(b["properties"]["wiggle"]["properties"]) == {"axis", "amplitude", "frequency"}
+    circle = next(c for c in b["allOf"] if c["if"]["properties"]["skill"]["const"] == "circle")
+    assert circle["then"]["properties"]["params"]["properties"]["pattern"]["enum"] == ["circles", "hexagon"]
