@@ -55,7 +55,7 @@ def _with_unit(value, quantity: str) -> str:
 def _param_rows(params: dict) -> list[str]:
     rows = ["| parameter | quantity | default (SI) | description |", "| --- | --- | --- | --- |"]
     for name, p in params.items():
-        quantity = getattr(p, "quantity", "") or ""
+        quantity = " or ".join(getattr(p, "choices", ())) or getattr(p, "quantity", "") or ""
         doc = getattr(p, "doc", "") or getattr(p, "description", "")
         rows.append(f"| `{name}` | {_cell(quantity)} | {_with_unit(getattr(p, 'default', None), quantity)} "
                     f"| {_cell(doc)} |")
@@ -63,7 +63,7 @@ def _param_rows(params: dict) -> list[str]:
 
 
 def skills_page() -> str:
-    from chamfer.skills import REGISTRY
+    from chamfer.skills import MODIFIERS, REGISTRY
 
     out = ["# Skills", "",
            "A skill moves a state's attractor (`behaviour: {skill: NAME, params: {…}}`). "
@@ -74,6 +74,12 @@ def skills_page() -> str:
         cls = REGISTRY[name]
         out += [f"## `{name}`", "", _first_paragraph(cls.__doc__ or sys.modules[cls.__module__].__doc__), ""]
         out += (_param_rows(cls.params) if cls.params else ["No parameters."]) + [""]
+    out += ["# Modifiers", "", "Added on top of any skill's attractor: a behaviour's key next to `skill:` "
+            "(`wiggle: {axis: rz, amplitude: 2 deg, frequency: 3 Hz}`).", ""]
+    for name in sorted(MODIFIERS):
+        cls = MODIFIERS[name]
+        out += [f"## `{name}`", "", _first_paragraph(cls.__doc__ or sys.modules[cls.__module__].__doc__), ""]
+        out += _param_rows(cls.params) + [""]
     return "\n".join(out)
 
 

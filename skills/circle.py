@@ -30,8 +30,9 @@ class Circle(_PlanarPath):
     params = {
         "pattern": Param("choice", "circles", "circles (concentric circles) or hexagon (hexagonal rings)",
                          choices=("circles", "hexagon")),
-        "step": Param("length", None, "distance between rings (about 1.5 × radial clearance)"),
-        "max_radius": Param("length", None, "done when the ring at or beyond this radius is complete"),
+        "step": Param("length", None, "every point of the disc lies within step/2 of the path "
+                      "(about 1.5 × radial clearance)"),
+        "max_radius": Param("length", None, "radius of the disc covered; done when it is"),
         "speed": Param("speed", 0.01, "attractor speed along the path"),
     }
 

@@ -31,7 +31,7 @@ from .base import Param, Skill
 
 
 class Wiggle:
-    """A skill with the wiggle added: the interface of ``Skill``, by delegation."""
+    # a skill with the wiggle added: the interface of Skill, by delegation
 
     name: ClassVar[str] = "wiggle"
     params: ClassVar[dict[str, Param]] = {

@@ -3,7 +3,6 @@ against the finite difference of the position, coverage of their area, done, sus
 and resume, bounded work per tick."""
 
 import math
-import time
 
 import numpy as np
 import pytest
@@ -142,21 +141,19 @@ def test_constant_angular_rate_spiral_turns_at_its_rate():
     assert np.median(np.diff(theta)) / DT == pytest.approx(2.0, rel=1e-3)
 
 
-def test_per_tick_work_does_not_grow_along_the_search():
-    # closed forms: a tick late in a large search costs what an early one does
-    for name, params in (("raster", dict(width=0.2, height=0.2, step=0.001, speed=0.5)),
-                         ("circle", dict(pattern="hexagon", step=0.001, max_radius=0.1, speed=0.5)),
-                         ("circle", dict(step=0.001, max_radius=0.1, speed=0.5))):
-        sk = REGISTRY[name](**params)
-        sk.start(ORIGIN, 0.0)
-        costs = []
-        for t0 in (1.0, 60.0):
-            c0 = time.perf_counter()
-            for k in range(2000):
-                sk.update(t0 + k * DT)
-            costs.append(time.perf_counter() - c0)
-        assert not sk.done
-        assert costs[1] < 3 * costs[0] + 2e-3, f"{name}: {costs}"
+@pytest.mark.parametrize("pattern", ["circles", "hexagon"])
+def test_a_ring_is_found_in_closed_form_late_in_a_search_too(pattern):
+    # the quadratic's root, then at most a rounding correction: no walk over the rings
+    sk = REGISTRY["circle"](pattern=pattern, step=0.001, max_radius=0.1, speed=0.5)
+    sk.start(ORIGIN, 0.0)
+    calls = []
+    before = sk._before
+    sk._before = lambda k: calls.append(k) or before(k)
+    for t in (0.5, 10.0, 60.0):
+        calls.clear()
+        sk.update(t)
+        assert len(calls) <= 4, f"{len(calls)} ring evaluations at t = {t}"
+    assert not sk.done
 
 
 def test_wiggle_adds_a_sinusoid_on_its_axis_and_keeps_the_skill_s_state():

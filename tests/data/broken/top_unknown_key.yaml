@@ -1,4 +1,4 @@
-# expect: 8:1: unknown key 'detector' in task file (allowed: name, robot, controller, scene, task_frame, start, variables, detectors, behaviours, initial, states, scenarios, max_time, include); did you mean 'detectors'?
+# expect: 8:1: unknown key 'detector' in task file (allowed: name, description, robot, controller, scene, task_frame, start, variables, detectors, behaviours, initial, states, scenarios, max_time, include); did you mean 'detectors'?
 robot: adeptone
 controller:
   type: nac
