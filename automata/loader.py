@@ -15,6 +15,7 @@ from ..controllers import REGISTRY as LAWS
 from . import detectors as det
 from .context import IDENT, Ctx, show, suggest
 from .determinism import check_determinism
+from .scene import parse_scene
 from .errors import TaskError
 from .expressions import MAX_ITEMS, MAX_STR, kind_of_value
 from .schema import (ControllerSpec, DetectorSpec, Expect, Injection, ScenarioSpec, SceneSpec, Task,
@@ -69,28 +70,6 @@ def _controller(ctx: Ctx, root: MDict) -> ControllerSpec:
                 except UnitError as e:
                     raise ctx.val_loc(pm, k).error(f"controller parameter {k!r}: {e}") from None
     return ControllerSpec(ctype, st, da, m.loc, params)
-
-
-def _scene(ctx: Ctx, root: MDict) -> SceneSpec:
-    if "scene" not in root:
-        return SceneSpec()
-    m = ctx.mapping(root["scene"], "scene", ctx.val_loc(root, "scene"))
-    ctx.check_keys(m, ("fixture", "seed", "params"), "scene")
-    sc = SceneSpec()
-    if "fixture" in m:
-        sc.fixture = ctx.string(m, "fixture", "scene fixture")
-    if "seed" in m:
-        sc.seed = _int(ctx, m, "seed", "scene seed")
-    if "params" in m:
-        pm = ctx.mapping(m["params"], "scene params", ctx.val_loc(m, "params"))
-        for k in pm:
-            ctx.ident(pm, k, "scene parameter")
-            try:
-                q = parse_quantity(pm[k])
-            except UnitError as e:
-                raise ctx.val_loc(pm, k).error(f"scene parameter {k!r}: {e}") from None
-            sc.params[k], sc.param_kinds[k] = q.value, q.kind
-    return sc
 
 
 def _int(ctx, m, key, what) -> int:
@@ -370,25 +349,27 @@ def _scenarios(ctx: Ctx, root: MDict, task: Task) -> list[ScenarioSpec]:
 
 # ----------------------------------------------------------------------------- main
 def load_task(path, overrides: dict[str, str] | None = None,
-              axes: tuple[str, ...] | None = None) -> Task:
+              axes: tuple[str, ...] | None = None, fixtures=None) -> Task:
     """Read, check and type a task file. Raises TaskError (``file:line:col: message``).
 
     ``overrides`` replace values before checking: a bare name is a variable
     (``{"depth": "8 mm"}``), a dotted path any value (``{"scene.seed": "3"}``). ``axes``
-    overrides the task axes of the robot named in the file (default: ``ROBOT_AXES``)."""
+    overrides the task axes of the robot named in the file (default: ``ROBOT_AXES``).
+    ``fixtures`` (name -> declared parameters, e.g. ``chamfer.scenes.catalog()``) checks
+    the scene's fixture and parameter names."""
     file = str(path)
-    return load_task_text(read_text(path, file), file, overrides, axes)
+    return load_task_text(read_text(path, file), file, overrides, axes, fixtures)
 
 
 def load_task_text(text: str, file: str = "<task>", overrides: dict[str, str] | None = None,
-                   axes: tuple[str, ...] | None = None) -> Task:
+                   axes: tuple[str, ...] | None = None, fixtures=None) -> Task:
     try:
-        return _load(text, file, overrides, axes)
+        return _load(text, file, overrides, axes, fixtures)
     except RecursionError:  # a pathological nesting that slipped past the depth limits
         raise TaskError(file, 1, 1, "task file nested too deeply") from None
 
 
-def _load(text, file, overrides, axes) -> Task:
+def _load(text, file, overrides, axes, fixtures) -> Task:
     root = parse_yaml(text, file)
     if root is None:
         raise TaskError(file, 1, 1, "empty task file")
@@ -416,7 +397,7 @@ def _load(text, file, overrides, axes) -> Task:
     ctx.axes = tuple(axes)
     signals = signal_kinds(ctx.axes)
     controller = _controller(ctx, root)
-    scene = _scene(ctx, root)
+    scene = parse_scene(ctx, root, fixtures)
     origin = _task_frame(ctx, root)
     start = {}
     if "start" in root:

@@ -44,6 +44,11 @@ class SceneSpec:
     seed: int | None = None
     params: dict[str, float] = field(default_factory=dict)
     param_kinds: dict[str, str] = field(default_factory=dict)
+    # the user's own files (automata/scene.py): SI values, absolute paths; None: built-in
+    part: dict[str, Any] | None = None
+    fixture_file: dict[str, Any] | None = None
+    # where each scene value was written ("fixture", "part.mesh", "params.hole_diameter")
+    locs: dict[str, Loc] = field(default_factory=dict)
 
 
 @dataclass

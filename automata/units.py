@@ -34,6 +34,7 @@ UNITS: dict[str, tuple[float, str]] = {
     "N*m*s/rad": (1.0, "rot_damping"),
     # others
     "kg": (1.0, "mass"), "g": (1e-3, "mass"),
+    "kg/m^3": (1.0, "density"), "g/cm^3": (1e3, "density"),
     "Hz": (1.0, "frequency"), "kHz": (1e3, "frequency"),
 }
 

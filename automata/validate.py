@@ -11,8 +11,8 @@ from .loader import load_task
 from .schema import StateSpec, Task
 
 
-def validate(path, overrides: dict[str, str] | None = None) -> list[str]:
-    return check(load_task(path, overrides))
+def validate(path, overrides: dict[str, str] | None = None, fixtures=None) -> list[str]:
+    return check(load_task(path, overrides, fixtures=fixtures))
 
 
 class _Graph:

@@ -46,9 +46,9 @@ def _parse_sets(items: list[str], files: list[str] = ()) -> dict[str, str]:
 
 
 def _load(path: str, overrides=None):
-    from chamfer.automata import load_task
+    from .scene_check import load
 
-    return _checked(path, overrides, load_task)
+    return _checked(path, overrides, load)
 
 
 class _Exit(Exception):
@@ -102,7 +102,7 @@ def cmd_examples(args) -> int:
 
 def cmd_validate(args) -> int:
     """Check every file given; each bad one is its own located line, exit 2 if any is."""
-    from chamfer.automata import validate
+    from .scene_check import validate
 
     overrides = _parse_sets(args.set)
     status = 0
@@ -189,11 +189,11 @@ def cmd_run(args) -> int:
     except (KeyError, ValueError, RuntimeError) as e:
         # The scene or robot refused the task's parameters (unknown fixture parameter,
         # a start pose out of reach, a pre-flight interpenetration): point at the scene.
+        from .scene_check import located
+
         telemetry.close()
-        loc = task.locs.get("scene")
-        where = f"{args.task}:{loc.line}:{loc.col}" if loc else args.task
-        msg = e.args[0] if isinstance(e, KeyError) and e.args else e
-        raise _Exit(f"{where}: cannot build the run: {msg}") from None
+        err = located(task, e, "start" if "interpenetration" in str(e) else "scene")
+        raise _Exit(f"{err.file}:{err.line}:{err.col}: cannot build the run: {err.message}") from None
     result = run.execute()
     problems = []
     if scenario is not None:

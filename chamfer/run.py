@@ -65,7 +65,8 @@ def task_world(task, seed: int, scene_params: dict | None = None):
     world coordinates: what the robot side needs, in process or in a servo emulator."""
     frame = TaskFrame(task.task_frame.origin, task.task_frame.yaw)
     params = dict(task.scene.params) | dict(scene_params or {})
-    scene = build_scene(task.scene.fixture, params, seed, tuple(frame.origin))
+    scene = build_scene(task.scene.fixture, params, seed, tuple(frame.origin),
+                        part=task.scene.part, fixture_file=task.scene.fixture_file)
     axes = ("x", "y", "z", "rz")
     start = tuple(frame.to_world(np.array([task.start.get(a, 0.0) for a in axes]), axes))
     return frame, scene, start

@@ -12,6 +12,7 @@ from .fixture import Fixture, Param
 from .forward_clutch import ForwardClutch
 from .keyed_maze import KeyedMaze
 from .multi_tier import MultiTier
+from .parts import FromFiles, PartError
 from .peg_in_hole import PegInHole
 from .preflight import PreflightError
 from .sun_gear import SunGear
@@ -20,9 +21,20 @@ FIXTURES: dict[str, type[Fixture]] = {f.name: f for f in (
     PegInHole, MultiTier, SunGear, KeyedMaze, ForwardClutch)}
 
 
-def build_scene(fixture: str, params: dict[str, float] | None, seed: int,
-                task_frame_origin, robot: str = "adeptone") -> Scene:
-    """Compile robot + part + fixture + floor. Params are SI floats (m, kg, ...)."""
+def catalog() -> dict[str, dict[str, Param]]:
+    """Each fixture's declared parameters, by name ("files": a scene from the user's
+    files): what the task-file loader checks ``scene:`` against."""
+    return {name: f.params for name, f in FIXTURES.items()} | {"files": FromFiles.params}
+
+
+def build_scene(fixture: str | None, params: dict[str, float] | None, seed: int,
+                task_frame_origin, robot: str = "adeptone", part: dict | None = None,
+                fixture_file: dict | None = None) -> Scene:
+    """Compile robot + part + fixture + floor. Params are SI floats (m, kg, ...).
+    ``part`` and ``fixture_file`` (the task file's mappings, automata/scene.py) build a
+    scene from the user's files instead of a named fixture."""
+    if fixture_file is not None:
+        return FromFiles(params, seed, task_frame_origin, robot, part=part, fixture=fixture_file).build()
     try:
         builder = FIXTURES[fixture]
     except KeyError:
@@ -30,4 +42,5 @@ def build_scene(fixture: str, params: dict[str, float] | None, seed: int,
     return builder(params, seed, task_frame_origin, robot=robot).build()
 
 
-__all__ = ["FIXTURES", "Fixture", "Param", "PreflightError", "Scene", "build_scene", "robot_path"]
+__all__ = ["FIXTURES", "Fixture", "FromFiles", "Param", "PartError", "PreflightError", "Scene", "build_scene",
+           "catalog", "robot_path"]

@@ -2,8 +2,8 @@
 robot is placed at its start pose: no part starts inside a fixture (MuJoCo would launch
 it), and generated clearances are what the parameters asked for.
 
-Only primitive geoms are converted (box, cylinder, sphere, capsule); fixtures are built
-from primitives anyway (a mesh hole collides as its convex hull).
+Primitive geoms (box, cylinder, sphere, capsule) and mesh geoms are converted; a mesh
+geom is what MuJoCo collides, its convex hull (the convex pieces of scenes/convex.py).
 """
 
 from __future__ import annotations
@@ -45,8 +45,19 @@ def fcl_shape(m: mujoco.MjModel, g: int):
         return fcl.Sphere(s[0])
     if t == _G.mjGEOM_CAPSULE:
         return fcl.Capsule(s[0], 2.0 * s[1])
+    if t == _G.mjGEOM_MESH:
+        return convex_shape(m.mesh_vert[m.mesh_vertadr[m.geom_dataid[g]]:][:m.mesh_vertnum[m.geom_dataid[g]]])
     raise PreflightError(f"geom {mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g)}: "
                          f"type {t} not supported by the pre-flight check")
+
+
+def convex_shape(vertices) -> fcl.Convex:
+    """The convex hull of ``vertices`` as an fcl shape (GJK/EPA: it reports depths)."""
+    import trimesh
+
+    hull = trimesh.convex.convex_hull(np.asarray(vertices, float))
+    faces = np.hstack([np.full((len(hull.faces), 1), 3), hull.faces]).ravel()
+    return fcl.Convex(np.asarray(hull.vertices, float), len(hull.faces), faces)
 
 
 def fcl_object(m: mujoco.MjModel, d: mujoco.MjData, g: int, shape=None) -> fcl.CollisionObject:

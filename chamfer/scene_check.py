@@ -1,0 +1,61 @@
+"""The scene side of checking a task file: the names against the fixtures' declared
+parameters (the loader does that, given ``scenes.catalog()``), and for a scene from the
+user's files the scene itself: its meshes read and decomposed, the fidelity pre-flight,
+and the part at the start pose clear of the fixture. Every problem is one located line.
+"""
+
+from __future__ import annotations
+
+from chamfer.automata import TaskError, load_task
+from chamfer.automata.validate import check
+
+
+def fixtures():
+    from chamfer.scenes import catalog
+
+    return catalog()
+
+
+def load(path, overrides=None):
+    return load_task(path, overrides, fixtures=fixtures())
+
+
+def validate(path, overrides=None) -> list[str]:
+    """``chamfer validate``: the loader's checks and warnings; a scene from files is built
+    (for its own seed) and placed at the start pose."""
+    task = load(path, overrides)
+    warnings = check(task)
+    if task.scene.fixture_file is not None:
+        place(task)
+    return warnings
+
+
+def place(task, seed: int | None = None, robot: str | None = None):
+    """Build the task's scene and put the robot at its start pose; a scene error becomes
+    a TaskError at the line that caused it."""
+    from chamfer.hardware import ROBOTS
+
+    from .run import task_world
+
+    try:
+        _, scene, start = task_world(task, task.scene.seed if seed is None else seed)
+    except (KeyError, ValueError, RuntimeError) as e:
+        raise located(task, e) from None
+    try:
+        ROBOTS[robot or task.robot](scene, start)
+    except (ValueError, RuntimeError) as e:
+        raise located(task, e, "start") from None
+
+
+def located(task, e: Exception, where: str = "scene") -> TaskError:
+    """``e`` (a scene or robot error) at the task file's line: a PartError's key
+    ("fixture.mesh"), else ``where``."""
+    locs = task.scene.locs
+    key = getattr(e, "key", None)
+    loc = locs.get(key) or locs.get(key.split(".")[0] if key else "") or task.locs.get(where) or locs.get("scene")
+    msg = e.args[0] if isinstance(e, KeyError) and e.args else str(e)
+    if where == "start" and key is None and "interpenetration" in msg:
+        msg = f"the part starts inside the fixture at the start pose: {msg}"
+    if loc is None:
+        return TaskError(task.path, 1, 1, msg)
+    return TaskError(loc.file, loc.line, loc.col, msg)
