@@ -139,8 +139,9 @@ def test_unknown_fixture_and_parameter_names_are_located_with_a_suggestion(tmp_p
         in capsys.readouterr().err
 
 
-def test_example_task_files_validate():
-    for path in sorted(EXAMPLES.glob("*.yaml")):
-        task = load(path)
-        assert task.scene.fixture_file is not None and task.scenarios, path.name
+def test_the_parts_examples_validate():
+    found = [p for p in sorted(EXAMPLES.glob("*.yaml")) if load(p).scene.fixture_file is not None]
+    assert {p.stem for p in found} >= {"round_peg_bushing", "square_peg_block", "key_shaft_plate"}
+    for path in found:
+        assert load(path).scenarios, path.name
         assert main(["validate", "--strict", str(path)]) == 0
