@@ -174,7 +174,7 @@ def cmd_run(args) -> int:
             raise _Exit("chamfer: --viewer needs a display (DISPLAY/WAYLAND_DISPLAY unset); "
                         "record with --save run.rrd and open it with `chamfer view run.rrd`")
         viewer = RerunSink(save=args.save, connect=args.connect, spawn=args.viewer,
-                           rate=args.view_rate, event_log=log)
+                           rate=args.view_rate, event_log=log, show_collision=args.show_collision)
     telemetry = EventLogSink(log)
     if viewer is not None:
         from .telemetry import Fanout
@@ -388,6 +388,8 @@ def main(argv: list[str] | None = None) -> int:
                    help="stream to a running Rerun viewer (host:port or rerun+http:// URL)")
     p.add_argument("--save", metavar="PATH",
                    help="record the run to a Rerun .rrd file (headless); the event log goes beside it")
+    p.add_argument("--show-collision", action="store_true",
+                   help="also show the convex pieces MuJoCo collides (the original meshes are always shown)")
     p.add_argument("--view-rate", type=float, default=100.0, metavar="HZ",
                    help="rate of the logged poses and time series (default 100 Hz)")
     p.set_defaults(func=cmd_run)

@@ -24,6 +24,11 @@ import rerun as rr
 
 # MuJoCo's own viewer hides geom groups 3-5 by default (collision-only or helper geoms).
 VISIBLE_GROUPS = (0, 1, 2)
+# Group 3 holds collision geometry a display mesh stands in for (scenes/display.py): the
+# convex pieces of a user's mesh, the boxes of a hole. Shown on request, translucent,
+# under each body's "collision" entity so the viewer can toggle them together.
+COLLISION_GROUP = 3
+COLLISION_ALPHA = 0.45
 # A MuJoCo plane of size 0 is infinite; draw it this large (m, half-width).
 INFINITE_PLANE = 2.0
 
@@ -68,10 +73,19 @@ def geom_rgba(m: mujoco.MjModel, g: int) -> np.ndarray:
     return np.clip(np.round(np.asarray(rgba) * 255), 0, 255).astype(np.uint8)
 
 
-def geom_archetype(m: mujoco.MjModel, g: int):
-    """The Rerun archetype for geom ``g`` in its own frame, or None for a type we do not
-    draw (height fields, SDFs)."""
-    t, s, c = m.geom_type[g], m.geom_size[g], geom_rgba(m, g)
+def piece_colour(g: int) -> np.ndarray:
+    """A translucent shade per collision piece (golden-angle hues: neighbours differ)."""
+    import colorsys
+
+    r, gr, b = colorsys.hsv_to_rgb((g * 0.618034) % 1.0, 0.65, 0.95)
+    return np.round(np.array([r, gr, b, COLLISION_ALPHA]) * 255).astype(np.uint8)
+
+
+def geom_archetype(m: mujoco.MjModel, g: int, colour=None):
+    """The Rerun archetype for geom ``g`` in its own frame (in ``colour``, else its own),
+    or None for a type we do not draw (height fields, SDFs)."""
+    t, s = m.geom_type[g], m.geom_size[g]
+    c = geom_rgba(m, g) if colour is None else colour
     if t == _G.mjGEOM_BOX:
         return rr.Boxes3D(half_sizes=[s[:3]], colors=[c], fill_mode="solid")
     if t == _G.mjGEOM_CYLINDER:  # size = (radius, half-length), axis z, centred
@@ -99,8 +113,10 @@ def geom_archetype(m: mujoco.MjModel, g: int):
 
 
 def log_scene(rec: rr.RecordingStream, m: mujoco.MjModel, d: mujoco.MjData,
-              root: str = "world") -> list[str]:
-    """Log every visible geom once (static) and every body's present pose.
+              root: str = "world", show_collision: bool = False) -> list[str]:
+    """Log every visible geom once (static) and every body's present pose; with
+    ``show_collision`` also the collision geoms of group 3 (convex pieces), each in its
+    own shade.
 
     Static bodies get a static pose; moving ones get their pose at the present time of
     ``rec`` (the caller sets sim_time/tick), the sink logs the rest. Returns the logged
@@ -114,16 +130,17 @@ def log_scene(rec: rr.RecordingStream, m: mujoco.MjModel, d: mujoco.MjData,
         rec.log(body_path(names, b, root), tf, static=b not in moving)
     paths, used = [], set()
     for g in range(m.ngeom):
-        if m.geom_group[g] not in VISIBLE_GROUPS or m.geom_rgba[g][3] == 0:
+        collision = show_collision and m.geom_group[g] == COLLISION_GROUP
+        if not collision and (m.geom_group[g] not in VISIBLE_GROUPS or m.geom_rgba[g][3] == 0):
             continue
-        arch = geom_archetype(m, g)
+        arch = geom_archetype(m, g, piece_colour(g) if collision else None)
         if arch is None:
             continue
         name = entity_name(mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or f"geom{g}")
         if name in used:  # names are unique in MuJoCo, but unnamed ones may clash with ours
             name = f"{name}_{g}"
         used.add(name)
-        path = f"{body_path(names, m.geom_bodyid[g], root)}/{name}"
+        path = f"{body_path(names, m.geom_bodyid[g], root)}/{'collision/' if collision else ''}{name}"
         rec.log(path, rr.Transform3D(translation=m.geom_pos[g], quaternion=xyzw(m.geom_quat[g])),
                 arch, static=True)
         paths.append(path)

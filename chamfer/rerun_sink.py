@@ -129,13 +129,14 @@ class RerunSink(Telemetry):
 
     def __init__(self, *, save: str | Path | None = None, connect: str | None = None,
                  spawn: bool = False, rate: float = 100.0, batch: int = 50,
-                 event_log: str | Path | None = None):
+                 event_log: str | Path | None = None, show_collision: bool = False):
         if rate <= 0:
             raise ValueError(f"view rate must be positive, got {rate}")
         self.save, self.connect, self.spawn = save, connect, spawn
         self.period = 1.0 / rate
         self.batch = max(1, int(batch))
         self.event_log = event_log
+        self.show_collision = show_collision  # also the convex pieces MuJoCo collides
         self.enabled = False
         self.error: str | None = None
         self.rec: rr.RecordingStream | None = None
@@ -255,7 +256,7 @@ class RerunSink(Telemetry):
         t0 = float(robot.time)
         self._set_time(t0, 0)
         self._log_task(run)
-        log_scene(rec, self._m, self._d)
+        log_scene(rec, self._m, self._d, show_collision=self.show_collision)
         self._log_styles(axes)
         self._log_state(run.executor.state, t0, 0)
 

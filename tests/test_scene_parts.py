@@ -145,3 +145,22 @@ def test_the_parts_examples_validate():
     for path in found:
         assert load(path).scenarios, path.name
         assert main(["validate", "--strict", str(path)]) == 0
+
+
+def test_rerun_shows_the_original_meshes_and_the_pieces_on_request():
+    import mujoco
+    import rerun as rr
+
+    from chamfer.rerun_scene import log_scene
+
+    scene = build_scene(None, {}, 1, ORIGIN, **files())
+    m = scene.mj_model
+    d = mujoco.MjData(m)
+    mujoco.mj_kinematics(m, d)
+    rec = rr.RecordingStream("chamfer-test")
+    plain = log_scene(rec, m, d)
+    assert any(p.endswith("/fixture/fixture_mesh") for p in plain)
+    assert any(p.endswith("/part_mesh") for p in plain)
+    assert not any("/collision/" in p for p in plain)
+    shown = log_scene(rec, m, d, show_collision=True)
+    assert sum("/fixture/collision/fixture_c" in p for p in shown) == 48
