@@ -21,6 +21,9 @@ IDENT = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
 # Python keywords would not parse inside an expression; the rest are words of the language.
 RESERVED = set(FUNCTIONS) | set(keyword.kwlist) | {"done", "true", "false", "reset", "fault_event"}
 RESET_RE = re.compile(r"^\s*reset\s*\(\s*([A-Za-z][A-Za-z0-9_]*)\s*\)\s*$")
+# The safety supervisor's limit on the sensed force (chamfer/safety.py, Limits.max_force;
+# a test keeps the two equal). A force setpoint above it could only end in a fault.
+FORCE_LIMIT = 200.0  # N
 
 
 def suggest(word, choices) -> str:
@@ -98,26 +101,45 @@ class Ctx:
             raise self.val_loc(m, key).error(f"{what} must be a name, got {show(v)}")
         return v
 
-    def value(self, m, key, kinds, what: str, any_kind: bool = False) -> float:
+    def value(self, m, key, kinds, what: str, any_kind: bool = False, finite: bool = True,
+              positive: bool = False, nonnegative: bool = False) -> float:
+        """The SI value at ``m[key]``, of one of ``kinds``; finite unless told otherwise
+        (an injected sensor fault), and of the sign asked for."""
         try:
             if any_kind:
-                return parse_quantity(m[key]).value
-            return parse_value(m[key], kinds, what)
+                v = parse_quantity(m[key], finite).value
+            else:
+                v = parse_value(m[key], kinds, what, finite)
         except UnitError as e:
-            raise self.val_loc(m, key).error(str(e)) from None
+            msg = str(e)
+            raise self.val_loc(m, key).error(msg if msg.startswith(what) else f"{what}: {msg}") from None
+        if positive and not v > 0:
+            raise self.val_loc(m, key).error(f"{what} must be positive, got {show(m[key])}")
+        if nonnegative and v < 0:
+            raise self.val_loc(m, key).error(f"{what} must not be negative, got {show(m[key])}")
+        return v
 
-    def axis_values(self, m: MDict, kind: str, what: str, require_all: bool = False) -> dict[str, float]:
+    def axis_values(self, m: MDict, kind: str, what: str, require_all: bool = False,
+                    positive: bool = False) -> dict[str, float]:
         out = {}
         for ax in m:
             if ax not in self.axes:
                 raise self.key_loc(m, ax).error(
                     f"{what}: axis {ax!r} is not an axis of the robot ({', '.join(self.axes)})")
-            out[ax] = self.value(m, ax, axis_kind(kind, ax), f"{ax} {what}")
+            k = axis_kind(kind, ax)
+            out[ax] = self.value(m, ax, k, f"{ax} {what}", positive=positive)
+            if k == "force":
+                self.within_force_limit(m, ax, out[ax], f"{ax} {what}")
         if require_all:
             missing = [a for a in self.axes if a not in out]
             if missing:
                 raise m.loc.error(f"{what} needs every axis; missing {', '.join(missing)}")
         return out
+
+    def within_force_limit(self, m, key, value: float, what: str) -> None:
+        if abs(value) > FORCE_LIMIT:
+            raise self.val_loc(m, key).error(
+                f"{what} {value:g} N is above the safety limit of {FORCE_LIMIT:g} N")
 
     def expr(self, m, key, expect_kind=None, what: str | None = None):
         """Compile the expression at ``m[key]``; ``expect_kind`` (a kind or a tuple of

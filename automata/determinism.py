@@ -132,15 +132,66 @@ def _satisfiable(conj) -> bool:
 
 def may_both_hold(g1, g2) -> bool:
     """Whether guards (Expr or None for "always") can hold at the same time."""
-    if g1 is None or g2 is None:
+    return _overlap(_dnf_of(g1), _dnf_of(g2))
+
+
+def _dnf_of(guard):
+    """The guard's DNF, or None for a guard that may always hold (none, or unreadable)."""
+    if guard is None or guard.tree is None:
+        return None
+    return dnf(guard.tree)
+
+
+def _overlap(d1, d2) -> bool:
+    if d1 is None or d2 is None:
         return True
-    if g1.tree is None or g2.tree is None:
-        return True
-    for c1 in dnf(g1.tree):
-        for c2 in dnf(g2.tree):
-            if _satisfiable(c1 + c2):
-                return True
-    return False
+    return any(_satisfiable(c1 + c2) for c1 in d1 for c2 in d2)
+
+
+def _hull(conjs, key):
+    """The interval of ``key`` that every conjunction keeps it in, joined over them
+    (closed, so touching counts as overlapping); None when some conjunction leaves it free."""
+    lo, hi = math.inf, -math.inf
+    for c in conjs:
+        ivs = [v for k, what, v in c if k == key and what == "num"]
+        if not ivs:
+            return None
+        lo = min(lo, max(v[0] for v in ivs))
+        hi = max(hi, min(v[2] for v in ivs))
+    return lo, hi
+
+
+def _candidate_pairs(trs, dnfs):
+    """Pairs of transitions that may overlap. Guards that all bound one term
+    (``layer == 1``, ``layer == 2``, ...) are swept in the order of their intervals,
+    so only neighbours whose intervals meet are compared: n log n, not n²."""
+    n = len(trs)
+    keys = None
+    for d in dnfs:
+        if d is None or not d:
+            keys = None
+            break
+        ks = {k for c in d for k, what, _ in c if what == "num"}
+        keys = ks if keys is None else keys & ks
+        if not keys:
+            break
+    hulls = None
+    for key in sorted(keys or ()):
+        hulls = [_hull(d, key) for d in dnfs]
+        if all(h is not None for h in hulls):
+            break
+        hulls = None
+    if hulls is None or n < 8:
+        yield from itertools.combinations(range(n), 2)
+        return
+    order = sorted(range(n), key=lambda i: hulls[i][0])
+    active: list[int] = []
+    for i in order:
+        lo = hulls[i][0]
+        active = [j for j in active if hulls[j][1] >= lo]
+        for j in active:
+            yield (j, i) if j < i else (i, j)
+        active.append(i)
 
 
 def check_determinism(task: Task) -> None:
@@ -149,10 +200,12 @@ def check_determinism(task: Task) -> None:
         for tr in st.transitions:
             by_event.setdefault(tr.on, []).append(tr)
         for ev, trs in by_event.items():
-            for a, b in itertools.combinations(trs, 2):
+            dnfs = [_dnf_of(tr.guard) for tr in trs]
+            for ia, ib in sorted(_candidate_pairs(trs, dnfs)):
+                a, b = trs[ia], trs[ib]
                 if a.priority is not None and b.priority is not None and a.priority != b.priority:
                     continue
-                if may_both_hold(a.guard, b.guard):
+                if _overlap(dnfs[ia], dnfs[ib]):
                     how = "neither has a guard" if a.guard is None and b.guard is None else \
                         "their guards can both hold"
                     raise b.loc.error(

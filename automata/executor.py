@@ -170,7 +170,16 @@ class Executor:
                 sk = self._skills.get(path)
                 if sk is not None and sk.started:
                     sk.suspend(t)
-        self._enter_path((), self.program.by_name[FAULT_STATE], None)
+        path = self.program.by_name[FAULT_STATE]
+        try:
+            self._enter_path((), path, None)
+        except RUNTIME_ERRORS as e:  # fault's own entry action failed: be in fault all the same
+            reason = f"{reason}; then fault's entry action failed: {e}"
+            sk = SKILLS["hold"]()
+            sk.start(self._pose, t)
+            self._skills[path] = sk
+            self._leaf, self._config = path, self.program.states[path].chain
+            self.final, self.outcome = True, "fault"
         env = self.env
         snap = {k: float(env[k]) for k in self._snapshot}
         self.events.append(Event("fault", t, src, self._leaf, snap, reason=str(reason)))

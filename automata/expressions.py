@@ -125,7 +125,10 @@ class Assignment:
     names: frozenset = field(default_factory=frozenset)
 
     def apply(self, env: Env) -> None:
-        env[self.target] = self.expr.fn(env)
+        v = self.expr.fn(env)
+        if isinstance(v, float) and not math.isfinite(v):  # never stored: a fault says why
+            raise LimitError(f"{self.text.strip()!r} gives {self.target} = {v}")
+        env[self.target] = v
 
 
 def is_quantity(kind) -> bool:
@@ -155,11 +158,23 @@ def _substitute_units(text: str) -> tuple[str, dict[str, tuple[float, str]]]:
 
     def repl(m: re.Match) -> str:
         factor, kind = UNITS[m.group(2)]
+        value = float(m.group(1)) * factor
+        if not math.isfinite(value):
+            raise ExpressionError(f"{m.group(0).strip()!r} is not a finite value", m.start())
         name = _PLACEHOLDER.format(len(consts))
-        consts[name] = (float(m.group(1)) * factor, kind)
+        consts[name] = (value, kind)
         return name
 
     parts = _STRING_RE.split(text.replace("·", "*"))
+    at = 0
+    for i, p in enumerate(parts):
+        if not i % 2:
+            parts[i] = p = p.replace("µ", "u")
+            bad = next((c for c in p if not c.isascii()), None)
+            if bad is not None:  # Python would read a full-width 'ｚ' as the name 'z'
+                raise ExpressionError(f"character {bad!r} (U+{ord(bad):04X}) not allowed in "
+                                      "expressions: names and operators are ASCII", at + p.index(bad))
+        at += len(p)
     out = [p if i % 2 else _LITERAL_RE.sub(repl, p) for i, p in enumerate(parts)]
     for i in range(0, len(out), 2):  # a number still followed by a word: a unit we do not know
         for m in _UNKNOWN_UNIT_RE.finditer(out[i]):
@@ -202,6 +217,8 @@ class _Compiler:
         if not isinstance(v, (int, float)):
             raise ExpressionError(f"{v!r} not allowed in expressions", _col(node))
         v = float(v)
+        if not math.isfinite(v):
+            raise ExpressionError(f"number {node.value!r} is not finite", _col(node))
         return _const(v), v, "number"
 
     def v_List(self, node, depth):
@@ -353,6 +370,8 @@ class _Compiler:
             raise ExpressionError(f"constant part does not evaluate: {e}") from None
         if isinstance(v, int) and not isinstance(v, bool):
             v = float(v)
+        if isinstance(v, float) and not math.isfinite(v):
+            raise ExpressionError(f"constant part evaluates to {v}, not a finite value")
         return _const(v), v, kind
 
 

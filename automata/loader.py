@@ -51,9 +51,9 @@ def _controller(ctx: Ctx, root: MDict) -> ControllerSpec:
         raise ctx.val_loc(m, "type").error(
             f"unknown controller type {ctype!r} (known: {', '.join(CONTROLLER_TYPES)}){suggest(ctype, CONTROLLER_TYPES)}")
     st = ctx.axis_values(ctx.mapping(m["stiffness"], "controller stiffness", ctx.val_loc(m, "stiffness")),
-                         "stiffness", "stiffness", require_all=True)
+                         "stiffness", "stiffness", require_all=True, positive=True)
     da = ctx.axis_values(ctx.mapping(m["damping"], "controller damping", ctx.val_loc(m, "damping")),
-                         "damping", "damping", require_all=True)
+                         "damping", "damping", require_all=True, positive=True)
     params: dict[str, Any] = {}
     if "params" in m:
         pm = ctx.mapping(m["params"], "controller params", ctx.val_loc(m, "params"))
@@ -73,9 +73,10 @@ def _controller(ctx: Ctx, root: MDict) -> ControllerSpec:
 
 
 def _int(ctx, m, key, what) -> int:
+    """A seed: an integer, not negative (numpy's generators take no negative seeds)."""
     v = m[key]
-    if isinstance(v, bool) or not isinstance(v, int):
-        raise ctx.val_loc(m, key).error(f"{what} must be an integer, got {show(v)}")
+    if isinstance(v, bool) or not isinstance(v, int) or v < 0:
+        raise ctx.val_loc(m, key).error(f"{what} must be an integer >= 0, got {show(v)}")
     return v
 
 
@@ -234,14 +235,12 @@ def _injections(ctx: Ctx, m: MDict, scenario: str) -> list[Injection]:
                 f"{suggest(sig, WRENCH_SIGNALS)}")
         kind = "force" if sig[0] == "f" else "torque"
         mode = ctx.one_of(im, ("value", "add"), "injection")
-        if mode == "value" and im["value"] == "nan":  # a dead sensor channel
-            amount = math.nan
-        else:
-            amount = ctx.value(im, mode, kind, f"injection {mode}")
-        at = ctx.value(im, "at", "time", "injection at")
-        duration = ctx.value(im, "for", "time", "injection for") if "for" in im else 0.0
-        if at < 0 or duration < 0:
-            raise im.loc.error("injection: 'at' and 'for' must not be negative")
+        if mode == "value" and _non_finite_number(im["value"]):  # a dead sensor channel: nan
+            amount = parse_quantity(im["value"], finite=False).value
+        else:  # a reading may be non-finite (a fault to simulate), an offset may not
+            amount = ctx.value(im, mode, kind, f"injection {mode}", finite=mode == "add")
+        at = ctx.value(im, "at", "time", "injection at", nonnegative=True)
+        duration = ctx.value(im, "for", "time", "injection for", nonnegative=True) if "for" in im else 0.0
         out.append(Injection(at, duration, sig, **{mode: amount}))
     return out
 
@@ -278,6 +277,15 @@ def _statistical(ctx: Ctx, em: MDict, ex: Expect) -> None:
     for key in ("time_mean_below", "time_p95_below"):
         if key in em:
             setattr(ex, key, ctx.value(em, key, "time", key))
+
+
+def _non_finite_number(v) -> bool:
+    """``nan``, ``inf``, ``.nan``: a plain non-finite number (no unit to check)."""
+    try:
+        q = parse_quantity(v, finite=False)
+    except UnitError:
+        return False
+    return q.kind == "number" and not math.isfinite(q.value)
 
 
 def _scenarios(ctx: Ctx, root: MDict, task: Task) -> list[ScenarioSpec]:
@@ -429,7 +437,5 @@ def _load(text, file, overrides, axes, fixtures) -> Task:
     check_determinism(task)
     task.scenarios = _scenarios(ctx, root, task)
     if "max_time" in root:
-        task.max_time = ctx.value(root, "max_time", "time", "max_time")
-        if task.max_time <= 0:
-            raise ctx.val_loc(root, "max_time").error("max_time must be positive")
+        task.max_time = ctx.value(root, "max_time", "time", "max_time", positive=True)
     return task

@@ -10,7 +10,9 @@ exponentially) and files above ``MAX_BYTES``.
 
 from __future__ import annotations
 
+import os
 import re
+import stat
 from pathlib import Path
 from typing import Any
 
@@ -49,8 +51,13 @@ class MList(list):
         self.locs: list[Loc] = []
 
 
-def _make_loader(file: str):
-    class _Loader(yaml.SafeLoader):
+# libyaml's parser when present: a ~10x faster parse of large files (it also limits
+# nesting to 1000 levels); the pure-Python one otherwise.
+_BASE = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
+def _make_loader(file: str, base=_BASE):
+    class _Loader(base):
         pass
 
     _Loader.yaml_implicit_resolvers = {
@@ -63,7 +70,7 @@ def _make_loader(file: str):
     def loc(mark) -> Loc:
         return Loc(file, mark.line + 1, mark.column + 1)
 
-    def compose_node(self, parent, index):
+    def compose_node(self, parent, index):  # the pure-Python parser: aliases refused as read
         if self.check_event(yaml.events.AliasEvent):
             raise loc(self.peek_event().start_mark).error(
                 "YAML aliases (*name) are not allowed in task files")
@@ -106,12 +113,38 @@ def _make_loader(file: str):
     return _Loader
 
 
+def _refuse_aliases(node, text: str, file: str) -> None:
+    """An alias is a node met twice in the composed graph (libyaml shares it): refused
+    before anything is constructed, so a "billion laughs" file costs one walk."""
+    seen: set[int] = set()
+    todo = [node]
+    while todo:
+        n = todo.pop()
+        if id(n) in seen:  # where is the first alias? (the shared node only knows its anchor)
+            mark = next((t.start_mark for t in yaml.scan(text, Loader=yaml.SafeLoader)
+                         if isinstance(t, yaml.AliasToken)), n.start_mark)
+            raise TaskError(file, mark.line + 1, mark.column + 1,
+                            "YAML aliases (*name) are not allowed in task files")
+        seen.add(id(n))
+        if isinstance(n, yaml.SequenceNode):
+            todo.extend(n.value)
+        elif isinstance(n, yaml.MappingNode):
+            todo.extend(x for kv in n.value for x in kv)
+
+
 def parse_yaml(text: str, file: str):
     """YAML text -> MDict/MList tree; syntax errors become TaskError with their line."""
     if len(text) > MAX_BYTES:
         raise TaskError(file, 1, 1, f"task file larger than {MAX_BYTES} bytes")
     try:
-        return yaml.load(text, Loader=_make_loader(file))  # noqa: S506 (SafeLoader subclass)
+        try:
+            return _parse(text, file, _BASE)
+        except yaml.MarkedYAMLError:
+            if _BASE is yaml.SafeLoader:
+                raise
+            # the pure-Python parser words its errors better (it names a tab, the
+            # token it got); read again with it, up to the error
+            return _parse(text, file, yaml.SafeLoader)
     except yaml.MarkedYAMLError as e:
         mark = e.problem_mark or e.context_mark
         line, col = (mark.line + 1, mark.column + 1) if mark else (1, 1)
@@ -123,14 +156,46 @@ def parse_yaml(text: str, file: str):
         raise TaskError(file, 1, 1, "YAML nested too deeply") from None
 
 
-def read_text(path, file: str, where: Loc | None = None, name: str | None = None) -> str:
+def _parse(text: str, file: str, base):
+    loader = _make_loader(file, base)(text)
     try:
-        return Path(path).read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as e:
+        node = loader.get_single_node()
+        if node is None:
+            return None
+        _refuse_aliases(node, text, file)
+        return loader.construct_document(node)
+    finally:
+        loader.dispose()
+
+
+def read_text(path, file: str, where: Loc | None = None, name: str | None = None) -> str:
+    """The text of a task (or included) file: a regular file of at most ``MAX_BYTES``,
+    checked before reading (a FIFO would block, ``/dev/zero`` never ends)."""
+    try:
+        text = _read_capped(path)
+    except (OSError, UnicodeDecodeError, ValueError) as e:
         why = getattr(e, "strerror", None) or str(e)
+        if isinstance(e, UnicodeDecodeError):
+            why = f"not UTF-8 text (byte {e.start})"
         if where is not None:
             raise where.error(f"cannot read included file {name or str(path)!r}: {why}") from None
         raise TaskError(file, 1, 1, f"cannot read task file: {why}") from None
+    return text
+
+
+def _read_capped(path) -> str:
+    # O_NONBLOCK: opening a FIFO must not wait for a writer; fstat then says what it is
+    fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+    with os.fdopen(fd, "rb") as f:
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode):
+            raise ValueError("not a regular file")
+        if st.st_size > MAX_BYTES:
+            raise ValueError(f"larger than {MAX_BYTES} bytes")
+        data = f.read(MAX_BYTES + 1)
+    if len(data) > MAX_BYTES:  # it grew while we looked
+        raise ValueError(f"larger than {MAX_BYTES} bytes")
+    return data.decode("utf-8")
 
 
 def apply_includes(root: MDict, file: str, chain: tuple[str, ...] = ()) -> list[str]:

@@ -15,7 +15,7 @@ from . import detectors as det
 from .context import IDENT, Ctx, show, suggest
 from .schema import SEPARATOR, BehaviourSpec, Loc, Reset, StateSpec, Task, TransitionSpec
 from .source import MDict, MList
-from .units import UnitError, axis_kind, parse_value
+from .units import UnitError, axis_kind, parse_quantity, parse_value
 
 STATE_KEYS = ("behaviour", "transitions", "final", "states", "initial", "entry", "exit", "controller")
 BEHAVIOUR_KEYS = ("use", "skill", "params", "force", "stiffness", "damping", *MODIFIERS)
@@ -77,7 +77,7 @@ def parse_behaviour(ctx: Ctx, m: MDict, state: str) -> BehaviourSpec:
     for sect in ("force", "stiffness", "damping"):
         if sect in m:
             sm = ctx.mapping(m[sect], f"{sect} of state {state!r}", ctx.val_loc(m, sect))
-            setattr(b, sect, ctx.axis_values(sm, sect, sect))
+            setattr(b, sect, ctx.axis_values(sm, sect, sect, positive=sect != "force"))
     return b
 
 
@@ -99,16 +99,18 @@ def _params(ctx: Ctx, pm: MDict, specs: dict, owner: str, short: str, loc: Loc) 
         quantity = spec.quantity
         if quantity == "axis_length":  # an angle on a rotational axis, a length on the others
             quantity = axis_kind("length", str(pm["axis"] if "axis" in pm else specs["axis"].default))
-        out[k] = _param(ctx, pm, k, quantity, f"{short} {k}")
+        out[k] = _param(ctx, pm, k, spec, quantity, f"{short} {k}")
     missing = [k for k, p in specs.items() if p.default is None and k not in pm]
     if missing:
         raise (pm.loc if pm else loc).error(f"{owner} needs parameter {missing[0]!r}")
     return out
 
 
-def _param(ctx: Ctx, pm: MDict, k: str, quantity: str, what: str):
+def _param(ctx: Ctx, pm: MDict, k: str, spec, quantity: str, what: str):
     """A skill parameter: an axis name, a value with units, or an expression over the
-    variables and signals (evaluated when the state is entered: ``x: (xmin + xmax) / 2``)."""
+    variables and signals (evaluated when the state is entered: ``x: (xmin + xmax) / 2``).
+    A value known at load time is checked against the skill's declaration (``Param``:
+    finite, sign) and a force against the safety limit."""
     v = pm[k]
     if quantity == "axis":
         if v not in ctx.axes:
@@ -121,12 +123,22 @@ def _param(ctx: Ctx, pm: MDict, k: str, quantity: str, what: str):
         return v
     kinds = ("force", "torque") if quantity == "force" else (quantity,)
     try:  # a plain value: the unit message names units ("expects m/s, got mm")
-        return parse_value(v, kinds, what)
+        value, kind = parse_value(v, kinds, what), parse_quantity(v).kind
     except UnitError as err:
         if "expects" in str(err):
             raise ctx.val_loc(pm, k).error(str(err)) from None
-    e = ctx.expr(pm, k, kinds, what)
-    return e.const if isinstance(e.const, float) else e
+        if "finite" in str(err):
+            raise ctx.val_loc(pm, k).error(f"{what}: {err}") from None
+        e = ctx.expr(pm, k, kinds, what)
+        if not isinstance(e.const, float):
+            return e
+        value, kind = e.const, e.kind
+    why = spec.problem(value)
+    if why:
+        raise ctx.val_loc(pm, k).error(f"{what} {why}, got {show(v)}")
+    if kind == "force":
+        ctx.within_force_limit(pm, k, value, what)
+    return value
 
 
 def _transition(ctx: Ctx, node, loc: Loc, state: str, path: str) -> TransitionSpec:

@@ -49,8 +49,11 @@ CANONICAL["number"] = "a plain number"
 ROTATIONAL = {"length": "angle", "force": "torque", "speed": "angular_speed",
               "stiffness": "rot_stiffness", "damping": "rot_damping"}
 
-_NUM = r"[-+]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][-+]?\d+)?"
-_VALUE_RE = re.compile(rf"^\s*({_NUM})\s*(.*?)\s*$")
+# A number at the start of the (stripped) text; the unit is the rest. Matched without a
+# trailing group, so the time is linear in the text's length whatever its spaces.
+_NUMBER_RE = re.compile(r"[-+]?(?:(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][-+]?\d+)?|(?:nan|inf(?:inity)?)(?![A-Za-z]))",
+                        re.IGNORECASE)
+MAX_VALUE_LEN = 100  # characters of a value with units ("30 N"): longer is not a value
 
 
 class UnitError(ValueError):
@@ -65,27 +68,43 @@ class Quantity:
 
 
 def normalize_unit(unit: str) -> str:
-    return unit.replace("·", "*").replace(" ", "").replace("µ", "u")
+    return unit.replace("·", "*").replace(" ", "").replace("\t", "").replace("µ", "u")
 
 
-def parse_quantity(text) -> Quantity:
-    """``"15 mm/s"`` -> Quantity(0.015, "speed", "mm/s"); ``3`` -> Quantity(3.0, "number", "")."""
+def parse_quantity(text, finite: bool = True) -> Quantity:
+    """``"15 mm/s"`` -> Quantity(0.015, "speed", "mm/s"); ``3`` -> Quantity(3.0, "number", "").
+
+    The value must be finite (``1e400 mm``, ``.nan`` are errors) unless ``finite`` is
+    False: an injected sensor fault may be ``nan`` or ``inf``."""
     if isinstance(text, bool):
         raise UnitError(f"expected a number, got {text!r}")
     if isinstance(text, (int, float)):
-        return Quantity(float(text), "number", "")
+        try:
+            q = Quantity(float(text), "number", "")
+        except OverflowError:
+            raise UnitError("number too large") from None
+        return _finite(q, text, finite)
     if not isinstance(text, str):
         raise UnitError(f"expected a value such as '30 N', got {type(text).__name__}")
-    m = _VALUE_RE.match(text)
+    if len(text) > MAX_VALUE_LEN:
+        raise UnitError(f"expected a value such as '30 N', got {len(text)} characters")
+    stripped = text.strip()
+    m = _NUMBER_RE.match(stripped)
     if not m:
         raise UnitError(f"expected a value such as '30 N', got {text!r}")
-    number, unit = float(m.group(1)), normalize_unit(m.group(2))
+    number, unit = float(m.group()), normalize_unit(stripped[m.end():])
     if not unit:
-        return Quantity(number, "number", "")
+        return _finite(Quantity(number, "number", ""), text, finite)
     if unit not in UNITS:
         raise UnitError(f"unknown unit {unit!r} in {text!r}")
     factor, kind = UNITS[unit]
-    return Quantity(number * factor, kind, unit)
+    return _finite(Quantity(number * factor, kind, unit), text, finite)
+
+
+def _finite(q: Quantity, text, finite: bool) -> Quantity:
+    if finite and not math.isfinite(q.value):
+        raise UnitError(f"expected a finite value, got {text!r}")
+    return q
 
 
 def axis_kind(kind: str, axis: str) -> str:
@@ -102,14 +121,14 @@ def describe(kinds) -> str:
     return " or ".join(CANONICAL.get(k, k) for k in kinds)
 
 
-def parse_value(text, expect, what: str = "value") -> float:
+def parse_value(text, expect, what: str = "value", finite: bool = True) -> float:
     """SI value of ``text``, checked against ``expect`` (a kind or a collection of kinds).
 
     A plain number is accepted only where ``"number"`` is expected, except 0, which
     fits any quantity. Raises UnitError with a message such as
     ``x stiffness expects N/m, got mm``.
     """
-    q = parse_quantity(text)
+    q = parse_quantity(text, finite)
     kinds = (expect,) if isinstance(expect, str) else tuple(expect)
     if q.kind in kinds:
         return q.value

@@ -25,11 +25,11 @@ RZ = 3  # index of rz in the task pose (x, y, z, rz), as spiral takes x, y as 0,
 class GearHunt(Skill):
     name = "gear_hunt"
     params = {
-        "pitch": Param("angle", None, "tooth pitch of the gear (360 deg / teeth)"),
-        "speed": Param("angular_speed", math.radians(20.0), "attractor speed about rz"),
-        "forward": Param("number", 1.0, "pitches per forward (+rz) stroke"),
-        "back": Param("number", 2.0, "pitches per backward (-rz) stroke"),
-        "max_turn": Param("angle", math.radians(180.0), "done beyond this from the start"),
+        "pitch": Param("angle", None, "tooth pitch of the gear (360 deg / teeth)", positive=True),
+        "speed": Param("angular_speed", math.radians(20.0), "attractor speed about rz", positive=True),
+        "forward": Param("number", 1.0, "pitches per forward (+rz) stroke", positive=True),
+        "back": Param("number", 2.0, "pitches per backward (-rz) stroke", positive=True),
+        "max_turn": Param("angle", math.radians(180.0), "done beyond this from the start", nonnegative=True),
     }
 
     def _begin(self):

@@ -26,12 +26,15 @@ class RotationalSearch(RectSearch):
     name = "rotational_search"
     params = {
         "heading": Param("angle", None, "centre of the swept band (task-frame rz)"),
-        "amplitude": Param("angle", 0.0, "half-width of the band"),
-        "rate": Param("angular_speed", math.radians(30), "turning speed"),
-        "sweeps": Param("number", 1.0, "full sweeps of the band when there is no x-y search"),
-        "step": Param("length", 0.004, "x-y: growth of the rectangle's side every two legs"),
-        "speed": Param("speed", 0.005, "x-y attractor speed"),
-        "max_half_side": Param("length", 0.0, "x-y: done when the rectangle is this large; 0: no x-y"),
+        "amplitude": Param("angle", 0.0, "half-width of the band", nonnegative=True),
+        "rate": Param("angular_speed", math.radians(30), "turning speed", positive=True),
+        "sweeps": Param("number", 1.0, "full sweeps of the band when there is no x-y search",
+                        nonnegative=True),
+        "step": Param("length", 0.004, "x-y: growth of the rectangle's side every two legs",
+                      positive=True),
+        "speed": Param("speed", 0.005, "x-y attractor speed", positive=True),
+        "max_half_side": Param("length", 0.0, "x-y: done when the rectangle is this large; 0: no x-y",
+                               nonnegative=True),
     }
 
     def _begin(self):

@@ -27,7 +27,7 @@ class ScrewInsert(Skill):
     params = {
         "depth": Param("length", None, "descent (negative: rise) over the whole move"),
         "turn": Param("angle", None, "rotation about rz over the whole move"),
-        "speed": Param("speed", 0.005, "attractor speed along z"),
+        "speed": Param("speed", 0.005, "attractor speed along z", positive=True),
     }
 
     def _begin(self):

@@ -48,8 +48,8 @@ class Sweep(_PlanarPath):
     name = "sweep"
     params = {
         "direction": Param("direction", None, "+x, -x, +y or -y"),
-        "speed": Param("speed", 0.01, "attractor speed"),
-        "distance": Param("length", 0.05, "done after this far"),
+        "speed": Param("speed", 0.01, "attractor speed", positive=True),
+        "distance": Param("length", 0.05, "done after this far", nonnegative=True),
     }
 
     def point(self, s):
@@ -64,7 +64,7 @@ class Goto(_PlanarPath):
     params = {
         "x": Param("length", None, "target x in the task frame"),
         "y": Param("length", None, "target y in the task frame"),
-        "speed": Param("speed", 0.01, "attractor speed"),
+        "speed": Param("speed", 0.01, "attractor speed", positive=True),
     }
 
     def point(self, s):
@@ -80,24 +80,39 @@ class Goto(_PlanarPath):
 class RectSearch(_PlanarPath):
     name = "rect_search"
     params = {
-        "step": Param("length", None, "growth of the side every two legs"),
-        "speed": Param("speed", 0.01, "attractor speed"),
-        "max_half_side": Param("length", None, "done when the rectangle is this large"),
+        "step": Param("length", None, "growth of the side every two legs", positive=True),
+        "speed": Param("speed", 0.01, "attractor speed", positive=True),
+        "max_half_side": Param("length", None, "done when the rectangle is this large",
+                               nonnegative=True),
     }
 
     def point(self, s):
-        # legs of lengths step, step, 2 step, 2 step, 3 step, ... turning left: +x +y -x -y
+        """Legs of lengths step, step, 2 step, 2 step, 3 step, ... turning left (+x +y -x
+        -y ...). In closed form, so a tick costs the same however far the search went:
+        pair m (legs 2m, 2m+1, each (m+1)·step) starts at arc length step·m(m+1), at
+        (c, c)·step from the start with c = 1 - 2 + 3 - ... (m terms)."""
         step = self.p["step"]
-        x, y = self.origin[0], self.origin[1]
-        k = 0
-        while True:
-            leg = step * (k // 2 + 1)
-            ux, uy = ((1, 0), (0, 1), (-1, 0), (0, -1))[k % 4]
-            if leg / 2 > self.p["max_half_side"]:
-                self.done = True
-                return x, y, 0.0, 0.0
-            if s <= leg:
-                return x + ux * s, y + uy * s, float(ux), float(uy)
-            s -= leg
-            x, y = x + ux * leg, y + uy * leg
-            k += 1
+        x0, y0 = self.origin[0], self.origin[1]
+        ratio, u = 2 * self.p["max_half_side"] / step, s / step
+        if not (math.isfinite(ratio) and math.isfinite(u)):  # a step too small for floats
+            self.done = True
+            return x0, y0, 0.0, 0.0
+        pairs = math.floor(ratio)  # the pairs whose legs are at most 2 max_half_side
+        end = not u < pairs * (pairs + 1.0)  # past the last leg
+        if end:
+            self.done = True
+            m, r = pairs, 0.0
+        else:
+            m = math.floor((math.sqrt(1.0 + 4.0 * u) - 1.0) / 2.0)
+            m += (m + 1) * (m + 2) <= u  # the root's rounding, either way
+            m -= m * (m + 1) > u
+            r = u - m * (m + 1)
+        c = (m + 1) // 2 if m % 2 else -(m // 2)
+        sign = -1.0 if m % 2 else 1.0
+        leg = m + 1
+        x, y = x0 + c * step, y0 + c * step
+        if end:
+            return x, y, 0.0, 0.0
+        if r <= leg:
+            return x + sign * r * step, y, sign, 0.0
+        return x + sign * leg * step, y + sign * (r - leg) * step, 0.0, sign

@@ -30,10 +30,11 @@ def _arc_length(a: float, th: float) -> float:
 
 # the spiral's geometry, shared with twist_spiral
 PATH_PARAMS = {
-    "clearance": Param("length", None, "radial clearance, hole radius minus peg radius"),
-    "pitch": Param("length", 0.0, "distance between turns; 0: 1.5 × clearance"),
-    "speed": Param("speed", 0.01, "attractor speed along the path"),
-    "max_radius": Param("length", None, "search ends (done) at this radius"),
+    "clearance": Param("length", None, "radial clearance, hole radius minus peg radius",
+                       positive=True),
+    "pitch": Param("length", 0.0, "distance between turns; 0: 1.5 × clearance", nonnegative=True),
+    "speed": Param("speed", 0.01, "attractor speed along the path", positive=True),
+    "max_radius": Param("length", None, "search ends (done) at this radius", nonnegative=True),
 }
 
 
@@ -43,7 +44,7 @@ class Spiral(Skill):
         "direction": Param("choice", "out", "out: from the centre to max_radius; in: from max_radius "
                            "(reached by a straight move) to the centre", choices=("out", "in")),
         "angular_rate": Param("angular_speed", 0.0, "turn at this constant rate instead of at a "
-                              "constant path speed; 0: constant speed"),
+                              "constant path speed; 0: constant speed", nonnegative=True),
     }
 
     def _begin(self):

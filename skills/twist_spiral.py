@@ -30,12 +30,14 @@ class TwistSpiral(Spiral):
     params = PATH_PARAMS | {
         "x": Param("length", math.nan, "spiral centre, task frame; NaN: where the skill starts"),
         "y": Param("length", math.nan, "spiral centre, task frame; NaN: where the skill starts"),
-        "turn_speed": Param("angular_speed", 1.0, "flange turning rate"),
+        "turn_speed": Param("angular_speed", 1.0, "flange turning rate; 0: no turn",
+                            nonnegative=True),
         "rz_min": Param("angle", -math.pi, "reverse here (task frame)"),
         "rz_max": Param("angle", math.pi, "reverse here (task frame)"),
-        "max_reversals": Param("number", 0.0, "done after this many reversals; 0: never"),
+        "max_reversals": Param("number", 0.0, "done after this many reversals; 0: never",
+                               nonnegative=True),
         "max_rate": Param("angular_speed", 8.0, "the spiral's angular rate near its centre is "
-                          "limited to this (the path slows there)"),
+                          "limited to this (the path slows there)", positive=True),
     }
 
     def _begin(self):
