@@ -17,7 +17,7 @@ from typing import Any, Mapping
 from .context import Ctx, show, suggest
 from .schema import SceneSpec
 from .source import MDict, MList
-from .units import UnitError, parse_quantity
+from .units import UnitError, describe, parse_quantity
 
 SCENE_KEYS = ("fixture", "part", "seed", "params")
 SOURCES = ("mesh", "mjcf")
@@ -63,8 +63,8 @@ def parse_scene(ctx: Ctx, root: MDict, fixtures: Mapping[str, Mapping[str, Any]]
         raise m.loc.error("scene with a fixture from a file needs its part: {mesh: FILE, units: mm, mass: 0.2 kg}")
     if "seed" in m:
         v = m["seed"]
-        if isinstance(v, bool) or not isinstance(v, int):
-            raise ctx.val_loc(m, "seed").error(f"scene seed must be an integer, got {show(v)}")
+        if isinstance(v, bool) or not isinstance(v, int) or v < 0:
+            raise ctx.val_loc(m, "seed").error(f"scene seed must be an integer >= 0, got {show(v)}")
         sc.seed = v
     declared = None
     if fixtures is not None:
@@ -82,6 +82,10 @@ def parse_scene(ctx: Ctx, root: MDict, fixtures: Mapping[str, Mapping[str, Any]]
                 q = parse_quantity(pm[k])
             except UnitError as e:
                 raise ctx.val_loc(pm, k).error(f"scene parameter {k!r}: {e}") from None
+            want = getattr(declared.get(k), "quantity", None) if declared is not None else None
+            if want and q.kind != want and not (q.kind == "number" and q.value == 0.0):
+                raise ctx.val_loc(pm, k).error(  # a plain 0 fits any quantity
+                    f"scene parameter {k!r} expects {describe(want)}, got {q.unit or 'a plain number'}")
             sc.params[k], sc.param_kinds[k] = q.value, q.kind
             sc.locs[f"params.{k}"] = ctx.val_loc(pm, k)
     return sc

@@ -57,7 +57,8 @@ def _param_rows(params: dict) -> list[str]:
     for name, p in params.items():
         quantity = " or ".join(getattr(p, "choices", ())) or getattr(p, "quantity", "") or ""
         doc = getattr(p, "doc", "") or getattr(p, "description", "")
-        rows.append(f"| `{name}` | {_cell(quantity)} | {_with_unit(getattr(p, 'default', None), quantity)} "
+        sign = " > 0" if getattr(p, "positive", False) else " ≥ 0" if getattr(p, "nonnegative", False) else ""
+        rows.append(f"| `{name}` | {_cell(quantity + sign)} | {_with_unit(getattr(p, 'default', None), quantity)} "
                     f"| {_cell(doc)} |")
     return rows
 
