@@ -31,9 +31,9 @@ class Circle(_PlanarPath):
         "pattern": Param("choice", "circles", "circles (concentric circles) or hexagon (hexagonal rings)",
                          choices=("circles", "hexagon")),
         "step": Param("length", None, "every point of the disc lies within step/2 of the path "
-                      "(about 1.5 × radial clearance)"),
-        "max_radius": Param("length", None, "radius of the disc covered; done when it is"),
-        "speed": Param("speed", 0.01, "attractor speed along the path"),
+                      "(about 1.5 × radial clearance)", positive=True),
+        "max_radius": Param("length", None, "radius of the disc covered; done when it is", positive=True),
+        "speed": Param("speed", 0.01, "attractor speed along the path", positive=True),
     }
 
     def _begin(self):
@@ -62,10 +62,13 @@ class Circle(_PlanarPath):
         # largest k with _before(k) <= u: the root of a quadratic, then a guard against rounding
         a, b = 0.5 * self.lam * self.D, self.D * (1 + self.lam * (self.f - 0.5))
         k = 1 + int((-b + math.sqrt(b * b + 4 * a * u)) / (2 * a))
-        while k > 1 and self._before(k) > u:
-            k -= 1
-        while self._before(k + 1) <= u:
-            k += 1
+        for _ in range(4):  # bounded: with a step too small for floats k + 1 == k
+            if k > 1 and self._before(k) > u:
+                k -= 1
+            elif self._before(k + 1) <= u:
+                k += 1
+            else:
+                break
         return k
 
     def point(self, s):

@@ -24,12 +24,13 @@ from .base import Param, Skill
 class Lissajous(Skill):
     name = "lissajous"
     params = {
-        "amplitude_x": Param("length", None, "half-side of the swept rectangle along x"),
-        "amplitude_y": Param("length", None, "half-side of the swept rectangle along y"),
-        "freq_x": Param("frequency", 0.1, "frequency of the x sinusoid"),
-        "freq_y": Param("frequency", 0.11, "frequency of the y sinusoid (ratio (N+1)/N: closes after N cycles)"),
+        "amplitude_x": Param("length", None, "half-side of the swept rectangle along x", nonnegative=True),
+        "amplitude_y": Param("length", None, "half-side of the swept rectangle along y", nonnegative=True),
+        "freq_x": Param("frequency", 0.1, "frequency of the x sinusoid", positive=True),
+        "freq_y": Param("frequency", 0.11, "frequency of the y sinusoid (ratio (N+1)/N: closes after N cycles)",
+                        positive=True),
         "phase": Param("angle", 0.0, "phase of y against x (φ)"),
-        "cycles": Param("number", 10.0, "done after this many periods of the slower axis"),
+        "cycles": Param("number", 10.0, "done after this many periods of the slower axis", positive=True),
     }
 
     def _begin(self):

@@ -20,10 +20,11 @@ from .search_moves import _PlanarPath
 class Raster(_PlanarPath):
     name = "raster"
     params = {
-        "width": Param("length", None, "side of the rectangle along x (rows run along x)"),
-        "height": Param("length", None, "side of the rectangle along y"),
-        "step": Param("length", None, "largest distance between rows (about 1.5 × radial clearance)"),
-        "speed": Param("speed", 0.01, "attractor speed along the path"),
+        "width": Param("length", None, "side of the rectangle along x (rows run along x)", positive=True),
+        "height": Param("length", None, "side of the rectangle along y", positive=True),
+        "step": Param("length", None, "largest distance between rows (about 1.5 × radial clearance)",
+                      positive=True),
+        "speed": Param("speed", 0.01, "attractor speed along the path", positive=True),
     }
 
     def _begin(self):

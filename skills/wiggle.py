@@ -37,7 +37,7 @@ class Wiggle:
     params: ClassVar[dict[str, Param]] = {
         "axis": Param("axis", "rz", "task axis the oscillation is added on"),
         "amplitude": Param("axis_length", None, "peak offset: an angle on rx, ry, rz, a length on x, y, z"),
-        "frequency": Param("frequency", None, "oscillations per second"),
+        "frequency": Param("frequency", None, "oscillations per second", positive=True),
     }
 
     def __init__(self, inner: Skill, axes: tuple[str, ...], **values: float):

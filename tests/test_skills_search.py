@@ -192,9 +192,8 @@ def test_wiggle_passes_done_through():
     ("lissajous", dict(amplitude_x=0.01, amplitude_y=0.01, freq_x=0.0), "positive"),
 ])
 def test_degenerate_patterns_are_refused_on_start(name, params, match):
-    sk = REGISTRY[name](**params)
-    with pytest.raises(ValueError, match=match):
-        sk.start(ORIGIN, 0.0)
+    with pytest.raises(ValueError, match=match):  # by the Param declaration, when made
+        REGISTRY[name](**params).start(ORIGIN, 0.0)
 
 
 # ----------------------------------------------------------------- in a task file
