@@ -83,9 +83,10 @@ def plot_study(study, objective: str, out: Path) -> None:
     except (RuntimeError, ValueError, ZeroDivisionError):
         imp = {}
     if imp:
+        from .tune import short_names
+
         names = list(imp)[::-1]
-        right.barh([n.rsplit(".", 2)[-2] + "." + n.rsplit(".", 1)[-1] if n.count(".") > 1 else n
-                    for n in names], [imp[n] for n in names])
+        right.barh(short_names(names), [imp[n] for n in names])
         right.set(xlabel="importance (fANOVA)", title="parameter importance")
     else:
         right.text(0.5, 0.5, "too few candidates for importance", ha="center", va="center")

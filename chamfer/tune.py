@@ -373,8 +373,22 @@ def at_least_as_good(tuned: Candidate, own: Candidate) -> bool:
     return t_ok > o_ok or not math.isfinite(own.objective) or tuned.objective <= own.objective
 
 
+def short_names(paths: list[str]) -> list[str]:
+    """The shortest tails of dotted paths that still tell them apart, without the
+    structural words (``behaviours.twist.force.z`` -> ``twist.z`` beside ``spiral_search.z``)."""
+    skip = {"states", "behaviours", "behaviour", "params", "force", "variables"}
+    parts = [[w for w in p.split(".") if w not in skip] or p.split(".") for p in paths]
+    k = 1
+    while k < max(map(len, parts), default=1):
+        names = [".".join(ws[-k:]) for ws in parts]
+        if len(set(names)) == len(names):
+            return names
+        k += 1
+    return [".".join(ws) for ws in parts]
+
+
 def format_best(params: list[Param], best: list[Candidate], objective: str) -> str:
-    names = [p.path.rsplit(".", 1)[-1] for p in params]
+    names = short_names([p.path for p in params])
     cells = [[p.text(c.values[p.path], digits=4) for p in params] for c in best]
     w = [max(len(n), *(len(row[i]) for row in cells)) + 2 for i, n in enumerate(names)]
     head = f"{'#':>5}" + "".join(f"{n:>{x}}" for n, x in zip(names, w)) + \
