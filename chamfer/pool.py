@@ -190,8 +190,10 @@ class Ray:
                 ray.init(num_cpus=cpus, include_dashboard=False, **kwargs)
             else:
                 ray.init(address=address, **kwargs)
-        except (ConnectionError, RuntimeError, ValueError) as e:
-            raise PoolError(f"cannot join the Ray cluster at {address}: {str(e).splitlines()[0]}") from None
+        except Exception as e:  # noqa: BLE001 - Ray raises bare Exception on a start-up timeout
+            what = "start Ray here" if address == "local" else f"join the Ray cluster at {address}"
+            first = next((line for line in str(e).splitlines() if line.strip()), type(e).__name__)
+            raise PoolError(f"cannot {what}: {first}") from None
         self.workers = max(1, int(ray.cluster_resources().get("CPU", 1)))
         self._remote = None
 
