@@ -68,3 +68,12 @@ def test_progress_shows_count_and_successes_on_a_terminal_and_nothing_elsewhere(
     with Progress(4, "trials", pipe) as bar:
         bar.advance(success=True)
     assert pipe.getvalue() == "" and (bar.done, bar.successes) == (1, 1)
+
+
+def test_sweep_plot_draws_a_png(tmp_path):
+    from chamfer.plots import plot_sweep
+
+    results = [{"controller": c, "seed": s, "outcome": "accept" if s % 3 else "timeout",
+                "sim_time": 5.0 + s / 10} for c in ("nac", "implicit") for s in range(30)]
+    plot_sweep(results, tmp_path / "s.png")
+    assert (tmp_path / "s.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

@@ -100,3 +100,19 @@ def test_a_small_study_finds_values_confirms_them_and_resumes(tmp_path, capsys):
     assert "3 candidates" in capsys.readouterr().out
     assert _tune("--trials", "3", *common[:-4], "--seeds", "2") == 2   # other settings
     assert "was made with other settings" in capsys.readouterr().err
+
+
+def test_tune_plot_draws_objective_and_importance(tmp_path):
+    import optuna
+
+    from chamfer.plots import plot_study
+
+    study = optuna.create_study(sampler=optuna.samplers.RandomSampler(seed=1))
+    for _ in range(8):
+        t = study.ask()
+        a, b = t.suggest_float("x.a", 0, 1), t.suggest_float("y.a", 0, 1)
+        t.set_user_attr("feasible", a > 0.2)
+        t.set_user_attr("objective", 3 * a + b)
+        study.tell(t, 3 * a + b)
+    plot_study(study, "time_mean", tmp_path / "t.png")
+    assert (tmp_path / "t.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
