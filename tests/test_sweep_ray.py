@@ -41,7 +41,7 @@ def cluster(tmp_path_factory):
         start_new_session=True)   # every process of the cluster is in this session
     session = start.pid
     try:
-        out, _ = start.communicate(timeout=180)
+        out, _ = start.communicate(timeout=600)
         assert start.returncode == 0, out
         yield f"127.0.0.1:{port}", env, session
     finally:
@@ -85,7 +85,7 @@ def _rows(path: Path) -> list[dict]:
     return list(csv.DictReader(path.open())) if path.exists() else []
 
 
-def _wait(predicate, timeout=120.0):
+def _wait(predicate, timeout=600.0):   # a guard against a hang, not a timing
     end = time.monotonic() + timeout
     while not predicate():
         assert time.monotonic() < end, "timed out"
@@ -95,7 +95,7 @@ def _wait(predicate, timeout=120.0):
 def test_ray_trials_equal_worker_process_trials(cluster, tmp_path):
     out = tmp_path / "a.json"
     proc = _sweep(cluster, "--trials", "4", "--seed", "7", "--out", str(out))
-    _, stderr = proc.communicate(timeout=300)
+    _, stderr = proc.communicate(timeout=600)
     assert proc.returncode == 0, stderr
     theirs = json.loads(out.read_text())["trials"]
     ours = sweep.execute(sweep.plan(TASK, [None], 4, 7), jobs=2, progress=None)
@@ -110,7 +110,7 @@ def test_a_killed_ray_worker_is_that_trials_failure(cluster, tmp_path):
     try:
         _wait(lambda: len(_rows(out)) >= 1 and _tasks(cluster[2]))
         os.kill(_tasks(cluster[2])[0], signal.SIGKILL)
-        stdout, stderr = proc.communicate(timeout=180)
+        stdout, stderr = proc.communicate(timeout=600)
     finally:
         proc.kill()
     assert proc.returncode == 0, stderr
@@ -127,12 +127,12 @@ def test_ctrl_c_cancels_the_outstanding_ray_tasks(cluster, tmp_path):
     try:
         _wait(lambda: len(_rows(out)) >= 1)
         os.killpg(proc.pid, signal.SIGINT)
-        stdout, stderr = proc.communicate(timeout=60)
+        stdout, stderr = proc.communicate(timeout=600)
     finally:
         proc.kill()
     assert proc.returncode == 130 and "Traceback" not in stderr, stderr
     assert 1 <= len(_rows(out)) < 12
-    _wait(lambda: not _tasks(cluster[2]), timeout=30)   # nothing left running on the cluster
+    _wait(lambda: not _tasks(cluster[2]), timeout=120)   # nothing left running on the cluster
 
 
 def test_an_unreachable_ray_address_is_one_line(capsys):

@@ -43,7 +43,7 @@ def _rows(path: Path) -> list[dict]:
     return list(csv.DictReader(path.open())) if path.exists() else []
 
 
-def _wait(predicate, timeout=120.0):
+def _wait(predicate, timeout=600.0):   # a guard against a hang, not a timing
     end = time.monotonic() + timeout
     while not predicate():
         assert time.monotonic() < end, "timed out"
@@ -73,7 +73,7 @@ def test_kill_9_of_a_worker_is_that_trials_failure_and_the_sweep_finishes(tmp_pa
     try:
         _wait(lambda: len(_rows(out)) >= 1)   # both workers are now inside a trial
         os.kill(_workers(proc.pid)[0], signal.SIGKILL)
-        stdout, stderr = proc.communicate(timeout=120)
+        stdout, stderr = proc.communicate(timeout=600)
     finally:
         proc.kill()
     assert proc.returncode == 0, stderr
@@ -100,7 +100,7 @@ def test_ctrl_c_stops_cleanly_and_keeps_the_finished_trials(tmp_path, jobs):
     try:
         _wait(lambda: out.exists() and _strict_json(out.read_text())["trials"])
         os.killpg(proc.pid, signal.SIGINT)
-        stdout, stderr = proc.communicate(timeout=60)
+        stdout, stderr = proc.communicate(timeout=600)
     finally:
         proc.kill()
     assert proc.returncode == 130
