@@ -99,6 +99,14 @@ def check(task: Task) -> list[str]:
         elif not any(leaf in good for leaf in g.leaves_under(n)):
             warn(s.loc, f"no path from state {n!r} to 'accept': every way out ends in a fault")
 
+    for s in states.values():
+        for tr in s.transitions:
+            d = task.detectors.get(tr.on)
+            if tr.to in g.chain(s.name) and _fires_at_once(d) and not _moves_its_condition(tr, d):
+                warn(tr.loc, f"state {s.name!r}: the transition on {tr.on!r} re-enters {tr.to!r} "
+                     f"and {tr.on!r} needs no time to fire again: it would fire every tick"
+                     + (" while its guard holds" if tr.guard is not None else ""))
+
     used_events = {tr.on for s in states.values() for tr in s.transitions}
     combined = {p.name for d in task.detectors.values() for p in d.options.get("parts", ())}
     for name, d in task.detectors.items():
@@ -108,3 +116,20 @@ def check(task: Task) -> list[str]:
         if name not in task.used_templates:
             warn(loc, f"behaviour template {name!r} is not used by any state")
     return warnings
+
+
+def _fires_at_once(d) -> bool:
+    """A detector that can fire on the first tick after its state is entered, and again
+    after every re-entry: a zero timeout, a level test (threshold, stall) with no hold."""
+    if d is None:
+        return False
+    if d.kind == "timeout":
+        return d.options["after"] <= 0
+    return d.kind in ("threshold", "stall") and d.options["hold"] <= 0
+
+
+def _moves_its_condition(tr, d) -> bool:
+    """The transition's actions assign a variable the detector reads (``z0 = z0 - 6 mm``
+    on a loop over layers): the condition is not the same after re-entry."""
+    targets = {a.target for a in tr.actions if hasattr(a, "target")}
+    return bool(targets & set(d.options.get("names", ())))

@@ -24,7 +24,8 @@ import json
 import sys
 from pathlib import Path
 
-EXIT_USAGE = 2
+from .cli_checks import EXIT_USAGE, Parser, internal_error, positive_float, writable
+from .cli_checks import seed as seed_arg
 
 
 def _parse_sets(items: list[str], files: list[str] = ()) -> dict[str, str]:
@@ -164,6 +165,11 @@ def cmd_run(args) -> int:
     log = Path(args.log) if args.log else Path("runs") / f"{Path(args.task).stem}-seed{seed}.events.jsonl"
     if args.save and not args.log:  # the plain event log goes beside the recording
         log = Path(args.save).with_suffix(".events.jsonl")
+    for path, what in ((log, "event log"), (args.save, "recording")):
+        why = path and writable(path, what)
+        if why:
+            raise _Exit(f"chamfer: {why}")
+    args.event_log = log
     viewer = None
     if args.viewer or args.connect or args.save:
         from .rerun_sink import RerunSink, display_available
@@ -202,7 +208,11 @@ def cmd_run(args) -> int:
         problems = unmet(scenario.expect, result)
     link = getattr(run.robot, "link_stats", None)  # over a servo link: what the link saw
     if args.json:
-        print(json.dumps(result.as_dict() | ({"link": link} if link else {}), indent=None, default=float))
+        from .sweep import strict  # JSON has no NaN: non-finite numbers are null
+
+        print(json.dumps(strict(result.as_dict() | ({"link": link} if link else {})), indent=None,
+                         default=lambda o: strict(o.tolist() if hasattr(o, "tolist") else float(o)),
+                         allow_nan=False))
     else:
         print(format_summary(result, signal_kinds(task.axes) | task.variable_kinds))
         if link:
@@ -363,13 +373,13 @@ def cmd_calibrate(args) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="chamfer", description=__doc__.split("\n")[0])
+    parser = Parser(prog="chamfer", description=__doc__.split("\n")[0])
     sub = parser.add_subparsers(dest="command", required=True)
 
     p = sub.add_parser("run", help="run a task file headless and print a summary")
     p.add_argument("task")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
-    p.add_argument("--seed", type=int, help="scene seed (default: the task file's)")
+    p.add_argument("--seed", type=seed_arg, help="scene seed (default: the task file's)")
     p.add_argument("--controller", help="override the task's controller (nac, implicit)")
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                    help="override a task variable or parameter")
@@ -378,7 +388,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--realtime", action="store_true", help="pace simulated time to wall time")
     p.add_argument("--scenario", help="run one of the task's scenarios (its params, injected faults, "
                                       "first seed) and check its expectations")
-    p.add_argument("--max-time", type=float, help="stop after this many simulated seconds")
+    p.add_argument("--max-time", type=positive_float, help="stop after this many simulated seconds")
     p.add_argument("--log", help="event log path (JSON lines)")
     p.add_argument("--robot", help="override the task's robot (hardware ROBOTS registry)")
     p.add_argument("--link", metavar="URL",
@@ -390,7 +400,7 @@ def main(argv: list[str] | None = None) -> int:
                    help="record the run to a Rerun .rrd file (headless); the event log goes beside it")
     p.add_argument("--show-collision", action="store_true",
                    help="also show the convex pieces MuJoCo collides (the original meshes are always shown)")
-    p.add_argument("--view-rate", type=float, default=100.0, metavar="HZ",
+    p.add_argument("--view-rate", type=positive_float, default=100.0, metavar="HZ",
                    help="rate of the logged poses and time series (default 100 Hz)")
     p.set_defaults(func=cmd_run)
 
@@ -402,8 +412,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--jobs", type=int, default=2, help="worker processes")
     p.add_argument("--ray", metavar="ADDRESS",
                    help="run the trials as Ray tasks: local, auto or HOST:PORT (pip install 'chamfer[ray]')")
-    p.add_argument("--seed", type=int, help="first scene seed (default: the task file's)")
-    p.add_argument("--max-time", type=float, help="simulated seconds per trial")
+    p.add_argument("--seed", type=seed_arg, help="first scene seed (default: the task file's)")
+    p.add_argument("--max-time", type=positive_float, help="simulated seconds per trial")
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE")
     p.add_argument("--set-file", action="append", default=[], metavar="FILE",
                    help="overrides from a YAML mapping (as `chamfer tune --out` writes); --set wins")
@@ -418,7 +428,7 @@ def main(argv: list[str] | None = None) -> int:
                         "(passes=1..4) or choices (a|b|c); repeat for more")
     p.add_argument("--trials", type=int, default=30, help="candidates (a resumed study counts its own)")
     p.add_argument("--seeds", type=int, default=4, help="trials per candidate, the same seeds for each")
-    p.add_argument("--seed", type=int, help="first tuning seed (default: the task file's)")
+    p.add_argument("--seed", type=seed_arg, help="first tuning seed (default: the task file's)")
     p.add_argument("--objective", help="expression over time_mean, time_p95, time_std, "
                                        "peak_force_mean, success_rate (default: time_mean)")
     p.add_argument("--min-success", type=float, default=1.0,
@@ -432,7 +442,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--study", help="study name in --storage (default: the task file's name)")
     p.add_argument("--controller", help="the law to tune under (default: the task's)")
     p.add_argument("--robot", help="run on this robot instead of the task's")
-    p.add_argument("--max-time", type=float, help="simulated seconds per trial")
+    p.add_argument("--max-time", type=positive_float, help="simulated seconds per trial")
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE")
     p.add_argument("--set-file", action="append", default=[], metavar="FILE",
                    help="overrides from a YAML mapping (as `chamfer tune --out` writes); --set wins")
@@ -446,7 +456,7 @@ def main(argv: list[str] | None = None) -> int:
 
     p = sub.add_parser("identify", help="identify the robot (004 ch. 3) and write its files")
     p.add_argument("--robot", default="adeptone")
-    p.add_argument("--seed", type=int, default=1, help="scene seed")
+    p.add_argument("--seed", type=seed_arg, default=1, help="scene seed")
     p.add_argument("--check", metavar="SEEDS", type=seed_range,
                    help="e.g. 1-5: identify hidden perturbed plants, compare with their truth")
     p.add_argument("--dry-run", action="store_true", help="report, do not write the files")
@@ -455,9 +465,9 @@ def main(argv: list[str] | None = None) -> int:
     p = sub.add_parser("servo", help="emulate the robot's servo computer for `run --link` (AdeptOne)")
     p.add_argument("task")
     p.add_argument("--port", type=int, required=True)
-    p.add_argument("--seed", type=int, help="scene seed (default: the task file's; match `run`)")
+    p.add_argument("--seed", type=seed_arg, help="scene seed (default: the task file's; match `run`)")
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE")
-    p.add_argument("--seconds", type=float, default=120.0, help="serve at most this long")
+    p.add_argument("--seconds", type=positive_float, default=120.0, help="serve at most this long")
     p.add_argument("--drop", type=float, default=0.0,
                    help="fraction of incoming commands to discard (lossy-link test)")
     p.add_argument("--watchdog", type=int, default=10,
@@ -471,8 +481,8 @@ def main(argv: list[str] | None = None) -> int:
 
     p = sub.add_parser("calibrate", help="calibrate the Kinova's ratios, friction, COMs (002 ch. 2)")
     p.add_argument("--robot", default="kinova")
-    p.add_argument("--seed", type=int, default=0, help="which simulated arm")
-    p.add_argument("--speed", type=float, default=0.5, help="sweep velocity (rad/s)")
+    p.add_argument("--seed", type=seed_arg, default=0, help="which simulated arm")
+    p.add_argument("--speed", type=positive_float, default=0.5, help="sweep velocity (rad/s)")
     p.add_argument("--check", metavar="SEEDS", type=seed_range, help="e.g. 1-10: calibrate hidden arms, compare with their truth")
     p.add_argument("--dry-run", action="store_true", help="report, do not write the file")
     p.set_defaults(func=cmd_calibrate)
@@ -513,6 +523,8 @@ def main(argv: list[str] | None = None) -> int:
     except _Exit as e:
         print(str(e), file=sys.stderr)
         return EXIT_USAGE
+    except Exception as e:  # noqa: BLE001 - the last line of defence: one line, not a traceback
+        return internal_error(e, "chamfer", getattr(args, "event_log", None))
 
 
 if __name__ == "__main__":
