@@ -270,7 +270,7 @@ def cmd_sweep(args) -> int:
         raise _Exit("chamfer sweep: --trials and --jobs must be at least 1")
     seed = task.scene.seed if args.seed is None else args.seed
     trials = sweep.plan(args.task, controllers, args.trials, seed, overrides, args.max_time, args.robot)
-    from .pool import PoolError, make_pool
+    from .pool import PoolError, make_pool, sigterm_as_interrupt
 
     try:   # before any trial runs: a bad path or address loses nothing
         if args.plot and Path(args.plot).suffix.lower() not in (".png", ".svg", ".pdf"):
@@ -281,7 +281,7 @@ def cmd_sweep(args) -> int:
         raise _Exit(f"chamfer sweep: {e}") from None
     status = 0
     try:
-        with pool:
+        with pool, sigterm_as_interrupt():
             results = sweep.execute(trials, pool=pool, on_result=out.add if out else None)
     except sweep.Interrupted as stop:
         results, status = stop.results, 130   # the shell's code for Ctrl-C

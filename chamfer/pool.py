@@ -17,6 +17,7 @@ import multiprocessing as mp
 import signal
 import socket
 from collections import deque
+from contextlib import contextmanager
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from multiprocessing.connection import wait
@@ -232,6 +233,25 @@ def _ray_reason(e: Exception) -> str:
     if "WorkerCrashed" in name or "died" in first.lower():
         return f"Ray worker died ({name})"
     return f"{name}: {first}"[:200]
+
+
+@contextmanager
+def sigterm_as_interrupt():
+    """SIGTERM (a job scheduler's stop, `kill`) handled as Ctrl-C: the workers are
+    stopped and the finished results kept, instead of the parent dying alone and its
+    workers running on."""
+    def interrupt(signum, frame):
+        raise KeyboardInterrupt
+
+    try:
+        previous = signal.signal(signal.SIGTERM, interrupt)
+    except ValueError:   # not the main thread: leave the default
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def make_pool(jobs: int = 1, ray: str | None = None):

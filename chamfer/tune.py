@@ -456,7 +456,7 @@ def _writable(path: str, suffixes: tuple[str, ...], flag: str) -> Path:
 
 def main(args, overrides: dict[str, str]) -> int:
     """`chamfer tune` after the command line's own checks (the task loads as given)."""
-    from .pool import make_pool
+    from .pool import make_pool, sigterm_as_interrupt
 
     for name, v, low in (("--trials", args.trials, 1), ("--seeds", args.seeds, 1),
                          ("--confirm", args.confirm, 0), ("--jobs", args.jobs, 1)):
@@ -475,7 +475,7 @@ def main(args, overrides: dict[str, str]) -> int:
                   overrides, args.controller, args.robot, args.max_time, task.max_time)
     study = Study(setup, args.sampler, args.storage, args.study)
     status = 0
-    with make_pool(args.jobs, args.ray) as pool:
+    with make_pool(args.jobs, args.ray) as pool, sigterm_as_interrupt():
         try:
             study.run(args.trials, pool)
         except KeyboardInterrupt:

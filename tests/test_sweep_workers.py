@@ -90,8 +90,8 @@ def _strict_json(text: str):
     return json.loads(text, parse_constant=refuse)
 
 
-@pytest.mark.parametrize("jobs", ["1", "2"])
-def test_ctrl_c_stops_cleanly_and_keeps_the_finished_trials(tmp_path, jobs):
+@pytest.mark.parametrize("jobs, sig", [("1", signal.SIGINT), ("2", signal.SIGINT), ("2", signal.SIGTERM)])
+def test_ctrl_c_stops_cleanly_and_keeps_the_finished_trials(tmp_path, jobs, sig):
     out = tmp_path / "r.json"
     # its own process group, signalled as a terminal does on Ctrl-C
     proc = subprocess.Popen([*SWEEP, "--trials", "8", "--jobs", jobs, "--out", str(out)],
@@ -99,7 +99,10 @@ def test_ctrl_c_stops_cleanly_and_keeps_the_finished_trials(tmp_path, jobs):
                             start_new_session=True)
     try:
         _wait(lambda: out.exists() and _strict_json(out.read_text())["trials"])
-        os.killpg(proc.pid, signal.SIGINT)
+        if sig == signal.SIGINT:   # the terminal signals the whole group
+            os.killpg(proc.pid, sig)
+        else:                      # `kill PID`: the parent alone
+            os.kill(proc.pid, sig)
         stdout, stderr = proc.communicate(timeout=600)
     finally:
         proc.kill()
