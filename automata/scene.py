@@ -137,10 +137,11 @@ def _file(ctx: Ctx, scene: MDict, which: str, keys, sc: SceneSpec) -> dict:
         if isinstance(n, bool) or not isinstance(n, int) or not 3 <= n <= 720:
             raise ctx.val_loc(m, "sectors").error(f"scene {which} sectors must be an integer 3-720, got {show(n)}")
         out["sectors"] = n
-    out["collision"] = m.get("collision", "sectors")
-    if out["collision"] not in COLLISIONS:
+    if "collision" in m:
+        out["collision"] = m["collision"]
+    if out.get("collision", COLLISIONS[0]) not in COLLISIONS:
         raise ctx.val_loc(m, "collision").error(
-            f"scene {which} collision must be one of {', '.join(COLLISIONS)}, got {show(out['collision'])}")
+            f"scene {which} collision must be one of {', '.join(COLLISIONS)}, got {show(m['collision'])}")
     if "color" in m:
         out["color"] = _color(ctx, m)
     if "at" in m:

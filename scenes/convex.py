@@ -3,19 +3,22 @@
 Three methods, measured on the example bushing (a 21 mm bore, 0.5 mm radial clearance
 for a 20 mm peg; docs/parts.md has the table):
 
-``sectors`` (the default)
+``sectors`` (a fixture's default)
     cut the mesh into ``sectors`` wedges about its z axis (the insertion axis: the
     opening's centre line for a fixture, the part's own axis for a part) and take each
     wedge's convex hull. An opening about the axis is convex within a wedge except for
     its curvature across the wedge, so a bore of radius r loses r (1 - cos(pi/sectors))
     (0.02 mm at 48 sectors for r = 10.5 mm) and a flat wall nothing. A wedge whose hull
     overfills it by more than ``OVERFILL`` (a pocket off the axis) goes to CoACD.
-    0.1-0.5 s per mesh, 48-100 small pieces.
-``coacd``
+    0.1-1 s per mesh. Unless the task file says, a fixture gets as few sectors as keep its
+    opening within three quarters of the allowed narrowing (scenes/fidelity.sectors_for:
+    27 for the bushing): every piece in contact is a contact MuJoCo solves each tick.
+``coacd`` (a part's default)
     CoACD (Wei et al. 2022) on the whole mesh, ``threshold`` its concavity bound. General,
     but it does not know where the clearance is: on the bushing threshold 0.05 gives 10
     pieces in 28 s and closes the bore; 0.02 gives 18 pieces in 50 s and narrows the
-    0.49 mm clearance to 0.23 mm.
+    0.49 mm clearance to 0.23 mm. A held part is convex or nearly: the keyed shaft is
+    2 pieces (shaft and key) in 4 s.
 ``hull``
     the mesh's one convex hull (what MuJoCo does with a plain mesh geom): a bushing
     becomes a disc. Only for parts that are convex (a peg); the pre-flight refuses it

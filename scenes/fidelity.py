@@ -69,7 +69,8 @@ def _distance(a: _Body, b: _Body) -> float:
 
 def clearance(part: trimesh.Trimesh, part_pieces, fixture: trimesh.Trimesh, fixture_pieces,
               depth: float | None = None) -> Clearance:
-    """Drawn and built clearance of the part moved down the fixture's opening."""
+    """Drawn and built clearance of the part moved down the fixture's opening (without
+    pieces, ``built`` is inf: the drawn clearance alone)."""
     f_lo, f_hi = fixture.bounds
     length = float(part.bounds[1][2])
     bottom = -(depth if depth is not None else min(float(-f_lo[2]), 0.9 * length))
@@ -89,10 +90,21 @@ def clearance(part: trimesh.Trimesh, part_pieces, fixture: trimesh.Trimesh, fixt
                 return Clearance(0.0, 0.0, 0.0)
             break
         drawn = min(drawn, d)
-        built = min(built, _distance(built_part.at(z), built_fixture))
+        if fixture_pieces:
+            built = min(built, _distance(built_part.at(z), built_fixture))
         reached = z
         z -= STEP
     return Clearance(float(drawn), float(built), float(-reached))
+
+
+def sectors_for(part: trimesh.Trimesh, drawn: float, narrowing: float, lo: int = 16, hi: int = 128) -> int:
+    """Wedges about the axis that keep a round opening's chord loss, r (1 - cos(pi/n)) at
+    the part's largest radius r, to ``narrowing`` of the drawn clearance."""
+    import math
+
+    r = float(np.max(np.linalg.norm(part.vertices[:, :2], axis=1))) + drawn
+    n = math.pi / math.acos(max(-1.0, 1.0 - narrowing * drawn / r))
+    return int(min(hi, max(lo, math.ceil(n))))
 
 
 def _spans_axis(piece: trimesh.Trimesh) -> bool:

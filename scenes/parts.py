@@ -73,9 +73,9 @@ def load_mesh(spec: dict, which: str) -> trimesh.Trimesh:
     return mesh
 
 
-def settings(spec: dict) -> convex.Settings:
-    return convex.Settings(method=spec.get("collision", "sectors"),
-                           sectors=int(spec.get("sectors", convex.DEFAULT_SECTORS)),
+def settings(spec: dict, sectors: int = convex.DEFAULT_SECTORS, method: str = "sectors") -> convex.Settings:
+    return convex.Settings(method=spec.get("collision", method),
+                           sectors=int(spec.get("sectors", sectors)),
                            threshold=spec.get("threshold", convex.DEFAULT_THRESHOLD))
 
 
@@ -135,8 +135,14 @@ class FromFiles(Fixture):
         ps, fs = self.part_spec, self.fixture_spec
         self.part_mesh = load_mesh(ps, "part")
         self.fixture_mesh = load_mesh(fs, "fixture")
-        self.part_pieces = convex.pieces(self.part_mesh, settings(ps), Path(ps["path"]).name)
-        self.fixture_pieces = convex.pieces(self.fixture_mesh, settings(fs), Path(fs["path"]).name)
+        # a held part is convex or nearly (a peg, a keyed shaft): CoACD finds its few pieces
+        self.part_pieces = convex.pieces(self.part_mesh, settings(ps, method="coacd"), Path(ps["path"]).name)
+        # as few wedges as keep the opening within three quarters of the allowance (each
+        # piece in contact costs a contact to solve, every tick)
+        drawn = fidelity.clearance(self.part_mesh, [], self.fixture_mesh, [], fs.get("depth")).drawn
+        self.sectors = fidelity.sectors_for(self.part_mesh, drawn, 0.75 * self.p["max_narrowing"]) \
+            if drawn > 0 else convex.DEFAULT_SECTORS
+        self.fixture_pieces = convex.pieces(self.fixture_mesh, settings(fs, self.sectors), Path(fs["path"]).name)
         u = fs.get("uncertainty", {})
         x, y, rz = u.get("x", 0.0), u.get("y", 0.0), u.get("rz", 0.0)
         d = rng.uniform(-1.0, 1.0, size=3) * np.array([x, y, rz])  # x, y, rz: always three draws
@@ -196,7 +202,7 @@ class FromFiles(Fixture):
                                             f"yaw 0: see docs/parts.md, frames)")
         narrowed = 1.0 - report.built / report.drawn
         if report.built <= 0 or narrowed > self.p["max_narrowing"]:
-            s = settings(fs)
+            s = settings(fs, self.sectors)
             how = {"sectors": f"more sectors (fixture sectors: {2 * s.sectors}; now {s.sectors})",
                    "coacd": f"collision: sectors, or a smaller CoACD threshold (now {s.threshold:g})",
                    "hull": "collision: sectors (one convex hull fills the opening)"}[s.method]

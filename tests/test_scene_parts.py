@@ -31,7 +31,8 @@ def test_sectors_keep_the_bushing_clearance():
     t = scene.truth
     assert t["clearance_drawn"] == pytest.approx(0.0005, abs=2e-6)   # 21 mm bore, 20 mm peg
     assert 0.8 * t["clearance_drawn"] < t["clearance_built"] < t["clearance_drawn"]
-    assert t["pieces"] == {"part": 1, "fixture": 48}
+    # as few wedges as keep three quarters of the 20 % allowance: 27 for a 10.5 mm bore
+    assert t["pieces"] == {"part": 1, "fixture": 27}
     assert t["insertion_depth"] == pytest.approx(0.020, abs=1e-3)      # through the bushing
 
 
@@ -163,4 +164,4 @@ def test_rerun_shows_the_original_meshes_and_the_pieces_on_request():
     assert any(p.endswith("/part_mesh") for p in plain)
     assert not any("/collision/" in p for p in plain)
     shown = log_scene(rec, m, d, show_collision=True)
-    assert sum("/fixture/collision/fixture_c" in p for p in shown) == 48
+    assert sum("/fixture/collision/fixture_c" in p for p in shown) == scene.truth["pieces"]["fixture"]
