@@ -15,6 +15,7 @@ from ..skills import REGISTRY as SKILLS
 from . import detectors as det
 from .loader import CONTROLLER_TYPES, EXPECT_KEYS, SCENARIO_KEYS, STATISTICAL_KEYS, TOP_KEYS
 from .signals import ALL_AXES, ROBOT_AXES
+from .robot_values import ROBOT_VALUES
 from .states import BEHAVIOUR_KEYS, DIRECTIONS, HISTORY, STATE_KEYS, TRANSITION_KEYS
 
 VALUE = {"description": "a number, or a value with units such as '30 N', '11 mm', '20 ms'",
@@ -117,10 +118,12 @@ def task_schema() -> dict:
                             "yaw": VALUE}),
         "start": _axes(),
         "variables": {"type": "object", "propertyNames": NAME, "additionalProperties": {
-            "description": "a number, a value with units, true/false, a string, a list, or "
-                           "{scene: <scene parameter>} to start from the scene's value",
+            "description": "a number, a value with units, true/false, a string, a list, "
+                           "{scene: <scene parameter>} to start from the scene's value, or "
+                           "{robot: <robot value>} from the robot at the start pose",
             "anyOf": [{"type": ["number", "string", "boolean", "array"]},
-                      _obj({"scene": {"type": "string"}}, required=("scene",))]}},
+                      _obj({"scene": {"type": "string"}}, required=("scene",)),
+                      _obj({"robot": {"enum": list(ROBOT_VALUES)}}, required=("robot",))]}},
         "detectors": {"type": "object", "propertyNames": NAME,
                       "additionalProperties": {"$ref": "#/$defs/detector"}},
         "behaviours": {"type": "object", "propertyNames": NAME,

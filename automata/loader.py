@@ -18,6 +18,7 @@ from .determinism import check_determinism
 from .scene import parse_scene
 from .errors import TaskError
 from .expressions import MAX_ITEMS, MAX_STR, kind_of_value
+from .robot_values import ROBOT_VALUES
 from .schema import (ControllerSpec, DetectorSpec, Expect, Injection, ScenarioSpec, SceneSpec, Task,
                      TaskFrameSpec)
 from .signals import ROBOT_AXES, signal_kinds
@@ -101,30 +102,44 @@ def _variables(ctx: Ctx, root: MDict, signals: dict[str, str], scene: SceneSpec)
     starts like a number is a quantity (so a unit typo is an error, not a string).
 
     ``{scene: name}`` starts a variable from a scene parameter: the part's nominal design
-    (how many layers, how thick), which the program may know, stated once. Returns the
-    values, their kinds and those bindings."""
-    values, kinds, bound = {}, {}, {}
+    (how many layers, how thick), which the program may know, stated once.
+    ``{robot: name}`` starts one from what the robot has at the start pose
+    (automata/robot_values.py): NaN here, set by the run from the robot it builds.
+    Returns the values, their kinds and the scene and robot bindings."""
+    values, kinds, bound, from_robot = {}, {}, {}, {}
     if "variables" not in root:
-        return values, kinds, bound
+        return values, kinds, bound, from_robot
     m = ctx.mapping(root["variables"], "variables", ctx.val_loc(root, "variables"))
     for k in m:
         ctx.ident(m, k, "variable")
         if k in signals:
             raise ctx.key_loc(m, k).error(f"variable {k!r} has the name of a signal")
-        if isinstance(m[k], MDict):
+        if isinstance(m[k], MDict) and list(m[k]) == ["robot"]:
+            from_robot[k] = _robot_binding(ctx, m, k)
+            values[k], kinds[k] = math.nan, ROBOT_VALUES[from_robot[k]][0]
+        elif isinstance(m[k], MDict):
             bound[k] = _scene_binding(ctx, m, k, scene)
             values[k], kinds[k] = scene.params[bound[k]], scene.param_kinds[bound[k]]
         else:
             values[k], kinds[k] = _variable_value(ctx, m, k)
-    return values, kinds, bound
+    return values, kinds, bound, from_robot
+
+
+def _robot_binding(ctx: Ctx, m, k) -> str:
+    name = m[k]["robot"]
+    if not isinstance(name, str) or name not in ROBOT_VALUES:
+        raise ctx.val_loc(m[k], "robot").error(
+            f"variable {k!r}: no robot value {show(name)} (robot values: "
+            f"{', '.join(ROBOT_VALUES)}){suggest(str(name), ROBOT_VALUES)}")
+    return name
 
 
 def _scene_binding(ctx: Ctx, m, k, scene: SceneSpec) -> str:
     b = m[k]
     if list(b) != ["scene"] or not isinstance(b["scene"], str):
         raise ctx.val_loc(m, k).error(f"variable {k!r}: a mapping is not a value (use a number, "
-                                      "a value with units, true/false, a string, a list, or "
-                                      "{scene: <scene parameter>})")
+                                      "a value with units, true/false, a string, a list, "
+                                      "{scene: <scene parameter>} or {robot: <robot value>})")
     name = b["scene"]
     if name not in scene.params:
         raise ctx.val_loc(b, "scene").error(
@@ -411,7 +426,7 @@ def _load(text, file, overrides, axes, fixtures) -> Task:
     if "start" in root:
         sm = ctx.mapping(root["start"], "start", ctx.val_loc(root, "start"))
         start = ctx.axis_values(sm, "length", "start")
-    variables, vkinds, scene_variables = _variables(ctx, root, signals, scene)
+    variables, vkinds, scene_variables, robot_variables = _variables(ctx, root, signals, scene)
     ctx.variables = dict(vkinds)
     ctx.names = {**signals, **vkinds}
     detectors = _detectors(ctx, root)
@@ -432,7 +447,8 @@ def _load(text, file, overrides, axes, fixtures) -> Task:
                 variable_kinds=vkinds, detectors=detectors, initial=initial, states=states,
                 scenarios=[], path=file, locs={k: root.kloc[k] for k in root},
                 behaviours={k: templates.kloc[k] for k in templates} if templates else {},
-                used_templates=used, includes=includes, scene_variables=scene_variables)
+                used_templates=used, includes=includes, scene_variables=scene_variables,
+                robot_variables=robot_variables)
     resolve(task)
     check_determinism(task)
     task.scenarios = _scenarios(ctx, root, task)

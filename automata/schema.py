@@ -70,6 +70,8 @@ class BehaviourSpec:
     # added on top of the skill's attractor, by name (wiggle): their params as above
     modifiers: dict[str, dict[str, Any]] = field(default_factory=dict)
     loc: Loc | None = None
+    # where each value was written: "params.<name>", "force.<axis>" (a template's own line)
+    locs: dict[str, Loc] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -184,6 +186,9 @@ class Task:
     # variables that start from a scene parameter (``layers: {scene: layers}``): the run
     # sets them from the parameters the scene is actually built with (scenario, --set)
     scene_variables: dict[str, str] = field(default_factory=dict)
+    # variables that start from the robot (``room: {robot: rz_range}``,
+    # automata/robot_values.py): the run measures them on the robot it builds
+    robot_variables: dict[str, str] = field(default_factory=dict)
 
     @property
     def task_frame_origin(self) -> tuple[float, ...]:

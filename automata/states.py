@@ -70,6 +70,7 @@ def parse_behaviour(ctx: Ctx, m: MDict, state: str) -> BehaviourSpec:
     if b.skill:
         pm = ctx.mapping(m.get("params"), f"params of skill {b.skill!r}", ctx.val_loc(m, "params"))
         b.params = _params(ctx, pm, SKILLS[b.skill].params, f"skill {b.skill!r}", b.skill, m.loc)
+        b.locs.update({f"params.{k}": ctx.val_loc(pm, k) for k in pm})
     for mod, cls in MODIFIERS.items():  # wiggle: {...}, on top of the skill's attractor
         if mod in m:
             mm = ctx.mapping(m[mod], f"{mod} of {what}", ctx.val_loc(m, mod))
@@ -78,6 +79,7 @@ def parse_behaviour(ctx: Ctx, m: MDict, state: str) -> BehaviourSpec:
         if sect in m:
             sm = ctx.mapping(m[sect], f"{sect} of state {state!r}", ctx.val_loc(m, sect))
             setattr(b, sect, ctx.axis_values(sm, sect, sect, positive=sect != "force"))
+            b.locs.update({f"{sect}.{a}": ctx.val_loc(sm, a) for a in getattr(b, sect)})
     return b
 
 

@@ -114,6 +114,13 @@ def cmd_validate(args) -> int:
             print(str(e), file=sys.stderr)
             status = EXIT_USAGE
             continue
+        if args.robot:  # what the task asks against what this robot has at the start pose
+            errors, more = _feasible(path, overrides, args.robot, args.strict)
+            if errors:
+                print("\n".join(warnings + more + errors), file=sys.stderr)
+                status = EXIT_USAGE
+                continue
+            warnings = warnings + more
         for w in warnings:
             print(w, file=sys.stderr)
         if warnings and args.strict:
@@ -122,6 +129,32 @@ def cmd_validate(args) -> int:
             continue
         print(f"{path}: ok" + (f" ({len(warnings)} warnings)" if warnings else ""))
     return status
+
+
+def _feasible(path, overrides, robot, strict=False, seed=None, scene_params=None):
+    """chamfer/feasibility.py's check of a task file on ``robot``: (errors, warnings)."""
+    from . import feasibility
+
+    task = _load(path, overrides)
+    if robot not in _robots():
+        raise _Exit(f"chamfer: unknown robot {robot!r} (known: {', '.join(_robots())})")
+    return feasibility.refused(task, robot, seed, scene_params, strict)
+
+
+def _robots():
+    from chamfer.hardware import ROBOTS
+
+    return ROBOTS
+
+
+def _refuse_infeasible(path, overrides, robot, seed=None, scene_params=None) -> None:
+    """Before anything moves: exit 2 with every located reason when the task asks more
+    than the robot has at its start pose; warnings go to stderr."""
+    errors, warnings = _feasible(path, overrides, robot, False, seed, scene_params)
+    for w in warnings:
+        print(w, file=sys.stderr)
+    if errors:
+        raise _Exit("\n".join(errors))
 
 
 def cmd_schema(args) -> int:
@@ -181,6 +214,8 @@ def cmd_run(args) -> int:
                         "record with --save run.rrd and open it with `chamfer view run.rrd`")
         viewer = RerunSink(save=args.save, connect=args.connect, spawn=args.viewer,
                            rate=args.view_rate, event_log=log, show_collision=args.show_collision)
+    _refuse_infeasible(args.task, _parse_sets(args.set), args.robot or task.robot, seed,
+                       scenario.params if scenario else None)
     telemetry = EventLogSink(log)
     if viewer is not None:
         from .telemetry import Fanout
@@ -269,6 +304,7 @@ def cmd_sweep(args) -> int:
     if args.trials < 1 or args.jobs < 1:
         raise _Exit("chamfer sweep: --trials and --jobs must be at least 1")
     seed = task.scene.seed if args.seed is None else args.seed
+    _refuse_infeasible(args.task, overrides, args.robot or task.robot, seed)
     trials = sweep.plan(args.task, controllers, args.trials, seed, overrides, args.max_time, args.robot)
     from .pool import PoolError, make_pool, sigterm_as_interrupt
 
@@ -492,6 +528,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--strict", action="store_true", help="treat warnings as errors")
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                    help="override a task variable or parameter before checking")
+    p.add_argument("--robot", help="also check what each state asks against this robot at the "
+                                   "start pose (forces, turns, travel; chamfer/feasibility.py)")
     p.set_defaults(func=cmd_validate)
 
     p = sub.add_parser("test", help="run every scenario of task files (CI): table, JUnit, exit 1 on a failure")

@@ -24,6 +24,7 @@ from chamfer.hardware import ROBOTS
 from chamfer.scenes import build_scene
 
 from .faults import Injector
+from .feasibility import RobotAtPose
 from .safety import SafetySupervisor
 from .telemetry import Telemetry
 
@@ -162,6 +163,10 @@ class Run:
         wall0 = time.perf_counter()
 
         state = robot.read()
+        # the robot where the task starts: the values the program reads as {robot: ...}
+        self.at_start = RobotAtPose(robot, kin, state.q)
+        for var, name in self.task.robot_variables.items():
+            ex.env[var] = self.at_start.value(name)
         kin.update(state.q, state.dq)
         ctrl.reset(state.q, state.dq)
         wrench[:] = R6t @ state.wrench

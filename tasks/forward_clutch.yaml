@@ -10,9 +10,9 @@
 # teeth pass and the hub lands on the next ring), and from ring 3 on it turns with a
 # stiffer rotational spring: "the maximum torque output on the flange and the virtual
 # rotational stiffness were increased to overcome the binding friction" of the rings
-# already on the hub. The turn runs from one flange limit to the other: at this arm pose
-# rz = q1 + q2 + q4 with q1 + q2 = 68.6°, so rz from -190° to +328° is the flange joint
-# q4 from -259° to +259°, 18° inside its ±277° range; the start (rz 69°) is q4 = 0.
+# already on the hub. The turn runs from one wrist limit to the other, a margin inside:
+# the robot says how far its wrist turns the tool each way from the start pose
+# ({robot: rz_range}; on the AdeptOne the flange joint q4 is 0 at the start, rz 69°).
 name: forward-clutch
 robot: adeptone
 controller:
@@ -41,6 +41,10 @@ variables:
   pilot: {scene: pilot_length}   # plain hub below the teeth
   play: {scene: eccentricity}    # how far a ring may lie off the housing axis
   tolerance: {scene: radial_clearance}
+  rz0: 69 deg                    # the start pose's rz
+  wrist: {robot: rz_range}       # the tool's turn each way before the wrist's limits
+  rz_lo: -190 deg                # the turn's limits: the AdeptOne flange's -259..+259 deg
+  rz_hi: 328 deg                 #   from rz0, or 14 deg inside the wrist's room (approach)
   z0: 0 mm                       # height where the hub met the current ring
   passes: 0                      # spirals run on this ring without finding its bore
 
@@ -56,18 +60,20 @@ behaviours:
   spiral_search:                 # SEARCH: spiral about the housing axis, flange turning
     skill: twist_spiral
     params: {x: 0 mm, y: 0 mm, clearance: tolerance, speed: 20 mm/s, max_radius: play + 0.4 mm,
-             max_rate: 30 rad/s, turn_speed: 3 rad/s, rz_min: -190 deg, rz_max: 328 deg}
+             max_rate: 30 rad/s, turn_speed: 3 rad/s,
+             rz_min: rz_lo, rz_max: rz_hi}
     force: {z: -20 N}            # light, but above the joint-3 nut's 12 N stiction (implicit
                                  # force control does not compensate it)
   twist:                         # TURN: x-y held where the pilot caught, the flange turning
     skill: twist_spiral
     params: {max_radius: 0 mm, clearance: 0.23 mm, turn_speed: 3 rad/s,
-             rz_min: -190 deg, rz_max: 328 deg, max_reversals: 2}
+             rz_min: rz_lo, rz_max: rz_hi, max_reversals: 2}
     force: {z: -20 N}
 
 initial: approach
 states:
   approach:
+    entry: ["rz_lo = max(rz_lo, rz0 - wrist + 14 deg)", "rz_hi = min(rz_hi, rz0 + wrist - 14 deg)"]
     behaviour: {skill: press, params: {axis: z, force: -15 N}, damping: {z: 1500 N*s/m}}
     transitions:
       # ring 1's top is nominally at z = 0: a contact well above it is false (a force

@@ -1,4 +1,4 @@
-# expect: 7:30: variable 'depth': a mapping is not a value (use a number, a value with units, true/false, a string, a list, or {scene: <scene parameter>})
+# expect: 7:30: variable 'depth': a mapping is not a value (use a number, a value with units, true/false, a string, a list, {scene: <scene parameter>} or {robot: <robot value>})
 robot: adeptone
 controller:
   type: nac

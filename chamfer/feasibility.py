@@ -1,0 +1,453 @@
+"""What a task asks of a robot, against what the robot has at the task's start pose.
+
+``RobotAtPose`` measures the robot where the task starts: the force it can exert along
+each task axis (effort limits, less the gravity and friction compensation the law adds,
+through Jᵀ), the tool's turning room before its wrist's limits, and the travel it has
+along each axis before a joint limit or the arm's full stretch. Those are the values a
+task file reads as ``{robot: name}`` (automata/robot_values.py) and what ``check``
+compares each state's behaviour with.
+
+``check`` walks every state's behaviour: its force setpoints and what its skill asks
+(``DEMANDS``: one function per skill, giving ``Demand``s; a new skill adds one line).
+A demand beyond the robot is an error, one within ``WARN_FRACTION`` of it a warning;
+each names the file, line and column where the value is written.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+import pinocchio as pin
+
+from chamfer.automata.robot_values import AXES as LINEAR, ROBOT_VALUES
+from chamfer.automata.schema import Loc
+from chamfer.skills import REGISTRY as SKILLS
+
+from .safety import Limits
+
+WARN_FRACTION = 0.9  # a demand above this share of what the robot has is a warning
+TRAVEL_STEP = 0.005  # m, the reach walk's step
+SUPERVISOR = Limits()
+MAX_TRAVEL = SUPERVISOR.workspace  # m: the supervisor's box; no need to look further
+
+
+@dataclass(frozen=True)
+class Limit:
+    """What the robot has one way along one axis, and which joint ends it."""
+
+    value: float
+    joint: int | None
+    why: str  # e.g. "joint_3 at its 10 N·m limit"
+
+
+class RobotAtPose:
+    """The robot at rest at joint positions ``q`` (the task's start pose)."""
+
+    def __init__(self, robot, kin, q):
+        self.name = getattr(getattr(robot, "description", None), "name", None) or type(robot).__name__.lower()
+        self.model = model = robot.model
+        self.kin = kin
+        self.q = np.array(q, float)
+        self.axes = tuple(robot.axes)
+        self.joints = list(getattr(getattr(robot, "description", None), "joints", None)
+                           or [f"joint {k + 1}" for k in range(model.nv)])
+        self.prismatic = [j.shortname().startswith("JointModelP") for j in model.joints[1:]]
+        kin.update(self.q, np.zeros(model.nv))
+        self.J = kin.J.copy()  # task axes x joints, task frame
+        self.pose = kin.pose.copy()
+        data = model.createData()
+        self.gravity = pin.computeGeneralizedGravity(model, data, self.q).copy()
+        self.effort = np.asarray(robot.effort_limit, float)
+        self.friction = np.abs(np.asarray(robot.friction, float))
+        lo = np.asarray(model.lowerPositionLimit, float)
+        hi = np.asarray(model.upperPositionLimit, float)
+        finite = np.isfinite(lo) & np.isfinite(hi)
+        margin = SUPERVISOR.joint_margin * np.where(finite, hi - lo, 0.0)
+        self.lo, self.hi = np.where(finite, lo + margin, -np.inf), np.where(finite, hi - margin, np.inf)
+        self._travel: dict[tuple[str, int], Limit] = {}
+
+    # -- force ------------------------------------------------------------------
+    def max_force(self, axis: str, sign: int) -> Limit:
+        """The largest force (torque about rz) the arm can exert along ``sign`` x
+        ``axis``, held at the start pose: every joint's |Jᵀ f + g| + F within its limit."""
+        a = self.axes.index(axis)
+        col = sign * self.J[a]
+        best, joint = math.inf, None
+        for k, (j, g, lim, fr) in enumerate(zip(col, self.gravity, self.effort, self.friction)):
+            if abs(j) < 1e-9:
+                continue
+            room = lim - fr - (g if j > 0 else -g)
+            f = max(room, 0.0) / abs(j)
+            if f < best:
+                best, joint = f, k
+        if joint is None:
+            return Limit(math.inf, None, "no joint moves it")
+        unit = "N" if self.prismatic[joint] else "N·m"
+        return Limit(best, joint, f"{self.joints[joint]} at its {self.effort[joint]:.3g} {unit} limit")
+
+    # -- turning room -----------------------------------------------------------
+    def wrist(self) -> int | None:
+        """The joint that turns the tool in place: most yaw per metre of tool travel
+        (a SCARA's j1 and j2 turn it too, but carry it round)."""
+        if "rz" not in self.axes:
+            return None
+        J = self.J
+        lin = [i for i, a in enumerate(self.axes) if a in LINEAR]
+        travel = np.linalg.norm(J[lin], axis=0)
+        return int(np.argmax(np.abs(J[self.axes.index("rz")]) / (travel + 1e-3)))
+
+    def rz_room(self, sign: int) -> Limit:
+        """The tool's turn about z (sign: +1 up, -1 down) before its wrist reaches the
+        supervisor's joint margin."""
+        k = self.wrist()
+        if k is None:
+            return Limit(0.0, None, "the robot has no rz axis")
+        rate = float(self.J[self.axes.index("rz"), k])
+        if rate == 0.0:
+            return Limit(0.0, k, f"{self.joints[k]} does not turn the tool here")
+        toward_hi = (sign > 0) == (rate > 0)
+        room = (self.hi[k] - self.q[k]) if toward_hi else (self.q[k] - self.lo[k])
+        lim = math.degrees(model_limit(self.model, k, toward_hi))
+        return Limit(max(room, 0.0) / abs(rate), k, f"{self.joints[k]} at its {lim:.0f} deg limit")
+
+    # -- travel -----------------------------------------------------------------
+    def travel(self, axis: str, sign: int) -> Limit:
+        """How far the tool moves from the start pose along ``sign`` x ``axis`` (task
+        frame, the other task coordinates and the tool's tilt held) before a joint
+        reaches its margin or the arm cannot follow (up to MAX_TRAVEL)."""
+        key = (axis, sign)
+        if key not in self._travel:
+            self._travel[key] = self._walk(axis, sign)
+        return self._travel[key]
+
+    def _walk(self, axis: str, sign: int) -> Limit:
+        model, kin = self.model, self.kin
+        data = model.createData()
+        fid = kin.fid
+        pin.framesForwardKinematics(model, data, self.q)
+        start = data.oMf[fid].copy()
+        rows = list(kin.rows) + [r for r in (3, 4) if r not in kin.rows and model.nv >= 6]
+        step = np.zeros(3)
+        step[LINEAR.index(axis)] = sign * TRAVEL_STEP
+        step = kin.frame.R @ step
+        q = self.q.copy()
+        s, why, joint = 0.0, "the workspace's 0.25 m", None
+        while s < MAX_TRAVEL - 1e-12:
+            target = pin.SE3(start.rotation, start.translation + step * ((s + TRAVEL_STEP) / TRAVEL_STEP))
+            ok = False
+            for _ in range(50):
+                pin.framesForwardKinematics(model, data, q)
+                err = pin.log6(data.oMf[fid].actInv(target))
+                e6 = np.concatenate([data.oMf[fid].rotation @ err.linear, data.oMf[fid].rotation @ err.angular])
+                e = e6[rows]
+                if e @ e < 1e-12:  # 1 µm, 1 µrad
+                    ok = True
+                    break
+                J = pin.computeFrameJacobian(model, data, q, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[rows]
+                q = q + J.T @ np.linalg.solve(J @ J.T + 1e-8 * np.eye(len(rows)), e)
+            if not ok:
+                why = "the arm's full stretch"
+                break
+            out = (q < self.lo) | (q > self.hi)
+            if out.any():
+                joint = int(np.argmax(out))
+                lim = model_limit(model, joint, bool(q[joint] > self.hi[joint]))
+                unit, scale = ("mm", 1e3) if self.prismatic[joint] else ("deg", 180 / math.pi)
+                why = f"{self.joints[joint]} at its {lim * scale:.0f} {unit} limit"
+                break
+            s += TRAVEL_STEP
+        return Limit(s, joint, why)
+
+    # -- the values a task file reads -------------------------------------------
+    def value(self, name: str) -> float:
+        """A ``{robot: name}`` value (automata/robot_values.py)."""
+        if name not in ROBOT_VALUES:
+            raise KeyError(name)
+        parts = name.split(".")
+        ways = {"up": (1,), "down": (-1,)}.get(parts[-1], (1, -1))
+        if parts[0] == "rz_range":
+            return min(self.rz_room(s).value for s in ways)
+        if parts[0] == "max_force":
+            return min(self.max_force(parts[1], s).value for s in ways)
+        axes = LINEAR if len(parts) == 1 else (parts[1],)
+        return min(self.travel(a, s).value for a in axes for s in ways if a in self.axes)
+
+
+def model_limit(model, k: int, upper: bool) -> float:
+    return float((model.upperPositionLimit if upper else model.lowerPositionLimit)[k])
+
+
+# ---------------------------------------------------------------------------- demands
+@dataclass(frozen=True)
+class Demand:
+    """One thing a state's behaviour asks: ``kind`` force (along ``axis``, signed),
+    turn (a task-frame rz to reach, absolute) or travel (metres along ``axis``, signed,
+    from the start pose)."""
+
+    kind: str
+    axis: str
+    value: float
+    loc: Loc | None
+    what: str
+
+
+Params = Callable[[str], "float | None"]  # a parameter's value at the start pose, or None
+DemandFn = Callable[[Params, "object"], list]
+
+DEMANDS: dict[str, DemandFn] = {}
+
+
+def demands(skill: str):
+    """Register what a skill asks of the robot: ``fn(p, b) -> [Demand]``, ``p(name)`` a
+    parameter's value (None where it depends on the run), ``b`` the BehaviourSpec."""
+    def deco(fn):
+        DEMANDS[skill] = fn
+        return fn
+    return deco
+
+
+def _loc(b, key):
+    return b.locs.get(key, b.loc)
+
+
+@demands("press")
+def _press(p, b):
+    axis, f = b.params.get("axis", "z"), p("force")
+    return [] if f is None else [Demand("force", axis, f, _loc(b, "params.force"), "press force")]
+
+
+def _turns(b, lo, hi, what_lo, what_hi, key_lo, key_hi):
+    out = []
+    if lo is not None:
+        out.append(Demand("turn", "rz", lo, _loc(b, key_lo), what_lo))
+    if hi is not None:
+        out.append(Demand("turn", "rz", hi, _loc(b, key_hi), what_hi))
+    return out
+
+
+def _radius(b, r, key, what):
+    if r is None:
+        return []
+    return [Demand("travel", a, s * r, _loc(b, key), what) for a in ("x", "y") for s in (1, -1)]
+
+
+@demands("twist_spiral")
+def _twist(p, b):
+    out = _turns(b, p("rz_min"), p("rz_max"), "twist_spiral rz_min", "twist_spiral rz_max",
+                 "params.rz_min", "params.rz_max")
+    return out + _radius(b, p("max_radius"), "params.max_radius", "spiral radius")
+
+
+@demands("spiral")
+def _spiral(p, b):
+    return _radius(b, p("max_radius"), "params.max_radius", "spiral radius")
+
+
+@demands("rotational_search")
+def _rotational(p, b):
+    h, amp = p("heading"), p("amplitude") or 0.0
+    out = [] if h is None else _turns(b, h - amp, h + amp, "rotational_search band",
+                                      "rotational_search band", "params.heading", "params.heading")
+    return out + _radius(b, p("max_half_side"), "params.max_half_side", "search rectangle")
+
+
+@demands("gear_hunt")
+def _gear(p, b):
+    t, rz = p("max_turn"), p("@rz")
+    return [] if t is None else _turns(b, rz - t, rz + t, "gear_hunt turn", "gear_hunt turn",
+                                       "params.max_turn", "params.max_turn")
+
+
+@demands("screw_insert")
+def _screw(p, b):
+    d, t, rz = p("depth"), p("turn"), p("@rz")
+    out = [] if d is None else [Demand("travel", "z", -d, _loc(b, "params.depth"), "screw depth")]
+    return out + ([] if t is None else [Demand("turn", "rz", rz + t, _loc(b, "params.turn"), "screw turn")])
+
+
+# ----------------------------------------------------------------------------- check
+@dataclass(frozen=True)
+class Finding:
+    level: str  # "error" | "warning"
+    loc: Loc | None
+    message: str
+
+    def __str__(self) -> str:
+        where = f"{self.loc.file}:{self.loc.line}:{self.loc.col}: " if self.loc else ""
+        return where + ("warning: " if self.level == "warning" else "") + self.message
+
+
+def task_demands(task, at: RobotAtPose) -> list[Demand]:
+    """Every state's force setpoints and its skill's demands, its parameters evaluated
+    with the variables' initial values. A parameter that reads a signal (``heading: rz +
+    key_turn``) is left out: where it points depends on where the run has gone."""
+    env = dict(task.variables)
+    for var, name in task.robot_variables.items():
+        env[var] = at.value(name)
+    _enter_initial(task, env)
+    env["@"] = dict(zip(at.axes, at.pose.tolist()))
+    out = []
+    for st in task.all_states().values():
+        b = st.behaviour
+        if b is None:
+            continue
+        for axis, f in b.force.items():
+            out.append(Demand("force", axis, f, _loc(b, f"force.{axis}"), "force setpoint"))
+        fn = DEMANDS.get(b.skill) if b.skill else None
+        if fn is not None:
+            out.extend(fn(_evaluator(b, env), b))
+    return out
+
+
+def _enter_initial(task, env) -> None:
+    """The variables as the program starts: the initial states' ``entry:`` assignments
+    that read only variables (``turn = min(turn, wrist - 14 deg)``) applied to ``env``."""
+    states = task.all_states()
+    name = task.initial
+    while name is not None:
+        st = states[name]
+        for a in st.entry:
+            expr = getattr(a, "expr", None)
+            if expr is not None and expr.names <= env.keys():
+                try:
+                    a.apply(env)
+                except (ArithmeticError, TypeError, ValueError):
+                    pass
+        name = st.initial
+
+
+def _evaluator(b, env) -> Params:
+    def p(name):
+        if name.startswith("@"):  # a start-pose coordinate
+            return env["@"].get(name[1:])
+        v = b.params.get(name)
+        if v is None:
+            v = SKILLS[b.skill].params[name].default
+        if callable(v):
+            if not v.names <= env.keys():
+                return None
+            try:
+                v = v(env)
+            except (ArithmeticError, TypeError, ValueError):
+                return None
+        return float(v) if isinstance(v, (int, float)) and math.isfinite(v) else None
+    return p
+
+
+def check(task, at: RobotAtPose) -> list[Finding]:
+    """The task's demands against the robot at its start pose, errors first."""
+    found: dict[tuple, Finding] = {}
+    for f in _start_pose(task, at):
+        found[(f.message,)] = f
+    for d in task_demands(task, at):
+        f = CHECKS[d.kind](d, at)
+        if f is not None:
+            found.setdefault((d.loc, f.message), f)
+    return sorted(found.values(), key=lambda f: (f.level != "error",))
+
+
+def _level(asked: float, have: float) -> str | None:
+    if asked > have + 1e-9:
+        return "error"
+    if asked > WARN_FRACTION * have:
+        return "warning"
+    return None
+
+
+def _force(d: Demand, at: RobotAtPose):
+    if d.axis not in at.axes or d.value == 0:
+        return None
+    lim = at.max_force(d.axis, 1 if d.value > 0 else -1)
+    level = _level(abs(d.value), lim.value)
+    cap = SUPERVISOR.max_force
+    if not d.axis.startswith("r") and abs(d.value) >= cap * WARN_FRACTION and cap < lim.value:
+        # the arm could, but a steady contact force at the supervisor's limit faults the run
+        lim = Limit(cap, None, f"the supervisor's {cap:.0f} N contact-force limit")
+        level = "error" if abs(d.value) >= cap else "warning"
+    if level is None:
+        return None
+    unit, along = ("N·m", "about") if d.axis.startswith("r") else ("N", "along")
+    sign = "+" if d.value > 0 else "-"
+    return Finding(level, d.loc, f"{d.what} {abs(d.value):.3g} {unit} {along} {sign}{d.axis}, the "
+                                 f"{at.name} can exert at most {lim.value:.3g} {unit} here ({lim.why})")
+
+
+def _turn(d: Demand, at: RobotAtPose):
+    if "rz" not in at.axes:
+        return None
+    rz0 = at.pose[at.axes.index("rz")]
+    delta = d.value - rz0
+    if abs(delta) < 1e-9:
+        return None
+    lim = at.rz_room(1 if delta > 0 else -1)
+    level = _level(abs(delta), lim.value)
+    if level is None:
+        return None
+    return Finding(level, d.loc, f"{d.what} {math.degrees(d.value):.0f} deg is a turn of "
+                                 f"{math.degrees(delta):+.0f} deg from the start pose, the {at.name} "
+                                 f"has {math.degrees(lim.value):.0f} deg that way ({lim.why})")
+
+
+def _travel(d: Demand, at: RobotAtPose):
+    if d.axis not in at.axes or d.value == 0:
+        return None
+    sign = 1 if d.value > 0 else -1
+    lim = at.travel(d.axis, sign)
+    level = _level(abs(d.value), lim.value)
+    if level is None:
+        return None
+    return Finding(level, d.loc, f"{d.what} {abs(d.value) * 1e3:.0f} mm along {'+-'[sign < 0]}{d.axis}, "
+                                 f"the {at.name} reaches {lim.value * 1e3:.0f} mm that way from the "
+                                 f"start pose ({lim.why})")
+
+
+CHECKS: dict[str, Callable[[Demand, RobotAtPose], "Finding | None"]] = {
+    "force": _force, "turn": _turn, "travel": _travel}
+
+
+def _start_pose(task, at: RobotAtPose) -> list[Finding]:
+    """The start pose itself: every joint inside the supervisor's margin."""
+    out = (at.q < at.lo) | (at.q > at.hi)
+    if not out.any():
+        return []
+    k = int(np.argmax(out))
+    loc = task.locs.get("start")
+    return [Finding("error", loc, f"the start pose puts {at.joints[k]} at its limit on the {at.name}")]
+
+
+def measure(task, robot: str | None = None, seed: int | None = None,
+            scene_params: dict | None = None) -> RobotAtPose:
+    """Build ``robot`` (default: the task's) in process at the task's start pose, as a
+    run would, and measure it there. A real arm is measured on its simulated twin: the
+    same model and start pose, nothing connected."""
+    from chamfer.controllers import Kinematics
+    from chamfer.hardware import ROBOTS
+
+    from .run import task_world
+
+    frame, scene, start = task_world(task, task.scene.seed if seed is None else seed, scene_params)
+    r = ROBOTS[robot or task.robot](scene, start)
+    try:
+        kin = Kinematics(r.model, r.tool_frame, r.axis_rows, frame)
+        return RobotAtPose(r, kin, r.read().q)
+    finally:
+        r.close()
+
+
+def refused(task, robot: str | None = None, seed: int | None = None,
+            scene_params: dict | None = None, strict: bool = False) -> tuple[list[str], list[str]]:
+    """``check`` on the robot built for ``task``: (errors, warnings) as printable lines;
+    with ``strict`` the warnings count as errors. A robot that cannot be built at the
+    start pose at all is one error at the task's ``start``."""
+    try:
+        at = measure(task, robot, seed, scene_params)
+    except ValueError as e:  # the start pose out of reach
+        loc = task.locs.get("start") or task.locs.get("scene")
+        return [str(Finding("error", loc, f"{robot or task.robot}: {e}"))], []
+    found = check(task, at)
+    errors = [str(f) for f in found if f.level == "error" or strict]
+    warnings = [str(f) for f in found if f.level == "warning" and not strict]
+    return errors, warnings

@@ -1,0 +1,189 @@
+"""What a task asks against what the robot has at its start pose (chamfer/feasibility.py),
+and the ``{robot: ...}`` values a task reads from it."""
+
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from chamfer.automata.errors import TaskError
+from chamfer.automata.loader import load_task
+from chamfer.automata.robot_values import ROBOT_VALUES
+from chamfer.feasibility import check, measure, refused
+
+ROOT = Path(__file__).parent.parent
+TASKS = ROOT / "tasks"
+PEG = (TASKS / "peg_in_hole.yaml").read_text()
+INSERT = "behaviour: {skill: press, params: {axis: z, force: -20 N}}"
+
+
+def variant(tmp_path, old, new, text=PEG):
+    assert text.count(old) == 1, old
+    path = tmp_path / "task.yaml"
+    path.write_text(text.replace(old, new))
+    line = text[:text.index(old)].count("\n") + 1
+    return path, line
+
+
+@pytest.fixture(scope="module")
+def kinova_peg():
+    return measure(load_task(TASKS / "peg_in_hole.yaml"), "kinova")
+
+
+@pytest.fixture(scope="module")
+def adeptone_peg():
+    return measure(load_task(TASKS / "peg_in_hole.yaml"), "adeptone")
+
+
+# -- the task language ---------------------------------------------------------------
+def test_a_variable_can_start_from_the_robot(tmp_path):
+    path, _ = variant(tmp_path, "  depth: 9 mm", "  depth: 9 mm\n  room: {robot: rz_range.up}\n"
+                                                 "  push: {robot: max_force.z.down}")
+    t = load_task(path)
+    assert t.robot_variables == {"room": "rz_range.up", "push": "max_force.z.down"}
+    assert t.variable_kinds["room"] == "angle" and t.variable_kinds["push"] == "force"
+    assert math.isnan(t.variables["room"])  # the run measures it
+    # --set of the variable replaces the robot's value
+    assert load_task(path, {"push": "12 N"}).robot_variables == {"room": "rz_range.up"}
+
+
+@pytest.mark.parametrize("new,message", [
+    ("{robot: rz_rnage}", "no robot value 'rz_rnage'"),
+    ("{robot: 3}", "no robot value 3"),
+    ("{robot: reach, scene: x}", "a mapping is not a value"),
+])
+def test_a_robot_value_must_exist(tmp_path, new, message):
+    path, line = variant(tmp_path, "  depth: 9 mm", f"  depth: {new}")
+    with pytest.raises(TaskError) as e:
+        load_task(path)
+    assert e.value.line == line and message in str(e.value)
+    if "rz_rnage" in new:
+        assert "rz_range" in str(e.value)  # the suggestion
+
+
+def test_every_robot_value_is_measured(kinova_peg, adeptone_peg):
+    for at in (kinova_peg, adeptone_peg):
+        for name, (kind, _) in ROBOT_VALUES.items():
+            v = at.value(name)
+            assert math.isfinite(v) and v >= 0, (at.name, name, v)
+        assert at.value("rz_range") == min(at.value("rz_range.up"), at.value("rz_range.down"))
+        assert at.value("reach") <= at.value("reach.x.up")
+
+
+def test_the_run_reads_robot_values_from_the_robot_it_built(tmp_path):
+    from chamfer.run import Run
+
+    path, _ = variant(tmp_path, "  depth: 9 mm", "  depth: 9 mm\n  room: {robot: rz_range}")
+    task = load_task(path)
+    run = Run(task, seed=1, robot="kinova", max_time=0.002)
+    run.execute()
+    assert run.executor.env["room"] == pytest.approx(measure(task, "kinova").value("rz_range"), abs=1e-12)
+
+
+# -- the measurements ----------------------------------------------------------------
+@pytest.mark.parametrize("axis,sign", [("z", -1), ("z", 1), ("x", 1), ("y", -1)])
+def test_max_force_puts_one_joint_exactly_at_its_limit(kinova_peg, axis, sign):
+    """At the reported force the law's torque (Jᵀ f + gravity + friction compensation)
+    reaches the named joint's limit, and no joint is beyond its own."""
+    at = kinova_peg
+    lim = at.max_force(axis, sign)
+    col = sign * at.J[at.axes.index(axis)]
+
+    def worst(f):
+        tau = col * f + at.gravity
+        return np.max(np.abs(tau) + at.friction - at.effort)
+
+    assert worst(lim.value) == pytest.approx(0.0, abs=1e-9)
+    assert worst(lim.value * 1.01) > 0 and worst(lim.value * 0.99) < 0
+    k = lim.joint
+    assert abs(col[k] * lim.value + at.gravity[k]) + at.friction[k] == pytest.approx(at.effort[k])
+    assert at.joints[k] in lim.why
+
+
+def test_the_kinova_pushes_down_far_harder_than_it_lifts(kinova_peg):
+    # gravity on the shoulder: pushing down it helps, lifting it costs
+    assert kinova_peg.value("max_force.z.down") > 3 * kinova_peg.value("max_force.z.up")
+
+
+def test_rz_range_is_the_wrists_room_inside_the_supervisors_margin(kinova_peg):
+    at = kinova_peg
+    k = at.wrist()
+    assert at.joints[k] == "joint_6"
+    rate = abs(at.J[at.axes.index("rz"), k])
+    total = at.value("rz_range.up") + at.value("rz_range.down")
+    assert total == pytest.approx((at.hi[k] - at.lo[k]) / rate)
+
+
+def test_reach_walks_until_a_joint_limit_or_full_stretch(kinova_peg):
+    at = kinova_peg
+    lim = at.travel("z", 1)
+    assert 0 < lim.value <= 0.25
+    assert lim.why in ("the arm's full stretch", "the workspace's 0.25 m") or lim.why.endswith("limit")
+    # a short walk is a prefix of a long one: the same arm, the same stop
+    assert at.travel("z", 1) is lim
+
+
+# -- the check -----------------------------------------------------------------------
+def test_the_thesis_tasks_pass_on_the_adeptone_without_errors():
+    for name in ("peg_in_hole", "sun_gear", "multi_tier", "forward_clutch", "keyed_maze"):
+        errors, _ = refused(load_task(TASKS / f"{name}.yaml"), "adeptone")
+        assert errors == [], (name, errors)
+
+
+@pytest.mark.parametrize("robot", ["adeptone", "kinova"])
+def test_an_impossible_press_is_refused_on_both_robots_with_its_line(tmp_path, robot):
+    path, line = variant(tmp_path, INSERT, INSERT.replace("-20 N", "-200 N"))
+    errors, _ = refused(load_task(path), robot)
+    assert len(errors) == 1, errors
+    where, message = errors[0].split(": ", 1)
+    assert where == f"{path}:{line}:{PEG.splitlines()[line - 1].index('-20 N') + 1}"
+    assert "press force 200 N along -z" in message and f"the {robot}" in message
+
+
+def test_a_demand_near_the_limit_is_a_warning_and_strict_makes_it_an_error(tmp_path, kinova_peg):
+    up = kinova_peg.value("max_force.x.up")
+    path, _ = variant(tmp_path, "      force: {z: -10 N}", f"      force: {{z: -10 N, x: {0.95 * up:.3f} N}}")
+    task = load_task(path)
+    errors, warnings = refused(task, "kinova")
+    assert errors == [] and len(warnings) == 1 and "warning: force setpoint" in warnings[0]
+    errors, warnings = refused(task, "kinova", strict=True)
+    assert len(errors) == 1 and warnings == []
+
+
+def test_a_turn_beyond_the_wrist_is_refused_and_robot_values_fit_it_in(tmp_path):
+    """The AdeptOne flange's -190..328 deg is refused on the Kinova's wrist; the task's
+    entry clips it to what the robot says it has."""
+    clutch = (TASKS / "forward_clutch.yaml").read_text()
+    entry = clutch[clutch.index("    entry: [\"rz_lo"):].splitlines()[0]
+    path, line = variant(tmp_path, entry, "    entry: []", clutch)
+    errors, _ = refused(load_task(path), "kinova")
+    assert errors and all("twist_spiral rz_m" in e and "joint_6" in e for e in errors)
+    errors, warnings = refused(load_task(TASKS / "forward_clutch.yaml"), "kinova", strict=True)
+    assert errors == [] and warnings == []
+
+
+def test_a_signal_dependent_parameter_is_not_guessed():
+    """The maze's identification turns from wherever the key is (``heading: rz + ...``):
+    not a demand the start pose can judge."""
+    task = load_task(TASKS / "keyed_maze.yaml")
+    found = check(task, measure(task, "kinova"))
+    assert all(":128:" not in str(f) for f in found)
+
+
+def test_validate_robot_and_run_refuse_with_exit_2(tmp_path):
+    path, line = variant(tmp_path, INSERT, INSERT.replace("-20 N", "-200 N"))
+
+    def chamfer(*args):
+        return subprocess.run([sys.executable, "-m", "chamfer.cli", *map(str, args)],
+                              capture_output=True, text=True, cwd=tmp_path)
+
+    r = chamfer("validate", path, "--robot", "kinova")
+    assert r.returncode == 2 and f"{path}:{line}:" in r.stderr and "Traceback" not in r.stderr
+    r = chamfer("run", path, "--robot", "adeptone", "--log", tmp_path / "ev.jsonl")
+    assert r.returncode == 2 and f"{path}:{line}:" in r.stderr
+    assert not (tmp_path / "ev.jsonl").exists()  # refused before anything moved
+    r = chamfer("validate", TASKS / "peg_in_hole.yaml", "--robot", "kinova", "--strict")
+    assert r.returncode == 0, r.stderr
