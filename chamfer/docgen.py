@@ -230,6 +230,21 @@ def statecharts_page() -> str:
     return "\n".join(out)
 
 
+def robot_values_page() -> str:
+    from chamfer.automata.robot_values import ROBOT_VALUES
+
+    out = ["# Robot values", "",
+           "A variable may start from what the robot has at the task's start pose: "
+           "`push: {robot: max_force.z.down}`. The run measures it on the robot it builds "
+           "(`chamfer/feasibility.py`); `chamfer validate TASK --robot NAME` checks each "
+           "state's demands against the same measurements. See [the robots](../robots.md).", "",
+           "| name | quantity | what |", "| --- | --- | --- |"]
+    for name, (kind, doc) in ROBOT_VALUES.items():
+        out.append(f"| `{name}` | {kind} | {_cell(doc)} |")
+    out.append("")
+    return "\n".join(out)
+
+
 PAGES = {
     "skills.md": skills_page,
     "detectors.md": detectors_page,
@@ -238,6 +253,7 @@ PAGES = {
     "units.md": units_page,
     "fixtures.md": fixtures_page,
     "statecharts.md": statecharts_page,
+    "robot-values.md": robot_values_page,
 }
 
 

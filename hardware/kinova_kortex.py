@@ -7,7 +7,8 @@ adapter that runs on the simulated plant runs here unchanged.
 
 What the arm is told, in order (the calls and their names are Kinova's: the
 ``108-Gen3_torque_control`` example and ``utilities.py`` of Kinovarobotics/kortex, and
-the 002 authors' own client, tud-amr/mobile-manipulator-compliance):
+the client that ran 002's experiments on a Gen3 Lite, tud-amr/mobile-manipulator-compliance
+``kinova/kortex_client.py``; docs/kinova.md compares the two point by point):
 
 start
   1. TCP transport to port 10000 (configuration calls) and UDP to 10001 (the 1 kHz
@@ -16,15 +17,19 @@ start
      types, in their ``order``): on the Gen3 Lite they are not simply 1..6 (002's
      client hard-codes 1, 2, 3, 4, 5, 7).
   3. One ``RefreshFeedback``; every actuator's command starts at what it measures
-     (position, and the current it draws now) so that nothing jumps.
-  4. ``SetServoingMode(LOW_LEVEL_SERVOING)``, a first frame through ``Refresh``, then per
-     actuator: its command re-aligned to the newest measurement, a frame, and
-     ``SetControlMode(CURRENT)`` for its device id.
+     (position, velocity, and the current it draws now) so that nothing jumps; an
+     actuator that reports a fault (``fault_bank_a``) refuses the start.
+  4. Every actuator ``SetControlMode(POSITION)`` (still in single-level servoing, as
+     002's client does), then ``SetServoingMode(LOW_LEVEL_SERVOING)``, a first frame
+     through ``Refresh``, then per actuator: its command re-aligned to the newest
+     measurement, a frame, and ``SetControlMode(CURRENT)`` for its device id.
 each cycle (``write``)
-  the currents into ``current_motor``, the position command re-aligned to the measured
-  one (Kinova's example does this so that a lost link ends in a following-error fault
-  and the actuator's own position hold rather than in a runaway), ``frame_id`` + 1
-  (wrapping at 65535) copied to every ``command_id``, ``Refresh`` paced to the period.
+  the currents into ``current_motor``, position and velocity copied from the newest
+  feedback (002's client does so every cycle, Kinova's example for the position: a lost
+  link then ends in a following-error fault and the actuator's own position hold rather
+  than in a runaway), ``frame_id`` + 1 (wrapping at 65535; ``command_id`` is left at 0,
+  as 002's client left both), ``Refresh`` paced to the period. A fault bit in any
+  actuator's feedback faults the arm on the cycle it arrives.
 stop (idempotent; on normal exit, on a fault, on Ctrl-C, on SIGTERM, from
 ``atexit``/``__exit__``)
   every actuator back to ``POSITION`` (its command first aligned to the measurement),
@@ -40,8 +45,9 @@ non-finite readings (the safety supervisor turns them into a fault, as with the
 AdeptOne link) and ``write()`` sends nothing. Counts are in ``stats``.
 
 Units at this interface are SI (rad, rad/s, A). Kortex reports degrees in [0, 360) and
-degrees per second; positions are unwrapped into continuous angles (the first reading
-is folded into (-180, 180], the Gen3 Lite's joint ranges lie inside it).
+degrees per second; every reading is folded into (-180, 180] on its own (the Gen3 Lite's
+joint ranges, at most ±154°, lie inside it; 002's client folds at the range's top), so
+no history can shift a joint by a turn.
 
 ``kortex_api`` is optional: Kinova ships it as a wheel, not on PyPI. Without it,
 constructing ``KortexArm`` raises ``KortexUnavailable`` with the install line.
@@ -58,7 +64,7 @@ import os
 import signal
 import threading
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from types import SimpleNamespace
 from urllib.parse import urlparse
 
@@ -153,23 +159,6 @@ def _wrap180(deg: float) -> float:
     return d
 
 
-@dataclass
-class _Unwrapper:
-    """Kortex's [0, 360) degrees -> continuous radians, one joint at a time."""
-
-    last_deg: np.ndarray | None = None
-    q: np.ndarray = field(default_factory=lambda: np.zeros(0))
-
-    def update(self, deg: np.ndarray) -> np.ndarray:
-        if self.last_deg is None:
-            self.q = np.radians([_wrap180(d) for d in deg])
-        else:
-            step = [_wrap180(d - p) for d, p in zip(deg, self.last_deg)]
-            self.q = self.q + np.radians(step)
-        self.last_deg = deg.copy()
-        return self.q.copy()
-
-
 class KortexArm(CurrentModeArm):
     """The Gen3 Lite's ``n`` actuators in Kortex low-level current mode at period ``dt``.
 
@@ -215,7 +204,6 @@ class KortexArm(CurrentModeArm):
         self._lock = threading.RLock()       # one Refresh or stop at a time
         self._stall_stop = threading.Event()
         self._stall: threading.Thread | None = None
-        self._unwrap = _Unwrapper()
         self._feedback = None
         self._t0 = 0.0
         self._t_feedback = 0.0
@@ -223,6 +211,7 @@ class KortexArm(CurrentModeArm):
         self._last_write = 0.0
         self._written = False
         self.last_error: Exception | None = None
+        self._actuator_fault: str | None = None
 
     # ---------------------------------------------------------------- lifecycle
     def __enter__(self) -> "KortexArm":
@@ -306,12 +295,21 @@ class KortexArm(CurrentModeArm):
             raise KortexError(f"expected {self.n} actuators in the cyclic feedback, "
                               f"got {len(feedback.actuators)}")
         self._take(feedback)
+        if self._actuator_fault:
+            raise KortexError(f"{self._actuator_fault}: clear the arm's faults (Kinova's Web "
+                              "App, or Base.ClearFaults) before current mode")
         self.command = a.BaseCyclic_pb2.Command()
         for k in range(self.n):
             c = self.command.actuators.add()
             c.flags = SERVO_ENABLE
         self._align_to_measured(current_too=True)
 
+        # every actuator in position mode first, whatever it was left in (002's client:
+        # start_LLC), so that low-level servoing starts holding where the arm is
+        position = a.ActuatorConfig_pb2.ControlModeInformation()
+        position.control_mode = a.ActuatorConfig_pb2.ControlMode.Value("POSITION")
+        for device_id in ids:
+            self.actuator_config.SetControlMode(position, device_id)
         servo = a.Base_pb2.ServoingModeInformation()
         servo.servoing_mode = a.Base_pb2.LOW_LEVEL_SERVOING
         self._low_level = True            # from here on stop() must go back
@@ -323,6 +321,8 @@ class KortexArm(CurrentModeArm):
         for k, device_id in enumerate(ids):
             # each actuator switches with its command equal to its newest measurement
             self._realign()
+            if self._actuator_fault:
+                raise KortexError(self._actuator_fault)
             self._mode_touched.add(k)
             self.actuator_config.SetControlMode(current, device_id)
         self._t0 = self.clock()
@@ -380,6 +380,9 @@ class KortexArm(CurrentModeArm):
             missed = True
             self.last_error = e
         t_back = self.clock()
+        if self._actuator_fault and not missed:
+            self._fault(self._actuator_fault)    # the actuator's own protection tripped
+            return
         self.stats.cycles += 1
         self.stats.worst_cycle_s = max(self.stats.worst_cycle_s, t_back - t_sent)
         if t_back - self._deadline > self.dt:
@@ -398,17 +401,19 @@ class KortexArm(CurrentModeArm):
             self.stats.missed_in_a_row = 0
 
     def _refresh_now(self) -> None:
-        """One frame out (frame id + 1 on every actuator), the feedback it returns in."""
+        """One frame out (frame id + 1), the feedback it returns in."""
         cmd = self.command
         cmd.frame_id = (cmd.frame_id + 1) % (FRAME_ID_MAX + 1)
-        for a in cmd.actuators:
-            a.command_id = cmd.frame_id
         self._take(self.base_cyclic.Refresh(cmd, 0, self._send_options))
 
     def _take(self, feedback) -> None:
         self._feedback = feedback
         self._t_feedback = self.clock()
-        self._q = self._unwrap.update(np.array([a.position for a in feedback.actuators], float))
+        self._q = np.radians([_wrap180(a.position) for a in feedback.actuators])
+        bad = [k for k, a in enumerate(feedback.actuators) if a.fault_bank_a]
+        self._actuator_fault = None if not bad else "; ".join(
+            f"actuator {k + 1} (device {self._device(k)}) reports fault bank A "
+            f"0x{feedback.actuators[k].fault_bank_a:x}" for k in bad)
 
     def _realign(self) -> None:
         """A fresh measurement, then a frame that commands exactly it: what every
@@ -421,8 +426,12 @@ class KortexArm(CurrentModeArm):
     def _align_to_measured(self, current_too: bool) -> None:
         for cmd, fb in zip(self.command.actuators, self._feedback.actuators):
             cmd.position = fb.position       # degrees, as Kortex reports them
+            cmd.velocity = fb.velocity       # degrees per second
             if current_too:
                 cmd.current_motor = fb.current_motor
+
+    def _device(self, k: int):
+        return self.device_ids[k] if self.device_ids and k < len(self.device_ids) else "?"
 
     # ---------------------------------------------------------------- faults and stop
     def _fault(self, reason: str) -> None:

@@ -62,6 +62,8 @@ variables:
   key_turn: 70 deg               # a turn this far unstopped: a C (a DS slot allows ~65°)
   dir: 1                         # identification turns this way first (+1 up, -1 down)
   turn: 180 deg                  # the backtrack's half turn, +-180 deg: where the wrist has room
+  push: {robot: max_force.z.down}  # what the arm can press down with at the start pose
+  lift: {robot: max_force.z.up}    #   and lift with (a small arm's shoulder holds it up)
 
 detectors:
   contacted_layer: {signal: fz, above: 25 N, hold: 10 ms}        # MOVE presses 30 N
@@ -77,7 +79,7 @@ detectors:
   too_long:        {after: 240 s}
 
 behaviours:
-  move_down: {skill: press, params: {axis: z, force: -30 N}}
+  move_down: {skill: press, params: {axis: z, force: "-min(30 N, 0.8 * push)"}}   # 20 % in hand
   turn:      {skill: rotational_search, params: {heading: rz + dir * key_turn, rate: 60 deg/s}, force: {z: -20 N}}
   band:
     skill: rotational_search
@@ -185,7 +187,7 @@ states:
         transitions:
           - {on: done, do: [zb = z], to: lift}
       lift:
-        behaviour: {skill: press, params: {axis: z, force: 20 N}}
+        behaviour: {skill: press, params: {axis: z, force: "min(20 N, 0.8 * lift)"}}
         transitions:
           - {on: lifted, to: half_turn}
       half_turn:

@@ -14,6 +14,13 @@ generated ``client_stubs``). Behaviour copied from the real arm where it is docu
 - ``BaseCyclic.Refresh`` outside low-level servoing raises (Kortex answers
   WRONG_SERVOING_MODE, issue #106 of the Kinova repository); ``RefreshFeedback`` works in
   any mode;
+- as the real arm did for the client that ran 002's experiments
+  (tud-amr/mobile-manipulator-compliance, ``kinova/kortex_client.py``): ``SetControlMode
+  (POSITION)`` is accepted in single-level servoing (that client sets it on every
+  actuator before switching to low level; CURRENT only after), frames are taken whatever
+  their ``frame_id`` and ``command_id`` (that client never sets either), actuator ``flags``
+  1 enables servoing, the device ids are 1, 2, 3, 4, 5, 7, and a tripped actuator shows
+  in its feedback's ``fault_bank_a`` (that client stops its controller on any bit);
 - ControlMode values POSITION 1, CURRENT 4; ServoingMode SINGLE_LEVEL 2, LOW_LEVEL 3;
   DeviceTypes BIG 3, SMALL 4, INTERCONNECT 5, GRIPPER 6, MEDIUM 7.
 
@@ -153,6 +160,7 @@ class StandInArm:
         self.interrupt_at: int | None = None
         self.sigterm_at: int | None = None
         self.fail: dict[str, BaseException] = {}
+        self.fault_bank_a: dict[int, int] = {}   # actuator index -> fault bits it reports
         self.connected: dict[int, bool] = {}
         self.sessions_open = 0
         self.session_timeout_callbacks: list = []
@@ -174,6 +182,7 @@ class StandInArm:
             a.position = self.position[k] % 360.0
             a.velocity = self.velocity[k]
             a.current_motor = self.current[k]
+            a.fault_bank_a = self.fault_bank_a.get(k, 0)
         return fb
 
     def refresh(self, command: Command, device_id, options) -> Feedback:
@@ -225,10 +234,16 @@ class StandInArm:
 
     def set_control_mode(self, info, device_id, timeout_ms=10000):
         self.record("ActuatorConfig.SetControlMode", info.control_mode, device_id, timeout_ms)
-        if self.servoing != LOW_LEVEL_SERVOING:
-            raise KServerException("control mode changes need low-level servoing")
-        self.advance(self.config_latency / 2)    # the call reaches the arm
         k = self.device_ids.index(device_id)
+        if self.servoing != LOW_LEVEL_SERVOING:
+            if info.control_mode != POSITION:
+                raise KServerException("control mode changes other than POSITION need "
+                                       "low-level servoing")
+            # the high level holds the arm: position mode there is where it already is
+            self.advance(self.config_latency)
+            self.mode[device_id] = POSITION
+            return
+        self.advance(self.config_latency / 2)    # the call reaches the arm
         last = self.last_command["actuators"][k] if self.last_command else None
         if last is None or abs(_diff(last["position"], self.position[k])) > self.jump_deg:
             self.jumps.append(f"mode change on device {device_id} with a stale position command")

@@ -47,6 +47,9 @@ def assert_handed_back(standin, ids=IDS, since=0):
     """Every actuator in POSITION, then single-level servoing, then both sessions closed
     and both transports disconnected, in that order."""
     calls = stop_calls(standin, since)
+    # the POSITION calls of start (before low-level servoing) are not the hand-back
+    low = [i for i, c in enumerate(calls) if c[:2] == ("Base.SetServoingMode", LOW_LEVEL_SERVOING)]
+    calls = calls[low[0] + 1:] if low else calls
     names = [c[0] for c in calls]
     positions = [c for c in calls if c[0] == "ActuatorConfig.SetControlMode" and c[1] == POSITION]
     assert sorted(c[2] for c in positions) == sorted(ids)
@@ -97,6 +100,11 @@ def test_start_connects_logs_in_and_enters_current_mode_without_a_jump(standin):
     assert standin.calls[i_low][1] == LOW_LEVEL_SERVOING
     assert i_feedback < i_low
     modes = [(i, c) for i, c in enumerate(standin.calls) if c[0] == "ActuatorConfig.SetControlMode"]
+    # as 002's client: every actuator to POSITION while still single-level, then low level,
+    # then one by one to CURRENT
+    before = [(i, c) for i, c in modes if i < i_low]
+    assert [c[1] for _, c in before] == [POSITION] * 6 and [c[2] for _, c in before] == IDS
+    modes = [(i, c) for i, c in modes if i > i_low]
     assert [c[1] for _, c in modes] == [CURRENT] * 6
     assert [c[2] for _, c in modes] == IDS
     for i, _ in modes:          # a fresh measurement and a frame right before every switch
@@ -108,6 +116,7 @@ def test_start_connects_logs_in_and_enters_current_mode_without_a_jump(standin):
     assert [a["position"] for a in first] == pytest.approx([350.0, 15.0, 80.0, 300.0, 2.0, 179.0])
     assert [a["current_motor"] for a in first] == pytest.approx(standin.hold_current)
     assert all(a["flags"] == 1 for a in first)
+    assert all(a["command_id"] == 0 for a in first)   # 002's client never set it
     assert standin.jumps == []
     assert all(standin.mode[d] == CURRENT for d in IDS)
     # the sessions' keep-alive reports a silent arm to us
@@ -130,14 +139,16 @@ def test_each_cycle_sends_the_currents_with_the_next_frame_id(standin):
         arm.write(c)
         frame = standin.frames[-1]
         assert [a["current_motor"] for a in frame["actuators"]] == pytest.approx(c)
-        # the position command is where the actuator was last measured (in degrees)
+        # position and velocity commands are what the actuator last reported (degrees,
+        # degrees per second): 002's client copies both from the feedback every cycle
         assert np.radians([a["position"] for a in frame["actuators"]]) == pytest.approx(
             np.mod(before.q, 2 * np.pi))
+        assert np.radians([a["velocity"] for a in frame["actuators"]]) == pytest.approx(before.dq)
         assert frame["timeout_ms"] == 3
     ids = [f["frame_id"] for f in standin.frames]
     assert ids == list(range(1, len(ids) + 1))
     for f in standin.frames:
-        assert all(a["command_id"] == f["frame_id"] for a in f["actuators"])
+        assert all(a["command_id"] == 0 for a in f["actuators"])
     assert len(standin.frames) - n0 == 20
     fb = arm.read()
     assert fb.current == pytest.approx(currents[-1])
@@ -157,24 +168,54 @@ def test_frame_id_wraps_at_65535(standin):
     arm.stop()
 
 
-def test_positions_unwrap_across_0_and_180_degrees(standin):
+def test_positions_fold_into_plus_minus_180_degrees_reading_by_reading(standin):
+    """Kortex reports [0, 360); every reading folds on its own into (-180, 180], where
+    the Gen3 Lite's joint ranges lie (002's client folds at the range's top), so a lost or
+    late frame cannot shift a joint by a turn."""
     arm = make(standin)
     arm.start()
-    # joint 1 starts at 350 deg (-10), joint 6 at 179: drive both across the seam and back
+    # joint 1 starts at 350 deg (-10): drive it across 0 and back
     q = [arm.read().q.copy()]
     hold = np.array(standin.hold_current)
     for k in range(60):
         c = hold.copy()
-        c[[0, 5]] += 5.0 if k < 30 else -5.0     # 200 deg/s/A: 1 deg per cycle
+        c[0] += 5.0 if k < 30 else -5.0     # 200 deg/s/A: 1 deg per cycle
         arm.write(c)
         q.append(arm.read().q.copy())
     q = np.array(q)
-    steps = np.diff(q, axis=0)
-    assert np.max(np.abs(steps)) < math.radians(1.5)           # no 2 pi jumps
+    assert np.max(np.abs(np.diff(q[:, 0]))) < math.radians(1.5)           # across 0: no jump
     assert q[30, 0] == pytest.approx(math.radians(-10 + 30), abs=1e-9)
-    assert q[30, 5] == pytest.approx(math.radians(179 + 30), abs=1e-9)   # past 180: continuous
     assert q[-1, 0] == pytest.approx(math.radians(-10), abs=1e-9)
+    # a reading out of every joint's range folds, whatever came before
+    standin.position[5] = 190.0
+    arm.write(hold)
+    assert arm.read().q[5] == pytest.approx(math.radians(-170.0), abs=1e-9)
     arm.stop()
+
+
+def test_an_actuator_fault_bit_faults_the_arm_on_the_cycle_it_arrives(standin):
+    arm = make(standin)
+    arm.start()
+    arm.write(np.array(standin.hold_current))
+    assert not arm.faulted
+    standin.fault_bank_a[2] = 0x4
+    n = len(standin.frames)
+    arm.write(np.array(standin.hold_current))          # the frame whose feedback has it
+    assert arm.faulted and "actuator 3 (device 3)" in arm.fault_reason and "0x4" in arm.fault_reason
+    assert np.all(np.isnan(arm.read().q))
+    frames = len(standin.frames)
+    arm.write(np.array(standin.hold_current))          # nothing more is sent
+    assert len(standin.frames) == frames and frames > n
+    assert_handed_back(standin)
+
+
+def test_an_arm_in_fault_is_refused_before_low_level(standin):
+    standin.fault_bank_a[5] = 0x1
+    arm = make(standin)
+    with pytest.raises(KortexError, match="actuator 6 .* fault bank A 0x1.*clear"):
+        arm.start()
+    assert LOW_LEVEL_SERVOING not in [c[1] for c in standin.calls if c[0] == "Base.SetServoingMode"]
+    assert standin.sessions_open == 0
 
 
 def test_stop_hands_the_arm_back_and_is_idempotent(standin):
