@@ -174,6 +174,8 @@ def _variable_value(ctx: Ctx, m, k):
 
 def _looks_numeric(text: str) -> bool:
     t = text.strip().lstrip("+-")
+    if t.lower().split(" ")[0] in ("nan", "inf", "infinity"):  # a number, if not a finite one
+        return True
     return bool(t) and (t[0].isdigit() or t[0] == "." and t[1:2].isdigit())
 
 

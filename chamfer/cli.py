@@ -195,13 +195,13 @@ def cmd_run(args) -> int:
             raise _Exit(f"{args.task}: no scenario {args.scenario!r} (scenarios: {known})")
     seed = args.seed if args.seed is not None else (
         scenario.seeds[0] if scenario and scenario.seeds else task.scene.seed)
+    why = args.save and writable(args.save, "recording")
     log = Path(args.log) if args.log else Path("runs") / f"{Path(args.task).stem}-seed{seed}.events.jsonl"
-    if args.save and not args.log:  # the plain event log goes beside the recording
+    if args.save and not args.log and not why:  # the plain event log goes beside the recording
         log = Path(args.save).with_suffix(".events.jsonl")
-    for path, what in ((log, "event log"), (args.save, "recording")):
-        why = path and writable(path, what)
-        if why:
-            raise _Exit(f"chamfer: {why}")
+    why = why or writable(log, "event log")
+    if why:
+        raise _Exit(f"chamfer: {why}")
     args.event_log = log
     viewer = None
     if args.viewer or args.connect or args.save:
