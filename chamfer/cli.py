@@ -492,9 +492,9 @@ def main(argv: list[str] | None = None) -> int:
 
     p = sub.add_parser("identify", help="identify the robot (004 ch. 3) and write its files")
     p.add_argument("--robot", default="adeptone")
-    p.add_argument("--seed", type=seed_arg, default=1, help="scene seed")
+    p.add_argument("--seed", type=seed_arg, default=0, help="which simulated arm (its seed)")
     p.add_argument("--check", metavar="SEEDS", type=seed_range,
-                   help="e.g. 1-5: identify hidden perturbed plants, compare with their truth")
+                   help="e.g. 1-5: identify hidden arms 1-5, compare with their truth")
     p.add_argument("--dry-run", action="store_true", help="report, do not write the files")
     p.set_defaults(func=cmd_identify)
 

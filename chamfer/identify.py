@@ -1,8 +1,9 @@
 """`chamfer identify --robot adeptone`: run 004 ch. 3's identification on the robot and
 write what it found to the files the adapter and the controller load.
 
-    chamfer identify --robot adeptone                 # identify, write scenes/ files
-    chamfer identify --robot adeptone --check 1-5     # 5 hidden perturbed plants: table
+    chamfer identify --robot adeptone                 # identify arm 0, write scenes/ files
+    chamfer identify --robot adeptone --seed 3        # another simulated arm
+    chamfer identify --robot adeptone --check 1-5     # hidden arms 1-5 against their truth
 
 The algorithms are in hardware/identification.py; this is glue: build the robot in an
 empty-ish scene (the peg-in-hole fixture, tool well above the plate), run, report, write.
@@ -26,38 +27,61 @@ from chamfer.scenes import build_scene
 REF_004 = {"friction": [8.0, 4.5, 12.0, 0.37], "gravity": [0.0, 0.0, 51.0, 0.21],
            "inertia": [6.5, 2.1, 18.0, float("nan")],
            "dead_band": [3.0, 2.0, 0.0, 0.0], "scale": [1.0, 1.0, 4 / 3, float("nan")]}
-POSE = (0.55, 0.25, 0.50, 0.3)   # tool 100 mm above the plate, mid-stroke room both ways
+POSE = (0.55, 0.25, 0.50, 0.3)
+ACTUATORS_HEADER = """\
+# AdeptOne actuator characterisation: what each motor produces for a command, as the
+# adapter believes it (hardware/actuators.py: produced = clip(scale * deadzone(command,
+# dead_band) + offset, +-saturation)); the adapter compensates with the inverse.
+# Written by `chamfer identify --robot adeptone` (the arm adeptone.yaml names).
+# Units: N m (m1, m2, m4 on revolute motors), N (m3, the nut, in metres of quill travel)."""   # tool 100 mm above the plate, mid-stroke room both ways
 
 
-def run_once(seed: int, perturb: bool):
-    from chamfer.hardware.identification_check import perturb_plant, plant_truth
+def run_once(arm: int):
+    """Identify simulated arm ``arm`` (its hidden truth drawn by ArmTruth.draw); returns
+    the robot, what identification found and the arm's truth (for checks only)."""
+    from chamfer.hardware.adeptone_plant import ArmTruth
+    from chamfer.hardware.identification_check import plant_truth
 
-    scene = build_scene("peg_in_hole", {}, seed, (0.55, 0.25, 0.40))
-    if perturb:
-        perturb_plant(scene.mj_model, np.random.default_rng(seed))
-    robot = make_adeptone(scene, POSE)
-    truth = plant_truth(robot.motors) if perturb else None
+    scene = build_scene("peg_in_hole", {}, 0, (0.55, 0.25, 0.40))
+    robot = make_adeptone(scene, POSE, truth=ArmTruth.draw(arm))
+    truth = plant_truth(robot.motors)
     result = identify(robot, DragRig(robot))
     return robot, result, truth
 
 
-def write_results(robot, result, path: Path = IDENTIFIED_PATH) -> None:
+def write_results(robot, result, arm: int, path: Path = IDENTIFIED_PATH) -> None:
     """Motor values and the joint-space friction the controller feeds forward (each
-    joint moving alone: F_j = sum_i F_i |T^-1_ij|) into adeptone.yaml, the
-    characterisation into the file it names."""
+    joint moving alone: F_j = sum_i F_i |T^-1_ij|) into adeptone.yaml, the robot-alone
+    gravity load (what the controller's model carries: the identified load less the
+    identification tool's weight), the bolt's saturation as its limit, the arm's number;
+    the characterisation into the file it names."""
+    import pinocchio as pin
+
     ident = load_identified(path)
     Tinv = np.linalg.inv(robot.T)
     joint_friction = np.abs(Tinv).T @ result.friction
+    model_j3 = pin.computeGeneralizedGravity(robot.model, robot.model.createData(), robot.read().q)[2]
+    tool_load = model_j3 - ident["gravity_load"][2]      # the model's robot share is the file's
+    gravity_load = np.array(ident["gravity_load"], float)
+    gravity_load[2] = result.gravity[2] - tool_load
+    limit = np.array(ident["motor_limit"], float)
+    sat = result.actuators.actuators[3].saturation
+    if sat > 0:
+        limit[3] = sat
+    effort = np.array(ident["effort_limit"], float)
+    effort[3] = limit[3]
     text = path.read_text()
+    text = re.sub(r"^arm: .*$", f"arm: {arm}", text, flags=re.M) if re.search(r"^arm:", text, re.M) \
+        else f"arm: {arm}   # the simulated arm identified (hardware/adeptone_plant.py)\n" + text
     for key, values in (("friction", joint_friction), ("motor_friction", result.friction),
-                        ("motor_gravity", result.gravity), ("motor_inertia", result.inertia)):
+                        ("motor_gravity", result.gravity), ("motor_inertia", result.inertia),
+                        ("gravity_load", gravity_load), ("motor_limit", limit),
+                        ("effort_limit", effort)):
         line = f"{key}: [{', '.join(f'{v:.4g}' for v in values)}]"
         pat = re.compile(rf"^{key}: \[[^\]]*\]", re.M)
         text = pat.sub(line, text) if pat.search(text) else text + line + "  # with the tool, at the identification pose\n"
     path.write_text(text)
-    result.actuators.dump(path.parent / ident["actuators_file"], MOTORS,
-                          "# AdeptOne actuator characterisation (hardware/actuators.py model),\n"
-                          "# written by `chamfer identify --robot adeptone`. Units: N m; N for m3.")
+    result.actuators.dump(path.parent / ident["actuators_file"], MOTORS, ACTUATORS_HEADER)
 
 
 def _row(name, values, fmt=" {:9.4g}"):
@@ -65,10 +89,10 @@ def _row(name, values, fmt=" {:9.4g}"):
 
 
 def check(seeds) -> int:
-    """Identify perturbed hidden plants; compare with the truth (issue 5's tolerances)."""
+    """Identify hidden arms; compare with their truth (the stated accuracy: ``limits``)."""
     worst = {"friction": 0.0, "gravity": 0.0, "inertia": 0.0, "dead_band": 0.0, "scale3": 0.0}
     for seed in seeds:
-        _, r, t = run_once(seed, perturb=True)
+        _, r, t = run_once(seed)
         rel = lambda a, b: np.abs(np.asarray(a) - b) / np.maximum(np.abs(b), 1e-9)  # noqa: E731
         fr, gr, ir = rel(r.friction, t["friction"]), rel(r.gravity[2:], t["gravity"][2:]), rel(r.inertia, t["inertia"])
         db = np.abs([a.dead_band - b.dead_band for a, b in zip(r.actuators.actuators, t["actuators"])])
@@ -109,9 +133,9 @@ def main(args) -> int:
         raise KeyError(args.robot)
     if args.check:
         return check(args.check)
-    robot, result, _ = run_once(args.seed, perturb=False)
+    robot, result, _ = run_once(args.seed)
     report(robot, result)
     if not args.dry_run:
-        write_results(robot, result)
+        write_results(robot, result, args.seed)
         print(f"  wrote {IDENTIFIED_PATH} and its actuators file")
     return 0

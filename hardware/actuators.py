@@ -80,8 +80,8 @@ class ActuatorSet:
         return cls(Actuator(**{k: float(v) for k, v in table[m].items()}) for m in motors)
 
     def dump(self, path: Path, motors, header: str) -> None:
-        table = {m: {k: round(float(v), 6) for k, v in asdict(a).items()}
-                 for m, a in zip(motors, self.actuators)}
-        with open(path, "w") as f:
-            f.write(header.rstrip() + "\n")
-            yaml.safe_dump({"actuators": table}, f, sort_keys=False)
+        lines = [header.rstrip(), "actuators:"]
+        for m, a in zip(motors, self.actuators):
+            fields = ", ".join(f"{k}: {float(v):.6g}" for k, v in asdict(a).items())
+            lines.append(f"  {m}: {{{fields}}}")
+        Path(path).write_text("\n".join(lines) + "\n")

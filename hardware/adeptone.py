@@ -12,13 +12,18 @@ is off in its own way (004 §3.1). ``AdeptOne`` sits between the two, on any mot
 
 T (the screw lead) comes from scenes/adeptone.yaml, the characterisation from the file it
 names (scenes/adeptone_actuators.yaml); both are what identification wrote, never the
-plant's truth. The plant is scenes/adeptone.xml run by hardware/adeptone_plant.py.
+plant's truth. The plant is one arm drawn around scenes/adeptone.xml (the design) by
+hardware/adeptone_plant.py: the file's ``arm`` names which (the arm identified). The
+controller's dynamic model is the design's (pinocchio, from the scene's MJCF) with the
+moving mass corrected to the identified gravity load; friction and actuator faults are
+the identified ones.
 """
 
 from __future__ import annotations
 
 import math
 import os
+from functools import lru_cache
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -32,7 +37,7 @@ from chamfer.scenes import preflight
 from chamfer.scenes.base import HERE as SCENES_DIR
 
 from .actuators import ActuatorSet
-from .adeptone_plant import MOTORS, AdeptOnePlant
+from .adeptone_plant import MOTORS, AdeptOnePlant, ArmTruth
 from .mujoco_backend import RobotDescription
 from .robot import Robot, RobotState
 
@@ -151,6 +156,24 @@ def repair_site_frames(model: pin.Model, m: mujoco.MjModel) -> None:
         model.frames[fid] = frame
 
 
+@lru_cache(maxsize=1)
+def design_gravity_load() -> float:
+    """The robot-alone j3 gravity load of the design (scenes/adeptone.xml), N."""
+    from chamfer.scenes import robot_path
+
+    bare = pin.buildModelFromMJCF(str(robot_path("adeptone")))
+    return float(pin.computeGeneralizedGravity(bare, bare.createData(), pin.neutral(bare))[2])
+
+
+def correct_moving_mass(model: pin.Model, gravity_load: float) -> None:
+    """Give the quill (j3's body) the mass that makes the robot-alone j3 gravity load the
+    identified ``gravity_load`` (N): what 004 §3.2 feeds forward, instead of the design's."""
+    joint = model.getJointId("j3")
+    body = model.inertias[joint]
+    dm = (gravity_load - design_gravity_load()) / np.linalg.norm(model.gravity.linear)
+    model.inertias[joint] = pin.Inertia(body.mass + dm, body.lever, body.inertia)
+
+
 def describe_adeptone(scene, identified: dict | None = None) -> RobotDescription:
     """The controller's view: pinocchio model of the robot and its tool (from the scene's
     robot_xml, so the tool's inertia is included), tool frame, identified parameters."""
@@ -160,6 +183,7 @@ def describe_adeptone(scene, identified: dict | None = None) -> RobotDescription
     names = [model.names[i] for i in range(1, model.njoints)]
     if tuple(names) != JOINTS:
         raise ValueError(f"pinocchio joints {names}, expected {JOINTS}")
+    correct_moving_mass(model, float(ident["gravity_load"][2]))
     if not model.existFrame(scene.tool_site):
         raise ValueError(f"pinocchio model has no frame {scene.tool_site!r}")
     return RobotDescription(
@@ -253,7 +277,8 @@ class AdeptOne(Robot):
 
 
 def make_adeptone(scene, start_pose_world=None, identified: dict | None = None,
-                  link: str | None = None, compensate: bool = True) -> AdeptOne:
+                  link: str | None = None, compensate: bool = True,
+                  truth: ArmTruth | None | str = "identified") -> AdeptOne:
     """The AdeptOne in ``scene`` with its tool point at ``start_pose_world`` = (x, y, z, rz)
     (m, rad, world) at t = 0, at rest. Without a start pose: q = 0.
 
@@ -261,13 +286,19 @@ def make_adeptone(scene, start_pose_world=None, identified: dict | None = None,
     servo computer (or its emulator, which must run the same scene and start pose).
     Runs the fcl pre-flight at the start pose (robot vs fixture). Attribute
     ``kinematics`` holds the analytic SCARA model used for the IK.
+
+    ``truth``: the simulated arm. By default the one the identified file names (``arm``,
+    the arm identification ran on); an ``ArmTruth`` for another; None for the scene's
+    model as compiled (the design, or what a test set in it).
     """
     ident = load_identified() if identified is None else identified
     kin = ScaraKinematics.from_model(scene.mj_model, scene.tool_site)
     q0 = np.zeros(4) if start_pose_world is None else kin.inverse(start_pose_world)
     description = describe_adeptone(scene, ident)
     if link is None:
-        plant = AdeptOnePlant(scene, description, q0)
+        if isinstance(truth, str):
+            truth = ArmTruth.draw(int(ident.get("arm", 0)))
+        plant = AdeptOnePlant(scene, description, q0, truth)
         preflight.check_no_interpenetration(plant.mj_model, plant.mj_data, "base",
                                             scene.fixture_body)
         motors = plant

@@ -148,4 +148,4 @@ class KinovaPlant(CurrentModeArm):
 
     def true_wrench(self) -> np.ndarray:
         """Ground truth environment wrench on the tool (one tick late; checks only)."""
-        return self.sim._environment_wrench()
+        return self.sim.true_environment_wrench()

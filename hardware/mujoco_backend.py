@@ -9,7 +9,12 @@ stage (mj_step2), before integrating. So the wrench ``read`` returns at time t w
 computed from the state at t - dt under the command written at t - dt, like a real
 sensor with a one-sample delay. We accept this rather than pay a second mj_forward.
 
-The wrench conversion lives in ``_environment_wrench`` and nowhere else.
+The wrench conversion lives in ``_environment_wrench`` and nowhere else. It knows what a
+real sensor setup knows: the tool's weight and centre of mass from a tare (the reading
+with the tool held still in free space, at ``reset``) and the tool point's nominal
+lever arm (the undeflected tool, from the model at rest), not the simulation's exact
+tool mass nor where the compliant tool's tip really is. ``true_environment_wrench`` is
+the exact balance, for checks only.
 """
 
 from __future__ import annotations
@@ -190,6 +195,23 @@ class MujocoRobot(Robot):
         # motor space: tau_q = A^T tau_psi, so the holding motor torques are A^-T bias
         self._ctrl[:] = np.linalg.solve(self.motor_from_joint.T, hold) if self.motor_space else hold
         mujoco.mj_forward(m, d)  # now also sensors and qacc under the holding command
+        self.tare()
+
+    def tare(self) -> None:
+        """Calibrate the tool's weight and centre of mass from the sensor reading now (the
+        tool held still, touching nothing): the support force f = R^T (0, 0, mg) and its
+        moment t = r_c x f give mg = |f| and r_c = f x t / |f|^2, in the sensor frame.
+        r_c's share along f is not observable from one pose; while the sensor's axis stays
+        vertical (a SCARA turns the tool about z only) it does not matter."""
+        f, t = np.asarray(self._ft[:3], float), np.asarray(self._ft[3:], float)
+        w = float(np.linalg.norm(f))
+        self.tool_weight = w
+        self._tool_com = np.cross(f, t) / (w * w) if w > 0.0 else np.zeros(3)
+        m = self.mj_model
+        rest = mujoco.MjData(m)            # qpos0: the tool undeflected
+        mujoco.mj_kinematics(m, rest)
+        R0 = rest.site_xmat[self._ft_site].reshape(3, 3)
+        self._tool_lever = R0.T @ (rest.site_xpos[self._tool_site] - rest.site_xpos[self._ft_site])
 
     @property
     def time(self) -> float:
@@ -220,7 +242,42 @@ class MujocoRobot(Robot):
     # -- the one place the F/T reading becomes the environment's wrench -----------------
 
     def _environment_wrench(self) -> np.ndarray:
-        """Force/moment the environment exerts on the tool, at the tool point, world axes.
+        """Force/moment the environment exerts on the tool, at the tool point, world axes,
+        as the sensor setup sees it (module doc): with f_g = R^T (0, 0, mg) the tared
+        weight and t_g = r_c x f_g its moment, in the sensor frame,
+            f_env = -R (f_s - f_g),   t_env(site) = -R (t_s - t_g),
+            t_env(tool) = t_env(site) - (R l) x f_env,   l the nominal lever arm.
+        Inertial forces of the tool during acceleration are not removed. Scalar Python
+        arithmetic: for 3-vectors it is several times cheaper than numpy."""
+        f0, f1, f2, t0, t1, t2 = self._ft.tolist()
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = self._site_R.tolist()
+        cx, cy, cz = self._tool_com.tolist()
+        lx, ly, lz = self._tool_lever.tolist()
+        mg = self.tool_weight
+        gx, gy, gz = mg * r20, mg * r21, mg * r22          # support of the weight, sensor frame
+        a0, a1, a2 = f0 - gx, f1 - gy, f2 - gz
+        b0 = t0 - (cy * gz - cz * gy)
+        b1 = t1 - (cz * gx - cx * gz)
+        b2 = t2 - (cx * gy - cy * gx)
+        fx = -(r00 * a0 + r01 * a1 + r02 * a2)
+        fy = -(r10 * a0 + r11 * a1 + r12 * a2)
+        fz = -(r20 * a0 + r21 * a1 + r22 * a2)
+        mx = -(r00 * b0 + r01 * b1 + r02 * b2)
+        my = -(r10 * b0 + r11 * b1 + r12 * b2)
+        mz = -(r20 * b0 + r21 * b1 + r22 * b2)
+        # lever arm in world axes; t_tool = t_site - L x f
+        Lx = r00 * lx + r01 * ly + r02 * lz
+        Ly = r10 * lx + r11 * ly + r12 * lz
+        Lz = r20 * lx + r21 * ly + r22 * lz
+        return np.array((fx, fy, fz,
+                         mx - (Ly * fz - Lz * fy),
+                         my - (Lz * fx - Lx * fz),
+                         mz - (Lx * fy - Ly * fx)))
+
+    def true_environment_wrench(self) -> np.ndarray:
+        """Force/moment the environment exerts on the tool, at the tool point, world axes:
+        the exact balance (the model's tool mass and centre of mass, the tip where it
+        really is). Tests and reports only; the robot reads ``_environment_wrench``.
 
         MuJoCo's sensor gives f_s, t_s: what the parent (robot) exerts on the sensed
         subtree (tool side), in the site frame, moment about the site. Quasi-static

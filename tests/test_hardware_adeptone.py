@@ -6,7 +6,9 @@ import pinocchio as pin
 import pytest
 
 from chamfer.hardware import ROBOTS, make_adeptone
-from chamfer.hardware.adeptone import load_identified
+from chamfer.hardware.adeptone import design_gravity_load, load_identified
+from chamfer.hardware.adeptone_plant import ArmTruth
+from chamfer.hardware.identification import ADEPTONE
 from chamfer.scenes import build_scene, robot_path
 
 ORIGIN = (0.55, 0.25, 0.40)
@@ -57,33 +59,67 @@ def test_identified_parameters(robot):
     assert ROBOTS["adeptone"] is make_adeptone
 
 
-def test_pinocchio_matches_mujoco(robot):
-    m, pm = robot.mj_model, robot.model
+def test_pinocchio_matches_the_design_not_the_plant(scene, robot):
+    """The controller's model is the design (scenes/adeptone.xml) with the moving mass
+    that the identified gravity load gives, never the hidden arm: it matches MuJoCo's
+    design model so corrected to 1e-9, and differs from the plant it drives."""
+    m_plant, pm = robot.mj_model, robot.model
+    spec_model = build_scene("peg_in_hole", {}, 3, ORIGIN).mj_model    # the design, as compiled
+    quill = mujoco.mj_name2id(spec_model, mujoco.mjtObj.mjOBJ_BODY, "quill")
+    ident = load_identified()
+    dm = (ident["gravity_load"][2] - design_gravity_load()) / 9.81
+    spec_model.body_mass[quill] += dm
+    mujoco.mj_setConst(spec_model, mujoco.MjData(spec_model))
     pd = pm.createData()
-    d = mujoco.MjData(m)
     rng = np.random.default_rng(0)
-    # The plant's wrist compliance (passive joints after j1..j4) sits at rest: the robot
-    # block of the plant's dynamics must then equal the rigid model's.
-    lo, hi = m.jnt_range[:4, 0], m.jnt_range[:4, 1]
-    for _ in range(10):
-        q, dq = rng.uniform(lo, hi), rng.normal(size=4)
-        d.qpos[:] = d.qvel[:] = 0.0
-        d.qpos[:4], d.qvel[:4] = q, dq
-        mujoco.mj_forward(m, d)
-        M = pin.crba(pm, pd, q)
-        M = np.triu(M) + np.triu(M, 1).T
-        assert np.abs(M - _full_M(m, d)[:4, :4]).max() < 1e-9
-        d.qvel[:] = 0
-        mujoco.mj_forward(m, d)
-        assert np.abs(pin.computeGeneralizedGravity(pm, pd, q) - d.qfrc_bias[:4]).max() < 1e-9
-        d.qvel[:4] = dq
-        mujoco.mj_forward(m, d)
-        assert np.abs(pin.nonLinearEffects(pm, pd, q, dq) - d.qfrc_bias[:4]).max() < 1e-9
-        # the tool frame is the tool site (pin's MJCF importer misplaced it: repaired)
-        pin.framesForwardKinematics(pm, pd, q)
-        sid = robot._tool_site
-        assert np.abs(pd.oMf[robot.tool_frame].translation - d.site_xpos[sid]).max() < 1e-12
-        assert np.abs(pd.oMf[robot.tool_frame].rotation.ravel() - d.site_xmat[sid]).max() < 1e-12
+    lo, hi = spec_model.jnt_range[:4, 0], spec_model.jnt_range[:4, 1]
+    differs = 0.0
+    for m in (spec_model, m_plant):
+        d = mujoco.MjData(m)
+        for _ in range(5):
+            # the wrist compliance (passive joints after j1..j4) at rest: the robot block
+            # of MuJoCo's dynamics is then the rigid model's
+            q, dq = rng.uniform(lo, hi), rng.normal(size=4)
+            d.qpos[:] = d.qvel[:] = 0.0
+            d.qpos[:4], d.qvel[:4] = q, dq
+            mujoco.mj_forward(m, d)
+            M = pin.crba(pm, pd, q)
+            M = np.triu(M) + np.triu(M, 1).T
+            err_M = np.abs(M - _full_M(m, d)[:4, :4]).max()
+            err_h = np.abs(pin.nonLinearEffects(pm, pd, q, dq) - d.qfrc_bias[:4]).max()
+            d.qvel[:] = 0
+            mujoco.mj_forward(m, d)
+            err_g = np.abs(pin.computeGeneralizedGravity(pm, pd, q) - d.qfrc_bias[:4]).max()
+            if m is spec_model:
+                assert max(err_M, err_h, err_g) < 1e-9
+            else:
+                differs = max(differs, err_M)
+            # the tool frame is the tool site (pin's MJCF importer misplaced it: repaired)
+            pin.framesForwardKinematics(pm, pd, q)
+            sid = robot._tool_site
+            assert np.abs(pd.oMf[robot.tool_frame].translation - d.site_xpos[sid]).max() < 1e-12
+            assert np.abs(pd.oMf[robot.tool_frame].rotation.ravel() - d.site_xmat[sid]).max() < 1e-12
+    assert differs > 1e-3      # the hidden arm's inertias are not the model's
+
+
+def test_controller_parameters_are_identified_not_the_plants(robot):
+    """Friction and actuator faults the adapter and controller use are what
+    identification wrote: close to the hidden arm's (identification's stated accuracy)
+    and not equal to them."""
+    truth = robot.motors.truth
+    ident = load_identified()
+    assert truth is not None
+    assert np.array_equal(truth.friction, ArmTruth.draw(int(ident["arm"])).friction)
+    F = ident["motor_friction"]
+    assert np.all(np.abs(F - truth.friction) > 1e-6)
+    assert F == pytest.approx(truth.friction, rel=0.05)
+    ranges = ADEPTONE["char_ranges"]    # offsets within 1 % of the range characterised
+    for got, true, R in zip(robot.actuators.actuators, truth.faults, ranges):
+        assert got != true
+        assert got.dead_band == pytest.approx(true.dead_band, abs=0.2)
+        assert got.scale == pytest.approx(true.scale, rel=0.05)
+        assert got.saturation == pytest.approx(true.saturation, rel=0.02)
+        assert got.offset == pytest.approx(true.offset, abs=0.01 * R)
 
 
 def test_ik_round_trip(robot):

@@ -38,3 +38,29 @@ def test_compensation_inverts_the_model():
     d = np.column_stack([np.linspace(-30, 30, 61), np.linspace(-4.3, 4.3, 61)])
     d = d[np.abs(d[:, 0]) > 0]
     assert a.produced(a.command_for(d)) == pytest.approx(d, abs=1e-9)
+
+
+def test_the_shipped_files_are_what_identification_finds_on_their_arm():
+    """scenes/adeptone.yaml and its actuators file are `chamfer identify --robot
+    adeptone`'s output on the arm they name: identifying that arm again (the same hidden
+    draw, the same experiments) gives them back, and they lie within identification's
+    stated accuracy (chamfer/identify.py ``check``) of the arm's truth."""
+    from chamfer.hardware.adeptone import load_identified
+    from chamfer.hardware.adeptone_plant import MOTORS
+    from chamfer.identify import run_once
+
+    ident = load_identified()
+    shipped = ActuatorSet.load(ident["path"].parent / ident["actuators_file"], MOTORS)
+    _, found, truth = run_once(int(ident["arm"]))
+    assert found.friction == pytest.approx(ident["motor_friction"], rel=1e-3)
+    assert found.gravity[2:] == pytest.approx(ident["motor_gravity"][2:], rel=1e-3)
+    assert found.inertia == pytest.approx(ident["motor_inertia"], rel=1e-3)
+    for a, b in zip(found.actuators.actuators, shipped.actuators):
+        assert (a.dead_band, a.scale, a.offset, a.saturation) == pytest.approx(
+            (b.dead_band, b.scale, b.offset, b.saturation), rel=1e-4, abs=1e-5)
+    # against the truth: friction, inertia within 5 %, dead bands within 0.2 N m
+    assert found.friction == pytest.approx(truth["friction"], rel=0.05)
+    assert found.inertia == pytest.approx(truth["inertia"], rel=0.05)
+    for a, t in zip(found.actuators.actuators, truth["actuators"]):
+        assert a.dead_band == pytest.approx(t.dead_band, abs=0.2)
+        assert a.scale == pytest.approx(t.scale, rel=0.02)

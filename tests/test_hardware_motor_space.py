@@ -54,7 +54,8 @@ def test_spinning_the_flange_with_the_nut_held_moves_z_by_the_lead(scene):
 
 def test_joint_torques_reach_the_joints_through_motor_space(scene):
     """tau_q -> T^T -> compensation -> plant faults -> tendon/joint transmission: the
-    plant's joints feel what the controller asked for; uncompensated, they do not."""
+    plant's joints feel what the controller asked for, within what identification
+    found of the hidden faults (2 % of the range); uncompensated, they do not."""
     rng = np.random.default_rng(1)
     for compensate in (True, False):
         robot = _start(scene, q4=0.3)
@@ -66,7 +67,7 @@ def test_joint_torques_reach_the_joints_through_motor_space(scene):
             errs.append(robot.mj_data.qfrc_actuator[:4] - tau)
         err = np.abs(errs).max(axis=0)
         if compensate:
-            assert np.all(err < 1e-3 * np.array([30, 25, 150, 3.5])), err
+            assert np.all(err < 0.02 * np.array([30, 25, 150, 3.5])), err
         else:
             assert np.all(err > [2.0, 1.5, 10.0, 0.3])  # dead bands, 4/3, J4's offset/scale
 
@@ -87,8 +88,9 @@ def _linearity(desired, produced):
 
 @pytest.mark.parametrize("k", range(4))
 def test_compensated_command_vs_produced_is_linear(scene, k):
-    """Over each motor's range, the plant's hidden fault behind the adapter's compensation
-    (from the characterisation file) is linear within 2 % with unit slope; raw, it is not."""
+    """Over each motor's range, the hidden arm's fault behind the adapter's compensation
+    (the characterisation file identification wrote) is linear within 2 % with unit
+    slope; raw, it is not."""
     robot = _start(scene, q4=0.0)
     truth = plant_faults(robot.mj_model)
     limit = robot.motor_limit[k]

@@ -1,12 +1,16 @@
 """MuJoCo backend: the F/T sign convention (environment wrench on the tool, at the tool
 point, world axes, tool weight removed; pressing down gives fz > 0)."""
 
+from dataclasses import replace
+
 import mujoco
 import numpy as np
 import pinocchio as pin
 import pytest
 
 from chamfer.hardware import AdeptOne, MujocoRobot, make_adeptone
+from chamfer.hardware.adeptone import load_identified
+from chamfer.hardware.adeptone_plant import ArmTruth
 from chamfer.scenes import build_scene
 
 ORIGIN = (0.55, 0.25, 0.40)
@@ -55,6 +59,13 @@ def _run(robot, seconds, force_world=(0, 0, 0), z_push=None, q_ref=None, average
     return s
 
 
+def _frictionless(nut_only=False):
+    """The arm the identified file names, with no friction (on the nut only, or anywhere)."""
+    arm = ArmTruth.draw(int(load_identified()["arm"]))
+    friction = arm.friction * [1, 1, 0, 1] if nut_only else np.zeros(4)
+    return replace(arm, friction=friction)
+
+
 def _contact_wrench(robot):
     """Ground truth: MuJoCo's contact forces on the sensed tool, summed at the tool point.
 
@@ -101,9 +112,13 @@ def test_interface(scene):
 def test_free_hanging_reads_zero(scene, pose):
     robot = make_adeptone(scene, pose)
     s = _run(robot, 0.3)
-    assert np.abs(s.wrench).max() < 1e-6
-    # the raw sensor does see the tool's weight (so the compensation is doing the work)
-    assert np.abs(robot._ft[:3]).max() == pytest.approx(robot.sensed_weight, rel=1e-6)
+    # the hidden arm's load differs from the model's, so the PD settles it a little: what
+    # remains is the tool's inertial force (5e-5 N), not the weight (3.7 N)
+    assert np.abs(s.wrench).max() < 1e-3
+    # the raw sensor does see the tool's weight (so the compensation is doing the work),
+    # and the tare found it
+    assert np.abs(robot._ft[:3]).max() == pytest.approx(robot.sensed_weight, rel=1e-4)
+    assert robot.tool_weight == pytest.approx(robot.sensed_weight, rel=1e-9)
 
 
 def test_free_motion_reads_small(scene):
@@ -120,13 +135,14 @@ def test_free_motion_reads_small(scene):
 @pytest.mark.parametrize("push", [5.0, 10.0, 40.0])
 def test_pressing_on_plate_gives_positive_fz(push):
     """Frictionless J3 so the contact force is exactly the commanded push."""
-    scene = build_scene("peg_in_hole", {}, 5, ORIGIN)  # own model: friction is changed
-    scene.mj_model.tendon_frictionloss[0] = 0.0  # J3's friction is the nut's
+    scene = build_scene("peg_in_hole", {}, 5, ORIGIN)
     c = scene.truth["hole_centre"]
-    robot = make_adeptone(scene, (c[0] + 0.012, c[1] - 0.006, c[2] + 0.005, 0.7))
+    robot = make_adeptone(scene, (c[0] + 0.012, c[1] - 0.006, c[2] + 0.005, 0.7),
+                          truth=_frictionless(nut_only=True))
     s = _run(robot, 1.5, z_push=push, average=300)
-    # the wrist compliance rings a little on landing: its mean is the push
-    assert s.wrench[2] == pytest.approx(push, rel=0.01)
+    # the wrist compliance rings a little on landing: its mean is the push, as the nut's
+    # identified characterisation produces it (identification's accuracy: 0.2 N offset)
+    assert s.wrench[2] == pytest.approx(push, rel=0.01, abs=0.3)
     # lateral: only what contact friction holds against the j1/j2 PD (soft contacts creep
     # a little on impact), bounded by friction
     assert np.abs(s.wrench[:2]).max() < 0.3 * push
@@ -149,11 +165,10 @@ def test_pressing_with_joint_friction(scene):
 @pytest.mark.parametrize("force", [(15.0, 0.0, 0.0), (0.0, -15.0, 0.0)])
 def test_lateral_push_against_hole_wall(force):
     """Peg 5 mm into the hole, pushed sideways against the wall: the wall pushes back."""
-    scene = build_scene("peg_in_hole", {}, 5, ORIGIN)  # own model: friction is changed
-    scene.mj_model.tendon_frictionloss[:] = 0.0
-    scene.mj_model.dof_frictionloss[:] = 0.0             # so J^T f reaches the tool whole
+    scene = build_scene("peg_in_hole", {}, 5, ORIGIN)
     c = scene.truth["hole_centre"]
-    robot = make_adeptone(scene, (c[0], c[1], c[2] - 0.005, 0.0))
+    # no friction anywhere, so J^T f reaches the tool whole
+    robot = make_adeptone(scene, (c[0], c[1], c[2] - 0.005, 0.0), truth=_frictionless())
     s = _run(robot, 0.8, force_world=force, average=100)
     expect = -np.array(force)
     assert s.wrench[:3] == pytest.approx(expect, abs=0.5)
@@ -164,7 +179,9 @@ def test_lateral_push_against_hole_wall(force):
     # moment about the tool point ~ h x f, |m_xy| <= 5 mm * 15 N, perpendicular to f
     m = s.wrench[3:]
     assert np.linalg.norm(m[:2]) <= 0.0055 * 15.0
-    assert abs(m[:2] @ np.array(force[:2])) < 0.02
+    # (the tool point is the undeflected one, as the sensor setup knows it: the wrist
+    # compliance's sag under the push leaves a few mN m along f)
+    assert abs(m[:2] @ np.array(force[:2])) < 0.04
     h = np.array([0.0, 0.0, 0.005])
     assert m @ np.cross(h, expect) >= 0.0  # same sense as a force applied above the tip
     truth, now = _contact_wrench(robot)  # one (chattering) instant: inertia of the peg

@@ -185,11 +185,11 @@ def adeptone_servo(scene, q0, *, watchdog: int = 10, limit=None):
 
     from ..actuators import ActuatorSet
     from ..adeptone import coupling, describe_adeptone, load_identified
-    from ..adeptone_plant import MOTORS, AdeptOnePlant
+    from ..adeptone_plant import MOTORS, AdeptOnePlant, ArmTruth
 
     ident = load_identified()
     desc = describe_adeptone(scene, ident)
-    plant = AdeptOnePlant(scene, desc, q0)
+    plant = AdeptOnePlant(scene, desc, q0, ArmTruth.draw(int(ident.get("arm", 0))))
     g = pin.computeGeneralizedGravity(desc.model, desc.model.createData(), np.asarray(q0, float))
     g_motor = coupling(float(ident["screw_lead"])).T @ g
     actuators = ActuatorSet.load(ident["path"].parent / ident["actuators_file"], MOTORS)
