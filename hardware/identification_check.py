@@ -1,8 +1,7 @@
-"""Checking the estimators against simulated plants whose truth they never see.
+"""Checking the estimators against simulated arms whose truth they never see.
 
-``perturb_plant`` draws a new hidden plant around 004's values (friction, reflected
-inertia, moving mass, actuator faults); ``plant_truth`` reads back what identification
-should find, in the same motor-space terms. Only validation code calls these.
+The arms are drawn by ``adeptone_plant.ArmTruth``; ``plant_truth`` reads back what
+identification should find, in the same motor-space terms. Only validation code calls it.
 """
 
 from __future__ import annotations
@@ -11,21 +10,6 @@ import mujoco
 import numpy as np
 
 from .adeptone_plant import MOTORS
-
-
-def perturb_plant(m: mujoco.MjModel, rng: np.random.Generator, spread: float = 0.15) -> None:
-    """Scale the plant's hidden parameters in place by U(1 - spread, 1 + spread)."""
-    u = lambda n=None: rng.uniform(1 - spread, 1 + spread, n)  # noqa: E731
-    m.dof_frictionloss[[0, 1, 3]] *= u(3)
-    m.tendon_frictionloss[0] *= u()
-    m.dof_armature[:3] *= u(3)
-    quill = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "quill")
-    m.body_mass[quill] *= u()
-    for name in MOTORS:
-        i = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_NUMERIC, f"fault_{name}")
-        adr = int(m.numeric_adr[i])
-        b, s, o, sat = m.numeric_data[adr:adr + 4]
-        m.numeric_data[adr:adr + 4] = (b * u(), s * u(), o * u(), sat * u())
 
 
 def plant_truth(plant) -> dict:
