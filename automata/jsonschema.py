@@ -94,7 +94,8 @@ def task_schema() -> dict:
                    "success_rate": _obj({"at_least": {"type": "number", "minimum": 0, "maximum": 1},
                                          "confidence": {"type": "number", "exclusiveMinimum": 0,
                                                         "exclusiveMaximum": 1}}, required=("at_least",)),
-                   "time_mean_below": VALUE, "time_p95_below": VALUE})
+                   "time_mean_below": VALUE, "time_p95_below": VALUE,
+                   "exact": {"type": "boolean"}})
     assert set(expect["properties"]) == set(EXPECT_KEYS + STATISTICAL_KEYS)
     scenario = _obj({"name": {"type": "string"}, "seed": {"type": "integer"},
                      "trials": {"type": "integer", "minimum": 1},

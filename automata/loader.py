@@ -33,7 +33,7 @@ CONTROLLER_TYPES = tuple(LAWS)  # the laws of controllers.REGISTRY, by name
 SCENARIO_KEYS = ("name", "seed", "seeds", "trials", "params", "expect", "inject")
 INJECT_KEYS = ("at", "for", "signal", "value", "add")
 WRENCH_SIGNALS = ("fx", "fy", "fz", "tx", "ty", "tz")
-EXPECT_KEYS = ("outcome", "time_below", "peak_force_below", "visited", "events")
+EXPECT_KEYS = ("outcome", "time_below", "peak_force_below", "visited", "events", "exact")
 STATISTICAL_KEYS = ("success_rate", "time_mean_below", "time_p95_below")  # with trials: N
 RATE_KEYS = ("at_least", "confidence")
 OUTCOMES = ("accept", "fault")
@@ -367,6 +367,12 @@ def _scenarios(ctx: Ctx, root: MDict, task: Task) -> list[ScenarioSpec]:
                         if v not in known:
                             raise seq.locs[j].error(f"expect {key}: unknown {what} {v!r}{suggest(v, known)}")
                     setattr(ex, key, list(seq))
+            if "exact" in em:
+                if not isinstance(em["exact"], bool):
+                    raise ctx.val_loc(em, "exact").error(f"exact must be true or false, got {show(em['exact'])}")
+                if not ex.visited:
+                    raise ctx.key_loc(em, "exact").error("exact: true needs the visited list it makes exact")
+                ex.exact = em["exact"]
             sc.expect = ex
         out.append(sc)
     return out

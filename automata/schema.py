@@ -136,6 +136,7 @@ class Expect:
     success_rate: tuple[float, float] | None = None
     time_mean_below: float | None = None
     time_p95_below: float | None = None
+    exact: bool = False     # visited is the whole path, not a subsequence of it
 
 
 @dataclass(frozen=True)

@@ -3,6 +3,11 @@
 ``run_scenario`` executes one seed of a scenario and returns the list of unmet
 expectations (empty when the run is as expected), so ``pytest`` and the CLI share one
 meaning of "passes".
+
+The audit (``audit``, ``audit_problems``) is the test harness's, never the program's: after
+a run it reads the fixture's ground truth in the final MuJoCo state (what the scene
+builder declares "assembled" to mean) and calls an ``accept`` that is not a true assembly
+a false accept, and a ``fault`` that is one a hidden success.
 """
 
 from __future__ import annotations
@@ -10,9 +15,19 @@ from __future__ import annotations
 from .run import Run, RunResult
 
 
+def _matches(wanted: str, seen: str) -> bool:
+    """A visited entry names a state by its path (``search.spiral``) or its own name."""
+    return seen == wanted or seen.endswith("." + wanted)
+
+
 def is_subsequence(wanted: list[str], seen: list[str]) -> bool:
     it = iter(seen)
-    return all(any(s == w for s in it) for w in wanted)
+    return all(any(_matches(w, s) for s in it) for w in wanted)
+
+
+def is_path(wanted: list[str], seen: list[str]) -> bool:
+    """``seen`` is exactly ``wanted``: every state, in order, and nothing else."""
+    return len(wanted) == len(seen) and all(_matches(w, s) for w, s in zip(wanted, seen))
 
 
 def unmet(expect, result: RunResult) -> list[str]:
@@ -23,7 +38,10 @@ def unmet(expect, result: RunResult) -> list[str]:
         problems.append(f"took {result.sim_time:.2f} s, expected below {expect.time_below:g} s")
     if expect.peak_force_below is not None and result.peak_force >= expect.peak_force_below:
         problems.append(f"peak force {result.peak_force:.1f} N, expected below {expect.peak_force_below:g} N")
-    if expect.visited and not is_subsequence(expect.visited, result.visited):
+    if getattr(expect, "exact", False):
+        if not is_path(expect.visited, result.visited):
+            problems.append(f"visited {result.visited}, expected exactly {expect.visited}")
+    elif expect.visited and not is_subsequence(expect.visited, result.visited):
         problems.append(f"visited {result.visited}, expected {expect.visited} in that order")
     names = [e["name"] for e in result.events]
     for ev in expect.events or ():
@@ -32,6 +50,31 @@ def unmet(expect, result: RunResult) -> list[str]:
     return problems
 
 
+def audit(run: Run) -> tuple[bool, str] | None:
+    """(assembled, why) from the fixture's ground truth in the run's final state, or None
+    where the fixture declares no such truth."""
+    scene = getattr(run, "scene", None)
+    check = getattr(scene, "assembled", None)
+    if check is None:
+        return None
+    robot = run.robot
+    return check(robot.mj_model, robot.mj_data)
+
+
+def audit_problems(outcome: str, verdict: tuple[bool, str] | None) -> list[str]:
+    """What the truth says against the run's outcome: an accept must be a true assembly,
+    a fault must not be one."""
+    if verdict is None:
+        return []
+    assembled, why = verdict
+    if outcome == "accept" and not assembled:
+        return [f"false accept: the truth says not assembled ({why})"]
+    if outcome == "fault" and assembled:
+        return [f"hidden success: faulted, but the truth says assembled ({why})"]
+    return []
+
+
 def run_scenario(task, scenario, seed: int) -> tuple[RunResult, list[str]]:
-    result = Run(task, seed=seed, inject=scenario.inject, scene_params=scenario.params).execute()
-    return result, unmet(scenario.expect, result)
+    run = Run(task, seed=seed, inject=scenario.inject, scene_params=scenario.params)
+    result = run.execute()
+    return result, unmet(scenario.expect, result) + audit_problems(result.outcome, audit(run))

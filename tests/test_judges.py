@@ -1,0 +1,368 @@
+"""Tests of the code that decides whether other code is right: the scenario checker, the
+guard-overlap analysis, the skills' attractor velocities, the calibration fits, the
+units table and history depth in the executor. Fast unit tests, no physics: these are
+what the mutation run (tools/mutation.py) leans on."""
+
+import math
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from chamfer.automata import units
+from chamfer.automata.compiler import compile_task
+from chamfer.automata.determinism import may_both_hold
+from chamfer.automata.executor import Executor
+from chamfer.automata.expressions import compile_expr
+from chamfer.automata.loader import load_task
+from chamfer.automata.schema import Expect
+from chamfer.automata.signals import SignalBuilder
+from chamfer.scenarios import audit_problems, is_subsequence, unmet
+from chamfer.skills import REGISTRY
+
+# -- the scenario checker -------------------------------------------------------------
+
+
+def _result(outcome="accept", sim_time=2.0, peak=20.0, visited=("approach", "search", "accept"),
+            events=("contact",), fault=None):
+    return SimpleNamespace(outcome=outcome, fault=fault, sim_time=sim_time, peak_force=peak,
+                           visited=list(visited), events=[{"name": e} for e in events])
+
+
+@pytest.mark.parametrize("wanted, seen, ok", [
+    ([], [], True),
+    ([], ["a"], True),
+    (["a"], [], False),
+    (["a", "b"], ["a", "b"], True),
+    (["a", "b"], ["a", "x", "b"], True),
+    (["b", "a"], ["a", "b"], False),              # order matters
+    (["a", "a"], ["a"], False),                   # a repeated state needs two visits
+    (["a", "a"], ["a", "b", "a"], True),
+    (["a", "b", "a"], ["a", "a", "b"], False),
+    (["a", "b", "a"], ["a", "b", "b", "a"], True),
+    (["b"], ["a", "b", "c"], True),
+    (["c", "c"], ["c", "a", "b"], False),
+])
+def test_is_subsequence(wanted, seen, ok):
+    assert is_subsequence(wanted, seen) is ok
+
+
+def test_is_subsequence_matches_a_name_against_a_nested_path():
+    assert is_subsequence(["spiral", "insert"], ["search", "search.spiral", "insert"])
+    assert not is_subsequence(["spiral"], ["search", "search.spiralling"])
+    assert not is_subsequence(["search.spiral"], ["spiral"])
+
+
+def test_unmet_passes_a_run_as_expected():
+    ex = Expect(outcome="accept", time_below=3.0, peak_force_below=30.0,
+                visited=["approach", "accept"], events=["contact"])
+    assert unmet(ex, _result()) == []
+    assert unmet(Expect(), _result(outcome="fault")) == []    # nothing expected
+
+
+@pytest.mark.parametrize("field, value, result, words", [
+    ("outcome", "accept", dict(outcome="fault", fault="contact force 250 N"), "outcome fault"),
+    ("outcome", "fault", dict(outcome="accept"), "expected fault"),
+    ("time_below", 2.0, dict(sim_time=2.0), "took 2.00 s"),         # the bound is strict
+    ("time_below", 2.0, dict(sim_time=2.5), "expected below 2 s"),
+    ("peak_force_below", 20.0, dict(peak=20.0), "peak force 20.0 N"),
+    ("peak_force_below", 20.0, dict(peak=35.2), "expected below 20 N"),
+    ("visited", ["search", "approach"], dict(), "in that order"),
+    ("visited", ["insert"], dict(), "expected ['insert']"),
+    ("events", ["found_hole"], dict(), "'found_hole' never fired"),
+])
+def test_unmet_reports_each_kind_of_expectation(field, value, result, words):
+    ex = Expect(**{field: value})
+    problems = unmet(ex, _result(**result))
+    assert len(problems) == 1 and words in problems[0], problems
+
+
+def test_unmet_just_inside_the_bounds_passes():
+    ex = Expect(time_below=2.0, peak_force_below=20.0)
+    assert unmet(ex, _result(sim_time=1.999, peak=19.99)) == []
+
+
+def test_unmet_reports_every_problem_at_once():
+    ex = Expect(outcome="accept", time_below=1.0, peak_force_below=1.0, visited=["insert"],
+                events=["x", "y"])
+    assert len(unmet(ex, _result(outcome="fault"))) == 6
+
+
+def test_exact_visited_fails_on_a_detour():
+    ex = Expect(visited=["approach", "search", "accept"], exact=True)
+    assert unmet(ex, _result()) == []
+    detour = _result(visited=["approach", "search", "recover", "search", "accept"])
+    assert unmet(Expect(visited=["approach", "search", "accept"]), detour) == []  # subsequence
+    problems = unmet(ex, detour)
+    assert len(problems) == 1 and "exactly" in problems[0]
+    assert unmet(ex, _result(visited=["approach", "search"])) != []          # one short
+    assert unmet(ex, _result(visited=["approach", "search", "accept", "x"])) != []
+
+
+def test_audit_problems_read_the_truth_never_the_program():
+    ok, bad = (True, "peg tip 5.0 mm deep"), (False, "peg tip 12.0 mm above the plate top")
+    assert audit_problems("accept", ok) == []
+    assert audit_problems("fault", bad) == []
+    assert audit_problems("accept", None) == []                 # fixture declares none
+    assert "false accept" in audit_problems("accept", bad)[0]
+    assert "hidden success" in audit_problems("fault", ok)[0]
+    assert audit_problems("timeout", ok) == []                  # only accept and fault judged
+
+
+# -- guard overlap (nondeterminism) ---------------------------------------------------
+
+NAMES = {"z0": "length", "z": "length", "layer": "number", "kind": "str", "found": "bool"}
+
+
+def _overlap(a, b):
+    return may_both_hold(compile_expr(a, NAMES), compile_expr(b, NAMES))
+
+
+@pytest.mark.parametrize("a, b, overlap", [
+    ("z0 == 7 mm", "z0 == 7 mm", True),           # the same point twice
+    ("z0 <= 7 mm", "z0 >= 7 mm", True),           # closed ends meet at 7 mm
+    ("z0 < 7 mm", "z0 >= 7 mm", False),
+    ("z0 <= 7 mm", "z0 > 7 mm", False),
+    ("z0 < 7 mm", "z0 > 7 mm", False),
+    ("z0 == 7 mm", "z0 < 7 mm", False),
+    ("z0 == 7 mm", "z0 <= 7 mm", True),
+    ("z0 == 7 mm", "z0 >= 7 mm", True),
+    ("z0 == 7 mm", "z0 > 7 mm", False),
+    ("z0 == 7 mm", "z0 != 7 mm", False),
+    ("z0 == 7 mm", "z0 == 8 mm", False),
+    ("z0 < 7 mm", "z0 < 3 mm", True),
+    ("z0 > 7 mm", "z0 < 8 mm", True),
+    ("z0 > 8 mm", "z0 < 7 mm", False),
+    ("7 mm <= z0", "z0 <= 7 mm", True),           # constant on the left, flipped
+    ("7 mm < z0", "z0 <= 7 mm", False),
+    ("z0 - z > 6 mm", "z0 - z < 6 mm", False),
+    ("z0 - z >= 6 mm", "z0 - z <= 6 mm", True),
+    ("z0 > z", "z0 < z", False),                  # two names: (z0 - z) against 0
+    ("z0 >= z", "z0 <= z", True),
+    ("not (z0 < 7 mm)", "z0 < 7 mm", False),
+    ("not (z0 <= 7 mm)", "z0 >= 7 mm", True),
+    ("z0 < 7 mm or layer == 2", "z0 >= 7 mm", True),
+    ("z0 < 7 mm and layer == 2", "z0 >= 7 mm or layer == 3", False),
+    ("kind == 'ring'", "kind == 'gear'", False),
+    ("kind == 'ring'", "kind != 'ring'", False),
+    ("kind == 'ring'", "kind != 'gear'", True),
+    ("found", "not found", False),
+    ("found", "found and layer > 1", True),
+    ("layer != 2", "layer == 2", False),
+    ("layer != 2", "layer == 3", True),
+    ("3 < layer < 5", "layer >= 5", False),
+    ("3 < layer <= 5", "layer >= 5", True),
+])
+def test_guard_overlap_at_interval_ends_and_equalities(a, b, overlap):
+    assert _overlap(a, b) is overlap
+    assert _overlap(b, a) is overlap              # symmetric
+
+
+def test_no_guard_overlaps_everything():
+    g = compile_expr("z0 < 7 mm", NAMES)
+    assert may_both_hold(None, g) and may_both_hold(g, None) and may_both_hold(None, None)
+
+
+# -- skills: the attractor's velocity is its position's derivative ------------------
+
+_VALUES = {"length": 0.01, "angle": 0.4, "force": 10.0, "speed": 0.01, "angular_speed": 0.5,
+           "number": 2.0, "time": 1.0, "direction": "+x", "axis": "z"}
+
+
+def _skill(cls):
+    required = {k: _VALUES[p.quantity] for k, p in cls.params.items() if p.default is None}
+    return cls(**required)
+
+
+@pytest.mark.parametrize("name", sorted(REGISTRY))
+def test_attractor_velocity_is_the_derivative_of_its_pose(name):
+    """Over 3 s of every skill (its required parameters at plain values): where the pose
+    moves smoothly, the velocity it reports is the central difference of its pose (a
+    sign or a factor wrong in a feed-forward velocity fails this)."""
+    skill = _skill(REGISTRY[name])
+    dt = 1e-3
+    skill.start(np.array([0.002, -0.001, 0.03, 0.2]), 0.0)
+    poses, vels = [], []
+    for k in range(1, 3001):
+        p, v = skill.update(k * dt)
+        poses.append(np.array(p, float))
+        vels.append(np.array(v, float))
+        if skill.done:
+            break
+    P, V = np.array(poses), np.array(vels)
+    fd = (P[2:] - P[:-2]) / (2 * dt)
+    v = V[1:-1]
+    # smooth stretches only: where the reported velocity does not jump between the two
+    # neighbours (reversals, corners, arrivals and the ends of legs do)
+    jump = np.abs(V[2:] - V[:-2])
+    smooth = np.all(jump <= 0.05 * np.abs(v) + 1e-9, axis=1)
+    assert smooth.mean() > 0.8, f"{name}: too few smooth samples"
+    err = np.abs(fd - v)[smooth]
+    scale = np.abs(v)[smooth] + np.abs(fd)[smooth]
+    assert np.all(err <= 0.02 * scale + 1e-6), (name, float(err.max()))
+
+
+def test_spiral_velocity_points_along_its_path_outward():
+    s = REGISTRY["spiral"](clearance=0.003, max_radius=0.02)
+    s.start(np.zeros(4), 0.0)
+    for k in range(1, 1500):
+        p, v = s.update(k * 1e-3)
+    assert p[:2] @ v[:2] > 0          # moving away from the centre
+    assert np.hypot(*v[:2]) == pytest.approx(0.01, rel=1e-6)
+
+
+# -- calibration fits with sweeps that are not symmetric ----------------------------
+
+
+def _asymmetric_sweep(r, f, delta, s=2.0):
+    """The rising leg covers -90..90 deg, the falling one only 90..-30 deg: friction no
+    longer averages out of the mean of the two directions."""
+    from chamfer.hardware.calibration import Sweep
+
+    up = np.linspace(-math.pi / 2, math.pi / 2, 600)
+    down = np.linspace(math.pi / 2, -math.pi / 6, 300)
+    th = np.concatenate([up, down])
+    q = np.zeros((th.size, 6))
+    q[:, 2] = math.pi / 2
+    q[:, 3] = th
+    d = np.concatenate([np.ones(up.size), -np.ones(down.size)])
+    return Sweep(3, np.zeros(6), q, r * s * np.sin(th + delta) + f * d, d)
+
+
+def test_phase_fit_separates_friction_on_an_asymmetric_sweep():
+    from chamfer.hardware.calibration import fit_phase
+
+    sc, dl = fit_phase(_asymmetric_sweep(1.5, 0.6, math.radians(-10)))
+    assert dl == pytest.approx(math.radians(-10), abs=1e-9)
+    assert sc == pytest.approx(3.0, rel=1e-9)
+
+
+def test_ratio_and_friction_on_an_asymmetric_sweep():
+    import pinocchio as pin
+
+    from chamfer.hardware.calibration import fit_ratio_friction
+    from chamfer.hardware.kinova import kinova_model
+
+    model, _ = kinova_model()
+    sw = _asymmetric_sweep(1.0, 0.0, 0.0)
+    data = model.createData()
+    tau = np.array([pin.computeGeneralizedGravity(model, data, q)[3] for q in sw.q])
+    sw.current = 1.9 * tau + 0.3 * sw.direction
+    assert fit_ratio_friction(model, [sw]) == pytest.approx((1.9, 0.3), rel=1e-9)
+    assert fit_ratio_friction(model, [sw], ratio=1.9)[1] == pytest.approx(0.3, rel=1e-9)
+
+
+# -- units ----------------------------------------------------------------------------
+
+# every unit of automata/units.py: its SI factor and kind, written down independently
+SI = {"m": (1, "length"), "cm": (0.01, "length"), "mm": (0.001, "length"), "um": (1e-6, "length"),
+      "rad": (1, "angle"), "deg": (math.pi / 180, "angle"),
+      "s": (1, "time"), "ms": (1e-3, "time"), "us": (1e-6, "time"), "min": (60, "time"),
+      "N": (1, "force"), "kN": (1000, "force"), "N*m": (1, "torque"), "N*mm": (1e-3, "torque"),
+      "m/s": (1, "speed"), "mm/s": (1e-3, "speed"), "cm/s": (1e-2, "speed"),
+      "rad/s": (1, "angular_speed"), "deg/s": (math.pi / 180, "angular_speed"),
+      "N/m": (1, "stiffness"), "N/mm": (1000, "stiffness"), "N*m/rad": (1, "rot_stiffness"),
+      "N*s/m": (1, "damping"), "N*m*s/rad": (1, "rot_damping"),
+      "kg": (1, "mass"), "g": (1e-3, "mass"), "Hz": (1, "frequency"), "kHz": (1000, "frequency")}
+
+
+def test_the_units_table_is_the_one_written_here():
+    assert set(units.UNITS) == set(SI)
+
+
+@pytest.mark.parametrize("unit", sorted(SI))
+def test_every_unit_converts_to_si(unit):
+    factor, kind = SI[unit]
+    q = units.parse_quantity(f"2.5 {unit}")
+    assert q.value == pytest.approx(2.5 * factor, rel=1e-12)
+    assert q.kind == kind and q.unit == unit
+    assert units.parse_value(f"-4 {unit}", kind) == pytest.approx(-4 * factor, rel=1e-12)
+
+
+def test_unit_spellings_and_errors():
+    assert units.parse_quantity("30 N·m").value == 30.0
+    assert units.parse_quantity("5 µm").value == pytest.approx(5e-6)
+    assert units.parse_quantity("1e3 mm").value == pytest.approx(1.0)
+    assert units.parse_quantity(".5 s").value == 0.5
+    assert units.parse_quantity(7) == units.Quantity(7.0, "number", "")
+    assert units.parse_value(0, "force") == 0.0                  # a bare zero fits anything
+    for bad in ("", "N", "3 parsecs", "3 N m", True, None, [3]):
+        with pytest.raises(units.UnitError):
+            units.parse_quantity(bad)
+    with pytest.raises(units.UnitError, match="x stiffness expects N/m, got mm"):
+        units.parse_value("3 mm", "stiffness", "x stiffness")
+    with pytest.raises(units.UnitError, match="a plain number"):
+        units.parse_value(3, "force")
+
+
+@pytest.mark.parametrize("kind, axis, expect", [
+    ("length", "rz", "angle"), ("force", "rx", "torque"), ("speed", "ry", "angular_speed"),
+    ("stiffness", "rz", "rot_stiffness"), ("damping", "rz", "rot_damping"),
+    ("length", "z", "length"), ("number", "rz", "number"), ("force", "r", "force"),
+])
+def test_axis_kind(kind, axis, expect):
+    assert units.axis_kind(kind, axis) == expect
+
+
+# -- history depth ------------------------------------------------------------------
+
+HISTORY = """
+robot: adeptone
+controller:
+  type: nac
+  stiffness: {x: 2000 N/m, y: 2000 N/m, z: 2000 N/m, rz: 20 N*m/rad}
+  damping: {x: 300 N*s/m, y: 300 N*s/m, z: 600 N*s/m, rz: 2 N*m*s/rad}
+detectors:
+  tick:  {after: 10 ms}
+  away:  {signal: fz, above: 8 N}
+  back:  {signal: fz, below: -8 N}
+initial: work
+states:
+  work:
+    initial: a
+    states:
+      a:
+        initial: a1
+        states:
+          a1:
+            transitions:
+              - {on: tick, to: a2}
+          a2: {}
+      b: {}
+    transitions:
+      - {on: away, to: pause}
+  pause:
+    transitions:
+      - {on: back, to: work, HOW}
+  accept: {final: true}
+  fault: {final: true}
+"""
+
+
+@pytest.mark.parametrize("how, expect", [
+    ("history: deep", "work.a.a2"),       # the leaf it left
+    ("resume: true", "work.a.a2"),        # resume is deep history
+    ("history: shallow", "work.a.a1"),    # the child it left (a), entered afresh
+    ("", "work.a.a1"),                    # no history: from the start
+])
+def test_history_depth(tmp_path, how, expect):
+    path = tmp_path / "history.yaml"
+    path.write_text(HISTORY.replace(", HOW", f", {how}" if how else ""))
+    ex = Executor(compile_task(load_task(path)), ("x", "y", "z", "rz"))
+    sb = SignalBuilder(("x", "y", "z", "rz"))
+    pose = np.zeros(4)
+    t = 0.0
+
+    def run(seconds, fz):
+        nonlocal t
+        for _ in range(int(round(seconds / 1e-3))):
+            t = round(t + 1e-3, 9)
+            ex.tick(sb.build(t, pose, np.zeros(4), [0, 0, fz, 0, 0, 0]), pose)
+
+    ex.start(sb.build(0.0, pose, np.zeros(4), np.zeros(6)), pose)
+    run(0.05, 0.0)
+    assert ex.state == "work.a.a2"
+    run(0.02, 10.0)
+    assert ex.state == "pause"
+    run(0.005, -10.0)
+    assert ex.state == expect
