@@ -53,12 +53,15 @@ def unmet(expect, result: RunResult) -> list[str]:
 def audit(run: Run) -> tuple[bool, str] | None:
     """(assembled, why) from the fixture's ground truth in the run's final state, or None
     where the fixture declares no such truth."""
-    scene = getattr(run, "scene", None)
+    # the robot's own scene: an arm that rebuilds the scene around itself (the Kinova)
+    # runs in that one (same fixture, seed and truth)
+    scene = getattr(run.robot, "scene", None) or getattr(run, "scene", None)
     check = getattr(scene, "assembled", None)
     if check is None:
         return None
     robot = run.robot
-    return check(robot.mj_model, robot.mj_data)
+    ok, why = check(robot.mj_model, robot.mj_data)
+    return bool(ok), why
 
 
 def audit_problems(outcome: str, verdict: tuple[bool, str] | None) -> list[str]:
@@ -72,6 +75,22 @@ def audit_problems(outcome: str, verdict: tuple[bool, str] | None) -> list[str]:
     if outcome == "fault" and assembled:
         return [f"hidden success: faulted, but the truth says assembled ({why})"]
     return []
+
+
+def audit_fields(run: Run, outcome: str) -> dict:
+    """The audit of one finished run as fields of a sweep's trial: ``assembled`` (True,
+    False, or None where the fixture declares no test) and ``audit`` (the problem, or "")."""
+    verdict = audit(run)
+    problems = audit_problems(outcome, verdict)
+    return {"assembled": None if verdict is None else verdict[0],
+            "audit": problems[0] if problems else ""}
+
+
+def audit_counts(trials: list[dict]) -> dict:
+    """A summary's audit over trials carrying ``audit_fields``: accepts the truth says are
+    not assembled, faults it says are."""
+    return {"false_accepts": sum(1 for r in trials if r.get("outcome") == "accept" and r.get("assembled") is False),
+            "hidden_successes": sum(1 for r in trials if r.get("outcome") == "fault" and r.get("assembled") is True)}
 
 
 def run_scenario(task, scenario, seed: int) -> tuple[RunResult, list[str]]:

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 FIELDS = ("controller", "trial", "seed", "outcome", "sim_time", "wall_time", "peak_force", "fault",
-          "last_event", "last_state")
+          "last_event", "last_state", "assembled", "audit")
 
 
 @dataclass(frozen=True)
@@ -37,11 +37,13 @@ def run_trial(trial: Trial) -> dict:
     # Imported here: a worker process pays for the import once, the parent need not.
     from chamfer.automata import load_task
     from chamfer.run import Run
+    from chamfer.scenarios import audit_fields
 
     task = load_task(trial.path, dict(trial.overrides))
-    r = Run(task, seed=trial.seed, controller=trial.controller, robot=trial.robot,
-            max_time=trial.max_time).execute()
-    return {"controller": r.controller, "trial": trial.index, "seed": trial.seed,
+    run = Run(task, seed=trial.seed, controller=trial.controller, robot=trial.robot,
+              max_time=trial.max_time)
+    r = run.execute()
+    return {**audit_fields(run, r.outcome), "controller": r.controller, "trial": trial.index, "seed": trial.seed,
             "outcome": r.outcome, "sim_time": r.sim_time, "wall_time": r.wall_time,
             "peak_force": r.peak_force, "fault": r.fault or "",
             "last_event": r.events[-1]["name"] if r.events else "",
@@ -103,7 +105,8 @@ def failed(trial: Trial, reason: str) -> dict:
     """The row of a trial that returned no result (its worker died, or it raised)."""
     return {"controller": trial.controller or "", "trial": trial.index, "seed": trial.seed,
             "outcome": "error", "sim_time": math.nan, "wall_time": math.nan,
-            "peak_force": math.nan, "fault": reason, "last_event": "", "last_state": ""}
+            "peak_force": math.nan, "fault": reason, "last_event": "", "last_state": "",
+            "assembled": None, "audit": ""}
 
 
 def _failure(r: dict) -> str:
@@ -119,7 +122,9 @@ def _failure(r: dict) -> str:
 
 def summarise(results: list[dict]) -> list[dict]:
     """Per controller: successes, time and peak force statistics over the successes,
-    the most common way of failing."""
+    the most common way of failing, and the audit's counts."""
+    from .scenarios import audit_counts
+
     rows = []
     for c in dict.fromkeys(r["controller"] for r in results):
         mine = [r for r in results if r["controller"] == c]
@@ -134,6 +139,7 @@ def summarise(results: list[dict]) -> list[dict]:
             "peak_force_mean": statistics.fmean(peaks) if peaks else math.nan,
             "peak_force_max": max(peaks) if peaks else math.nan,
             "common_failure": f"{fails.most_common(1)[0][0]} ({fails.most_common(1)[0][1]})" if fails else "",
+            **audit_counts(mine),   # the truth's verdict on the outcomes (test harness only)
         })
     return rows
 
@@ -147,6 +153,10 @@ def format_table(rows: list[dict]) -> str:
                      f"{_num(r['time_mean'], 9, 2, ' s')}{_num(r['time_std'], 7, 2)}"
                      f"{_num(r['peak_force_mean'], 7, 1, ' N')}{_num(r['peak_force_max'], 6, 1, ' N')}"
                      f"  {r['common_failure']}")
+    if rows and "false_accepts" in rows[0]:
+        lines.append("audit: " + ", ".join(
+            f"{r['controller']} {r['false_accepts']} false accepts, {r['hidden_successes']} hidden successes"
+            for r in rows))
     return "\n".join(lines)
 
 

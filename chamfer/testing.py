@@ -127,7 +127,7 @@ def selected(case: Case, pattern: str | None) -> bool:
 def run_seed(path: str, scenario_name: str, seed: int) -> SeedResult:
     """One seed of one scenario, in this process."""
     from .run import Run
-    from .scenarios import unmet
+    from .scenarios import audit, audit_problems, unmet
 
     task = load(path)
     scenario = next(s for s in task.scenarios if s.name == scenario_name)
@@ -142,7 +142,8 @@ def run_seed(path: str, scenario_name: str, seed: int) -> SeedResult:
     r = run.execute()
     out.outcome, out.fault, out.sim_time, out.wall_time = r.outcome, r.fault, r.sim_time, r.wall_time
     out.visited = list(r.visited)
-    out.problems = unmet(scenario.expect, r)
+    # the expectations, then the truth's audit of the outcome (chamfer/scenarios.py)
+    out.problems = unmet(scenario.expect, r) + audit_problems(r.outcome, audit(run))
     return out
 
 

@@ -57,6 +57,10 @@ class Scene:
     # the same scene (fixture, params, seed: the same hidden placement) around another
     # robot: rebuild(robot_name) -> Scene
     rebuild: Callable[[str], "Scene"] | None = field(default=None, repr=False)
+    # the fixture's own test of the assembly in a MuJoCo state of this scene's model:
+    # assembled(m, d) -> (bool, why), or None where the fixture declares none. Ground
+    # truth: the test harness's audit reads it after a run, never the program.
+    assembled: Callable | None = field(default=None, repr=False)
 
     def for_robot(self, robot: str) -> "Scene":
         if robot == self.robot:

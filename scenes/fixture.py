@@ -17,7 +17,8 @@ Hooks, in the order ``build`` calls them:
   truth(m)                the scene's ground truth (for tests and reports; never a controller)
   check(m, d, truth)      the builder's pre-flight: generated clearances are as declared
   loose_bodies()          bodies besides ``fixture`` the part must not start inside
-  assembled(...)          what "assembled" means for this fixture, in its truth (optional)
+  assembled(m, d, truth)  what "assembled" means for this fixture, in its truth: (ok, why)
+                          from a MuJoCo state (the test harness's audit; optional)
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ import mujoco
 import numpy as np
 
 from . import preflight
-from .base import FIXTURE_BODY, TOOL_MOUNT_BODY, Scene, add_floor, add_wrist_compliance, load_robot_spec
+from .base import FIXTURE_BODY, TOOL_MOUNT_BODY, TOOL_SITE, Scene, add_floor, add_wrist_compliance, load_robot_spec
 
 
 @dataclass(frozen=True)
@@ -111,9 +112,9 @@ class Fixture:
     def loose_bodies(self) -> list[str]:
         return []
 
-    def assembled(self, *args, **kw):
-        """What counts as assembled for this fixture, stated in its truth; None: not
-        declared. Builders may override."""
+    def assembled(self, m: mujoco.MjModel, d: mujoco.MjData, truth: dict):
+        """(assembled, why) in the state ``d``, judged by the ground truth; None where the
+        fixture declares no such test. Builders override it."""
         return None
 
     # ------------------------------------------------------------------ the skeleton
@@ -139,8 +140,30 @@ class Fixture:
             preflight.check_no_interpenetration(m, d, TOOL_MOUNT_BODY, body)
         return Scene(mj_model=m, robot=self.robot, robot_xml=robot_xml, fixture=self.name,
                      params=self.p, seed=self.seed, task_frame_origin=self.origin, truth=truth,
-                     rebuild=self.rebuilder())
+                     rebuild=self.rebuilder(), assembled=self._audit(truth))
+
+    def _audit(self, truth: dict):
+        if type(self).assembled is Fixture.assembled:
+            return None
+        return lambda m, d: self.assembled(m, d, truth)
 
     def rebuilder(self):
         """This scene around another robot (same parameters and seed)."""
         return lambda robot: type(self)(self.p, self.seed, self.origin, robot=robot).build()
+
+
+# -- for the builders' ``assembled``: where things are in a MuJoCo state -------------------
+
+def tool_point(m: mujoco.MjModel, d: mujoco.MjData) -> np.ndarray:
+    """The held part's tool point (its tip), where it really is."""
+    return d.site_xpos[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, TOOL_SITE)].copy()
+
+
+def carried_point(m: mujoco.MjModel, d: mujoco.MjData, body: str, point0) -> np.ndarray:
+    """Where a point fixed to ``body`` (world ``point0`` at the model's start: a loose
+    layer's hole centre) is in the state ``d``."""
+    b = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, body)
+    start = mujoco.MjData(m)
+    mujoco.mj_kinematics(m, start)
+    local = start.xmat[b].reshape(3, 3).T @ (np.asarray(point0, float) - start.xpos[b])
+    return d.xpos[b] + d.xmat[b].reshape(3, 3) @ local

@@ -48,7 +48,7 @@ import shapely.ops
 
 from . import display, preflight
 from .base import ALUMINIUM_DENSITY, FIXTURE_BODY, PART_BIT, TOOL_SITE, contact_class, set_inertial, tool_mount
-from .fixture import Fixture, Param, defaults
+from .fixture import Fixture, Param, carried_point, defaults, tool_point
 
 PARAMS: dict[str, Param] = {
     "rings": Param("number", 5, "clutch plates in the stack"),
@@ -353,6 +353,22 @@ class ForwardClutch(Fixture):
 
     def check(self, m, d, truth):
         check_rings(m, d, truth, self.p)
+
+    def assembled(self, m, d, truth):
+        """Every ring on the hub: the hub's end below the last ring's underside, and each
+        ring's bore concentric with the hub within its radial clearance."""
+        tip = tool_point(m, d)
+        last = truth["rings"][-1]
+        depth = last["top_z"] - self.p["ring_thickness"] - tip[2]
+        worst, which = 0.0, 0
+        for k, ring in enumerate(truth["rings"], start=1):
+            c = carried_point(m, d, f"ring{k}", [*ring["centre"], ring["top_z"]])
+            off = float(np.hypot(*(c[:2] - tip[:2])))
+            if off > worst:
+                worst, which = off, k
+        ok = depth >= 0.0 and worst <= truth["radial_clearance"] + 5e-4
+        return ok, (f"hub end {depth * 1e3:.1f} mm below ring {len(truth['rings'])}'s underside, "
+                    f"ring {which} {worst * 1e3:.2f} mm off the hub's axis")
 
     def loose_bodies(self):
         return [f"ring{k}" for k in range(1, len(self.rings) + 1)]

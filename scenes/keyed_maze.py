@@ -176,6 +176,11 @@ class KeyedMaze(Fixture):
         multi_tier.check_layers(m, d, truth)
         check_slots(m, d, truth, self.p)
 
+    def assembled(self, m, d, truth):
+        """The key is flush with the peg's end: the tip in the bottom layer is the key
+        through every layer above it."""
+        return multi_tier.through_every_layer(m, d, truth)
+
     def loose_bodies(self):
         return [f"layer{k}" for k in range(1, len(self.order) + 1)]
 

@@ -35,7 +35,7 @@ import numpy as np
 
 from . import display, preflight
 from .base import FIXTURE_BODY, PART_BIT, add_peg, set_inertial
-from .fixture import Fixture, Param, defaults
+from .fixture import Fixture, Param, carried_point, defaults, tool_point
 from .geometry import holed_plate
 
 PARAMS: dict[str, Param] = {
@@ -220,8 +220,24 @@ class MultiTier(Fixture):
     def check(self, m, d, truth):
         check_layers(m, d, truth)
 
+    def assembled(self, m, d, truth):
+        return through_every_layer(m, d, truth)
+
     def loose_bodies(self):
         return [f"layer{k}" for k in range(1, len(self.layout) + 1)]
+
+
+def through_every_layer(m, d, truth: dict):
+    """The peg tip in the bottom layer's hole, where that (loose) layer now is: below
+    every layer above it, so through all their holes."""
+    from .peg_in_hole import in_hole
+
+    k = len(truth["layers"])
+    bottom = truth["layers"][-1]
+    c0 = [*bottom["hole_centre"], bottom["top_z"]]
+    c = carried_point(m, d, f"layer{k}", c0)
+    return in_hole(tool_point(m, d), c, c[2], bottom["hole_diameter"], truth["peg_diameter"],
+                   f"layer {k} (the bottom one)")
 
 
 def layer_truth(origin, layout: list[dict], t: float, kinds=None) -> list[dict]:

@@ -14,7 +14,7 @@ import numpy as np
 
 from . import display, preflight
 from .base import FIXTURE_BODY, PART_BIT, add_peg, contact_class, set_inertial
-from .fixture import Fixture, Param, defaults
+from .fixture import Fixture, Param, defaults, tool_point
 from .geometry import holed_plate
 
 PARAMS: dict[str, Param] = {
@@ -110,3 +110,23 @@ class PegInHole(Fixture):
 
     def check(self, m, d, truth):
         check_hole(m, d, truth)
+
+    def assembled(self, m, d, truth):
+        return in_hole(tool_point(m, d), truth["hole_centre"], truth["plate_top_z"],
+                       truth["hole_diameter"], truth["peg_diameter"], "the plate")
+
+
+# a tip this far below a top is in (not resting on the rim); this far outside the
+# clearance is beside the hole, not in it
+INSERTED = 1e-3
+SLACK = 5e-4
+
+
+def in_hole(tip, centre, top_z: float, hole_d: float, peg_d: float, what: str):
+    """(in, why): the peg tip below ``top_z`` within the hole of ``hole_d`` at ``centre``
+    (x, y), as far off its axis as the clearance lets a peg of ``peg_d`` be."""
+    depth = top_z - tip[2]
+    off = float(np.hypot(tip[0] - centre[0], tip[1] - centre[1]))
+    ok = depth >= INSERTED and off <= 0.5 * (hole_d - peg_d) + SLACK
+    return ok, (f"tip {depth * 1e3:.1f} mm below the top of {what}, "
+                f"{off * 1e3:.2f} mm off its hole's axis")

@@ -47,7 +47,7 @@ import numpy as np
 from . import preflight
 from .base import (ALUMINIUM_DENSITY, FIXTURE_BODY, PART_BIT, TOOL_SITE, contact_class, derive,
                    set_inertial, tool_mount)
-from .fixture import Fixture, Param, defaults
+from .fixture import Fixture, Param, defaults, tool_point
 
 PARAMS: dict[str, Param] = {
     "sun_teeth": Param("number", 15, "a multiple of 3: three planets at 120° mesh alike"),
@@ -398,3 +398,13 @@ class SunGear(Fixture):
 
     def check(self, m, d, truth):
         check_mesh(m, d, truth, self.teeth, self.p, self.form)
+
+    def assembled(self, m, d, truth):
+        """The sun meshed to depth: its bottom face half its face width below the planets'
+        tops (its teeth can only be there between the planets' teeth) and on the set's
+        axis within the planets' radial play."""
+        tip = tool_point(m, d)
+        depth = truth["top_z"] - tip[2]
+        off = float(np.hypot(*(tip[:2] - np.asarray(truth["gear_centre"])[:2])))
+        ok = depth >= 0.5 * self.p["sun_face_width"] and off <= self.p["radial_play"] + 1e-3
+        return ok, f"sun {depth * 1e3:.1f} mm below the planets' tops, {off * 1e3:.2f} mm off the axis"
