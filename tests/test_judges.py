@@ -263,7 +263,8 @@ SI = {"m": (1, "length"), "cm": (0.01, "length"), "mm": (0.001, "length"), "um":
       "rad/s": (1, "angular_speed"), "deg/s": (math.pi / 180, "angular_speed"),
       "N/m": (1, "stiffness"), "N/mm": (1000, "stiffness"), "N*m/rad": (1, "rot_stiffness"),
       "N*s/m": (1, "damping"), "N*m*s/rad": (1, "rot_damping"),
-      "kg": (1, "mass"), "g": (1e-3, "mass"), "Hz": (1, "frequency"), "kHz": (1000, "frequency")}
+      "kg": (1, "mass"), "g": (1e-3, "mass"), "Hz": (1, "frequency"), "kHz": (1000, "frequency"),
+      "kg/m^3": (1, "density"), "g/cm^3": (1000, "density")}
 
 
 def test_the_units_table_is_the_one_written_here():
