@@ -1,7 +1,6 @@
 """The compiled reference automaton driven by synthetic signal traces (no physics)."""
 
 import math
-import time
 from pathlib import Path
 
 import numpy as np
@@ -273,16 +272,16 @@ def test_executor_rejects_other_axes():
         Executor(compile_task(load_task(DATA / "peg_in_hole.yaml")), ("x", "y", "z"))
 
 
-def test_quiet_tick_is_cheap():
+def test_quiet_ticks_change_nothing():
+    """Ticks on which no detector fires leave the state and the event log alone (what a
+    quiet tick costs is bench/tick.py's automaton phase, not a test's)."""
     tr = Trace()
     to_search(tr)
     sig = tr.signals()
     ex, pose = tr.ex, tr.pose
-    n = 5000
-    t0 = time.perf_counter()
-    for k in range(n):
+    events = len(ex.events)
+    for k in range(5000):
         sig["t"] = tr.t + (k + 1) * DT
         ex.tick(sig, pose)
-    per_tick = (time.perf_counter() - t0) / n
     assert ex.state == "search"
-    assert per_tick < 100e-6   # ~8 µs here; generous for slow CI
+    assert len(ex.events) == events

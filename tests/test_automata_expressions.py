@@ -1,4 +1,3 @@
-import timeit
 
 import pytest
 
@@ -103,9 +102,10 @@ def test_bad_assignments(text, match):
         compile_assignment(text, VARS, NAMES)
 
 
-def test_guard_is_fast():
+def test_guard_is_a_function_of_the_signals_with_its_units_folded():
+    """A guard is compiled once into a function over the signal dict, its units folded
+    into SI constants at load time (its cost per call is the bench's, not a test's)."""
     e = compile_expr("abs(z0 - z) < 2 mm", NAMES)
-    fn, env = e.fn, ENV
-    n = 20000
-    per_call = min(timeit.repeat(lambda: fn(env), number=n, repeat=3)) / n
-    assert per_call < 5e-6  # ~0.3 µs here; generous bound for slow CI
+    assert e.const is None and e.names == {"z", "z0"} and e.kind == "bool"
+    assert e.fn(dict(ENV, z0=0.0, z=-0.0019)) is True
+    assert e.fn(dict(ENV, z0=0.0, z=-0.0021)) is False
