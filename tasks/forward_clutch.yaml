@@ -131,22 +131,32 @@ scenarios:
   # see README (forward clutch) for the table beside 004's NAC 3.6 s (σ 0.78).
   - name: nominal
     seeds: [1, 2, 3]
-    expect: {outcome: accept, time_below: 12 s, peak_force_below: 80 N,
-             visited: [approach, shallow, shallow.search, shallow.turn, shallow.search, shallow.turn,
-                       deep, deep.deep_search, deep.deep_turn, accept],
-             events: [contact, centred, next_ring, inserted]}
+    expect: {outcome: accept, time_below: 8 s, peak_force_below: 80 N,
+             events: [contact, centred, next_ring, inserted],
+             visited: [approach, shallow, shallow.search, shallow.turn, shallow,
+                       shallow.search, shallow.turn, deep, deep.deep_search,
+                       deep.deep_turn, deep, deep.deep_search, deep.deep_turn, deep,
+                       deep.deep_search, deep.deep_turn, accept], exact: true}
   - name: worst-case offsets     # every ring 1.6 mm off the housing axis
     seeds: [4]
     params: {min_offset: 1.6 mm}
-    expect: {outcome: accept, time_below: 15 s, peak_force_below: 80 N,
-             visited: [approach, shallow, deep, accept]}
+    expect: {outcome: accept, time_below: 8 s, peak_force_below: 80 N,
+             visited: [approach, shallow, shallow.search, shallow.turn, shallow,
+                       shallow.search, shallow.turn, deep, deep.deep_search,
+                       deep.deep_turn, deep, deep.deep_search, deep.deep_turn, deep,
+                       deep.deep_search, deep.deep_turn, accept], exact: true}
   - name: false contact          # a 40 N spike on fz while the hub is still in the air
     seeds: [5]
     inject: [{at: 0.1 s, for: 30 ms, signal: fz, add: 40 N}]
-    expect: {outcome: accept, time_below: 12 s, peak_force_below: 80 N,
-             visited: [approach, approach, shallow, deep, accept]}
+    expect: {outcome: accept, time_below: 8 s, peak_force_below: 80 N,
+             visited: [approach, approach, approach, approach, shallow, shallow.search,
+                       shallow.turn, shallow, shallow.search, shallow.turn, deep,
+                       deep.deep_search, deep.deep_turn, deep, deep.deep_search,
+                       deep.deep_turn, deep, deep.deep_search, deep.deep_turn, accept], exact: true}
   - name: jammed ring            # ring 3's lugs are too wide for the hub's gaps
     seeds: [6]
     params: {jam_ring: 3}
-    expect: {outcome: fault, time_below: 20 s, peak_force_below: 80 N,
-             visited: [approach, shallow, deep, deep.deep_turn, fault], events: [done]}
+    expect: {outcome: fault, time_below: 13 s, peak_force_below: 80 N, events: [done],
+             visited: [approach, shallow, shallow.search, shallow.turn, shallow,
+                       shallow.search, shallow.turn, deep, deep.deep_search,
+                       deep.deep_turn, fault], exact: true}

@@ -235,27 +235,29 @@ scenarios:
   # (digits top down: 1 C, 2 DS, 3 SS +x, 4 SS -x).
   - name: nominal
     seeds: [3, 5]
-    expect: {outcome: accept, time_below: 90 s, peak_force_below: 80 N,
+    expect: {outcome: accept, time_below: 53 s, peak_force_below: 80 N,
              visited: [approach, search.known_hole, move, search.identify.turn_up, search.band_a, move, accept]}
   - name: worst-case order          # C DS SS- C SS- C: the DS is entered by its +x slot,
     seeds: [1]                      # the SS- below needs the other: back to where the
     params: {layer_code: 124141}    # search began, up into the C, half a turn, down again
-    expect: {outcome: accept, time_below: 120 s, peak_force_below: 80 N,
+    expect: {outcome: accept, time_below: 88 s, peak_force_below: 80 N,
              visited: [search.identify.turn_down, search.band_a, backtrack.back, backtrack.lift,
                        backtrack.half_turn, backtrack.redescend, search.band_a, move, accept],
              events: [stopped_up, stopped_down, lifted]}
   - name: both bands                # C SS+ C SS- DS C: below the second C the key still
     seeds: [2]                      # points along +x; the band about 0° runs out, the one
     params: {layer_code: 131421}    # about 180° finds the SS-
-    expect: {outcome: accept, time_below: 120 s, peak_force_below: 80 N,
+    expect: {outcome: accept, time_below: 55 s, peak_force_below: 80 N,
              visited: [search.identify.turn_up, search.band_a, search.recentre, search.band_b, move, accept]}
   - name: false found hole          # 004 Fig. 5.11: a -25 N spike on fz mid-search fires
     seeds: [5]                      # found hole; the next contact is near z0, so the hole
     inject: [{at: 9 s, for: 60 ms, signal: fz, add: -25 N}]   # was false: layer-- and the
-    expect: {outcome: accept, time_below: 40 s, peak_force_below: 80 N,  # band resumes
+    expect: {outcome: accept, time_below: 18 s, peak_force_below: 80 N,  # band resumes
              visited: [search.band_a, move, search.band_a, move, accept]}
   - name: jammed layer              # layer 2's slot narrower than the key: both bands run
     seeds: [1]                      # out, the program faults, the peg held still
     params: {layer_code: 131241, jammed_layer: 2}
-    expect: {outcome: fault, time_below: 60 s, peak_force_below: 80 N,
-             visited: [search.identify.turn_up, search.band_a, search.recentre, search.band_b, fault]}
+    expect: {outcome: fault, time_below: 64 s, peak_force_below: 80 N,
+             visited: [approach, search, search.known_hole, search.band_a, move, search,
+                       search.identify, search.identify.turn_up, search.centre,
+                       search.band_a, search.recentre, search.band_b, fault], exact: true}

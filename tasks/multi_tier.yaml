@@ -149,13 +149,13 @@ scenarios:
   # Seeds 5 and 6 failed before `sank` joined `found_hole`: kept as regressions.
   - name: nominal
     seeds: [1, 2, 5, 6]
-    expect: {outcome: accept, time_below: 60 s, peak_force_below: 80 N,
+    expect: {outcome: accept, time_below: 55 s, peak_force_below: 80 N,
              visited: [approach, search, search.search_initialisation, move,
                        search.boundary_location, move, accept]}
   - name: worst-case eccentricity   # every lower hole 12-22 mm off the container's centre
     seeds: [4, 7]
     params: {min_eccentricity: 12 mm}
-    expect: {outcome: accept, time_below: 90 s, peak_force_below: 80 N,
+    expect: {outcome: accept, time_below: 52 s, peak_force_below: 80 N,
              visited: [approach, search, move, search.boundary_location, move, accept]}
   # 004 Fig. 5.11: a dropout mid-search of layer 2. The next contact is too high, so
   # layer -= 1 and the suspended search resumes. Blind for 80 ms, NAC presses on towards
@@ -164,10 +164,11 @@ scenarios:
   - name: false found hole
     seeds: [1]
     inject: [{at: 14 s, for: 80 ms, signal: fz, value: 0 N}]
-    expect: {outcome: accept, time_below: 60 s, peak_force_below: 120 N,
+    expect: {outcome: accept, time_below: 32 s, peak_force_below: 120 N,
              visited: [search.rectangular_search, move, search.rectangular_search, move, accept]}
   - name: hole too tight            # layer 1's hole 0.2 mm over the peg: it jams on the rim
     seeds: [1]                      # the search runs out and the program faults
     params: {small_hole: 51.2 mm, large_hole_fraction: 0, layers: 2}
-    expect: {outcome: fault, time_below: 120 s, peak_force_below: 80 N,
-             visited: [approach, search, search.rectangular_search, fault], events: [done]}
+    expect: {outcome: fault, time_below: 47 s, peak_force_below: 80 N, events: [done],
+             visited: [approach, search, search.search_initialisation,
+                       search.rectangular_search, fault], exact: true}

@@ -64,18 +64,19 @@ states:
 scenarios:
   - name: nominal
     seeds: [1, 2, 3, 4, 5, 6, 7, 8, 9, 10]
-    expect: {outcome: accept, time_below: 30 s, peak_force_below: 80 N,
-             visited: [approach, search, insert, accept]}
+    expect: {outcome: accept, time_below: 19 s, peak_force_below: 80 N,
+             visited: [approach, search, insert, accept], exact: true}
   - name: false found hole          # 004 Fig. 5.11: a sensor dropout mid-search
     seeds: [1, 4]
     inject: [{at: 5 s, for: 80 ms, signal: fz, value: 0 N}]
-    expect: {outcome: accept, time_below: 30 s, peak_force_below: 80 N,
-             visited: [approach, search, insert, search, insert, accept]}
+    expect: {outcome: accept, time_below: 13 s, peak_force_below: 80 N,
+             visited: [approach, search, insert, search, insert, search, insert, accept], exact: true}
   - name: hole right below          # seed 16 draws the hole within the clearance of the start
     seeds: [16]
-    expect: {outcome: accept, time_below: 10 s, peak_force_below: 80 N, visited: [approach, accept]}
+    expect: {outcome: accept, time_below: 6 s, peak_force_below: 80 N,
+             visited: [approach, accept], exact: true}
   - name: hole too tight            # the peg cannot go in: the search runs out, the program faults
     seeds: [3]
     params: {hole_diameter: 51.2 mm}
-    expect: {outcome: fault, time_below: 40 s, peak_force_below: 80 N,
-             visited: [approach, search, fault], events: [contact, done]}
+    expect: {outcome: fault, time_below: 36 s, peak_force_below: 80 N, events: [contact, done],
+             visited: [approach, search, fault], exact: true}

@@ -118,23 +118,23 @@ states:
 scenarios:
   - name: nominal
     seeds: [1, 2, 3]
-    expect: {outcome: accept, time_below: 15 s, peak_force_below: 60 N,
+    expect: {outcome: accept, time_below: 5 s, peak_force_below: 60 N,
              visited: [approach, accept]}
   - name: worst phase and play       # teeth tip on tip, every planet pushed in to its play
     seeds: [4]
     params: {phase_fraction: 0.5, radial_fraction: -1}
-    expect: {outcome: accept, time_below: 15 s, peak_force_below: 60 N,
-             visited: [approach, hunt, insert, accept], events: [contact, meshed, inserted]}
+    expect: {outcome: accept, time_below: 4 s, peak_force_below: 60 N, events: [contact, meshed, inserted],
+             visited: [approach, hunt, insert, accept], exact: true}
   - name: false contact              # 004 Fig. 5.11 for gears: a 40 N spike on the way
     seeds: [5, 6]                    # down fires contact 4 mm too high; the light hunt
     params: {phase_fraction: 0.5}    # force carries the sun down, which reads as meshed;
     inject: [{at: 150 ms, for: 40 ms, signal: fz, add: 40 N}]   # the insertion then
-    expect: {outcome: accept, time_below: 20 s, peak_force_below: 80 N,  # presses on the
+    expect: {outcome: accept, time_below: 7 s, peak_force_below: 80 N,  # presses on the
              visited: [approach, hunt, insert, hunt, insert, accept],   # tips (tip on tip
              events: [contact, meshed, pressed, inserted]}              # phase): false
                                                                         # mesh, hunt again
   - name: jammed                     # a burr on a planet: the teeth cannot pass; retries
     seeds: [6]                       # run out and the program faults, the sun held still
     params: {burr: 4 mm}
-    expect: {outcome: fault, time_below: 40 s, peak_force_below: 80 N,
-             visited: [approach, hunt, fault]}
+    expect: {outcome: fault, time_below: 29 s, peak_force_below: 80 N,
+             visited: [approach, hunt, insert, hunt, fault], exact: true}
