@@ -4,6 +4,8 @@
     python tools/mutation.py --max-children 2   # workers (default 2: the machine is shared)
     python tools/mutation.py --report           # the figures of the last run, no new run
     python tools/mutation.py --show automata.units.x_parse__mutmut_3   # one mutant's diff
+    python tools/mutation.py --mutate chamfer/scenarios.py --tests tests/test_judges.py
+                                                # a part, against some tests (quicker)
 
 mutmut imports the code it mutates by its path (``automata/units.py`` is module
 ``automata.units``), while this repository maps its top-level folders onto sub-packages
@@ -49,7 +51,7 @@ UNIT_TESTS = [
 # as survived here.
 
 
-def stage() -> None:
+def stage(mutate=MUTATE, tests=UNIT_TESTS) -> None:
     if STAGE.exists():
         shutil.rmtree(STAGE)
     ignore = shutil.ignore_patterns("__pycache__", "*.pyc")
@@ -62,9 +64,9 @@ def stage() -> None:
         else:
             shutil.copytree(ROOT / src, target, ignore=ignore)
     shutil.copytree(ROOT / "tests", STAGE / "tests", ignore=ignore)
-    tests = [t for t in UNIT_TESTS if (ROOT / t).exists()]
+    tests = [t for t in tests if (ROOT / t).exists()]
     toml = ["[tool.mutmut]", 'source_paths = ["chamfer"]',
-            "only_mutate = [" + ", ".join(f'"{p}"' for p in MUTATE) + "]",
+            "only_mutate = [" + ", ".join(f'"{p}"' for p in mutate) + "]",
             "do_not_mutate = [" + ", ".join(f'"{p}"' for p in SKIP) + "]",
             "pytest_add_cli_args_test_selection = [" + ", ".join(f'"{t}"' for t in tests) + "]",
             'pytest_add_cli_args = ["-p", "no:cacheprovider", "-q", "-x"]',
@@ -114,13 +116,16 @@ def main() -> int:
     ap.add_argument("--report", action="store_true", help="the last run's figures only")
     ap.add_argument("--show", metavar="MUTANT", help="print one mutant's diff")
     ap.add_argument("--keep", action="store_true", help="reuse the staged tree (resume a run)")
+    ap.add_argument("--mutate", nargs="+", metavar="GLOB", default=MUTATE,
+                    help="staged paths to mutate (chamfer/automata/*, chamfer/scenarios.py, ...)")
+    ap.add_argument("--tests", nargs="+", metavar="FILE", default=UNIT_TESTS, help="the tests to run")
     a = ap.parse_args()
     if a.show:
         print(mutmut("show", a.show).stdout)
         return 0
     if not a.report:
         if not (a.keep and STAGE.exists()):
-            stage()
+            stage(a.mutate, a.tests)
         r = subprocess.run([sys.executable, "-m", "mutmut", "run", "--max-children",
                             str(a.max_children)], cwd=STAGE)
         if r.returncode not in (0, 1):
