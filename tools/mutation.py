@@ -43,7 +43,7 @@ UNIT_TESTS = [
     "tests/test_skills.py", "tests/test_skills_twist_spiral.py",
     "tests/test_skill_rotational_search.py", "tests/test_skills_sun_gear.py",
     "tests/test_controllers_kinematics.py", "tests/test_controllers_nac.py",
-    "tests/test_controllers_switch.py",
+    "tests/test_controllers_switch.py", "tests/test_safety.py",
 ]
 # Left out, for time: test_automata_mutations.py (a 100 s fuzz of the loader),
 # test_controllers_laws.py (closed-loop simulations, 200 s) and every test that runs a

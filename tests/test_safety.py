@@ -1,0 +1,65 @@
+"""The safety supervisor's checks one by one, at and just past each limit (no physics)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from chamfer.safety import Limits, SafetySupervisor
+
+
+def _signals(f=0.0, x=0.0, y=0.0, z=0.0):
+    return {"f_norm": f, "x": x, "y": y, "z": z}
+
+
+Q = np.zeros(2)
+
+
+def test_within_every_limit_is_none():
+    assert SafetySupervisor().check(_signals(10.0, 0.1, -0.1, 0.2), Q, Q) is None
+
+
+@pytest.mark.parametrize("f, q, dq, why", [
+    (math.nan, Q, Q, "non-finite force/torque reading"),
+    (math.inf, Q, Q, "non-finite force/torque reading"),
+    (0.0, np.array([0.0, math.nan]), Q, "non-finite joint state"),
+    (0.0, Q, np.array([-math.inf, 0.0]), "non-finite joint state"),
+])
+def test_a_non_finite_reading_faults(f, q, dq, why):
+    assert SafetySupervisor().check(_signals(f), q, dq) == why
+
+
+def test_the_force_limit_is_strict_and_named():
+    s = SafetySupervisor(Limits(max_force=50.0))
+    assert s.check(_signals(50.0), Q, Q) is None
+    assert s.check(_signals(50.1), Q, Q) == "contact force 50.1 N above the limit 50 N"
+
+
+@pytest.mark.parametrize("axis", ["x", "y", "z"])
+def test_the_workspace_box_on_every_axis(axis):
+    s = SafetySupervisor(Limits(workspace=0.2))
+    assert s.check(_signals(**{axis: -0.2}), Q, Q) is None
+    assert s.check(_signals(**{axis: 0.201}), Q, Q) == \
+        "tool 201 mm from the task frame, beyond the workspace limit"
+    assert s.check(_signals(**{axis: -0.25}), Q, Q) is not None
+
+
+def test_joint_limits_with_their_margin_names_and_units():
+    s = SafetySupervisor(Limits(joint_margin=0.01), joint_limits=([-1.0, -0.2, -np.inf], [1.0, 0.0, np.inf]),
+                         joint_names=["j1", "j3", "free"], prismatic=[False, True, False])
+    z = np.zeros(3)
+    assert s.check(_signals(), np.array([0.979, -0.1, 1e6]), z) is None     # the infinite one unchecked
+    assert s.check(_signals(), np.array([0.98, -0.1, 0.0]), z) is None      # at the margin
+    why = s.check(_signals(), np.array([0.981, -0.1, 0.0]), z)
+    assert why == f"j1 at {math.degrees(0.981):.1f} deg, at its limit ({math.degrees(1.0):.1f} deg)"
+    why = s.check(_signals(), np.array([-0.981, -0.1, 0.0]), z)
+    assert why == f"j1 at {math.degrees(-0.981):.1f} deg, at its limit ({math.degrees(-1.0):.1f} deg)"
+    assert s.check(_signals(), np.array([0.0, -0.1985, 0.0]), z) == "j3 at -198.5 mm, at its limit (-200.0 mm)"
+    assert s.check(_signals(), np.array([0.0, -0.0015, 0.0]), z) == "j3 at -1.5 mm, at its limit (0.0 mm)"
+
+
+def test_joints_are_named_by_number_without_names_and_checked_before_the_workspace():
+    s = SafetySupervisor(joint_limits=([-1.0, -1.0], [1.0, 1.0]))
+    assert s.check(_signals(x=1.0), np.array([0.0, 1.0]), Q).startswith("joint 2 at")
+    assert s.check(_signals(300.0), np.array([0.0, 1.0]), Q).startswith("contact force")
+    assert SafetySupervisor().check(_signals(x=1.0), np.array([0.0, 100.0]), Q).startswith("tool")
