@@ -256,9 +256,16 @@ def _rotational(p, b):
 
 @demands("gear_hunt")
 def _gear(p, b):
-    t, rz = p("max_turn"), p("@rz")
-    return [] if t is None else _turns(b, rz - t, rz + t, "gear_hunt turn", "gear_hunt turn",
-                                       "params.max_turn", "params.max_turn")
+    """+forward, -back pitches from the start, drifting by their difference a cycle until
+    max_turn: the extremes are the first forward stroke and max_turn the way it drifts."""
+    t, rz, f, bk = p("max_turn"), p("@rz"), p("forward"), p("back")
+    pitch = p("pitch")
+    if t is None or pitch is None or f is None or bk is None:
+        return []
+    up = t if f > bk else min(f * pitch, t)
+    down = t if bk > f else min(max(bk - f, 0.0) * pitch, t)
+    return _turns(b, rz - down if down else None, rz + up, "gear_hunt turn", "gear_hunt turn",
+                  "params.max_turn", "params.max_turn" if f > bk else "params.forward")
 
 
 @demands("screw_insert")

@@ -40,6 +40,7 @@ variables:
   z0: 0 mm                   # height of the sun's bottom when it met the planets
   pitch: {scene: tooth_pitch}  # the design's (360 deg / sun teeth)
   lead: {scene: turn_per_mm}   # the helix turns the sun this much per mm of descent
+  wrist: {robot: rz_range.down}  # the hunt drifts to -rz: the wrist's room that way
   depth: 8 mm                # the sun's bottom this far below the planets' top: assembled
   engage: 1.5 mm             # a forward turn that brings this much descent: meshed
   jams: 0
@@ -69,7 +70,7 @@ states:
   hunt:                      # light downward force, +1 / -2 pitches
     behaviour:
       skill: gear_hunt
-      params: {pitch: pitch, speed: 30 deg/s, forward: 1, back: 2, max_turn: 150 deg}
+      params: {pitch: pitch, speed: 30 deg/s, forward: 1, back: 2, max_turn: "min(150 deg, wrist - 14 deg)"}
       force: {z: -12 N}
     transitions:
       - {on: meshed, to: insert}

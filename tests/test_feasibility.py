@@ -187,3 +187,16 @@ def test_validate_robot_and_run_refuse_with_exit_2(tmp_path):
     assert not (tmp_path / "ev.jsonl").exists()  # refused before anything moved
     r = chamfer("validate", TASKS / "peg_in_hole.yaml", "--robot", "kinova", "--strict")
     assert r.returncode == 0, r.stderr
+
+
+def test_the_gear_hunt_is_judged_the_way_it_drifts(tmp_path):
+    """+1 / -2 pitches drift to -rz: its turn that way is max_turn, up only one pitch.
+    The sun gear's 150 deg is beyond the Kinova wrist's room that way; the task file
+    takes the room from the robot."""
+    sun = (TASKS / "sun_gear.yaml").read_text()
+    old = 'max_turn: "min(150 deg, wrist - 14 deg)"'
+    path, line = variant(tmp_path, old, "max_turn: 150 deg", sun)
+    errors, _ = refused(load_task(path), "kinova")
+    assert len(errors) == 1 and f":{line}:" in errors[0] and "-150 deg" in errors[0], errors
+    errors, warnings = refused(load_task(TASKS / "sun_gear.yaml"), "kinova", strict=True)
+    assert errors == [] and warnings == []
