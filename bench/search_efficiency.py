@@ -2,6 +2,7 @@
 
     python bench/search_efficiency.py [--json] [--quick] [--robot adeptone|kinova|both]
                                       [-n N] [--jobs J] [--speed 15] [--patterns a,b]
+                                      [--out trials.jsonl | --from trials.jsonl]
 
 The program is tasks/peg_in_hole.yaml (approach, search, insert, accept, a false found
 hole resuming the search) on the built-in ``peg_in_hole`` fixture, with its search
@@ -116,7 +117,7 @@ def run_trial(trial: Trial) -> dict:
         found = drops[-1] if drops else (contact if contact is not None else r.sim_time)
     t0 = contact if contact is not None else r.sim_time
     return {"robot": trial.robot, "pattern": trial.pattern, "clearance": trial.clearance,
-            "uncertainty": trial.uncertainty, "seed": trial.seed, "outcome": r.outcome,
+            "uncertainty": trial.uncertainty, "seed": trial.seed, "outcome": r.outcome, "fault": r.fault or "",
             "found": found is not None,
             "time": max(0.0, (found if found is not None else r.sim_time) - t0),
             "offset_mm": [round(v * 1e3, 2) for v in r.truth.get("hole_offset", [])],
@@ -167,12 +168,15 @@ def table(rows: list[dict]) -> str:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--json", action="store_true", help="print the summary rows and the trials as JSON")
-    ap.add_argument("--quick", action="store_true", help="one cell (c 3.5 mm, u 10 mm), 3 offsets, the AdeptOne")
+    ap.add_argument("--quick", action="store_true", help="one cell (c 3.5 mm, u 10 mm), 3 offsets")
     ap.add_argument("--robot", default="adeptone", choices=("adeptone", "kinova", "both"))
     ap.add_argument("-n", type=int, default=10, help="hole offsets (seeds 1..N) per cell")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--speed", type=float, default=15.0, help="attractor speed, mm/s")
     ap.add_argument("--patterns", default=",".join(PATTERNS), help="comma-separated, of: " + ", ".join(PATTERNS))
+    ap.add_argument("--out", type=Path, help="append each trial to this file (JSON lines) as it finishes; "
+                    "the trials already in it are not run again")
+    ap.add_argument("--from", dest="source", type=Path, help="summarise the trials of a --out file instead of running")
     args = ap.parse_args(argv)
     patterns = [p for p in args.patterns.split(",") if p]
     unknown = [p for p in patterns if p not in PATTERNS]
@@ -181,20 +185,38 @@ def main(argv=None) -> int:
     robots = ["adeptone", "kinova"] if args.robot == "both" else [args.robot]
     cells, n = (QUICK_CELLS, min(args.n, 3)) if args.quick else (CELLS, args.n)
     v = args.speed * 1e-3
-    trials = [Trial(robot, pat, c, u, v, seed) for robot in robots for c, u in cells
-              for pat in patterns for seed in range(1, n + 1)]
+    # seed by seed over every cell: stopped early, every cell has its first seeds
+    trials = [Trial(robot, pat, c, u, v, seed) for seed in range(1, n + 1) for robot in robots
+              for c, u in cells for pat in patterns]
 
-    from chamfer.pool import Failed, make_pool
+    def planned(r):  # a stored trial of this plan (robots, patterns, seeds 1..N)
+        return (r["robot"] in robots and r["pattern"] in patterns and r["seed"] <= n
+                and (r["clearance"], r["uncertainty"]) in cells)
 
     results, wall0 = [], time.perf_counter()
-    with make_pool(args.jobs) as pool:
-        for i, r in pool.map(run_trial, trials):
-            if isinstance(r, Failed):
-                print(f"trial {trials[i]} failed: {r.reason}", file=sys.stderr)
-                return 1
-            results.append(r)
-            print(f"\r{len(results)}/{len(trials)}", end="", file=sys.stderr, flush=True)
-    print(file=sys.stderr)
+    if args.source:
+        results = [r for r in map(json.loads, filter(str.strip, args.source.read_text().splitlines()))
+                   if planned(r)]
+    else:
+        from chamfer.pool import Failed, make_pool
+
+        if args.out and args.out.exists():  # resume: the trials already in the file are done
+            results = [json.loads(line) for line in args.out.read_text().splitlines() if line.strip()]
+            done = {(r["robot"], r["pattern"], r["clearance"], r["uncertainty"], r["seed"]) for r in results}
+            results = [r for r in results if planned(r)]
+            trials = [t for t in trials if (t.robot, t.pattern, t.clearance, t.uncertainty, t.seed) not in done]
+        out = args.out.open("a") if args.out else None
+        with make_pool(args.jobs) as pool:
+            for i, r in pool.map(run_trial, trials):
+                if isinstance(r, Failed):
+                    print(f"trial {trials[i]} failed: {r.reason}", file=sys.stderr)
+                    return 1
+                results.append(r)
+                if out:
+                    out.write(json.dumps(r) + "\n")
+                    out.flush()
+                print(f"\r{len(results)}/{len(trials)}", end="", file=sys.stderr, flush=True)
+        print(file=sys.stderr)
     rows = summarise(results, v)
     if args.json:
         json.dump({"command": " ".join(["python", "bench/search_efficiency.py", *(argv or sys.argv[1:])]),

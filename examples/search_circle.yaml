@@ -1,8 +1,9 @@
 # Peg-in-hole with a circle search on a hexagonal lattice: the built-in fixture (a 51 mm
 # peg, a 58 mm hole somewhere within ±15 mm of the nominal centre), searched by
-# concentric hexagons 0.933 × step apart out to the square's corner (15 mm × √2 = 21.2
-# mm), step = 1.5 × the 3.5 mm radial clearance (docs/choosing-a-search.md: every point
-# of the disc then lies within step/2 of the path). `pattern: circles` walks circles.
+# concentric hexagons 0.933 × step apart, step = 1.5 × the 3.5 mm radial clearance
+# (docs/choosing-a-search.md: every point of the disc then lies within step/2 of the
+# path), out to the corner of the uncertainty's square widened by step/2 for the peg's
+# lag: √2 × (15 + 2.625) mm = 24.9 mm. `pattern: circles` walks circles instead.
 name: search-circle
 robot: adeptone
 controller:
@@ -45,7 +46,7 @@ states:
   search:
     behaviour:
       skill: circle
-      params: {pattern: hexagon, step: 5.25 mm, max_radius: 21.2 mm, speed: 15 mm/s}
+      params: {pattern: hexagon, step: 5.25 mm, max_radius: 24.9 mm, speed: 15 mm/s}
       force: {z: -10 N}
     transitions:
       - {on: force_dropped, do: [z0 = z], to: insert}
@@ -69,7 +70,7 @@ scenarios:
     inject: [{at: 4 s, for: 80 ms, signal: fz, value: 0 N}]
     expect: {outcome: accept, time_below: 30 s, peak_force_below: 80 N,
              visited: [approach, search, insert, search, insert, accept]}
-  - name: hole outside the disc     # 27 mm off in y: beyond max_radius, the rings run out
+  - name: hole outside the disc     # 36 mm off in y: beyond max_radius, the rings run out
     seeds: [1]
-    params: {position_uncertainty: 30 mm}
-    expect: {outcome: fault, time_below: 40 s, visited: [approach, search, fault], events: [contact, done]}
+    params: {position_uncertainty: 40 mm}
+    expect: {outcome: fault, time_below: 50 s, visited: [approach, search, fault], events: [contact, done]}

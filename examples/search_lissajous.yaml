@@ -2,8 +2,9 @@
 # somewhere within ±15 mm of the nominal centre), searched by x = 15 mm sin(2π 0.15 Hz t),
 # y = 15 mm sin(2π 0.175 Hz t): frequencies 6 : 7, so the figure closes after 6 cycles
 # (40 s), and every point of the square then lies within 1.05 × 15 mm / 6 = 2.6 mm of the
-# path, inside the 3.5 mm clearance (docs/choosing-a-search.md). Its mean path speed is
-# about 2π × 15 mm × 0.16 Hz = 15 mm/s.
+# path: below step/2 = 0.75 × the 3.5 mm clearance (docs/choosing-a-search.md). The
+# amplitude is the uncertainty itself: the sinusoids slow to a stop at the edges, where
+# the peg catches up with the attractor. Mean path speed about 2π × 15 mm × 0.16 Hz.
 name: search-lissajous
 robot: adeptone
 controller:

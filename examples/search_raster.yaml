@@ -1,8 +1,8 @@
 # Peg-in-hole with a raster search: the built-in fixture (a 51 mm peg, a 58 mm hole
-# somewhere within ±15 mm of the nominal centre), searched by a zigzag over the square
-# of the uncertainty instead of a spiral. Rows step = 1.5 × the 3.5 mm radial clearance
-# apart (docs/choosing-a-search.md: a hole is passed over when step/2 is below the
-# clearance; the margin is for the spring's lag).
+# somewhere within ±15 mm of the nominal centre), searched by a zigzag instead of a
+# spiral (docs/choosing-a-search.md): rows step = 1.5 × the 3.5 mm radial clearance
+# apart, so a hole is passed within step/2 of the path, over the square of the
+# uncertainty widened by step/2 on every side for the peg's lag: 2 × 15 mm + 5.25 mm.
 name: search-raster
 robot: adeptone
 controller:
@@ -44,8 +44,8 @@ states:
       - {on: too_long, to: fault}
   search:
     behaviour:
-      skill: raster              # the square of the uncertainty, rows along x
-      params: {width: 30 mm, height: 30 mm, step: 5.25 mm, speed: 15 mm/s}
+      skill: raster              # rows along x, centred where the search starts
+      params: {width: 35.25 mm, height: 35.25 mm, step: 5.25 mm, speed: 15 mm/s}
       force: {z: -10 N}
     transitions:
       - {on: force_dropped, do: [z0 = z], to: insert}

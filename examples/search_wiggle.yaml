@@ -1,9 +1,10 @@
-# Peg-in-hole with a raster search: the built-in fixture (a 51 mm peg, a 58 mm hole
-# somewhere within ±15 mm of the nominal centre), searched by a zigzag over the square
-# of the uncertainty instead of a spiral. Rows step = 1.5 × the 3.5 mm radial clearance
-# apart (docs/choosing-a-search.md: a hole is passed over when step/2 is below the
-# clearance; the margin is for the spring's lag).
-name: search-raster
+# A tight peg-in-hole with a wiggle: the built-in fixture with a 51 mm peg in a 51.6 mm
+# hole (0.3 mm radial clearance) somewhere within ±2 mm, found by a raster (rows 0.45 mm
+# = 1.5 × clearance apart, over a 6 mm square: the uncertainty widened for the peg's lag,
+# which is larger than step/2 here; docs/choosing-a-search.md), then pressed in while
+# the peg turns ±2 deg about its axis at 3 Hz: `wiggle:` next to `skill:` adds the
+# oscillation to the press's attractor.
+name: search-wiggle
 robot: adeptone
 controller:
   type: nac
@@ -44,14 +45,17 @@ states:
       - {on: too_long, to: fault}
   search:
     behaviour:
-      skill: raster              # the square of the uncertainty, rows along x
+      skill: raster              # ±2 mm and a 1 mm margin for the lag
       params: {width: 6 mm, height: 6 mm, step: 0.45 mm, speed: 8 mm/s}
       force: {z: -10 N}
     transitions:
       - {on: force_dropped, do: [z0 = z], to: insert}
       - {on: done, to: fault}    # the square is covered: no hole in it
   insert:
-    behaviour: {skill: press, params: {axis: z, force: -20 N}, wiggle: {axis: rz, amplitude: 2 deg, frequency: 3 Hz}}
+    behaviour:
+      skill: press
+      params: {axis: z, force: -20 N}
+      wiggle: {axis: rz, amplitude: 2 deg, frequency: 3 Hz}   # on top of the press's attractor
     transitions:
       - {on: inserted, to: accept}
       - {on: contact, if: abs(z0 - z) < 2 mm, to: search, resume: true}   # false found hole
@@ -62,4 +66,10 @@ states:
 scenarios:
   - name: nominal
     seeds: [1, 2, 3, 4, 5, 6, 7, 8]
-    expect: {outcome: accept}
+    expect: {outcome: accept, time_below: 20 s, peak_force_below: 80 N,
+             visited: [approach, search, insert, accept]}
+  - name: false found hole          # a dropout while searching: the raster resumes, the insert wiggles again
+    seeds: [5]
+    inject: [{at: 4 s, for: 80 ms, signal: fz, value: 0 N}]
+    expect: {outcome: accept, time_below: 20 s, peak_force_below: 80 N,
+             visited: [approach, search, insert, search, insert, accept]}
