@@ -96,17 +96,27 @@ def add_mesh_geoms(spec: mujoco.MjSpec, body: mujoco.MjsBody, name: str, mesh: t
     display.attach(spec, body, f"{name}_mesh", mesh, rgba)
 
 
-def inertia(mesh: trimesh.Trimesh, mass: float):
-    """COM and principal inertia (diagonal, with its frame as a quaternion w x y z)."""
+def inertia(mesh: trimesh.Trimesh, mass: float, extra_mass: float = 0.0, extra_at=(0.0, 0.0, 0.0),
+            extra_radius: float = 0.03):
+    """COM and principal inertia (diagonal, with its frame as a quaternion w x y z) of the
+    mesh at uniform density plus a ball of ``extra_mass`` at ``extra_at`` (the gripper)."""
     m = mesh.copy()
     m.density = mass / m.volume
-    tensor = m.moment_inertia  # about the centre of mass, mesh axes
+    c_p, c_g = np.asarray(m.center_mass, float), np.asarray(extra_at, float)
+    com = (mass * c_p + extra_mass * c_g) / (mass + extra_mass)
+
+    def shift(mm, d):  # parallel axis
+        d = np.asarray(d, float)
+        return mm * (d @ d * np.eye(3) - np.outer(d, d))
+
+    tensor = (m.moment_inertia + shift(mass, c_p - com)
+              + 0.4 * extra_mass * extra_radius ** 2 * np.eye(3) + shift(extra_mass, c_g - com))
     values, vectors = np.linalg.eigh(tensor)
     if np.linalg.det(vectors) < 0:
         vectors[:, 0] *= -1
     quat = np.zeros(4)
     mujoco.mju_mat2Quat(quat, vectors.ravel())
-    return np.asarray(m.center_mass, float), np.maximum(values, 1e-12), quat
+    return com, np.maximum(values, 1e-12), quat
 
 
 class FromFiles(Fixture):
@@ -117,6 +127,11 @@ class FromFiles(Fixture):
     params = {
         "max_narrowing": Param("number", 0.2, "largest fraction by which the collision geometry may "
                                               "narrow the drawn clearance (fidelity pre-flight)"),
+        # What the passive compliance carries below its springs besides the part: the
+        # gripper and its fingers, a ball at the part's top. It matters to the contact: a
+        # 24 g peg alone sinks 0.5 mm into a 1 mm rim at under 3 N (MuJoCo's soft
+        # constraint scales with the mass it acts on) and never reads as contact.
+        "gripper_mass": Param("mass", 0.2, "mass the wrist compliance carries besides the part (gripper, fingers)"),
     }
 
     def __init__(self, params, seed, task_frame_origin, robot="adeptone", *, part: dict, fixture: dict):
@@ -157,10 +172,11 @@ class FromFiles(Fixture):
             raise PartError("part.mesh", f"{Path(ps['path']).name}: the mesh lies below its origin "
                                          "(the tool point is the tip; +z points to the flange)")
         body = mount_body.add_body(name=self.part_body, pos=(mount_pos - [0.0, 0.0, top]).tolist())
-        mass = ps.get("mass", ps.get("density", ALUMINIUM_DENSITY) * mesh.volume)
-        com, diag, quat = inertia(mesh, mass)
+        part_mass = ps.get("mass", ps.get("density", ALUMINIUM_DENSITY) * mesh.volume)
+        grip = self.p["gripper_mass"]
+        com, diag, quat = inertia(mesh, part_mass, grip, (0.0, 0.0, top))
         body.explicitinertial = True
-        body.mass = _g6(mass)
+        body.mass = _g6(part_mass + grip)
         body.ipos = [_g6(v) for v in com]
         body.iquat = [_g6(v) for v in quat]
         body.inertia = [_g6(v) for v in diag]
@@ -184,7 +200,8 @@ class FromFiles(Fixture):
             "fixture_pos": self.fixture_pos,          # the fixture frame's origin, world
             "fixture_offset": self.offset,            # drawn x, y offset from origin + at
             "fixture_yaw": self.yaw,                  # drawn rz
-            "part_mass": self.part_mass,
+            "part_mass": self.part_mass - self.p["gripper_mass"],   # the part alone
+            "carried_mass": self.part_mass,                        # part + gripper
             "part_length": float(self.part_mesh.bounds[1][2]),
             "pieces": {"part": len(self.part_pieces), "fixture": len(self.fixture_pieces)},
         }
