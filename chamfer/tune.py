@@ -464,8 +464,6 @@ def main(args, overrides: dict[str, str]) -> int:
             raise TuneError(f"{name} must be at least {low}, got {v}")
     if not 0.0 < args.min_success <= 1.0:
         raise TuneError(f"--min-success must be in (0, 1], got {args.min_success}")
-    if args.max_time is not None and not (math.isfinite(args.max_time) and args.max_time > 0):
-        raise TuneError(f"--max-time must be finite and positive, got {args.max_time}")
     task = load_task(args.task, overrides)
     params = read_params(args.task, args.param, overrides)
     out = _writable(args.out, (".yaml", ".yml"), "--out") if args.out else None
