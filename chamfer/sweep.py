@@ -94,11 +94,22 @@ def execute(trials: list[Trial], jobs: int = 2, progress=sys.stderr, pool=None,
                 if on_result is not None:
                     on_result(r)
     except KeyboardInterrupt:
+        _named(trials, finished)
         raise Interrupted([finished[i] for i in sorted(finished)]) from None
     finally:
         if own:
             pool.close()
+    _named(trials, finished)
     return [finished[i] for i in sorted(finished)]
+
+
+def _named(trials: list[Trial], finished: dict[int, dict]) -> None:
+    """A trial that returned nothing under the task's own law (controller None) takes the
+    law its siblings reported, so the summary counts it in their row."""
+    law = {trials[i].controller: r["controller"] for i, r in finished.items() if r["outcome"] != "error"}
+    for i, r in finished.items():
+        if r["outcome"] == "error" and not r["controller"]:
+            r["controller"] = law.get(trials[i].controller, "")
 
 
 def failed(trial: Trial, reason: str) -> dict:

@@ -81,7 +81,7 @@ def test_kill_9_of_a_worker_is_that_trials_failure_and_the_sweep_finishes(tmp_pa
     assert sorted(int(r["trial"]) for r in rows) == [0, 1, 2, 3]
     dead = [r for r in rows if r["outcome"] == "error"]
     assert len(dead) == 1 and dead[0]["fault"] == "worker process killed by SIGKILL"
-    assert "error: worker process killed by SIGKILL (1)" in stdout
+    assert " 0/4 " in stdout   # one row: the dead trial counts under the law the others ran
 
 
 def _strict_json(text: str):
