@@ -150,6 +150,12 @@ def _overlap(a, b):
     ("found", "found and layer > 1", True),
     ("layer != 2", "layer == 2", False),
     ("layer != 2", "layer == 3", True),
+    ("layer != 2", "layer == 1", True),           # both sides of the excluded point
+    ("z0 > -7 mm", "z0 < -8 mm", False),          # negative constants
+    ("z0 >= -7 mm", "z0 <= -7 mm", True),
+    ("-7 mm < z0", "z0 < -7 mm", False),
+    ("found == true", "found == false", False),   # the language's boolean names
+    ("found == true", "found", True),
     ("3 < layer < 5", "layer >= 5", False),
     ("3 < layer <= 5", "layer >= 5", True),
 ])
