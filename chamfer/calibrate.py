@@ -1,5 +1,6 @@
-"""`chamfer calibrate --robot kinova`: 002 ch. 2's calibration on the arm, written to the
-file the adapter loads (scenes/kinova_calibration.yaml).
+"""`chamfer calibrate --robot kinova`: 002 ch. 2's calibration on the arm, written as the
+file the adapter loads (kinova_calibration.yaml) to ``--out DIR`` (default: the user's
+data directory); `chamfer run --calibration DIR` reads it.
 
     chamfer calibrate --robot kinova                 # the simulated arm 0, write the file
     chamfer calibrate --robot kinova --seed 3        # another simulated arm
@@ -12,11 +13,13 @@ glue. The arm is calibrated bare (gripper, no tool), standing free.
 from __future__ import annotations
 
 import time
+from pathlib import Path
 
 import mujoco
 import numpy as np
 import yaml
 
+from chamfer.hardware.calibration_files import ENV, output_dir
 from chamfer.hardware.kinova import CALIBRATION_PATH, XML_PATH, kinova_model
 from chamfer.hardware.kinova_calibration import calibrate
 from chamfer.hardware.kinova_plant import ArmTruth, KinovaPlant
@@ -75,7 +78,7 @@ def report(cal) -> None:
         print(f"  COM {body:17s}" + "".join(f"{v * 1e3:8.2f} " for v in off) + " mm (x y z, link frame)")
 
 
-def write(cal, seed: int, path=CALIBRATION_PATH) -> None:
+def write(cal, seed: int, path: Path) -> None:
     header = ("# Kinova Gen3 Lite calibration (002 ch. 2), written by `chamfer calibrate --robot\n"
               "# kinova`; loaded by hardware/kinova.py. arm: which simulated arm (its seed).\n"
               "# ratio: A per N m; friction: A (Coulomb, as current); com_offset: m, added to the\n"
@@ -90,9 +93,12 @@ def main(args) -> int:
         raise KeyError(args.robot)
     if args.check:
         return check(args.check, args.speed)
+    out = None if args.dry_run else output_dir(args.out)  # refused before the long part
     _, cal = run_once(args.seed, args.speed)
     report(cal)
-    if not args.dry_run:
-        write(cal, args.seed)
-        print(f"  wrote {CALIBRATION_PATH}")
+    if out is not None:
+        path = out / CALIBRATION_PATH.name
+        write(cal, args.seed, path)
+        print(f"  wrote {path}; use it with `chamfer run TASK --robot kinova --calibration {out}` "
+              f"(or {ENV}={out})")
     return 0

@@ -81,6 +81,16 @@ def _task_path(text: str) -> Path:
         raise _Exit(str(e)) from None
 
 
+def _use_calibration(folder: str) -> None:
+    import os
+
+    from chamfer.hardware.calibration_files import ENV
+
+    if not Path(folder).is_dir():
+        raise _Exit(f"chamfer: --calibration {folder}: no such directory")
+    os.environ[ENV] = str(Path(folder).resolve())
+
+
 def cmd_test(args) -> int:
     from .testing import BadInput
     from .testing import main as test_main
@@ -196,7 +206,7 @@ def cmd_run(args) -> int:
     seed = args.seed if args.seed is not None else (
         scenario.seeds[0] if scenario and scenario.seeds else task.scene.seed)
     why = args.save and writable(args.save, "recording")
-    log = Path(args.log) if args.log else Path("runs") / f"{Path(args.task).stem}-seed{seed}.events.jsonl"
+    log = Path(args.log) if args.log else Path(args.runs_dir) / f"{Path(args.task).stem}-seed{seed}.events.jsonl"
     if args.save and not args.log and not why:  # the plain event log goes beside the recording
         log = Path(args.save).with_suffix(".events.jsonl")
     why = why or writable(log, "event log")
@@ -227,7 +237,7 @@ def cmd_run(args) -> int:
                   max_time=args.max_time, telemetry=telemetry, robot=args.robot, link=args.link,
                   inject=scenario.inject if scenario else (),
                   scene_params=scenario.params if scenario else None)
-    except (KeyError, ValueError, RuntimeError) as e:
+    except (KeyError, ValueError, RuntimeError, OSError) as e:
         # The scene or robot refused the task's parameters (unknown fixture parameter,
         # a start pose out of reach, a pre-flight interpenetration): point at the scene.
         from .scene_check import located
@@ -381,6 +391,8 @@ def cmd_identify(args) -> int:
         return identify_main(args)
     except KeyError as e:
         raise _Exit(f"chamfer identify: unknown robot {e.args[0]!r}") from None
+    except OSError as e:  # --out refused (inside the package) or not writable
+        raise _Exit(f"chamfer identify: {e}") from None
 
 
 def cmd_servo(args) -> int:
@@ -406,6 +418,8 @@ def cmd_calibrate(args) -> int:
         return calibrate_main(args)
     except KeyError as e:
         raise _Exit(f"chamfer calibrate: unknown robot {e.args[0]!r} (calibrate knows: kinova)") from None
+    except OSError as e:  # --out refused (inside the package) or not writable
+        raise _Exit(f"chamfer calibrate: {e}") from None
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -426,6 +440,11 @@ def main(argv: list[str] | None = None) -> int:
                                       "first seed) and check its expectations")
     p.add_argument("--max-time", type=positive_float, help="stop after this many simulated seconds")
     p.add_argument("--log", help="event log path (JSON lines)")
+    p.add_argument("--runs-dir", default="runs", metavar="DIR",
+                   help="where the event log goes without --log (default ./runs)")
+    p.add_argument("--calibration", metavar="DIR",
+                   help="read the robot's identified/calibrated files from DIR (what `chamfer identify"
+                        "|calibrate --out DIR` wrote; also $CHAMFER_CALIBRATION_DIR)")
     p.add_argument("--robot", help="override the task's robot (hardware ROBOTS registry)")
     p.add_argument("--link", metavar="URL",
                    help="reach the robot's servo computer (or its emulator) at udp://127.0.0.1:PORT")
@@ -496,6 +515,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--check", metavar="SEEDS", type=seed_range,
                    help="e.g. 1-5: identify hidden arms 1-5, compare with their truth")
     p.add_argument("--dry-run", action="store_true", help="report, do not write the files")
+    p.add_argument("--out", metavar="DIR", help="write the files here (default: the user's data directory)")
     p.set_defaults(func=cmd_identify)
 
     p = sub.add_parser("servo", help="emulate the robot's servo computer for `run --link` (AdeptOne)")
@@ -521,6 +541,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--speed", type=positive_float, default=0.5, help="sweep velocity (rad/s)")
     p.add_argument("--check", metavar="SEEDS", type=seed_range, help="e.g. 1-10: calibrate hidden arms, compare with their truth")
     p.add_argument("--dry-run", action="store_true", help="report, do not write the file")
+    p.add_argument("--out", metavar="DIR", help="write the file here (default: the user's data directory)")
     p.set_defaults(func=cmd_calibrate)
 
     p = sub.add_parser("validate", help="load and check task files")
@@ -557,6 +578,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if isinstance(getattr(args, "task", None), str):  # run, sweep, graph, servo: a name is an example
             args.task = str(_task_path(args.task))
+        if getattr(args, "calibration", None):  # read by the robot loaders (and sweep workers)
+            _use_calibration(args.calibration)
         return args.func(args)
     except _Exit as e:
         print(str(e), file=sys.stderr)

@@ -1,7 +1,9 @@
 """`chamfer identify --robot adeptone`: run 004 ch. 3's identification on the robot and
 write what it found to the files the adapter and the controller load.
 
-    chamfer identify --robot adeptone                 # identify arm 0, write scenes/ files
+    chamfer identify --robot adeptone                 # identify arm 0, write to the user's data dir
+    chamfer identify --robot adeptone --out cell1/    # ... to cell1/ (chamfer run --calibration cell1/)
+    chamfer identify --robot adeptone --out scenes/   # in a checkout: update the shipped defaults
     chamfer identify --robot adeptone --seed 3        # another simulated arm
     chamfer identify --robot adeptone --check 1-5     # hidden arms 1-5 against their truth
 
@@ -19,6 +21,7 @@ import numpy as np
 from chamfer.hardware import make_adeptone
 from chamfer.hardware.adeptone import IDENTIFIED_PATH, load_identified
 from chamfer.hardware.adeptone_plant import MOTORS
+from chamfer.hardware.calibration_files import ENV, output_dir
 from chamfer.hardware.identification import DragRig, identify
 from chamfer.scenes import build_scene
 
@@ -49,15 +52,18 @@ def run_once(arm: int):
     return robot, result, truth
 
 
-def write_results(robot, result, arm: int, path: Path = IDENTIFIED_PATH) -> None:
+def write_results(robot, result, arm: int, out: Path) -> Path:
     """Motor values and the joint-space friction the controller feeds forward (each
-    joint moving alone: F_j = sum_i F_i |T^-1_ij|) into adeptone.yaml, the robot-alone
+    joint moving alone: F_j = sum_i F_i |T^-1_ij|) into ``out``/adeptone.yaml, the robot-alone
     gravity load (what the controller's model carries: the identified load less the
     identification tool's weight), the bolt's saturation as its limit, the arm's number;
-    the characterisation into the file it names."""
+    the characterisation into the file it names. The rest of the file (limits, lead, axes)
+    is kept from what is there, or from the shipped default. Returns the file written."""
     import pinocchio as pin
 
-    ident = load_identified(path)
+    path = out / IDENTIFIED_PATH.name
+    source = path if path.is_file() else IDENTIFIED_PATH
+    ident = load_identified(source)
     Tinv = np.linalg.inv(robot.T)
     joint_friction = np.abs(Tinv).T @ result.friction
     model_j3 = pin.computeGeneralizedGravity(robot.model, robot.model.createData(), robot.read().q)[2]
@@ -70,7 +76,7 @@ def write_results(robot, result, arm: int, path: Path = IDENTIFIED_PATH) -> None
         limit[3] = sat
     effort = np.array(ident["effort_limit"], float)
     effort[3] = limit[3]
-    text = path.read_text()
+    text = source.read_text()
     text = re.sub(r"^arm: .*$", f"arm: {arm}", text, flags=re.M) if re.search(r"^arm:", text, re.M) \
         else f"arm: {arm}   # the simulated arm identified (hardware/adeptone_plant.py)\n" + text
     for key, values in (("friction", joint_friction), ("motor_friction", result.friction),
@@ -82,6 +88,7 @@ def write_results(robot, result, arm: int, path: Path = IDENTIFIED_PATH) -> None
         text = pat.sub(line, text) if pat.search(text) else text + line + "  # with the tool, at the identification pose\n"
     path.write_text(text)
     result.actuators.dump(path.parent / ident["actuators_file"], MOTORS, ACTUATORS_HEADER)
+    return path
 
 
 def _row(name, values, fmt=" {:9.4g}"):
@@ -133,9 +140,11 @@ def main(args) -> int:
         raise KeyError(args.robot)
     if args.check:
         return check(args.check)
+    out = None if args.dry_run else output_dir(args.out)  # refused before the long part
     robot, result, _ = run_once(args.seed)
     report(robot, result)
-    if not args.dry_run:
-        write_results(robot, result, args.seed)
-        print(f"  wrote {IDENTIFIED_PATH} and its actuators file")
+    if out is not None:
+        path = write_results(robot, result, args.seed, out)
+        print(f"  wrote {path} and its actuators file; use them with "
+              f"`chamfer run TASK --calibration {out}` (or {ENV}={out})")
     return 0

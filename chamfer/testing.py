@@ -134,7 +134,7 @@ def run_seed(path: str, scenario_name: str, seed: int) -> SeedResult:
     out = SeedResult(path, scenario_name, seed)
     try:
         run = Run(task, seed=seed, inject=scenario.inject, scene_params=scenario.params)
-    except (KeyError, ValueError, RuntimeError) as e:
+    except (KeyError, ValueError, RuntimeError, OSError) as e:
         msg = e.args[0] if isinstance(e, KeyError) and e.args else e
         out.error = f"{path}:{scenario.loc.line if scenario.loc else 1}:1: scenario {scenario_name!r} " \
                     f"seed {seed}: cannot build the run: {msg}"

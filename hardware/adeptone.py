@@ -38,14 +38,19 @@ from chamfer.scenes.base import HERE as SCENES_DIR
 
 from .actuators import ActuatorSet
 from .adeptone_plant import MOTORS, AdeptOnePlant, ArmTruth
+from .calibration_files import calibration_file
 from .mujoco_backend import RobotDescription
 from .robot import Robot, RobotState
 
 JOINTS = ("j1", "j2", "j3", "j4")
-IDENTIFIED_PATH = SCENES_DIR / "adeptone.yaml"
+IDENTIFIED_PATH = SCENES_DIR / "adeptone.yaml"  # the shipped default (read-only)
 
 
-def load_identified(path: Path = IDENTIFIED_PATH) -> dict:
+def load_identified(path: Path | None = None) -> dict:
+    """The identified parameters: ``path``, else hardware/calibration_files.py's choice
+    (``$CHAMFER_CALIBRATION_DIR/adeptone.yaml`` or the shipped default)."""
+    if path is None:
+        path = calibration_file("adeptone.yaml")
     with open(path) as f:
         data = yaml.safe_load(f)
     for key in ("friction", "inertia", "gravity_load", "effort_limit", "motor_limit"):

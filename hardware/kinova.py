@@ -31,6 +31,7 @@ import yaml
 from chamfer.scenes.base import HERE as SCENES_DIR
 
 from .adeptone import pinocchio_from_mjcf_text, repair_site_frames
+from .calibration_files import calibration_file
 from .current_mode import CurrentModeArm
 from .mujoco_backend import RobotDescription
 from .robot import Robot, RobotState
@@ -40,7 +41,7 @@ JOINTS = tuple(f"joint_{i}" for i in range(1, 7))
 EE_BODY = "end_effector_link"
 TOOL_FRAME = "tool_frame"  # the published tool frame; scenes' "tool" site is the part's tip
 LINK_BODIES = ("shoulder", "arm", "forearm", "lower_wrist", "upper_wrist", "end_effector_link")
-CALIBRATION_PATH = SCENES_DIR / "kinova_calibration.yaml"
+CALIBRATION_PATH = SCENES_DIR / "kinova_calibration.yaml"  # the shipped default (read-only)
 # Where the arm stands for a fixture task: its base this far from the task frame's origin
 # (world axes), on a pedestal (not modelled: no collision geometry). The peg-in-hole frame
 # at (0.55, 0.25, 0.40) m is out of reach from the world origin, and a wrist-down tool
@@ -84,9 +85,10 @@ def kinova_model(xml_text_or_path: str | Path = XML_PATH,
 
 # -- calibration file --------------------------------------------------------------------
 
-def load_calibration(path: Path = CALIBRATION_PATH) -> dict:
-    """ratio (A/N m), friction (A), com_offset {body: [x, y, z] m, link frame}."""
-    path = Path(path)
+def load_calibration(path: Path | None = None) -> dict:
+    """ratio (A/N m), friction (A), com_offset {body: [x, y, z] m, link frame}; from
+    ``path``, else ``$CHAMFER_CALIBRATION_DIR`` or the shipped default (CALIBRATION_PATH)."""
+    path = Path(path) if path is not None else calibration_file("kinova_calibration.yaml")
     if not path.exists():
         raise FileNotFoundError(f"{path}: no Kinova calibration; run `chamfer calibrate --robot kinova`")
     with open(path) as f:

@@ -192,3 +192,46 @@ def test_statistical_scenario_in_chamfer_test(tmp_path):
     fail = next(l for l in r.stdout.splitlines() if l.startswith("FAIL"))
     assert "'too sure'" in fail and "1 trials cannot show it even if all succeed (needs 5)" in fail
     assert r.returncode == 1
+
+
+# -- results written where the user says --------------------------------------------------
+
+def _tree(root: Path) -> dict:
+    return {p: p.read_bytes() for p in sorted(root.rglob("*")) if p.is_file() and "__pycache__" not in p.parts}
+
+
+def test_identify_and_calibrate_write_to_the_user_data_dir_not_the_package(tmp_path):
+    from chamfer.hardware.calibration_files import package_root
+    from chamfer.scenes.base import HERE as SCENES
+
+    before = {**_tree(package_root()), **_tree(SCENES)}
+    env = {**__import__("os").environ, "XDG_DATA_HOME": str(tmp_path / "data"), "HOME": str(tmp_path)}
+    env.pop("CHAMFER_CALIBRATION_DIR", None)
+    for cmd in (("identify", "--robot", "adeptone"), ("calibrate", "--robot", "kinova")):
+        r = subprocess.run([sys.executable, "-m", "chamfer.cli", *cmd], capture_output=True, text=True,
+                           cwd=tmp_path, env=env)
+        assert r.returncode == 0, r.stderr
+    assert {**_tree(package_root()), **_tree(SCENES)} == before
+    out = tmp_path / "data" / "chamfer" / "calibration"
+    assert sorted(p.name for p in out.iterdir()) == ["adeptone.yaml", "adeptone_actuators.yaml",
+                                                     "kinova_calibration.yaml"]
+    # the package refuses to be written into
+    r = chamfer("calibrate", "--out", package_root() / "scenes", cwd=tmp_path)
+    assert r.returncode == 2 and "read-only" in r.stderr
+
+
+def test_run_reads_the_calibration_dir_it_is_given(tmp_path):
+    (tmp_path / "kinova_calibration.yaml").write_text("ratio: [1, 1, 1]\nfriction: [0, 0, 0, 0, 0, 0]\n")
+    r = chamfer("run", "peg_in_hole", "--robot", "kinova", "--calibration", tmp_path, cwd=tmp_path)
+    assert r.returncode == 2 and "kinova_calibration.yaml" in r.stderr and "'ratio' must be 6" in r.stderr
+    r = chamfer("run", "peg_in_hole", "--calibration", tmp_path, cwd=tmp_path)  # no adeptone.yaml there
+    assert r.returncode == 2 and "adeptone.yaml: no such file" in r.stderr and "Traceback" not in r.stderr
+    r = chamfer("run", "peg_in_hole", "--calibration", tmp_path / "nope", cwd=tmp_path)
+    assert r.returncode == 2 and "no such directory" in r.stderr
+
+
+def test_runs_dir_takes_the_event_log(tmp_path):
+    r = chamfer("run", "peg_in_hole", "--seed", "16", "--runs-dir", tmp_path / "logs", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert (tmp_path / "logs" / "peg_in_hole-seed16.events.jsonl").is_file()
+    assert not (tmp_path / "runs").exists()
