@@ -10,6 +10,7 @@
     chamfer tune TASK --param PATH=LO..HI ... [--seeds K] [--trials N] [--confirm N] [--out best.yaml]
     chamfer test PATH... [--jobs N] [--junit FILE] [-k PATTERN]
     chamfer examples [--copy DIR]
+    chamfer init DIR
 
 TASK is a task file or the name of a shipped example (`chamfer examples` lists them).
 
@@ -108,6 +109,16 @@ def cmd_examples(args) -> int:
     try:
         return examples_main(args)
     except NotFound as e:
+        raise _Exit(str(e)) from None
+
+
+def cmd_init(args) -> int:
+    from .init import Refused
+    from .init import main as init_main
+
+    try:
+        return init_main(args)
+    except (Refused, OSError) as e:
         raise _Exit(str(e)) from None
 
 
@@ -563,6 +574,10 @@ def main(argv: list[str] | None = None) -> int:
     p = sub.add_parser("examples", help="list the shipped task files, or copy them to edit")
     p.add_argument("--copy", metavar="DIR", help="copy tasks/ and examples/ (with their parts) into DIR")
     p.set_defaults(func=cmd_examples)
+
+    p = sub.add_parser("init", help="a new project: a task file with scenarios, pyproject.toml for pytest")
+    p.add_argument("dir")
+    p.set_defaults(func=cmd_init)
 
     p = sub.add_parser("schema", help="print the JSON Schema of task files (for editors)")
     p.set_defaults(func=cmd_schema)

@@ -235,3 +235,27 @@ def test_runs_dir_takes_the_event_log(tmp_path):
     assert r.returncode == 0, r.stderr
     assert (tmp_path / "logs" / "peg_in_hole-seed16.events.jsonl").is_file()
     assert not (tmp_path / "runs").exists()
+
+
+# -- chamfer init -------------------------------------------------------------------------
+
+def test_init_makes_a_project_that_passes_chamfer_test_and_pytest(tmp_path):
+    proj = tmp_path / "my cell"
+    r = chamfer("init", proj, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    task = (proj / "tasks" / "peg_in_hole.yaml").read_text()
+    modeline = task.splitlines()[0]
+    assert modeline.startswith("# yaml-language-server: $schema=")
+    assert (proj / "tasks" / modeline.split("$schema=")[1]).resolve() == (proj / "task.schema.json").resolve()
+    assert {"runs/", "*.rrd"} <= set((proj / ".gitignore").read_text().splitlines())
+    assert 'chamfer_tasks = ["tasks"]' in (proj / "pyproject.toml").read_text()
+    assert len(__import__("yaml").safe_load(task)["scenarios"]) == 2
+    r = chamfer("test", "tasks", "-k", "right below", cwd=proj)
+    assert r.returncode == 0, r.stdout + r.stderr
+    r = subprocess.run([sys.executable, "-m", "pytest", "-p", "no:cacheprovider", "-v"],
+                       capture_output=True, text=True, cwd=proj)
+    assert r.returncode == 0, r.stdout
+    assert "tasks/peg_in_hole.yaml::nominal[seed1] PASSED" in r.stdout
+    assert "tasks/peg_in_hole.yaml::hole right below[seed16] PASSED" in r.stdout
+    r = chamfer("init", proj, cwd=tmp_path)  # never over a project
+    assert r.returncode == 2 and "already there; nothing written" in r.stderr
