@@ -225,7 +225,14 @@ def cmd_run(args) -> int:
         raise _Exit(f"chamfer: {why}")
     args.event_log = log
     viewer = None
-    if args.viewer or args.connect or args.save:
+    if args.serve is not None:
+        from .serve import check_ports
+
+        try:
+            check_ports(args.serve)
+        except ValueError as e:
+            raise _Exit(f"chamfer: {e}") from None
+    if args.viewer or args.connect or args.save or args.serve is not None:
         from .rerun_sink import RerunSink, display_available
 
         if args.view_rate <= 0:
@@ -234,7 +241,8 @@ def cmd_run(args) -> int:
             raise _Exit("chamfer: --viewer needs a display (DISPLAY/WAYLAND_DISPLAY unset); "
                         "record with --save run.rrd and open it with `chamfer view run.rrd`")
         viewer = RerunSink(save=args.save, connect=args.connect, spawn=args.viewer,
-                           rate=args.view_rate, event_log=log, show_collision=args.show_collision)
+                           rate=args.view_rate, event_log=log, show_collision=args.show_collision,
+                           serve=None if args.serve is None else args.serve + 1)
     _refuse_infeasible(args.task, _parse_sets(args.set), args.robot or task.robot, seed,
                        scenario.params if scenario else None)
     telemetry = EventLogSink(log)
@@ -256,6 +264,11 @@ def cmd_run(args) -> int:
         telemetry.close()
         err = located(task, e, "start" if "interpenetration" in str(e) else "scene")
         raise _Exit(f"{err.file}:{err.line}:{err.col}: cannot build the run: {err.message}") from None
+    if args.serve is not None:  # the page first: a browser can watch the run live
+        from .serve import start_web_viewer
+
+        print(f"  web viewer {start_web_viewer(args.serve, f'rerun+http://127.0.0.1:{args.serve + 1}/proxy')}",
+              file=sys.stderr, flush=True)
     result = run.execute()
     problems = []
     if scenario is not None:
@@ -280,6 +293,12 @@ def cmd_run(args) -> int:
             print(f"  recording {args.save}  (chamfer view {args.save})")
         if scenario is not None:
             print(f"  scenario  {scenario.name}: " + ("as expected" if not problems else "; ".join(problems)))
+    if args.serve is not None:
+        from .serve import hold
+
+        sys.stdout.flush()
+        hold(args.serve_for, out=sys.stderr)
+        viewer.rec.disconnect()
     if scenario is not None:
         return 1 if problems else 0
     return 0 if result.outcome == "accept" else 1
@@ -386,6 +405,13 @@ def cmd_view(args) -> int:
 
     if not Path(args.recording).is_file():
         raise _Exit(f"{args.recording}: no such recording")
+    if args.web is not None:
+        from .serve import serve_recording
+
+        try:
+            return serve_recording(Path(args.recording), args.web, args.serve_for)
+        except (ValueError, RuntimeError) as e:
+            raise _Exit(f"chamfer view: {e}") from None
     from .rerun_sink import display_available
 
     if not display_available():
@@ -466,6 +492,10 @@ def main(argv: list[str] | None = None) -> int:
                    help="record the run to a Rerun .rrd file (headless); the event log goes beside it")
     p.add_argument("--show-collision", action="store_true",
                    help="also show the convex pieces MuJoCo collides (the original meshes are always shown)")
+    p.add_argument("--serve", type=int, nargs="?", const=9090, metavar="PORT",
+                   help="host Rerun's web viewer on PORT (default 9090) and its gRPC server on PORT+1, "
+                        "print the URL; keep serving after the run until Ctrl-C")
+    p.add_argument("--serve-for", type=positive_float, metavar="SECONDS", help="with --serve/--web: stop after this long")
     p.add_argument("--view-rate", type=positive_float, default=100.0, metavar="HZ",
                    help="rate of the logged poses and time series (default 100 Hz)")
     p.set_defaults(func=cmd_run)
@@ -518,6 +548,9 @@ def main(argv: list[str] | None = None) -> int:
 
     p = sub.add_parser("view", help="open a Rerun recording (.rrd) in the viewer")
     p.add_argument("recording")
+    p.add_argument("--web", type=int, nargs="?", const=9090, metavar="PORT",
+                   help="serve it to a browser instead: Rerun's web viewer on PORT (default 9090), gRPC on PORT+1")
+    p.add_argument("--serve-for", type=positive_float, metavar="SECONDS", help="with --web: stop after this long")
     p.set_defaults(func=cmd_view)
 
     p = sub.add_parser("identify", help="identify the robot (004 ch. 3) and write its files")

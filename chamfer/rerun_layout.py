@@ -20,7 +20,19 @@ def series_path(group: str, name: str) -> str:
     return f"signals/{group}/{name}"
 
 
-def blueprint(axes, depth: int = 1) -> rrb.Blueprint:
+def task_eye(target, extent: float = 0.12) -> rrb.EyeControls3D:
+    """The 3D view's camera on the task: orbiting ``target`` (the task frame's origin,
+    world) from the front, above and to the side, far enough that a region ``extent``
+    metres across (part, fixture, attractor) fills the view, not the whole robot."""
+    import numpy as np
+
+    target = np.asarray(target, float)
+    direction = np.array([0.55, -0.75, 0.45])
+    eye = target + 4.5 * max(extent, 0.04) * direction / np.linalg.norm(direction)
+    return rrb.EyeControls3D(position=eye, look_target=target, eye_up=[0.0, 0.0, 1.0])
+
+
+def blueprint(axes, depth: int = 1, eye: rrb.EyeControls3D | None = None) -> rrb.Blueprint:
     z_att = attractor_name("z")
     fig = rrb.Vertical(
         rrb.TimeSeriesView(name="z force (N)",
@@ -45,10 +57,11 @@ def blueprint(axes, depth: int = 1) -> rrb.Blueprint:
         row_shares=[4, 1 + depth, 2, 3],
     )
     return rrb.Blueprint(
-        rrb.Horizontal(rrb.Spatial3DView(name="scene", origin="world"), right, column_shares=[1, 1]),
+        rrb.Horizontal(rrb.Spatial3DView(name="scene", origin="world", eye_controls=eye), right,
+                       column_shares=[1, 1]),
         rrb.TimePanel(timeline="sim_time"),
         collapse_panels=False,
     )
 
 
-__all__ = ["EVENTS", "STATE", "WRENCH", "blueprint", "series_path"]
+__all__ = ["EVENTS", "STATE", "WRENCH", "blueprint", "series_path", "task_eye"]

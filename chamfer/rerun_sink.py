@@ -43,7 +43,7 @@ from rerun.chunk import Chunk
 from chamfer.automata.schema import SEPARATOR
 from chamfer.automata.signals import WRENCH, attractor_name
 
-from .rerun_layout import EVENTS, STATE, blueprint, series_path
+from .rerun_layout import EVENTS, STATE, blueprint, series_path, task_eye
 from .rerun_scene import body_names, body_path, log_scene, moving_bodies, xyzw
 from .telemetry import Telemetry
 
@@ -125,14 +125,18 @@ def _vector_column(field: pa.Field, values: np.ndarray) -> pa.Array:
 
 class RerunSink(Telemetry):
     """Stream a run to Rerun. Destinations (any combination): ``save`` an .rrd file,
-    ``connect`` to a running viewer (URL or host:port), ``spawn`` a new viewer."""
+    ``connect`` to a running viewer (URL or host:port), ``spawn`` a new viewer, ``serve``
+    from a gRPC server hosted here on that port (chamfer/serve.py adds the web viewer and
+    keeps it up after the run: ``close`` then leaves the stream open for it)."""
 
     def __init__(self, *, save: str | Path | None = None, connect: str | None = None,
                  spawn: bool = False, rate: float = 100.0, batch: int = 50,
-                 event_log: str | Path | None = None, show_collision: bool = False):
+                 event_log: str | Path | None = None, show_collision: bool = False,
+                 serve: int | None = None):
         if rate <= 0:
             raise ValueError(f"view rate must be positive, got {rate}")
-        self.save, self.connect, self.spawn = save, connect, spawn
+        self.save, self.connect, self.spawn, self.serve = save, connect, spawn, serve
+        self.server_uri: str | None = None
         self.period = 1.0 / rate
         self.batch = max(1, int(batch))
         self.event_log = event_log
@@ -197,7 +201,8 @@ class RerunSink(Telemetry):
         try:
             # A viewer that went away must not hang the end of a run: bounded flush.
             self.rec.flush(timeout_sec=5.0)
-            self.rec.disconnect()
+            if self.serve is None:  # a served stream stays up for its late viewers
+                self.rec.disconnect()
         except Exception as e:  # noqa: BLE001
             self._fail(e)
         self.enabled = False
@@ -216,7 +221,8 @@ class RerunSink(Telemetry):
         axes = tuple(run.axes)
         self.axes = axes
         depth = max(p.count(SEPARATOR) + 1 for p in run.executor.program.states)
-        bp = blueprint(axes, depth)
+        # the camera on the task frame, wide enough for the part's approach from its start
+        bp = blueprint(axes, depth, task_eye(run.frame.origin, max(0.12, 3 * abs(run.task.start.get("z", 0.0)))))
         rec = rr.RecordingStream(APP_ID, recording_id=uuid.uuid4())
         self.rec = rec
         sinks = []
@@ -237,8 +243,12 @@ class RerunSink(Telemetry):
         if self.save:
             Path(self.save).parent.mkdir(parents=True, exist_ok=True)
             sinks.append(rr.FileSink(str(self.save)))
+        if self.serve is not None:
+            server = rr.GrpcServerSink(port=self.serve)
+            self.server_uri = server.uri
+            sinks.append(server)
         if not sinks:
-            raise ValueError("RerunSink needs at least one of save, connect, spawn")
+            raise ValueError("RerunSink needs at least one of save, connect, spawn, serve")
         rec.set_sinks(*sinks, default_blueprint=bp)
         rec.send_recording_name(f"{run.task.name} seed {run.seed}")
 

@@ -306,6 +306,8 @@ def main(args) -> int:
         results = execute(cases, args.jobs, lambda r: bar.advance(success=not (r.problems or r.error)))
     rows = rows_of(cases, results)
     out = Console(soft_wrap=True)
+    if not out.is_terminal:  # a CI log: the table on one line per scenario
+        out = Console(soft_wrap=True, width=160)
     out.print(table(rows))
     for row in rows:
         if row.rate is not None:

@@ -80,3 +80,8 @@ scenarios:
     params: {hole_diameter: 51.2 mm}
     expect: {outcome: fault, time_below: 36 s, peak_force_below: 80 N, events: [contact, done],
              visited: [approach, search, fault], exact: true}
+  - name: robust                    # a rate, not every seed: chamfer test -k robust (pytest skips it here)
+    trials: 30
+    seed: 1000
+    expect: {success_rate: {at_least: 0.85, confidence: 0.95}, time_mean_below: 15 s,
+             time_p95_below: 25 s, peak_force_below: 80 N}

@@ -259,3 +259,76 @@ def test_init_makes_a_project_that_passes_chamfer_test_and_pytest(tmp_path):
     assert "tasks/peg_in_hole.yaml::hole right below[seed16] PASSED" in r.stdout
     r = chamfer("init", proj, cwd=tmp_path)  # never over a project
     assert r.returncode == 2 and "already there; nothing written" in r.stderr
+
+
+# -- watching from another machine ----------------------------------------------------------
+
+def _free_port_pair() -> int:
+    import socket
+
+    for _ in range(50):
+        with socket.socket() as a:
+            a.bind(("0.0.0.0", 0))
+            port = a.getsockname()[1]
+        if port < 65000:
+            with socket.socket() as a, socket.socket() as b:
+                try:
+                    a.bind(("0.0.0.0", port))
+                    b.bind(("0.0.0.0", port + 1))
+                    return port
+                except OSError:
+                    continue
+    pytest.skip("no two free ports in a row")
+
+
+def test_serve_hosts_the_web_viewer_and_the_recording_reaches_a_client(tmp_path, monkeypatch):
+    import signal
+    import urllib.request
+
+    monkeypatch.syspath_prepend(str(Path(__file__).parent))
+    from chromium import browser, screenshot
+
+    port = _free_port_pair()
+    proc = subprocess.Popen([sys.executable, "-m", "chamfer.cli", "run", "peg_in_hole", "--seed", "16",
+                             "--max-time", "1", "--serve", str(port), "--serve-for", "300"],
+                            cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    client = None
+    try:
+        lines = iter(proc.stderr.readline, "")
+        line = next(l for l in lines if l.startswith("  web viewer "))
+        assert line.startswith("  web viewer http://") and f":{port}/?url=" in line, line
+        url = line.split()[-1]
+        page = urllib.request.urlopen(f"http://127.0.0.1:{port}/", timeout=30).read().decode()
+        assert "Rerun" in page
+        next(l for l in lines if "serving" in l)  # the run is over; the server holds it
+        # a viewer client pulls the recording from the gRPC server (what the page reads)
+        got = tmp_path / "got.rrd"
+        client = subprocess.Popen([sys.executable, "-m", "rerun", f"rerun+http://127.0.0.1:{port + 1}/proxy",
+                                   "--save", str(got), "--port", str(_free_port_pair())],
+                                  stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        if browser():  # the page in headless Chromium: the viewer (WASM, WebGL) starts and draws
+            shot = tmp_path / "viewer.png"
+            screenshot(url.replace(url.split("/")[2].split(":")[0], "127.0.0.1"), str(shot), wait=20)
+            from PIL import Image
+
+            im = Image.open(shot).convert("RGB")
+            background = max(im.getcolors(maxcolors=1 << 22))[0] / (im.width * im.height)
+            # the loading page is a logo on a flat background (99 % one colour); the viewer's
+            # panels, plots and the shaded 3D scene leave about 70 % of it
+            assert background < 0.9, background
+        else:
+            import time
+
+            time.sleep(5)
+        proc.send_signal(signal.SIGINT)  # Ctrl-C ends the serving; the client's stream ends
+        assert proc.wait(timeout=60) == 1  # cleanly, with the run's own exit code (a 1 s timeout)
+        client.wait(timeout=60)
+        from rerun.chunk import RrdReader
+
+        entities = {c.entity_path for c in RrdReader(got).stream().to_chunks()}
+        assert {"/world/fixture", "/world/peg", "/world/task_frame/attractor", "/signals/force/fz",
+                "/automaton/state"} <= entities
+    finally:
+        proc.kill()
+        if client is not None:
+            client.kill()
