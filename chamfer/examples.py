@@ -151,7 +151,7 @@ def copy_examples(dest: Path) -> list[Path]:
             continue
         for path in sorted(root.rglob("*")):
             rel = path.relative_to(root)
-            if not path.is_file() or any(p.startswith((".", "__")) for p in rel.parts) or path.suffix == ".py":
+            if not path.is_file() or any(p.startswith((".", "__")) for p in rel.parts) or path.suffix == ".pyc":
                 continue
             target = dest / source / rel
             if target.exists():
