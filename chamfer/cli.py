@@ -159,7 +159,13 @@ def _feasible(path, overrides, robot, strict=False, seed=None, scene_params=None
     task = _load(path, overrides)
     if robot not in _robots():
         raise _Exit(f"chamfer: unknown robot {robot!r} (known: {', '.join(_robots())})")
-    return feasibility.refused(task, robot, seed, scene_params, strict)
+    try:
+        return feasibility.refused(task, robot, seed, scene_params, strict)
+    except (OSError, ValueError) as e:  # the robot cannot be built (its calibration files, ...)
+        from .scene_check import located
+
+        err = located(task, e, "robot")
+        raise _Exit(f"{err.file}:{err.line}:{err.col}: cannot build the run: {err.message}") from None
 
 
 def _robots():
