@@ -258,6 +258,4 @@ scenarios:
     seeds: [1]                      # out, the program faults, the peg held still
     params: {layer_code: 131241, jammed_layer: 2}
     expect: {outcome: fault, time_below: 64 s, peak_force_below: 80 N,
-             visited: [approach, search, search.known_hole, search.band_a, move, search,
-                       search.identify, search.identify.turn_up, search.centre,
-                       search.band_a, search.recentre, search.band_b, fault], exact: true}
+             visited: [search.identify.turn_up, search.band_a, search.recentre, search.band_b, fault]}

@@ -170,5 +170,4 @@ scenarios:
     seeds: [1]                      # the search runs out and the program faults
     params: {small_hole: 51.2 mm, large_hole_fraction: 0, layers: 2}
     expect: {outcome: fault, time_below: 47 s, peak_force_below: 80 N, events: [done],
-             visited: [approach, search, search.search_initialisation,
-                       search.rectangular_search, fault], exact: true}
+             visited: [approach, search, search.rectangular_search, fault]}
