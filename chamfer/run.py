@@ -164,9 +164,10 @@ class Run:
 
         state = robot.read()
         # the robot where the task starts: the values the program reads as {robot: ...}
-        self.at_start = RobotAtPose(robot, kin, state.q)
-        for var, name in self.task.robot_variables.items():
-            ex.env[var] = self.at_start.value(name)
+        if self.task.robot_variables:
+            at_start = RobotAtPose(robot, kin, state.q)
+            for var, name in self.task.robot_variables.items():
+                ex.env[var] = at_start.value(name)
         kin.update(state.q, state.dq)
         ctrl.reset(state.q, state.dq)
         wrench[:] = R6t @ state.wrench
