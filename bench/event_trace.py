@@ -1,0 +1,186 @@
+"""Event logs and per-tick digests of every scenario of every task file, written or compared.
+
+    python bench/event_trace.py record OUT [--source CHECKOUT] [--tasks a.yaml ...] [--jobs 2]
+    python bench/event_trace.py compare A B [--json]
+
+``record`` runs each seed of each scenario of ``tasks/*.yaml`` (or ``--tasks``) and writes
+``OUT/<task>/<scenario>-seed<N>.jsonl``: the run's event log, then one ``digest`` line (a
+hash of every tick's signal set and attractor, so the motion, not only the events, is
+compared) and one ``result`` line (outcome, ticks, simulated time, peak force, final
+pose). ``--source`` runs another checkout of the repository (e.g. a ``git worktree`` of
+the commit a branch is rebased on) instead of the installed one: its folders are laid out
+as the ``chamfer`` package (pyproject's package-dir) in a temporary directory.
+
+``compare`` prints which traces differ, and for each the first differing line. Records a
+later version adds on purpose (the log's ``end`` record, say) are listed with
+``--ignore KIND`` so the rest can still be compared byte for byte.
+
+A refactor that claims to change nothing shows ``identical`` for every file.
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import math
+import os
+import struct
+import subprocess
+import sys
+import tempfile
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+# pyproject.toml's package-dir: folder -> sub-package of chamfer
+LAYOUT = {"automata": "automata", "skills": "skills", "controllers": "controllers",
+          "hardware": "hardware", "scenes": "scenes"}
+
+
+class _Digest:
+    """A telemetry sink hashing every tick's signals and attractor (sink API of any
+    version: only ``tick``'s first three arguments are read)."""
+
+    def __init__(self):
+        self.h = hashlib.sha256()
+        self.ticks = 0
+        self._keys = None
+
+    def __getattr__(self, name):  # every other hook of any telemetry version: ignored
+        if name.startswith("_"):
+            raise AttributeError(name)
+        return lambda *a, **k: None
+
+    def tick(self, t, signals, behaviour, *rest):
+        if self._keys is None:
+            self._keys = sorted(k for k, v in signals.items() if isinstance(v, float))
+            self.h.update(" ".join(self._keys).encode())
+        vals = [signals[k] for k in self._keys] + [float(v) for v in behaviour.attractor]
+        self.h.update(struct.pack(f"{len(vals)}d", *vals))
+        self.ticks += 1
+
+
+def _plain(x):
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    if isinstance(x, dict):
+        return {k: _plain(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_plain(v) for v in x]
+    return x
+
+
+def _one(job) -> str:
+    path, scenario_name, seed, out = job
+    from chamfer.automata import load_task
+    from chamfer.run import Run
+    from chamfer.telemetry import EventLogSink, Fanout
+
+    task = load_task(path)
+    sc = next(s for s in task.scenarios if s.name == scenario_name)
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    digest = _Digest()
+    r = Run(task, seed=seed, inject=sc.inject, scene_params=sc.params,
+            telemetry=Fanout(EventLogSink(out), digest)).execute()
+    result = {"kind": "result", "outcome": r.outcome, "ticks": r.ticks, "sim_time": r.sim_time,
+              "peak_force": r.peak_force, "final_pose": r.final_pose, "visited": r.visited}
+    with open(out, "a", encoding="utf-8") as f:
+        f.write(json.dumps({"kind": "digest", "ticks": digest.ticks, "sha256": digest.h.hexdigest()}) + "\n")
+        f.write(json.dumps(_plain(result)) + "\n")
+    return f"{out.parent.name}/{out.name}: {r.outcome} in {r.sim_time:.3f} s"
+
+
+def _jobs(tasks, out: Path):
+    from chamfer.automata import load_task
+
+    for path in tasks:
+        task = load_task(path)
+        for sc in task.scenarios:
+            for seed in sc.seeds:
+                name = "".join(c if c.isalnum() else "_" for c in sc.name)
+                yield str(path), sc.name, seed, str(out / Path(path).stem / f"{name}-seed{seed}.jsonl")
+
+
+def record(args) -> int:
+    out = Path(args.out).resolve()
+    if args.source:  # re-run this script against another checkout, laid out as the package
+        src = Path(args.source).resolve()
+        tmp = Path(tempfile.mkdtemp(prefix="chamfer-trace-"))
+        pkg = tmp / "chamfer"
+        pkg.mkdir()
+        for f in (src / "chamfer").iterdir():
+            (pkg / f.name).symlink_to(f)
+        for sub, folder in LAYOUT.items():
+            (pkg / sub).symlink_to(src / folder)
+        env = dict(os.environ, PYTHONPATH=str(tmp))
+        tasks = args.tasks or sorted(str(p.relative_to(src)) for p in (src / "tasks").glob("*.yaml"))
+        cmd = [sys.executable, __file__, "record", str(out), "--jobs", str(args.jobs), "--tasks", *tasks]
+        return subprocess.call(cmd, env=env, cwd=src)
+    import chamfer
+
+    print(f"chamfer from {Path(chamfer.__file__).parent}", file=sys.stderr)
+    # task files by their path from the checkout's root: the logs name them so, and the
+    # logs of two checkouts compare
+    os.chdir(ROOT if not args.tasks else os.getcwd())
+    tasks = args.tasks or sorted(str(p.relative_to(ROOT)) for p in (ROOT / "tasks").glob("*.yaml"))
+    jobs = list(_jobs(tasks, out))
+    with ProcessPoolExecutor(args.jobs) as pool:
+        for line in pool.map(_one, jobs):
+            print(line, file=sys.stderr)
+    return 0
+
+
+def compare(args) -> int:
+    a, b = Path(args.a), Path(args.b)
+    names = sorted({p.relative_to(a) for p in a.rglob("*.jsonl")} | {p.relative_to(b) for p in b.rglob("*.jsonl")})
+    ignore = set(args.ignore)
+    report, same = [], 0
+    for n in names:
+        pa, pb = a / n, b / n
+        if not pa.exists() or not pb.exists():
+            report.append({"file": str(n), "status": f"only in {b if not pa.exists() else a}"})
+            continue
+        la = [x for x in pa.read_text().splitlines() if json.loads(x).get("kind") not in ignore]
+        lb = [x for x in pb.read_text().splitlines() if json.loads(x).get("kind") not in ignore]
+        if la == lb:
+            same += 1
+            report.append({"file": str(n), "status": "identical"})
+            continue
+        k = next((i for i, (x, y) in enumerate(zip(la, lb)) if x != y), min(len(la), len(lb)))
+        report.append({"file": str(n), "status": "differs", "line": k + 1,
+                       "a": la[k] if k < len(la) else None, "b": lb[k] if k < len(lb) else None})
+    if args.json:
+        print(json.dumps(report, indent=1))
+    else:
+        for r in report:
+            print(f"{r['status']:<10} {r['file']}" + (f"  (line {r['line']})" if "line" in r else ""))
+            if r["status"] == "differs":
+                print(f"   a: {r['a']}\n   b: {r['b']}")
+        print(f"\n{same}/{len(names)} identical" + (f" (ignoring {', '.join(sorted(ignore))})" if ignore else ""))
+    return 0 if same == len(names) else 1
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    p = sub.add_parser("record")
+    p.add_argument("out")
+    p.add_argument("--source", help="a checkout of the repository to run instead of the installed one")
+    p.add_argument("--tasks", nargs="+")
+    p.add_argument("--jobs", type=int, default=2)
+    p.set_defaults(func=record)
+    p = sub.add_parser("compare")
+    p.add_argument("a")
+    p.add_argument("b")
+    p.add_argument("--ignore", action="append", default=[], metavar="KIND",
+                   help="leave out records of this kind (e.g. end), repeatable")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=compare)
+    args = ap.parse_args()
+    return args.func(args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
