@@ -13,8 +13,8 @@ from .errors import TaskError
 from .executor import Event, Executor
 from .loader import load_task, load_task_text
 from .schema import Task
-from .signals import ROBOT_AXES, SignalBuilder, signal_names
+from .signals import signal_names
 from .validate import validate
 
 __all__ = ["load_task", "load_task_text", "compile_task", "Executor", "Event", "Program", "Task", "TaskError",
-           "validate", "signal_names", "SignalBuilder", "ROBOT_AXES"]
+           "validate", "signal_names"]

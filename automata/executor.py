@@ -20,15 +20,20 @@ leaf and every state on the way continues its suspended skill where it stopped (
 only the destination's last active child, below which initial substates start afresh.
 Without history the destination starts afresh. ``reset(state)`` in a ``do:``/``entry:``/
 ``exit:`` list forgets a state's (and its substates') suspended skills and history.
+
+Listeners (``bind``, as Sismic's interpreter binds them): ``event(ev)`` for every event
+taken, as it is taken (the destination already entered), then ``state(t, leaf)`` when
+the active leaf state changed; ``state`` also hears the initial state at ``start``.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..controllers.behaviour import Behaviour
+from ..behaviour import Behaviour
 from ..skills import MODIFIERS
 from ..skills import REGISTRY as SKILLS
 from .compiler import FAULT_STATE, Program
@@ -36,8 +41,18 @@ from .expressions import Expr
 from .schema import Reset
 from .signals import signal_names
 
-# what a guard, action or skill parameter may raise at run time: the executor faults
-RUNTIME_ERRORS = (ArithmeticError, TypeError, ValueError)
+# what a guard, action, skill parameter or skill may raise at run time: the executor
+# faults, with the error as its reason
+RUNTIME_ERRORS = (ArithmeticError, TypeError, ValueError, OverflowError)
+
+
+class NonFinite(ValueError):
+    """A variable or skill parameter that evaluated to inf or NaN at run time: nothing
+    downstream (an attractor, a torque) may be computed from it."""
+
+
+def _reason(e: Exception) -> str:
+    return str(e) if isinstance(e, NonFinite) else f"expression error: {e}"
 
 
 @dataclass
@@ -106,6 +121,9 @@ class Executor:
         self._leaf: str | None = None
         self._config: tuple = ()      # the active states (root ... leaf), also mid-transition
         self._skill = None
+        self._on_event: list = []
+        self._on_state: list = []
+        self._told: str | None = None  # the leaf the state listeners last heard of
 
     # ------------------------------------------------------------------ public
     @property
@@ -122,6 +140,14 @@ class Executor:
     def variables(self) -> dict:
         return {k: self.env[k] for k in self._var_names}
 
+    def bind(self, *, event=None, state=None) -> None:
+        """Subscribe ``event(ev)`` to the events taken and ``state(t, leaf)`` to changes
+        of the active leaf state."""
+        if event is not None:
+            self._on_event.append(event)
+        if state is not None:
+            self._on_state.append(state)
+
     def start(self, signals: dict, pose: np.ndarray) -> None:
         """Enter the initial state at ``signals["t"]`` with the robot at ``pose``."""
         if signals is not self.env:
@@ -132,9 +158,10 @@ class Executor:
         try:
             self._enter_path((), self.program.initial, None)
         except RUNTIME_ERRORS as e:
-            self.fault(f"expression error: {e}", self._t)
+            self.fault(_reason(e), self._t)
             return
         self._refresh()
+        self._tell(None)
 
     def tick(self, signals: dict, pose: np.ndarray) -> Behaviour:
         env = self.env
@@ -154,8 +181,12 @@ class Executor:
             if fired:
                 self._fire(fired, t)
         except RUNTIME_ERRORS as e:  # a guard or action that divides by zero, ...
-            self.fault(f"expression error: {e}", t)
-        att, vel = self._skill.update(t)
+            self.fault(_reason(e), t)
+        try:
+            att, vel = self._skill.update(t)
+        except RUNTIME_ERRORS as e:  # a skill whose parameters it cannot follow
+            self.fault(f"skill {self._skill.name!r} in state {self._leaf!r}: {e}", t)
+            att, vel = self._skill.update(t)
         return Behaviour(att, vel, self._stiff, self._damp, self._force, self._mask, self._no_acc)
 
     def fault(self, reason: str, t: float) -> None:
@@ -170,20 +201,18 @@ class Executor:
                 sk = self._skills.get(path)
                 if sk is not None and sk.started:
                     sk.suspend(t)
-        path = self.program.by_name[FAULT_STATE]
+        fault_path = self.program.by_name[FAULT_STATE]
         try:
-            self._enter_path((), path, None)
-        except RUNTIME_ERRORS as e:  # fault's own entry action failed: be in fault all the same
-            reason = f"{reason}; then fault's entry action failed: {e}"
-            sk = SKILLS["hold"]()
-            sk.start(self._pose, t)
-            self._skills[path] = sk
-            self._leaf, self._config = path, self.program.states[path].chain
-            self.final, self.outcome = True, "fault"
+            self._enter_path((), fault_path, None)
+        except RUNTIME_ERRORS as e:  # the fault state's own entry failed: be there anyway
+            reason = f"{reason}; and entering {FAULT_STATE!r} failed: {_reason(e)}"
+            self._be_final(fault_path)
         env = self.env
         snap = {k: float(env[k]) for k in self._snapshot}
-        self.events.append(Event("fault", t, src, self._leaf, snap, reason=str(reason)))
+        ev = Event("fault", t, src, self._leaf, snap, reason=str(reason))
+        self.events.append(ev)
         self._refresh()
+        self._tell(ev)
 
     def dispatch(self, event: str, t: float, values: dict | None = None) -> bool:
         """Deliver ``event`` at ``t`` as if its detector had fired: for replaying an event
@@ -223,8 +252,20 @@ class Executor:
         self._config = src_chain[:k]
         assigned = self._run(tp.actions)
         self._enter_path(dst_chain[:k], tp.dest, tp.history)
-        self.events.append(Event(ev, t, src, self._leaf, dict(d.values), assigned=assigned))
+        event = Event(ev, t, src, self._leaf, dict(d.values), assigned=assigned)
+        self.events.append(event)
         self._refresh()
+        self._tell(event)
+
+    def _tell(self, event: Event | None) -> None:
+        """The listeners: the event taken, then the new leaf if it changed."""
+        if event is not None:
+            for fn in self._on_event:
+                fn(event)
+        if self._leaf != self._told:
+            self._told = self._leaf
+            for fn in self._on_state:
+                fn(self._t, self._leaf)
 
     def _record_history(self, chain) -> None:
         leaf = chain[-1]
@@ -277,9 +318,9 @@ class Executor:
             inherits = any(states[a].skill_cls is not None for a in sp.chain[:-1])
             cls = sp.skill_cls or (None if inherits else SKILLS["hold"])
             if cls is not None:
-                sk = cls(**self._params(sp.skill_params))
+                sk = cls(**self._params(sp.skill_params, f"skill {cls.name!r} in state {sp.path!r}"))
                 for mod, values in sp.modifiers.items():  # wiggle: on top of the skill
-                    sk = MODIFIERS[mod](sk, self.axes, **self._params(values))
+                    sk = MODIFIERS[mod](sk, self.axes, **self._params(values, f"{mod} in state {sp.path!r}"))
                 sk.start(self._pose, t)
                 self._skills[path] = sk
             else:
@@ -287,9 +328,22 @@ class Executor:
         self.final = sp.final
         self.outcome = sp.name if sp.final else None  # "accept" or "fault" (or another final)
 
-    def _params(self, values: dict) -> dict:
+    def _params(self, values: dict, what: str = "skill") -> dict:
         env = self.env
-        return {k: (v.fn(env) if isinstance(v, Expr) else v) for k, v in values.items()}
+        out = {k: (v.fn(env) if isinstance(v, Expr) else v) for k, v in values.items()}
+        for k, v in out.items():
+            if isinstance(v, float) and not math.isfinite(v):
+                raise NonFinite(f"{what}: parameter {k} = {v}, not a finite value")
+        return out
+
+    def _be_final(self, path: str) -> None:
+        """Stand in the final state ``path`` without its entry actions, holding."""
+        sk = SKILLS["hold"]()
+        sk.start(self._pose, self._t)
+        self._skills[path] = sk
+        self._entered[path] = self._t
+        self._leaf, self._config = path, self.program.states[path].chain
+        self.final, self.outcome = True, self.program.states[path].name
 
     def _exit(self, path: str) -> None:
         sk = self._skills.get(path)
@@ -307,7 +361,10 @@ class Executor:
                 self._reset(self.program.by_name[a.state])
             else:
                 a.apply(env)
-                assigned[a.target] = env[a.target]
+                v = env[a.target]
+                if isinstance(v, float) and not math.isfinite(v):
+                    raise NonFinite(f"variable {a.target} = {v}, not a finite value")
+                assigned[a.target] = v
         return assigned
 
     def _reset(self, path: str) -> None:

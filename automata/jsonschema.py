@@ -13,9 +13,10 @@ from __future__ import annotations
 from ..skills import MODIFIERS
 from ..skills import REGISTRY as SKILLS
 from . import detectors as det
-from .loader import CONTROLLER_TYPES, EXPECT_KEYS, SCENARIO_KEYS, STATISTICAL_KEYS, TOP_KEYS
-from .signals import ALL_AXES, ROBOT_AXES
+from .. import laws, robots
+from .loader import EXPECT_KEYS, SCENARIO_KEYS, STATISTICAL_KEYS, TOP_KEYS
 from .robot_values import ROBOT_VALUES
+from .signals import ALL_AXES
 from .states import BEHAVIOUR_KEYS, DIRECTIONS, HISTORY, STATE_KEYS, TRANSITION_KEYS
 
 VALUE = {"description": "a number, or a value with units such as '30 N', '11 mm', '20 ms'",
@@ -25,6 +26,22 @@ EXPR = {"description": "an expression (restricted: arithmetic, comparisons, and/
 NAME = {"type": "string", "pattern": "^[A-Za-z][A-Za-z0-9_]*$"}
 ACTIONS = {"description": "assignments (z0 = z, layer += 1) and reset(state)",
            "oneOf": [{"type": "string"}, {"type": "array", "items": {"type": "string"}}]}
+
+
+LAW_NAMES = [*laws.LAWS, *laws.ALIASES]
+
+
+def _law_param(p) -> dict:
+    """A law parameter (chamfer/laws.py) as the schema describes it."""
+    if p.quantity == "bool":
+        return {"type": "boolean", "description": p.doc}
+    if p.quantity == "choice":
+        return {"enum": list(p.choices), "description": p.doc}
+    return dict(VALUE, description=f"{p.doc} ({p.quantity})")
+
+
+# every law's parameters (the loader checks them against the law named by ``type``)
+LAW_PARAMS = {k: _law_param(p) for law in laws.LAWS for k, p in laws.params_of(law).items()}
 
 
 def _obj(props: dict, required=(), extra=False) -> dict:
@@ -85,7 +102,7 @@ def task_schema() -> dict:
                   "states": {"type": "object", "additionalProperties": {"$ref": "#/$defs/state"}},
                   "initial": {"oneOf": [{"type": "string"}, {"type": "array", "items": choice}]},
                   "entry": ACTIONS, "exit": ACTIONS,
-                  "controller": {"enum": list(CONTROLLER_TYPES)}})
+                  "controller": {"enum": LAW_NAMES}})
     assert set(state["properties"]) == set(STATE_KEYS)
     expect = _obj({"outcome": {"enum": ["accept", "fault"]}, "time_below": VALUE,
                    "peak_force_below": VALUE, "visited": {"type": "array", "items": {"type": "string"}},
@@ -109,9 +126,9 @@ def task_schema() -> dict:
     top = {
         "name": {"type": "string"},
         "description": {"type": "string"},
-        "robot": {"enum": list(ROBOT_AXES)},
-        "controller": _obj({"type": {"enum": list(CONTROLLER_TYPES)}, "stiffness": _axes(),
-                            "damping": _axes(), "params": {"type": "object"}},
+        "robot": {"enum": [*robots.ROBOTS, *robots.ALIASES]},
+        "controller": _obj({"type": {"enum": LAW_NAMES}, "stiffness": _axes(),
+                            "damping": _axes(), "params": _obj(LAW_PARAMS)} | LAW_PARAMS,
                            required=("type", "stiffness", "damping")),
         "scene": _obj({"fixture": {"type": "string"}, "seed": {"type": "integer"},
                        "params": {"type": "object", "additionalProperties": VALUE}}),

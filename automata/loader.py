@@ -11,9 +11,9 @@ import math
 from pathlib import Path
 from typing import Any
 
-from ..controllers import REGISTRY as LAWS
+from .. import laws, robots
 from . import detectors as det
-from .context import IDENT, Ctx, show, suggest
+from .context import Ctx, show, suggest
 from .determinism import check_determinism
 from .scene import parse_scene
 from .errors import TaskError
@@ -21,15 +21,15 @@ from .expressions import MAX_ITEMS, MAX_STR, kind_of_value
 from .robot_values import ROBOT_VALUES
 from .schema import (ControllerSpec, DetectorSpec, Expect, Injection, ScenarioSpec, SceneSpec, Task,
                      TaskFrameSpec)
-from .signals import ROBOT_AXES, signal_kinds
+from .signals import signal_kinds
 from .source import MDict, MList, apply_includes, apply_overrides, parse_yaml, read_text
 from .states import parse_behaviour, parse_states, resolve
-from .units import UnitError, parse_quantity
+from .units import UnitError, parse_quantity, parse_value
 
 TOP_KEYS = ("name", "description", "robot", "controller", "scene", "task_frame", "start", "variables",
             "detectors", "behaviours", "initial", "states", "scenarios", "max_time", "include")
 DEFAULT_MAX_TIME = 120.0
-CONTROLLER_TYPES = tuple(LAWS)  # the laws of controllers.REGISTRY, by name
+CONTROLLER_KEYS = ("type", "stiffness", "damping", "params")
 SCENARIO_KEYS = ("name", "seed", "seeds", "trials", "params", "expect", "inject")
 INJECT_KEYS = ("at", "for", "signal", "value", "add")
 WRENCH_SIGNALS = ("fx", "fy", "fz", "tx", "ty", "tz")
@@ -44,33 +44,56 @@ REQUIRED_FINALS = ("accept", "fault")
 def _controller(ctx: Ctx, root: MDict) -> ControllerSpec:
     loc = ctx.val_loc(root, "controller")
     m = ctx.mapping(root.get("controller"), "controller", loc)
-    ctx.check_keys(m, ("type", "stiffness", "damping", "params"), "controller")
     for k in ("type", "stiffness", "damping"):
         ctx.require(m, k, "controller")
     ctype = ctx.string(m, "type", "controller type")
-    if ctype not in CONTROLLER_TYPES:
+    try:
+        ctype = laws.canonical(ctype)  # a name or an alias (ifc = implicit), as --controller
+    except KeyError:
         raise ctx.val_loc(m, "type").error(
-            f"unknown controller type {ctype!r} (known: {', '.join(CONTROLLER_TYPES)}){suggest(ctype, CONTROLLER_TYPES)}")
+            f"unknown controller type {ctype!r} (known: {laws.known()}){suggest(ctype, [*laws.LAWS, *laws.ALIASES])}") from None
     st = ctx.axis_values(ctx.mapping(m["stiffness"], "controller stiffness", ctx.val_loc(m, "stiffness")),
                          "stiffness", "stiffness", require_all=True, positive=True)
     da = ctx.axis_values(ctx.mapping(m["damping"], "controller damping", ctx.val_loc(m, "damping")),
                          "damping", "damping", require_all=True, positive=True)
+    # the law's parameters: under ``params:``, or beside ``type:`` (one namespace)
     params: dict[str, Any] = {}
+    given = [(m, k) for k in m if k not in CONTROLLER_KEYS]
     if "params" in m:
         pm = ctx.mapping(m["params"], "controller params", ctx.val_loc(m, "params"))
-        for k in pm:
-            ctx.ident(pm, k, "controller parameter")
-            v = pm[k]
-            if isinstance(v, str) and IDENT.match(v):
-                params[k] = v  # a name, e.g. springs: model
-            elif isinstance(v, bool):
-                params[k] = v
-            else:
-                try:
-                    params[k] = parse_quantity(v).value
-                except UnitError as e:
-                    raise ctx.val_loc(pm, k).error(f"controller parameter {k!r}: {e}") from None
+        given += [(pm, k) for k in pm]
+    declared = laws.params_of(ctype)
+    for where, k in given:
+        ctx.ident(where, k, "controller parameter")
+        if k not in declared:
+            raise ctx.key_loc(where, k).error(
+                f"unknown parameter {k!r} of controller {ctype!r} (known: {', '.join(declared)})"
+                f"{suggest(k, [*declared, *CONTROLLER_KEYS])}")
+        if k in params:
+            raise ctx.key_loc(where, k).error(f"controller parameter {k!r} given twice")
+        params[k] = _law_param(ctx, where, k, declared[k], ctype)
     return ControllerSpec(ctype, st, da, m.loc, params)
+
+
+def _law_param(ctx: Ctx, m: MDict, k: str, p, law: str):
+    """A law parameter's value, of its declared quantity (chamfer/laws.py)."""
+    v, what = m[k], f"controller {law!r} parameter {k!r}"
+    if p.quantity == "bool":
+        if not isinstance(v, bool):
+            raise ctx.val_loc(m, k).error(f"{what} must be true or false, got {show(v)}")
+        return v
+    if p.quantity == "choice":
+        if v not in p.choices:
+            raise ctx.val_loc(m, k).error(f"{what} must be one of {', '.join(p.choices)}, got {show(v)}"
+                                          f"{suggest(v, p.choices)}")
+        return v
+    try:
+        value = parse_value(v, p.quantity, what)
+    except UnitError as e:
+        raise ctx.val_loc(m, k).error(str(e)) from None
+    if not math.isfinite(value):
+        raise ctx.val_loc(m, k).error(f"{what}: expected a finite value, got {show(v)}")
+    return value
 
 
 def _int(ctx, m, key, what) -> int:
@@ -385,9 +408,9 @@ def load_task(path, overrides: dict[str, str] | None = None,
 
     ``overrides`` replace values before checking: a bare name is a variable
     (``{"depth": "8 mm"}``), a dotted path any value (``{"scene.seed": "3"}``). ``axes``
-    overrides the task axes of the robot named in the file (default: ``ROBOT_AXES``).
-    ``fixtures`` (name -> declared parameters, e.g. ``chamfer.scenes.catalog()``) checks
-    the scene's fixture and parameter names."""
+    overrides the task axes of the robot named in the file (default: its declared axes,
+    chamfer/robots.py). ``fixtures`` (name -> declared parameters, e.g.
+    ``chamfer.scenes.catalog()``) checks the scene's fixture and parameter names."""
     file = str(path)
     return load_task_text(read_text(path, file), file, overrides, axes, fixtures)
 
@@ -420,11 +443,13 @@ def _load(text, file, overrides, axes, fixtures) -> Task:
     if "description" in root and not isinstance(root["description"], str):
         raise ctx.val_loc(root, "description").error("description must be a string (one line)")
     robot = ctx.string(root, "robot", "robot")
+    try:
+        spec = robots.resolve(robot)  # a name or an alias, as --robot
+    except robots.UnknownRobot as e:
+        raise ctx.val_loc(root, "robot").error(str(e)) from None
+    robot = spec.name
     if axes is None:
-        if robot not in ROBOT_AXES:
-            raise ctx.val_loc(root, "robot").error(
-                f"unknown robot {robot!r} (known: {', '.join(ROBOT_AXES)}){suggest(robot, ROBOT_AXES)}")
-        axes = ROBOT_AXES[robot]
+        axes = spec.axes
     ctx.axes = tuple(axes)
     signals = signal_kinds(ctx.axes)
     controller = _controller(ctx, root)

@@ -1,6 +1,7 @@
-"""The per-tick signal set: names, quantity kinds, and a helper to build the dict.
+"""The per-tick signal set: names and quantity kinds.
 
-Signals arrive each tick as a plain ``dict[str, float]`` built by the run loop. For the
+Signals arrive each tick as a plain ``dict[str, float]`` filled by the run loop's signal
+stage (``chamfer/signal_stage.py``). For the
 axes ``("x", "y", "z", "rz")`` the names are:
 
   t, t_state            time, time since the active (leaf) state was entered  [s]
@@ -17,16 +18,7 @@ The executor adds ``t_state`` and the task variables itself.
 
 from __future__ import annotations
 
-import math
-
 from .units import axis_kind
-
-# Robots the loader knows by name -> their task axes (hardware.Robot.axes agrees).
-ROBOT_AXES: dict[str, tuple[str, ...]] = {
-    "adeptone": ("x", "y", "z", "rz"),
-    "kinova_gen3_lite": ("x", "y", "z", "rx", "ry", "rz"),
-    "kinova": ("x", "y", "z", "rx", "ry", "rz"),
-}
 
 ALL_AXES = ("x", "y", "z", "rx", "ry", "rz")
 WRENCH = ("fx", "fy", "fz", "tx", "ty", "tz")
@@ -63,31 +55,3 @@ def signal_kinds(axes) -> dict[str, str]:
 
 def signal_names(axes) -> tuple[str, ...]:
     return tuple(signal_kinds(axes))
-
-
-class SignalBuilder:
-    """Builds the tick's signal dict from arrays (a convenience for the run loop).
-
-    ``build(t, pose, velocity, wrench, attractor)`` reuses one dict; ``wrench`` is the
-    6-vector (fx, fy, fz, tx, ty, tz) in the task frame."""
-
-    def __init__(self, axes):
-        self.axes = tuple(axes)
-        self.vel = tuple(velocity_name(a) for a in self.axes)
-        self.att = tuple(attractor_name(a) for a in self.axes)
-        self.d: dict[str, float] = dict.fromkeys(signal_names(self.axes), 0.0)
-        del self.d["t_state"]
-
-    def build(self, t, pose, velocity, wrench, attractor=None) -> dict[str, float]:
-        d = self.d
-        d["t"] = float(t)
-        for i, a in enumerate(self.axes):
-            d[a] = float(pose[i])
-            d[self.vel[i]] = float(velocity[i])
-        fx, fy, fz, tx, ty, tz = (float(v) for v in wrench)
-        d["fx"], d["fy"], d["fz"], d["tx"], d["ty"], d["tz"] = fx, fy, fz, tx, ty, tz
-        d["f_norm"] = math.sqrt(fx * fx + fy * fy + fz * fz)
-        if attractor is not None:
-            for i, a in enumerate(self.att):
-                d[a] = float(attractor[i])
-        return d

@@ -9,6 +9,7 @@ and detector is known. A behaviour may start from a named template of ``behaviou
 
 from __future__ import annotations
 
+from .. import laws
 from ..skills import MODIFIERS
 from ..skills import REGISTRY as SKILLS
 from . import detectors as det
@@ -229,13 +230,13 @@ def parse_states(ctx: Ctx, node, loc: Loc, prefix: str, seen: dict[str, Loc],
                 raise ctx.val_loc(sm, "final").error(f"final must be true or false, got {show(sm['final'])}")
             st.final = sm["final"]
         if "controller" in sm:  # the law while this state (or a substate) is active
-            from ..controllers import REGISTRY as LAWS
-
             law = ctx.string(sm, "controller", f"controller of state {name!r}")
-            if law not in LAWS:
+            try:
+                st.controller = laws.canonical(law)  # a name or an alias, as --controller
+            except KeyError:
                 raise ctx.val_loc(sm, "controller").error(
-                    f"state {name!r}: unknown controller {law!r} (known: {', '.join(LAWS)}){suggest(law, LAWS)}")
-            st.controller = law
+                    f"state {name!r}: unknown controller {law!r} (known: {laws.known()})"
+                    f"{suggest(law, [*laws.LAWS, *laws.ALIASES])}") from None
         if "behaviour" in sm:
             bnode = sm["behaviour"]
             bloc = ctx.val_loc(sm, "behaviour")

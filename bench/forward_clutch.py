@@ -32,12 +32,12 @@ class Snapshots(Telemetry):
     def __init__(self):
         self.taken: list[tuple[int, mujoco.MjData]] = []
 
-    def start(self, run):
-        self.run = run
+    def start(self, info, sim=None):
+        self.sim = sim
 
     def event(self, ev):
         if ev.name == "centred":
-            m, d = self.run.scene.mj_model, self.run.robot.mj_data
+            m, d = self.sim.mj_model, self.sim.mj_data
             snap = mujoco.MjData(m)
             mujoco.mj_copyData(snap, m, d)
             self.taken.append((len(self.taken) + 1, snap))

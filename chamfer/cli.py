@@ -203,15 +203,13 @@ def cmd_graph(args) -> int:
 def cmd_run(args) -> int:
     from chamfer.automata.signals import signal_kinds
 
-    from .run import Run
+    from .run import Run, sigterm_stops_runs
     from .summary import format_summary
     from .telemetry import EventLogSink
 
     task = _load(args.task, _parse_sets(args.set, args.set_file))
-    from chamfer.hardware import ROBOTS
-
-    if args.robot and args.robot not in ROBOTS:
-        raise _Exit(f"chamfer: unknown robot {args.robot!r} (known: {', '.join(ROBOTS)})")
+    if args.robot:
+        args.robot = _robot(args.robot, "chamfer")
     if args.controller:
         args.controller = _law(args.controller, "chamfer")
     scenario = None
@@ -275,7 +273,8 @@ def cmd_run(args) -> int:
 
         print(f"  web viewer {start_web_viewer(args.serve, f'rerun+http://127.0.0.1:{args.serve + 1}/proxy')}",
               file=sys.stderr, flush=True)
-    result = run.execute()
+    with sigterm_stops_runs():  # SIGTERM as Ctrl-C: a safe stop, the summary, complete files
+        result = run.execute()
     problems = []
     if scenario is not None:
         from .scenarios import unmet
@@ -312,13 +311,22 @@ def cmd_run(args) -> int:
 
 def _law(name: str, prog: str) -> str:
     """A control law's registry name from what the user typed (a name or an alias)."""
-    from chamfer.controllers import ALIASES, REGISTRY, canonical
+    from chamfer.laws import canonical, known
 
     try:
         return canonical(name)
     except KeyError:
-        known = ", ".join([*REGISTRY, *(f"{a} (= {n})" for a, n in ALIASES.items())])
-        raise _Exit(f"{prog}: unknown controller {name!r} (known: {known})") from None
+        raise _Exit(f"{prog}: unknown controller {name!r} (known: {known()})") from None
+
+
+def _robot(name: str, prog: str) -> str:
+    """A robot's canonical name from what the user typed (chamfer/robots.py, as the loader)."""
+    from chamfer.robots import UnknownRobot, resolve
+
+    try:
+        return resolve(name).name
+    except UnknownRobot as e:
+        raise _Exit(f"{prog}: {e}") from None
 
 
 def seed_range(text: str) -> list[int]:
@@ -343,10 +351,8 @@ def cmd_sweep(args) -> int:
     # without --controller: the task's law, as the robot runs it (the Kinova maps nac to
     # its current-based impedance)
     controllers = [_law(c, "chamfer sweep") for c in names] or [None]
-    from chamfer.hardware import ROBOTS
-
-    if args.robot and args.robot not in ROBOTS:
-        raise _Exit(f"chamfer sweep: unknown robot {args.robot!r} (known: {', '.join(ROBOTS)})")
+    if args.robot:
+        args.robot = _robot(args.robot, "chamfer sweep")
     if args.trials < 1 or args.jobs < 1:
         raise _Exit("chamfer sweep: --trials and --jobs must be at least 1")
     seed = task.scene.seed if args.seed is None else args.seed

@@ -45,7 +45,8 @@ from chamfer.automata.signals import WRENCH, attractor_name
 
 from .rerun_layout import EVENTS, STATE, blueprint, series_path, task_eye
 from .rerun_scene import body_names, body_path, log_scene, moving_bodies, xyzw
-from .telemetry import Telemetry
+from .eventlog import dumps
+from .telemetry import Telemetry, event_record
 
 APP_ID = "chamfer"
 # Arrow length: 2 mm per newton, so the ~10-20 N of a search reads as 2-4 cm.
@@ -84,15 +85,6 @@ def viewer_reachable(url: str, timeout: float = 1.0) -> bool:
             return True
     except (OSError, ValueError):
         return False
-
-
-def event_record(ev) -> dict:
-    """An event as logged in the recording: the plain event log's fields plus ``reason``."""
-    rec = {"kind": "event", "t": float(ev.t), "name": ev.name, "from": ev.source,
-           "to": ev.dest, "values": {k: float(v) for k, v in (ev.values or {}).items()}}
-    if ev.reason is not None:
-        rec["reason"] = ev.reason
-    return rec
 
 
 class _Stream:
@@ -147,11 +139,19 @@ class RerunSink(Telemetry):
         self._pending: deque = deque()
 
     # ------------------------------------------------------------------ hooks
-    def start(self, run) -> None:
+    def start(self, info, sim=None) -> None:
         try:
-            self._open(run)
+            self._open(info, sim)
             self.enabled = True
         except Exception as e:  # noqa: BLE001 - any failure of the viewer side
+            self._fail(e)
+
+    def state(self, t, leaf) -> None:
+        if not self.enabled:
+            return
+        try:
+            self._log_state(leaf, t, self._k + self._ahead)
+        except Exception as e:  # noqa: BLE001
             self._fail(e)
 
     def tick(self, t, signals, behaviour, state):
@@ -159,10 +159,9 @@ class RerunSink(Telemetry):
             return
         try:
             self._k += 1
+            self._ahead = 1  # from now on events and states arrive inside the next tick
             if self._pending:
                 self._pending.popleft()()
-            if state != self._state:
-                self._log_state(state, t, self._k)
             if t + 1e-9 < self._next:
                 return
             self._next = max(self._next + self.period, t + 0.5 * self.period)
@@ -175,10 +174,10 @@ class RerunSink(Telemetry):
             return
         try:
             rec, r = self.rec, event_record(ev)
-            # The loop reports an event just before the tick() of the same tick.
-            self._set_time(ev.t, self._k + 1)
+            # Events arrive inside a tick, before that tick's tick().
+            self._set_time(ev.t, self._k + self._ahead)
             rec.log(EVENTS, rr.TextLog(_event_text(r), level=_event_level(r)),
-                    rr.AnyValues(event=json.dumps(r)))
+                    rr.AnyValues(event=dumps(r)))
             env = self._env  # the signal set of this very tick
             rec.log(series_path("events", "fz"), rr.Scalars(env["fz"]))
             rec.log(series_path("events", "z"), rr.Scalars(env["z"]))
@@ -216,13 +215,13 @@ class RerunSink(Telemetry):
         self.enabled = False
         self._pending.clear()
 
-    def _open(self, run) -> None:
-        self.run = run
-        axes = tuple(run.axes)
+    def _open(self, info, sim) -> None:
+        self.info = info
+        axes = tuple(info.axes)
         self.axes = axes
-        depth = max(p.count(SEPARATOR) + 1 for p in run.executor.program.states)
+        depth = max(p.count(SEPARATOR) + 1 for p in info.states)
         # the camera on the task frame, wide enough for the part's approach from its start
-        bp = blueprint(axes, depth, task_eye(run.frame.origin, max(0.12, 3 * abs(run.task.start.get("z", 0.0)))))
+        bp = blueprint(axes, depth, task_eye(info.frame_origin, max(0.12, 3 * abs((info.start or {}).get("z", 0.0)))))
         rec = rr.RecordingStream(APP_ID, recording_id=uuid.uuid4())
         self.rec = rec
         sinks = []
@@ -250,25 +249,26 @@ class RerunSink(Telemetry):
         if not sinks:
             raise ValueError("RerunSink needs at least one of save, connect, spawn, serve")
         rec.set_sinks(*sinks, default_blueprint=bp)
-        rec.send_recording_name(f"{run.task.name} seed {run.seed}")
+        rec.send_recording_name(f"{info.task} seed {info.seed}")
 
-        robot = run.robot
-        self._m, self._d = robot.mj_model, robot.mj_data
-        self._moving = moving_bodies(self._m)
-        names = body_names(self._m)
+        # the simulated world, when there is one (on hardware: no scene, no body poses)
+        self._m, self._d = (sim.mj_model, sim.mj_data) if sim is not None else (None, None)
+        self._moving = moving_bodies(self._m) if sim is not None else []
+        names = body_names(self._m) if sim is not None else []
         self._body_paths = [body_path(names, b) for b in self._moving]
-        self._env = run.executor.env
-        self._model = run.controller if run.controller.model_pose is not None else None
+        self._env = info.signals
+        self._model = info.model_pose
 
         self._state = None
         self._depth = depth
         self._k = 0
-        t0 = float(robot.time)
+        self._ahead = 0
+        t0 = float(info.t0)
         self._set_time(t0, 0)
-        self._log_task(run)
-        log_scene(rec, self._m, self._d, show_collision=self.show_collision)
+        self._log_task(info)
+        if sim is not None:
+            log_scene(rec, self._m, self._d, show_collision=self.show_collision)
         self._log_styles(axes)
-        self._log_state(run.executor.state, t0, 0)
 
         # Preallocated rows: one sample is a handful of float copies.
         self._sig_keys = list(WRENCH) + list(axes) + [attractor_name(a) for a in axes]
@@ -297,20 +297,19 @@ class RerunSink(Telemetry):
         self._arrow_stream = _Stream("world/task_frame/wrench",
                                      rr.Arrows3D.columns(origins=vec, vectors=vec))
 
-    def _log_task(self, run) -> None:
-        task = run.task
+    def _log_task(self, info) -> None:
         text = ""
         try:
-            text = Path(task.path).read_text(encoding="utf-8")
+            text = Path(info.path).read_text(encoding="utf-8")
         except (OSError, TypeError):
             pass
-        params = {k: float(v) for k, v in task.scene.params.items()}
+        params = {k: float(v) for k, v in info.scene_params.items()}
         # variables may be booleans, strings and lists (the memory of layers seen, §5.6)
         variables = {k: v if isinstance(v, (bool, str, tuple, list)) else float(v)
-                     for k, v in run.executor.variables.items()}
-        md = [f"# {task.name}", "",
-              f"- file: `{task.path}`", f"- seed: {run.seed}",
-              f"- controller: {run.controller_name}", f"- fixture: {task.scene.fixture}",
+                     for k, v in info.variables.items()}
+        md = [f"# {info.task}", "",
+              f"- file: `{info.path}`", f"- seed: {info.seed}",
+              f"- controller: {info.controller}", f"- fixture: {info.fixture}",
               f"- scene parameters (SI): {json.dumps(params)}",
               f"- variables (SI): {json.dumps(variables)}"]
         if self.event_log:
@@ -318,8 +317,8 @@ class RerunSink(Telemetry):
         if text:
             md += ["", "```yaml", text.rstrip(), "```"]
         self.rec.log("task", rr.TextDocument("\n".join(md), media_type=rr.MediaType.MARKDOWN),
-                     rr.AnyValues(name=task.name, file=str(task.path), seed=int(run.seed),
-                                  controller=run.controller_name, params=json.dumps(params),
+                     rr.AnyValues(name=info.task, file=str(info.path), seed=int(info.seed),
+                                  controller=info.controller, params=json.dumps(params),
                                   event_log=str(self.event_log or "")),
                      static=True)
 
@@ -332,15 +331,15 @@ class RerunSink(Telemetry):
                     rr.SeriesPoints(names="event", markers="diamond", marker_sizes=6.0,
                                     colors=[(230, 60, 60)]), static=True)
         rec.log("world/task_frame", rr.Transform3D(
-            translation=self.run.frame.origin,
-            rotation_axis_angle=rr.RotationAxisAngle(axis=[0, 0, 1], radians=float(self.run.frame.yaw))),
+            translation=self.info.frame_origin,
+            rotation_axis_angle=rr.RotationAxisAngle(axis=[0, 0, 1], radians=float(self.info.frame_yaw))),
             static=True)
         rec.log("world/task_frame/attractor", rr.Points3D.from_fields(
             colors=[(255, 140, 0)], radii=[0.004], labels=["attractor"]), static=True)
         rec.log("world/task_frame/model", rr.Points3D.from_fields(
             colors=[(0, 190, 230)], radii=[0.003], labels=["NAC model"]), static=True)
         rec.log("world/task_frame/wrench", rr.Arrows3D.from_fields(colors=[(220, 30, 30)]), static=True)
-        rec.log(STATE, rr.StateConfiguration(values=list(self.run.executor.program.states)), static=True)
+        rec.log(STATE, rr.StateConfiguration(values=list(self.info.states)), static=True)
 
     def _log_state(self, state, t, k) -> None:
         self._state = state
@@ -361,10 +360,11 @@ class RerunSink(Telemetry):
         self._tick[i] = self._k
         self._wall[i] = time.time()
         self._sig[i] = self._get_sig(signals)
-        self._xpos[i] = self._d.xpos[self._moving]
-        self._xquat[i] = self._d.xquat[self._moving]
+        if self._d is not None:
+            self._xpos[i] = self._d.xpos[self._moving]
+            self._xquat[i] = self._d.xquat[self._moving]
         if self._model is not None:
-            self._mpose[i] = self._model.model_pose
+            self._mpose[i] = self._model()
         self._n = i + 1
         if self._n == self.batch:
             self._flush()

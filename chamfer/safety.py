@@ -1,7 +1,11 @@
 """The safety supervisor: limits checked every tick, above the task program.
 
 A violation sends the automaton to ``fault`` (where the robot holds still) and is
-recorded as an event. It reads only sensed values, like the detectors.
+recorded as an event with its reason. It reads only sensed values, like the detectors:
+the raw reading of the tick (all six channels: a non-finite one faults on the tick it
+arrives, before any filter; a force over ``max_raw_force`` at once, so a one-tick spike
+the filter would hide still stops the arm) and the filtered signals (``max_force``,
+held for more than a tick by its nature, and the workspace), then the joint state.
 """
 
 from __future__ import annotations
@@ -15,7 +19,10 @@ import numpy as np
 
 @dataclass
 class Limits:
-    max_force: float = 200.0  # N, |f| of the sensed contact force
+    max_force: float = 200.0  # N, |f| of the filtered contact force
+    # N, |f| of one raw reading: above the filtered limit, so the sensor's noise and the
+    # ticks of a stiff impact do not trip it, well below what breaks a part or a sensor
+    max_raw_force: float = 400.0
     workspace: float = 0.25  # m, half-width of the box around the task-frame origin
     # a joint this near its position limit (fraction of its range: 1.5° of the Kinova's
     # ±149° wrist, 1 mm of the AdeptOne's quill) faults: the real arm's hard stop or its
@@ -40,11 +47,17 @@ class SafetySupervisor:
             self._prismatic = list(prismatic) or [False] * len(lo)
             self._joint_limits = (lo, hi)
 
-    def check(self, signals: dict[str, float], q: np.ndarray, dq: np.ndarray) -> str | None:
+    def check(self, signals: dict[str, float], q: np.ndarray, dq: np.ndarray,
+              raw: np.ndarray | None = None) -> str | None:
         """The reason to stop, or None when everything is within limits.
 
-        Reads the tick's signal set (filtered force, task-frame pose) and the joint state.
+        Reads the tick's raw wrench reading in task axes (fx fy fz tx ty tz), its signal
+        set (filtered force, task-frame pose) and the joint state.
         """
+        if raw is not None:
+            reason = self._reading(raw)
+            if reason:
+                return reason
         f = signals["f_norm"]
         # NaN or inf anywhere survives a sum (and the force norm): one test on the good path.
         if not (math.isfinite(f) and math.isfinite(q.sum() + dq.sum())):
@@ -62,6 +75,22 @@ class SafetySupervisor:
                 return (f"{self._names[k]} at {q[k] * scale:.1f} {unit}, at its limit "
                         f"({limit * scale:.1f} {unit})")
         reach = max(abs(signals["x"]), abs(signals["y"]), abs(signals["z"]))
+        if not math.isfinite(reach):
+            return "non-finite tool pose"
         if reach > self.limits.workspace:
             return f"tool {reach * 1000:.0f} mm from the task frame, beyond the workspace limit"
         return None
+
+    def _reading(self, raw: np.ndarray) -> str | None:
+        fx, fy, fz = raw[0], raw[1], raw[2]
+        f = math.sqrt(fx * fx + fy * fy + fz * fz)
+        if not math.isfinite(f + raw[3] + raw[4] + raw[5]):
+            k = int(np.argmax(~np.isfinite(raw)))
+            return f"non-finite force/torque reading ({_WRENCH[k]} = {raw[k]})"
+        if f > self.limits.max_raw_force:
+            return (f"contact force reading {f:.1f} N above the raw limit "
+                    f"{self.limits.max_raw_force:.0f} N")
+        return None
+
+
+_WRENCH = ("fx", "fy", "fz", "tx", "ty", "tz")

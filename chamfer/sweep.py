@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 FIELDS = ("controller", "trial", "seed", "outcome", "sim_time", "wall_time", "peak_force", "fault",
-          "last_event", "last_state", "assembled", "audit")
+          "fault_by", "last_event", "last_state", "assembled", "audit")
 
 
 @dataclass(frozen=True)
@@ -45,7 +45,7 @@ def run_trial(trial: Trial) -> dict:
     r = run.execute()
     return {**audit_fields(run, r.outcome), "controller": r.controller, "trial": trial.index, "seed": trial.seed,
             "outcome": r.outcome, "sim_time": r.sim_time, "wall_time": r.wall_time,
-            "peak_force": r.peak_force, "fault": r.fault or "",
+            "peak_force": r.peak_force, "fault": r.fault or "", "fault_by": r.fault_by or "",
             "last_event": r.events[-1]["name"] if r.events else "",
             # the state it failed from (the last before fault, or where it timed out)
             "last_state": (r.visited[-2] if r.outcome == "fault" and len(r.visited) > 1
@@ -124,7 +124,7 @@ def _failure(r: dict) -> str:
     """A short, countable name for how a trial failed."""
     if r["outcome"] == "error":   # no result: the worker's fate, not the task's
         return "error: " + r["fault"].split(":")[0]
-    if r["fault"]:  # the safety supervisor: its reason without the numbers
+    if r["fault"] and r.get("fault_by") != "program":  # the supervisor: its reason without the numbers
         return "supervisor: " + r["fault"].split(" above")[0].split(" beyond")[0].split(":")[0]
     if r["outcome"] == "fault":  # the program's own way to fault
         return f"{r['last_event']} in {r['last_state']}"

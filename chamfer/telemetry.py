@@ -1,22 +1,55 @@
-"""Telemetry hook points of the run loop.
+"""Telemetry: the sinks a run reports to, and what they are told.
 
-The loop calls ``start`` once, ``event`` for every fired event, ``tick`` every tick and
-``close`` at the end (also after a fault or Ctrl-C). A sink that is slow must decimate
-or buffer in ``tick``: it runs inside the 1 kHz budget. ``Telemetry`` itself does
-nothing; ``Fanout`` feeds several sinks.
+A sink hears ``start(info, sim)`` once (``info``: the declared ``RunInfo``; ``sim``: the
+robot's ``sim_view()``, the simulated world for a viewer, None on hardware), then, as
+they happen, ``state(t, leaf)`` for every change of the active state and ``event(ev)``
+for every event taken (the executor's listeners), ``tick(t, signals, behaviour, state)``
+after every tick's command (``state``: the active leaf), ``end(outcome, t, reason)``
+when the run is over and ``close()`` last (also after a fault, Ctrl-C or SIGTERM). A
+sink that is slow must decimate or buffer in ``tick``: it runs inside the 1 kHz budget. ``Telemetry`` itself does nothing;
+``Fanout`` feeds several sinks.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from typing import Callable
+
 from .eventlog import EventLog
 
 
+@dataclass(frozen=True)
+class RunInfo:
+    """What telemetry knows of a run (it never sees the run's parts)."""
+
+    task: str
+    path: str | None
+    seed: int
+    controller: str
+    robot: str
+    axes: tuple[str, ...]
+    states: tuple[str, ...]            # every state path of the program
+    fixture: str | None
+    scene_params: dict
+    variables: dict                    # the task variables at the start
+    frame_origin: tuple[float, float, float]
+    frame_yaw: float
+    t0: float                          # the robot's time at the start
+    signals: dict                      # the tick's signal set, filled in place (read only)
+    model_pose: Callable | None = None  # the law's internal model pose (NAC), if it has one
+    start: dict | None = None          # the task's start pose (task frame, by axis)
+
+
 class Telemetry:
-    def start(self, run) -> None: ...
+    def start(self, info: RunInfo, sim=None) -> None: ...
+
+    def state(self, t: float, leaf: str) -> None: ...
+
+    def event(self, ev) -> None: ...
 
     def tick(self, t: float, signals: dict, behaviour, state: str) -> None: ...
 
-    def event(self, ev) -> None: ...
+    def end(self, outcome: str, t: float, reason: str | None) -> None: ...
 
     def close(self) -> None: ...
 
@@ -25,21 +58,39 @@ class Fanout(Telemetry):
     def __init__(self, *sinks: Telemetry):
         self.sinks = sinks
 
-    def start(self, run):
+    def start(self, info, sim=None):
         for s in self.sinks:
-            s.start(run)
+            s.start(info, sim)
 
-    def tick(self, t, signals, behaviour, state):
+    def state(self, t, leaf):
         for s in self.sinks:
-            s.tick(t, signals, behaviour, state)
+            s.state(t, leaf)
 
     def event(self, ev):
         for s in self.sinks:
             s.event(ev)
 
+    def tick(self, t, signals, behaviour, state):
+        for s in self.sinks:
+            s.tick(t, signals, behaviour, state)
+
+    def end(self, outcome, t, reason):
+        for s in self.sinks:
+            s.end(outcome, t, reason)
+
     def close(self):
         for s in self.sinks:
             s.close()
+
+
+def event_record(ev) -> dict:
+    """An event as the logs write it (the JSON-lines log and the recording alike); a
+    supervisor's fault carries its ``reason``."""
+    rec = {"kind": "event", "t": float(ev.t), "name": ev.name, "from": ev.source,
+           "to": ev.dest, "values": {k: float(v) for k, v in (ev.values or {}).items()}}
+    if ev.reason is not None:
+        rec["reason"] = ev.reason
+    return rec
 
 
 class EventLogSink(Telemetry):
@@ -48,13 +99,16 @@ class EventLogSink(Telemetry):
     def __init__(self, path):
         self.log = EventLog(path)
 
-    def start(self, run):
-        self.log.write({"kind": "run", "task": run.task.name, "seed": run.seed,
-                        "controller": run.controller_name, "source": run.task.path})
+    def start(self, info, sim=None):
+        self.log.write({"kind": "run", "task": info.task, "seed": info.seed,
+                        "controller": info.controller, "source": info.path})
 
     def event(self, ev):
-        self.log.write({"kind": "event", "t": ev.t, "name": ev.name, "from": ev.source,
-                        "to": ev.dest, "values": {k: float(v) for k, v in (ev.values or {}).items()}})
+        self.log.write(event_record(ev))
+
+    def end(self, outcome, t, reason):
+        """The last record: a log without it was cut off."""
+        self.log.write({"kind": "end", "outcome": outcome, "t": float(t), "reason": reason})
 
     def close(self):
         self.log.close()

@@ -1,4 +1,7 @@
-"""Compliant control laws behind one interface. A new law: one file + one registry line."""
+"""Compliant control laws behind one interface. A new law: one file, one registry line
+here, and its declaration (name, parameters) in ``chamfer/laws.py``."""
+
+from chamfer.laws import ALIASES, LAWS, canonical
 
 from .base import Controller
 from .current_impedance import CurrentImpedance
@@ -28,16 +31,8 @@ REGISTRY: dict[str, type[Controller]] = {cls.name: cls for cls in (
     PositionControl,            # computed torque baseline
 )}
 
-# Other names the literature uses for a law (004 writes "IFC" for implicit force control).
-ALIASES = {"ifc": "implicit"}
-
-
-def canonical(name: str) -> str:
-    """The registry name of a law given its name or an alias; KeyError if unknown."""
-    name = ALIASES.get(name, name)
-    if name not in REGISTRY:
-        raise KeyError(name)
-    return name
+if set(REGISTRY) != set(LAWS):  # chamfer/laws.py declares every law of the registry
+    raise ImportError(f"controllers.REGISTRY {sorted(REGISTRY)} and chamfer.laws {sorted(LAWS)} differ")
 
 __all__ = ["Behaviour", "Controller", "JointTarget", "Kinematics", "TaskFrame", "Switch",
            "ALIASES", "REGISTRY", "canonical"]

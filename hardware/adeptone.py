@@ -231,6 +231,9 @@ class AdeptOne(Robot):
             raise AttributeError(name)
         return getattr(self.motors, name)
 
+    def sim_view(self):
+        return self.motors.sim_view()  # the in-process plant's world; None over a link
+
     @property
     def fault(self) -> str | None:
         """The motors' (their link's) reason to stop, or None."""

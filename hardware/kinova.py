@@ -28,6 +28,7 @@ import numpy as np
 import pinocchio as pin
 import yaml
 
+from chamfer.robots import ROBOTS as ROBOT_SPECS
 from chamfer.scenes.base import HERE as SCENES_DIR
 
 from .adeptone import pinocchio_from_mjcf_text, repair_site_frames
@@ -48,8 +49,9 @@ CALIBRATION_PATH = SCENES_DIR / "kinova_calibration.yaml"  # the shipped default
 # reaches 0.20-0.30 m out only below about 0.3 m above the base. The fixture stays where
 # the task puts it.
 MOUNT_FROM_TASK = (-0.30, 0.0, -0.20)
-# The fixture tasks' axes; the two rotations left over are held by the law
-AXES, AXIS_ROWS = ("x", "y", "z", "rz"), (0, 1, 2, 5)
+# The task axes (declared in chamfer/robots.py, where the loader reads them); the two
+# rotations left over are held by the law
+AXES, AXIS_ROWS = ROBOT_SPECS["kinova"].axes, ROBOT_SPECS["kinova"].axis_rows
 # An elbow-up, wrist-down guess for the start-pose IK (rad)
 IK_GUESS = (-0.16, -0.18, 1.38, 1.57, 1.58, 1.41)
 
@@ -203,6 +205,10 @@ class Kinova(Robot):
         if name == "arm":
             raise AttributeError(name)
         return getattr(self.arm, name)
+
+    def sim_view(self):
+        sim = getattr(self.arm, "sim", None)  # the simulated arm's world; None on the real arm
+        return sim.sim_view() if sim is not None else None
 
     def read(self) -> RobotState:
         fb = self.arm.read()

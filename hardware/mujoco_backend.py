@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from .robot import Robot, RobotState
+from .robot import Robot, RobotState, SimView
 
 
 @dataclass
@@ -212,6 +212,9 @@ class MujocoRobot(Robot):
         mujoco.mj_kinematics(m, rest)
         R0 = rest.site_xmat[self._ft_site].reshape(3, 3)
         self._tool_lever = R0.T @ (rest.site_xpos[self._tool_site] - rest.site_xpos[self._ft_site])
+
+    def sim_view(self) -> SimView:
+        return SimView(self.mj_model, self.mj_data)
 
     @property
     def time(self) -> float:

@@ -33,6 +33,15 @@ class RobotState:
     load: np.ndarray | None = None
 
 
+@dataclass(frozen=True)
+class SimView:
+    """The simulated world behind a robot (MuJoCo's model and data), for a viewer only:
+    telemetry draws it; nothing that decides what the robot does may read it."""
+
+    mj_model: object
+    mj_data: object
+
+
 class Robot(ABC):
     """A robot as the controller sees it.
 
@@ -66,3 +75,7 @@ class Robot(ABC):
 
     def close(self) -> None:
         """Leave the robot safe and release resources. Must be idempotent."""
+
+    def sim_view(self) -> SimView | None:
+        """The simulated world this robot moves in, or None (on hardware)."""
+        return None

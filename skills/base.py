@@ -10,45 +10,11 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
 
-
-NAMES = ("axis", "direction", "choice")  # quantities that are names, not numbers
-
-
-@dataclass(frozen=True)
-class Param:
-    """One skill parameter as the task file writes it: its quantity, default and sign.
-
-    Every numeric parameter must be finite; ``positive`` ones > 0 (a speed, a step: a
-    zero or negative one would stall or run a search backwards without end),
-    ``nonnegative`` ones >= 0 (a radius, a count). The loader checks a written value
-    against this declaration, the skill checks it again when it is made (a value
-    computed from an expression on entry)."""
-
-    quantity: str  # "length", "speed", "angle", "time", "force", "number", "choice", ...
-    default: float | str | None = None  # None: required
-    doc: str = ""
-    choices: tuple[str, ...] = ()  # a "choice" parameter: one of these names
-    positive: bool = False
-    nonnegative: bool = False
-
-    def problem(self, value) -> str | None:
-        """Why ``value`` does not fit this parameter, or None when it does."""
-        if self.quantity in NAMES or self.choices:
-            return None
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            return "must be a number"
-        if not math.isfinite(value):
-            return "must be finite"
-        if self.positive and not value > 0:
-            return "must be positive"
-        if self.nonnegative and value < 0:
-            return "must not be negative"
-        return None
+from chamfer.params import NAMES, Param  # noqa: F401 - skills declare their parameters with it
 
 
 class Skill(ABC):

@@ -10,7 +10,8 @@ from chamfer.automata.compiler import compile_task
 from chamfer.automata.errors import TaskError
 from chamfer.automata.executor import Executor
 from chamfer.automata.loader import load_task
-from chamfer.automata.signals import SignalBuilder, signal_names
+from chamfer.automata.signals import signal_names
+from chamfer.signal_stage import SignalStage
 
 DATA = Path(__file__).parent / "data"
 AXES = ("x", "y", "z", "rz")
@@ -23,7 +24,7 @@ class Trace:
     def __init__(self, path=DATA / "peg_in_hole.yaml"):
         self.task = load_task(path)
         self.ex = Executor(compile_task(self.task), AXES)
-        self.sb = SignalBuilder(AXES)
+        self.sb = SignalStage(AXES)
         self.t = 0.0
         self.pose = np.array([0.0, 0.0, 0.025, 0.0])
         self.fz = 0.0
@@ -31,7 +32,7 @@ class Trace:
         self.ex.start(self.signals(), self.pose)
 
     def signals(self):
-        return self.sb.build(self.t, self.pose, np.zeros(4), [0, 0, self.fz, 0, 0, 0])
+        return self.sb.update(self.t, self.pose, np.zeros(4), [0, 0, self.fz, 0, 0, 0])
 
     def run(self, seconds, fz=None, z=None, dt=DT, until=None):
         if fz is not None:

@@ -13,7 +13,7 @@ from chamfer.automata import Executor, TaskError, compile_task, load_task
 from chamfer.automata.graph import render
 from chamfer.automata.jsonschema import task_schema
 from chamfer.automata.loader import load_task_text
-from chamfer.automata.signals import SignalBuilder
+from chamfer.signal_stage import SignalStage
 from chamfer.cli import main
 from chamfer.skills import REGISTRY as SKILLS
 
@@ -29,13 +29,13 @@ def task(body: str, overrides=None):
 class Run:
     def __init__(self, t):
         self.ex = Executor(compile_task(t), AXES)
-        self.sb = SignalBuilder(AXES)
+        self.sb = SignalStage(AXES)
         self.t, self.fz, self.fx = 0.0, 0.0, 0.0
         self.pose = np.zeros(4)
         self.ex.start(self.sig(), self.pose)
 
     def sig(self):
-        return self.sb.build(self.t, self.pose, np.zeros(4), [self.fx, 0, self.fz, 0, 0, 0])
+        return self.sb.update(self.t, self.pose, np.zeros(4), [self.fx, 0, self.fz, 0, 0, 0])
 
     def run(self, seconds, **kw):
         for k, v in kw.items():

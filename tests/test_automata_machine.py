@@ -9,7 +9,7 @@ import pytest
 from chamfer.automata import compile_task, load_task, load_task_text
 from chamfer.automata.executor import Executor
 from chamfer.automata.machine import ReferenceMachine, Unsupported
-from chamfer.automata.signals import SignalBuilder
+from chamfer.signal_stage import SignalStage
 
 ROOT = Path(__file__).parent.parent
 
@@ -64,9 +64,9 @@ def test_executor_agrees_with_the_transitions_statechart(name, program):
     taken = 0
     for run in range(40):
         ex = Executor(program, axes)
-        sb = SignalBuilder(axes)
+        sb = SignalStage(axes)
         pose = np.zeros(len(axes))
-        ex.start(sb.build(0.0, pose, np.zeros(len(axes)), np.zeros(6)), pose)
+        ex.start(sb.update(0.0, pose, np.zeros(len(axes)), np.zeros(6)), pose)
         ref = ReferenceMachine(program, dict(ex.env))
         assert ref.state == ex.state
         for k in range(30):

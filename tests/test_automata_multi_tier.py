@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from chamfer.automata import Executor, compile_task, load_task, validate
-from chamfer.automata.signals import SignalBuilder
+from chamfer.signal_stage import SignalStage
 
 TASK = Path(__file__).parent.parent / "tasks" / "multi_tier.yaml"
 AXES = ("x", "y", "z", "rz")
@@ -22,7 +22,7 @@ DT = 1e-3
 class Trace:
     def __init__(self, overrides=None):
         self.ex = Executor(compile_task(load_task(TASK, overrides)), AXES)
-        self.sb = SignalBuilder(AXES)
+        self.sb = SignalStage(AXES)
         self.t, self.fz = 0.0, 0.0
         self.pose = np.array([0.0, 0.0, 0.030, 0.0])
         self.ex.start(self.signals(), self.pose)
@@ -31,7 +31,7 @@ class Trace:
         x, y = self.pose[0], self.pose[1]
         fx = -30.0 if x > WALL else 30.0 if x < -WALL else 0.0
         fy = -30.0 if y > WALL else 30.0 if y < -WALL else 0.0
-        return self.sb.build(self.t, self.pose, np.zeros(4), [fx, fy, self.fz, 0, 0, 0])
+        return self.sb.update(self.t, self.pose, np.zeros(4), [fx, fy, self.fz, 0, 0, 0])
 
     def run(self, seconds, fz=None, z=None, until=None):
         if fz is not None:

@@ -15,7 +15,7 @@ import numpy as np
 from chamfer.automata import Executor, TaskError, compile_task
 from chamfer.automata.graph import render
 from chamfer.automata.loader import load_task_text
-from chamfer.automata.signals import SignalBuilder
+from chamfer.signal_stage import SignalStage
 from chamfer.automata.validate import check
 
 ROOT = Path(__file__).parent.parent
@@ -67,13 +67,13 @@ def exercise(task) -> None:
     render(task, "mermaid")
     render(task, "dot")
     ex = Executor(compile_task(task), task.axes)
-    sb = SignalBuilder(task.axes)
+    sb = SignalStage(task.axes)
     n = len(task.axes)
     pose = np.zeros(n)
-    ex.start(sb.build(0.0, pose, np.zeros(n), np.zeros(6)), pose)
+    ex.start(sb.update(0.0, pose, np.zeros(n), np.zeros(6)), pose)
     for k in range(1, 30):
         fz = 40.0 if k % 10 < 5 else 0.0
-        ex.tick(sb.build(k * 0.01, pose, np.zeros(n), [0, 0, fz, 0, 0, 0]), pose)
+        ex.tick(sb.update(k * 0.01, pose, np.zeros(n), [0, 0, fz, 0, 0, 0]), pose)
 
 
 def test_mutated_task_files_never_raise_anything_but_located_task_errors():

@@ -1,48 +1,66 @@
-"""DESIGN.md's import rule, checked: modules import downward only. The task program
-(automata, skills) can never reach the simulator or the scene's ground truth."""
+"""DESIGN.md's import rule, checked where it matters, in ``sys.modules``: every module of
+a package is imported in a fresh interpreter, and what that pulled in is compared with
+what the package may know. The task program (automata, skills) can never reach the
+simulator, the robot model or the scene's ground truth, not even through a re-export."""
 
-import ast
-from pathlib import Path
+import json
+import subprocess
+import sys
 
 import pytest
 
-ROOT = Path(__file__).parent.parent
-
+# package -> what importing any of its modules must never load
 FORBIDDEN = {
-    "automata": {"mujoco", "pinocchio", "chamfer.hardware", "chamfer.scenes", "chamfer.run"},
-    "skills": {"mujoco", "pinocchio", "chamfer.hardware", "chamfer.scenes", "chamfer.automata",
-               "chamfer.controllers"},
-    "controllers": {"mujoco", "chamfer.hardware", "chamfer.scenes", "chamfer.automata",
-                    "chamfer.skills"},
-    "hardware": {"chamfer.automata", "chamfer.skills", "chamfer.controllers"},
+    "chamfer": {"mujoco", "pinocchio", "rerun", "chamfer.hardware", "chamfer.controllers",
+                "chamfer.scenes", "chamfer.automata", "chamfer.skills"},
+    "chamfer.automata": {"mujoco", "pinocchio", "rerun", "chamfer.hardware", "chamfer.scenes",
+                         "chamfer.controllers", "chamfer.run"},
+    "chamfer.skills": {"mujoco", "pinocchio", "rerun", "chamfer.hardware", "chamfer.scenes",
+                       "chamfer.automata", "chamfer.controllers"},
+    "chamfer.controllers": {"mujoco", "rerun", "chamfer.hardware", "chamfer.scenes",
+                            "chamfer.automata", "chamfer.skills"},
+    "chamfer.hardware": {"rerun", "chamfer.automata", "chamfer.skills", "chamfer.controllers"},
+    "chamfer.scenes": {"pinocchio", "rerun", "chamfer.automata", "chamfer.skills",
+                       "chamfer.controllers", "chamfer.hardware"},
 }
+# modules of the top package that are the bottom layer (no robot, no task program):
+# importing ``chamfer`` itself, or one of these, loads nothing heavy
+LEAVES = ["chamfer.params", "chamfer.laws", "chamfer.robots", "chamfer.behaviour"]
+
+PROBE = r"""
+import importlib, json, pkgutil, sys
+name, leaves = sys.argv[1], json.loads(sys.argv[2])
+if name == "chamfer":
+    import chamfer
+    for leaf in leaves:
+        importlib.import_module(leaf)
+else:
+    pkg = importlib.import_module(name)
+    for info in pkgutil.walk_packages(pkg.__path__, name + "."):
+        importlib.import_module(info.name)
+print(json.dumps(sorted(sys.modules)))
+"""
 
 
-def imports(path: Path, package: str) -> set[str]:
-    names = set()
-    for node in ast.walk(ast.parse(path.read_text())):
-        if isinstance(node, ast.Import):
-            names.update(a.name for a in node.names)
-        elif isinstance(node, ast.ImportFrom):
-            if node.level:  # relative: resolve against chamfer.<package>
-                base = ["chamfer", package][: max(0, 3 - node.level)]  # . -> package, .. -> chamfer
-                names.add(".".join(base + ([node.module] if node.module else [])))
-            else:
-                names.add(node.module)
-    return names
+def loaded(package: str) -> set[str]:
+    out = subprocess.run([sys.executable, "-c", PROBE, package, json.dumps(LEAVES)],
+                         capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    return set(json.loads(out.stdout.splitlines()[-1]))
+
+
+def offending(modules: set[str], forbidden: set[str]) -> list[str]:
+    return sorted(m for m in modules for bad in forbidden if m == bad or m.startswith(bad + "."))
 
 
 @pytest.mark.parametrize("package", sorted(FORBIDDEN))
-def test_imports_go_downward_only(package):
-    files = sorted((ROOT / package).rglob("*.py"))
-    assert files
-    for f in files:
-        for name in imports(f, package):
-            for bad in FORBIDDEN[package]:
-                assert not (name == bad or name.startswith(bad + ".")), f"{f.relative_to(ROOT)} imports {name}"
+def test_a_package_loads_only_what_it_may_know(package):
+    bad = offending(loaded(package), FORBIDDEN[package])
+    assert not bad, f"importing {package} loads {bad[:8]}"
 
 
-def test_the_checker_sees_relative_imports(tmp_path):
-    f = tmp_path / "x.py"
-    f.write_text("from ..hardware import ROBOTS\nfrom .base import Skill\nimport mujoco\n")
-    assert imports(f, "skills") == {"chamfer.hardware", "chamfer.skills.base", "mujoco"}
+def test_the_check_sees_what_a_module_pulls_in_indirectly():
+    mods = loaded("chamfer.hardware")
+    assert offending(mods, {"mujoco"}) and offending(mods, {"pinocchio"})
+    assert offending({"chamfer.controllers.base", "numpy"}, {"chamfer.controllers"}) == ["chamfer.controllers.base"]
+    assert offending({"chamfer.controllersx"}, {"chamfer.controllers"}) == []

@@ -103,7 +103,7 @@ def test_the_tools_turning_room_is_a_signal(task):
     run = Run(task, seed=1, max_time=0.01)
     run.execute()
     env, q = run.executor.env, run.robot.read().q
-    assert run._wrist == 3
+    assert run.signals._room.wrist == 3
     assert math.degrees(env["rz_room_up"]) == pytest.approx(277 - math.degrees(q[3]), abs=0.5)
     assert math.degrees(env["rz_room_up"] + env["rz_room_down"]) == pytest.approx(554, abs=1)
 

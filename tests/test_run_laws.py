@@ -20,8 +20,8 @@ def task_with_insert_under(tmp_path, law: str):
 
 
 class Laws(Telemetry):
-    def start(self, run):
-        self.run, self.seen = run, []
+    def __init__(self):
+        self.seen = []
 
     def tick(self, t, signals, behaviour, state):
         self.seen.append((state, self.run.controller.active_name))
@@ -30,6 +30,7 @@ class Laws(Telemetry):
 def test_the_active_law_follows_the_state(tmp_path):
     laws = Laws()
     run = Run(task_with_insert_under(tmp_path, "implicit"), seed=2, telemetry=laws)
+    laws.run = run
     assert isinstance(run.controller, Switch)
     r = run.execute()
     assert r.outcome == "accept"

@@ -27,16 +27,16 @@ TASK = ROOT / "tasks" / "peg_in_hole.yaml"
 class Probe(Telemetry):
     """Keeps, for every tick, what the recording should show at that tick."""
 
-    def start(self, run):
-        self.run, self.rows = run, {}
-        self.peg = mujoco.mj_name2id(run.robot.mj_model, mujoco.mjtObj.mjOBJ_BODY, "peg")
+    def start(self, info, sim=None):
+        self.info, self.sim, self.rows = info, sim, {}
+        self.peg = mujoco.mj_name2id(sim.mj_model, mujoco.mjtObj.mjOBJ_BODY, "peg")
         self.k = 0
 
     def tick(self, t, signals, behaviour, state):
         self.k += 1
-        mp = self.run.controller.model_pose
+        mp = self.info.model_pose() if self.info.model_pose else None
         self.rows[self.k] = dict(signals, state=state, t=t,
-                                 peg=self.run.robot.mj_data.xpos[self.peg].copy(),
+                                 peg=self.sim.mj_data.xpos[self.peg].copy(),
                                  model=None if mp is None else np.array(mp))
 
 

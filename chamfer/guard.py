@@ -1,0 +1,34 @@
+"""The command guard: the last check of every tick before ``robot.write``.
+
+Nothing non-finite or over its limit reaches a motor. A command within the effort
+limits passes unchanged (the laws clip at the same limits, so on the good path this is
+one sum and one clip); a value over its limit is clipped; a non-finite value is a fault,
+and the motors get the last command that passed (zero before the first), which holds
+the arm for the tick the supervisor needs to take over with its hold.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+class CommandGuard:
+    def __init__(self, effort_limit, joint_names):
+        self.limit = effort_limit  # the robot's own array (the laws clip at it too)
+        self.names = list(joint_names)
+        self.last: np.ndarray | None = None
+
+    def check(self, tau) -> tuple[np.ndarray, str | None]:
+        """(the command to write, the reason to fault or None)."""
+        tau = np.asarray(tau, float)
+        lim = self.limit
+        if math.isfinite(tau.sum()):  # NaN or inf anywhere survives the sum
+            tau = np.minimum(np.maximum(tau, -lim), lim)
+            self.last = tau
+            return tau, None
+        k = int(np.argmax(~np.isfinite(tau)))
+        name = self.names[k] if k < len(self.names) else f"joint {k + 1}"
+        safe = np.zeros_like(tau) if self.last is None else self.last.copy()
+        return safe, f"non-finite torque command on {name} ({tau[k]})"
