@@ -1,8 +1,7 @@
 """The per-tick signal set: names and quantity kinds.
 
 Signals arrive each tick as a plain ``dict[str, float]`` filled by the run loop's signal
-stage (``chamfer/signal_stage.py``). For the
-axes ``("x", "y", "z", "rz")`` the names are:
+stage (``chamfer/signal_stage.py``). For the axes ``("x", "y", "z", "rz")`` the names are:
 
   t, t_state            time, time since the active (leaf) state was entered  [s]
   x y z rz              task-frame pose                                       [m, rad]

@@ -126,41 +126,22 @@ def signals_page() -> str:
 
 
 def _robot_axes() -> dict[str, tuple[str, ...]]:
-    """Canonical robot name -> task axes, from the robot registry."""
-    from chamfer.hardware import ROBOTS
-
-    axes = {}
-    for name, factory in ROBOTS.items():
-        a = getattr(factory, "axes", None)
-        if isinstance(a, tuple) and a:
-            axes.setdefault(name, a)
-    if axes:
-        return axes
-    from chamfer.automata.signals import ROBOT_AXES  # older table, until robots declare axes
+    """Canonical robot name -> task axes, from the robot registry (chamfer/robots.py)."""
+    from chamfer.robots import ROBOTS
 
     seen, out = set(), {}
-    for name, a in ROBOT_AXES.items():
-        if a not in seen:
-            seen.add(a)
-            out[name] = a
+    for name, spec in ROBOTS.items():
+        if spec.axes not in seen:
+            seen.add(spec.axes)
+            out[name] = spec.axes
     return out
 
 
 def _law_params(cls) -> dict:
-    declared = getattr(cls, "params", None)
-    if isinstance(declared, dict) and declared and all(hasattr(p, "quantity") for p in declared.values()):
-        return declared
-    # laws without declarations yet: their keyword arguments and defaults
-    rows = {}
-    for klass in reversed(cls.__mro__):
-        init = klass.__dict__.get("__init__")
-        if init is None:
-            continue
-        for p in inspect.signature(init).parameters.values():
-            if p.kind is p.KEYWORD_ONLY:
-                default = "the law's own" if p.default is None else p.default
-                rows[p.name] = type("P", (), {"quantity": "", "default": default, "doc": ""})()
-    return rows
+    """The law's declared parameters (chamfer/laws.py), its own first."""
+    from chamfer.laws import COMMON, LAWS
+
+    return LAWS[cls.name].params | COMMON
 
 
 def controllers_page() -> str:

@@ -9,7 +9,7 @@ import pytest
 
 from chamfer.automata import TaskError, load_task, validate
 from chamfer.cli import main
-from chamfer.controllers import REGISTRY as LAWS
+from chamfer.laws import known as known_laws
 from chamfer.skills import REGISTRY as SKILLS
 
 BROKEN = sorted((Path(__file__).parent / "data" / "broken").glob("*.yaml"))
@@ -21,7 +21,7 @@ def expected(path: Path) -> tuple[str, str]:
     head = path.read_text().splitlines()[0]
     kind, _, rest = head.partition(": ")
     assert kind in ("# expect", "# expect-warning"), head
-    rest = rest.replace("{laws}", ", ".join(LAWS)).replace("{skills}", ", ".join(sorted(SKILLS)))
+    rest = rest.replace("{laws}", known_laws()).replace("{skills}", ", ".join(sorted(SKILLS)))
     return kind[2:], rest
 
 

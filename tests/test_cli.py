@@ -60,7 +60,8 @@ def test_run_prints_summary_and_json_and_writes_the_event_log(tmp_path):
     assert summary["real_time_factor"] > 0 and summary["peak_force"] > 0
     records = [json.loads(l) for l in log.read_text().splitlines()]
     assert records[0]["kind"] == "run"
-    assert [r["name"] for r in records[1:]] == ["contact", "force_dropped", "inserted"]
+    assert [r["name"] for r in records[1:-1]] == ["contact", "force_dropped", "inserted"]
+    assert records[-1] == {"kind": "end", "outcome": "accept", "t": summary["sim_time"], "reason": None}
 
     r = chamfer("run", TASK, "--log", log, cwd=tmp_path)
     assert r.returncode == 0

@@ -1,4 +1,4 @@
-# expect: 2:8: unknown robot 'adept' (known: adeptone, kinova_gen3_lite, kinova); did you mean 'adeptone'?
+# expect: 2:8: unknown robot 'adept' (known: adeptone, kinova, aliases: kinova_gen3_lite); did you mean 'adeptone'?
 robot: adept
 controller:
   type: nac
