@@ -124,6 +124,7 @@ class Executor:
         self._on_event: list = []
         self._on_state: list = []
         self._told: str | None = None  # the leaf the state listeners last heard of
+        self._news: list = []          # (event or None, t, leaf) not yet told
 
     # ------------------------------------------------------------------ public
     @property
@@ -162,6 +163,7 @@ class Executor:
             return
         self._refresh()
         self._tell(None)
+        self._deliver()
 
     def tick(self, signals: dict, pose: np.ndarray) -> Behaviour:
         env = self.env
@@ -187,6 +189,8 @@ class Executor:
         except RUNTIME_ERRORS as e:  # a skill whose parameters it cannot follow
             self.fault(f"skill {self._skill.name!r} in state {self._leaf!r}: {e}", t)
             att, vel = self._skill.update(t)
+        if self._news:
+            self._deliver()
         return Behaviour(att, vel, self._stiff, self._damp, self._force, self._mask, self._no_acc)
 
     def fault(self, reason: str, t: float) -> None:
@@ -213,6 +217,7 @@ class Executor:
         self.events.append(ev)
         self._refresh()
         self._tell(ev)
+        self._deliver()
 
     def dispatch(self, event: str, t: float, values: dict | None = None) -> bool:
         """Deliver ``event`` at ``t`` as if its detector had fired: for replaying an event
@@ -220,6 +225,7 @@ class Executor:
         (automata/machine.py). True if a transition was taken."""
         n = len(self.events)
         self._fire([(event, _Given(values or {}))], t)
+        self._deliver()
         return len(self.events) > n
 
     # ------------------------------------------------------------ internals
@@ -258,14 +264,21 @@ class Executor:
         self._tell(event)
 
     def _tell(self, event: Event | None) -> None:
-        """The listeners: the event taken, then the new leaf if it changed."""
-        if event is not None:
-            for fn in self._on_event:
-                fn(event)
-        if self._leaf != self._told:
-            self._told = self._leaf
-            for fn in self._on_state:
-                fn(self._t, self._leaf)
+        """Queue the news for the listeners: the event taken, then the new leaf if it
+        changed. They hear it from ``_deliver``, outside the guards' error handling (a
+        listener's own error is not the task's)."""
+        self._news.append((event, self._t, self._leaf))
+
+    def _deliver(self) -> None:
+        news, self._news = self._news, []
+        for event, t, leaf in news:
+            if event is not None:
+                for fn in self._on_event:
+                    fn(event)
+            if leaf != self._told:
+                self._told = leaf
+                for fn in self._on_state:
+                    fn(t, leaf)
 
     def _record_history(self, chain) -> None:
         leaf = chain[-1]

@@ -1,4 +1,4 @@
-"""Peg-in-hole scenarios on the AdeptOne, NAC vs implicit force control (issue 5).
+"""Peg-in-hole scenarios on the AdeptOne, NAC vs implicit force control (004 ch. 4).
 
     python bench/adeptone_scenarios.py [--seeds 1-10] [--controllers nac,implicit]
                                        [--link udp://127.0.0.1:PORT]

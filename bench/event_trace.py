@@ -33,9 +33,27 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-# pyproject.toml's package-dir: folder -> sub-package of chamfer
-LAYOUT = {"automata": "automata", "skills": "skills", "controllers": "controllers",
-          "hardware": "hardware", "scenes": "scenes"}
+
+
+def lay_out(src: Path, dest: Path) -> None:
+    """The checkout ``src`` as the installed ``chamfer`` package under ``dest``: each
+    folder of pyproject.toml's package-dir linked where its package lives."""
+    import tomllib
+
+    dirs = tomllib.loads((src / "pyproject.toml").read_text())["tool"]["setuptools"]["package-dir"]
+    pkg = dest / "chamfer"
+    pkg.mkdir()
+    for f in (src / dirs.get("chamfer", "chamfer")).iterdir():
+        (pkg / f.name).symlink_to(f)
+    for name, folder in sorted(dirs.items(), key=lambda kv: kv[0].count(".")):
+        parts = name.split(".")[1:]
+        if not parts:
+            continue
+        target = dest.joinpath("chamfer", *parts)
+        if target.exists() or any(p.is_symlink() for p in target.parents):
+            continue  # inside a folder already linked (hardware/servo_link)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        target.symlink_to(src / folder)
 
 
 class _Digest:
@@ -108,12 +126,7 @@ def record(args) -> int:
     if args.source:  # re-run this script against another checkout, laid out as the package
         src = Path(args.source).resolve()
         tmp = Path(tempfile.mkdtemp(prefix="chamfer-trace-"))
-        pkg = tmp / "chamfer"
-        pkg.mkdir()
-        for f in (src / "chamfer").iterdir():
-            (pkg / f.name).symlink_to(f)
-        for sub, folder in LAYOUT.items():
-            (pkg / sub).symlink_to(src / folder)
+        lay_out(src, tmp)
         env = dict(os.environ, PYTHONPATH=str(tmp))
         tasks = args.tasks or sorted(str(p.relative_to(src)) for p in (src / "tasks").glob("*.yaml"))
         cmd = [sys.executable, __file__, "record", str(out), "--jobs", str(args.jobs), "--tasks", *tasks]

@@ -1,4 +1,7 @@
-"""The command guard: the last check of every tick before ``robot.write``.
+"""The command guard: the checks of every tick between the automaton and ``robot.write``.
+
+``behaviour`` checks what the active state asks (the attractor, its velocity, the force
+setpoints): a non-finite one is a fault, and the loop holds instead of handing it on.
 
 Nothing non-finite or over its limit reaches a motor. A command within the effort
 limits passes unchanged (the laws clip at the same limits, so on the good path this is
@@ -19,6 +22,12 @@ class CommandGuard:
         self.limit = effort_limit  # the robot's own array (the laws clip at it too)
         self.names = list(joint_names)
         self.last: np.ndarray | None = None
+
+    def behaviour(self, b, state: str | None) -> str | None:
+        """Why the behaviour may not reach the law, or None."""
+        if math.isfinite(b.attractor.sum() + b.attractor_velocity.sum() + b.force.sum()):
+            return None
+        return f"non-finite attractor or force setpoint in state {state!r}"
 
     def check(self, tau) -> tuple[np.ndarray, str | None]:
         """(the command to write, the reason to fault or None)."""

@@ -218,7 +218,14 @@ class Run:
                 if reason and not ex.final:
                     ex.fault(reason, state.t)
                 t4 = clock()
-                behaviour = hold.behaviour(kin.pose) if ex.final else ex.tick(signals, kin.pose)
+                if ex.final:
+                    behaviour = hold.behaviour(kin.pose)
+                else:
+                    behaviour = ex.tick(signals, kin.pose)
+                    reason = guard.behaviour(behaviour, ex.state)
+                    if reason:  # never handed on: the robot holds where it is
+                        ex.fault(reason, state.t)
+                        behaviour = hold.behaviour(kin.pose)
                 sense.attractor(behaviour.attractor)
                 if laws is not None:
                     laws.apply(state.q, state.dq)

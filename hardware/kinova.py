@@ -1,6 +1,6 @@
 """Kinova Gen3 Lite: the controller's pinocchio model and the adapter over current mode.
 
-``kinova_model`` builds pinocchio from the same MJCF as the plant (issue 8 item 1).
+``kinova_model`` builds pinocchio from the same MJCF as the plant (one geometry for both).
 ``Kinova`` is the ``Robot`` the run loop drives, over any ``CurrentModeArm`` (the
 simulated plant of hardware/kinova_plant.py, or the real arm's kortex backend):
 

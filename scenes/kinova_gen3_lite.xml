@@ -3,7 +3,7 @@
   002 (see shared/reference/robots.md). This file is the *nominal* model, written from
   Kinova's published description (ros_kortex gen3_lite_macro.xacro): what the controller
   may believe. The plant's hidden differences (current/torque ratios, Coulomb friction,
-  COM offsets, current noise; issue 8 item 2) are applied elsewhere, never here.
+  COM offsets, current noise: hardware/kinova_plant.py) are applied elsewhere, never here.
 
   Kinematics. Each body sits where the URDF joint origin puts it: pos = xyz, and the
   orientation from rpy. URDF rpy is roll about the fixed x, then pitch about the fixed y,
@@ -28,7 +28,7 @@
   xyz 0 0 0) and is the body "tool_mount": 0.1395 kg, COM (4.03e-6, 1.08e-5, 0.041397) m
   in the end-effector frame. The published data give no inertia tensor for it: the one
   below is a solid cylinder of r = 35 mm, h = 83 mm about its COM (an estimate). The
-  fingers are not modelled as joints (item 1 of issue 8): one rigid body, visual fingers.
+  fingers are not modelled as joints (robots.md): one rigid body, visual fingers.
 
   Tool frame. Site "tool_frame" (the published tool_frame link): 0.130 m along the
   end-effector z, rotated pi/2 about z. It is not called "tool": scenes' builders add
@@ -44,7 +44,7 @@
 
   The real arm has no wrist F/T sensor. The sensors on ft_site below are the simulation's
   ground truth of the force on tool_mount's subtree (gripper + tool), for checking the
-  estimate from currents (item 5): no controller or estimator may read them.
+  estimate from currents (hardware/kinova_wrench.py): no controller or estimator may read them.
 
   Effort limits (N m) as each motor's ctrlrange and each joint's actuatorfrcrange.
   Velocity limits and 002's nominal motion limits are in <custom> (MuJoCo has none).

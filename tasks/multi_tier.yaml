@@ -17,7 +17,7 @@ controller:
   damping:   {x: 300 N*s/m, y: 300 N*s/m, z: 600 N*s/m, rz: 2 N*m*s/rad}
 
 scene:
-  fixture: multi_tier            # scenes/multi_tier.py (issue 6)
+  fixture: multi_tier            # scenes/multi_tier.py
   seed: 1
   params:
     layers: 6

@@ -1,4 +1,4 @@
-"""Calibration against gravity (002 ch. 2, issue 8 item 3): the fits on synthetic data,
+"""Calibration against gravity (002 ch. 2): the fits on synthetic data,
 and the whole plan on one hidden simulated arm (the 10-arm table is
 `chamfer calibrate --robot kinova --check 1-10`)."""
 

@@ -1,4 +1,4 @@
-"""Kinova Gen3 Lite model (issue 8 item 1): the MJCF against robots.md, pinocchio vs MuJoCo."""
+"""Kinova Gen3 Lite model: the MJCF against robots.md, pinocchio vs MuJoCo."""
 
 import math
 

@@ -1,4 +1,4 @@
-"""Kinova in current mode (issue 8 items 2, 4, 5): the hidden plant, the adapter's
+"""Kinova in current mode (002 ch. 3-4): the hidden plant, the adapter's
 currents, the wrench estimated from currents, and peg-in-hole on this arm."""
 
 import mujoco

@@ -1,4 +1,4 @@
-"""The real-arm backend (issue 8 item 6) against the kortex_api stand-in: the calls it
+"""The real-arm backend (002 ch. 4's Kortex low-level servoing) against the kortex_api stand-in: the calls it
 makes, in order and content, on start, every cycle, and every way of stopping."""
 
 import math

@@ -1,5 +1,5 @@
 """AdeptOne in motor space: the nut-and-bolt coupling, the actuator faults in the plant
-and their compensation in the adapter (issue 5)."""
+and their compensation in the adapter (004 §3.1)."""
 
 import math
 

@@ -52,7 +52,8 @@ def test_nan_from_the_sensor_faults_and_the_robot_holds_still(task, tmp_path):
     after = [row for row in poses.rows if row[1] == "fault"]
     assert after and abs(after[-1][4] - after[0][4]) < 1e-3
     logged = [json.loads(l) for l in (tmp_path / "ev.jsonl").read_text().splitlines()]
-    assert logged[-1]["name"] == "fault"
+    assert logged[-2]["name"] == "fault" and logged[-2]["reason"] == r.fault  # the fault says why
+    assert logged[-1] == {"kind": "end", "outcome": "fault", "t": r.sim_time, "reason": r.fault}
 
 
 def test_force_limit_faults(task):

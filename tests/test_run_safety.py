@@ -221,3 +221,17 @@ def test_sigterm_stops_a_run_like_ctrl_c(tmp_path):
 
     chunks = RrdReader(rrd).stream().to_chunks()  # a complete file: it reads to the end
     assert any("events" in str(c.entity_path) or "signals" in str(c.entity_path) for c in chunks)
+
+
+def test_a_non_finite_attractor_never_reaches_the_law(monkeypatch):
+    """A skill that computes a NaN attractor from finite parameters (a bug, say): the
+    guard faults before the law sees it, and the robot holds."""
+    from chamfer.skills.spiral import Spiral
+
+    real = Spiral.attractor
+    monkeypatch.setattr(Spiral, "attractor", lambda self: (real(self)[0] * math.nan, real(self)[1]))
+    run = Run(load_task(TASK), seed=1, max_time=4.0)
+    motors = Motors(run)
+    r = run.execute()
+    assert r.outcome == "fault" and "non-finite attractor" in r.fault and "search" in r.fault
+    assert all(np.isfinite(t).all() for t in motors.sent)
