@@ -191,20 +191,8 @@ class Run:
         outcome = stopped = None
         wall0 = time.perf_counter()
         state = robot.read()
-        # the robot where the task starts: the values the program reads as {robot: ...}
-        if self.task.robot_variables:
-            at_start = RobotAtPose(robot, kin, state.q)
-            for var, name in self.task.robot_variables.items():
-                ex.env[var] = at_start.value(name)
-        kin.update(state.q, state.dq)
-        ctrl.reset(state.q, state.dq)
-        signals = sense.start(state.t, kin.pose, kin.velocity, state.wrench, state.q, kin.J)
-        tel.start(self.describe(state.t), robot.sim_view())
-        ex.bind(event=tel.event, state=tel.state)
-        if laws is not None:
-            ex.bind(state=laws.changed)
-        ex.start(signals, kin.pose.copy())
-        try:
+        try:  # from here on a stop (Ctrl-C, SIGTERM) or an error still ends the logs
+            signals = self._begin(state)
             while True:
                 t0 = clock()
                 state = robot.read()
@@ -247,10 +235,8 @@ class Run:
                 if state.t >= self.max_time:
                     outcome = "timeout"
                     break
-                if self.realtime:
-                    lag = state.t - (time.perf_counter() - wall0)
-                    if lag > 0:
-                        time.sleep(lag)
+                if self.realtime:  # pace simulated time to the wall clock
+                    time.sleep(max(0.0, state.t - (time.perf_counter() - wall0)))
         except KeyboardInterrupt as e:
             # Ctrl-C or SIGTERM: the robot holds where it is (in simulation: stops
             # stepping); the logs are completed and closed below.
@@ -266,6 +252,25 @@ class Run:
             tel.end(result.outcome, result.sim_time, result.fault)
             tel.close()
         return result
+
+    def _begin(self, state) -> dict:
+        """The first tick: the law and the signals start from the robot's state, telemetry
+        and the law switch subscribe to the executor, the program enters its initial state."""
+        kin, ex, tel = self.kin, self.executor, self.telemetry
+        # the robot where the task starts: the values the program reads as {robot: ...}
+        if self.task.robot_variables:
+            at_start = RobotAtPose(self.robot, kin, state.q)
+            for var, name in self.task.robot_variables.items():
+                ex.env[var] = at_start.value(name)
+        kin.update(state.q, state.dq)
+        self.controller.reset(state.q, state.dq)
+        signals = self.signals.start(state.t, kin.pose, kin.velocity, state.wrench, state.q, kin.J)
+        tel.start(self.describe(state.t), self.robot.sim_view())
+        ex.bind(event=tel.event, state=tel.state)
+        if self.laws is not None:
+            ex.bind(state=self.laws.changed)
+        ex.start(signals, kin.pose.copy())
+        return signals
 
     def _result(self, outcome: str, stopped: str | None, t: float, wall: float) -> RunResult:
         ex, ticks = self.executor, self.profiler.ticks

@@ -212,8 +212,8 @@ def test_sigterm_stops_a_run_like_ctrl_c(tmp_path):
     time.sleep(1.0)  # well into the loop
     p.send_signal(signal.SIGTERM)
     out, err = p.communicate(timeout=120)
-    assert p.returncode == 1, err
-    assert "INTERRUPTED" in out and "Traceback" not in err
+    assert "Traceback" not in err, err
+    assert p.returncode == 1 and "INTERRUPTED" in out, (out, err)
     lines = [strict(x) for x in log.read_text().splitlines()]
     assert lines[-1]["kind"] == "end" and lines[-1]["outcome"] == "interrupted"
     assert "SIGTERM" in lines[-1]["reason"]
