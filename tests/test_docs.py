@@ -22,7 +22,7 @@ def test_reference_names_every_registered_skill_detector_signal_law_and_unit():
     from chamfer.automata.detectors import REGISTRY as DETECTORS
     from chamfer.automata.signals import signal_kinds
     from chamfer.automata.units import UNITS
-    from chamfer.controllers import REGISTRY as LAWS
+    from chamfer.laws import LAWS
     from chamfer.skills import REGISTRY as SKILLS
 
     pages = docgen.generate()

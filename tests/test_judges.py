@@ -16,7 +16,7 @@ from chamfer.automata.executor import Executor
 from chamfer.automata.expressions import compile_expr
 from chamfer.automata.loader import load_task
 from chamfer.automata.schema import Expect
-from chamfer.automata.signals import SignalBuilder
+from chamfer.signal_stage import SignalStage
 from chamfer.scenarios import audit_problems, is_subsequence, unmet
 from chamfer.skills import REGISTRY
 
@@ -356,7 +356,7 @@ def test_history_depth(tmp_path, how, expect):
     path = tmp_path / "history.yaml"
     path.write_text(HISTORY.replace(", HOW", f", {how}" if how else ""))
     ex = Executor(compile_task(load_task(path)), ("x", "y", "z", "rz"))
-    sb = SignalBuilder(("x", "y", "z", "rz"))
+    sb = SignalStage(("x", "y", "z", "rz"))
     pose = np.zeros(4)
     t = 0.0
 
@@ -364,9 +364,9 @@ def test_history_depth(tmp_path, how, expect):
         nonlocal t
         for _ in range(int(round(seconds / 1e-3))):
             t = round(t + 1e-3, 9)
-            ex.tick(sb.build(t, pose, np.zeros(4), [0, 0, fz, 0, 0, 0]), pose)
+            ex.tick(sb.update(t, pose, np.zeros(4), [0, 0, fz, 0, 0, 0]), pose)
 
-    ex.start(sb.build(0.0, pose, np.zeros(4), np.zeros(6)), pose)
+    ex.start(sb.update(0.0, pose, np.zeros(4), np.zeros(6)), pose)
     run(0.05, 0.0)
     assert ex.state == "work.a.a2"
     run(0.02, 10.0)

@@ -167,7 +167,7 @@ states:
 
 
 @pytest.mark.parametrize("body, variables, words", [
-    ("  a:\n    transitions:\n      - {on: soon, do: [k = k * k], to: accept}\n", "{k: 1e200}", "variable k"),
+    ("  a:\n    transitions:\n      - {on: soon, do: [k = k * k], to: accept}\n", "{k: 1e200}", "k = inf"),
     ("  a:\n    transitions:\n      - {on: soon, do: [k = k * 1e300], to: b}\n"
      "  b:\n    behaviour: {skill: goto, params: {x: k * 1e300, y: 0 mm}}\n"
      "    transitions: [{on: soon, to: accept}]\n", "{k: 1 m}", "parameter x"),

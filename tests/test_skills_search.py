@@ -202,7 +202,7 @@ from pathlib import Path  # noqa: E402
 from chamfer.automata import Executor, TaskError, compile_task  # noqa: E402
 from chamfer.automata.jsonschema import task_schema  # noqa: E402
 from chamfer.automata.loader import load_task_text  # noqa: E402
-from chamfer.automata.signals import SignalBuilder  # noqa: E402
+from chamfer.signal_stage import SignalStage  # noqa: E402
 
 HEAD = (Path(__file__).parent / "data" / "minimal.yaml").read_text().split("variables:")[0]
 AXES = ("x", "y", "z", "rz")
@@ -216,12 +216,12 @@ def _task(states: str, templates: str = ""):
 
 def _attractors(task, seconds):
     ex = Executor(compile_task(task), AXES)
-    sb = SignalBuilder(AXES)
+    sb = SignalStage(AXES)
     pose = np.zeros(4)
-    ex.start(sb.build(0.0, pose, np.zeros(4), [0.0] * 6), pose)
+    ex.start(sb.update(0.0, pose, np.zeros(4), [0.0] * 6), pose)
     out = []
     for k in range(1, int(seconds / DT) + 1):
-        b = ex.tick(sb.build(k * DT, pose, np.zeros(4), [0.0] * 6), pose)
+        b = ex.tick(sb.update(k * DT, pose, np.zeros(4), [0.0] * 6), pose)
         out.append((b.attractor.copy(), b.force.copy(), b.force_axis.copy()))
     return ex, out
 
