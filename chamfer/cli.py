@@ -161,11 +161,18 @@ def _feasible(path, overrides, robot, strict=False, seed=None, scene_params=None
         raise _Exit(f"chamfer: unknown robot {robot!r} (known: {', '.join(_robots())})")
     try:
         return feasibility.refused(task, robot, seed, scene_params, strict)
-    except (OSError, ValueError) as e:  # the robot cannot be built (its calibration files, ...)
-        from .scene_check import located
+    except (KeyError, ValueError, RuntimeError, OSError) as e:  # the scene or robot cannot be built
+        raise _cannot_build(task, e, "robot" if isinstance(e, OSError) else None) from None
 
-        err = located(task, e, "robot")
-        raise _Exit(f"{err.file}:{err.line}:{err.col}: cannot build the run: {err.message}") from None
+
+def _cannot_build(task, e: Exception, where: str | None = None) -> "_Exit":
+    """The scene or robot refused the task's parameters (a start pose out of reach, a
+    pre-flight interpenetration, a degenerate geometry, its calibration files): one line."""
+    from .scene_check import located
+
+    err = located(task, e, where or ("start" if "interpenetration" in str(e) else "scene"))
+    msg = " ".join(str(err.message).split())  # MuJoCo's messages span lines
+    return _Exit(f"{err.file}:{err.line}:{err.col}: cannot build the run: {msg}")
 
 
 def _robots():
@@ -180,8 +187,8 @@ def _refuse_infeasible(path, overrides, robot, seed=None, scene_params=None) -> 
     errors, warnings = _feasible(path, overrides, robot, False, seed, scene_params)
     for w in warnings:
         print(w, file=sys.stderr)
-    if errors:
-        raise _Exit("\n".join(errors))
+    if errors:  # one line each (MuJoCo's and the IK's messages span lines)
+        raise _Exit("\n".join(" ".join(e.split()) for e in errors))
 
 
 def cmd_schema(args) -> int:
@@ -261,13 +268,8 @@ def cmd_run(args) -> int:
                   inject=scenario.inject if scenario else (),
                   scene_params=scenario.params if scenario else None)
     except (KeyError, ValueError, RuntimeError, OSError) as e:
-        # The scene or robot refused the task's parameters (unknown fixture parameter,
-        # a start pose out of reach, a pre-flight interpenetration): point at the scene.
-        from .scene_check import located
-
         telemetry.close()
-        err = located(task, e, "start" if "interpenetration" in str(e) else "scene")
-        raise _Exit(f"{err.file}:{err.line}:{err.col}: cannot build the run: {err.message}") from None
+        raise _cannot_build(task, e) from None
     if args.serve is not None:  # the page first: a browser can watch the run live
         from .serve import start_web_viewer
 

@@ -532,3 +532,14 @@ def test_a_task_that_loads_runs_without_traceback_nan_torque_or_false_accept(val
         dx, dy = np.subtract(result.final_pose[:2], t["hole_offset"][:2])
         assert math.hypot(dx, dy) <= t["radial_clearance"] + 1e-3
         assert result.final_pose[2] < 0
+
+
+@pytest.mark.parametrize("old,new", [
+    ("hole_diameter: 58 mm", "hole_diameter: -58 mm"),                 # MuJoCo refuses the geometry
+    ("position_uncertainty: 15 mm", "position_uncertainty: 1e30 mm"),  # the pre-flight refuses it
+    ("z: 25 mm", "z: 1e30 mm"),                                        # out of reach
+])
+def test_a_scene_that_cannot_be_built_is_one_located_line(old, new, tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    rc, line = one_line(capsys, ["run", _write(tmp_path, edit(old, new))])
+    assert rc == 2 and LOCATED.match(line), line
