@@ -636,7 +636,10 @@ def main(argv: list[str] | None = None) -> int:
                    help="override a task variable or parameter")
     p.set_defaults(func=cmd_graph)
 
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as e:  # a bad argument (one line already printed), or --help
+        return e.code if isinstance(e.code, int) else EXIT_USAGE
     try:
         if isinstance(getattr(args, "task", None), str):  # run, sweep, graph, servo: a name is an example
             args.task = str(_task_path(args.task))

@@ -398,11 +398,7 @@ CLI_CASES = {
 def test_a_hostile_command_line_is_one_line_exit_2(case, tmp_path, capsys, no_hang, monkeypatch):
     monkeypatch.chdir(tmp_path)
     _write(tmp_path, BASE)
-    try:
-        rc, line = one_line(capsys, CLI_CASES[case])
-    except SystemExit as e:  # argparse exits itself, after printing its one line
-        rc, line = e.code, capsys.readouterr().err.strip()
-        assert len(line.splitlines()) == 1 and "Traceback" not in line, line
+    rc, line = one_line(capsys, CLI_CASES[case])
     assert rc == 2, line
     assert list(tmp_path.glob("runs/*")) == []  # refused before any work
 
