@@ -469,7 +469,7 @@ def _task_with(values: dict[str, float]) -> str:
     return text
 
 
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=60, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(values=st.dictionaries(st.sampled_from(sorted(FIELDS)), NUMBERS, min_size=1, max_size=4))
 def test_any_numbers_in_any_numeric_fields_load_or_give_one_located_line(values, tmp_path):
     p = _write(tmp_path, _task_with(values))
@@ -496,7 +496,7 @@ def _check_loaded(task):
         assert all(math.isfinite(v) for v in b.params.values() if isinstance(v, float))
 
 
-@settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=6, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(values=st.dictionaries(st.sampled_from(["stiffness", "damping", "press_force", "state_damping",
                                                "threshold", "start", "force_axis", "speed"]),
                               NUMBERS, min_size=1, max_size=3))
