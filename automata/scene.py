@@ -113,7 +113,7 @@ def _file(ctx: Ctx, scene: MDict, which: str, keys, sc: SceneSpec) -> dict:
         raise loc.error(f"scene {which} {src} {name!r}: no such file ({path})")
     out["path"] = str(path)
     units = m.get("units", "m")
-    if units not in UNITS:
+    if not isinstance(units, str) or units not in UNITS:
         raise ctx.val_loc(m, "units").error(
             f"scene {which} units must be one of {', '.join(UNITS)}, got {show(units)}{suggest(units, UNITS)}")
     out["scale"] = UNITS[units]
