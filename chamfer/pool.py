@@ -214,8 +214,12 @@ class Ray:
                         result = Failed(_ray_reason(e))
                     yield i, result
         finally:
-            for ref in refs:   # Ctrl-C or the caller stopped early: cancel the rest
-                ray.cancel(ref, force=True)
+            # Ctrl-C or the caller stopped early: the outstanding trials are not cancelled
+            # one by one. ray.cancel(force=True) races a trial finishing at that moment and
+            # Ray aborts the driver (RAY_CHECK "Tried to complete task that was not
+            # pending", still in 2.61); close() disconnects the driver instead, and the
+            # cluster kills the workers of a job whose driver has gone.
+            refs.clear()
 
     def close(self) -> None:
         self._ray.shutdown()
