@@ -28,7 +28,8 @@ ACTIONS = {"description": "assignments (z0 = z, layer += 1) and reset(state)",
            "oneOf": [{"type": "string"}, {"type": "array", "items": {"type": "string"}}]}
 
 
-LAW_NAMES = [*laws.LAWS, *laws.ALIASES]
+def _law_names() -> list[str]:
+    return [*laws.LAWS, *laws.ALIASES]
 
 
 def _law_param(p) -> dict:
@@ -40,8 +41,9 @@ def _law_param(p) -> dict:
     return dict(VALUE, description=f"{p.doc} ({p.quantity})")
 
 
-# every law's parameters (the loader checks them against the law named by ``type``)
-LAW_PARAMS = {k: _law_param(p) for law in laws.LAWS for k, p in laws.params_of(law).items()}
+def _law_params() -> dict:
+    """Every law's parameters (the loader checks them against the law named by ``type``)."""
+    return {k: _law_param(p) for law in laws.LAWS for k, p in laws.params_of(law).items()}
 
 
 def _obj(props: dict, required=(), extra=False) -> dict:
@@ -102,7 +104,7 @@ def task_schema() -> dict:
                   "states": {"type": "object", "additionalProperties": {"$ref": "#/$defs/state"}},
                   "initial": {"oneOf": [{"type": "string"}, {"type": "array", "items": choice}]},
                   "entry": ACTIONS, "exit": ACTIONS,
-                  "controller": {"enum": LAW_NAMES}})
+                  "controller": {"enum": _law_names()}})
     assert set(state["properties"]) == set(STATE_KEYS)
     expect = _obj({"outcome": {"enum": ["accept", "fault"]}, "time_below": VALUE,
                    "peak_force_below": VALUE, "visited": {"type": "array", "items": {"type": "string"}},
@@ -127,8 +129,8 @@ def task_schema() -> dict:
         "name": {"type": "string"},
         "description": {"type": "string"},
         "robot": {"enum": [*robots.ROBOTS, *robots.ALIASES]},
-        "controller": _obj({"type": {"enum": LAW_NAMES}, "stiffness": _axes(),
-                            "damping": _axes(), "params": _obj(LAW_PARAMS)} | LAW_PARAMS,
+        "controller": _obj({"type": {"enum": _law_names()}, "stiffness": _axes(),
+                            "damping": _axes(), "params": _obj(_law_params())} | _law_params(),
                            required=("type", "stiffness", "damping")),
         "scene": _obj({"fixture": {"type": "string"}, "seed": {"type": "integer"},
                        "params": {"type": "object", "additionalProperties": VALUE}}),

@@ -63,6 +63,17 @@ def _param_rows(params: dict) -> list[str]:
     return rows
 
 
+def _doc_of(obj) -> str:
+    """The first paragraph of a class's docstring, or of its module's."""
+    return _first_paragraph(getattr(obj, "__doc__", None) or
+                            getattr(sys.modules.get(getattr(obj, "__module__", "")), "__doc__", ""))
+
+
+def _section(name: str, doc: str, params: dict, none: str = "No parameters.") -> list[str]:
+    """One registered name: its heading, what it does, its parameter table."""
+    return [f"## `{name}`", "", doc, "", *(_param_rows(params) if params else [none]), ""]
+
+
 def skills_page() -> str:
     from chamfer.skills import MODIFIERS, REGISTRY
 
@@ -72,15 +83,11 @@ def skills_page() -> str:
            "SI after loading. Every skill raises the built-in event `done` when it has run "
            "its course.", ""]
     for name in sorted(REGISTRY):
-        cls = REGISTRY[name]
-        out += [f"## `{name}`", "", _first_paragraph(cls.__doc__ or sys.modules[cls.__module__].__doc__), ""]
-        out += (_param_rows(cls.params) if cls.params else ["No parameters."]) + [""]
+        out += _section(name, _doc_of(REGISTRY[name]), REGISTRY[name].params)
     out += ["# Modifiers", "", "Added on top of any skill's attractor: a behaviour's key next to `skill:` "
             "(`wiggle: {axis: rz, amplitude: 2 deg, frequency: 3 Hz}`).", ""]
     for name in sorted(MODIFIERS):
-        cls = MODIFIERS[name]
-        out += [f"## `{name}`", "", _first_paragraph(cls.__doc__ or sys.modules[cls.__module__].__doc__), ""]
-        out += _param_rows(cls.params) + [""]
+        out += _section(name, _doc_of(MODIFIERS[name]), MODIFIERS[name].params)
     return "\n".join(out)
 
 
@@ -137,27 +144,18 @@ def _robot_axes() -> dict[str, tuple[str, ...]]:
     return out
 
 
-def _law_params(cls) -> dict:
-    """The law's declared parameters (chamfer/laws.py), its own first."""
-    from chamfer.laws import COMMON, LAWS
-
-    return LAWS[cls.name].params | COMMON
-
-
 def controllers_page() -> str:
-    from chamfer.controllers import ALIASES, REGISTRY
+    from chamfer import laws
 
     out = ["# Controllers", "",
            "A task file names its law in `controller: {type: NAME, …}` (or a state's own "
            "`controller:`); `--controller NAME` runs everything under one law. "
            "See [controllers](../controllers.md) for what each law is.", ""]
-    if ALIASES:
-        out += ["Aliases: " + ", ".join(f"`{a}` → `{n}`" for a, n in sorted(ALIASES.items())) + ".", ""]
-    for name in sorted(REGISTRY):
-        cls = REGISTRY[name]
-        out += [f"## `{name}`", "", _first_paragraph(cls.__doc__ or sys.modules[cls.__module__].__doc__), ""]
-        params = _law_params(cls)
-        out += (_param_rows(params) if params else ["No parameters beyond the common ones."]) + [""]
+    if laws.ALIASES:
+        out += ["Aliases: " + ", ".join(f"`{a}` → `{n}`" for a, n in sorted(laws.ALIASES.items())) + ".", ""]
+    for name in sorted(laws.LAWS):
+        law = laws.LAWS[name]
+        out += _section(name, law.doc, law.params | laws.common(), "No parameters beyond the common ones.")
     return "\n".join(out)
 
 
@@ -186,12 +184,10 @@ def fixtures_page() -> str:
            "Built-in fixtures a task file names in `scene: {fixture: NAME, params: {…}}`.", ""]
     for name in sorted(FIXTURES):
         builder = FIXTURES[name]
-        doc = _first_paragraph(getattr(builder, "__doc__", None) or
-                               getattr(sys.modules.get(getattr(builder, "__module__", "")), "__doc__", ""))
-        out += [f"## `{name}`", "", doc, ""]
         params = getattr(builder, "params", None)
-        if isinstance(params, dict) and params and all(hasattr(p, "quantity") for p in params.values()):
-            out += _param_rows(params) + [""]
+        if not (isinstance(params, dict) and all(hasattr(p, "quantity") for p in params.values())):
+            params = {}
+        out += _section(name, _doc_of(builder), params, "")
     return "\n".join(out)
 
 

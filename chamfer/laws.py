@@ -1,116 +1,206 @@
 """The control laws as a task file names them: their names, aliases and declared
-parameters, without the laws themselves (they need a robot model; this does not).
+parameters, read from the laws' own declarations without needing the laws' dependencies.
 
-The loader checks ``controller:`` against these declarations (a misspelt parameter is
-an error with a suggestion, a value must have the declared quantity), the CLI resolves
-``--controller`` through the same ``canonical``, and ``controllers.REGISTRY`` maps each
-name to its class; tests/test_controllers_laws.py checks that every declaration matches
-its law's keyword arguments, so the table and the code cannot drift apart. A new law:
-its file in ``controllers/``, its entry here, its line in ``controllers.REGISTRY``.
+A law declares itself in its class (``controllers/*.py``): ``name``, ``params`` (each a
+``Param``: quantity, default, description), ``cite``, ``aliases``; ``controllers.LAWS``
+lists the laws, one ``"module:Class"`` line each. The loader checks ``controller:``
+against these declarations (a misspelt parameter is an error with a suggestion, a value
+must have the declared quantity), the CLI resolves ``--controller`` through the same
+``canonical``, the schema and the docs list them.
+
+The laws need pinocchio; the task program (automata) must not load it. So when
+``chamfer.controllers`` is not imported, this module reads the declarations from the
+laws' source (``ast``: literal values and ``Param(...)`` calls only), and once it is
+imported it reads the live registry, which also holds a law a script registered
+(``REGISTRY[MyLaw.name] = MyLaw``). tests/test_extending.py checks that both readings
+agree, tests/test_declarations.py that every declaration matches its law's keyword
+arguments.
 """
 
 from __future__ import annotations
 
+import ast
+import inspect
+import sys
+from collections.abc import Mapping
 from dataclasses import dataclass, field
+from functools import lru_cache
+from importlib.util import find_spec
+from pathlib import Path
 
 from .params import Param
+
+PACKAGE = "chamfer.controllers"
 
 
 @dataclass(frozen=True)
 class Law:
     name: str
-    cite: str                          # where the law is written down (docs/references.md)
-    params: dict[str, Param] = field(default_factory=dict)
-    doc: str = ""
+    cite: str = ""                     # where the law is written down (docs/references.md)
+    params: dict[str, Param] = field(default_factory=dict)  # its own, beyond COMMON
+    doc: str = ""                      # the first paragraph of its docstring
+    aliases: tuple[str, ...] = ()
 
 
-FRICTION_MODES = ("none", "torque", "velocity", "blend")
+def _first_paragraph(doc: str | None) -> str:
+    return " ".join(inspect.cleandoc(doc or "").split("\n\n")[0].split())
 
-# Every law's parameters (controllers/base.py); the default friction mode is the law's.
-COMMON = {
-    "friction_mode": Param("choice", None, "Coulomb compensation: none, in the torque direction, the "
-                           "velocity direction, or blended (002 §3.3); default: the law's", FRICTION_MODES),
-    "friction_threshold": Param("number", 0.02, "the blend's threshold joint velocity (rad/s or m/s; 002 Fig. 3.4)"),
-    "torque_rate": Param("number", None, "slew limit on the joint torques (N·m/s per joint); none by default"),
-}
 
-_NULLSPACE = {
-    "nullspace_stiffness": Param("rot_stiffness", 5.0, "posture spring of a redundant arm's null space"),
-    "nullspace_damping": Param("rot_damping", 1.0, "posture damper of a redundant arm's null space"),
-}
+# --- the live registry -------------------------------------------------------------
 
-LAWS: dict[str, Law] = {law.name: law for law in (
-    Law("nac", "004 eq. 4.1-4.5", {
-        "springs": Param("choice", "model", "springs from the attractor to the model (eq. 4.5) or the robot (eq. 4.1)",
-                         ("model", "robot")),
-        "servo_bandwidth": Param("frequency", 8.0, "joint servo to the model: each joint a critically "
-                                 "damped loop at this bandwidth (eq. 4.4)"),
-        "servo_damping": Param("number", 1.0, "the joint servo's damping ratio"),
-        "friction_velocity": Param("number", 0.01, "the Coulomb feed-forward's smoothing velocity (rad/s, m/s)"),
-        "max_model_lead": Param("number", 0.05, "how far the model may lead the robot (rad, m): anti wind-up"),
-        "exact_model_lead": Param("number", 5e-3, "model lead (rad, m) beyond which its kinematics are "
-                                  "evaluated exactly, not to first order"),
-    }, "natural admittance control"),
-    Law("implicit", "004 §4.3", {}, "implicit force control: springs to the robot, no model"),
-    Law("stiffness", "001 eq. 15.5-15.6", {}, "active stiffness control in joint space"),
-    Law("impedance", "001 eq. 15.9", {}, "Cartesian impedance through the Jacobian transpose"),
-    Law("impedance_ff", "001 eq. 15.13/15.16", {
-        "nullspace_damping": _NULLSPACE["nullspace_damping"],
-    }, "impedance with force feedback and inertia shaping"),
-    Law("opspace", "002 eq. 3.11-3.14", dict(_NULLSPACE), "operational-space impedance"),
-    Law("current_impedance", "002 eq. 3.11-3.16", {
-        "hold_stiffness": Param("rot_stiffness", 100.0, "spring holding the rotations the task leaves free"),
-        "hold_damping": Param("rot_damping", 1.0, "damper on the held rotations"),
-        "nullspace_stiffness": Param("rot_stiffness", 0.2, "posture spring of the null space"),
-        "nullspace_damping": Param("rot_damping", 0.1, "posture damper of the null space"),
-        "hold_rotations": Param("bool", True, "hold the rotations the task's axes leave free"),
-        "stability": Param("number", 0.3, "fraction of the stable stiffness the law may use"),
-        "friction_scale": Param("number", 1.0, "share of the calibrated Coulomb friction compensated"),
-        "friction_threshold": Param("number", 0.007, "joint velocity (rad/s) from which a joint counts as moving"),
-        "torque_band": Param("number", 0.001, "the torque direction's smoothing, as a fraction of the friction"),
-        "friction_load": Param("bool", True, "compensate in the direction of the sensed joint load"),
-        "load_speed": Param("number", 0.02, "joint speed (rad/s) below which the load sets the direction"),
-        "load_deadband": Param("number", 0.05, "joint load (N·m) below which it sets no direction"),
-    }, "current-based impedance of a 6-DOF arm without a wrist sensor (rotations held)"),
-    Law("hybrid", "001 eq. 15.21, 15.26", {
-        "projection": Param("choice", "pinv", "force/position selection through (SJ)+ (15.26) or J^-1 S",
-                            ("pinv", "jinv")),
-        "position_bandwidth": Param("frequency", 4.0, "the position loop's bandwidth"),
-        "position_damping": Param("number", 1.0, "the position loop's damping ratio"),
-        "force_gain": Param("number", 0.5, "proportional gain on the force error"),
-        "force_integral": Param("number", 5.0, "integral gain on the force error (1/s)"),
-        "integral_limit": Param("force", 50.0, "bound of the force error's integral"),
-        "singular_damping": Param("number", 1e-6, "damping of the pseudo-inverse near a singularity"),
-    }, "hybrid position/force control"),
-    Law("external", "001 eq. 15.28", {
-        "env_stiffness": Param("stiffness", None, "the environment's stiffness, if known"),
-        "force_gain": Param("number", 0.5, "proportional gain on the force error"),
-        "force_integral": Param("number", 5.0, "integral gain on the force error (1/s)"),
-        "max_offset": Param("length", 0.05, "bound of the attractor offset the force loop makes"),
-    }, "external hybrid control: a force loop around impedance"),
-    Law("position", "computed torque baseline", {
-        "bandwidth": Param("frequency", 5.0, "the joint loop's bandwidth"),
-        "damping_ratio": Param("number", 1.0, "the joint loop's damping ratio"),
-    }, "computed-torque position control (no compliance: a baseline)"),
-)}
+def _live():
+    """``chamfer.controllers`` if it is (fully) imported, else None."""
+    mod = sys.modules.get(PACKAGE)
+    return mod if mod is not None and hasattr(mod, "REGISTRY") else None
 
-# Other names the literature uses for a law (004 writes "IFC" for implicit force control).
-ALIASES = {"ifc": "implicit"}
+
+def _law_of(cls) -> Law:
+    doc = cls.__doc__ or getattr(sys.modules.get(cls.__module__), "__doc__", "")
+    return Law(cls.name, cls.cite, dict(cls.params), _first_paragraph(doc),
+               tuple(cls.__dict__.get("aliases", ())))
+
+
+# --- the same declarations read from the source -------------------------------------
+
+class _Module:
+    """One module of the controllers package, parsed: its classes, its top-level
+    assignments and what it imports from its siblings."""
+
+    def __init__(self, path: Path):
+        self.tree = ast.parse(path.read_text(), str(path))
+        self.path = path
+        self.classes = {n.name: n for n in self.tree.body if isinstance(n, ast.ClassDef)}
+        self.assigns = _assigns(self.tree.body)
+        self.imports = {a.asname or a.name: (n.module, a.name) for n in self.tree.body
+                        if isinstance(n, ast.ImportFrom) and n.level == 1 and n.module for a in n.names}
+
+    def value(self, node: ast.expr):
+        """A declaration's value: literals, tuples, lists, dicts and ``Param(...)``;
+        a name is a top-level assignment of this module."""
+        if isinstance(node, ast.Constant):
+            return node.value
+        if isinstance(node, (ast.Tuple, ast.List)):
+            items = [self.value(e) for e in node.elts]
+            return tuple(items) if isinstance(node, ast.Tuple) else items
+        if isinstance(node, ast.Dict):
+            return {self.value(k): self.value(v) for k, v in zip(node.keys, node.values)}
+        if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub):
+            return -self.value(node.operand)
+        if isinstance(node, ast.Name) and node.id in self.assigns:
+            return self.value(self.assigns[node.id])
+        if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id == "Param":
+            return Param(*map(self.value, node.args), **{k.arg: self.value(k.value) for k in node.keywords})
+        raise ValueError(f"{self.path.name}:{node.lineno}: a law's declaration must be literal values "
+                         f"and Param(...), got {ast.unparse(node)!r}")
+
+
+def _assigns(body) -> dict[str, ast.expr]:
+    out = {}
+    for n in body:
+        if isinstance(n, ast.Assign) and len(n.targets) == 1 and isinstance(n.targets[0], ast.Name):
+            out[n.targets[0].id] = n.value
+        elif isinstance(n, ast.AnnAssign) and isinstance(n.target, ast.Name) and n.value is not None:
+            out[n.target.id] = n.value
+    return out
+
+
+@lru_cache(maxsize=1)
+def _source() -> tuple[dict[str, Law], dict[str, Param]]:
+    init = Path(find_spec(PACKAGE).origin)  # finds the package without importing it
+    folder = init.parent
+    modules: dict[str, _Module] = {}
+
+    def module(name: str) -> _Module:
+        if name not in modules:
+            modules[name] = _Module(folder / f"{name}.py")
+        return modules[name]
+
+    def attribute(mod: _Module, cls: str, key: str, inherit=True):
+        """A class attribute as Python would find it: the class's own, else its base's."""
+        node = mod.classes[cls]
+        own = _assigns(node.body)
+        if key in own:
+            return mod.value(own[key])
+        for base in node.bases if inherit else ():
+            if isinstance(base, ast.Name) and base.id in mod.classes:
+                return attribute(mod, base.id, key)
+            if isinstance(base, ast.Name) and base.id in mod.imports:
+                sibling, name = mod.imports[base.id]
+                return attribute(module(sibling), name, key)
+        return None
+
+    registry = _Module(init)
+    laws = {}
+    for entry in registry.value(registry.assigns["LAWS"]):
+        name, cls = entry.split(":")
+        mod = module(name)
+        doc = ast.get_docstring(mod.classes[cls]) or ast.get_docstring(mod.tree)
+        law = Law(attribute(mod, cls, "name"), attribute(mod, cls, "cite") or "",
+                  dict(attribute(mod, cls, "params") or {}), _first_paragraph(doc),
+                  tuple(attribute(mod, cls, "aliases", inherit=False) or ()))
+        laws[law.name] = law
+    base = module("base")
+    return laws, base.value(base.assigns["COMMON"])
+
+
+# --- what the loader, the CLI, the schema and the docs read ---------------------------
+
+def declared() -> dict[str, Law]:
+    """Every law, by name: the live registry once the laws are imported, else their source."""
+    live = _live()
+    if live is None:
+        return _source()[0]
+    return {name: _law_of(cls) for name, cls in live.REGISTRY.items()}
+
+
+def common() -> dict[str, Param]:
+    """The parameters every law takes (``controllers/base.py`` ``COMMON``)."""
+    live = _live()
+    return dict(live.base.COMMON) if live is not None else _source()[1]
+
+
+def aliases() -> dict[str, str]:
+    """Other names for a law (004 writes IFC for implicit force control) -> its name."""
+    return {a: law.name for law in declared().values() for a in law.aliases}
+
+
+class _View(Mapping):
+    """A read-only mapping that reads the declarations afresh on each use."""
+
+    def __init__(self, read):
+        self._read = read
+
+    def __getitem__(self, key):
+        return self._read()[key]
+
+    def __iter__(self):
+        return iter(self._read())
+
+    def __len__(self):
+        return len(self._read())
+
+    def __repr__(self):
+        return repr(self._read())
+
+
+LAWS: Mapping[str, Law] = _View(declared)
+ALIASES: Mapping[str, str] = _View(aliases)
+COMMON: Mapping[str, Param] = _View(common)
 
 
 def canonical(name: str) -> str:
     """The registry name of a law given its name or an alias; KeyError if unknown."""
-    name = ALIASES.get(name, name)
-    if name not in LAWS:
+    name = aliases().get(name, name)
+    if name not in declared():
         raise KeyError(name)
     return name
 
 
 def params_of(name: str) -> dict[str, Param]:
-    """Every parameter a task may give the law ``name`` (its own and the common ones)."""
-    return COMMON | LAWS[canonical(name)].params
+    """Every parameter a task may give the law ``name`` (the common ones and its own)."""
+    return common() | declared()[canonical(name)].params
 
 
 def known() -> str:
     """The laws and aliases, for a message."""
-    return ", ".join([*LAWS, *(f"{a} (= {n})" for a, n in ALIASES.items())])
+    return ", ".join([*declared(), *(f"{a} (= {n})" for a, n in aliases().items())])

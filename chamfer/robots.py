@@ -2,10 +2,9 @@
 controls, the robot model its scenes are built with, and the adapter's factory, without
 importing the adapter (it needs MuJoCo and pinocchio; the loader does not).
 
-``hardware.ROBOTS`` maps each name to its factory from this table; the Kinova adapter
-takes its axes from here, the AdeptOne's come from its identification file
-(scenes/adeptone.yaml), and tests/test_hardware_*.py check that each built robot has the
-axes declared here. ``resolve`` is the one way from what a user wrote to a robot: the
+``hardware.ROBOTS`` maps each name to its factory from this table; both adapters take
+their task axes from here (the one place they are written), and
+tests/test_declarations.py checks that each built robot has them. ``resolve`` is the one way from what a user wrote to a robot: the
 loader and the CLI both use it, so a name is accepted or refused the same way by both.
 """
 

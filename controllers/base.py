@@ -2,7 +2,10 @@
 
 Controllers know a pinocchio model of the robot, never a backend. Every law sees the
 same inputs each tick, so a task file (and a state) can switch laws without touching
-anything else. A new law is one file plus one line in ``controllers.REGISTRY``.
+anything else. A new law is one file plus one line in ``controllers.REGISTRY``: the
+class declares its name, its task-file parameters (``params``: quantity, default,
+description) and where it is written down (``cite``); chamfer/laws.py reads those
+declarations for the loader, the schema and the docs (docs/extending.md).
 
 Shared parts live here: effort and torque-rate limits, friction compensation in the
 torque direction, the velocity direction, or blended below a threshold velocity (002
@@ -22,10 +25,21 @@ from typing import ClassVar
 import numpy as np
 import pinocchio as pin
 
+from chamfer.params import Param
+
 from .behaviour import Behaviour
 from .kinematics import Kinematics
 
 FRICTION_MODES = ("none", "torque", "velocity", "blend")
+
+# Every law's parameters (the keyword arguments of ``Controller.__init__``); the default
+# friction mode is the law's own ``default_friction_mode``.
+COMMON = {
+    "friction_mode": Param("choice", None, "Coulomb compensation: none, in the torque direction, the "
+                           "velocity direction, or blended (002 §3.3); default: the law's", FRICTION_MODES),
+    "friction_threshold": Param("number", 0.02, "the blend's threshold joint velocity (rad/s or m/s; 002 Fig. 3.4)"),
+    "torque_rate": Param("number", None, "slew limit on the joint torques (N·m/s per joint); none by default"),
+}
 
 
 def per_axis(value, n: int, name: str) -> np.ndarray:
@@ -50,7 +64,10 @@ class Controller(ABC):
     of 002 Fig. 3.4), ``torque_rate`` (N·m/s per joint, optional slew limit).
     """
 
-    name: ClassVar[str]
+    name: ClassVar[str]                       # what a task file writes: ``controller: {type: NAME}``
+    cite: ClassVar[str] = ""                  # where the law is written down (docs/references.md)
+    params: ClassVar[dict[str, Param]] = {}   # its own keyword arguments as a task file sets them
+    aliases: ClassVar[tuple[str, ...]] = ()   # other names the literature uses for it
     default_friction_mode: ClassVar[str] = "none"
 
     def __init__(self, model: pin.Model, kin: Kinematics, dt: float,
@@ -63,7 +80,6 @@ class Controller(ABC):
         self.friction = np.asarray(friction, dtype=float)
         self.effort_limit = np.asarray(effort_limit, dtype=float)
         self.data = model.createData()
-        self.params = params
         self.friction_mode = friction_mode or self.default_friction_mode
         if self.friction_mode not in FRICTION_MODES:
             raise ValueError(f"friction_mode must be one of {FRICTION_MODES}")

@@ -35,7 +35,7 @@ the limit makes it 0.06; x and y move 0.35 kg at the tool, so 300 N s/m becomes 
 import numpy as np
 import pinocchio as pin
 
-from .base import Controller, per_axis
+from .base import Controller, Param, per_axis
 
 
 class CurrentImpedance(Controller):
@@ -156,3 +156,18 @@ class CurrentImpedance(Controller):
             tau += self.friction_compensation(Jc.T @ pos, dq, held)
         tau += self.gravity(q)
         return self.clip(tau)
+    cite = "002 eq. 3.11-3.16"
+    params = {
+        "hold_stiffness": Param("rot_stiffness", 100.0, "spring holding the rotations the task leaves free"),
+        "hold_damping": Param("rot_damping", 1.0, "damper on the held rotations"),
+        "nullspace_stiffness": Param("rot_stiffness", 0.2, "posture spring of the null space"),
+        "nullspace_damping": Param("rot_damping", 0.1, "posture damper of the null space"),
+        "hold_rotations": Param("bool", True, "hold the rotations the task's axes leave free"),
+        "stability": Param("number", 0.3, "fraction of the stable stiffness the law may use"),
+        "friction_scale": Param("number", 1.0, "share of the calibrated Coulomb friction compensated"),
+        "friction_threshold": Param("number", 0.007, "joint velocity (rad/s) from which a joint counts as moving"),
+        "torque_band": Param("number", 0.001, "the torque direction's smoothing, as a fraction of the friction"),
+        "friction_load": Param("bool", True, "compensate in the direction of the sensed joint load"),
+        "load_speed": Param("number", 0.02, "joint speed (rad/s) below which the load sets the direction"),
+        "load_deadband": Param("number", 0.05, "joint load (N·m) below which it sets no direction"),
+    }

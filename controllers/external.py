@@ -20,7 +20,7 @@ reference cannot run away in free space, default 0.05).
 
 import numpy as np
 
-from .base import Controller
+from .base import Controller, Param
 
 
 class ExternalHybrid(Controller):
@@ -68,3 +68,10 @@ class ExternalHybrid(Controller):
             tau += self.friction_compensation(kin.J.T @ np.where(fa, 0.0, f), dq)
         tau += self.gravity(q)
         return self.clip(tau)
+    cite = "001 eq. 15.28"
+    params = {
+        "env_stiffness": Param("stiffness", None, "the environment's stiffness, if known"),
+        "force_gain": Param("number", 0.5, "proportional gain on the force error"),
+        "force_integral": Param("number", 5.0, "integral gain on the force error (1/s)"),
+        "max_offset": Param("length", 0.05, "bound of the attractor offset the force loop makes"),
+    }

@@ -28,7 +28,7 @@ Hollerbach showed unstable on revolute arms: kept for that demonstration only.
 import numpy as np
 import pinocchio as pin
 
-from .base import Controller
+from .base import Controller, Param
 
 
 class HybridPositionForce(Controller):
@@ -91,3 +91,14 @@ class HybridPositionForce(Controller):
         tau += J.T @ (fcmd * fa)
         tau += self.gravity(q)
         return self.clip(tau)
+    cite = "001 eq. 15.21, 15.26"
+    params = {
+        "projection": Param("choice", "pinv", "force/position selection through (SJ)+ (15.26) or J^-1 S",
+                            ("pinv", "jinv")),
+        "position_bandwidth": Param("frequency", 4.0, "the position loop's bandwidth"),
+        "position_damping": Param("number", 1.0, "the position loop's damping ratio"),
+        "force_gain": Param("number", 0.5, "proportional gain on the force error"),
+        "force_integral": Param("number", 5.0, "integral gain on the force error (1/s)"),
+        "integral_limit": Param("force", 50.0, "bound of the force error's integral"),
+        "singular_damping": Param("number", 1e-6, "damping of the pseudo-inverse near a singularity"),
+    }

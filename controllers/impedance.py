@@ -28,3 +28,4 @@ class CartesianImpedance(Controller):
                 kin.J.T @ np.where(behaviour.force_axis, 0.0, f), dq)
         tau += self.gravity(q)
         return self.clip(tau)
+    cite = "001 eq. 15.9"

@@ -19,7 +19,7 @@ the diagonal of Λ_x at reset.
 import numpy as np
 import pinocchio as pin
 
-from .base import Controller, per_axis
+from .base import Controller, Param, per_axis
 
 
 class ImpedanceForceFeedback(Controller):
@@ -58,3 +58,7 @@ class ImpedanceForceFeedback(Controller):
             tau += self.friction_compensation(J.T @ np.where(behaviour.force_axis, 0.0, f), dq)
         tau += pin.nonLinearEffects(self.model, self.data, q, dq)
         return self.clip(tau)
+    cite = "001 eq. 15.13/15.16"
+    params = {
+        "nullspace_damping": Param("rot_damping", 1.0, "posture damper of a redundant arm's null space"),
+    }

@@ -16,3 +16,5 @@ from .impedance import CartesianImpedance
 class ImplicitForce(CartesianImpedance):
     name = "implicit"
     default_friction_mode = "none"
+    cite = "004 §4.3"
+    aliases = ("ifc",)  # 004 writes IFC for implicit force control

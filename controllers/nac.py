@@ -23,12 +23,24 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from .base import Controller
+from .base import Controller, Param
 from .kinematics import Kinematics
 
 
 class NAC(Controller):
     name = "nac"
+    cite = "004 eq. 4.1-4.5"
+    params = {
+        "springs": Param("choice", "model", "springs from the attractor to the model (eq. 4.5) or the robot (eq. 4.1)",
+                         ("model", "robot")),
+        "servo_bandwidth": Param("frequency", 8.0, "joint servo to the model: each joint a critically "
+                                 "damped loop at this bandwidth (eq. 4.4)"),
+        "servo_damping": Param("number", 1.0, "the joint servo's damping ratio"),
+        "friction_velocity": Param("number", 0.01, "the Coulomb feed-forward's smoothing velocity (rad/s, m/s)"),
+        "max_model_lead": Param("number", 0.05, "how far the model may lead the robot (rad, m): anti wind-up"),
+        "exact_model_lead": Param("number", 5e-3, "model lead (rad, m) beyond which its kinematics are "
+                                  "evaluated exactly, not to first order"),
+    }
 
     def __init__(self, model, kin, dt, friction, effort_limit, *,
                  springs: str = "model", servo_bandwidth: float = 8.0,

@@ -16,7 +16,7 @@ where it cannot disturb the task: it is what keeps a 6-DOF arm from drifting und
 
 import numpy as np
 
-from .base import Controller, per_axis
+from .base import Controller, Param, per_axis
 
 
 class OperationalSpaceImpedance(Controller):
@@ -50,3 +50,8 @@ class OperationalSpaceImpedance(Controller):
             tau += tau_f
         tau += self.gravity(q)
         return self.clip(tau)
+    cite = "002 eq. 3.11-3.14"
+    params = {
+        "nullspace_stiffness": Param("rot_stiffness", 5.0, "posture spring of a redundant arm's null space"),
+        "nullspace_damping": Param("rot_damping", 1.0, "posture damper of a redundant arm's null space"),
+    }

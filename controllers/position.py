@@ -11,12 +11,17 @@ stiff, non-compliant baseline the compliant laws are compared with.
 import numpy as np
 import pinocchio as pin
 
-from .base import Controller
+from .base import Controller, Param
 from .kinematics import JointTarget
 
 
 class PositionControl(Controller):
     name = "position"
+    cite = "a computed-torque baseline"
+    params = {
+        "bandwidth": Param("frequency", 5.0, "the joint loop's bandwidth"),
+        "damping_ratio": Param("number", 1.0, "the joint loop's damping ratio"),
+    }
 
     def __init__(self, model, kin, dt, friction, effort_limit, *, bandwidth=5.0,
                  damping_ratio=1.0, **params):

@@ -44,3 +44,4 @@ class ActiveStiffness(Controller):
         tau += J.T @ np.where(fa, b.force, 0.0)
         tau += self.gravity(q)
         return self.clip(tau)
+    cite = "001 eq. 15.5-15.6"

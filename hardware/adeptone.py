@@ -33,6 +33,7 @@ import numpy as np
 import pinocchio as pin
 import yaml
 
+from chamfer.robots import ROBOTS as ROBOT_SPECS
 from chamfer.scenes import preflight
 from chamfer.scenes.base import HERE as SCENES_DIR
 
@@ -193,7 +194,7 @@ def describe_adeptone(scene, identified: dict | None = None) -> RobotDescription
         raise ValueError(f"pinocchio model has no frame {scene.tool_site!r}")
     return RobotDescription(
         name="adeptone", model=model, tool_frame=model.getFrameId(scene.tool_site),
-        joints=JOINTS, axes=tuple(ident["axes"]), axis_rows=tuple(ident["axis_rows"]),
+        joints=JOINTS, axes=ROBOT_SPECS["adeptone"].axes, axis_rows=ROBOT_SPECS["adeptone"].axis_rows,
         effort_limit=ident["effort_limit"], friction=ident["friction"], identified=ident)
 
 

@@ -21,9 +21,6 @@ gravity_load: [0, 0, 51.15, 0]
 # Command limits the controller must respect. j1, j2: 004's software saturation.
 # j3: not reported in 004; nominal. j4: where its output saturates (identified).
 effort_limit: [38, 33, 200, 4.394]
-# Task axes and their rows in the 6-D LOCAL_WORLD_ALIGNED Jacobian [vx vy vz wx wy wz].
-axes: [x, y, z, rz]
-axis_rows: [0, 1, 2, 5]
 # Motor space (hardware/adeptone.py): z = psi3 + J34 psi4 with J34 = screw_lead / 2 pi.
 # 0.21 N m of 004's J4 gravity load over J3's 51 N gives J34 = 4.1e-3 m/rad (kinematics:
 # the design's, not identified).

@@ -4,7 +4,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from chamfer.controllers import NAC, Behaviour, ImplicitForce, Kinematics
+from chamfer.controllers import Behaviour, Kinematics
+from chamfer.controllers.implicit import ImplicitForce
+from chamfer.controllers.nac import NAC
 
 
 def one_axis(mass: float) -> tuple[pin.Model, int]:
