@@ -1,11 +1,14 @@
 """Detectors: read the tick's signals and raise named events.
 
-One class per kind, one REGISTRY line each. A class declares the task-file keys it
-takes (``keys``; ``marker`` picks the kind when ``kind:`` is not written), parses its
-options at load time (``parse``, with units and expressions checked and located), and at
-run time is instantiated once per state that uses it: ``reset(env)`` on entry of that
-state, ``update(env) -> bool`` every tick (True on the tick the event fires, once; it
-re-arms when its condition goes false), ``on`` its level (the condition holds now; what
+One class per kind, one REGISTRY line each; the interface and the parts the kinds share
+are in automata/detector_base.py, so a new kind is one file importing from there plus
+its line in REGISTRY (docs/extending.md). A class declares the task-file keys it takes
+(``keys``, or ``params`` with each key's quantity, default and description; ``marker``
+picks the kind when ``kind:`` is not written), parses its options at load time
+(``parse``, with units and expressions checked and located), and at run time is
+instantiated once per state that uses it: ``reset(env)`` on entry of that state,
+``update(env) -> bool`` every tick (True on the tick the event fires, once; it re-arms
+when its condition goes false), ``on`` its level (the condition holds now; what
 ``all``/``any`` combine), ``values`` the signal values it saw when it fired.
 
 Kinds (the task-file form, SI after loading):
@@ -32,115 +35,9 @@ signal with a first-order low-pass before the test; the filter restarts on state
 
 from __future__ import annotations
 
-import math
-from typing import Any, ClassVar
+from .detector_base import EPS, Detector, Held, Signal, hold_time, lowpass, quantity_expr
 
-_EPS = 1e-9  # float slack on hold times
-
-
-class Detector:
-    kind: ClassVar[str]
-    marker: ClassVar[str]            # a key that identifies this kind in a task file
-    keys: ClassVar[tuple[str, ...]]  # all keys it accepts
-    combination: ClassVar[bool] = False  # names other detectors (parsed after them)
-
-    def __init__(self, name: str, options: dict[str, Any]):
-        self.name = name
-        self.o = options
-        self.values: dict[str, float] = {}
-        self.on = False
-
-    @classmethod
-    def parse(cls, name: str, spec, ctx) -> dict[str, Any]:  # pragma: no cover
-        raise NotImplementedError
-
-    def reset(self, env: dict) -> None:
-        self.on = False
-
-    def update(self, env: dict) -> bool:  # pragma: no cover
-        raise NotImplementedError
-
-
-def _hold(ctx, spec, name) -> float:
-    hold = ctx.value(spec, "hold", "time", f"detector {name!r} hold") if "hold" in spec else 0.0
-    if hold < 0:
-        raise ctx.val_loc(spec, "hold").error("hold must not be negative")
-    return hold
-
-
-def _lowpass(ctx, spec, name) -> float | None:
-    if "lowpass" not in spec:
-        return None
-    fc = ctx.value(spec, "lowpass", "frequency", f"detector {name!r} lowpass")
-    if fc <= 0:
-        raise ctx.val_loc(spec, "lowpass").error("lowpass must be a positive frequency")
-    return fc
-
-
-class _Signal:
-    """A signal expression, optionally low-pass filtered (first order, cutoff ``fc``)."""
-
-    def __init__(self, expr, fc: float | None):
-        self.fn = expr.fn
-        self.fc = fc
-        self.y: float | None = None
-        self.t: float | None = None
-
-    def reset(self):
-        self.y = self.t = None
-
-    def __call__(self, env) -> float:
-        x = self.fn(env)
-        if self.fc is None:
-            return x
-        t = env["t"]
-        if self.y is None:
-            self.y = x
-        else:
-            self.y += (1.0 - math.exp(-2 * math.pi * self.fc * (t - self.t))) * (x - self.y)
-        self.t = t
-        return self.y
-
-
-class _Held(Detector):
-    """Common core: a level condition that must hold for ``hold`` before firing."""
-
-    def __init__(self, name, options):
-        super().__init__(name, options)
-        self.hold = options["hold"] - _EPS
-        self.names = tuple(sorted(options["names"]))
-        self.since: float | None = None
-        self.fired = False
-
-    def reset(self, env):
-        self.on = False
-        self.since = None
-        self.fired = False
-
-    def _record(self, env, extra) -> None:
-        v = {n: env[n] for n in self.names if isinstance(env.get(n), (int, float))}
-        v.update(extra)
-        self.values = v
-
-    def _step(self, env, cond: bool, extra) -> bool:
-        if not cond:
-            self.since = None
-            self.fired = self.on = False
-            return False
-        t = env["t"]
-        if self.since is None:
-            self.since = t
-        if t - self.since < self.hold:
-            return False
-        self.on = True
-        if self.fired:
-            return False
-        self.fired = True
-        self._record(env, dict(extra, held=t - self.since))
-        return True
-
-
-class Threshold(_Held):
+class Threshold(Held):
     kind = "threshold"
     marker = "signal"
     keys = ("signal", "above", "below", "hold", "hysteresis", "lowpass")
@@ -149,7 +46,7 @@ class Threshold(_Held):
     def parse(cls, name, spec, ctx):
         ctx.require(spec, "signal", f"detector {name!r}")
         side = ctx.one_of(spec, ("above", "below"), f"detector {name!r}")
-        sig = _quantity_expr(ctx, spec, "signal", name)
+        sig = quantity_expr(ctx, spec, "signal", name)
         thr = ctx.expr(spec, side, sig.kind, f"detector {name!r} {side}")
         hyst = 0.0
         if "hysteresis" in spec:
@@ -157,13 +54,13 @@ class Threshold(_Held):
                              f"detector {name!r} hysteresis", any_kind=sig.kind is None)
             if hyst < 0:
                 raise ctx.val_loc(spec, "hysteresis").error("hysteresis must not be negative")
-        return {"signal": sig, "threshold": thr, "above": side == "above", "hold": _hold(ctx, spec, name),
-                "hysteresis": hyst, "lowpass": _lowpass(ctx, spec, name),
+        return {"signal": sig, "threshold": thr, "above": side == "above", "hold": hold_time(ctx, spec, name),
+                "hysteresis": hyst, "lowpass": lowpass(ctx, spec, name),
                 "names": sig.names | thr.names}
 
     def __init__(self, name, options):
         super().__init__(name, options)
-        self.sig = _Signal(options["signal"], options["lowpass"])
+        self.sig = Signal(options["signal"], options["lowpass"])
         thr = options["threshold"]
         self.thr_const = thr.const
         self.thr = thr.fn
@@ -189,15 +86,7 @@ class Threshold(_Held):
         return self._step(env, True, {"signal": s, "threshold": thr})
 
 
-def _quantity_expr(ctx, spec, key, name):
-    e = ctx.expr(spec, key)
-    if e.kind in ("bool", "str", "list"):
-        raise ctx.val_loc(spec, key).error(
-            f"detector {name!r} {key} must be a quantity, got {'a boolean' if e.kind == 'bool' else 'a ' + e.kind}")
-    return e
-
-
-class Edge(_Held):
+class Edge(Held):
     kind = "edge"
     marker = "edge"
     keys = ("edge", "falls_from", "rises_from", "to", "hold", "lowpass")
@@ -206,19 +95,19 @@ class Edge(_Held):
     def parse(cls, name, spec, ctx):
         side = ctx.one_of(spec, ("falls_from", "rises_from"), f"detector {name!r}")
         ctx.require(spec, "to", f"detector {name!r}")
-        sig = _quantity_expr(ctx, spec, "edge", name)
+        sig = quantity_expr(ctx, spec, "edge", name)
         frm = ctx.expr(spec, side, sig.kind, f"detector {name!r} {side}")
         to = ctx.expr(spec, "to", sig.kind, f"detector {name!r} to")
         falls = side == "falls_from"
         if frm.const is not None and to.const is not None and (frm.const < to.const if falls else frm.const > to.const):
             raise ctx.val_loc(spec, "to").error(
                 f"detector {name!r}: 'to' must be {'below' if falls else 'above'} '{side}'")
-        return {"signal": sig, "from": frm, "to": to, "falls": falls, "hold": _hold(ctx, spec, name),
-                "lowpass": _lowpass(ctx, spec, name), "names": sig.names | frm.names | to.names}
+        return {"signal": sig, "from": frm, "to": to, "falls": falls, "hold": hold_time(ctx, spec, name),
+                "lowpass": lowpass(ctx, spec, name), "names": sig.names | frm.names | to.names}
 
     def __init__(self, name, options):
         super().__init__(name, options)
-        self.sig = _Signal(options["signal"], options["lowpass"])
+        self.sig = Signal(options["signal"], options["lowpass"])
         self.frm, self.to, self.falls = options["from"].fn, options["to"].fn, options["falls"]
         self.armed = False
         self.peak = 0.0
@@ -243,7 +132,7 @@ class Edge(_Held):
         return fired
 
 
-class Change(_Held):
+class Change(Held):
     kind = "change"
     marker = "change"
     keys = ("change", "from", "by", "beyond", "hold", "lowpass")
@@ -253,18 +142,18 @@ class Change(_Held):
         ctx.require(spec, "from", f"detector {name!r}")
         side = ctx.one_of(spec, ("by", "beyond"), f"detector {name!r}",
                           "'by' (signed) or 'beyond' (either way)")
-        sig = _quantity_expr(ctx, spec, "change", name)
+        sig = quantity_expr(ctx, spec, "change", name)
         ref = None
         if spec["from"] != "entry":
             ref = ctx.expr(spec, "from", sig.kind, f"detector {name!r} from")
         amount = ctx.expr(spec, side, sig.kind, f"detector {name!r} {side}")
         names = sig.names | amount.names | (ref.names if ref else frozenset())
         return {"signal": sig, "from": ref, "amount": amount, "signed": side == "by",
-                "hold": _hold(ctx, spec, name), "lowpass": _lowpass(ctx, spec, name), "names": names}
+                "hold": hold_time(ctx, spec, name), "lowpass": lowpass(ctx, spec, name), "names": names}
 
     def __init__(self, name, options):
         super().__init__(name, options)
-        self.sig = _Signal(options["signal"], options["lowpass"])
+        self.sig = Signal(options["signal"], options["lowpass"])
         self.ref = options["from"].fn if options["from"] is not None else None
         self.amount = options["amount"].fn
         self.signed = options["signed"]
@@ -286,7 +175,7 @@ class Change(_Held):
         return self._step(env, cond, {"signal": s, "from": ref, "change": d})
 
 
-class Stall(_Held):
+class Stall(Held):
     kind = "stall"
     marker = "stall"
     keys = ("stall", "below", "force", "above", "hold", "lowpass")
@@ -295,21 +184,21 @@ class Stall(_Held):
     def parse(cls, name, spec, ctx):
         for k in ("below", "force", "above"):
             ctx.require(spec, k, f"stall detector {name!r}")
-        speed = _quantity_expr(ctx, spec, "stall", name)
+        speed = quantity_expr(ctx, spec, "stall", name)
         if speed.kind not in (None, "speed", "angular_speed"):
             raise ctx.val_loc(spec, "stall").error(
                 f"detector {name!r}: stall needs a speed (such as norm(vx, vy, vz)), got {speed.kind}")
         below = ctx.expr(spec, "below", speed.kind, f"detector {name!r} below")
-        force = _quantity_expr(ctx, spec, "force", name)
+        force = quantity_expr(ctx, spec, "force", name)
         above = ctx.expr(spec, "above", force.kind, f"detector {name!r} above")
         return {"speed": speed, "below": below, "force": force, "above": above,
-                "hold": _hold(ctx, spec, name), "lowpass": _lowpass(ctx, spec, name),
+                "hold": hold_time(ctx, spec, name), "lowpass": lowpass(ctx, spec, name),
                 "names": speed.names | below.names | force.names | above.names}
 
     def __init__(self, name, options):
         super().__init__(name, options)
-        self.speed = _Signal(options["speed"], options["lowpass"])
-        self.force = _Signal(options["force"], options["lowpass"])
+        self.speed = Signal(options["speed"], options["lowpass"])
+        self.force = Signal(options["force"], options["lowpass"])
         self.below, self.above = options["below"].fn, options["above"].fn
 
     def reset(self, env):
@@ -336,7 +225,7 @@ class Timeout(Detector):
 
     def __init__(self, name, options):
         super().__init__(name, options)
-        self.after = options["after"] - _EPS
+        self.after = options["after"] - EPS
         self.t0 = 0.0
         self.fired = False
 

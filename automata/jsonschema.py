@@ -86,6 +86,9 @@ def _detector() -> dict:
     keys = sorted({k for cls in det.REGISTRY.values() for k in cls.keys} | {"kind"})
     props = {k: EXPR for k in keys}
     props["kind"] = {"enum": list(det.REGISTRY)}
+    for cls in det.REGISTRY.values():  # a declared kind's keys say what they are
+        for k, p in cls.params.items():
+            props[k] = dict(EXPR, description=f"{cls.kind}: {p.doc} ({p.quantity})")
     for k in ("all", "any"):
         props[k] = {"type": "array", "items": {"type": "string"}, "minItems": 2}
     return dict(_obj(props), description="; ".join(

@@ -404,19 +404,42 @@ def _scenarios(ctx: Ctx, root: MDict, task: Task) -> list[ScenarioSpec]:
 # ----------------------------------------------------------------------------- main
 def load_task(path, overrides: dict[str, str] | None = None,
               axes: tuple[str, ...] | None = None, fixtures=None) -> Task:
-    """Read, check and type a task file. Raises TaskError (``file:line:col: message``).
+    """Read, check and type a task file: every value converted to SI, every name,
+    unit, sign and expression checked where it is written.
 
-    ``overrides`` replace values before checking: a bare name is a variable
-    (``{"depth": "8 mm"}``), a dotted path any value (``{"scene.seed": "3"}``). ``axes``
-    overrides the task axes of the robot named in the file (default: its declared axes,
-    chamfer/robots.py). ``fixtures`` (name -> declared parameters, e.g.
-    ``chamfer.scenes.catalog()``) checks the scene's fixture and parameter names."""
+    Parameters:
+        path: the task file (YAML, at most 1 MB; read as a regular file only).
+        overrides: values replaced before checking, written as in a task file: a bare
+            name is a variable (``{"depth": "8 mm"}``), a dotted path any value
+            (``{"scene.seed": "3"}``, ``{"controller.type": "implicit"}``).
+        axes: the task axes, overriding those of the robot the file names (default: its
+            declared axes, chamfer/robots.py).
+        fixtures: name -> declared parameters (e.g. ``chamfer.scenes.catalog()``): also
+            check the scene's fixture and parameter names (``chamfer validate`` does).
+
+    Returns:
+        The typed ``Task`` (states, detectors, controller, scene, scenarios), for ``Run``.
+
+    Raises:
+        TaskError: the first problem, as ``file:line:col: message`` (``.file``,
+            ``.line``, ``.col``); the file is not run.
+
+    Example::
+
+        from chamfer.automata import load_task
+        from chamfer.run import Run
+
+        task = load_task("first_task.yaml", {"scene.seed": "7"})
+        result = Run(task, seed=7).execute()
+        print(result.outcome, result.sim_time)
+    """
     file = str(path)
     return load_task_text(read_text(path, file), file, overrides, axes, fixtures)
 
 
 def load_task_text(text: str, file: str = "<task>", overrides: dict[str, str] | None = None,
                    axes: tuple[str, ...] | None = None, fixtures=None) -> Task:
+    """``load_task`` on a task file's text; ``file`` is the name its errors carry."""
     try:
         return _load(text, file, overrides, axes, fixtures)
     except RecursionError:  # a pathological nesting that slipped past the depth limits

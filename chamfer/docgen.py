@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import inspect
 import sys
+import textwrap
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -108,9 +109,11 @@ def detectors_page() -> str:
             + ", ".join(f"`{e}`" for e in BUILTIN_EVENTS) + ".", "", "## The kinds, in task-file form", ""]
     import chamfer.automata.detectors as mod
 
-    doc = inspect.cleandoc(mod.__doc__ or "")
-    forms = doc.split("Kinds (the task-file form, SI after loading):", 1)[-1]
-    out += ["```text", forms.strip(), "```", ""]
+    forms = (mod.__doc__ or "").split("Kinds (the task-file form, SI after loading):", 1)[-1]
+    out += ["```text", textwrap.dedent(forms).strip("\n").rstrip(), "```", ""]
+    for kind in sorted(REGISTRY):  # kinds that declare their keys: what each one is
+        if REGISTRY[kind].params:
+            out += _section(kind, _doc_of(REGISTRY[kind]), REGISTRY[kind].params)
     return "\n".join(out)
 
 
@@ -222,6 +225,129 @@ def robot_values_page() -> str:
     return "\n".join(out)
 
 
+# The public API a user scripts against, as the API page lists it (title -> objects).
+API = {
+    "Task files": ["chamfer.automata.load_task", "chamfer.automata.load_task_text",
+                   "chamfer.automata.TaskError"],
+    "Running a task": ["chamfer.run.Run", "chamfer.run.RunResult", "chamfer.scenarios.run_scenario"],
+    "Sweeps and tuning": ["chamfer.sweep.plan", "chamfer.sweep.execute", "chamfer.sweep.summarise",
+                          "chamfer.sweep.Trial", "chamfer.tune.Setup", "chamfer.tune.Objective",
+                          "chamfer.tune.read_params", "chamfer.tune.Study", "chamfer.tune.confirm"],
+    "Robots": ["chamfer.hardware.robot.Robot", "chamfer.hardware.robot.RobotState"],
+    "Extension points": ["chamfer.params.Param", "chamfer.skills.Skill",
+                         "chamfer.automata.detector_base.Detector", "chamfer.automata.detector_base.Held",
+                         "chamfer.controllers.base.Controller"],
+}
+
+
+def _object(path: str):
+    import importlib
+
+    module, _, name = path.rpartition(".")
+    return getattr(importlib.import_module(module), name)
+
+
+def _shown_default(value) -> str:
+    """A default as the page shows it: a literal, else an ellipsis (a file object's repr
+    differs between processes)."""
+    simple = value is None or isinstance(value, (bool, int, float, str)) or (
+        isinstance(value, tuple) and all(isinstance(v, (int, float, str)) for v in value))
+    return repr(value) if simple else "…"
+
+
+def _signature(obj) -> str:
+    try:
+        sig = inspect.signature(obj)
+    except (TypeError, ValueError):
+        return ""
+    parts, star = [], False
+    for p in sig.parameters.values():
+        if p.kind is p.KEYWORD_ONLY and not star:
+            parts.append("*")
+            star = True
+        text = {p.VAR_POSITIONAL: "*", p.VAR_KEYWORD: "**"}.get(p.kind, "") + p.name
+        star = star or p.kind is p.VAR_POSITIONAL
+        if p.annotation is not p.empty:
+            text += f": {p.annotation if isinstance(p.annotation, str) else inspect.formatannotation(p.annotation)}"
+        if p.default is not p.empty:
+            spaced = " = " if p.annotation is not p.empty else "="
+            text += f"{spaced}{_shown_default(p.default)}"
+        parts.append(text)
+    ret = sig.return_annotation
+    arrow = "" if ret is sig.empty or inspect.isclass(obj) else \
+        f" -> {ret if isinstance(ret, str) else inspect.formatannotation(ret)}"
+    return f"({', '.join(parts)}){arrow}"
+
+
+def _markdown(doc: str | None) -> list[str]:
+    """A docstring as Markdown: ``Name:`` sections of indented ``key: text`` items become
+    lists, a ``::`` block a Python code block, the rest paragraphs."""
+    lines = inspect.cleandoc(doc or "").splitlines()
+    out: list[str] = []
+    i = 0
+    while i < len(lines):
+        line = lines[i]
+        indented = i + 1 < len(lines) and lines[i + 1].startswith(" ")
+        if line.endswith("::"):
+            block, i = _block(lines, i + 1)
+            out += [line[:-1], "", "```python", *textwrap.dedent("\n".join(block)).strip("\n").splitlines(),
+                    "```", ""]
+            continue
+        if line.endswith(":") and not line.startswith(" ") and indented:
+            block, i = _block(lines, i + 1)
+            out += [f"**{line[:-1]}**", "", *_items(block), ""]
+            continue
+        out.append(line)
+        i += 1
+    return out
+
+
+def _block(lines: list[str], i: int) -> tuple[list[str], int]:
+    """The indented lines from ``i`` (blank lines inside included), and where they end."""
+    block = []
+    while i < len(lines) and (lines[i].startswith(" ") or not lines[i].strip() and
+                              i + 1 < len(lines) and lines[i + 1].startswith(" ")):
+        block.append(lines[i])
+        i += 1
+    return block, i
+
+
+def _items(block: list[str]) -> list[str]:
+    """``key: text`` lines (continued by deeper indented ones) as a Markdown list."""
+    import re
+
+    depth = min(len(b) - len(b.lstrip()) for b in block if b.strip())
+    items: list[str] = []
+    for b in block:
+        text = b.strip()
+        if len(b) - len(b.lstrip()) > depth and items:
+            items[-1] += " " + text
+            continue
+        m = re.match(r"([\w.,* ]+?):\s+(.*)", text)
+        items.append(f"- `{m.group(1)}`: {m.group(2)}" if m else f"- {text}")
+    return items
+
+
+def api_page() -> str:
+    out = ["# Python API", "",
+           "What a script uses to load, run, sweep and tune task files, and the bases of the "
+           "extension points ([Extending Chamfer](../extending.md)), from the code's docstrings. "
+           "Units are SI unless a parameter says otherwise.", ""]
+    for title, paths in API.items():
+        out += [f"## {title}", ""]
+        for path in paths:
+            obj = _object(path)
+            kind = "class" if inspect.isclass(obj) else "def"
+            out += [f"### `{path.rpartition('.')[2]}`", "", "```python",
+                    f"{kind} {path}{_signature(obj)}", "```", "", *_markdown(obj.__doc__), ""]
+            if inspect.isclass(obj):
+                for name, member in vars(obj).items():
+                    if name.startswith("_") or not inspect.isfunction(member) or not member.__doc__:
+                        continue
+                    out += [f"#### `{obj.__name__}.{name}{_signature(member)}`", "", *_markdown(member.__doc__), ""]
+    return "\n".join(out)
+
+
 PAGES = {
     "skills.md": skills_page,
     "detectors.md": detectors_page,
@@ -231,6 +357,7 @@ PAGES = {
     "fixtures.md": fixtures_page,
     "statecharts.md": statecharts_page,
     "robot-values.md": robot_values_page,
+    "api.md": api_page,
 }
 
 

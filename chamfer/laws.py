@@ -106,8 +106,13 @@ def _assigns(body) -> dict[str, ast.expr]:
 
 @lru_cache(maxsize=1)
 def _source() -> tuple[dict[str, Law], dict[str, Param]]:
-    init = Path(find_spec(PACKAGE).origin)  # finds the package without importing it
-    folder = init.parent
+    return read_source(Path(find_spec(PACKAGE).origin).parent)  # found without importing it
+
+
+def read_source(folder: Path) -> tuple[dict[str, Law], dict[str, Param]]:
+    """The laws ``folder``/__init__.py lists in ``LAWS`` and the common parameters of
+    ``folder``/base.py, read from their source (nothing is imported)."""
+    init = folder / "__init__.py"
     modules: dict[str, _Module] = {}
 
     def module(name: str) -> _Module:

@@ -42,6 +42,12 @@ PHASES = Profiler.PHASES
 
 @dataclass
 class RunResult:
+    """How a run ended: ``outcome`` (accept | fault | timeout | interrupted | error),
+    ``sim_time`` and ``wall_time`` (s), ``ticks``, the states ``visited`` in order, every
+    event (``{t, name, from, to, values}``), ``peak_force`` (N), and for a fault its
+    ``fault`` reason and ``fault_by`` (supervisor or program). ``as_dict()`` is what
+    ``chamfer run --json`` prints."""
+
     task: str
     seed: int
     controller: str
@@ -111,7 +117,38 @@ def task_world(task, seed: int, scene_params: dict | None = None, robot: str | N
 
 
 class Run:
-    """One execution of a task: its parts wired together, and the loop (``execute``)."""
+    """One execution of a task: the scene built, the robot, the compiled program, the
+    control law, the signal stage and the guards wired together; ``execute`` runs the
+    1 kHz loop until a final state, a fault or ``max_time``.
+
+    Parameters (all keyword-only but ``task``):
+        task: a ``Task`` from ``load_task``.
+        seed: draws the scene's hidden uncertainty (hole position, …) and the sensor
+            noise; default the file's ``scene.seed``.
+        controller: run every state under this law (a name or alias of
+            reference/controllers.md), instead of the file's.
+        robot: a robot name of chamfer/robots.py (``adeptone``, ``kinova``) instead of
+            the file's ``robot:``.
+        link: ``udp://HOST:PORT``: drive the robot through the servo link, not in process.
+        max_time: stop after this much simulated time (s); default the task's.
+        realtime: pace the loop to wall time (for watching a simulation live).
+        telemetry: a ``chamfer.telemetry.Telemetry`` sink (event log, Rerun), told each
+            tick and event.
+        wrench_cutoff: the force/torque low-pass cutoff (Hz).
+        profile: keep every tick's phase timings (``.profile``).
+        inject: sensor faults, a scenario's ``inject`` list.
+        scene_params: fixture parameters over the file's (a scenario's ``params``).
+
+    Raises:
+        ValueError, chamfer.robots.UnknownRobot: a scene or robot that cannot be built
+            (``chamfer validate`` reports these as located errors first).
+
+    Example::
+
+        run = Run(load_task("tasks/peg_in_hole.yaml"), seed=3, max_time=20.0)
+        result = run.execute()          # a RunResult
+        assert result.outcome in ("accept", "fault", "timeout")
+    """
 
     def __init__(self, task, *, seed: int | None = None, controller: str | None = None,
                  robot: str | None = None, link: str | None = None,
@@ -185,6 +222,9 @@ class Run:
             start=dict(task.start))
 
     def execute(self) -> RunResult:
+        """Run the loop once, to a final state, a fault, ``max_time`` or Ctrl-C/SIGTERM
+        (then ``outcome`` is ``interrupted``); the robot is left safe either way.
+        Returns the ``RunResult``; a run is not restarted (make a new ``Run``)."""
         robot, kin, ctrl, ex, tel = self.robot, self.kin, self.controller, self.executor, self.telemetry
         sense, safety, guard, hold, laws = self.signals, self.safety, self.guard, self.hold, self.laws
         prof, clock, rows = self.profiler, time.perf_counter_ns, list(robot.axis_rows)

@@ -94,6 +94,26 @@ def audit_counts(trials: list[dict]) -> dict:
 
 
 def run_scenario(task, scenario, seed: int) -> tuple[RunResult, list[str]]:
+    """Run one seed of one of a task file's scenarios (``task.scenarios``) and judge it.
+
+    Parameters:
+        task: a ``Task`` from ``load_task``.
+        scenario: one of ``task.scenarios`` (its ``params`` and ``inject`` are applied).
+        seed: one of its seeds (``scenario.seeds``).
+
+    Returns:
+        ``(result, unmet)``: the ``RunResult`` and, as one line each, every expectation
+        it did not meet (empty when it passed), an accept that is not an assembly or a
+        fault that is one included.
+
+    Example::
+
+        task = load_task("first_task.yaml")
+        for sc in task.scenarios:
+            for seed in sc.seeds:
+                result, unmet = run_scenario(task, sc, seed)
+                print(sc.name, seed, result.outcome, unmet or "ok")
+    """
     run = Run(task, seed=seed, inject=scenario.inject, scene_params=scenario.params)
     result = run.execute()
     return result, unmet(scenario.expect, result) + audit_problems(result.outcome, audit(run))

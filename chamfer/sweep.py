@@ -24,6 +24,9 @@ FIELDS = ("controller", "trial", "seed", "outcome", "sim_time", "wall_time", "pe
 
 @dataclass(frozen=True)
 class Trial:
+    """One run of a sweep: the task file, its ``--set`` overrides, the law (None: the
+    task's), its index and seed, ``max_time`` (s) and the robot (None: the task's)."""
+
     path: str
     overrides: tuple[tuple[str, str], ...]
     controller: str | None   # None: the task's law (as the robot runs it)
@@ -55,6 +58,20 @@ def run_trial(trial: Trial) -> dict:
 def plan(path: str, controllers: list[str | None], trials: int, seed: int,
          overrides: dict[str, str] | None = None, max_time: float | None = None,
          robot: str | None = None) -> list[Trial]:
+    """The trials of a sweep, as ``chamfer sweep`` makes them: ``trials`` per law in
+    ``controllers`` (None: the task's own), seeds ``seed``, ``seed + 1``, …; ``overrides``
+    as ``load_task``'s; ``max_time`` in s. ``execute`` runs them in spawned worker
+    processes, so a script calls it under ``if __name__ == "__main__":``.
+
+    Example::
+
+        from chamfer import sweep
+
+        if __name__ == "__main__":
+            trials = sweep.plan("tasks/peg_in_hole.yaml", ["nac", "implicit"], 10, seed=100)
+            results = sweep.execute(trials, jobs=2)    # one dict per trial, plan order
+            print(sweep.format_table(sweep.summarise(results)))
+    """
     ov = tuple(sorted((overrides or {}).items()))
     path = Path(path).resolve()   # workers (a Ray node's) need not share our directory
     return [Trial(str(path), ov, c, i, seed + i, max_time, robot)

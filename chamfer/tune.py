@@ -177,7 +177,10 @@ def _percentile(xs: list[float], q: float) -> float:
 
 @dataclass
 class Setup:
-    """What a tuning run is: the task, what varies, how a candidate is judged."""
+    """What a tuning run is: the task file, what varies (``params``, from
+    ``read_params``), how a candidate is judged (``objective`` over its statistics, and
+    ``min_success``, a fraction), ``seeds`` trials per candidate from ``seed`` (the same
+    for every candidate), ``overrides``, law, robot and ``max_time`` (s) as a sweep's."""
 
     task: str
     params: list[Param]
@@ -270,7 +273,37 @@ def own_values(task: str, params: list[Param]) -> dict[str, object] | None:
 
 
 class Study:
-    """An Optuna study over a Setup, run in batches on a chamfer.pool."""
+    """An Optuna study over a ``Setup``, run in batches on a ``chamfer.pool`` (what
+    ``chamfer tune`` drives).
+
+    Parameters:
+        setup: the task, the parameters that vary and the objective.
+        sampler: ``tpe`` or ``cmaes``.
+        storage: an Optuna journal file, to resume a study (``--storage``).
+        name: the study's name in that file (default the task's stem).
+
+    Raises:
+        TuneError: a bad sampler or storage, or a stored study made with other settings.
+
+    Example (workers are spawned processes: a script runs this under ``if __name__ ==
+    "__main__":``)::
+
+        from chamfer import tune
+        from chamfer.pool import make_pool
+
+        speed = "states.search.behaviour.params.speed=5mm/s..40mm/s"
+        params = tune.read_params("tasks/peg_in_hole.yaml", [speed], {})
+        setup = tune.Setup("tasks/peg_in_hole.yaml", params, tune.Objective("time_mean"),
+                           seeds=5, seed=1)
+        study, pool = tune.Study(setup), make_pool(2)
+        try:
+            study.run(20, pool)
+            best = study.best(1)         # the best feasible Candidate (values, stats, objective)
+            if best:
+                tuned, own = tune.confirm(setup, best[0], 10, seed=1000, pool=pool)
+        finally:
+            pool.close()
+    """
 
     def __init__(self, setup: Setup, sampler: str = "tpe", storage: str | None = None,
                  name: str | None = None):

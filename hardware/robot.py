@@ -43,7 +43,10 @@ class SimView:
 
 
 class Robot(ABC):
-    """A robot as the controller sees it.
+    """A robot as the controller sees it: ``read()`` its state, ``write(tau)`` joint
+    torques, once per tick. ``chamfer.hardware.ROBOTS[name](scene, start)`` builds one
+    (``Run`` does); a new backend (another simulator, a real arm's driver) implements
+    this class.
 
     Attributes every backend sets:
       model:        pinocchio Model of the arm and its tool (inertias as identified)
@@ -67,7 +70,8 @@ class Robot(ABC):
     fault: str | None = None
 
     @abstractmethod
-    def read(self) -> RobotState: ...
+    def read(self) -> RobotState:
+        """This tick's sensed state (on hardware it waits for the next period)."""
 
     @abstractmethod
     def write(self, tau: np.ndarray) -> None:

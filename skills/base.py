@@ -18,8 +18,28 @@ from chamfer.params import NAMES, Param  # noqa: F401 - skills declare their par
 
 
 class Skill(ABC):
-    """Base of all skills. Subclasses declare ``name`` and ``params`` and implement
-    ``_begin`` (fresh start from a pose) and ``attractor`` (pose, velocity at time t)."""
+    """Base of all skills: an attractor behaviour a state names (``skill: NAME``).
+
+    A subclass declares ``name`` and ``params`` (name -> ``Param``: quantity, default,
+    description, sign), implements ``attractor()`` -> (pose, velocity) in task axes (m,
+    rad; m/s, rad/s) after ``self.elapsed`` seconds active, and may implement
+    ``_begin()`` (a fresh start; ``self.origin`` is the pose it starts from) and
+    ``axis_forces()`` (force setpoints it imposes). ``self.p`` holds the parameters'
+    values (SI); ``self.done = True`` raises the event ``done``. Register it with
+    ``chamfer.skills.REGISTRY[MySkill.name] = MySkill`` (docs/extending.md).
+
+    Raises (when made): TypeError for an unknown or missing parameter, ValueError for
+    a value its declaration refuses (not finite, wrong sign).
+
+    Example::
+
+        class Hold(Skill):
+            name = "hold"
+            params = {}
+
+            def attractor(self):
+                return self.origin, self.still
+    """
 
     name: ClassVar[str]
     params: ClassVar[dict[str, Param]] = {}

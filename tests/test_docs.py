@@ -56,3 +56,30 @@ def test_the_getting_started_task_file_runs_its_scenarios(scenario):
     sc = next(s for s in task.scenarios if s.name == scenario)
     _, problems = run_scenario(task, sc, sc.seeds[0])
     assert not problems
+
+
+def _nav_pages(node) -> list[str]:
+    if isinstance(node, str):
+        return [node]
+    if isinstance(node, dict):
+        return [p for v in node.values() for p in _nav_pages(v)]
+    return [p for v in node for p in _nav_pages(v)]
+
+
+def test_every_page_is_in_the_nav_and_the_readme_links_the_main_ones():
+    import yaml
+
+    class Loader(yaml.SafeLoader):  # mkdocs.yml names a Python function for Mermaid
+        pass
+
+    Loader.add_multi_constructor("tag:yaml.org,2002:python/", lambda loader, suffix, node: None)
+    config = yaml.load((ROOT / "mkdocs.yml").read_text(), Loader=Loader)
+    nav = _nav_pages(config["nav"])
+    pages = sorted(str(p.relative_to(ROOT / "docs")) for p in (ROOT / "docs").rglob("*.md"))
+    assert sorted(set(nav)) == pages and len(nav) == len(set(nav))
+    readme = (ROOT / "README.md").read_text()
+    assert len(readme.splitlines()) <= 300
+    for page in ("getting-started", "task-language", "reference/task-files", "reference/api", "robots",
+                 "parts", "choosing-a-search", "tuning", "results", "testing", "performance",
+                 "architecture", "extending"):
+        assert f"(docs/{page}.md)" in readme, page
