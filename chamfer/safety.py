@@ -74,9 +74,11 @@ class SafetySupervisor:
                 scale, unit = (1e3, "mm") if self._prismatic[k] else (180 / math.pi, "deg")
                 return (f"{self._names[k]} at {q[k] * scale:.1f} {unit}, at its limit "
                         f"({limit * scale:.1f} {unit})")
-        reach = max(abs(signals["x"]), abs(signals["y"]), abs(signals["z"]))
-        if not math.isfinite(reach):
+        x, y, z = signals["x"], signals["y"], signals["z"]
+        # the sum, not the max: max() of a NaN and numbers is whichever comes first
+        if not math.isfinite(x + y + z):
             return "non-finite tool pose"
+        reach = max(abs(x), abs(y), abs(z))
         if reach > self.limits.workspace:
             return f"tool {reach * 1000:.0f} mm from the task frame, beyond the workspace limit"
         return None

@@ -38,7 +38,7 @@ def unmet(expect, result: RunResult) -> list[str]:
         problems.append(f"took {result.sim_time:.2f} s, expected below {expect.time_below:g} s")
     if expect.peak_force_below is not None and result.peak_force >= expect.peak_force_below:
         problems.append(f"peak force {result.peak_force:.1f} N, expected below {expect.peak_force_below:g} N")
-    if getattr(expect, "exact", False):
+    if expect.exact:
         if not is_path(expect.visited, result.visited):
             problems.append(f"visited {result.visited}, expected exactly {expect.visited}")
     elif expect.visited and not is_subsequence(expect.visited, result.visited):

@@ -1,18 +1,27 @@
 """Mutation testing of the judges and the program's core, by hand (not in CI).
 
-    python tools/mutation.py                    # stage, run mutmut, print the kill rate
-    python tools/mutation.py --max-children 2   # workers (default 2: the machine is shared)
-    python tools/mutation.py --report           # the figures of the last run, no new run
-    python tools/mutation.py --show automata.units.x_parse__mutmut_3   # one mutant's diff
-    python tools/mutation.py --mutate chamfer/scenarios.py --tests tests/test_judges.py
-                                                # a part, against some tests (quicker)
+    python tools/mutation.py --list                 # the modules and the tests each runs
+    python tools/mutation.py units                  # one module: stage, mutate, kill rate
+    python tools/mutation.py                        # every module, one after the other
+    python tools/mutation.py --report               # the figures of the last runs, no new run
+    python tools/mutation.py --show chamfer.automata.units.x_parse__mutmut_3   # one diff
+    python tools/mutation.py --survivors units      # the surviving mutants' names
+
+Each module is mutated on its own, in its own staged tree (``.mutation/NAME``), and only
+the fast unit tests that exercise it run against its mutants (``MODULES``), serially
+(``-n 0``), stopping at the first failure (``-x``), each mutant under a CPU-time limit
+(``TIMEOUT``: a mutant that loops is a kill, by timeout). Of those tests mutmut runs, per
+mutant, only the ones that call the mutated function. Run a long module in the
+background and read its figures later:
+
+    nohup python tools/mutation.py skills > /tmp/mut-skills.log 2>&1 &
 
 mutmut imports the code it mutates by its path (``automata/units.py`` is module
 ``automata.units``), while this repository maps its top-level folders onto sub-packages
-of ``chamfer`` (pyproject's package-dir). So the package is staged as a plain tree under
-``.mutation/`` (``chamfer/automata/...``), with the tests, and mutmut runs there. Only
-the fast unit tests run against each mutant (``UNIT_TESTS``): scenario runs are the
-integration tests, and at 1-70 s each they would make a mutant cost minutes.
+of ``chamfer`` (pyproject's package-dir). So the package is staged as a plain tree
+(``chamfer/automata/...``), with the tests, and mutmut runs there. Scenario runs, the
+loader fuzz and the closed-loop law simulations are left out for time (1-200 s each): a
+mutant only they would kill counts as survived here.
 """
 
 from __future__ import annotations
@@ -25,112 +34,188 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-STAGE = ROOT / ".mutation"
+STAGES = ROOT / ".mutation"
 # the package's layout (pyproject [tool.setuptools] package-dir), staged as a plain tree
 LAYOUT = {"chamfer": "chamfer", "automata": "chamfer/automata", "skills": "chamfer/skills",
           "controllers": "chamfer/controllers", "hardware": "chamfer/hardware",
           "scenes": "chamfer/scenes"}
-MUTATE = ["chamfer/automata/*", "chamfer/skills/*", "chamfer/controllers/*",
-          "chamfer/safety.py", "chamfer/scenarios.py"]
+# what the tests read besides the package (mutmut copies them beside the mutants too)
+DATA = ["tests", "tasks", "examples"]
 # test plants for the controllers' unit tests, not code under test
 SKIP = ["chamfer/controllers/plants.py"]
-UNIT_TESTS = [
+_AUTOMATA_TESTS = [
     "tests/test_automata_detectors.py", "tests/test_automata_executor.py",
     "tests/test_automata_expressions.py", "tests/test_automata_language.py",
     "tests/test_automata_loader.py", "tests/test_automata_machine.py",
     "tests/test_automata_schema_validation.py", "tests/test_automata_units.py",
-    "tests/test_judges.py",
-    "tests/test_skills.py", "tests/test_skills_twist_spiral.py",
-    "tests/test_skill_rotational_search.py", "tests/test_skills_sun_gear.py",
-    "tests/test_controllers_kinematics.py", "tests/test_controllers_nac.py",
-    "tests/test_controllers_switch.py", "tests/test_safety.py",
-]
-# Left out, for time: test_automata_mutations.py (a 100 s fuzz of the loader),
-# test_controllers_laws.py (closed-loop simulations, 200 s) and every test that runs a
-# task in MuJoCo; they still run in `pytest`, but a mutant they alone would kill counts
-# as survived here.
+    "tests/test_judges.py"]
+# module: (the staged paths it mutates, the fast tests that exercise it)
+MODULES = {
+    "scenarios": (["chamfer/scenarios.py"], ["tests/test_judges.py", "tests/test_judges_audit.py"]),
+    "safety": (["chamfer/safety.py"], ["tests/test_safety.py", "tests/test_safety_reading.py"]),
+    "units": (["chamfer/automata/units.py"],
+              ["tests/test_automata_units.py", "tests/test_judges.py"]),
+    "determinism": (["chamfer/automata/determinism.py"],
+                    ["tests/test_judges.py", "tests/test_automata_schema_validation.py"]),
+    "expressions": (["chamfer/automata/expressions.py"],
+                    ["tests/test_automata_expressions.py", "tests/test_automata_language.py",
+                     "tests/test_automata_loader.py"]),
+    "executor": (["chamfer/automata/executor.py", "chamfer/automata/states.py",
+                  "chamfer/automata/machine.py", "chamfer/automata/detectors.py",
+                  "chamfer/automata/signals.py"], _AUTOMATA_TESTS),
+    "loader": (["chamfer/automata/loader.py", "chamfer/automata/source.py",
+                "chamfer/automata/schema.py", "chamfer/automata/jsonschema.py",
+                "chamfer/automata/scene.py", "chamfer/automata/compiler.py",
+                "chamfer/automata/validate.py", "chamfer/automata/graph.py",
+                "chamfer/automata/context.py", "chamfer/automata/robot_values.py",
+                "chamfer/automata/errors.py", "chamfer/automata/__init__.py"], _AUTOMATA_TESTS),
+    "skills": (["chamfer/skills/*"],
+               ["tests/test_skills.py", "tests/test_skills_search.py",
+                "tests/test_skills_twist_spiral.py", "tests/test_skill_rotational_search.py",
+                "tests/test_skills_sun_gear.py", "tests/test_judges.py"]),
+    "controllers": (["chamfer/controllers/*"],
+                    ["tests/test_controllers_kinematics.py", "tests/test_controllers_nac.py",
+                     "tests/test_controllers_switch.py"]),
+}
+# mutmut's CPU-time limit per mutant is (tests' clean time + constant) * multiplier * 2
+TIMEOUT = {"timeout_multiplier": 3.0, "timeout_constant": 2.0}
 
 
-def stage(mutate=MUTATE, tests=UNIT_TESTS) -> None:
-    if STAGE.exists():
-        shutil.rmtree(STAGE)
+def stage(name: str) -> Path:
+    """A fresh plain copy of the package and the tests, configured for one module."""
+    mutate, tests = MODULES[name]
+    root = STAGES / name
+    if root.exists():
+        shutil.rmtree(root)
     ignore = shutil.ignore_patterns("__pycache__", "*.pyc")
     for src, dst in LAYOUT.items():
-        target = STAGE / dst
+        target = root / dst
         if src == "chamfer":
             target.mkdir(parents=True)
             for f in (ROOT / src).glob("*.py"):
                 shutil.copy2(f, target / f.name)
         else:
             shutil.copytree(ROOT / src, target, ignore=ignore)
-    shutil.copytree(ROOT / "tests", STAGE / "tests", ignore=ignore)
-    tests = [t for t in tests if (ROOT / t).exists()]
+    for data in DATA:
+        shutil.copytree(ROOT / data, root / data, ignore=ignore)
+    for t in tests:
+        if not (ROOT / t).exists():
+            raise SystemExit(f"tools/mutation.py: {name}: no test file {t}")
+
+    def strings(xs):
+        return "[" + ", ".join(f'"{x}"' for x in xs) + "]"
     toml = ["[tool.mutmut]", 'source_paths = ["chamfer"]',
-            "only_mutate = [" + ", ".join(f'"{p}"' for p in mutate) + "]",
-            "do_not_mutate = [" + ", ".join(f'"{p}"' for p in SKIP) + "]",
-            "pytest_add_cli_args_test_selection = [" + ", ".join(f'"{t}"' for t in tests) + "]",
-            'pytest_add_cli_args = ["-p", "no:cacheprovider", "-q", "-x"]',
+            f"only_mutate = {strings(mutate)}",
+            f"do_not_mutate = {strings(SKIP)}",
+            f"pytest_add_cli_args_test_selection = {strings(tests)}",
+            f"also_copy = {strings(DATA)}",
+            # the chamfer plugin collects task files' scenarios: integration, not unit, tests
+            'pytest_add_cli_args = ["-p", "no:cacheprovider", "-q", "-x", "-n", "0"]',
+            *(f"{k} = {v}" for k, v in TIMEOUT.items()),
             "", "[tool.pytest.ini_options]", 'testpaths = ["tests"]']
-    (STAGE / "pyproject.toml").write_text("\n".join(toml) + "\n")
+    (root / "pyproject.toml").write_text("\n".join(toml) + "\n")
+    return root
 
 
-def mutmut(*args: str) -> subprocess.CompletedProcess:
+def mutmut(name: str, *args: str, capture: bool = True) -> subprocess.CompletedProcess:
     env = dict(os.environ, PYTHONDONTWRITEBYTECODE="1")
-    return subprocess.run([sys.executable, "-m", "mutmut", *args], cwd=STAGE, env=env,
-                          text=True, capture_output=True)
+    return subprocess.run([sys.executable, "-m", "mutmut", *args], cwd=STAGES / name, env=env,
+                          text=True, capture_output=capture)
 
 
-def report() -> int:
-    """Counts per module and overall, from ``mutmut results --all true``."""
-    out = mutmut("results", "--all", "true").stdout
+def counts(name: str) -> dict[str, dict[str, int]] | None:
+    """Mutant statuses per Python module of one staged module's last run."""
+    if not (STAGES / name / "mutants").exists():
+        return None
+    out = mutmut(name, "results", "--all", "true").stdout
     per: dict[str, dict[str, int]] = {}
     for line in out.splitlines():
         if ":" not in line:
             continue
-        name, status = (x.strip() for x in line.rsplit(":", 1))
-        module = name.split(".x_")[0].split(".xǁ")[0]
+        mutant, status = (x.strip() for x in line.rsplit(":", 1))
+        module = mutant.split(".x_")[0].split(".xǁ")[0]
         per.setdefault(module, {}).setdefault(status, 0)
         per[module][status] += 1
+    return per
+
+
+def survivors(name: str) -> list[str]:
+    out = mutmut(name, "results", "--all", "true").stdout
+    return [line.rsplit(":", 1)[0].strip() for line in out.splitlines()
+            if line.strip().endswith((": survived", ": no tests"))]
+
+
+def report(names) -> int:
+    """Per Python module: killed (a test failed, or the mutant ran out of time), survived
+    (the tests passed), untested (no test of the module calls the mutated function: a
+    survivor too, and counted as one), other (mutmut's skipped or suspicious)."""
+    print(f"{'module':40s} {'killed':>7s} {'survived':>9s} {'untested':>9s} {'other':>6s} "
+          f"{'kill rate':>9s}")
     total: dict[str, int] = {}
-    print(f"{'module':40s} {'killed':>7s} {'survived':>9s} {'other':>6s} {'kill rate':>9s}")
-    for module in sorted(per):
-        c = per[module]
-        for k, v in c.items():
-            total[k] = total.get(k, 0) + v
-        _row(module, c)
+    for name in names:
+        per = counts(name)
+        if per is None:
+            print(f"{name:40s} (not run)")
+            continue
+        for module in sorted(per):
+            for k, v in per[module].items():
+                total[k] = total.get(k, 0) + v
+            _row(module, per[module])
     _row("all", total)
     return 0
 
 
+KILLED = ("killed", "timeout", "segfault")
+
+
 def _row(name: str, c: dict[str, int]) -> None:
-    killed = c.get("killed", 0) + c.get("timeout", 0)
-    survived = c.get("survived", 0)
-    other = sum(c.values()) - killed - survived
-    rate = killed / (killed + survived) if killed + survived else float("nan")
-    print(f"{name:40s} {killed:7d} {survived:9d} {other:6d} {rate:9.1%}")
+    killed = sum(c.get(k, 0) for k in KILLED)
+    survived, untested = c.get("survived", 0), c.get("no tests", 0)
+    other = sum(c.values()) - killed - survived - untested
+    n = killed + survived + untested
+    rate = killed / n if n else float("nan")
+    print(f"{name:40s} {killed:7d} {survived:9d} {untested:9d} {other:6d} {rate:9.1%}")
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--max-children", type=int, default=2)
-    ap.add_argument("--report", action="store_true", help="the last run's figures only")
+    ap.add_argument("modules", nargs="*", metavar="MODULE",
+                    help=f"of {', '.join(MODULES)} (default: all, one after the other)")
+    ap.add_argument("--max-children", type=int, default=1,
+                    help="mutants run at once (default 1: the machine is shared)")
+    ap.add_argument("--list", action="store_true", help="the modules and their tests")
+    ap.add_argument("--report", action="store_true", help="the last runs' figures only")
     ap.add_argument("--show", metavar="MUTANT", help="print one mutant's diff")
-    ap.add_argument("--keep", action="store_true", help="reuse the staged tree (resume a run)")
-    ap.add_argument("--mutate", nargs="+", metavar="GLOB", default=MUTATE,
-                    help="staged paths to mutate (chamfer/automata/*, chamfer/scenarios.py, ...)")
-    ap.add_argument("--tests", nargs="+", metavar="FILE", default=UNIT_TESTS, help="the tests to run")
+    ap.add_argument("--survivors", action="store_true", help="the surviving mutants' names")
+    ap.add_argument("--keep", action="store_true",
+                    help="reuse the staged tree (resume a run; re-run only untested mutants)")
     a = ap.parse_args()
+    names = a.modules or list(MODULES)
+    unknown = [n for n in names if n not in MODULES]
+    if unknown:
+        ap.error(f"unknown module {unknown[0]!r}; choose from {', '.join(MODULES)}")
+    if a.list:
+        for n, (mutate, tests) in MODULES.items():
+            print(f"{n}: {' '.join(mutate)}\n    {' '.join(tests)}")
+        return 0
     if a.show:
-        print(mutmut("show", a.show).stdout)
+        owner = next((n for n in names if (STAGES / n / "mutants").exists()
+                      and a.show in mutmut(n, "results", "--all", "true").stdout), names[0])
+        print(mutmut(owner, "show", a.show).stdout)
+        return 0
+    if a.survivors:
+        for n in names:
+            for m in survivors(n):
+                print(m)
         return 0
     if not a.report:
-        if not (a.keep and STAGE.exists()):
-            stage(a.mutate, a.tests)
-        r = subprocess.run([sys.executable, "-m", "mutmut", "run", "--max-children",
-                            str(a.max_children)], cwd=STAGE)
-        if r.returncode not in (0, 1):
-            return r.returncode
-    return report()
+        for n in names:
+            if not (a.keep and (STAGES / n).exists()):
+                stage(n)
+            r = mutmut(n, "run", "--max-children", str(a.max_children), capture=False)
+            if r.returncode not in (0, 1):
+                return r.returncode
+    return report(names)
 
 
 if __name__ == "__main__":
