@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import difflib
 import keyword
+import math
 import re
 
 from .errors import ExpressionError
@@ -40,6 +41,8 @@ class Ctx:
         self.variables: dict[str, str | None] = {}  # variable -> kind
         self.axes: tuple[str, ...] = ()
         self.detectors: dict = {}                   # name -> DetectorSpec, as parsed
+        self.robot: str = "robot"
+        self.max_torque = math.inf                  # N·m, the robot's wrist (robots.py)
 
     def loc_of(self, node, default: Loc | None = None) -> Loc:
         return getattr(node, "loc", None) or default or Loc(self.file, 1, 1)
@@ -128,16 +131,22 @@ class Ctx:
                     f"{what}: axis {ax!r} is not an axis of the robot ({', '.join(self.axes)})")
             k = axis_kind(kind, ax)
             out[ax] = self.value(m, ax, k, f"{ax} {what}", positive=positive)
-            if k == "force":
-                self.within_force_limit(m, ax, out[ax], f"{ax} {what}")
+            if k in ("force", "torque"):
+                self.within_force_limit(m, ax, out[ax], f"{ax} {what}", k)
         if require_all:
             missing = [a for a in self.axes if a not in out]
             if missing:
                 raise m.loc.error(f"{what} needs every axis; missing {', '.join(missing)}")
         return out
 
-    def within_force_limit(self, m, key, value: float, what: str) -> None:
-        if abs(value) > FORCE_LIMIT:
+    def within_force_limit(self, m, key, value: float, what: str, kind: str = "force") -> None:
+        """A force above the supervisor's limit, a torque above the robot's wrist: refused."""
+        if kind == "torque":
+            if abs(value) > self.max_torque:
+                raise self.val_loc(m, key).error(
+                    f"{what} {value:g} N·m is above the {self.max_torque:g} N·m the "
+                    f"{self.robot}'s wrist can exert")
+        elif abs(value) > FORCE_LIMIT:
             raise self.val_loc(m, key).error(
                 f"{what} {value:g} N is above the safety limit of {FORCE_LIMIT:g} N")
 

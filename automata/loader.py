@@ -72,7 +72,8 @@ def _controller(ctx: Ctx, root: MDict) -> ControllerSpec:
         if k in params:
             raise ctx.key_loc(where, k).error(f"controller parameter {k!r} given twice")
         params[k] = _law_param(ctx, where, k, declared[k], ctype)
-    return ControllerSpec(ctype, st, da, m.loc, params)
+    locs = {f"{sect}.{a}": ctx.val_loc(m[sect], a) for sect in ("stiffness", "damping") for a in m[sect]}
+    return ControllerSpec(ctype, st, da, m.loc, params, locs)
 
 
 def _law_param(ctx: Ctx, m: MDict, k: str, p, law: str):
@@ -471,6 +472,7 @@ def _load(text, file, overrides, axes, fixtures) -> Task:
     except robots.UnknownRobot as e:
         raise ctx.val_loc(root, "robot").error(str(e)) from None
     robot = spec.name
+    ctx.robot, ctx.max_torque = robot, spec.max_torque
     if axes is None:
         axes = spec.axes
     ctx.axes = tuple(axes)

@@ -139,8 +139,8 @@ def _param(ctx: Ctx, pm: MDict, k: str, spec, quantity: str, what: str):
     why = spec.problem(value)
     if why:
         raise ctx.val_loc(pm, k).error(f"{what} {why}, got {show(v)}")
-    if kind == "force":
-        ctx.within_force_limit(pm, k, value, what)
+    if kind in ("force", "torque"):
+        ctx.within_force_limit(pm, k, value, what, kind)
     return value
 
 

@@ -68,6 +68,11 @@ class RobotAtPose:
         margin = SUPERVISOR.joint_margin * np.where(finite, hi - lo, 0.0)
         self.lo, self.hi = np.where(finite, lo + margin, -np.inf), np.where(finite, hi - margin, np.inf)
         self._travel: dict[tuple[str, int], Limit] = {}
+        self.dt = float(getattr(robot, "dt", 1e-3))  # s, the control period
+        # the law the robot runs for the one a task names (the Kinova runs its own)
+        self.laws = dict(getattr(robot, "laws", None) or {})
+        # task-space mobility J H^-1 J^T (inverse task-space inertia) of the law's model
+        self.mobility = self.J @ np.linalg.solve(pin.crba(model, data, self.q), self.J.T)
 
     # -- force ------------------------------------------------------------------
     def max_force(self, axis: str, sign: int) -> Limit:
@@ -347,8 +352,8 @@ def _evaluator(b, env) -> Params:
 def check(task, at: RobotAtPose) -> list[Finding]:
     """The task's demands against the robot at its start pose, errors first."""
     found: dict[tuple, Finding] = {}
-    for f in _start_pose(task, at):
-        found[(f.message,)] = f
+    for f in _start_pose(task, at) + _nac_stability(task, at):
+        found[(f.loc, f.message)] = f
     for d in task_demands(task, at):
         f = CHECKS[d.kind](d, at)
         if f is not None:
@@ -458,3 +463,96 @@ def refused(task, robot: str | None = None, seed: int | None = None,
     errors = [str(f) for f in found if f.level == "error" or strict]
     warnings = [str(f) for f in found if f.level == "warning" and not strict]
     return errors, warnings
+
+
+# ------------------------------------------------------------- NAC's model, per tick
+def model_growth(at: RobotAtPose, stiffness, damping) -> float:
+    """The spectral radius of one tick of NAC's simulated model (004 eqs. 4.2-4.3, as
+    controllers/nac.py integrates them: velocity first, then position) about the start
+    pose, driven by springs ``stiffness`` and dampers ``damping`` (per task axis):
+
+        v' = v - dt A (K x + D v),   x' = x + dt v',   A = J H^-1 J^T
+
+    Below 1 the model settles; at 1 or above it grows every tick, and the robot that
+    tracks it with stiff servos follows it out (a scalar axis of mass m: stable while
+    d dt / m < 2 and (k dt^2 + 2 d dt) / m < 4)."""
+    n, dt, A = len(at.axes), at.dt, at.mobility
+    K, D, eye = np.diag(stiffness), np.diag(damping), np.eye(len(at.axes))
+    top = np.hstack([eye - dt * A @ D, -dt * A @ K])
+    step = np.vstack([top, np.hstack([dt * top[:, :n], eye + dt * top[:, n:]])])
+    return float(np.max(np.abs(np.linalg.eigvals(step))))
+
+
+def stable_bound(at: RobotAtPose, stiffness, damping, axis: int, which: str) -> float:
+    """The largest ``which`` (stiffness or damping) on ``axis``, the others as given, at
+    which the model is still stable (bisection on model_growth)."""
+    gains = {"stiffness": np.array(stiffness, float), "damping": np.array(damping, float)}
+    lo, hi = 0.0, float(gains[which][axis])
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        gains[which][axis] = mid
+        if model_growth(at, gains["stiffness"], gains["damping"]) < 1.0:
+            lo = mid
+        else:
+            hi = mid
+    return lo
+
+
+def _laws(task, at: RobotAtPose) -> dict[str, str]:
+    """The law each state runs under: its own ``controller:``, its parent's, the task's,
+    as the robot runs it."""
+    out = {}
+
+    def walk(st, law):
+        law = st.controller or law
+        out[st.name] = at.laws.get(law, law)
+        for child in st.states.values():
+            walk(child, law)
+    for st in task.states.values():
+        walk(st, task.controller.type)
+    return out
+
+
+def _nac_stability(task, at: RobotAtPose) -> list[Finding]:
+    """Every spring-damper NAC's model runs with (the task's, which the fault hold uses
+    too, and each NAC state's), refused where one tick of the model grows it."""
+    c = task.controller
+    out = []
+    nac = at.laws.get(c.type, c.type) == "nac"
+    sets = [(None, c.stiffness, c.damping, c.locs, c.loc)] if nac else []
+    laws = _laws(task, at)
+    for st in task.all_states().values():
+        b = st.behaviour
+        if b is None or laws[st.name] != "nac" or not (b.stiffness or b.damping):
+            continue
+        sets.append((st.name, c.stiffness | b.stiffness, c.damping | b.damping, b.locs, b.loc))
+    for state, stiffness, damping, locs, loc in sets:
+        k = [stiffness[a] for a in at.axes]
+        d = [damping[a] for a in at.axes]
+        if model_growth(at, k, d) < 1.0:
+            continue
+        key, finding = _unstable(at, state, k, d, locs, loc)
+        if state is not None and out and key not in locs:
+            continue  # the controller's own value, inherited: said once, where it is written
+        out.append(finding)
+    return out
+
+
+def _unstable(at, state, k, d, locs, loc) -> tuple[str, Finding]:
+    """The gain that makes the model grow (the axis using most of its scalar bound) and
+    the finding that gives its bound: ("damping.z", finding)."""
+    A, dt = np.diag(at.mobility), at.dt
+    use = [A[i] * max(d[i] * dt / 2, (k[i] * dt * dt + 2 * d[i] * dt) / 4) for i in range(len(k))]
+    i = int(np.argmax(use))
+    axis = at.axes[i]
+    which = "damping" if 2 * d[i] * dt >= k[i] * dt * dt else "stiffness"
+    bound = stable_bound(at, k, d, i, which)
+    rot = axis.startswith("r")
+    unit = {("damping", False): "N·s/m", ("damping", True): "N·m·s/rad",
+            ("stiffness", False): "N/m", ("stiffness", True): "N·m/rad"}[which, rot]
+    value = (d if which == "damping" else k)[i]
+    where = f"state {state!r}" if state else "the controller"
+    return f"{which}.{axis}", Finding("error", locs.get(f"{which}.{axis}", loc),
+                   f"{where}: {axis} {which} {value:g} {unit} makes NAC's model unstable at the "
+                   f"{at.dt * 1e3:g} ms tick (004 eq. 4.3 integrated per tick): on the {at.name} "
+                   f"at the start pose it must stay below {bound:.3g} {unit}")

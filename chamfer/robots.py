@@ -25,6 +25,10 @@ class RobotSpec:
     factory: str            # "module:function" under chamfer.hardware: (scene, start, ...) -> Robot
     aliases: tuple[str, ...] = ()
     doc: str = ""
+    # N·m, the effort limit of the joint that turns the tool (the wrist): no torque
+    # setpoint above it can be met, so the loader refuses one (as a force above the
+    # supervisor's limit); chamfer/feasibility.py refines it at the start pose
+    max_torque: float = float("inf")
 
     @property
     def axis_rows(self) -> tuple[int, ...]:
@@ -33,11 +37,12 @@ class RobotSpec:
 
 ROBOTS: dict[str, RobotSpec] = {r.name: r for r in (
     RobotSpec("adeptone", ("x", "y", "z", "rz"), "adeptone", "adeptone:make_adeptone",
-              doc="AdeptOne SCARA with a wrist force/torque sensor (004 ch. 3)"),
+              doc="AdeptOne SCARA with a wrist force/torque sensor (004 ch. 3)", max_torque=4.394),
     # Six joints, four task axes: the law holds the two rotations the tasks leave free.
     RobotSpec("kinova", ("x", "y", "z", "rz"), "kinova_gen3_lite", "kinova:make_kinova",
               aliases=("kinova_gen3_lite",),
-              doc="Kinova Gen3 Lite in low-level current mode, force from its currents (002)"),
+              doc="Kinova Gen3 Lite in low-level current mode, force from its currents (002)",
+              max_torque=7.0),
 )}
 
 ALIASES = {a: r.name for r in ROBOTS.values() for a in r.aliases}

@@ -272,8 +272,8 @@ class Run:
                     outcome = ex.outcome
                     if hold.over(state.t, outcome):
                         break
-                if state.t >= self.max_time:
-                    outcome = "timeout"
+                if state.t >= self.max_time:  # a fault held to the end is still a fault
+                    outcome = ex.outcome if ex.final else "timeout"
                     break
                 if self.realtime:  # pace simulated time to the wall clock
                     time.sleep(max(0.0, state.t - (time.perf_counter() - wall0)))
