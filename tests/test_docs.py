@@ -47,7 +47,7 @@ def test_the_site_builds_strictly(tmp_path):
     assert len(list((ROOT / "docs").rglob("*.md"))) >= 6
 
 
-@pytest.mark.parametrize("scenario", ["nominal", "hole too tight"])
+@pytest.mark.parametrize("scenario", ["nominal", "hole too tight", "force reading lost"])
 def test_the_getting_started_task_file_runs_its_scenarios(scenario):
     from chamfer.automata import load_task
     from chamfer.scenarios import run_scenario

@@ -51,3 +51,7 @@ scenarios:
     seeds: [1]
     params: {hole_diameter: 51.2 mm}
     expect: {outcome: fault, events: [done], visited: [approach, search, fault]}
+  - name: force reading lost        # one NaN reading of fz: the supervisor faults on that tick
+    seeds: [1]
+    inject: [{at: 1 s, for: 1 ms, signal: fz, value: .nan}]
+    expect: {outcome: fault, time_below: 1.3 s}   # at 1.001 s, then 0.2 s holding still
