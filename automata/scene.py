@@ -29,6 +29,14 @@ PART_KEYS = ("mesh", "mjcf", "units", "mass", "density", "friction", "collision"
 FIXTURE_KEYS = ("mesh", "mjcf", "units", "at", "uncertainty", "friction", "collision", "sectors",
                 "threshold", "color", "depth")
 UNCERTAINTY = {"x": "length", "y": "length", "rz": "angle"}
+# what only a mesh takes: an MJCF is in metres (its <mesh scale=...> scales a mesh), brings
+# its own colours and collides its geoms as written (scenes/mjcf.py)
+MESH_ONLY = {"units": "an MJCF is in metres (scale a mesh with <mesh scale=\"0.001 0.001 0.001\">)",
+             "density": "an MJCF's masses come from the file (or give mass:)",
+             "collision": "an MJCF's geoms collide as the file writes them",
+             "sectors": "an MJCF's geoms collide as the file writes them",
+             "threshold": "an MJCF's geoms collide as the file writes them",
+             "color": "an MJCF brings its own colours (rgba, materials)"}
 
 
 def parse_scene(ctx: Ctx, root: MDict, fixtures: Mapping[str, Mapping[str, Any]] | None) -> SceneSpec:
@@ -112,6 +120,10 @@ def _file(ctx: Ctx, scene: MDict, which: str, keys, sc: SceneSpec) -> dict:
     if not path.is_file():
         raise loc.error(f"scene {which} {src} {name!r}: no such file ({path})")
     out["path"] = str(path)
+    if src == "mjcf":
+        for k in m:
+            if k in MESH_ONLY:
+                raise ctx.key_loc(m, k).error(f"scene {which} {k!r} applies to a mesh: {MESH_ONLY[k]}")
     units = m.get("units", "m")
     if not isinstance(units, str) or units not in UNITS:
         raise ctx.val_loc(m, "units").error(

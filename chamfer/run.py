@@ -110,7 +110,7 @@ def task_world(task, seed: int, scene_params: dict | None = None, robot: str | N
     params = dict(task.scene.params) | dict(scene_params or {})
     spec = resolve(robot or task.robot)
     scene = build_scene(task.scene.fixture, params, seed, tuple(frame.origin), robot=spec.scene_robot,
-                        part=task.scene.part, fixture_file=task.scene.fixture_file)
+                        part=task.scene.part, fixture_file=task.scene.fixture_file, task_frame_yaw=frame.yaw)
     axes = ("x", "y", "z", "rz")
     start = tuple(frame.to_world(np.array([task.start.get(a, 0.0) for a in axes]), axes))
     return frame, scene, start

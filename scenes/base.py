@@ -32,6 +32,19 @@ FIXTURE_BODY = "fixture"        # the fixture's static body, welded to the world
 PART_BIT = 8
 
 
+MAX_SIZE = 1.0      # m: a part or fixture larger than either robot's reach (AdeptOne 0.8 m, Gen3 Lite 0.76 m)
+MIN_SIZE = 0.001    # m: one smaller than this is a unit mistake (mm read as m, or m as mm)
+
+
+class PartError(ValueError):
+    """Bad part or fixture input; ``key`` is where the task file wrote it (``part.mesh``,
+    ``fixture.mjcf``), so the caller can point at its line."""
+
+    def __init__(self, key: str, message: str):
+        super().__init__(message)
+        self.key = key
+
+
 @dataclass
 class Scene:
     """A compiled scene and what built it.

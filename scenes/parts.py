@@ -3,18 +3,23 @@
 ``FromFiles`` is a fixture builder (scenes/fixture.py) whose part and fixture come from
 the task file's ``scene.part`` and ``scene.fixture`` mappings (automata/scene.py):
 
-  part     its mesh's origin is the tool point, +z from the tip toward the flange; the
-           mesh's highest point is put on the robot's mount. Mass from ``mass`` (inertia
-           from the mesh at uniform density) or ``density`` (default aluminium).
-  fixture  its mesh's origin is the centre of its opening on its top face; it goes to
-           the task frame's origin + ``at`` + an offset drawn uniformly from
-           ``uncertainty`` {x, y, rz} with the scene's seed (the scene's truth: the
-           program never sees it), welded to the world.
+  part     its origin is the tool point, +z from the tip toward the flange; its highest
+           point is put on the robot's mount. A mesh's mass from ``mass`` (inertia from
+           the mesh at uniform density) or ``density`` (default aluminium); an MJCF's
+           from the file, or ``mass`` (the file's distribution, scaled).
+  fixture  its origin is the centre of its opening on its top face; it goes to the task
+           frame's origin + ``at`` + an offset drawn uniformly from ``uncertainty``
+           {x, y, rz} with the scene's seed (the scene's truth: the program never sees
+           it), ``at`` and the offset in the task frame, turned with its yaw. A mesh is
+           welded to the world; an MJCF's bodies are welded or free as the file says.
 
-MuJoCo collides each mesh geom as its convex hull, so each mesh is decomposed into
-convex pieces (scenes/convex.py) that collide, hidden in group 3, while the original
-mesh is shown (visual only). The fidelity pre-flight (scenes/fidelity.py) then measures
-the clearance along the insertion path as drawn and as built.
+A source is a ``MeshSource`` (here) or an MJCF (scenes/mjcf.py), each with its shape as
+drawn and as MuJoCo collides it (``drawn``, ``built``, in its own frame). MuJoCo collides
+each mesh geom as its convex hull, so a mesh is decomposed into convex pieces
+(scenes/convex.py) that collide, hidden in group 3, while the original mesh is shown
+(visual only); an MJCF's geoms collide as the file wrote them. The fidelity pre-flight
+(scenes/fidelity.py) then measures the clearance along the insertion path as drawn and
+as built.
 
 Bad input raises ``PartError`` naming the mapping key it comes from ("fixture.mesh"),
 so the caller can point at the line of the task file.
@@ -30,21 +35,13 @@ import numpy as np
 import trimesh
 
 from . import convex, display, fidelity
-from .base import ALUMINIUM_DENSITY, FIXTURE_BODY, PART_BIT, TOOL_SITE, _g6, contact_class, tool_mount
+from .base import (ALUMINIUM_DENSITY, FIXTURE_BODY, MAX_SIZE, MIN_SIZE, PART_BIT, TOOL_SITE, PartError, _g6,
+                   contact_class, tool_mount)
 from .fixture import Fixture, Param
+from .mjcf import MjcfSource
 
 PART_RGBA = [0.75, 0.75, 0.80, 1.0]
 FIXTURE_RGBA = [0.55, 0.45, 0.35, 1.0]
-MAX_SIZE = 1.0      # m: larger than either robot's reach (AdeptOne 0.8 m, Gen3 Lite 0.76 m)
-MIN_SIZE = 0.001    # m: a part smaller than this is a unit mistake (mm read as m, or m as mm)
-
-
-class PartError(ValueError):
-    """Bad part or fixture input; ``key`` is where the task file wrote it (``part.mesh``)."""
-
-    def __init__(self, key: str, message: str):
-        super().__init__(message)
-        self.key = key
 
 
 def load_mesh(spec: dict, which: str) -> trimesh.Trimesh:
@@ -96,27 +93,108 @@ def add_mesh_geoms(spec: mujoco.MjSpec, body: mujoco.MjsBody, name: str, mesh: t
     display.attach(spec, body, f"{name}_mesh", mesh, rgba)
 
 
-def inertia(mesh: trimesh.Trimesh, mass: float, extra_mass: float = 0.0, extra_at=(0.0, 0.0, 0.0),
-            extra_radius: float = 0.03):
-    """COM and principal inertia (diagonal, with its frame as a quaternion w x y z) of the
-    mesh at uniform density plus a ball of ``extra_mass`` at ``extra_at`` (the gripper)."""
+def mesh_inertia(mesh: trimesh.Trimesh, mass: float):
+    """Centre of mass and inertia tensor about it of ``mesh`` at uniform density."""
     m = mesh.copy()
     m.density = mass / m.volume
-    c_p, c_g = np.asarray(m.center_mass, float), np.asarray(extra_at, float)
-    com = (mass * c_p + extra_mass * c_g) / (mass + extra_mass)
+    return np.asarray(m.center_mass, float), np.asarray(m.moment_inertia, float)
+
+
+def inertia(mass: float, com, tensor, extra_mass: float = 0.0, extra_at=(0.0, 0.0, 0.0),
+            extra_radius: float = 0.03):
+    """COM and principal inertia (diagonal, with its frame as a quaternion w x y z) of a
+    part (``mass``, ``com``, ``tensor`` about its com) plus a ball of ``extra_mass`` at
+    ``extra_at`` (the gripper)."""
+    c_p, c_g = np.asarray(com, float), np.asarray(extra_at, float)
+    c = (mass * c_p + extra_mass * c_g) / (mass + extra_mass)
 
     def shift(mm, d):  # parallel axis
         d = np.asarray(d, float)
         return mm * (d @ d * np.eye(3) - np.outer(d, d))
 
-    tensor = (m.moment_inertia + shift(mass, c_p - com)
-              + 0.4 * extra_mass * extra_radius ** 2 * np.eye(3) + shift(extra_mass, c_g - com))
-    values, vectors = np.linalg.eigh(tensor)
+    total = (np.asarray(tensor, float) + shift(mass, c_p - c)
+             + 0.4 * extra_mass * extra_radius ** 2 * np.eye(3) + shift(extra_mass, c_g - c))
+    values, vectors = np.linalg.eigh(total)
     if np.linalg.det(vectors) < 0:
         vectors[:, 0] *= -1
     quat = np.zeros(4)
     mujoco.mju_mat2Quat(quat, vectors.ravel())
-    return com, np.maximum(values, 1e-12), quat
+    return c, np.maximum(values, 1e-12), quat
+
+
+class MeshSource:
+    """A part or fixture from a mesh file: read, checked, and made of convex pieces
+    (``drawn`` the mesh, ``built`` its pieces; both in its own frame)."""
+
+    def __init__(self, spec: dict, which: str):
+        self.spec, self.which, self.free = spec, which, []
+        self.key = f"{which}.mesh"
+
+    @property
+    def label(self) -> str:
+        return Path(self.spec["path"]).name
+
+    def load(self, part=None, max_narrowing: float = 0.2) -> "MeshSource":
+        """The mesh and its pieces; a fixture's wedges are as few as keep the opening
+        (drawn around ``part``, the held part's drawn mesh) within three quarters of
+        ``max_narrowing`` (each piece in contact costs a contact to solve, every tick)."""
+        s = self.spec
+        self.drawn = load_mesh(s, self.which)
+        if self.which == "part":
+            # a held part is convex or nearly (a peg, a keyed shaft): CoACD finds its few pieces
+            self.settings = settings(s, method="coacd")
+            self.mass = s.get("mass", s.get("density", ALUMINIUM_DENSITY) * self.drawn.volume)
+            self.com, self.tensor = mesh_inertia(self.drawn, self.mass)
+        else:
+            drawn = fidelity.clearance(part, [], self.drawn, [], s.get("depth")).drawn if part is not None else 0
+            n = fidelity.sectors_for(part, drawn, 0.75 * max_narrowing) if drawn > 0 else convex.DEFAULT_SECTORS
+            self.settings = settings(s, n)
+        self.built = convex.pieces(self.drawn, self.settings, self.label)
+        return self
+
+    def attach(self, spec, body, world_frame, contact) -> list:
+        contype, conaffinity = (1 | PART_BIT, 1) if self.which == "part" else (0, PART_BIT)
+        rgba = self.spec.get("color", PART_RGBA if self.which == "part" else FIXTURE_RGBA)
+        add_mesh_geoms(spec, body, self.which, self.drawn, self.built, rgba, contype, conaffinity,
+                       self.spec.get("friction"))
+        return []
+
+    def fix(self) -> str:
+        """How to keep the clearance (for the pre-flight's refusal)."""
+        s = self.settings
+        return {"sectors": f"more sectors ({self.which} sectors: {2 * s.sectors}; now {s.sectors})",
+                "coacd": f"collision: sectors, or a smaller CoACD threshold (now {s.threshold:g})",
+                "hull": "collision: sectors (one convex hull fills the opening)"}[s.method]
+
+    def describe(self) -> str:
+        return f"{self.settings.method}, {len(self.built)} pieces"
+
+
+class _Mjcf(MjcfSource):
+    """An MJCF part or fixture with MeshSource's interface (scenes/mjcf.py)."""
+
+    @classmethod
+    def of(cls, spec: dict, which: str) -> "_Mjcf":
+        return cls(Path(spec["path"]), which, spec.get("friction"))
+
+    @property
+    def label(self) -> str:
+        return self.path.name
+
+    def load(self, part=None, max_narrowing: float = 0.2) -> "_Mjcf":
+        return super().load()
+
+    def fix(self) -> str:
+        return ("convex collision geoms that keep the opening (MuJoCo collides a mesh geom as its convex "
+                f"hull: split it into convex pieces, or give the mesh as {self.which}: {{mesh: FILE}} and "
+                "Chamfer splits it)")
+
+    def describe(self) -> str:
+        return f"the MJCF's {len(self.built)} colliding geoms"
+
+
+def source(spec: dict, which: str):
+    return MeshSource(spec, which) if spec.get("source") == "mesh" else _Mjcf.of(spec, which)
 
 
 class FromFiles(Fixture):
@@ -134,100 +212,97 @@ class FromFiles(Fixture):
         "gripper_mass": Param("mass", 0.2, "mass the wrist compliance carries besides the part (gripper, fingers)"),
     }
 
-    def __init__(self, params, seed, task_frame_origin, robot="adeptone", *, part: dict, fixture: dict):
+    def __init__(self, params, seed, task_frame_origin, robot="adeptone", *, part: dict, fixture: dict,
+                 task_frame_yaw: float = 0.0):
         super().__init__(params, seed, task_frame_origin, robot)
         self.part_spec, self.fixture_spec = part, fixture
-        if part.get("source") != "mesh" or fixture.get("source") != "mesh":
-            which = "part" if part.get("source") != "mesh" else "fixture"
-            raise PartError(f"{which}.mjcf", "mjcf parts and fixtures are not supported yet: export a mesh "
-                                             "(STL, OBJ, PLY)")
+        self.frame_yaw = float(task_frame_yaw)
 
     def rebuilder(self):
         return lambda robot: FromFiles(self.p, self.seed, self.origin, robot, part=self.part_spec,
-                                       fixture=self.fixture_spec).build()
+                                       fixture=self.fixture_spec, task_frame_yaw=self.frame_yaw).build()
 
     def prepare(self, rng):
-        ps, fs = self.part_spec, self.fixture_spec
-        self.part_mesh = load_mesh(ps, "part")
-        self.fixture_mesh = load_mesh(fs, "fixture")
-        # a held part is convex or nearly (a peg, a keyed shaft): CoACD finds its few pieces
-        self.part_pieces = convex.pieces(self.part_mesh, settings(ps, method="coacd"), Path(ps["path"]).name)
-        # as few wedges as keep the opening within three quarters of the allowance (each
-        # piece in contact costs a contact to solve, every tick)
-        drawn = fidelity.clearance(self.part_mesh, [], self.fixture_mesh, [], fs.get("depth")).drawn
-        self.sectors = fidelity.sectors_for(self.part_mesh, drawn, 0.75 * self.p["max_narrowing"]) \
-            if drawn > 0 else convex.DEFAULT_SECTORS
-        self.fixture_pieces = convex.pieces(self.fixture_mesh, settings(fs, self.sectors), Path(fs["path"]).name)
+        fs = self.fixture_spec
+        self.part = source(self.part_spec, "part").load()
+        self.fixture = source(fs, "fixture").load(self.part.drawn, self.p["max_narrowing"])
         u = fs.get("uncertainty", {})
         x, y, rz = u.get("x", 0.0), u.get("y", 0.0), u.get("rz", 0.0)
         d = rng.uniform(-1.0, 1.0, size=3) * np.array([x, y, rz])  # x, y, rz: always three draws
         self.offset, self.yaw = d[:2], float(d[2])
-        self.fixture_pos = self.origin + np.asarray(fs.get("at", [0.0, 0.0, 0.0]), float) + np.r_[self.offset, 0.0]
+        # at and the offset are in the task frame: turned with it about z
+        c, s = math.cos(self.frame_yaw), math.sin(self.frame_yaw)
+        local = np.asarray(fs.get("at", [0.0, 0.0, 0.0]), float) + np.r_[self.offset, 0.0]
+        self.fixture_pos = self.origin + np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]) @ local
 
     def add_part(self, spec):
-        ps, mesh = self.part_spec, self.part_mesh
+        part = self.part
         mount_body, mount_pos = tool_mount(spec)
-        top = float(mesh.bounds[1][2])
+        top = float(part.drawn.bounds[1][2])
         if top <= 0:
-            raise PartError("part.mesh", f"{Path(ps['path']).name}: the mesh lies below its origin "
-                                         "(the tool point is the tip; +z points to the flange)")
+            raise PartError(part.key, f"{part.label}: the part lies below its origin "
+                                      "(the tool point is the tip; +z points to the flange)")
         body = mount_body.add_body(name=self.part_body, pos=(mount_pos - [0.0, 0.0, top]).tolist())
-        part_mass = ps.get("mass", ps.get("density", ALUMINIUM_DENSITY) * mesh.volume)
+        part_mass = self.part_spec.get("mass", part.mass)
+        if not part_mass > 0:
+            raise PartError(part.key, f"{part.label}: the part has no mass (give mass: in its mapping)")
+        tensor = part.tensor * (part_mass / part.mass)   # a given mass: the same distribution
         grip = self.p["gripper_mass"]
-        com, diag, quat = inertia(mesh, part_mass, grip, (0.0, 0.0, top))
+        com, diag, quat = inertia(part_mass, part.com, tensor, grip, (0.0, 0.0, top))
         body.explicitinertial = True
         body.mass = _g6(part_mass + grip)
         body.ipos = [_g6(v) for v in com]
         body.iquat = [_g6(v) for v in quat]
         body.inertia = [_g6(v) for v in diag]
-        add_mesh_geoms(spec, body, "part", mesh, self.part_pieces, ps.get("color", PART_RGBA),
-                       1 | PART_BIT, 1, ps.get("friction"))
+        for b in part.attach(spec, body, None, contact_class(spec)):
+            # the part body carries the whole part's inertia (pinocchio reads explicit
+            # inertials only): the file's own bodies are welded to it, massless
+            b.explicitinertial = True
+            b.mass, b.ipos, b.inertia = 0.0, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]
         body.add_site(name=TOOL_SITE, pos=[0.0, 0.0, 0.0], size=[0.004, 0, 0])
         return body.mass
 
     def add_fixture(self, spec):
-        fs = self.fixture_spec
-        quat = [math.cos(0.5 * self.yaw), 0.0, 0.0, math.sin(0.5 * self.yaw)]
-        body = spec.worldbody.add_body(name=FIXTURE_BODY, pos=self.fixture_pos.tolist(), quat=quat)
+        yaw = self.frame_yaw + self.yaw
+        quat = [math.cos(0.5 * yaw), 0.0, 0.0, math.sin(0.5 * yaw)]
+        pos = self.fixture_pos.tolist()
+        body = spec.worldbody.add_body(name=FIXTURE_BODY, pos=pos, quat=quat)
         body.explicitinertial = True
         body.mass, body.inertia = 1.0, [0.01, 0.01, 0.01]
-        # contype 0: only the part tests the fixture (scenes/base.py: PART_BIT)
-        add_mesh_geoms(spec, body, "fixture", self.fixture_mesh, self.fixture_pieces,
-                       fs.get("color", FIXTURE_RGBA), 0, PART_BIT, fs.get("friction"))
+        loose = spec.worldbody.add_frame(pos=pos, quat=quat) if self.fixture.free else None
+        # a mesh fixture: contype 0, only the part tests it (scenes/base.py: PART_BIT)
+        self.fixture.attach(spec, body, loose, contact_class(spec))
+
+    def loose_bodies(self):
+        return [f"fixture/{name}" for name in self.fixture.free]
 
     def truth(self, m):
         return {
             "fixture_pos": self.fixture_pos,          # the fixture frame's origin, world
-            "fixture_offset": self.offset,            # drawn x, y offset from origin + at
-            "fixture_yaw": self.yaw,                  # drawn rz
+            "fixture_offset": self.offset,            # drawn x, y offset from origin + at, task frame
+            "fixture_yaw": self.yaw,                  # drawn rz, from the task frame's yaw
             "part_mass": self.part_mass - self.p["gripper_mass"],   # the part alone
             "carried_mass": self.part_mass,                        # part + gripper
-            "part_length": float(self.part_mesh.bounds[1][2]),
-            "pieces": {"part": len(self.part_pieces), "fixture": len(self.fixture_pieces)},
+            "part_length": float(self.part.drawn.bounds[1][2]),
+            "pieces": {"part": len(self.part.built), "fixture": len(self.fixture.built)},
+            "loose": self.loose_bodies(),
         }
 
     def check(self, m, d, truth):
-        ps, fs = self.part_spec, self.fixture_spec
-        report = fidelity.clearance(self.part_mesh, self.part_pieces, self.fixture_mesh, self.fixture_pieces,
-                                    depth=fs.get("depth"))
+        part, fixture = self.part, self.fixture
+        report = fidelity.clearance(part.drawn, part.built, fixture.drawn, fixture.built,
+                                    depth=self.fixture_spec.get("depth"))
         truth["clearance_drawn"], truth["clearance_built"] = report.drawn, report.built
         truth["insertion_depth"] = report.depth
-        names = f"part {Path(ps['path']).name} in fixture {Path(fs['path']).name}"
+        names = f"part {part.label} in fixture {fixture.label}"
         if report.drawn <= 0:
-            raise PartError("fixture.mesh", f"{names}: the part does not enter the opening as drawn "
-                                            f"(the part's axis is the fixture's z axis at its origin, "
-                                            f"yaw 0: see docs/parts.md, frames)")
+            raise PartError(fixture.key, f"{names}: the part does not enter the opening as drawn "
+                                         f"(the part's axis is the fixture's z axis at its origin, "
+                                         f"yaw 0: see docs/parts.md, frames)")
         narrowed = 1.0 - report.built / report.drawn
         if report.built <= 0 or narrowed > self.p["max_narrowing"]:
-            s = settings(fs, self.sectors)
-            how = {"sectors": f"more sectors (fixture sectors: {2 * s.sectors}; now {s.sectors})",
-                   "coacd": f"collision: sectors, or a smaller CoACD threshold (now {s.threshold:g})",
-                   "hull": "collision: sectors (one convex hull fills the opening)"}[s.method]
             built = "closed" if report.built <= 0 else f"{report.built * 1e3:.3f} mm"
-            raise PartError("fixture.mesh", f"{names}: clearance drawn {report.drawn * 1e3:.3f} mm, "
-                                            f"built {built} ({s.method}, {len(self.fixture_pieces)} pieces; "
-                                            f"at most {self.p['max_narrowing']:.0%} narrower allowed): use {how}")
-
-
-def build_from_files(params, seed, task_frame_origin, robot, part: dict, fixture: dict):
-    return FromFiles(params, seed, task_frame_origin, robot, part=part, fixture=fixture).build()
+            raise PartError(fixture.key, f"{names}: clearance drawn {report.drawn * 1e3:.3f} mm, "
+                                         f"built {built} ({fixture.describe()}; "
+                                         f"at most {self.p['max_narrowing']:.0%} narrower allowed): "
+                                         f"use {fixture.fix()}")

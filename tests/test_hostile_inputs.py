@@ -30,6 +30,8 @@ from chamfer.cli import main
 from chamfer.safety import Limits
 from chamfer.scene_check import load
 
+import parts_cases
+
 BASE = """\
 name: hostile
 robot: adeptone
@@ -248,6 +250,9 @@ def _cases() -> dict[str, object]:
     c["include-forbidden-section"] = lambda tmp: _include_text(tmp, "robot: kinova\n")
     c["include-deep-chain"] = lambda tmp: _include_chain(tmp, 12)
     c["include-not-a-name"] = lambda tmp: _write(tmp, BASE.replace("variables:", "include: [1, 2]\nvariables:", 1))
+    # MJCF parts and fixtures (tests/parts_cases.py)
+    for k in parts_cases.BAD:
+        c[f"mjcf-{k}"] = lambda tmp, k=k: parts_cases.write_task(tmp, k)
     return c
 
 

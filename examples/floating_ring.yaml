@@ -1,0 +1,71 @@
+# A round peg into a free-floating ring, both MJCF models (examples/parts/make_parts.py
+# writes them): the peg (parts/peg.xml) is a 20 mm cylinder; the fixture
+# (parts/ring_housing.xml) is a housing welded to the world with, in its pocket, a loose
+# steel ring (its body has a <freejoint/>) with a 21 mm bore (0.5 mm radial clearance)
+# and a 1.5 mm chamfer, flush with the housing's top. The housing lies within ±4 mm of
+# where the program expects it; the ring can shift about 0.7 mm in its pocket and is
+# pushed about by the peg. The program is the peg-in-hole one: move down until contact,
+# spiral with a light downward force until the force drops (the tip is in the chamfer or
+# the bore), press down to the insertion depth.
+name: round peg into a free-floating ring
+robot: adeptone
+controller:
+  type: nac
+  stiffness: {x: 2000 N/m, y: 2000 N/m, z: 2000 N/m, rz: 20 N*m/rad}
+  damping:   {x: 300 N*s/m, y: 300 N*s/m, z: 600 N*s/m, rz: 2 N*m*s/rad}
+
+scene:
+  seed: 1
+  # the file's frame is the part's: its origin the tip (the tool point), +z toward the
+  # flange (docs/parts.md); its mass is the file's (a 2700 kg/m^3 cylinder, 42 g)
+  part:    {mjcf: parts/peg.xml}
+  # the file's frame is the fixture's: its origin the ring's bore centre on the top face;
+  # it goes to the task frame's origin + at + an offset drawn within the uncertainty.
+  # depth: the pre-flight follows the bore 7 mm down (the pocket is blind at 8 mm)
+  fixture: {mjcf: parts/ring_housing.xml, at: [0 mm, 0 mm, 0 mm], depth: 7 mm,
+            uncertainty: {x: 4 mm, y: 4 mm, rz: 0 deg}}
+
+task_frame:                       # nominal bore centre on the ring's top, world axes
+  origin: [0.55 m, 0.25 m, 0.40 m]
+start: {x: 0 mm, y: 0 mm, z: 10 mm, rz: 0 deg}   # tool pose at t = 0, in the task frame
+
+variables:
+  z0: 0 mm                        # height recorded at contact / found hole
+  depth: 6 mm                     # insertion depth that counts as assembled (the pocket's floor: 8 mm)
+
+detectors:
+  contact:       {signal: fz, above: 8 N, hold: 20 ms}
+  force_dropped: {signal: fz, below: 2 N, hold: 30 ms}
+  in_hole:       {signal: z, below: -depth}          # the ring's top is z = 0
+  too_long:      {after: 40 s}
+
+initial: approach
+states:
+  approach:
+    behaviour: {skill: press, params: {axis: z, force: -15 N}, damping: {z: 1500 N*s/m}}
+    transitions:
+      - {on: contact, do: [z0 = z], to: search}
+      - {on: in_hole, to: accept}                # the bore was right below: in, untouched
+      - {on: too_long, to: fault}
+  search:
+    behaviour:
+      skill: spiral
+      params: {clearance: 1.5 mm, speed: 10 mm/s, max_radius: 7 mm}
+      force: {z: -10 N}
+    transitions:
+      - {on: force_dropped, do: [z0 = z], to: insert}
+      - {on: in_hole, to: accept}
+      - {on: done, to: fault}                   # spiral exhausted: no bore found
+  insert:
+    behaviour: {skill: press, params: {axis: z, force: -20 N}}
+    transitions:
+      - {on: in_hole, to: accept}
+      - {on: contact, if: abs(z0 - z) < 1 mm, to: search, resume: true}   # false found hole
+      - {on: too_long, to: fault}
+  accept: {final: true}
+  fault: {final: true}
+
+scenarios:
+  - name: nominal
+    seeds: [1, 2, 3, 4, 5]
+    expect: {outcome: accept, time_below: 30 s, peak_force_below: 80 N}
