@@ -207,7 +207,7 @@ def steady_session(link, cycles=200, attempts=5):
     (HELLO: the servo resets its watchdog), at most ``attempts`` times."""
     old = None
     for _ in range(attempts):
-        c = UdpServoClient.connect(link + "?rt=1", timeout=20.0)
+        c = UdpServoClient.connect(link + "?rt=1", timeout=120.0)
         if old is not None:
             old.close()          # after the new HELLO: the servo ignores a stranger's BYE
         good = 0
@@ -268,7 +268,8 @@ def test_a_short_loopback_run_is_the_in_process_run_when_no_period_is_missed():
     reference = Run(task, robot="adeptone", max_time=0.3).execute()
     p, link = start_emulator("--lockstep")
     # silent periods mean nothing without a clock: only a dead servo loses the link
-    run = Run(task, robot="adeptone", link=link + "?missed=1000", max_time=0.3)
+    # the servo process loads its model first: on a loaded machine that outlasts 10 s
+    run = Run(task, robot="adeptone", link=link + "?missed=1000&timeout=120", max_time=0.3)
     result = run.execute()
     servo = json.loads(finish(p)[0].splitlines()[-1])
     stats = run.robot.link_stats

@@ -106,6 +106,7 @@ class UdpServoClient(Robot):
         """Open a session (HELLO until the servo answers); a servo of another protocol
         version, or one that clips at lower limits than ours, is refused here."""
         addr, opts = parse_link(link)
+        timeout = opts.pop("timeout", timeout)
         c = cls(addr, n, **(opts | kw))
         deadline = c.clock() + timeout
         try:

@@ -126,27 +126,31 @@ def decode_state(data) -> dict:
 
 
 def parse_link(link: str) -> tuple[tuple[str, int], dict]:
-    """``udp://127.0.0.1:PORT[?drop=F&seed=S&rt=1&missed=N]`` -> ((host, port), options).
+    """``udp://127.0.0.1:PORT[?drop=F&seed=S&rt=1&missed=N&timeout=S]`` -> ((host, port), options).
 
     drop: fraction of incoming states the controller discards (a lossy-link test, seeded
     by seed); rt: run the controller's loop at real-time priority if the OS allows it;
     missed: periods without a state before the link counts as lost (default 3); spin: s
-    of busy-polling either side of a state's expected arrival (default 0: sleep)."""
+    of busy-polling either side of a state's expected arrival (default 0: sleep); timeout:
+    s to wait for the servo's first answer when the session opens (default 10: a servo
+    process still loading its model answers late)."""
     u = urlparse(link)
     if u.scheme != "udp" or u.hostname != "127.0.0.1" or not u.port:
         raise ValueError(f"link {link!r}: expected udp://127.0.0.1:PORT (loopback only)")
     opts = {}
     for key, values in parse_qs(u.query, strict_parsing=bool(u.query)).items():
         conv = {"drop": float, "seed": int, "rt": lambda v: v not in ("0", "false"),
-                "missed": int, "spin": float}.get(key)
+                "missed": int, "spin": float, "timeout": float}.get(key)
         if conv is None:
-            raise ValueError(f"link {link!r}: unknown option {key!r} (drop, seed, rt, missed, spin)")
+            raise ValueError(f"link {link!r}: unknown option {key!r} (drop, seed, rt, missed, spin, timeout)")
         try:
             opts[key] = conv(values[-1])
         except ValueError:
             raise ValueError(f"link {link!r}: bad value for {key}: {values[-1]!r}") from None
     if not 0.0 <= opts.get("drop", 0.0) < 1.0:
         raise ValueError(f"link {link!r}: drop must be in [0, 1)")
+    if not 0.0 < opts.get("timeout", 1.0) < float("inf"):
+        raise ValueError(f"link {link!r}: timeout must be a positive number of seconds")
     if opts.get("missed", 1) < 1:
         raise ValueError(f"link {link!r}: missed must be at least 1")
     if "missed" in opts:
