@@ -53,8 +53,18 @@ def _with_unit(value, quantity: str) -> str:
     return f"{text[:-1]} {unit}`"
 
 
+def _head(title: str, intro: str = "") -> list[str]:
+    """A page's title and its opening paragraph."""
+    return [f"# {title}", "", *([intro, ""] if intro else [])]
+
+
+def _table(*columns: str) -> list[str]:
+    """A Markdown table's header row and rule."""
+    return ["| " + " | ".join(columns) + " |", "|" + " --- |" * len(columns)]
+
+
 def _param_rows(params: dict) -> list[str]:
-    rows = ["| parameter | quantity | default (SI) | description |", "| --- | --- | --- | --- |"]
+    rows = _table("parameter", "quantity", "default (SI)", "description")
     for name, p in params.items():
         quantity = " or ".join(getattr(p, "choices", ())) or getattr(p, "quantity", "") or ""
         doc = getattr(p, "doc", "") or getattr(p, "description", "")
@@ -78,11 +88,11 @@ def _section(name: str, doc: str, params: dict, none: str = "No parameters.") ->
 def skills_page() -> str:
     from chamfer.skills import MODIFIERS, REGISTRY
 
-    out = ["# Skills", "",
-           "A skill moves a state's attractor (`behaviour: {skill: NAME, params: {…}}`). "
-           "Values are written with units of the quantity shown (see [units](units.md)); "
-           "SI after loading. Every skill raises the built-in event `done` when it has run "
-           "its course.", ""]
+    out = _head("Skills",
+                "A skill moves a state's attractor (`behaviour: {skill: NAME, params: {…}}`). "
+                "Values are written with units of the quantity shown (see [units](units.md)); "
+                "SI after loading. Every skill raises the built-in event `done` when it has run "
+                "its course.")
     for name in sorted(REGISTRY):
         out += _section(name, _doc_of(REGISTRY[name]), REGISTRY[name].params)
     out += ["# Modifiers", "", "Added on top of any skill's attractor: a behaviour's key next to `skill:` "
@@ -95,11 +105,10 @@ def skills_page() -> str:
 def detectors_page() -> str:
     from chamfer.automata.detectors import BUILTIN_EVENTS, REGISTRY
 
-    out = ["# Detectors", "",
-           "A detector reads the tick's [signals](signals.md) and raises a named event. "
-           "Its kind follows from its marker key (the first key of the table), or from "
-           "`kind:`.", "",
-           "| kind | marker key | keys |", "| --- | --- | --- |"]
+    out = _head("Detectors",
+                "A detector reads the tick's [signals](signals.md) and raises a named event. "
+                "Its kind follows from its marker key (the first key of the table), or from "
+                "`kind:`.") + _table("kind", "marker key", "keys")
     for kind in sorted(REGISTRY):
         cls = REGISTRY[kind]
         marker = getattr(cls, "marker", "")
@@ -120,16 +129,16 @@ def detectors_page() -> str:
 def signals_page() -> str:
     import chamfer.automata.signals as sig
 
-    out = ["# Signals", "",
-           "Every tick the run loop fills one flat set of named signals, in the task "
-           "frame and SI units; detectors, guards and actions read them by name, beside "
-           "the task variables.", ""]
+    out = _head("Signals",
+                "Every tick the run loop fills one flat set of named signals, in the task "
+                "frame and SI units; detectors, guards and actions read them by name, beside "
+                "the task variables.")
     doc = inspect.cleandoc(sig.__doc__ or "")
     body = doc.split("\n\n", 1)[-1]
     out += ["```text", body.strip(), "```", ""]
     for robot, axes in _robot_axes().items():
         out += [f"## On the {robot} (axes {', '.join(axes)})", "",
-                "| signal | quantity |", "| --- | --- |"]
+                *_table("signal", "quantity")]
         out += [f"| `{n}` | {k} |" for n, k in sig.signal_kinds(axes).items()]
         out.append("")
     return "\n".join(out)
@@ -150,10 +159,10 @@ def _robot_axes() -> dict[str, tuple[str, ...]]:
 def controllers_page() -> str:
     from chamfer import laws
 
-    out = ["# Controllers", "",
-           "A task file names its law in `controller: {type: NAME, …}` (or a state's own "
-           "`controller:`); `--controller NAME` runs everything under one law. "
-           "See [controllers](../controllers.md) for what each law is.", ""]
+    out = _head("Controllers",
+                "A task file names its law in `controller: {type: NAME, …}` (or a state's own "
+                "`controller:`); `--controller NAME` runs everything under one law. "
+                "See [controllers](../controllers.md) for what each law is.")
     if laws.ALIASES:
         out += ["Aliases: " + ", ".join(f"`{a}` → `{n}`" for a, n in sorted(laws.ALIASES.items())) + ".", ""]
     for name in sorted(laws.LAWS):
@@ -168,11 +177,11 @@ def units_page() -> str:
     by_kind: dict[str, list[tuple[str, float]]] = {}
     for unit, (factor, kind) in UNITS.items():
         by_kind.setdefault(kind, []).append((unit, factor))
-    out = ["# Units", "",
-           "Values in a task file carry units (`30 N`, `11 mm`, `5 deg`, `20 ms`); each is "
-           "converted to SI once, at load time. A unit of the wrong quantity is an error "
-           "where it is written. Products are written with `*`, ratios with `/`.", "",
-           "| quantity | units (factor to SI) |", "| --- | --- |"]
+    out = _head("Units",
+                "Values in a task file carry units (`30 N`, `11 mm`, `5 deg`, `20 ms`); each is "
+                "converted to SI once, at load time. A unit of the wrong quantity is an error "
+                "where it is written. Products are written with `*`, ratios with `/`.") + _table(
+                "quantity", "units (factor to SI)")
     for kind in sorted(by_kind):
         units = ", ".join(f"`{u}` ({f:g})" for u, f in by_kind[kind])
         out.append(f"| {kind} | {units} |")
@@ -183,8 +192,8 @@ def units_page() -> str:
 def fixtures_page() -> str:
     from chamfer.scenes import FIXTURES
 
-    out = ["# Fixtures", "",
-           "Built-in fixtures a task file names in `scene: {fixture: NAME, params: {…}}`.", ""]
+    out = _head("Fixtures",
+                "Built-in fixtures a task file names in `scene: {fixture: NAME, params: {…}}`.")
     for name in sorted(FIXTURES):
         builder = FIXTURES[name]
         params = getattr(builder, "params", None)
@@ -198,8 +207,8 @@ def statecharts_page() -> str:
     from chamfer.automata import load_task
     from chamfer.automata.graph import to_mermaid as mermaid
 
-    out = ["# Statecharts of the shipped task files", "",
-           "Drawn by `chamfer graph TASK --format mermaid`.", ""]
+    out = _head("Statecharts of the shipped task files",
+                "Drawn by `chamfer graph TASK --format mermaid`.")
     for folder in ("tasks", "examples"):
         for path in sorted((ROOT / folder).glob("*.yaml")):
             try:
@@ -213,12 +222,12 @@ def statecharts_page() -> str:
 def robot_values_page() -> str:
     from chamfer.automata.robot_values import ROBOT_VALUES
 
-    out = ["# Robot values", "",
-           "A variable may start from what the robot has at the task's start pose: "
-           "`push: {robot: max_force.z.down}`. The run measures it on the robot it builds "
-           "(`chamfer/feasibility.py`); `chamfer validate TASK --robot NAME` checks each "
-           "state's demands against the same measurements. See [the robots](../robots.md).", "",
-           "| name | quantity | what |", "| --- | --- | --- |"]
+    out = _head("Robot values",
+                "A variable may start from what the robot has at the task's start pose: "
+                "`push: {robot: max_force.z.down}`. The run measures it on the robot it builds "
+                "(`chamfer/feasibility.py`); `chamfer validate TASK --robot NAME` checks each "
+                "state's demands against the same measurements. See [the robots](../robots.md).") + _table(
+                "name", "quantity", "what")
     for name, (kind, doc) in ROBOT_VALUES.items():
         out.append(f"| `{name}` | {kind} | {_cell(doc)} |")
     out.append("")
@@ -329,10 +338,10 @@ def _items(block: list[str]) -> list[str]:
 
 
 def api_page() -> str:
-    out = ["# Python API", "",
-           "What a script uses to load, run, sweep and tune task files, and the bases of the "
-           "extension points ([Extending Chamfer](../extending.md)), from the code's docstrings. "
-           "Units are SI unless a parameter says otherwise.", ""]
+    out = _head("Python API",
+                "What a script uses to load, run, sweep and tune task files, and the bases of the "
+                "extension points ([Extending Chamfer](../extending.md)), from the code's docstrings. "
+                "Units are SI unless a parameter says otherwise.")
     for title, paths in API.items():
         out += [f"## {title}", ""]
         for path in paths:

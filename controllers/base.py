@@ -62,6 +62,25 @@ class Controller(ABC):
     Common parameters: ``friction_mode`` (none | torque | velocity | blend; each law has
     its default), ``friction_threshold`` (rad/s or m/s, the blend's threshold velocity t
     of 002 Fig. 3.4), ``torque_rate`` (N·m/s per joint, optional slew limit).
+
+    A new law declares ``name``, ``params`` (its own keyword arguments, each a ``Param``:
+    quantity, default, description), ``cite``, and implements ``compute``; it is one line
+    in ``controllers.LAWS`` (or, from a script, ``REGISTRY[MyLaw.name] = MyLaw``).
+
+    Example (docs/examples/extending/joint_damped.py)::
+
+        class JointDamped(Controller):
+            name = "joint_damped"
+            cite = "001 eq. 15.9, with joint damping"
+            params = {"joint_damping": Param("number", 2.0, "viscous damping on every joint")}
+
+            def __init__(self, model, kin, dt, friction, effort_limit, *, joint_damping=2.0, **common):
+                super().__init__(model, kin, dt, friction, effort_limit, **common)
+                self.joint_damping = joint_damping
+
+            def compute(self, q, dq, wrench, behaviour, load=None):
+                f = behaviour.virtual_force(self.kin.pose, self.kin.velocity)
+                return self.clip(self.kin.J.T @ f - self.joint_damping * dq + self.gravity(q))
     """
 
     name: ClassVar[str]                       # what a task file writes: ``controller: {type: NAME}``

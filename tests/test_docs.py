@@ -83,3 +83,18 @@ def test_every_page_is_in_the_nav_and_the_readme_links_the_main_ones():
                  "parts", "choosing-a-search", "tuning", "results", "testing", "performance",
                  "architecture", "extending"):
         assert f"(docs/{page}.md)" in readme, page
+
+
+@pytest.mark.parametrize("path", [p for paths in docgen.API.values() for p in paths])
+def test_the_public_api_is_documented_and_its_parameters_are_its_own(path):
+    import inspect
+    import re
+
+    obj = docgen._object(path)
+    doc = inspect.cleandoc(obj.__doc__ or "")
+    assert len(doc) > 40, f"{path} has no docstring"
+    section = re.search(r"^Parameters[^\n]*:\n((?:[ ].*\n?|\n)*)", doc, re.M)
+    if section:
+        named = re.findall(r"^ {4}(\w+):", section.group(1), re.M)
+        real = set(inspect.signature(obj).parameters)
+        assert named and set(named) <= real, (path, set(named) - real)
