@@ -640,6 +640,13 @@ def main(argv: list[str] | None = None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as e:  # a bad argument (one line already printed), or --help
         return e.code if isinstance(e.code, int) else EXIT_USAGE
+    from .extensions import ExtensionError, load as load_extensions
+
+    try:
+        load_extensions()  # installed packages' skills, detector kinds, laws (docs/extending.md)
+    except ExtensionError as e:
+        print(f"chamfer: {e}", file=sys.stderr)
+        return EXIT_USAGE
     try:
         if isinstance(getattr(args, "task", None), str):  # run, sweep, graph, servo: a name is an example
             args.task = str(_task_path(args.task))

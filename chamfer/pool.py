@@ -67,6 +67,9 @@ def _serve(conn) -> None:
 
 def _call(fn: Callable, item):
     try:
+        from .extensions import load  # a worker knows the extensions its parent does
+
+        load()
         return fn(item)
     except Exception as e:  # noqa: BLE001 - the item's failure, reported as its result
         return Failed(f"{type(e).__name__}: {e}")

@@ -40,6 +40,9 @@ def _task_dirs(config) -> list[Path]:
 
 def pytest_configure(config):
     config.addinivalue_line("markers", "chamfer_statistical: a statistical scenario (trials: N)")
+    from .extensions import load
+
+    load()  # installed packages' skills, detector kinds, laws (docs/extending.md)
     # A plain `pytest` collects its testpaths; add the task directories not already
     # under one of them (explicit paths on the command line are left as given).
     from _pytest.config import Config

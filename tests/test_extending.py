@@ -100,7 +100,7 @@ def test_the_extended_task_runs_its_scenarios(extended):
 
     task = load_task(TASK)
     (nominal,) = task.scenarios
-    for seed in nominal.seeds[:2]:
+    for seed in nominal.seeds[:1]:  # every seed: the command-line test below
         result, unmet = run_scenario(task, nominal, seed)
         assert not unmet, (seed, unmet)
         assert result.controller == "joint_damped"
@@ -147,3 +147,40 @@ def test_the_laws_declarations_read_from_source_are_the_live_registrys():
     src, live = json.loads(out.stdout.splitlines()[-1])
     assert src == live
     assert "nac" in src[0] and "ifc" in src[0]["implicit"]
+
+
+def test_an_installed_package_extends_the_chamfer_command_and_its_workers(tmp_path):
+    """The page's route for the command line: a package whose entry point (group
+    ``chamfer.extensions``) names a module holding the three registry lines. ``chamfer
+    validate`` and ``chamfer test --jobs 2`` (worker processes) then know the new names."""
+    site = tmp_path / "site"
+    site.mkdir()
+    for name in ("slot_scan.py", "settle.py", "joint_damped.py"):
+        shutil.copy(HERE / name, site)
+    (site / "my_cell_ext.py").write_text(
+        "from chamfer import controllers, skills\n"
+        "from chamfer.automata import detectors\n"
+        "from joint_damped import JointDamped\nfrom settle import Settle\nfrom slot_scan import SlotScan\n\n"
+        "skills.REGISTRY[SlotScan.name] = SlotScan\n"
+        "detectors.REGISTRY[Settle.kind] = Settle\n"
+        "controllers.REGISTRY[JointDamped.name] = JointDamped\n")
+    info = site / "my_cell-0.1.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: my-cell\nVersion: 0.1\n")
+    (info / "entry_points.txt").write_text("[chamfer.extensions]\nmy_cell = my_cell_ext\n")
+    env = {**__import__("os").environ, "PYTHONPATH": str(site)}
+
+    def chamfer(*args):
+        return subprocess.run([sys.executable, "-m", "chamfer.cli", *map(str, args)], capture_output=True,
+                              text=True, env=env, cwd=tmp_path, timeout=900)
+
+    r = chamfer("validate", TASK, "--strict")
+    assert r.returncode == 0, r.stderr
+    r = chamfer("test", TASK, "--jobs", "2")
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "1/1 scenarios as expected" in r.stdout + r.stderr
+
+    (site / "my_cell_ext.py").write_text("import no_such_module\n")
+    r = chamfer("validate", TASK)
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert "extension 'my_cell' (my_cell_ext) failed to load: ModuleNotFoundError" in r.stderr
