@@ -128,5 +128,6 @@ def in_hole(tip, centre, top_z: float, hole_d: float, peg_d: float, what: str):
     depth = top_z - tip[2]
     off = float(np.hypot(tip[0] - centre[0], tip[1] - centre[1]))
     ok = depth >= INSERTED and off <= 0.5 * (hole_d - peg_d) + SLACK
-    return ok, (f"tip {depth * 1e3:.1f} mm below the top of {what}, "
+    where = "below" if depth >= 0 else "above"
+    return ok, (f"tip {abs(depth) * 1e3:.1f} mm {where} the top of {what}, "
                 f"{off * 1e3:.2f} mm off its hole's axis")

@@ -6,6 +6,7 @@
     python tools/mutation.py --report               # the figures of the last runs, no new run
     python tools/mutation.py --show chamfer.automata.units.x_parse__mutmut_3   # one diff
     python tools/mutation.py --survivors units      # the surviving mutants' names
+    python tools/mutation.py skills --keep --sample 150   # 150 more of its mutants, drawn
 
 Each module is mutated on its own, in its own staged tree (``.mutation/NAME``), and only
 the fast unit tests that exercise it run against its mutants (``MODULES``), serially
@@ -28,6 +29,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import random
 import shutil
 import subprocess
 import sys
@@ -54,9 +56,10 @@ MODULES = {
     "scenarios": (["chamfer/scenarios.py"], ["tests/test_judges.py", "tests/test_judges_audit.py"]),
     "safety": (["chamfer/safety.py"], ["tests/test_safety.py", "tests/test_safety_reading.py"]),
     "units": (["chamfer/automata/units.py"],
-              ["tests/test_automata_units.py", "tests/test_judges.py"]),
+              ["tests/test_automata_units.py", "tests/test_units_values.py", "tests/test_judges.py"]),
     "determinism": (["chamfer/automata/determinism.py"],
-                    ["tests/test_judges.py", "tests/test_automata_schema_validation.py"]),
+                    ["tests/test_judges.py", "tests/test_determinism_pairs.py",
+                     "tests/test_automata_schema_validation.py"]),
     "expressions": (["chamfer/automata/expressions.py"],
                     ["tests/test_automata_expressions.py", "tests/test_automata_language.py",
                      "tests/test_automata_loader.py"]),
@@ -187,6 +190,8 @@ def main() -> int:
     ap.add_argument("--report", action="store_true", help="the last runs' figures only")
     ap.add_argument("--show", metavar="MUTANT", help="print one mutant's diff")
     ap.add_argument("--survivors", action="store_true", help="the surviving mutants' names")
+    ap.add_argument("--sample", type=int, metavar="N",
+                    help="run only N of the mutants not yet run, drawn with a fixed seed")
     ap.add_argument("--keep", action="store_true",
                     help="reuse the staged tree (resume a run; re-run only untested mutants)")
     a = ap.parse_args()
@@ -212,10 +217,22 @@ def main() -> int:
         for n in names:
             if not (a.keep and (STAGES / n).exists()):
                 stage(n)
-            r = mutmut(n, "run", "--max-children", str(a.max_children), capture=False)
+            which = sample(n, a.sample) if a.sample else []
+            r = mutmut(n, "run", "--max-children", str(a.max_children), *which, capture=False)
             if r.returncode not in (0, 1):
                 return r.returncode
     return report(names)
+
+
+def sample(name: str, n: int) -> list[str]:
+    """``n`` of the module's mutants not yet run, drawn with a fixed seed: an estimate of
+    the kill rate (±4 % at n = 150) where the whole run would take hours."""
+    if not (STAGES / name / "mutants").exists():  # generate them (and the test map) first
+        mutmut(name, "run", "--max-children", "1", "no-such-mutant", capture=False)
+    out = mutmut(name, "results", "--all", "true").stdout
+    todo = sorted(line.rsplit(":", 1)[0].strip() for line in out.splitlines()
+                  if line.strip().endswith(": not checked"))
+    return random.Random(0).sample(todo, min(n, len(todo))) if todo else ["no-such-mutant"]
 
 
 if __name__ == "__main__":

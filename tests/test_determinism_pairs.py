@@ -1,0 +1,119 @@
+"""check_determinism over many transitions: the interval sweep that keeps it n log n
+(``_candidate_pairs``, used from eight transitions on one event) must still find every
+pair whose guards can both hold, and the check must honour priorities. Guards compiled
+from text, transitions as plain records: no loader, no physics."""
+
+import itertools
+import random
+from types import SimpleNamespace
+
+import pytest
+
+from chamfer.automata.determinism import _candidate_pairs, _dnf_of, _overlap, check_determinism
+from chamfer.automata.errors import TaskError
+from chamfer.automata.expressions import compile_expr
+from chamfer.automata.schema import Loc
+
+NAMES = {"z": "length", "z0": "length", "layer": "number", "kind": None, "found": None}
+
+
+def _tr(guard, line, on="contact", priority=None):
+    g = compile_expr(guard, NAMES) if guard is not None else None
+    return SimpleNamespace(on=on, guard=g, priority=priority, loc=Loc("t.yaml", line, 7))
+
+
+def _task(*trs, name="search"):
+    st = SimpleNamespace(name=name, transitions=list(trs))
+    return SimpleNamespace(all_states=lambda: {name: st})
+
+
+def _overlapping(trs):
+    dnfs = [_dnf_of(t.guard) for t in trs]
+    return dnfs, {(i, j) for i, j in itertools.combinations(range(len(trs)), 2)
+                  if _overlap(dnfs[i], dnfs[j])}
+
+
+def _guard(rng):
+    lo = rng.randint(-20, 20)
+    hi = lo + rng.randint(0, 6)
+    kind = rng.choice(["range", "eq", "below", "above", "ne", "or"])
+    if kind == "range":
+        return f"layer {rng.choice(['>', '>='])} {lo} and layer {rng.choice(['<', '<='])} {hi}"
+    if kind == "eq":
+        return f"layer == {lo}"
+    if kind == "below":
+        return f"layer {rng.choice(['<', '<='])} {lo}"
+    if kind == "above":
+        return f"layer {rng.choice(['>', '>='])} {lo}"
+    if kind == "ne":
+        return f"layer != {lo}"
+    return f"layer == {lo} or layer == {hi}"
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_the_sweep_finds_every_overlapping_pair(seed):
+    rng = random.Random(seed)
+    trs = [_tr(_guard(rng), k + 1) for k in range(rng.randint(8, 24))]
+    dnfs, truth = _overlapping(trs)
+    found = {p for p in _candidate_pairs(trs, dnfs) if _overlap(dnfs[p[0]], dnfs[p[1]])}
+    assert found == truth
+    assert all(i < j for i, j in _candidate_pairs(trs, dnfs))
+
+
+def test_the_sweep_compares_only_neighbours_on_a_ladder_of_layers():
+    trs = [_tr(f"layer == {k}", k + 1) for k in range(40)]
+    pairs = list(_candidate_pairs(trs, [_dnf_of(t.guard) for t in trs]))
+    assert len(pairs) < 40                    # not the 780 of every pair
+    check_determinism(_task(*trs))             # and none of them overlaps
+
+
+def test_touching_intervals_in_a_long_ladder_are_found():
+    trs = [_tr(f"layer >= {k} and layer <= {k + 2}", k + 1) for k in range(0, 20, 2)]
+    trs.append(_tr("layer >= 30 and layer <= 31", 30))
+    dnfs, truth = _overlapping(trs)
+    assert truth == {(i, i + 1) for i in range(9)}
+    with pytest.raises(TaskError) as e:
+        check_determinism(_task(*trs))
+    assert e.value.line == 3          # the second of the first pair (lines 1 and 3)
+
+
+def test_one_unreadable_guard_among_many_is_compared_with_all():
+    trs = [_tr(f"layer == {k}", k + 1) for k in range(10)] + [_tr("found", 11)]
+    dnfs = [_dnf_of(t.guard) for t in trs]
+    pairs = set(_candidate_pairs(trs, dnfs))
+    assert {(k, 10) for k in range(10)} <= pairs
+    with pytest.raises(TaskError):
+        check_determinism(_task(*trs))
+
+
+def test_a_guard_on_another_term_is_compared_with_all():
+    trs = [_tr(f"layer == {k}", k + 1) for k in range(9)] + [_tr("z0 > 3 mm", 10)]
+    with pytest.raises(TaskError) as e:
+        check_determinism(_task(*trs))
+    assert e.value.line == 10
+
+
+def test_the_error_names_the_state_the_event_both_lines_and_why():
+    with pytest.raises(TaskError) as e:
+        check_determinism(_task(_tr("z0 < 7 mm", 4), _tr("z0 <= 7 mm and z0 > 1 mm", 9)))
+    assert (e.value.line, e.value.col) == (9, 7)
+    msg = str(e.value)
+    assert "state 'search': two transitions on 'contact' (lines 4 and 9) can fire together: " \
+           "their guards can both hold; make the guards exclusive or give them different " \
+           "'priority:'" in msg
+    with pytest.raises(TaskError) as e:
+        check_determinism(_task(_tr(None, 4), _tr(None, 5)))
+    assert "neither has a guard" in str(e.value)
+
+
+def test_priorities_order_overlapping_transitions_only_when_they_differ():
+    a, b = "z0 < 7 mm", "z0 < 9 mm"
+    check_determinism(_task(_tr(a, 1, priority=1), _tr(b, 2, priority=2)))
+    for pa, pb in [(1, 1), (None, 2), (1, None), (None, None)]:
+        with pytest.raises(TaskError):
+            check_determinism(_task(_tr(a, 1, priority=pa), _tr(b, 2, priority=pb)))
+
+
+def test_transitions_on_different_events_never_conflict():
+    check_determinism(_task(_tr(None, 1, on="contact"), _tr(None, 2, on="done")))
+    check_determinism(_task(_tr("layer == 1", 1), _tr("layer == 2", 2), _tr(None, 3, on="done")))

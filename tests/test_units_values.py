@@ -1,0 +1,66 @@
+"""What ``automata/units.py`` says about a value that is not one: every refusal of
+``parse_quantity`` with its message (a task file's author reads it at the located line),
+the non-finite switch, and how units are normalised before the table is read."""
+
+import math
+
+import pytest
+
+from chamfer.automata.units import (MAX_VALUE_LEN, Quantity, UnitError, describe,
+                                    normalize_unit, parse_quantity, parse_value)
+
+
+@pytest.mark.parametrize("text", [math.nan, math.inf, -math.inf, "1e400", "-1e400", "1e400 mm",
+                                  "nan N", "inf s"])
+def test_a_non_finite_value_is_refused_unless_asked_for(text):
+    with pytest.raises(UnitError) as e:
+        parse_quantity(text)
+    assert str(e.value) == f"expected a finite value, got {text!r}"
+    q = parse_quantity(text, finite=False)          # an injected sensor fault may be one
+    assert not math.isfinite(q.value)
+
+
+def test_the_refusals_say_what_was_wrong():
+    cases = [
+        (True, "expected a number, got True"),
+        (10 ** 400, "number too large"),
+        ([1, 2], "expected a value such as '30 N', got list"),
+        ("abc", "expected a value such as '30 N', got 'abc'"),
+        ("3 furlong", "unknown unit 'furlong' in '3 furlong'"),
+    ]
+    for text, msg in cases:
+        with pytest.raises(UnitError) as e:
+            parse_quantity(text)
+        assert str(e.value) == msg
+
+
+def test_a_value_may_be_as_long_as_the_cap_and_no_longer():
+    at_cap = "1" + " " * (MAX_VALUE_LEN - 2) + "N"
+    assert len(at_cap) == MAX_VALUE_LEN
+    assert parse_quantity(at_cap) == Quantity(1.0, "force", "N")
+    with pytest.raises(UnitError) as e:
+        parse_quantity(at_cap + "m")
+    assert str(e.value) == f"expected a value such as '30 N', got {MAX_VALUE_LEN + 1} characters"
+
+
+def test_plain_numbers_are_numbers_without_a_unit():
+    assert parse_quantity(3) == Quantity(3.0, "number", "")
+    assert parse_quantity("  2.5 ") == Quantity(2.5, "number", "")
+
+
+def test_units_are_normalised_before_the_table_is_read():
+    assert normalize_unit("N · m") == "N*m"
+    assert normalize_unit("N\t*\tm") == "N*m"
+    assert normalize_unit("µm") == "um"
+    assert parse_quantity("3\tN * m") == Quantity(3.0, "torque", "N*m")
+    assert parse_quantity("5 µm").value == pytest.approx(5e-6)
+    assert parse_quantity("2 N·m/rad").unit == "N*m/rad"
+
+
+def test_describe_names_the_si_unit_of_each_kind():
+    assert describe("length") == "m"
+    assert describe(("force", "torque")) == "N or N*m"
+    assert describe(["number"]) == "a plain number"
+    with pytest.raises(UnitError) as e:
+        parse_value("3 mm", ("force", "torque"), "press force")
+    assert str(e.value) == "press force expects N or N*m, got mm"
