@@ -49,6 +49,9 @@ from .base import (ALUMINIUM_DENSITY, FIXTURE_BODY, PART_BIT, TOOL_SITE, contact
                    set_inertial, tool_mount)
 from .fixture import Fixture, Param, defaults, tool_point
 
+# the share of the sun's face in mesh that is an assembly (Fixture.assembled)
+MESHED = 0.75
+
 PARAMS: dict[str, Param] = {
     "sun_teeth": Param("number", 15, "a multiple of 3: three planets at 120° mesh alike"),
     "planet_teeth": Param("number", 15, "teeth of each planet"),
@@ -400,11 +403,16 @@ class SunGear(Fixture):
         check_mesh(m, d, truth, self.teeth, self.p, self.form)
 
     def assembled(self, m, d, truth):
-        """The sun meshed to depth: its bottom face half its face width below the planets'
-        tops (its teeth can only be there between the planets' teeth) and on the set's
-        axis within the planets' radial play."""
+        """The sun in mesh over three quarters of its face: its bottom face that far below
+        the planets' true tops (its teeth can only be there between the planets' teeth),
+        on the set's axis within the planets' radial play. 004 §4.4 calls the insertion
+        complete when the part is in deeper than a set threshold, read from the gripper's
+        height; a sun meshed only partway is not assembled, however easily it would go on
+        (a task that stops there has failed). The task's threshold (8 mm of the 10 mm face,
+        as the arm senses its height) is set half a millimetre deeper than this, so an
+        accept is an assembly even where the sensed height is that far off the part's."""
         tip = tool_point(m, d)
         depth = truth["top_z"] - tip[2]
         off = float(np.hypot(*(tip[:2] - np.asarray(truth["gear_centre"])[:2])))
-        ok = depth >= 0.5 * self.p["sun_face_width"] and off <= self.p["radial_play"] + 1e-3
+        ok = depth >= MESHED * self.p["sun_face_width"] and off <= self.p["radial_play"] + 1e-3
         return ok, f"sun {depth * 1e3:.1f} mm below the planets' tops, {off * 1e3:.2f} mm off the axis"

@@ -41,7 +41,8 @@ variables:
   pitch: {scene: tooth_pitch}  # the design's (360 deg / sun teeth)
   lead: {scene: turn_per_mm}   # the helix turns the sun this much per mm of descent
   wrist: {robot: rz_range.down}  # the hunt drifts to -rz: the wrist's room that way
-  depth: 8 mm                # the sun's bottom this far below the planets' top: assembled
+  depth: 8 mm                # the sun's bottom this far below the planets' top, sensed: in
+                             # (the fixture's truth asks 7.5 mm of its 10 mm face in mesh)
   engage: 1.5 mm             # a forward turn that brings this much descent: meshed
   jams: 0
 
