@@ -81,7 +81,7 @@ MODULES = {
                      "tests/test_controllers_switch.py"]),
 }
 # mutmut's CPU-time limit per mutant is (tests' clean time + constant) * multiplier * 2
-TIMEOUT = {"timeout_multiplier": 3.0, "timeout_constant": 2.0}
+TIMEOUT = {"timeout_multiplier": 2.0, "timeout_constant": 1.0}
 
 
 def stage(name: str) -> Path:
