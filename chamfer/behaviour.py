@@ -51,7 +51,11 @@ class Behaviour:
         the absolute velocity, so an axis pushing into free space reaches a terminal
         speed (force / damping) instead of accelerating without bound.
         """
-        spring = self.stiffness * (self.attractor - pose) + self.damping * (
-            self.attractor_velocity - velocity)
-        pushing = self.force - self.damping * velocity
-        return np.where(self.force_axis, pushing, spring)
+        # axis by axis in plain floats: the array form's arithmetic in the same order, at a
+        # third of its cost on a handful of axes
+        return np.array([f - d * v if m else k * (a - p) + d * (av - v)
+                         for a, p, av, v, k, d, f, m in zip(
+                             self.attractor.tolist(), np.asarray(pose, float).tolist(),
+                             self.attractor_velocity.tolist(), np.asarray(velocity, float).tolist(),
+                             self.stiffness.tolist(), self.damping.tolist(), self.force.tolist(),
+                             self.force_axis.tolist())])

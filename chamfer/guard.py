@@ -21,23 +21,32 @@ class CommandGuard:
     def __init__(self, effort_limit, joint_names):
         self.limit = effort_limit  # the robot's own array (the laws clip at it too)
         self.names = list(joint_names)
-        self.last: np.ndarray | None = None
+        self._last: list | None = None  # the last command that passed
+
+    @property
+    def last(self) -> np.ndarray | None:
+        return None if self._last is None else np.array(self._last)
 
     def behaviour(self, b, state: str | None) -> str | None:
         """Why the behaviour may not reach the law, or None."""
-        if math.isfinite(b.attractor.sum() + b.attractor_velocity.sum() + b.force.sum()):
+        # NaN or inf anywhere survives a sum; plain floats: cheaper than three np.sum
+        if math.isfinite(sum(b.attractor.tolist()) + sum(b.attractor_velocity.tolist())
+                         + sum(b.force.tolist())):
             return None
         return f"non-finite attractor or force setpoint in state {state!r}"
 
     def check(self, tau) -> tuple[np.ndarray, str | None]:
         """(the command to write, the reason to fault or None)."""
         tau = np.asarray(tau, float)
-        lim = self.limit
-        if math.isfinite(tau.sum()):  # NaN or inf anywhere survives the sum
-            tau = np.minimum(np.maximum(tau, -lim), lim)
-            self.last = tau
+        v = tau.tolist()
+        if math.isfinite(sum(v)):  # NaN or inf anywhere survives the sum
+            lim = self.limit.tolist()
+            if any(x > m or x < -m for x, m in zip(v, lim)):
+                v = [m if x > m else -m if x < -m else x for x, m in zip(v, lim)]
+                tau = np.array(v)
+            self._last = v
             return tau, None
         k = int(np.argmax(~np.isfinite(tau)))
         name = self.names[k] if k < len(self.names) else f"joint {k + 1}"
-        safe = np.zeros_like(tau) if self.last is None else self.last.copy()
+        safe = np.zeros_like(tau) if self._last is None else np.array(self._last)
         return safe, f"non-finite torque command on {name} ({tau[k]})"

@@ -62,8 +62,13 @@ class Saturation:
 
     def count(self, tau) -> None:
         if self._at is None:
-            self._at = 0.999 * np.asarray(self.limit, float)
-        self.counts += np.abs(tau) >= self._at
+            self._at = (0.999 * np.asarray(self.limit, float)).tolist()
+            self._floor = min(self._at)
+        v = tau.tolist()  # four or six floats: plain Python is cheaper than three ufuncs
+        if max(v) >= self._floor or -min(v) >= self._floor:
+            for k, (x, at) in enumerate(zip(v, self._at)):
+                if abs(x) >= at:
+                    self.counts[k] += 1
 
     def fractions(self, ticks: int) -> dict[str, float]:
         """joint -> fraction of ticks at the limit (only the joints that ever were)."""
@@ -83,7 +88,13 @@ class Profiler:
 
     def add(self, t0, t1, t2, t3, t4, t5, t6, t7) -> None:
         split = ((t1 - t0) + (t7 - t6), t2 - t1, t3 - t2, t4 - t3, t5 - t4, t6 - t5)
-        self.totals = [a + b for a, b in zip(self.totals, split)]
+        tot = self.totals
+        tot[0] += split[0]
+        tot[1] += split[1]
+        tot[2] += split[2]
+        tot[3] += split[3]
+        tot[4] += split[4]
+        tot[5] += split[5]
         self.ticks += 1
         if self.splits is not None:
             self.splits.append(split)

@@ -43,6 +43,7 @@ class SafetySupervisor:
             margin = self.limits.joint_margin * np.where(finite, hi - lo, 0.0)
             self._lo = np.where(finite, lo + margin, -np.inf)
             self._hi = np.where(finite, hi - margin, np.inf)
+            self._lo_v, self._hi_v = self._lo.tolist(), self._hi.tolist()
             self._names = list(joint_names) or [f"joint {k + 1}" for k in range(len(lo))]
             self._prismatic = list(prismatic) or [False] * len(lo)
             self._joint_limits = (lo, hi)
@@ -59,16 +60,18 @@ class SafetySupervisor:
             if reason:
                 return reason
         f = signals["f_norm"]
+        # Plain floats: a handful of joints, where each numpy call costs more than the test.
+        qv = q.tolist()
         # NaN or inf anywhere survives a sum (and the force norm): one test on the good path.
-        if not (math.isfinite(f) and math.isfinite(q.sum() + dq.sum())):
+        if not (math.isfinite(f) and math.isfinite(sum(qv) + sum(dq.tolist()))):
             if not math.isfinite(f):
                 return "non-finite force/torque reading"
             return "non-finite joint state"
         if f > self.limits.max_force:
             return f"contact force {f:.1f} N above the limit {self.limits.max_force:.0f} N"
         if self._lo is not None:
-            out = (q < self._lo) | (q > self._hi)
-            if out.any():
+            if any(x < lo or x > hi for x, lo, hi in zip(qv, self._lo_v, self._hi_v)):
+                out = (q < self._lo) | (q > self._hi)
                 k = int(np.argmax(out))
                 limit = self._joint_limits[1 if q[k] > self._hi[k] else 0][k]
                 scale, unit = (1e3, "mm") if self._prismatic[k] else (180 / math.pi, "deg")
@@ -84,9 +87,9 @@ class SafetySupervisor:
         return None
 
     def _reading(self, raw: np.ndarray) -> str | None:
-        fx, fy, fz = raw[0], raw[1], raw[2]
+        fx, fy, fz, tx, ty, tz = raw.tolist()
         f = math.sqrt(fx * fx + fy * fy + fz * fz)
-        if not math.isfinite(f + raw[3] + raw[4] + raw[5]):
+        if not math.isfinite(f + tx + ty + tz):
             k = int(np.argmax(~np.isfinite(raw)))
             return f"non-finite force/torque reading ({_WRENCH[k]} = {raw[k]})"
         if f > self.limits.max_raw_force:

@@ -71,11 +71,17 @@ class SignalStage:
             self.contact += self.alpha * (raw[:3] - self.contact)
             self.injector(t, raw)
         self.raw = raw
+        r = raw.tolist()
         if self.alpha is None:
-            self.wrench[:] = raw
-        elif math.isfinite(raw.sum()):  # NaN or inf anywhere survives the sum
-            self.wrench += self.alpha * (raw - self.wrench)
-        self._fill(t, pose, velocity, q, J)
+            self.wrench[:] = r
+        elif math.isfinite(sum(r)):  # NaN or inf anywhere survives the sum
+            # six channels in plain floats (the same arithmetic as the array form, cheaper)
+            a = self.alpha
+            r = [w + a * (x - w) for w, x in zip(self.wrench.tolist(), r)]
+            self.wrench[:] = r
+        else:
+            r = self.wrench.tolist()
+        self._fill(t, pose, velocity, q, J, r)
         s = self.signals
         f = s["f_norm"] if self.injector is None else math.sqrt(self.contact @ self.contact)
         if f > self.peak:
@@ -91,12 +97,14 @@ class SignalStage:
             return np.array(wrench, float)
         return self.R6t @ wrench
 
-    def _fill(self, t, pose, velocity, q, J) -> None:
+    def _fill(self, t, pose, velocity, q, J, w=None) -> None:
+        """The signals of this tick; ``w``: the filtered wrench as a list, if at hand."""
         s = self.signals
         s["t"] = t
         s.update(zip(self.axes, np.asarray(pose, float).tolist()))
         s.update(zip(self._vel, np.asarray(velocity, float).tolist()))
-        w = self.wrench.tolist()
+        if w is None:
+            w = self.wrench.tolist()
         s.update(zip(WRENCH, w))
         s["f_norm"] = math.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
         if self._room is not None:

@@ -73,13 +73,15 @@ class NAC(Controller):
         h = np.diag(H)
         self.kp = h * w * w
         self.kv = 2.0 * self.servo_damping * h * w
+        self._kp, self._kv = self.kp.tolist(), self.kv.tolist()
+        self._friction, self._limit = self.friction.tolist(), self.effort_limit.tolist()
 
     @property
     def model_pose(self):
         return self._model_pose
 
-    def _model_kinematics(self, q):
-        """Task pose, velocity and Jacobian of the model.
+    def _model_kinematics(self, q, lead):
+        """Task pose, velocity and Jacobian of the model (``lead`` = q_model - q).
 
         The robot tracks the model under stiff PD (on the default task the model leads by
         0.8 mrad median, 2 mrad at most), so the model's kinematics follow from the robot's
@@ -89,8 +91,8 @@ class NAC(Controller):
         Beyond it (a jam, a saturated motor) they are evaluated exactly. Saves a second
         pinocchio evaluation per tick, the largest cost of the law.
         """
-        lead = self.q_model - q
-        if np.abs(lead).max() > self.exact_model_lead:
+        lv = lead.tolist()
+        if max(lv) > self.exact_model_lead or -min(lv) > self.exact_model_lead:
             mk = self.model_kin
             # rz is kept continuous against the last pose it computed: seed it with the
             # robot's, or a model evaluated rarely reads a turn of 200° as -160°
@@ -101,7 +103,7 @@ class NAC(Controller):
         return self.kin.pose + J @ lead, J @ self.dq_model, J
 
     def compute(self, q, dq, wrench, behaviour, load=None):
-        pose_m, vel_m, J_m = self._model_kinematics(q)
+        pose_m, vel_m, J_m = self._model_kinematics(q, self.q_model - q)
         self._model_pose = pose_m
         if self.springs == "model":
             f_vir = behaviour.virtual_force(pose_m, vel_m)
@@ -115,14 +117,24 @@ class NAC(Controller):
         # Anti wind-up: a robot held back (a jam, a saturated motor) must not let the
         # model run away, or it would lunge when released.
         lead = self.q_model - q
-        if lead.max() > self.max_model_lead or lead.min() < -self.max_model_lead:
-            self.q_model[:] = q + np.clip(lead, -self.max_model_lead, self.max_model_lead)
+        lv = lead.tolist()
+        m = self.max_model_lead
+        if max(lv) > m or min(lv) < -m:
+            self.q_model[:] = q + np.clip(lead, -m, m)
             lead = self.q_model - q
+            lv = lead.tolist()
 
-        # Robot servo (4.4).
-        tau = self.kp * lead
-        tau += self.kv * (self.dq_model - dq)
-        tau += self.kin.J.T @ f_vir
-        tau += self.friction * np.tanh(self.dq_model * self._inv_friction_velocity)
-        tau += self.gravity(q)
-        return self.clip(tau)
+        # Robot servo (4.4), joint by joint in plain floats (the same arithmetic, in the
+        # same order, as the array form; a handful of joints, where every numpy call costs
+        # more than the sum). The products with matrices stay numpy's.
+        dqm = self.dq_model
+        ff = (self.kin.J.T @ f_vir).tolist()
+        fric = np.tanh(dqm * self._inv_friction_velocity).tolist()
+        g = self.gravity(q).tolist()
+        tau = [kp * x + kv * (w - v) + f + fr * th + gk
+               for kp, x, kv, w, v, f, fr, th, gk in zip(
+                   self._kp, lv, self._kv, dqm.tolist(), dq.tolist(), ff, self._friction, fric, g)]
+        if self._max_step is not None:
+            return self.clip(np.array(tau))
+        return np.array([lim if t > lim else -lim if t < -lim else t
+                         for t, lim in zip(tau, self._limit)])

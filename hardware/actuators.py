@@ -42,30 +42,37 @@ class ActuatorSet:
         self._rows = list(zip(self.b.tolist(), self.s.tolist(), self.o.tolist(), self.sat.tolist()))
 
     # Both directions run every tick on four motors, where numpy's per-call cost is
-    # larger than the arithmetic: plain floats are 2.5x faster here (1.9 vs 4.7 µs).
+    # larger than the arithmetic: plain floats are 2.5x faster here (1.9 vs 4.7 µs). The
+    # ``*_values`` forms take and give lists, for the adapter's tick (no array at all).
 
     def produced(self, command) -> np.ndarray:
         command = np.asarray(command, float)
         if command.ndim > 1:  # a batch of commands, one per row (characterisation, tests)
             return np.array([self.produced(row) for row in command])
+        return np.array(self.produced_values(command.tolist()))
+
+    def produced_values(self, command: list) -> list:
         out = []
-        for c, (b, s, o, sat) in zip(command.tolist(), self._rows):
+        for c, (b, s, o, sat) in zip(command, self._rows):
             m = abs(c) - b
             p = (s * m if c > 0.0 else -s * m) if m > 0.0 else 0.0
             p += o
             out.append(sat if p > sat else -sat if p < -sat else p)
-        return np.array(out)
+        return out
 
     def command_for(self, desired) -> np.ndarray:
         desired = np.asarray(desired, float)
         if desired.ndim > 1:
             return np.array([self.command_for(row) for row in desired])
+        return np.array(self.command_for_values(desired.tolist()))
+
+    def command_for_values(self, desired: list) -> list:
         out = []
-        for d, (b, s, o, sat) in zip(desired.tolist(), self._rows):
+        for d, (b, s, o, sat) in zip(desired, self._rows):
             d = sat if d > sat else -sat if d < -sat else d
             x = (d - o) / s
             out.append(x + b if x > 0.0 else x - b if x < 0.0 else 0.0)
-        return np.array(out)
+        return out
 
     # -- the characterisation file ---------------------------------------------------------
 

@@ -217,6 +217,7 @@ class AdeptOne(Robot):
         self.Tt = self.T.T.copy()
         self._j34 = float(self.T[2, 3])  # the bolt's share of z: what T does, as one number
         self.motor_limit = np.asarray(identified["motor_limit"], float)
+        self._limits = self.motor_limit.tolist()
         path = identified["path"].parent / identified["actuators_file"]
         self.actuators = ActuatorSet.load(path, MOTORS)
         self.compensate = compensate
@@ -263,16 +264,20 @@ class AdeptOne(Robot):
 
     def write(self, tau) -> None:
         # tau_psi = T^T tau, written out: the bolt also carries J34 times the z force.
-        t = np.array(tau, float)
+        # Plain floats from here to the motors: four of them, where every numpy call
+        # costs more than the arithmetic.
+        t = tau.tolist() if isinstance(tau, np.ndarray) else [float(x) for x in tau]
         t[3] += self._j34 * t[2]
-        self.write_motors(t)
+        self._write_values(t)
 
     def write_motors(self, desired) -> None:
         """Desired motor torques (motor space: identification, motor-level tests), clipped
         to the motor limits, through the compensation."""
-        lim = self.motor_limit
-        desired = np.minimum(np.maximum(np.asarray(desired, float), -lim), lim)
-        self.motors.write(self.actuators.command_for(desired) if self.compensate else desired)
+        self._write_values(np.asarray(desired, float).tolist())
+
+    def _write_values(self, desired: list) -> None:
+        out = [lim if d > lim else -lim if d < -lim else d for d, lim in zip(desired, self._limits)]
+        self.motors.write(self.actuators.command_for_values(out) if self.compensate else out)
 
     def set_enabled(self, mask) -> None:
         """Amplifier enable per motor (all on by default)."""

@@ -133,17 +133,29 @@ class AdeptOnePlant(MujocoRobot):
         self.truth = truth
         super().__init__(scene, description, q0, motors=MOTORS)
         self.faults = plant_faults(self.mj_model)
-        self.last_command = np.zeros(self.n)
+        self._command = [0.0] * self.n
         self.enabled = np.ones(self.n)
+        self._disabled: list[int] = []
 
     def set_enabled(self, mask) -> None:
         """Amplifier enable per motor: a disabled motor produces nothing, not even its
         offset (004 measured gravity loads 'with the motor power turned off')."""
         self.enabled = np.asarray(mask, bool).astype(float)
+        self._disabled = [k for k, on in enumerate(self.enabled.tolist()) if not on]
+
+    @property
+    def last_command(self) -> np.ndarray:
+        """The motor commands last written."""
+        return np.array(self._command)
 
     def write(self, command) -> None:
-        self.last_command = np.asarray(command, float)
-        super().write(self.faults.produced(self.last_command) * self.enabled)
+        # a list of four floats through the fault (the adapter's tick hands one over)
+        c = command.tolist() if isinstance(command, np.ndarray) else [float(x) for x in command]
+        self._command = c
+        produced = self.faults.produced_values(c)
+        for k in self._disabled:
+            produced[k] *= 0.0
+        super().write(produced)
 
     @property
     def produced(self) -> np.ndarray:

@@ -212,6 +212,7 @@ class MujocoRobot(Robot):
         mujoco.mj_kinematics(m, rest)
         R0 = rest.site_xmat[self._ft_site].reshape(3, 3)
         self._tool_lever = R0.T @ (rest.site_xpos[self._tool_site] - rest.site_xpos[self._ft_site])
+        self._tare = (w, *self._tool_com.tolist(), *self._tool_lever.tolist())  # for the tick
 
     def sim_view(self) -> SimView:
         return SimView(self.mj_model, self.mj_data)
@@ -254,9 +255,7 @@ class MujocoRobot(Robot):
         arithmetic: for 3-vectors it is several times cheaper than numpy."""
         f0, f1, f2, t0, t1, t2 = self._ft.tolist()
         r00, r01, r02, r10, r11, r12, r20, r21, r22 = self._site_R.tolist()
-        cx, cy, cz = self._tool_com.tolist()
-        lx, ly, lz = self._tool_lever.tolist()
-        mg = self.tool_weight
+        mg, cx, cy, cz, lx, ly, lz = self._tare
         gx, gy, gz = mg * r20, mg * r21, mg * r22          # support of the weight, sensor frame
         a0, a1, a2 = f0 - gx, f1 - gy, f2 - gz
         b0 = t0 - (cy * gz - cz * gy)
