@@ -1,13 +1,15 @@
 """Event logs and per-tick digests of every scenario of every task file, written or compared.
 
     python bench/event_trace.py record OUT [--source CHECKOUT] [--tasks a.yaml ...] [--jobs 2]
+                                  [--robot NAME] [--scenario NAME ...]
     python bench/event_trace.py compare A B [--json]
 
 ``record`` runs each seed of each scenario of ``tasks/*.yaml`` (or ``--tasks``) and writes
 ``OUT/<task>/<scenario>-seed<N>.jsonl``: the run's event log, then one ``digest`` line (a
 hash of every tick's signal set and attractor, so the motion, not only the events, is
 compared) and one ``result`` line (outcome, ticks, simulated time, peak force, final
-pose). ``--source`` runs another checkout of the repository (e.g. a ``git worktree`` of
+pose). ``--robot`` runs them on another robot than the task's, ``--scenario`` only the
+scenarios named. ``--source`` runs another checkout of the repository (e.g. a ``git worktree`` of
 the commit a branch is rebased on) instead of the installed one: its folders are laid out
 as the ``chamfer`` package (pyproject's package-dir) in a temporary directory.
 
@@ -90,7 +92,7 @@ def _plain(x):
 
 
 def _one(job) -> str:
-    path, scenario_name, seed, out = job
+    path, scenario_name, seed, out, robot = job
     from chamfer.automata import load_task
     from chamfer.run import Run
     from chamfer.telemetry import EventLogSink, Fanout
@@ -100,7 +102,7 @@ def _one(job) -> str:
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     digest = _Digest()
-    r = Run(task, seed=seed, inject=sc.inject, scene_params=sc.params,
+    r = Run(task, seed=seed, inject=sc.inject, scene_params=sc.params, robot=robot,
             telemetry=Fanout(EventLogSink(out), digest)).execute()
     result = {"kind": "result", "outcome": r.outcome, "ticks": r.ticks, "sim_time": r.sim_time,
               "peak_force": r.peak_force, "final_pose": r.final_pose, "visited": r.visited}
@@ -110,15 +112,18 @@ def _one(job) -> str:
     return f"{out.parent.name}/{out.name}: {r.outcome} in {r.sim_time:.3f} s"
 
 
-def _jobs(tasks, out: Path):
+def _jobs(tasks, out: Path, robot: str | None = None, scenarios=None):
     from chamfer.automata import load_task
 
     for path in tasks:
         task = load_task(path)
         for sc in task.scenarios:
+            if scenarios and sc.name not in scenarios:
+                continue
             for seed in sc.seeds:
                 name = "".join(c if c.isalnum() else "_" for c in sc.name)
-                yield str(path), sc.name, seed, str(out / Path(path).stem / f"{name}-seed{seed}.jsonl")
+                yield (str(path), sc.name, seed, str(out / Path(path).stem / f"{name}-seed{seed}.jsonl"),
+                       robot)
 
 
 def record(args) -> int:
@@ -130,6 +135,8 @@ def record(args) -> int:
         env = dict(os.environ, PYTHONPATH=str(tmp))
         tasks = args.tasks or sorted(str(p.relative_to(src)) for p in (src / "tasks").glob("*.yaml"))
         cmd = [sys.executable, __file__, "record", str(out), "--jobs", str(args.jobs), "--tasks", *tasks]
+        cmd += ["--robot", args.robot] if args.robot else []
+        cmd += ["--scenario", *args.scenario] if args.scenario else []
         return subprocess.call(cmd, env=env, cwd=src)
     import chamfer
 
@@ -138,7 +145,7 @@ def record(args) -> int:
     # logs of two checkouts compare
     os.chdir(ROOT if not args.tasks else os.getcwd())
     tasks = args.tasks or sorted(str(p.relative_to(ROOT)) for p in (ROOT / "tasks").glob("*.yaml"))
-    jobs = list(_jobs(tasks, out))
+    jobs = list(_jobs(tasks, out, args.robot, args.scenario))
     with ProcessPoolExecutor(args.jobs) as pool:
         for line in pool.map(_one, jobs):
             print(line, file=sys.stderr)
@@ -183,6 +190,8 @@ def main() -> int:
     p.add_argument("--source", help="a checkout of the repository to run instead of the installed one")
     p.add_argument("--tasks", nargs="+")
     p.add_argument("--jobs", type=int, default=2)
+    p.add_argument("--robot", help="run every scenario on this robot instead of the task's")
+    p.add_argument("--scenario", nargs="+", metavar="NAME", help="only these scenarios")
     p.set_defaults(func=record)
     p = sub.add_parser("compare")
     p.add_argument("a")

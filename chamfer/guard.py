@@ -22,6 +22,7 @@ class CommandGuard:
         self.limit = effort_limit  # the robot's own array (the laws clip at it too)
         self.names = list(joint_names)
         self._last: list | None = None  # the last command that passed
+        self._force_ok = None  # the force setpoints last found finite
 
     @property
     def last(self) -> np.ndarray | None:
@@ -29,9 +30,13 @@ class CommandGuard:
 
     def behaviour(self, b, state: str | None) -> str | None:
         """Why the behaviour may not reach the law, or None."""
-        # NaN or inf anywhere survives a sum; plain floats: cheaper than three np.sum
-        if math.isfinite(sum(b.attractor.tolist()) + sum(b.attractor_velocity.tolist())
-                         + sum(b.force.tolist())):
+        # NaN or inf anywhere survives a sum; plain floats: cheaper than np.sum. A state's
+        # force setpoints are one array while it is active: checked when it changes.
+        if b.force is not self._force_ok:
+            if not math.isfinite(sum(b.force.tolist())):
+                return f"non-finite attractor or force setpoint in state {state!r}"
+            self._force_ok = b.force
+        if math.isfinite(sum(b.attractor.tolist()) + sum(b.attractor_velocity.tolist())):
             return None
         return f"non-finite attractor or force setpoint in state {state!r}"
 

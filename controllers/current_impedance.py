@@ -123,10 +123,8 @@ class CurrentImpedance(Controller):
         kin, n = self.kin, self._n
         Jc = self._Jc
         Jc[:n] = kin.J
-        if self.held:
-            J6 = pin.computeFrameJacobian(self.model, self.data, q, kin.fid,
-                                          pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
-            Jc[n:] = J6[self.held]
+        if self.held:  # the rows of the Jacobian the kinematics computed this tick
+            Jc[n:] = kin.J6[self.held]
         Minv = pin.computeMinverse(self.model, self.data, q)
         A = Jc @ (Minv @ Jc.T)          # inverse task inertia, Λ = A⁻¹
         feed = behaviour.attractor_acceleration.any()
@@ -140,7 +138,7 @@ class CurrentImpedance(Controller):
         f[:n] = f_task
         if self.held:
             # tilt of the tool axis from its held direction, as a rotation vector (world)
-            zx, zy, zz = self.data.oMf[kin.fid].rotation[:, 2].tolist()
+            zx, zy, zz = kin.placement.rotation[:, 2].tolist()
             hx, hy, hz = self.z_hold.tolist()
             tilt = (zy * hz - zz * hy, zz * hx - zx * hz)  # (z x z_hold) x, y; np.cross costs 50 µs
             f[n:] = Kall[n:] * [tilt[r - 3] for r in self.held] - Dall[n:] * (Jc[n:] @ dq)

@@ -72,13 +72,20 @@ class Kinematics:
         self._lin_pose = self.pose[: self._n_lin]  # a view: written in place
         self.velocity = np.zeros(len(rows))
         self.J = np.zeros((len(rows), model.nv))
+        self.J6 = np.zeros((6, model.nv))  # the whole spatial Jacobian (world axes) at q
+        # the tool frame's placement in data: a reference that follows every update (an
+        # index into data.oMf costs more than the rest of the pose)
+        self.placement = self.data.oMf[tool_frame]
 
     def update(self, q: np.ndarray, dq: np.ndarray) -> None:
         # computeFrameJacobian also places the frame (data.oMf), so one call does both.
         J6 = pin.computeFrameJacobian(self.model, self.data, q, self.fid,
                                       pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
-        np.dot(self._select, J6.reshape(6, -1), out=self.J)
-        H = self.data.oMf[self.fid].homogeneous
+        if J6.ndim == 1:  # a one-joint model's Jacobian comes back as a vector
+            J6 = J6.reshape(6, -1)
+        self.J6 = J6
+        np.dot(self._select, J6, out=self.J)
+        H = self.placement.homogeneous
         np.dot(self._Rt, H[:3, 3], out=self._lin_pose)
         self._lin_pose -= self._Rt_origin
         for i in self._rz:

@@ -57,7 +57,7 @@ class GearHunt(Skill):
             angle = math.copysign(self.p["max_turn"], angle)
             sign = 0.0
         pose = self.origin.copy()
-        vel = np.zeros_like(pose)
+        vel = self.still.copy()  # zeros (np.zeros_like costs five times more)
         pose[RZ] += angle
         vel[RZ] = sign * self.p["speed"]
         return pose, vel

@@ -49,7 +49,7 @@ class Lissajous(Skill):
     def attractor(self):
         p = self.p
         pose = self.origin.copy()
-        vel = np.zeros_like(pose)
+        vel = self.still.copy()  # zeros (np.zeros_like costs five times more)
         t = self.elapsed
         if t < self.lead:
             pose[1] += self.lead_v * t

@@ -37,7 +37,7 @@ class ScrewInsert(Skill):
 
     def attractor(self):
         pose = self.origin.copy()
-        vel = np.zeros_like(pose)
+        vel = self.still.copy()  # zeros (np.zeros_like costs five times more)
         if self.elapsed >= self.duration:
             self.done = True
             f = 1.0

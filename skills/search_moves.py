@@ -38,7 +38,7 @@ class _PlanarPath(Skill):
         x, y, ux, uy = self.point(s)
         pose = self.origin.copy()
         pose[0], pose[1] = x, y
-        vel = np.zeros_like(pose)
+        vel = self.still.copy()  # zeros (np.zeros_like costs five times more)
         if walking and not self.done:
             vel[0], vel[1] = ux * self.p["speed"], uy * self.p["speed"]
         return pose, vel

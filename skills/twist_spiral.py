@@ -76,7 +76,7 @@ class TwistSpiral(Spiral):
 
     def attractor(self):
         pose = self.origin.copy()
-        vel = np.zeros_like(pose)
+        vel = self.still.copy()  # zeros (np.zeros_like costs five times more)
         v = self._walk()
         s = self.s
         if self.p["max_radius"] <= 0:
