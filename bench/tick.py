@@ -14,6 +14,9 @@ does, telemetry included. Phases (from the run's own profile): physics (robot.re
 robot.write: MuJoCo, the adapter, actuators, the F/T conversion), kinematics, signals,
 safety, automaton (detectors, events, skill, behaviour), controller. With ``--save`` each
 seed is recorded to Rerun (``run-seed<N>.rrd``), so the tick shows what recording costs.
+On a loaded machine the wall clock says little: ``cpu_real_time_factor`` is simulated
+time per CPU second of the whole process (Rerun's encoder and writer threads included),
+``loop_cpu_real_time_factor`` per CPU second of the loop's thread.
 """
 
 from __future__ import annotations
@@ -88,6 +91,7 @@ def main() -> int:
     task = load_task(args.task)
 
     splits, ticks_ns, steps_ns, sim, wall, outcomes = [], [], [], 0.0, 0.0, []
+    cpu = thread_cpu = 0.0  # s: the whole process (Rerun's own threads too), the loop's thread
     clock = StepClock()
     with clock:
         for seed in args.seeds:
@@ -101,7 +105,10 @@ def main() -> int:
             run = Run(task, seed=seed, controller=args.controller, robot=args.robot,
                       profile=True, telemetry=telemetry)
             clock.cut()  # the scene's own set-up steps are not ticks
+            cpu0, thread0 = time.process_time(), time.thread_time()
             r = run.execute()
+            cpu += time.process_time() - cpu0
+            thread_cpu += time.thread_time() - thread0
             t, s = clock.cut()
             ticks_ns.append(t)
             steps_ns.append(s)
@@ -123,6 +130,9 @@ def main() -> int:
         "task": Path(args.task).name, "robot": args.robot or task.robot,
         "controller": run.controller_name, "seeds": args.seeds, "ticks": int(len(tick_us)),
         "recording": bool(args.save), "real_time_factor": sim / wall,
+        # simulated time per CPU second: what the factor would be on an idle machine (the
+        # process's CPU counts Rerun's encoder and writer threads; the thread's, the loop)
+        "cpu_real_time_factor": sim / cpu, "loop_cpu_real_time_factor": sim / thread_cpu,
         "tick_us_median": tick["median"], "tick_us_mean": tick["mean"], "tick_us_p99": tick["p99"],
         "mujoco_step_us_median": step["median"], "mujoco_step_us_mean": step["mean"],
         "ratio": tick["median"] / step["median"],
@@ -142,6 +152,8 @@ def main() -> int:
     print(f"{'whole tick':<22}{tick['median']:>10.1f}{tick['mean']:>10.1f}{tick['p99']:>10.1f}")
     print(f"\nratio (tick / MuJoCo step, medians) {report['ratio']:.2f}")
     print(f"real-time factor {report['real_time_factor']:.1f}x  ({sim:.2f} s simulated in {wall:.2f} s)")
+    print(f"per CPU second {report['cpu_real_time_factor']:.1f}x (the process), "
+          f"{report['loop_cpu_real_time_factor']:.1f}x (the loop's thread)")
     return 0
 
 

@@ -92,15 +92,19 @@ class CurrentImpedance(Controller):
         dt ρ(A D) < 2. Each direction is first limited on its own (D_i ≤ κ / (A_ii dt),
         K_i ≤ (κ / dt)² / (4 A_ii)), then all together if their coupling still exceeds
         2κ / dt (ρ from the symmetric D^½ A D^½)."""
-        n = self._n
-        k = np.empty(self.n_task)
-        d = np.empty(self.n_task)
-        k[:n], d[:n] = behaviour.stiffness, behaviour.damping
-        k[n:], d[n:] = self.kh, self.dh
-        a = np.diag(A)
+        held = len(self.held)
         r = self.kappa / self.dt
-        np.minimum(d, r / a, out=d)
-        np.minimum(k, 0.25 * r * r / a, out=k)
+        rr = 0.25 * r * r
+        # direction by direction in plain floats (the array form's arithmetic, cheaper
+        # for six directions)
+        k, d = [], []
+        for kk, dd, a in zip(behaviour.stiffness.tolist() + [self.kh] * held,
+                             behaviour.damping.tolist() + [self.dh] * held, A.diagonal().tolist()):
+            x = r / a
+            d.append(x if x < dd else dd)
+            x = rr / a
+            k.append(x if x < kk else kk)
+        k, d = np.array(k), np.array(d)
         sd = np.sqrt(d)
         S = sd[:, None] * A * sd[None, :]
         # Gershgorin's bound first (cheap); the eigenvalue only when it is not enough
@@ -115,9 +119,17 @@ class CurrentImpedance(Controller):
         moving, less the dead band; None when the robot does not estimate it."""
         if load is None:
             return None
-        np.copyto(self._load, load, where=np.abs(dq) > self.load_speed)
-        h = self._load
-        return np.sign(h) * np.maximum(np.abs(h) - self._load_band, 0.0)
+        # joint by joint in plain floats (the same arithmetic as the array form)
+        held, out = self._load.tolist(), []
+        for k, (x, v, band) in enumerate(zip(load.tolist(), dq.tolist(), self._load_band.tolist())):
+            if abs(v) > self.load_speed:
+                held[k] = x
+            h = held[k]
+            m = abs(h) - band
+            m = m if m > 0.0 else 0.0
+            out.append(_sign(h) * m)
+        self._load[:] = held
+        return np.array(out)
 
     def compute(self, q, dq, wrench, behaviour, load=None):
         kin, n = self.kin, self._n
@@ -169,3 +181,8 @@ class CurrentImpedance(Controller):
         "load_speed": Param("number", 0.02, "joint speed (rad/s) below which the load sets the direction"),
         "load_deadband": Param("number", 0.05, "joint load (N·m) below which it sets no direction"),
     }
+
+
+def _sign(x: float) -> float:
+    """np.sign of one float (+0.0 for either zero, NaN stays NaN)."""
+    return 1.0 if x > 0.0 else -1.0 if x < 0.0 else 0.0 if x == 0.0 else x

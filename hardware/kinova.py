@@ -216,10 +216,11 @@ class Kinova(Robot):
         return RobotState(fb.t, fb.q, fb.dq, wrench, self.observer.r)
 
     def write(self, tau) -> None:
-        lim = self.effort_limit
-        t = np.minimum(np.maximum(np.asarray(tau, float), -lim), lim)
-        self.last_torque = t
-        self.arm.write(self.ratio * t)
+        # six joints in plain floats: the clip and the ratios cost less than one ufunc each
+        v = tau.tolist() if isinstance(tau, np.ndarray) else [float(x) for x in tau]
+        t = [m if x > m else -m if x < -m else x for x, m in zip(v, self.effort_limit.tolist())]
+        self.last_torque = np.array(t)
+        self.arm.write(np.array([r * x for r, x in zip(self.ratio.tolist(), t)]))
 
     def close(self) -> None:
         if not self._closed:

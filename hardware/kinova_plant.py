@@ -137,9 +137,11 @@ class KinovaPlant(CurrentModeArm):
         return ActuatorFeedback(d.time, self.sim._qpos.copy(), dq, self._current + noise)
 
     def write(self, current) -> None:
-        self._current = np.asarray(current, float).copy()
-        tau = self._current * self._inv_ratio
-        self.sim.write(np.minimum(np.maximum(tau, -self.limit), self.limit))
+        self._current = np.array(current, float)
+        # plain floats: the same arithmetic as the array form, for six joints cheaper
+        self.sim.write([m if x > m else -m if x < -m else x for x, m in zip(
+            [c * k for c, k in zip(self._current.tolist(), self._inv_ratio.tolist())],
+            self.limit.tolist())])
 
     def stop(self) -> None:
         # simulation: "high-level servoing" = the arm stops being driven

@@ -52,16 +52,28 @@ class WrenchObserver:
         # (q, 0, q̇) = M q̇ + g, cheaper than assembling M
         p = pin.rnea(model, data, q, self._zero, dq) - g
         C = pin.computeCoriolisMatrix(model, data, q, dq)
-        # friction: velocity direction when moving, least external torque at rest
-        w = np.minimum(np.abs(dq) * self._inv_vt, 1.0)
-        static = np.minimum(np.maximum(tau_m - g, -self.F), self.F)  # np.clip is slower here
-        tau_f = -(w * self.F * np.sign(dq) + (1.0 - w) * static)
         if self.integral is None:
             self.integral = np.zeros_like(p)
             self.p0 = p.copy()
             self.r[:] = 0.0
-        self.integral += (tau_m + tau_f + C.T @ dq - g + self.r) * self.dt
-        self.r = self.K * (p - self.p0 - self.integral)
+        # Joint by joint in plain floats (six of them, where every numpy call costs more
+        # than its arithmetic; the same operations in the same order as the array form):
+        # friction in the velocity direction when moving, the least external torque at rest.
+        dt, K, inv_vt = self.dt, self.K, self._inv_vt
+        integral, r = [], []
+        for tm, gk, fk, v, ctv, rk, ik, pk, p0k in zip(
+                tau_m.tolist(), g.tolist(), self.F.tolist(), dq.tolist(), (C.T @ dq).tolist(),
+                self.r.tolist(), self.integral.tolist(), p.tolist(), self.p0.tolist()):
+            w = min(abs(v) * inv_vt, 1.0)
+            static = tm - gk
+            static = fk if static > fk else -fk if static < -fk else static
+            sign = 1.0 if v > 0.0 else -1.0 if v < 0.0 else 0.0 if v == 0.0 else v  # np.sign
+            tau_f = -(w * fk * sign + (1.0 - w) * static)
+            ik += (tm + tau_f + ctv - gk + rk) * dt
+            integral.append(ik)
+            r.append(K * (pk - p0k - ik))
+        self.integral[:] = integral
+        self.r = np.array(r)
         return self.r
 
     def update(self, q, dq, tau_m) -> np.ndarray:
@@ -70,8 +82,24 @@ class WrenchObserver:
                                      pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
         # w = J^-T r (J is square on this arm); damped least squares near a singularity
         try:
-            if abs(np.linalg.det(J)) > 1e-4:
-                return np.linalg.solve(J.T, r)
+            if abs(_det(J)) > 1e-4:
+                return _solve(J.T, r)
         except np.linalg.LinAlgError:
             pass
         return np.linalg.solve(J @ J.T + self._damp, J @ r)
+
+
+try:  # numpy's own LAPACK kernels without the wrappers' checks (half the cost at 6 x 6)
+    from numpy.linalg import _umath_linalg
+
+    def _det(a):
+        return _umath_linalg.det(a, signature="d->d")
+
+    def _solve(a, b):
+        with np.errstate(invalid="raise", over="ignore", divide="ignore", under="ignore"):
+            try:
+                return _umath_linalg.solve1(a, b, signature="dd->d")
+            except FloatingPointError:
+                raise np.linalg.LinAlgError("Singular matrix") from None
+except (ImportError, AttributeError):  # another numpy: the public functions, same numbers
+    _det, _solve = np.linalg.det, np.linalg.solve
