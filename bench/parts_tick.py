@@ -3,12 +3,13 @@
     python bench/parts_tick.py [--seeds 1 2 3] [--sectors N] [--json]
 
 Runs examples/round_peg_bushing.yaml (a peg and a bushing from STL files, the bushing as
-48 convex mesh pieces) and tasks/peg_in_hole.yaml (a primitive cylinder and a plate of
-boxes) in this one process, alternating seed by seed so both see the same machine, and
-times MuJoCo's own mj_step1 + mj_step2 per tick (bench/tick.py's StepClock). The figure
+convex wedges: as few as keep its clearance, 27; "sectors" in the output) and
+tasks/peg_in_hole.yaml (a primitive cylinder and a plate of boxes) in this one process,
+alternating seed by seed so both see the same machine, and times MuJoCo's own
+mj_step1 + mj_step2 per tick (bench/tick.py's StepClock). The figure
 is the ratio of the medians, bushing over plate (goal: at most 1.5); the 90th
 percentile is reported too (the ticks in contact, where collision costs most).
-``--sectors N`` cuts the bushing into N wedges instead of its file's 48 (docs/parts.md).
+``--sectors N`` cuts the bushing into N wedges instead (docs/parts.md).
 """
 
 from __future__ import annotations
@@ -43,12 +44,14 @@ def main() -> int:
     runs = {name: [] for name in tasks}
     geoms = {}
     clock = StepClock()
+    pieces = None
     with clock:
         for seed in args.seeds:
             for name, task in tasks.items():
                 run = Run(task, seed=seed)
                 m = run.scene.mj_model
                 geoms[name] = int(m.ngeom)
+                pieces = run.scene.truth.get("pieces", {}).get("fixture", pieces)
                 clock.cut()
                 r = run.execute()
                 _, s = clock.cut()
@@ -57,7 +60,7 @@ def main() -> int:
                 if not args.json:
                     print(f"{name}, seed {seed}: {r.outcome}, {r.ticks} ticks, "
                           f"step median {np.median(s) / 1e3:.1f} µs", file=sys.stderr)
-    out = {"seeds": args.seeds, "sectors": args.sectors or 48, "tasks": {}}
+    out = {"seeds": args.seeds, "sectors": pieces, "tasks": {}}
     for name in tasks:
         us = np.concatenate(steps[name])
         out["tasks"][name] = {"file": str(TASKS[name].relative_to(ROOT)), "geoms": geoms[name],

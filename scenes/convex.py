@@ -9,7 +9,10 @@ for a 20 mm peg; docs/parts.md has the table):
     wedge's convex hull. An opening about the axis is convex within a wedge except for
     its curvature across the wedge, so a bore of radius r loses r (1 - cos(pi/sectors))
     (0.02 mm at 48 sectors for r = 10.5 mm) and a flat wall nothing. A wedge whose hull
-    overfills it by more than ``OVERFILL`` (a pocket off the axis) goes to CoACD.
+    overfills it by more than ``OVERFILL`` is first cut at its steps (the heights of its
+    horizontal faces: a flange's underside, a counterbore's floor), which leaves a
+    flanged or stepped bushing's wedges convex; what is still not convex (a pocket off
+    the axis) goes to CoACD.
     0.1-1 s per mesh. Unless the task file says, a fixture gets as few sectors as keep its
     opening within three quarters of the allowed narrowing (scenes/fidelity.sectors_for:
     27 for the bushing): every piece in contact is a contact MuJoCo solves each tick.
@@ -44,7 +47,7 @@ import numpy as np
 import trimesh
 
 CACHE_ENV = "CHAMFER_CACHE_DIR"
-VERSION = 1            # bump when a method's output changes: old cache entries are not read
+VERSION = 2            # bump when a method's output changes: old cache entries are not read
 OVERFILL = 0.01        # hull volume over piece volume, above which a piece is not convex
 DEFAULT_SECTORS = 48
 DEFAULT_THRESHOLD = 0.02
@@ -106,15 +109,49 @@ def _decompose(mesh: trimesh.Trimesh, s: Settings) -> list[trimesh.Trimesh]:
         return _coacd(mesh, s.threshold)
     out: list[trimesh.Trimesh] = []
     for wedge in _wedges(mesh, s.sectors):
-        out += [wedge.convex_hull] if convex(wedge) else _coacd(wedge, s.threshold)
+        for piece in [wedge] if convex(wedge) else _slabs(wedge):
+            out += [piece.convex_hull] if convex(piece) else _coacd(piece, s.threshold)
     return [p for p in out if p.volume > 0]
+
+
+def _manifold(mesh: trimesh.Trimesh):
+    import manifold3d as mf
+
+    return mf.Manifold(mf.Mesh(np.asarray(mesh.vertices, np.float32), np.asarray(mesh.faces, np.uint32)))
+
+
+def _trimeshes(solid) -> list[trimesh.Trimesh]:
+    """The connected components of a manifold3d solid, as trimesh meshes."""
+    out = []
+    for part in solid.decompose():
+        m = part.to_mesh()
+        tm = trimesh.Trimesh(np.asarray(m.vert_properties, float)[:, :3], np.asarray(m.tri_verts), process=True)
+        if len(tm.faces) and tm.volume > 1e-15:
+            out.append(tm)
+    return out
+
+
+def _slabs(piece: trimesh.Trimesh) -> list[trimesh.Trimesh]:
+    """``piece`` cut by horizontal planes at its steps: the heights of its horizontal
+    faces strictly between its bottom and top."""
+    lo, hi = piece.bounds[:, 2]
+    flat = np.abs(piece.face_normals[:, 2]) > 0.999
+    levels = sorted({round(float(z), 7) for z in piece.triangles_center[flat, 2]
+                     if lo + 1e-6 < z < hi - 1e-6}, reverse=True)
+    if not levels:
+        return [piece]
+    out, rest = [], _manifold(piece)
+    for z in levels:                     # from the top down: the slab above each step
+        above, rest = rest.split_by_plane((0.0, 0.0, 1.0), z)
+        out += _trimeshes(above)
+    return out + _trimeshes(rest)
 
 
 def _wedges(mesh: trimesh.Trimesh, n: int) -> list[trimesh.Trimesh]:
     """The mesh cut into ``n`` wedges about z; each connected component separately."""
     import manifold3d as mf
 
-    solid = mf.Manifold(mf.Mesh(np.asarray(mesh.vertices, np.float32), np.asarray(mesh.faces, np.uint32)))
+    solid = _manifold(mesh)
     lo, hi = mesh.bounds
     reach = 2.0 * float(np.max(np.abs(np.r_[lo[:2], hi[:2]]))) + 1.0
     h = float(hi[2] - lo[2]) + 2.0
@@ -126,11 +163,7 @@ def _wedges(mesh: trimesh.Trimesh, n: int) -> list[trimesh.Trimesh]:
         tri = mf.CrossSection([[(0.0, 0.0), (r * math.cos(a0), r * math.sin(a0)),
                                 (r * math.cos(a1), r * math.sin(a1))]])
         prism = mf.Manifold.extrude(tri, h).translate((0.0, 0.0, float(lo[2]) - 1.0))
-        for part in (solid ^ prism).decompose():
-            m = part.to_mesh()
-            tm = trimesh.Trimesh(np.asarray(m.vert_properties, float)[:, :3], np.asarray(m.tri_verts), process=True)
-            if len(tm.faces) and tm.volume > 1e-15:
-                out.append(tm)
+        out += _trimeshes(solid ^ prism)
     return out
 
 

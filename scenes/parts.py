@@ -34,7 +34,7 @@ import mujoco
 import numpy as np
 import trimesh
 
-from . import convex, display, fidelity
+from . import convex, display, fidelity, preflight
 from .base import (ALUMINIUM_DENSITY, FIXTURE_BODY, MAX_SIZE, MIN_SIZE, PART_BIT, TOOL_SITE, PartError, _g6,
                    contact_class, tool_mount)
 from .fixture import Fixture, Param
@@ -135,21 +135,34 @@ class MeshSource:
         return Path(self.spec["path"]).name
 
     def load(self, part=None, max_narrowing: float = 0.2) -> "MeshSource":
-        """The mesh and its pieces; a fixture's wedges are as few as keep the opening
-        (drawn around ``part``, the held part's drawn mesh) within three quarters of
-        ``max_narrowing`` (each piece in contact costs a contact to solve, every tick)."""
+        """The mesh and its pieces. A fixture's wedges, unless the task file gives
+        ``sectors``, are as few as keep the opening (around ``part``, the held part's
+        source) within three quarters of ``max_narrowing`` (each piece in contact costs a
+        contact to solve, every tick); if the pieces narrow it more than
+        ``max_narrowing`` (a corner inside a wedge: its hull cuts a chord across it),
+        the next multiple of 8 (wedge edges on the axes and diagonals, where a square
+        hole's corners and a keyway lie), then twice as many, up to 128."""
         s = self.spec
         self.drawn = load_mesh(s, self.which)
+        self.report = None
         if self.which == "part":
             # a held part is convex or nearly (a peg, a keyed shaft): CoACD finds its few pieces
             self.settings = settings(s, method="coacd")
             self.mass = s.get("mass", s.get("density", ALUMINIUM_DENSITY) * self.drawn.volume)
             self.com, self.tensor = mesh_inertia(self.drawn, self.mass)
-        else:
-            drawn = fidelity.clearance(part, [], self.drawn, [], s.get("depth")).drawn if part is not None else 0
-            n = fidelity.sectors_for(part, drawn, 0.75 * max_narrowing) if drawn > 0 else convex.DEFAULT_SECTORS
+            self.built = convex.pieces(self.drawn, self.settings, self.label)
+            return self
+        depth = s.get("depth")
+        drawn = fidelity.clearance(part.drawn, [], self.drawn, [], depth).drawn if part is not None else 0
+        n0 = fidelity.sectors_for(part.drawn, drawn, 0.75 * max_narrowing) if drawn > 0 else convex.DEFAULT_SECTORS
+        chosen = drawn > 0 and "sectors" not in s and s.get("collision", "sectors") == "sectors"
+        for n in _sector_counts(n0) if chosen else [n0]:
             self.settings = settings(s, n)
-        self.built = convex.pieces(self.drawn, self.settings, self.label)
+            self.built = convex.pieces(self.drawn, self.settings, self.label)
+            if chosen:
+                self.report = fidelity.clearance(part.drawn, part.built, self.drawn, self.built, depth)
+                if self.report.built > 0 and 1.0 - self.report.built / self.report.drawn <= max_narrowing:
+                    break
         return self
 
     def attach(self, spec, body, world_frame, contact) -> list:
@@ -168,6 +181,20 @@ class MeshSource:
 
     def describe(self) -> str:
         return f"{self.settings.method}, {len(self.built)} pieces"
+
+
+def _body(m, name: str) -> int:
+    return mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, name)
+
+
+def _sector_counts(n0: int, most: int = 128) -> list[int]:
+    """n0, then the next multiple of 8, then doublings of it up to ``most``."""
+    out, n = [n0], -(-n0 // 8) * 8
+    while n <= most:
+        if n != n0:
+            out.append(n)
+        n *= 2
+    return out
 
 
 class _Mjcf(MjcfSource):
@@ -225,7 +252,7 @@ class FromFiles(Fixture):
     def prepare(self, rng):
         fs = self.fixture_spec
         self.part = source(self.part_spec, "part").load()
-        self.fixture = source(fs, "fixture").load(self.part.drawn, self.p["max_narrowing"])
+        self.fixture = source(fs, "fixture").load(self.part, self.p["max_narrowing"])
         u = fs.get("uncertainty", {})
         x, y, rz = u.get("x", 0.0), u.get("y", 0.0), u.get("rz", 0.0)
         d = rng.uniform(-1.0, 1.0, size=3) * np.array([x, y, rz])  # x, y, rz: always three draws
@@ -290,8 +317,14 @@ class FromFiles(Fixture):
 
     def check(self, m, d, truth):
         part, fixture = self.part, self.fixture
-        report = fidelity.clearance(part.drawn, part.built, fixture.drawn, fixture.built,
-                                    depth=self.fixture_spec.get("depth"))
+        welded = preflight.collidable_geoms(m, preflight.subtree_bodies(m, _body(m, FIXTURE_BODY)))
+        for name in self.loose_bodies():  # a free body starting inside the fixture: MuJoCo would launch it
+            bad = preflight.penetrations(m, d, preflight.collidable_geoms(m, [_body(m, name)]), welded, 1e-5)
+            if bad:
+                raise PartError(fixture.key, f"{fixture.label}: free body {name[len('fixture/'):]!r} starts "
+                                             f"{bad[0][2] * 1e3:.2f} mm inside the fixture's welded geoms")
+        report = getattr(fixture, "report", None) or fidelity.clearance(
+            part.drawn, part.built, fixture.drawn, fixture.built, depth=self.fixture_spec.get("depth"))
         truth["clearance_drawn"], truth["clearance_built"] = report.drawn, report.built
         truth["insertion_depth"] = report.depth
         names = f"part {part.label} in fixture {fixture.label}"

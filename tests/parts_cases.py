@@ -38,6 +38,9 @@ BAD = {
                       "repeated name"),
     "nothing-collides": ("fixture", _model(f'<body name="a"><geom type="box" size="0.02 0.02 0.005" '
                                            f'contype="0" conaffinity="0"/></body>'), "no geom that collides"),
+    "free-inside": ("fixture", _model(f'<body name="a">{_BOX}</body><body name="r"><freejoint/>'
+                                      f'<geom type="sphere" size="0.004" pos="0.01 0 -0.005"/></body>'),
+                    "mm inside the fixture's welded geoms"),
     "too-big": ("fixture", _model('<body name="a"><geom type="box" size="2 2 0.01"/></body>'),
                 "larger than the robot's reach"),
     # MuJoCo collides a mesh geom as its hull: the bushing as one mesh geom is a disc

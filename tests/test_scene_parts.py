@@ -4,7 +4,9 @@ the fidelity pre-flight, the decomposition cache, and one located line per bad i
 import shutil
 from pathlib import Path
 
+import numpy as np
 import pytest
+import trimesh
 
 from chamfer.cli import main
 from chamfer.scene_check import load
@@ -105,8 +107,6 @@ BAD = {
 
 @pytest.mark.parametrize("case", sorted(BAD))
 def test_bad_part_input_is_one_located_line(case, task_dir, capsys):
-    import trimesh
-
     (task_dir / "parts" / "empty.stl").write_text("solid x\nendsolid x\n")
     (task_dir / "parts" / "garbage.stl").write_bytes((task_dir / "parts" / "bushing.stl").read_bytes()[:300])
     mesh = trimesh.load(task_dir / "parts" / "bushing.stl")
@@ -165,3 +165,44 @@ def test_rerun_shows_the_original_meshes_and_the_pieces_on_request():
     assert not any("/collision/" in p for p in plain)
     shown = log_scene(rec, m, d, show_collision=True)
     assert sum("/fixture/collision/fixture_c" in p for p in shown) == scene.truth["pieces"]["fixture"]
+
+
+def test_a_stepped_fixture_s_wedges_are_cut_at_their_steps_not_sent_to_coacd(monkeypatch):
+    """A flanged bushing's wedge is an L in section (flange over body): not convex. Cut at
+    the flange's underside, each slab is convex, and its hull keeps the bore."""
+    import manifold3d as mf
+
+    def cyl(d, h, z0):
+        return mf.Manifold.cylinder(h, d / 2, d / 2, 96).translate((0, 0, z0))
+
+    m = (cyl(60, 5, -5) + cyl(30, 20.01, -25)) - cyl(16.8, 27, -26)
+    mesh = m.to_mesh()
+    bushing = trimesh.Trimesh(np.asarray(mesh.vert_properties)[:, :3] * 1e-3, np.asarray(mesh.tri_verts))
+
+    def no_coacd(*a):
+        raise AssertionError("CoACD was asked")
+
+    monkeypatch.setattr(convex, "_coacd", no_coacd)
+    pieces = convex._decompose(bushing, convex.Settings(sectors=24))
+    assert len(pieces) == 48 and all(convex.convex(p) for p in pieces)
+    assert sum(p.volume for p in pieces) == pytest.approx(bushing.volume, rel=0.01)
+
+
+def test_a_corner_inside_a_wedge_is_caught_and_the_wedges_turned_onto_it(tmp_path):
+    """A 15.8 mm square hole: the chosen 31 wedges put its corners inside wedges (their
+    hulls cut chords across them, 0.07 mm of 0.4 mm left); 32 put the corners on wedge
+    edges and keep the flat walls exact."""
+    import manifold3d as mf
+
+    def box(x, h, z0):
+        return mf.Manifold.cube((x, x, h), True).translate((0, 0, z0 + h / 2))
+
+    for name, m in (("peg", box(15, 40, 0)), ("block", box(40, 15, -15) - box(15.8, 17, -16))):
+        mesh = m.to_mesh()
+        trimesh.Trimesh(np.asarray(mesh.vert_properties)[:, :3], np.asarray(mesh.tri_verts)).export(tmp_path / f"{name}.stl")
+    part = {"source": "mesh", "path": str(tmp_path / "peg.stl"), "scale": 1e-3}
+    fixture = {"source": "mesh", "path": str(tmp_path / "block.stl"), "scale": 1e-3}
+    t = build_scene(None, {}, 1, ORIGIN, part=part, fixture_file=fixture).truth
+    assert t["clearance_drawn"] == pytest.approx(0.0004, abs=2e-6)
+    assert t["clearance_built"] == pytest.approx(t["clearance_drawn"], rel=0.01)
+    assert t["pieces"]["fixture"] % 8 == 0
