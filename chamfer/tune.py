@@ -81,7 +81,7 @@ def parse_param(text: str, root) -> Param:
     try:
         current = value_at(root, path)
     except TaskError as e:
-        raise TuneError(str(e).removeprefix(f"<override {path}>:1:1: ")) from None
+        current = _unwritten(root, path, e)
     if "|" in rng:
         choices = tuple(c.strip() for c in rng.split("|"))
         if len(set(choices)) < 2 or not all(choices):
@@ -101,7 +101,7 @@ def parse_param(text: str, root) -> Param:
     if lo.value >= hi.value:
         raise TuneError(f"--param {path}: LO must be below HI, got {rng!r}")
     try:   # the value replaced, where it is a plain quantity (not an expression)
-        now = parse_quantity(current)
+        now = None if current is None else parse_quantity(current)
     except UnitError:
         now = None
     if now is not None and now.kind != lo.kind and not (now.kind == "number" and now.value == 0):
@@ -115,6 +115,19 @@ def parse_param(text: str, root) -> Param:
     unit = lo.unit or hi.unit
     factor = UNITS[unit][0] if unit else 1.0
     return Param(path, "float", lo.value / factor, hi.value / factor, unit)
+
+
+def _unwritten(root, path: str, missing: TaskError) -> None:
+    """A value the file leaves at its default (a skill's ``pitch`` not written): --set
+    writes it into its section, so it may be searched too; the loader, run at both ends
+    of the range, checks the name and its units. Any other missing path is refused."""
+    section, dot, _ = path.rpartition(".")
+    try:
+        if dot and isinstance(value_at(root, section), dict):
+            return None
+    except TaskError:
+        pass
+    raise TuneError(str(missing).removeprefix(f"<override {path}>:1:1: ")) from None
 
 
 @dataclass
@@ -250,7 +263,10 @@ def own_values(task: str, params: list[Param]) -> dict[str, object] | None:
     apply_includes(root, file)
     out = {}
     for p in params:
-        v = value_at(root, p.path)
+        try:
+            v = value_at(root, p.path)
+        except TaskError:   # left at the skill's default: no own candidate
+            return None
         if p.kind == "choice":
             if str(v) not in p.choices:
                 return None
