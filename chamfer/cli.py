@@ -97,7 +97,7 @@ def cmd_test(args) -> int:
     from .testing import main as test_main
 
     try:
-        return test_main(args)
+        return test_main(args, _parse_sets(args.set, args.set_file))
     except BadInput as e:
         raise _Exit(str(e)) from None
 
@@ -616,6 +616,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--jobs", "-j", type=int, default=1, help="worker processes (default 1)")
     p.add_argument("--junit", metavar="FILE", help="write a JUnit XML report")
     p.add_argument("-k", metavar="PATTERN", help="only scenarios whose task:scenario matches (glob or substring)")
+    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                   help="override a task variable or parameter in every file (as run)")
+    p.add_argument("--set-file", action="append", default=[], metavar="FILE",
+                   help="overrides from a YAML mapping (as `chamfer tune --out` writes); --set wins")
     p.set_defaults(func=cmd_test)
 
     p = sub.add_parser("examples", help="list the shipped task files, or copy them to edit")

@@ -42,6 +42,7 @@ class Case:
     seeds: tuple[int, ...]
     statistical: bool
     line: int = 0
+    overrides: tuple[tuple[str, str], ...] = ()   # --set-file / --set, applied to the file
 
     @property
     def id(self) -> str:
@@ -64,33 +65,42 @@ class SeedResult:
     error: str | None = None                            # the run could not be built
 
 
+Overrides = tuple[tuple[str, str], ...]
+
+
 @lru_cache(maxsize=64)
-def _task(path: str, mtime: float):
+def _task(path: str, mtime: float, overrides: Overrides):
     from chamfer.automata import load_task
 
-    return load_task(path)
+    return load_task(path, dict(overrides))
 
 
-def load(path: str):
-    """The task (cached per process: a worker runs many seeds of one file)."""
-    return _task(str(path), Path(path).stat().st_mtime)
+def load(path: str, overrides: Overrides = ()):
+    """The task with ``overrides`` (``--set`` pairs) applied, cached per process: a
+    worker runs many seeds of one file."""
+    return _task(str(path), Path(path).stat().st_mtime, tuple(overrides))
 
 
-def cases_of(path: Path) -> list[Case]:
-    """The scenarios of one task file; BadInput (its located error) if it does not load."""
+def cases_of(path: Path, overrides: dict[str, str] | None = None) -> list[Case]:
+    """The scenarios of one task file, loaded with ``overrides`` as `chamfer run --set`
+    applies them; BadInput (its located error) if it does not load."""
     from chamfer.automata import TaskError
 
+    pairs = tuple((overrides or {}).items())
     try:
-        task = load(str(path))
+        task = load(str(path), pairs)
     except TaskError as e:
-        raise BadInput(str(e)) from None
+        # an override's error is located in the override, not the file: say which file
+        raise BadInput(f"{path}: {e}" if pairs and str(e).startswith("<override") else str(e)) from None
     return [Case(str(path), path.stem, s.name, tuple(s.seeds), bool(s.trials),
-                 s.loc.line if s.loc else 0) for s in task.scenarios]
+                 s.loc.line if s.loc else 0, pairs) for s in task.scenarios]
 
 
-def collect(paths: list[str], pattern: str | None = None) -> tuple[list[Case], list[str]]:
+def collect(paths: list[str], pattern: str | None = None,
+            overrides: dict[str, str] | None = None) -> tuple[list[Case], list[str]]:
     """The cases under ``paths`` (files, directories, shipped examples by name) that
-    ``pattern`` selects, and the task files found without scenarios."""
+    ``pattern`` selects, each file loaded with ``overrides``, and the task files found
+    without scenarios."""
     files: list[Path] = []
     for text in paths:
         p = Path(text)
@@ -106,7 +116,7 @@ def collect(paths: list[str], pattern: str | None = None) -> tuple[list[Case], l
                 raise BadInput(str(e)) from None
     cases, empty = [], []
     for f in dict.fromkeys(files):  # a file given twice runs once
-        mine = cases_of(f)
+        mine = cases_of(f, overrides)
         if not mine:
             empty.append(str(f))
         cases += [c for c in mine if selected(c, pattern)]
@@ -124,12 +134,12 @@ def selected(case: Case, pattern: str | None) -> bool:
     return False
 
 
-def run_seed(path: str, scenario_name: str, seed: int) -> SeedResult:
+def run_seed(path: str, scenario_name: str, seed: int, overrides: Overrides = ()) -> SeedResult:
     """One seed of one scenario, in this process."""
     from .run import Run
     from .scenarios import audit, audit_problems, unmet
 
-    task = load(path)
+    task = load(path, overrides)
     scenario = next(s for s in task.scenarios if s.name == scenario_name)
     out = SeedResult(path, scenario_name, seed)
     try:
@@ -151,11 +161,11 @@ def judge_statistical(case: Case, results: list[SeedResult]):
     """A statistical case's RateReport from its trials' results."""
     from .statistical import judge
 
-    scenario = next(s for s in load(case.path).scenarios if s.name == case.scenario)
+    scenario = next(s for s in load(case.path, case.overrides).scenarios if s.name == case.scenario)
     return judge(scenario.expect, [(r.seed, r, r.problems) for r in results])
 
 
-def _work(unit: tuple[str, str, int]) -> SeedResult:
+def _work(unit: tuple[str, str, int, Overrides]) -> SeedResult:
     return run_seed(*unit)
 
 
@@ -165,13 +175,13 @@ def execute(cases: list[Case], jobs: int = 1, on_result=None) -> list[SeedResult
     plan order; ``on_result(result)`` as each one arrives."""
     from .pool import Failed, make_pool
 
-    units = [(c.path, c.scenario, s) for c in cases for s in c.seeds]
+    units = [(c.path, c.scenario, s, c.overrides) for c in cases for s in c.seeds]
     done: dict[int, SeedResult] = {}
     pool = make_pool(min(jobs, len(units)) or 1)
     try:
         for i, r in pool.map(_work, units):
             if isinstance(r, Failed):
-                path, scenario, seed = units[i]
+                path, scenario, seed, _ = units[i]
                 r = SeedResult(path, scenario, seed, error=f"{path}: scenario {scenario!r} seed {seed}: {r.reason}")
             done[i] = r
             if on_result:
@@ -287,15 +297,16 @@ def table(rows: list[Row]):
     return t
 
 
-def main(args) -> int:
-    """`chamfer test PATH... [--jobs N] [--junit FILE] [-k PATTERN]`."""
+def main(args, overrides: dict[str, str] | None = None) -> int:
+    """`chamfer test PATH... [--jobs N] [--junit FILE] [-k PATTERN]`, every file loaded
+    with ``overrides`` (``--set-file``, ``--set``)."""
     from rich.console import Console
 
     from .progress import Progress
 
     if args.jobs < 1:
         raise BadInput(f"chamfer test: --jobs must be at least 1, got {args.jobs}")
-    cases, empty = collect(args.paths, args.k)
+    cases, empty = collect(args.paths, args.k, overrides)
     for path in empty:
         print(f"{path}: no scenarios", file=sys.stderr)
     if not cases:

@@ -562,7 +562,7 @@ def main(args, overrides: dict[str, str]) -> int:
         if out is not None:
             if good:
                 write_best(out, params, best[0].values, header)
-                print(f"\nbest values {out}  (chamfer run|sweep {args.task} --set-file {out})")
+                print(f"\nbest values {out}  (chamfer run|sweep|test {args.task} --set-file {out})")
             else:
                 print(f"\nnot written to {out}: the task's own values did as well or better "
                       f"on the confirmation seeds")

@@ -121,6 +121,29 @@ def test_chamfer_test_bad_input_is_exit_2(tmp_path):
     assert len(r.stderr.strip().splitlines()) == 1 and "unknown skill 'spirale'" in r.stderr
 
 
+def test_chamfer_test_set_file_applies_overrides_as_run_does(tmp_path):
+    # seed 16 drops in within the approach: 3.4 s at the file's 1500 N·s/m, 1.2 s at 500
+    folder = two_files(tmp_path / "cell", QUICK.replace("time_below: 10 s", "time_below: 2 s"))
+    damping = "states.approach.behaviour.damping.z"
+    best = tmp_path / "best.yaml"
+    best.write_text(f"# as chamfer tune --out writes it\n{damping}: 500 N*s/m\n")
+    assert chamfer("test", folder, cwd=tmp_path).returncode == 1   # the file's own values: too slow
+    r = chamfer("test", folder, "--set-file", best, cwd=tmp_path)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert chamfer("test", folder, "--set-file", best, "--set", f"{damping}=1500 N*s/m",
+                   cwd=tmp_path).returncode == 1   # --set wins
+    for text, why in ((f"{damping}.nope: 1 N\n", f"{damping}.nope"),     # unknown path
+                      ("nosuch.path: 3\n", "no 'nosuch' in the task file"),
+                      (f"{damping}: 500\n", "expects N*s/m, got a plain number")):   # bad unit
+        best.write_text(text)
+        r = chamfer("test", folder, "--set-file", best, cwd=tmp_path)
+        lines = r.stderr.strip().splitlines()
+        assert r.returncode == 2 and len(lines) == 1 and why in lines[0], r.stderr
+        assert "cell.yaml" in lines[0] and "Traceback" not in r.stderr
+    r = chamfer("test", folder, "--set-file", tmp_path / "missing.yaml", cwd=tmp_path)
+    assert r.returncode == 2 and r.stderr.strip() == f"chamfer: --set-file {tmp_path / 'missing.yaml'}: no such file"
+
+
 # -- the pytest plugin ------------------------------------------------------------------
 
 def test_plugin_collects_one_test_per_seed_from_the_ini_option(tmp_path):

@@ -1,7 +1,6 @@
 """`chamfer sweep --ray`: the same trials as worker processes, on a local Ray cluster
 (`ray start --head` on 127.0.0.1, started once for the module and stopped by it)."""
 
-import csv
 import json
 import os
 import secrets
@@ -15,6 +14,7 @@ from pathlib import Path
 import pytest
 
 from chamfer import cli, sweep
+from sweep_helpers import csv_rows, wait_for
 
 ray = pytest.importorskip("ray")
 
@@ -83,17 +83,6 @@ def _tasks(session: int) -> list[int]:
     return _session(session, b"ray::_call")
 
 
-def _rows(path: Path) -> list[dict]:
-    return list(csv.DictReader(path.open())) if path.exists() else []
-
-
-def _wait(predicate, timeout=600.0):   # a guard against a hang, not a timing
-    end = time.monotonic() + timeout
-    while not predicate():
-        assert time.monotonic() < end, "timed out"
-        time.sleep(0.05)
-
-
 def test_ray_trials_equal_worker_process_trials(cluster, tmp_path):
     out = tmp_path / "a.json"
     proc = _sweep(cluster, "--trials", "4", "--seed", "7", "--out", str(out))
@@ -110,13 +99,13 @@ def test_a_killed_ray_worker_is_that_trials_failure(cluster, tmp_path):
     out = tmp_path / "r.csv"
     proc = _sweep(cluster, "--trials", "4", "--seed", "1", "--max-time", "3", "--out", str(out))
     try:
-        _wait(lambda: len(_rows(out)) >= 1 and _tasks(cluster[2]))
+        wait_for(lambda: len(csv_rows(out)) >= 1 and _tasks(cluster[2]))
         os.kill(_tasks(cluster[2])[0], signal.SIGKILL)
         stdout, stderr = proc.communicate(timeout=600)
     finally:
         proc.kill()
     assert proc.returncode == 0, stderr
-    rows = _rows(out)
+    rows = csv_rows(out)
     assert sorted(int(r["trial"]) for r in rows) == [0, 1, 2, 3]
     (dead,) = [r for r in rows if r["outcome"] == "error"]
     assert dead["fault"].startswith("Ray worker died")
@@ -127,14 +116,14 @@ def test_ctrl_c_cancels_the_outstanding_ray_tasks(cluster, tmp_path):
     proc = _sweep(cluster, "--trials", "12", "--seed", "1", "--max-time", "3", "--out", str(out),
                   start_new_session=True)
     try:
-        _wait(lambda: len(_rows(out)) >= 1)
+        wait_for(lambda: len(csv_rows(out)) >= 1)
         os.killpg(proc.pid, signal.SIGINT)
         stdout, stderr = proc.communicate(timeout=600)
     finally:
         proc.kill()
     assert proc.returncode == 130 and "Traceback" not in stderr, stderr
-    assert 1 <= len(_rows(out)) < 12
-    _wait(lambda: not _tasks(cluster[2]), timeout=120)   # nothing left running on the cluster
+    assert 1 <= len(csv_rows(out)) < 12
+    wait_for(lambda: not _tasks(cluster[2]), timeout=120)   # nothing left running on the cluster
 
 
 def test_an_unreachable_ray_address_is_one_line(capsys):

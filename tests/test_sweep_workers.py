@@ -1,20 +1,19 @@
 """A sweep survives its workers: a dead worker is its trial's failure, Ctrl-C keeps the
 finished trials, --out is checked before any trial runs and its JSON is strict."""
 
-import csv
 import json
 import math
 import os
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
 
 from chamfer import cli, sweep
 from chamfer.pool import Failed, Processes, Serial
+from sweep_helpers import csv_rows, wait_for
 
 TASK = Path(__file__).parent.parent / "tasks" / "peg_in_hole.yaml"
 SWEEP = [sys.executable, "-m", "chamfer.cli", "sweep", str(TASK), "--seed", "1", "--max-time", "3"]
@@ -39,17 +38,6 @@ def test_a_killed_worker_fails_only_its_item_and_is_replaced():
     assert dict(Serial().map(_die_on_two, [3, 1])) == {0: Failed("ValueError: bad item"), 1: 10}
 
 
-def _rows(path: Path) -> list[dict]:
-    return list(csv.DictReader(path.open())) if path.exists() else []
-
-
-def _wait(predicate, timeout=600.0):   # a guard against a hang, not a timing
-    end = time.monotonic() + timeout
-    while not predicate():
-        assert time.monotonic() < end, "timed out"
-        time.sleep(0.05)
-
-
 def _workers(pid: int) -> list[int]:
     """The spawned worker processes of ``pid`` (not its resource tracker)."""
     out = []
@@ -71,13 +59,13 @@ def test_kill_9_of_a_worker_is_that_trials_failure_and_the_sweep_finishes(tmp_pa
     proc = subprocess.Popen([*SWEEP, "--trials", "4", "--jobs", "2", "--out", str(out)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
-        _wait(lambda: len(_rows(out)) >= 1)   # both workers are now inside a trial
+        wait_for(lambda: len(csv_rows(out)) >= 1)   # both workers are now inside a trial
         os.kill(_workers(proc.pid)[0], signal.SIGKILL)
         stdout, stderr = proc.communicate(timeout=600)
     finally:
         proc.kill()
     assert proc.returncode == 0, stderr
-    rows = _rows(out)
+    rows = csv_rows(out)
     assert sorted(int(r["trial"]) for r in rows) == [0, 1, 2, 3]
     dead = [r for r in rows if r["outcome"] == "error"]
     assert len(dead) == 1 and dead[0]["fault"] == "worker process killed by SIGKILL"
@@ -98,7 +86,7 @@ def test_ctrl_c_stops_cleanly_and_keeps_the_finished_trials(tmp_path, jobs, sig)
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             start_new_session=True)
     try:
-        _wait(lambda: out.exists() and _strict_json(out.read_text())["trials"])
+        wait_for(lambda: out.exists() and _strict_json(out.read_text())["trials"])
         if sig == signal.SIGINT:   # the terminal signals the whole group
             os.killpg(proc.pid, sig)
         else:                      # `kill PID`: the parent alone
@@ -132,5 +120,5 @@ def test_out_json_is_strict_and_csv_has_no_nan(tmp_path):
     assert data["summary"][0]["time_mean"] is None and data["trials"][0]["sim_time"] is None
     assert data["summary"][0]["common_failure"] == "error: worker process killed by SIGKILL (1)"
     sweep.write(results, rows, tmp_path / "r.csv")
-    (row,) = _rows(tmp_path / "r.csv")
+    (row,) = csv_rows(tmp_path / "r.csv")
     assert row["sim_time"] == "" and row["outcome"] == "error"

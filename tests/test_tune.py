@@ -17,7 +17,8 @@ def _tune(*args):
 
 
 @pytest.mark.parametrize("param, message", [
-    (f"{SPEED}x=5mm/s..40mm/s", "no 'speedx' in the task file"),
+    (f"{SPEED}x=5mm/s..40mm/s", "has no parameter 'speedx'"),   # the loader's check
+    (f"{SPEED}.x=5mm/s..40mm/s", "'speed' is not a section"),
     ("states.nowhere.behaviour.params.speed=5mm/s..40mm/s", "no 'nowhere' in the task file"),
     ("nosuchvariable=1..3", "no variable 'nosuchvariable'"),
     (f"{SPEED}=5..40", "the task's value is '15 mm/s'; the range is without units"),
@@ -56,6 +57,14 @@ def test_parameters_take_the_values_units_integers_and_choices():
     assert (p.kind, p.low, p.high, p.unit) == ("float", 5.0, 40.0, "mm/s")
     assert p.text(12.5) == "12.5 mm/s"
     assert tune.own_values(TASK, root_params) == {SPEED: pytest.approx(15.0)}
+    # a value the file leaves at the skill's default: searchable (as --set writes it),
+    # in the units the skill declares, but the task's own values are not a candidate
+    pitch = "states.search.behaviour.params.pitch"
+    (q,) = tune.read_params(TASK, [f"{pitch}=3mm..6mm"], {})
+    assert (q.kind, q.low, q.high, q.unit) == ("float", 3.0, 6.0, "mm")
+    assert tune.own_values(TASK, [p, q]) is None
+    with pytest.raises(tune.TuneError, match="pitch expects m, got a plain number"):
+        tune.read_params(TASK, [f"{pitch}=3..6"], {})
 
 
 def test_the_objective_is_an_expression_over_the_statistics():
