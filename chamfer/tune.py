@@ -139,6 +139,11 @@ class Candidate:
     number: int = -1            # the Optuna trial number
     results: list[dict] = field(default_factory=list)
 
+    @property
+    def failure(self) -> str:
+        """The most common way its trials failed, with the count ('' when none did)."""
+        return sweep.summarise(self.results)[0]["common_failure"] if self.results else ""
+
 
 class Objective:
     """The objective expression over a candidate's statistics."""
@@ -382,6 +387,7 @@ class Study:
                         t.set_user_attr(name, x if math.isfinite(x) else None)
                     t.set_user_attr("objective", c.objective if math.isfinite(c.objective) else None)
                     t.set_user_attr("feasible", c.feasible)
+                    t.set_user_attr("failure", c.failure)   # why, when a trial did not succeed
                     self.study.tell(t, setup.penalised(c))
                     bar.advance(success=c.feasible)
                 left -= len(asked)
@@ -457,7 +463,8 @@ def format_confirmation(tuned: Candidate, own: Candidate, n: int) -> str:
         ok = round(s["success_rate"] * n)
         t = "-" if not math.isfinite(s["time_mean"]) else f"{s['time_mean']:.2f} s"
         p = "-" if not math.isfinite(s["time_p95"]) else f"{s['time_p95']:.2f} s"
-        return f"  {name:<12}{ok:>4}/{n:<4}{t:>10}{p:>10}   objective {c.objective:.4g}"
+        why = f"   most common failure: {c.failure}" if c.failure else ""
+        return f"  {name:<12}{ok:>4}/{n:<4}{t:>10}{p:>10}   objective {c.objective:.4g}{why}"
     return "\n".join([row("tuned", tuned), row("task's own", own)])
 
 
@@ -531,6 +538,10 @@ def main(args, overrides: dict[str, str]) -> int:
         print(f"{task.name}: {len(study.completed())} candidates, seeds {seed}..{seed + args.seeds - 1} "
               f"each, objective {setup.objective.text}, success at least {args.min_success:.0%}"
               + (" (interrupted)" if status else "") + "\n")
+        lost = [t for t in study.completed() if str(t.user_attrs.get("failure", "")).startswith("error")]
+        if lost:   # trials that never ran (a worker died): the candidate was not measured
+            print(f"{len(lost)} candidates lost trials to errors, e.g. #{lost[-1].number}: "
+                  f"{lost[-1].user_attrs['failure']}\n")
         if not best:
             print("no candidate met the success constraint")
             return status or 1
