@@ -421,9 +421,11 @@ def confirm(setup: Setup, best: Candidate, n: int, seed: int, pool, progress=sys
 
 
 def at_least_as_good(tuned: Candidate, own: Candidate) -> bool:
-    """As many successes, and an objective no worse (where the task's own has one)."""
+    """As many successes (and one at least: values that never succeeded there are no
+    result, even where the task's own did no better), and an objective no worse (where
+    the task's own has one)."""
     t_ok, o_ok = tuned.stats["success_rate"], own.stats["success_rate"]
-    if t_ok < o_ok:
+    if t_ok < o_ok or t_ok == 0:
         return False
     return t_ok > o_ok or not math.isfinite(own.objective) or tuned.objective <= own.objective
 

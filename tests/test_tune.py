@@ -84,6 +84,19 @@ def test_statistics_count_failures_at_the_time_limit_only_for_the_optimiser():
     assert tune.statistics_of(rs, max_time=60.0)["time_mean"] == pytest.approx(70.0 / 3)
 
 
+def test_confirmation_writes_only_values_that_did_at_least_as_well():
+    def cand(rate, t):
+        stats = {"time_mean": t, "time_p95": t, "time_std": 0.0, "peak_force_mean": 1.0,
+                 "success_rate": rate}
+        return tune.Candidate({}, stats, t, True)
+    assert tune.at_least_as_good(cand(1.0, 3.0), cand(1.0, 4.0))
+    assert not tune.at_least_as_good(cand(1.0, 4.5), cand(1.0, 4.0))    # slower
+    assert not tune.at_least_as_good(cand(0.9, 3.0), cand(1.0, 4.0))    # fewer successes
+    assert tune.at_least_as_good(cand(1.0, 5.0), cand(0.9, 4.0))        # more successes
+    assert tune.at_least_as_good(cand(0.5, 5.0), cand(0.0, math.inf))
+    assert not tune.at_least_as_good(cand(0.0, math.inf), cand(0.0, math.inf))   # nothing to write
+
+
 def test_set_file_is_read_as_overrides_and_set_wins(tmp_path):
     f = tmp_path / "best.yaml"
     p = tune.Param(SPEED, "float", 5.0, 40.0, "mm/s")
