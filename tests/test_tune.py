@@ -84,6 +84,18 @@ def test_statistics_count_failures_at_the_time_limit_only_for_the_optimiser():
     assert tune.statistics_of(rs, max_time=60.0)["time_mean"] == pytest.approx(70.0 / 3)
 
 
+def test_min_success_decides_feasibility_and_the_optimiser_sees_failures_at_the_limit():
+    row = {"controller": "nac", "fault": "", "fault_by": "", "last_event": "", "assembled": None, "audit": ""}
+    rs = [row | {"outcome": "accept", "sim_time": 4.0, "peak_force": 10.0, "last_state": "accept"},
+          row | {"outcome": "timeout", "sim_time": 30.0, "peak_force": 12.0, "last_state": "search"}]
+    for min_success, feasible in ((1.0, False), (0.5, True)):
+        setup = tune.Setup(str(TASK), [], tune.Objective(None), 2, 1, min_success, time_limit=60.0)
+        c = setup.judge({}, rs)
+        assert c.feasible is feasible and c.objective == 4.0   # over the successes, as reported
+        assert setup.penalised(c) == (4.0 if feasible else 32.0)   # (4 + 60) / 2 when infeasible
+        assert c.failure == "timeout in search (1)"
+
+
 def test_confirmation_writes_only_values_that_did_at_least_as_well():
     def cand(rate, t):
         stats = {"time_mean": t, "time_p95": t, "time_std": 0.0, "peak_force_mean": 1.0,
