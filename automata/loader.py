@@ -58,6 +58,7 @@ def _controller(ctx: Ctx, root: MDict) -> ControllerSpec:
                          "damping", "damping", require_all=True, positive=True)
     # the law's parameters: under ``params:``, or beside ``type:`` (one namespace)
     params: dict[str, Any] = {}
+    plocs = {}  # where each parameter was written
     given = [(m, k) for k in m if k not in CONTROLLER_KEYS]
     if "params" in m:
         pm = ctx.mapping(m["params"], "controller params", ctx.val_loc(m, "params"))
@@ -72,7 +73,8 @@ def _controller(ctx: Ctx, root: MDict) -> ControllerSpec:
         if k in params:
             raise ctx.key_loc(where, k).error(f"controller parameter {k!r} given twice")
         params[k] = _law_param(ctx, where, k, declared[k], ctype)
-    locs = {f"{sect}.{a}": ctx.val_loc(m[sect], a) for sect in ("stiffness", "damping") for a in m[sect]}
+        plocs[k] = ctx.key_loc(where, k)
+    locs = plocs | {f"{sect}.{a}": ctx.val_loc(m[sect], a) for sect in ("stiffness", "damping") for a in m[sect]}
     return ControllerSpec(ctype, st, da, m.loc, params, locs)
 
 

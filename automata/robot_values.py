@@ -30,6 +30,12 @@ def _table() -> dict[str, tuple[str, str]]:
         t[f"reach.{a}"] = ("length", f"the tool's travel along {a} from the start pose, the lesser way")
         t[f"reach.{a}.up"] = ("length", f"the same towards +{a}")
         t[f"reach.{a}.down"] = ("length", f"the same towards -{a}")
+        t[f"max_stiffness.{a}"] = ("stiffness", f"the stiffness along {a} an explicit impedance loop at "
+                                                "the robot's control rate keeps stable on the arm's own "
+                                                "task inertia at the start pose (the bound "
+                                                "current_impedance applies)")
+    t["max_stiffness.rz"] = ("rot_stiffness", "the same about the task z: on a light wrist, what "
+                                              "limits how hard the tool can be held in yaw")
     t["max_force.rz"] = ("torque", "the torque the arm can exert about the task z at the start pose")
     t["max_force.rz.up"] = ("torque", "the same towards +rz")
     t["max_force.rz.down"] = ("torque", "the same towards -rz")

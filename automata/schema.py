@@ -30,7 +30,7 @@ class ControllerSpec:
     damping: dict[str, float]
     loc: Loc | None = None
     params: dict[str, Any] = field(default_factory=dict)  # extra keyword args (SI or names)
-    locs: dict[str, Loc] = field(default_factory=dict)   # "stiffness.<axis>", "damping.<axis>"
+    locs: dict[str, Loc] = field(default_factory=dict)   # "stiffness.<axis>", "damping.<axis>", each param
 
 
 @dataclass

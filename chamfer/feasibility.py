@@ -166,6 +166,18 @@ class RobotAtPose:
             s += TRAVEL_STEP
         return Limit(s, joint, why)
 
+    # -- stiffness --------------------------------------------------------------
+    def max_stiffness(self, axis: str) -> float:
+        """The stiffness along (about) ``axis`` an explicit loop at the robot's step keeps
+        stable on the arm's apparent task inertia here: K <= (κ/dt)² / (4 a), a the
+        axis's entry of J M⁻¹ Jᵀ (controllers/current_impedance.py ``_gains``)."""
+        from chamfer.controllers.current_impedance import STABILITY
+
+        i = self.axes.index(axis)
+        a = float(self.mobility[i, i])
+        r = STABILITY / self.dt
+        return math.inf if a <= 0.0 else 0.25 * r * r / a
+
     # -- the values a task file reads -------------------------------------------
     def value(self, name: str) -> float:
         """A ``{robot: name}`` value (automata/robot_values.py)."""
@@ -177,6 +189,8 @@ class RobotAtPose:
             return min(self.rz_room(s).value for s in ways)
         if parts[0] == "max_force":
             return min(self.max_force(parts[1], s).value for s in ways)
+        if parts[0] == "max_stiffness":
+            return self.max_stiffness(parts[1])
         axes = LINEAR if len(parts) == 1 else (parts[1],)
         return min(self.travel(a, s).value for a in axes for s in ways if a in self.axes)
 
@@ -352,7 +366,7 @@ def _evaluator(b, env) -> Params:
 def check(task, at: RobotAtPose) -> list[Finding]:
     """The task's demands against the robot at its start pose, errors first."""
     found: dict[tuple, Finding] = {}
-    for f in _start_pose(task, at) + _nac_stability(task, at):
+    for f in _start_pose(task, at) + _nac_stability(task, at) + _law_params(task, at):
         found[(f.loc, f.message)] = f
     for d in task_demands(task, at):
         f = CHECKS[d.kind](d, at)
@@ -418,6 +432,24 @@ def _travel(d: Demand, at: RobotAtPose):
 
 CHECKS: dict[str, Callable[[Demand, RobotAtPose], "Finding | None"]] = {
     "force": _force, "turn": _turn, "travel": _travel}
+
+
+def _law_params(task, at: RobotAtPose) -> list[Finding]:
+    """The task's law parameters under the law the robot runs it as: a robot that runs
+    ``nac`` as another law (the Kinova: ``current_impedance``, hardware/kinova.py) would
+    drop a parameter that law does not have; each such one is an error where it is
+    written. Parameters the two laws share (the friction compensation's) carry over."""
+    from chamfer import laws
+
+    spec = task.controller
+    runs = at.laws.get(spec.type, spec.type)
+    if runs == spec.type:
+        return []
+    has = laws.params_of(runs)
+    return [Finding("error", spec.locs.get(k, spec.loc),
+                    f"controller parameter {k!r} of {spec.type!r} has no meaning on the {at.name}, "
+                    f"which runs {spec.type!r} as {runs!r} (its parameters: {', '.join(has)})")
+            for k in spec.params if k not in has]
 
 
 def _start_pose(task, at: RobotAtPose) -> list[Finding]:

@@ -37,6 +37,10 @@ import pinocchio as pin
 
 from .base import Controller, Param, per_axis
 
+# The share of an explicit loop's stable gains the law uses (``stability``); also the
+# bound behind ``{robot: max_stiffness.*}`` (chamfer/feasibility.py)
+STABILITY = 0.3
+
 
 class CurrentImpedance(Controller):
     name = "current_impedance"
@@ -45,7 +49,7 @@ class CurrentImpedance(Controller):
     def __init__(self, model, kin, dt, friction, effort_limit, *,
                  hold_stiffness=100.0, hold_damping=1.0, nullspace_stiffness=0.2,
                  nullspace_damping=0.1, posture=None, hold_rotations=True,
-                 stability=0.3, friction_scale=1.0, friction_threshold=0.007, torque_band=0.001,
+                 stability=STABILITY, friction_scale=1.0, friction_threshold=0.007, torque_band=0.001,
                  friction_load=True, load_speed=0.02, load_deadband=0.05, **params):
         # Friction defaults, measured in 002's experiment 2 (bench/kinova_experiment2.py,
         # six simulated arms): all of the calibrated F (friction_scale); a joint counts as
@@ -54,6 +58,9 @@ class CurrentImpedance(Controller):
         # torque direction, against its motion); the torque direction's tanh over 0.1 % of
         # F (torque_band), a sign without chatter. The 7 mrad/s assume velocity readings
         # quieter than that (the simulated arm's are exact).
+        unknown = [k for k in params if k not in ("friction_mode", "torque_rate")]
+        if unknown:  # another law's (a nac task's on the Kinova): never dropped silently
+            raise ValueError(f"current_impedance has no parameter {', '.join(map(repr, unknown))}")
         friction = float(friction_scale) * np.asarray(friction, float)
         super().__init__(model, kin, dt, friction, effort_limit,
                          friction_threshold=friction_threshold, **params)

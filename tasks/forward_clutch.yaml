@@ -13,6 +13,10 @@
 # already on the hub. The turn runs from one wrist limit to the other, a margin inside:
 # the robot says how far its wrist turns the tool each way from the start pose
 # ({robot: rz_range}; on the AdeptOne the flange joint q4 is 0 at the start, rz 69°).
+# TURN drags the teeth round on the wrist's rotational spring: a robot whose wrist holds
+# less than the spring a state asks ({robot: max_stiffness.rz}: a light wrist under a
+# 1 kHz loop) turns that much slower, so the spring lags the turn no more than asked.
+# SEARCH keeps its fast turn: the sliding it adds lets the spiral drag the hub in x-y.
 name: forward-clutch
 robot: adeptone
 controller:
@@ -43,6 +47,8 @@ variables:
   tolerance: {scene: radial_clearance}
   rz0: 69 deg                    # the start pose's rz
   wrist: {robot: rz_range}       # the tool's turn each way before the wrist's limits
+  wrist_k: {robot: max_stiffness.rz}  # the rz stiffness the robot can hold
+  turn: 3 rad/s                  # TURN's rate, as the robot holds the state's spring
   rz_lo: -190 deg                # the turn's limits: the AdeptOne flange's -259..+259 deg
   rz_hi: 328 deg                 #   from rz0, or 14 deg inside the wrist's room (approach)
   z0: 0 mm                       # height where the hub met the current ring
@@ -66,7 +72,7 @@ behaviours:
                                  # force control does not compensate it)
   twist:                         # TURN: x-y held where the pilot caught, the flange turning
     skill: twist_spiral
-    params: {max_radius: 0 mm, clearance: 0.23 mm, turn_speed: 3 rad/s,
+    params: {max_radius: 0 mm, clearance: 0.23 mm, turn_speed: turn,
              rz_min: rz_lo, rz_max: rz_hi, max_reversals: 2}
     force: {z: -20 N}
 
@@ -84,6 +90,7 @@ states:
       - {on: too_long, to: fault}
 
   shallow:                       # rings 1 and 2: little friction to turn against
+    entry: ["turn = 3 rad/s * min(1, wrist_k / (20 N*m/rad))"]
     behaviour: {stiffness: {rz: 20 N*m/rad}}
     initial: search
     transitions:
@@ -105,6 +112,7 @@ states:
           - {on: done, to: fault}              # every phase swept twice, the teeth never passed
 
   deep:                          # rings 3..: the rings on the hub turn with it, against friction
+    entry: ["turn = 3 rad/s * min(1, wrist_k / (40 N*m/rad))"]
     behaviour: {stiffness: {rz: 40 N*m/rad}}
     initial: deep_search
     transitions:

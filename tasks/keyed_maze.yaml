@@ -64,6 +64,8 @@ variables:
   turn: 180 deg                  # the backtrack's half turn, +-180 deg: where the wrist has room
   push: {robot: max_force.z.down}  # what the arm can press down with at the start pose
   lift: {robot: max_force.z.up}    #   and lift with (a small arm's shoulder holds it up)
+  room_up: {robot: rz_range.up}    # the wrist's turn each way from the start pose: the
+  room_down: {robot: rz_range.down}  #   backtrack's half turn and re-entry band fit inside
 
 detectors:
   contacted_layer: {signal: fz, above: 25 N, hold: 10 ms}        # MOVE presses 30 N
@@ -205,7 +207,8 @@ states:
       reenter:                   # sweep the key over the DS's other slot until it drops in
         behaviour:
           skill: rotational_search
-          params: {heading: heading + turn, amplitude: 30 deg, rate: 60 deg/s, sweeps: 3}
+          params: {heading: heading + turn, amplitude: "clip(0.85 * max(room_up, room_down) - 180 deg, 0 deg, 30 deg)",
+                   rate: 60 deg/s, sweeps: 3}   # 15 % of the wrist's room to spare
           force: {z: -20 N}
         transitions:
           - {on: found_hole, to: redescend}

@@ -200,3 +200,54 @@ def test_the_gear_hunt_is_judged_the_way_it_drifts(tmp_path):
     assert len(errors) == 1 and f":{line}:" in errors[0] and "-150 deg" in errors[0], errors
     errors, warnings = refused(load_task(TASKS / "sun_gear.yaml"), "kinova", strict=True)
     assert errors == [] and warnings == []
+
+
+# -- the law the robot runs ----------------------------------------------------------
+def test_max_stiffness_is_the_bound_the_kinova_law_applies(kinova_peg, adeptone_peg):
+    """{robot: max_stiffness.rz} is what current_impedance's gain limit leaves of a stiff
+    yaw at the start pose; the AdeptOne's flange holds far more than any task asks."""
+    import pinocchio as pin
+
+    from chamfer.controllers import REGISTRY
+    from chamfer.hardware import ROBOTS
+    from chamfer.run import task_world
+
+    at = kinova_peg
+    task = load_task(TASKS / "peg_in_hole.yaml")
+    frame, scene, start = task_world(task, task.scene.seed)
+    robot = ROBOTS["kinova"](scene, start)
+    try:
+        law = REGISTRY["current_impedance"](robot.model, at.kin, robot.dt, robot.friction, robot.effort_limit)
+        Minv = pin.computeMinverse(robot.model, law.data, at.q)
+        A = at.J @ Minv @ at.J.T
+        behaviour = type("B", (), {"stiffness": np.full(4, 1e6), "damping": np.full(4, 1e-3)})()
+        held = [1.0] * (law.n_task - 4)  # the rotations it holds: not asked about here
+        k, _ = law._gains(np.diag([*np.diag(A), *held]), behaviour)
+    finally:
+        robot.close()
+    assert at.value("max_stiffness.rz") == pytest.approx(k[3], rel=1e-9)
+    assert at.value("max_stiffness.rz") < 20       # a light wrist: below the thesis tasks' spring
+    assert adeptone_peg.value("max_stiffness.rz") > 100
+    assert adeptone_peg.value("max_stiffness.x") > 50000
+
+
+NAC_PARAMS = "  type: nac\n  servo_bandwidth: 12 Hz\n  params: {friction_mode: torque}"
+
+
+def test_a_law_parameter_the_kinova_law_lacks_is_refused_where_written(tmp_path):
+    path, line = variant(tmp_path, "  type: nac", NAC_PARAMS)
+    task = load_task(path)
+    errors, _ = refused(task, "kinova")
+    assert len(errors) == 1, errors  # friction_mode is the Kinova law's too: it carries over
+    assert errors[0].startswith(f"{path}:{line + 1}:3: controller parameter 'servo_bandwidth'")
+    assert "runs 'nac' as 'current_impedance'" in errors[0]
+    assert refused(task, "adeptone") == ([], [])  # NAC itself has it
+
+
+def test_the_kinova_law_never_drops_a_parameter_silently():
+    from chamfer.controllers import REGISTRY
+
+    at = measure(load_task(TASKS / "peg_in_hole.yaml"), "kinova")
+    with pytest.raises(ValueError, match="servo_bandwidth"):
+        REGISTRY["current_impedance"](at.model, at.kin, 0.001, np.zeros(6), np.ones(6),
+                                      servo_bandwidth=12.0)
