@@ -22,8 +22,18 @@ the seed, as is where each lower layer lies in the container.
 
 Contact groups, so that only meaningful pairs are tested (and paid for):
   PART_BIT  the peg and the hole geometry of every layer (nothing else tests the holes);
-  BED_BIT   each layer's "bed" box (its full footprint), the bed below it, the container
-            floor and walls. The peg never touches a bed (it would block the holes).
+  BED_BIT   each layer's "bed" box (its full footprint) and the container walls: a layer
+            slides into a wall edge first. The peg never touches a bed (it would block
+            the holes).
+  FOOT_BIT  each layer's foot, a small sphere at the middle of its lower face, and the bed
+            below it (or the container floor): how a layer rests on the one below.
+
+A layer has no tilt (its joints are x, y, z and yaw), so one contact carries its weight
+and the load on it as well as a face-to-face patch does. The foot's contact has a fourth,
+torsional friction row whose coefficient (friction times half the layer's diagonal) gives
+the yaw friction torque the four corner contacts of two stacked beds gave: four rows
+instead of the beds' twelve (four corners by three), and one sphere-box test instead of a
+box-box one, per layer (docs/performance.md).
 """
 
 from __future__ import annotations
@@ -60,6 +70,7 @@ PARAMS: dict[str, Param] = {
 DEFAULTS = defaults(PARAMS)  # SI values, for code that draws layouts outside a build
 
 BED_BIT = 2
+FOOT_BIT = 4
 _BOX = mujoco.mjtGeom.mjGEOM_BOX
 _SLIDE, _HINGE = mujoco.mjtJoint.mjJNT_SLIDE, mujoco.mjtJoint.mjJNT_HINGE
 LAYER_RGBA = [0.70, 0.80, 0.90, 0.55]  # plexiglass
@@ -141,18 +152,18 @@ def add_container(spec: mujoco.MjSpec, origin, p: dict[str, float]) -> None:
     cw, cd, t = p["container_width"], p["container_depth"], 0.010
     bottom = -stack
 
-    def add(name, half, centre):
+    def add(name, half, centre, bits):
         body.add_geom(name=name, type=_BOX, size=list(half), pos=list(centre),
-                      contype=BED_BIT, conaffinity=BED_BIT | 1,
+                      contype=0, conaffinity=bits | 1,
                       friction=[p["layer_friction"], 0.005, 0.0001],
                       solref=[0.002, 1], solimp=[0.95, 0.99, 0.0005, 0.5, 2], rgba=CONTAINER_RGBA)
 
-    add("container_floor", (0.5 * cw + t, 0.5 * cd + t, 0.5 * t), (0, 0, bottom - 0.5 * t))
+    add("container_floor", (0.5 * cw + t, 0.5 * cd + t, 0.5 * t), (0, 0, bottom - 0.5 * t), FOOT_BIT)
     zc = bottom + 0.5 * wall_h
-    add("wall_x-", (0.5 * t, 0.5 * cd + t, 0.5 * wall_h), (-0.5 * cw - 0.5 * t, 0, zc))
-    add("wall_x+", (0.5 * t, 0.5 * cd + t, 0.5 * wall_h), (0.5 * cw + 0.5 * t, 0, zc))
-    add("wall_y-", (0.5 * cw, 0.5 * t, 0.5 * wall_h), (0, -0.5 * cd - 0.5 * t, zc))
-    add("wall_y+", (0.5 * cw, 0.5 * t, 0.5 * wall_h), (0, 0.5 * cd + 0.5 * t, zc))
+    add("wall_x-", (0.5 * t, 0.5 * cd + t, 0.5 * wall_h), (-0.5 * cw - 0.5 * t, 0, zc), BED_BIT)
+    add("wall_x+", (0.5 * t, 0.5 * cd + t, 0.5 * wall_h), (0.5 * cw + 0.5 * t, 0, zc), BED_BIT)
+    add("wall_y-", (0.5 * cw, 0.5 * t, 0.5 * wall_h), (0, -0.5 * cd - 0.5 * t, zc), BED_BIT)
+    add("wall_y+", (0.5 * cw, 0.5 * t, 0.5 * wall_h), (0, 0.5 * cd + 0.5 * t, zc), BED_BIT)
 
 
 def add_layer(spec: mujoco.MjSpec, k: int, origin, layout: dict, p: dict[str, float],
@@ -181,8 +192,15 @@ def add_layer(spec: mujoco.MjSpec, k: int, origin, layout: dict, p: dict[str, fl
     support = body.add_body(name=f"layer{k}_support")
     set_inertial(support, 1e-3, [0, 0, -0.5 * t], [1e-6, 1e-6, 1e-6])
     support.add_geom(name=f"layer{k}_bed", type=_BOX, size=[0.5 * w, 0.5 * dpt, 0.5 * t],
-                     pos=[0, 0, -0.5 * t], contype=BED_BIT, conaffinity=BED_BIT,
+                     pos=[0, 0, -0.5 * t], contype=BED_BIT, conaffinity=FOOT_BIT,
                      friction=friction, group=3, rgba=[0, 0, 0, 0], **contact)
+    # the foot: see the module doc (its bottom flush with the bed's lower face)
+    r = 0.25 * t
+    torsion = p["layer_friction"] * 0.5 * math.hypot(w, dpt)
+    support.add_geom(name=f"layer{k}_foot", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[r, 0, 0],
+                     pos=[0, 0, -t + r], contype=FOOT_BIT, conaffinity=0, condim=4,
+                     friction=[p["layer_friction"], torsion, 0.0001], group=3, rgba=[0, 0, 0, 0],
+                     **contact)
     if boxes is None:
         boxes = holed_plate(w, dpt, t, layout["hole_in_layer"], layout["hole_diameter"], int(p["segments"]))
         openings = [display.circle(layout["hole_in_layer"], layout["hole_diameter"])]
