@@ -116,8 +116,11 @@ def test_key_is_flush_with_the_peg_bottom_and_the_stack_rests():
     q0 = d.qpos.copy()
     for _ in range(300):
         mujoco.mj_step(m, d)
-    layer_q = [m.jnt_qposadr[j] for j in range(m.njnt) if (mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j) or "").startswith("layer")]
+    names = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j) or "" for j in range(m.njnt)]
+    layer_q = [m.jnt_qposadr[j] for j, n in enumerate(names) if n.startswith("layer") and not n.endswith("_z")]
+    layer_z = [m.jnt_qposadr[j] for j, n in enumerate(names) if n.startswith("layer") and n.endswith("_z")]
     assert np.abs(d.qpos[layer_q] - q0[layer_q]).max() < 2e-5
+    assert 0 <= (q0[layer_z] - d.qpos[layer_z]).max() < 1e-4  # the stack's static sag (multi_tier)
 
 
 def test_profiled_plate_keeps_out_of_the_opening():

@@ -60,13 +60,20 @@ def test_every_drawn_layout_can_be_assembled():
 
 
 def test_stack_rests_still(scene):
+    """The soft contacts take the stack's weight at once (each foot sinks about 4 µm per
+    layer it carries: a static sag, under 0.1 mm for the top layer), then nothing moves."""
     m = scene.mj_model
     d = mujoco.MjData(m)
     q0 = d.qpos.copy()
+    settle(m, d, 0.1)
+    q1 = d.qpos.copy()
     settle(m, d, 0.5)
     for k in range(1, 7):
-        drift = np.abs(d.qpos[layer_joints(m, k)] - q0[layer_joints(m, k)])
-        assert drift.max() < 2e-5, f"layer {k} drifted {drift}"
+        j = layer_joints(m, k)
+        sag = q0[j] - q1[j]
+        assert 0 <= sag[2] < 1e-4 and np.abs(sag[[0, 1, 3]]).max() < 2e-5, f"layer {k} moved {sag}"
+        drift = np.abs(d.qpos[j] - q1[j])
+        assert drift.max() < 2e-6, f"layer {k} crept {drift}"
 
 
 def test_a_pushed_layer_slides_to_the_wall_and_stops(scene):
