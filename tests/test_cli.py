@@ -63,16 +63,15 @@ def test_run_prints_summary_and_json_and_writes_the_event_log(tmp_path):
     assert [r["name"] for r in records[1:-1]] == ["contact", "force_dropped", "inserted"]
     assert records[-1] == {"kind": "end", "outcome": "accept", "t": summary["sim_time"], "reason": None}
 
-    r = chamfer("run", TASK, "--log", log, cwd=tmp_path)
-    assert r.returncode == 0
-    for word in ("ACCEPT", "real time", "approach → search → insert → accept", "peak contact force"):
-        assert word in r.stdout
-
 
 def test_run_reproduces_a_scenario_and_checks_it(tmp_path):
+    # the summary a person reads (the run above is the same task's other run, as JSON)
     r = chamfer("run", TASK, "--scenario", "false found hole", "--log", tmp_path / "e.jsonl", cwd=tmp_path)
     assert r.returncode == 0, r.stdout + r.stderr
     assert "search → insert → search" in r.stdout and "as expected" in r.stdout
+    for word in ("ACCEPT", "real time", "approach → search → insert → search", "insert → accept",
+                 "peak contact force", "event log"):
+        assert word in r.stdout
     r = chamfer("run", TASK, "--scenario", "nope", cwd=tmp_path)
     assert r.returncode == 2 and "no scenario 'nope'" in r.stderr
 

@@ -34,12 +34,12 @@ def test_a_dead_force_channel_faults_the_run():
 def test_a_dropout_during_the_search_is_a_false_found_hole_that_is_recovered():
     task = load_task(TASK)
     scenario = next(s for s in task.scenarios if s.name == "false found hole")
-    r = Run(task, seed=1, inject=scenario.inject).execute()
+    # to just past the recovery; the scenario seed (tasks/peg_in_hole.yaml) runs it to its accept
+    r = Run(task, seed=1, inject=scenario.inject, max_time=5.5).execute()
     names = [e["name"] for e in r.events]
     first_drop = names.index("force_dropped")
     assert r.events[first_drop]["t"] == pytest.approx(5.03, abs=0.01)  # 30 ms into the dropout
     assert names[first_drop + 1] == "contact" and r.events[first_drop + 1]["to"] == "search"
-    assert r.outcome == "accept"
 
 
 class SensedFz(Telemetry):

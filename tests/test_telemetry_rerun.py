@@ -216,8 +216,10 @@ def test_a_failing_recorder_stops_logging_not_the_run(tmp_path, monkeypatch, cap
         raise OSError("disk full")
 
     monkeypatch.setattr(rr, "send_record_batch", broken)
-    run, result, sink, _, _, log = record(tmp_path)
-    assert result.outcome == "accept"
+    # to the search (contact made): the run goes on to its time limit, events logged
+    run, result, sink, _, _, log = record(tmp_path, max_time=4.0)
+    assert result.outcome == "timeout" and result.sim_time == pytest.approx(4.0, abs=2e-3)
+    assert run.executor.events
     assert sink.error == "OSError: disk full" and not sink.enabled
     assert "rerun logging stopped" in capsys.readouterr().err
     plain = [json.loads(x) for x in log.read_text().splitlines()]
@@ -228,9 +230,10 @@ def test_a_recorder_that_cannot_open_leaves_the_run_alone(tmp_path):
     (tmp_path / "file").write_text("not a folder")
     log = tmp_path / "ev.jsonl"
     sink = RerunSink(save=tmp_path / "file" / "run.rrd")
-    run = Run(load_task(TASK), seed=1, telemetry=Fanout(EventLogSink(log), sink))
+    run = Run(load_task(TASK), seed=1, max_time=4.0, telemetry=Fanout(EventLogSink(log), sink))
     result = run.execute()
-    assert result.outcome == "accept" and sink.error is not None
+    assert result.outcome == "timeout" and result.sim_time == pytest.approx(4.0, abs=2e-3)
+    assert sink.error is not None and run.executor.events
     assert len([x for x in log.read_text().splitlines() if '"event"' in x]) == len(run.executor.events)
 
 
