@@ -4,6 +4,7 @@
     python bench/results.py sun_gear               # run one, print it
     python bench/results.py sun_gear --write       # run it and put it in docs/results.md
     python bench/results.py --check sun_gear       # re-run; exit 1 if the page differs
+    python bench/results.py --check                # the small ones (SMALL), the same way
 
 Each table is the output of one `chamfer sweep` command (the one printed above it in the
 page), run on the code as it is; the page keeps the command, the date and the commit
@@ -31,6 +32,8 @@ TABLES = {
     "forward_clutch_200": "sweep tasks/forward_clutch.yaml --trials 30 --controller nac,implicit --jobs 2 --seed 200",
     "keyed_maze": "sweep tasks/keyed_maze.yaml --trials 10 --controller nac --jobs 2 --seed 100",
     "multi_tier": "sweep tasks/multi_tier.yaml --trials 10 --controller nac,implicit --jobs 2 --seed 100",
+    # four trials each: what two shared cores re-measure in a quarter of an hour
+    "multi_tier_4": "sweep tasks/multi_tier.yaml --trials 4 --controller nac,implicit --jobs 2 --seed 100",
     "peg_in_hole": "sweep tasks/peg_in_hole.yaml --trials 30 --controller nac,implicit --jobs 2 --seed 100",
 }
 SMALL = ("sun_gear", "forward_clutch")

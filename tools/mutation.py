@@ -75,13 +75,13 @@ MODULES = {
     "skills": (["chamfer/skills/*"],
                ["tests/test_skills.py", "tests/test_skills_search.py",
                 "tests/test_skills_twist_spiral.py", "tests/test_skill_rotational_search.py",
-                "tests/test_skills_sun_gear.py", "tests/test_judges.py"]),
+                "tests/test_skills_sun_gear.py", "tests/test_skills_paths.py", "tests/test_judges.py"]),
     "controllers": (["chamfer/controllers/*"],
                     ["tests/test_controllers_kinematics.py", "tests/test_controllers_nac.py",
                      "tests/test_controllers_switch.py"]),
 }
 # mutmut's CPU-time limit per mutant is (tests' clean time + constant) * multiplier * 2
-TIMEOUT = {"timeout_multiplier": 2.0, "timeout_constant": 1.0}
+TIMEOUT = {"timeout_multiplier": 3.0, "timeout_constant": 2.0}
 
 
 def stage(name: str) -> Path:
