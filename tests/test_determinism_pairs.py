@@ -117,3 +117,20 @@ def test_priorities_order_overlapping_transitions_only_when_they_differ():
 def test_transitions_on_different_events_never_conflict():
     check_determinism(_task(_tr(None, 1, on="contact"), _tr(None, 2, on="done")))
     check_determinism(_task(_tr("layer == 1", 1), _tr("layer == 2", 2), _tr(None, 3, on="done")))
+
+
+def test_guards_on_different_terms_can_both_hold():
+    """Intervals exclude each other only on the same term: z0 < 7 mm and layer > 9 can
+    hold together, however disjoint the numbers look."""
+    with pytest.raises(TaskError):
+        check_determinism(_task(_tr("z0 < 7 mm", 1), _tr("layer > 9", 2)))
+    check_determinism(_task(_tr("layer < 7", 1), _tr("layer > 9", 2)))
+
+
+def test_a_prioritised_pair_does_not_hide_the_next_overlap():
+    """Two transitions ordered by priority, a third overlapping them without one: still
+    an error (the check goes on past the ordered pair)."""
+    with pytest.raises(TaskError) as e:
+        check_determinism(_task(_tr("z0 < 7 mm", 1, priority=1), _tr("z0 < 9 mm", 2, priority=2),
+                                _tr("z0 < 8 mm", 3)))
+    assert e.value.line == 3

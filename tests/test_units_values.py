@@ -64,3 +64,20 @@ def test_describe_names_the_si_unit_of_each_kind():
     with pytest.raises(UnitError) as e:
         parse_value("3 mm", ("force", "torque"), "press force")
     assert str(e.value) == "press force expects N or N*m, got mm"
+
+
+def test_parse_value_refuses_non_finite_values_unless_asked():
+    with pytest.raises(UnitError, match="expected a finite value"):
+        parse_value("1e400 mm", "length")
+    assert math.isnan(parse_value("nan N", "force", finite=False))
+    assert parse_value("inf N", "force", finite=False) == math.inf
+
+
+def test_parse_value_names_what_it_read_or_says_value():
+    with pytest.raises(UnitError) as e:
+        parse_value("3 mm", "force")
+    assert str(e.value) == "value expects N, got mm"
+    with pytest.raises(UnitError) as e:
+        parse_value("3", "force", "press force")
+    assert str(e.value) == "press force expects N, got a plain number"
+    assert parse_value("0", "force") == 0.0              # zero fits any quantity
