@@ -90,12 +90,13 @@ def test_audit_counts_count_each_kind_only_where_the_truth_is_known():
         {"outcome": "accept", "assembled": None},    # no truth: neither
         {"outcome": "accept"},                       # an errored trial: no field
         {"outcome": "fault", "assembled": True},     # hidden success
+        {"outcome": "fault", "assembled": True},     # hidden success
         {"outcome": "fault", "assembled": False},
         {"outcome": "fault", "assembled": None},
         {"outcome": "timeout", "assembled": True},   # not a fault: not hidden
         {"outcome": "error"},
     ]
-    assert audit_counts(trials) == {"false_accepts": 2, "hidden_successes": 1}
+    assert audit_counts(trials) == {"false_accepts": 2, "hidden_successes": 2}
     assert audit_counts([]) == {"false_accepts": 0, "hidden_successes": 0}
 
 
