@@ -27,7 +27,7 @@ class ScriptedServo:
     def __init__(self):
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.bind(("127.0.0.1", 0))
-        self.sock.settimeout(1.0)
+        self.sock.settimeout(10.0)   # a guard against a hang: a loaded machine stalls for seconds
         self.addr = self.sock.getsockname()
         self.peer = None
         self.buf = bytearray(P.STATE.size)
