@@ -17,7 +17,7 @@ from chamfer.automata import TaskError
 from chamfer.cli import main
 from chamfer.robots import ROBOTS
 from chamfer.scene_check import load
-from tests.test_hostile_inputs import BASE
+from test_hostile_inputs import BASE
 
 LOCATED = re.compile(r"^.+?:\d+:\d+: \S")
 PEG = "tasks/peg_in_hole.yaml"
