@@ -17,6 +17,10 @@ x F (the estimate's error in free motion) counts as none. Without this the arm i
 than commanded by up to 2F at the joints: 24 % at 0.04 N/mm in 002's experiment 2
 (bench/kinova_experiment2.py).
 
+At an effort limit the law's part of τ (Jᵀ f and N τ₂) is scaled down as a whole until
+every joint is within its limit, gravity and friction compensation kept
+(``within_limits``): the arm then pushes less, in the direction the law asked.
+
 The adapter turns τ into currents c = r ⊙ τ (3.13). g and F come from the calibrated
 model, so the law is only as good as the calibration.
 
@@ -168,11 +172,11 @@ class CurrentImpedance(Controller):
         tau = Jc.T @ f
         if self.redundant:
             tau += self.nullspace(Jc, Lam, Minv, self.kn * (self.q_posture - q) - self.dn * dq)
+        kept = self.gravity(q)   # the model's compensation, never scaled (within_limits)
         if self.friction_mode != "none":
             held = self.held_load(load, dq) if self.friction_load else None
-            tau += self.friction_compensation(Jc.T @ pos, dq, held)
-        tau += self.gravity(q)
-        return self.clip(tau)
+            kept = kept + self.friction_compensation(Jc.T @ pos, dq, held)
+        return self.clip(within_limits(tau, kept, self.effort_limit))
     cite = "002 eq. 3.11-3.16"
     params = {
         "hold_stiffness": Param("rot_stiffness", 100.0, "spring holding the rotations the task leaves free"),
@@ -188,6 +192,38 @@ class CurrentImpedance(Controller):
         "load_speed": Param("number", 0.02, "joint speed (rad/s) below which the load sets the direction"),
         "load_deadband": Param("number", 0.05, "joint load (N·m) below which it sets no direction"),
     }
+
+
+def within_limits(task: np.ndarray, kept: np.ndarray, limit: np.ndarray) -> np.ndarray:
+    """kept + s task, with the largest s in [0, 1] that keeps every joint within ±limit.
+
+    ``task`` is the law's own torque (Jᵀ f and the null space), ``kept`` the model's
+    compensation (gravity, friction), which is not scaled: the arm must still carry
+    itself, and what remains after friction is s times the law's torque. Clipping each
+    joint on its own instead turns the wrench: when a search's x–y spring saturates
+    joints 1–5 of a small arm at a long reach, the tool lurches off the law's direction,
+    the force estimated from the currents spikes, and a false contact or a joint stop
+    follows. Below saturation s = 1 (the sum unchanged). A joint whose compensation alone
+    exceeds its limit sets no scale (none could bring it back) and is left to the clip;
+    a non-finite input stays non-finite, for the command guard to fault on
+    (chamfer/guard.py)."""
+    total = task + kept
+    s = 1.0
+    for x, t, k, m in zip(total.tolist(), task.tolist(), kept.tolist(), limit.tolist()):
+        if -m <= x <= m or not -m <= k <= m:  # within; or no scale can bring it back
+            continue
+        if t > 0.0:
+            r = (m - k) / t
+        elif t < 0.0:
+            r = (-m - k) / t
+        else:
+            continue
+        if r < s:
+            s = r
+    if s == 1.0:
+        return total
+    s = s if s > 0.0 else 0.0   # plain floats: 0 x inf is NaN here too, without a warning
+    return np.array([k + s * t for t, k in zip(task.tolist(), kept.tolist())])
 
 
 def _sign(x: float) -> float:
