@@ -11,35 +11,42 @@ from chamfer.hardware.calibration import Sweep, fit_phase, fit_ratio_friction
 from chamfer.hardware.kinova import kinova_model, load_calibration
 
 
-def _synthetic(r, f, delta, s=2.0, noise=0.0, seed=0):
-    th = np.linspace(-math.pi / 2, math.pi / 2, 500)
-    rng = np.random.default_rng(seed)
-    q = np.zeros((1000, 6))
+# the rising leg and the falling one, as joint-4 angles: a symmetric sweep covers -90..90
+# deg both ways; an asymmetric one falls back only to -30 deg, so friction no longer
+# averages out of the mean of the two directions (the direction term has to be fitted)
+LEGS = {"symmetric": ((-90, 90, 500), (90, -90, 500)),
+        "asymmetric": ((-90, 90, 600), (90, -30, 300))}
+
+
+def _sweep(legs, r, f, delta, s=2.0, noise=0.0, seed=0):
+    up, down = (np.linspace(math.radians(a), math.radians(b), n) for a, b, n in LEGS[legs])
+    th = np.concatenate([up, down])
+    q = np.zeros((th.size, 6))
     q[:, 2] = math.pi / 2  # forearm level: joint 3 carries gravity torque
-    q[:, 3] = np.concatenate([th, th[::-1]])
-    d = np.concatenate([np.ones(500), -np.ones(500)])
-    cur = r * s * np.sin(q[:, 3] + delta) + f * d + rng.normal(0, noise, 1000)
+    q[:, 3] = th
+    d = np.concatenate([np.ones(up.size), -np.ones(down.size)])
+    cur = r * s * np.sin(th + delta) + f * d + np.random.default_rng(seed).normal(0, noise, th.size)
     return Sweep(3, np.zeros(6), q, cur, d)
 
 
-def test_phase_fit_recovers_shift_and_ignores_friction():
-    sc, dl = fit_phase(_synthetic(1.5, 0.4, -10 * math.pi / 180, noise=0.02))
-    assert dl == pytest.approx(-10 * math.pi / 180, abs=2e-3)
-    assert sc == pytest.approx(3.0, rel=2e-3)
+@pytest.mark.parametrize("legs, noise, tol", [("symmetric", 0.02, 2e-3), ("asymmetric", 0.0, 1e-9)])
+def test_phase_fit_recovers_shift_and_separates_friction(legs, noise, tol):
+    sc, dl = fit_phase(_sweep(legs, 1.5, 0.6, math.radians(-10), noise=noise))
+    assert dl == pytest.approx(math.radians(-10), abs=tol)
+    assert sc == pytest.approx(3.0, rel=tol)
 
 
-def test_ratio_and_friction_least_squares_on_the_models_gravity_torque():
+@pytest.mark.parametrize("legs", LEGS)
+def test_ratio_and_friction_least_squares_on_the_models_gravity_torque(legs):
     model, _ = kinova_model()
     import pinocchio as pin
 
-    base = _synthetic(1.0, 0.0, 0.0)
+    sw = _sweep(legs, 1.0, 0.0, 0.0)
     data = model.createData()
-    tau = np.array([pin.computeGeneralizedGravity(model, data, q)[3] for q in base.q])
-    base.current = 1.9 * tau + 0.3 * base.direction
-    r, f = fit_ratio_friction(model, [base])
-    assert r == pytest.approx(1.9, rel=1e-9) and f == pytest.approx(0.3, rel=1e-9)
-    r, f = fit_ratio_friction(model, [base], ratio=1.9)
-    assert f == pytest.approx(0.3, rel=1e-9)
+    tau = np.array([pin.computeGeneralizedGravity(model, data, q)[3] for q in sw.q])
+    sw.current = 1.9 * tau + 0.3 * sw.direction
+    assert fit_ratio_friction(model, [sw]) == pytest.approx((1.9, 0.3), rel=1e-9)
+    assert fit_ratio_friction(model, [sw], ratio=1.9)[1] == pytest.approx(0.3, rel=1e-9)
 
 
 def test_calibrating_a_hidden_arm_recovers_it():

@@ -1,7 +1,7 @@
 """Tests of the code that decides whether other code is right: the scenario checker, the
-guard-overlap analysis, the skills' attractor velocities, the calibration fits, the
-units table and history depth in the executor. Fast unit tests, no physics: these are
-what the mutation run (tools/mutation.py) leans on."""
+guard-overlap analysis, the skills' attractor velocities, the units table and history
+depth in the executor. Fast unit tests, no physics: these are what the mutation run
+(tools/mutation.py) leans on."""
 
 import math
 from types import SimpleNamespace
@@ -215,47 +215,6 @@ def test_spiral_velocity_points_along_its_path_outward():
         p, v = s.update(k * 1e-3)
     assert p[:2] @ v[:2] > 0          # moving away from the centre
     assert np.hypot(*v[:2]) == pytest.approx(0.01, rel=1e-6)
-
-
-# -- calibration fits with sweeps that are not symmetric ----------------------------
-
-
-def _asymmetric_sweep(r, f, delta, s=2.0):
-    """The rising leg covers -90..90 deg, the falling one only 90..-30 deg: friction no
-    longer averages out of the mean of the two directions."""
-    from chamfer.hardware.calibration import Sweep
-
-    up = np.linspace(-math.pi / 2, math.pi / 2, 600)
-    down = np.linspace(math.pi / 2, -math.pi / 6, 300)
-    th = np.concatenate([up, down])
-    q = np.zeros((th.size, 6))
-    q[:, 2] = math.pi / 2
-    q[:, 3] = th
-    d = np.concatenate([np.ones(up.size), -np.ones(down.size)])
-    return Sweep(3, np.zeros(6), q, r * s * np.sin(th + delta) + f * d, d)
-
-
-def test_phase_fit_separates_friction_on_an_asymmetric_sweep():
-    from chamfer.hardware.calibration import fit_phase
-
-    sc, dl = fit_phase(_asymmetric_sweep(1.5, 0.6, math.radians(-10)))
-    assert dl == pytest.approx(math.radians(-10), abs=1e-9)
-    assert sc == pytest.approx(3.0, rel=1e-9)
-
-
-def test_ratio_and_friction_on_an_asymmetric_sweep():
-    import pinocchio as pin
-
-    from chamfer.hardware.calibration import fit_ratio_friction
-    from chamfer.hardware.kinova import kinova_model
-
-    model, _ = kinova_model()
-    sw = _asymmetric_sweep(1.0, 0.0, 0.0)
-    data = model.createData()
-    tau = np.array([pin.computeGeneralizedGravity(model, data, q)[3] for q in sw.q])
-    sw.current = 1.9 * tau + 0.3 * sw.direction
-    assert fit_ratio_friction(model, [sw]) == pytest.approx((1.9, 0.3), rel=1e-9)
-    assert fit_ratio_friction(model, [sw], ratio=1.9)[1] == pytest.approx(0.3, rel=1e-9)
 
 
 # -- units ----------------------------------------------------------------------------

@@ -6,7 +6,8 @@
     python tools/mutation.py --report               # the figures of the last runs, no new run
     python tools/mutation.py --show chamfer.automata.units.x_parse__mutmut_3   # one diff
     python tools/mutation.py --survivors units      # the surviving mutants' names
-    python tools/mutation.py skills --keep --sample 150   # 150 more of its mutants, drawn
+    python tools/mutation.py skills --sample 150 --seed 1  # 150 of its mutants, drawn at random
+    python tools/mutation.py skills --keep --sample 50 --seed 2   # 50 more, same staged tree
 
 Each module is mutated on its own, in its own staged tree (``.mutation/NAME``), and only
 the fast unit tests that exercise it run against its mutants (``MODULES``), serially
@@ -28,6 +29,7 @@ mutant only they would kill counts as survived here.
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import random
 import shutil
@@ -78,8 +80,10 @@ MODULES = {
                 "tests/test_skills_sun_gear.py", "tests/test_skills_paths.py", "tests/test_judges.py"]),
     "controllers": (["chamfer/controllers/*"],
                     ["tests/test_controllers_kinematics.py", "tests/test_controllers_nac.py",
-                     "tests/test_controllers_switch.py"]),
+                     "tests/test_controllers_switch.py", "tests/test_controllers_laws.py"]),
 }
+# tests too slow to run per mutant (seconds of CPU each), left out of a module's run
+DESELECT = ["tests/test_controllers_laws.py::test_an_hollerbach_jinv_hybrid_unstable_where_pinv_is_stable"]
 # mutmut's CPU-time limit per mutant is (tests' clean time + constant) * multiplier * 2
 TIMEOUT = {"timeout_multiplier": 3.0, "timeout_constant": 2.0}
 
@@ -113,7 +117,8 @@ def stage(name: str) -> Path:
             f"pytest_add_cli_args_test_selection = {strings(tests)}",
             f"also_copy = {strings(DATA)}",
             # the chamfer plugin collects task files' scenarios: integration, not unit, tests
-            'pytest_add_cli_args = ["-p", "no:cacheprovider", "-q", "-x", "-n", "0"]',
+            'pytest_add_cli_args = ["-p", "no:cacheprovider", "-q", "-x", "-n", "0"'
+            + "".join(f', "--deselect", "{t}"' for t in DESELECT) + "]",
             *(f"{k} = {v}" for k, v in TIMEOUT.items()),
             "", "[tool.pytest.ini_options]", 'testpaths = ["tests"]']
     (root / "pyproject.toml").write_text("\n".join(toml) + "\n")
@@ -153,17 +158,21 @@ def report(names) -> int:
     (the tests passed), untested (no test of the module calls the mutated function: a
     survivor too, and counted as one), other (mutmut's skipped or suspicious)."""
     print(f"{'module':40s} {'killed':>7s} {'survived':>9s} {'untested':>9s} {'other':>6s} "
-          f"{'kill rate':>9s}")
+          f"{'kill rate':>9s} {'95 % interval':>13s}")
     total: dict[str, int] = {}
     for name in names:
         per = counts(name)
         if per is None:
             print(f"{name:40s} (not run)")
             continue
+        sub: dict[str, int] = {}
         for module in sorted(per):
             for k, v in per[module].items():
                 total[k] = total.get(k, 0) + v
+                sub[k] = sub.get(k, 0) + v
             _row(module, per[module])
+        if len(per) > 1:
+            _row(f"{name} ({len(per)} files)", sub)
     _row("all", total)
     return 0
 
@@ -177,7 +186,20 @@ def _row(name: str, c: dict[str, int]) -> None:
     other = sum(c.values()) - killed - survived - untested
     n = killed + survived + untested
     rate = killed / n if n else float("nan")
-    print(f"{name:40s} {killed:7d} {survived:9d} {untested:9d} {other:6d} {rate:9.1%}")
+    lo, hi = wilson(killed, n)
+    print(f"{name:40s} {killed:7d} {survived:9d} {untested:9d} {other:6d} {rate:9.1%} "
+          f"{lo:6.1%}–{hi:.1%}")
+
+
+def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    """The 95 % Wilson interval of a kill rate of k in n: a sample's figure is a range (the
+    normal approximation's ±, wrong near 100 %, would reach past it)."""
+    if n == 0:
+        return float("nan"), float("nan")
+    p = k / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z / (1 + z * z / n) * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
+    return max(0.0, centre - half), min(1.0, centre + half)
 
 
 def main() -> int:
@@ -191,7 +213,9 @@ def main() -> int:
     ap.add_argument("--show", metavar="MUTANT", help="print one mutant's diff")
     ap.add_argument("--survivors", action="store_true", help="the surviving mutants' names")
     ap.add_argument("--sample", type=int, metavar="N",
-                    help="run only N of the mutants not yet run, drawn with a fixed seed")
+                    help="run only N of the mutants not yet run, drawn at random (--seed)")
+    ap.add_argument("--seed", type=int, default=0,
+                    help="the sample's seed (default 0): the same seed, the same mutants")
     ap.add_argument("--keep", action="store_true",
                     help="reuse the staged tree (resume a run; re-run only untested mutants)")
     a = ap.parse_args()
@@ -217,22 +241,23 @@ def main() -> int:
         for n in names:
             if not (a.keep and (STAGES / n).exists()):
                 stage(n)
-            which = sample(n, a.sample) if a.sample else []
+            which = sample(n, a.sample, a.seed) if a.sample else []
             r = mutmut(n, "run", "--max-children", str(a.max_children), *which, capture=False)
             if r.returncode not in (0, 1):
                 return r.returncode
     return report(names)
 
 
-def sample(name: str, n: int) -> list[str]:
-    """``n`` of the module's mutants not yet run, drawn with a fixed seed: an estimate of
-    the kill rate (±4 % at n = 150) where the whole run would take hours."""
+def sample(name: str, n: int, seed: int = 0) -> list[str]:
+    """``n`` of the module's mutants not yet run, drawn with ``seed``: an estimate of the
+    kill rate (about ±5 % at n = 150 and a rate near 90 %; the report prints the 95 %
+    interval) where the whole run would take hours."""
     if not (STAGES / name / "mutants").exists():  # generate them (and the test map) first
         mutmut(name, "run", "--max-children", "1", "no-such-mutant", capture=False)
     out = mutmut(name, "results", "--all", "true").stdout
     todo = sorted(line.rsplit(":", 1)[0].strip() for line in out.splitlines()
                   if line.strip().endswith(": not checked"))
-    return random.Random(0).sample(todo, min(n, len(todo))) if todo else ["no-such-mutant"]
+    return random.Random(seed).sample(todo, min(n, len(todo))) if todo else ["no-such-mutant"]
 
 
 if __name__ == "__main__":
