@@ -51,11 +51,15 @@ class Behaviour:
         the absolute velocity, so an axis pushing into free space reaches a terminal
         speed (force / damping) instead of accelerating without bound.
         """
+        return np.array(self.virtual_force_values(np.asarray(pose, float).tolist(),
+                                                  np.asarray(velocity, float).tolist()))
+
+    def virtual_force_values(self, pose: list, velocity: list) -> list:
+        """``virtual_force`` of plain lists, as a list (for a law that stays in floats)."""
         # axis by axis in plain floats: the array form's arithmetic in the same order, at a
         # third of its cost on a handful of axes
-        return np.array([f - d * v if m else k * (a - p) + d * (av - v)
-                         for a, p, av, v, k, d, f, m in zip(
-                             self.attractor.tolist(), np.asarray(pose, float).tolist(),
-                             self.attractor_velocity.tolist(), np.asarray(velocity, float).tolist(),
-                             self.stiffness.tolist(), self.damping.tolist(), self.force.tolist(),
-                             self.force_axis.tolist())])
+        return [f - d * v if m else k * (a - p) + d * (av - v)
+                for a, p, av, v, k, d, f, m in zip(
+                    self.attractor.tolist(), pose, self.attractor_velocity.tolist(), velocity,
+                    self.stiffness.tolist(), self.damping.tolist(), self.force.tolist(),
+                    self.force_axis.tolist())]

@@ -46,7 +46,9 @@ class CommandGuard:
         v = tau.tolist()
         if math.isfinite(sum(v)):  # NaN or inf anywhere survives the sum
             lim = self.limit.tolist()
-            if any(x > m or x < -m for x, m in zip(v, lim)):
+            # within the smallest limit: within every one (one test on the good path)
+            floor = min(lim)
+            if (max(v) > floor or -min(v) > floor) and any(x > m or x < -m for x, m in zip(v, lim)):
                 v = [m if x > m else -m if x < -m else x for x, m in zip(v, lim)]
                 tau = np.array(v)
             self._last = v

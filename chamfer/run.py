@@ -227,7 +227,8 @@ class Run:
         Returns the ``RunResult``; a run is not restarted (make a new ``Run``)."""
         robot, kin, ctrl, ex, tel = self.robot, self.kin, self.controller, self.executor, self.telemetry
         sense, safety, guard, hold, laws = self.signals, self.safety, self.guard, self.hold, self.laws
-        prof, clock, rows = self.profiler, time.perf_counter_ns, list(robot.axis_rows)
+        # the task rows of the wrench: an index array (a list index costs microseconds more)
+        prof, clock, rows = self.profiler, time.perf_counter_ns, np.array(robot.axis_rows, dtype=np.intp)
         outcome = stopped = None
         wall0 = time.perf_counter()
         state = robot.read()

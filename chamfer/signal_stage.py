@@ -95,7 +95,7 @@ class SignalStage:
     def _task(self, wrench) -> np.ndarray:
         if self.R6t is None:
             return np.array(wrench, float)
-        return self.R6t @ wrench
+        return self.R6t.dot(wrench)  # ndarray.dot: @'s BLAS call with less dispatch
 
     def _fill(self, t, pose, velocity, q, J, w=None) -> None:
         """The signals of this tick; ``w``: the filtered wrench as a list, if at hand."""
@@ -118,7 +118,7 @@ class _WristRoom:
     def __init__(self, axes, joint_limits):
         self.rz = axes.index("rz") if "rz" in axes else None
         self.travel_rows = [i for i, a in enumerate(axes) if a in ("x", "y", "z")]
-        self.lo, self.hi = (np.asarray(a, float) for a in joint_limits)
+        self.lo, self.hi = (np.asarray(a, float).tolist() for a in joint_limits)
         self.wrist: int | None = None
 
     def find_wrist(self, J) -> None:
@@ -133,11 +133,12 @@ class _WristRoom:
         k = self.wrist
         if k is None:
             return
-        rate = float(J[self.rz, k])
+        rate = J.item(self.rz, k)
         if rate == 0.0:  # the wrist no longer turns the tool (a singular pose)
             signals["rz_room_up"] = signals["rz_room_down"] = 0.0
             return
-        up, down = self.hi[k] - q[k], q[k] - self.lo[k]
+        qk = q.item(k)
+        up, down = self.hi[k] - qk, qk - self.lo[k]
         if rate < 0:
             up, down = down, up
         signals["rz_room_up"], signals["rz_room_down"] = up / abs(rate), down / abs(rate)

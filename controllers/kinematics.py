@@ -84,16 +84,18 @@ class Kinematics:
         if J6.ndim == 1:  # a one-joint model's Jacobian comes back as a vector
             J6 = J6.reshape(6, -1)
         self.J6 = J6
-        np.dot(self._select, J6, out=self.J)
+        # ndarray.dot, not np.dot or @: the same BLAS call, a microsecond less of dispatch
+        self._select.dot(J6, out=self.J)
         H = self.placement.homogeneous
-        np.dot(self._Rt, H[:3, 3], out=self._lin_pose)
+        self._Rt.dot(H[:3, 3], out=self._lin_pose)
         self._lin_pose -= self._Rt_origin
         for i in self._rz:
             # continuous through ±180°: the turn nearest the last pose (a key turned half
-            # a turn must not read a 360° jump, which the springs would try to undo)
-            a = math.atan2(H[1, 0], H[0, 0]) - self.frame.yaw
-            self.pose[i] = a + 2 * math.pi * round((self.pose[i] - a) / (2 * math.pi))
-        np.dot(self.J, dq, out=self.velocity)
+            # a turn must not read a 360° jump, which the springs would try to undo).
+            # Python floats: round() of a numpy scalar costs microseconds.
+            a = math.atan2(H.item(1, 0), H.item(0, 0)) - self.frame.yaw
+            self.pose[i] = a + 2 * math.pi * round((self.pose.item(i) - a) / (2 * math.pi))
+        self.J.dot(dq, out=self.velocity)
 
 
 class JointTarget:

@@ -78,10 +78,11 @@ class NAC(Controller):
 
     @property
     def model_pose(self):
-        return self._model_pose
+        return np.array(self._model_pose)
 
-    def _model_kinematics(self, q, lead):
-        """Task pose, velocity and Jacobian of the model (``lead`` = q_model - q).
+    def _model_kinematics(self, q, lead: list) -> tuple[list, list, np.ndarray]:
+        """Task pose and velocity (as lists) and Jacobian of the model (``lead`` =
+        q_model - q, a list).
 
         The robot tracks the model under stiff PD (on the default task the model leads by
         0.8 mrad median, 2 mrad at most), so the model's kinematics follow from the robot's
@@ -91,49 +92,54 @@ class NAC(Controller):
         Beyond it (a jam, a saturated motor) they are evaluated exactly. Saves a second
         pinocchio evaluation per tick, the largest cost of the law.
         """
-        lv = lead.tolist()
-        if max(lv) > self.exact_model_lead or -min(lv) > self.exact_model_lead:
+        kin = self.kin
+        if max(lead) > self.exact_model_lead or -min(lead) > self.exact_model_lead:
             mk = self.model_kin
             # rz is kept continuous against the last pose it computed: seed it with the
             # robot's, or a model evaluated rarely reads a turn of 200° as -160°
-            mk.pose[:] = self.kin.pose
+            mk.pose[:] = kin.pose
             mk.update(self.q_model, self.dq_model)
-            return mk.pose, mk.velocity, mk.J
-        J = self.kin.J
-        return self.kin.pose + J @ lead, J @ self.dq_model, J
+            return mk.pose.tolist(), mk.velocity.tolist(), mk.J
+        J = kin.J
+        return ([p + d for p, d in zip(kin.pose.tolist(), J.dot(lead).tolist())],
+                J.dot(self.dq_model).tolist(), J)
 
     def compute(self, q, dq, wrench, behaviour, load=None):
-        pose_m, vel_m, J_m = self._model_kinematics(q, self.q_model - q)
+        # In plain floats over lists wherever the arithmetic is elementwise (the same
+        # operations in the same order as the array form: a handful of joints, where
+        # each numpy call costs more than its arithmetic); the products with matrices
+        # stay numpy's (ndarray.dot: the BLAS call of @ with less dispatch).
+        dt, qv = self.dt, q.tolist()
+        lead = [a - b for a, b in zip(self.q_model.tolist(), qv)]
+        pose_m, vel_m, J_m = self._model_kinematics(q, lead)
         self._model_pose = pose_m
         if self.springs == "model":
-            f_vir = behaviour.virtual_force(pose_m, vel_m)
+            f_vir = behaviour.virtual_force_values(pose_m, vel_m)
         else:
-            f_vir = behaviour.virtual_force(self.kin.pose, self.kin.velocity)
+            f_vir = behaviour.virtual_force_values(self.kin.pose.tolist(), self.kin.velocity.tolist())
 
         # Model dynamics (4.2)-(4.3), integrated semi-implicitly (velocity first).
         Minv = pin.computeMinverse(self.model, self.data, self.q_model)
-        self.dq_model += Minv @ (J_m.T @ (f_vir + wrench)) * self.dt
-        self.q_model += self.dq_model * self.dt
+        acc = Minv.dot(J_m.T.dot([f + w for f, w in zip(f_vir, wrench.tolist())])).tolist()
+        dqm = [v + a * dt for v, a in zip(self.dq_model.tolist(), acc)]
+        qm = [x + v * dt for x, v in zip(self.q_model.tolist(), dqm)]
         # Anti wind-up: a robot held back (a jam, a saturated motor) must not let the
         # model run away, or it would lunge when released.
-        lead = self.q_model - q
-        lv = lead.tolist()
+        lead = [a - b for a, b in zip(qm, qv)]
         m = self.max_model_lead
-        if max(lv) > m or min(lv) < -m:
-            self.q_model[:] = q + np.clip(lead, -m, m)
-            lead = self.q_model - q
-            lv = lead.tolist()
+        if max(lead) > m or min(lead) < -m:
+            qm = [b + (m if x > m else -m if x < -m else x) for x, b in zip(lead, qv)]
+            lead = [a - b for a, b in zip(qm, qv)]
+        self.q_model[:] = qm
+        self.dq_model[:] = dqm
 
-        # Robot servo (4.4), joint by joint in plain floats (the same arithmetic, in the
-        # same order, as the array form; a handful of joints, where every numpy call costs
-        # more than the sum). The products with matrices stay numpy's.
-        dqm = self.dq_model
-        ff = (self.kin.J.T @ f_vir).tolist()
-        fric = np.tanh(dqm * self._inv_friction_velocity).tolist()
+        # Robot servo (4.4).
+        ff = self.kin.J.T.dot(f_vir).tolist()
+        fric = np.tanh(self.dq_model * self._inv_friction_velocity).tolist()
         g = self.gravity(q).tolist()
         tau = [kp * x + kv * (w - v) + f + fr * th + gk
                for kp, x, kv, w, v, f, fr, th, gk in zip(
-                   self._kp, lv, self._kv, dqm.tolist(), dq.tolist(), ff, self._friction, fric, g)]
+                   self._kp, lead, self._kv, dqm, dq.tolist(), ff, self._friction, fric, g)]
         if self._max_step is not None:
             return self.clip(np.array(tau))
         return np.array([lim if t > lim else -lim if t < -lim else t

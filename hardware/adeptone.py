@@ -246,8 +246,9 @@ class AdeptOne(Robot):
         # runs every tick (two 4 x 4 products cost more than two scalar updates). The
         # motors' state is a fresh copy, so it becomes the joint state in place.
         s = self.motors.read()
-        s.q[2] += self._j34 * s.q[3]
-        s.dq[2] += self._j34 * s.dq[3]
+        q, dq, j34 = s.q, s.dq, self._j34
+        q[2] = q.item(2) + j34 * q.item(3)  # Python floats: numpy scalars cost more
+        dq[2] = dq.item(2) + j34 * dq.item(3)
         return s
 
     def motor_torques(self, tau) -> np.ndarray:
