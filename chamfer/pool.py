@@ -14,12 +14,18 @@ start fresh (spawn: MuJoCo and pinocchio are not fork-safe) and Ray ships it by 
 from __future__ import annotations
 
 import multiprocessing as mp
+import os
+import secrets
 import signal
 import socket
+import subprocess
+import sys
+import time
 from collections import deque
 from contextlib import contextmanager
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from multiprocessing.connection import wait
 
 
@@ -232,6 +238,71 @@ class Ray:
 
     def __exit__(self, *exc):
         self.close()
+
+
+@dataclass(frozen=True)
+class RayHead:
+    """A running ``ray_head``: its ``address`` (HOST:PORT), the ``env`` a driver needs
+    (its auth token) and the ``session`` id its processes share."""
+
+    address: str
+    env: dict
+    session: int
+
+
+def free_port() -> int:
+    """A TCP port on 127.0.0.1 that nothing listens on now."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def session_processes(sid: int, title: bytes = b"") -> list[int]:
+    """The processes of session ``sid`` whose command line starts with ``title`` (Ray
+    gives its workers their own process groups, not sessions; Linux /proc)."""
+    out = []
+    for d in Path("/proc").iterdir():
+        try:
+            if d.name.isdigit() and os.getsid(int(d.name)) == sid and \
+                    (d / "cmdline").read_bytes().startswith(title):
+                out.append(int(d.name))
+        except (OSError, ProcessLookupError):
+            continue
+    return out
+
+
+@contextmanager
+def ray_head(cpus: int = 2, timeout: float = 600.0):
+    """A local Ray cluster for trying and measuring: ``ray start --head`` on 127.0.0.1
+    with ``cpus`` CPUs and a fresh auth token (Ray 2.61 starts none without one), free
+    ports, no dashboard. Stopped on exit by ending the processes of its own session, not
+    by ``ray stop``, which stops every Ray cluster this user runs on the machine."""
+    port = free_port()
+    temp = Path(f"/tmp/chamfer-ray-{os.getpid()}-{port}")  # short: Ray's socket paths have a limit
+    env = dict(os.environ, RAY_AUTH_TOKEN=secrets.token_hex(32))
+    start = subprocess.Popen(
+        [sys.executable, "-m", "ray.scripts.scripts", "start", "--head", f"--port={port}",
+         "--node-ip-address=127.0.0.1", f"--num-cpus={cpus}", "--include-dashboard=false",
+         # ports Ray would otherwise fix: another local cluster may hold them
+         f"--ray-client-server-port={free_port()}", f"--dashboard-agent-listen-port={free_port()}",
+         f"--temp-dir={temp}", "--disable-usage-stats"],
+        env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+        start_new_session=True)   # every process of the cluster is in this session
+    try:
+        out, _ = start.communicate(timeout=timeout)
+        if start.returncode != 0:
+            raise PoolError(f"ray start failed: {out.strip().splitlines()[-1] if out.strip() else start.returncode}")
+        yield RayHead(f"127.0.0.1:{port}", env, start.pid)
+    finally:
+        start.kill()
+        for sig in (signal.SIGTERM, signal.SIGKILL):
+            for pid in session_processes(start.pid):
+                try:
+                    os.kill(pid, sig)
+                except ProcessLookupError:
+                    pass
+            time.sleep(2)
+        subprocess.run(["rm", "-rf", str(temp)], check=False)
 
 
 def _ray_reason(e: Exception) -> str:

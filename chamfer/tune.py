@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 import statistics
 import sys
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import yaml
@@ -333,12 +333,7 @@ class Study:
         optuna.logging.set_verbosity(optuna.logging.WARNING)
         self.setup = setup
         self._optuna = optuna
-        if sampler == "tpe":
-            s = optuna.samplers.TPESampler(seed=setup.seed, constant_liar=True,
-                                           n_startup_trials=max(5, 2 * len(setup.params)))
-        elif sampler == "cmaes":
-            s = optuna.samplers.CmaEsSampler(seed=setup.seed, warn_independent_sampling=False)
-        else:
+        if sampler not in ("tpe", "cmaes"):
             raise TuneError(f"--sampler must be tpe or cmaes, got {sampler!r}")
         store = None
         if storage:
@@ -350,8 +345,11 @@ class Study:
             except OSError as e:
                 raise TuneError(f"--storage {storage}: {e.strerror or e}") from None
         self.name = name or Path(setup.task).stem
-        self.study = optuna.create_study(study_name=self.name, storage=store, sampler=s,
+        self.study = optuna.create_study(study_name=self.name, storage=store,
+                                         sampler=_sampler(sampler, setup, 0),
                                          direction="minimize", load_if_exists=True)
+        if self.study.trials:   # resumed: seeded as at the start, it would propose the same again
+            self.study.sampler = _sampler(sampler, setup, len(self.study.trials))
         spec = self.study.user_attrs.get("spec")
         if spec is None:
             self.study.set_user_attr("spec", setup.spec())
@@ -406,18 +404,48 @@ class Study:
         return sorted(out, key=lambda c: (c.objective, c.number))[:k]
 
 
+def _sampler(name: str, setup: Setup, done: int):
+    """Optuna's sampler, seeded by the study's seed and the candidates it has already
+    proposed (a resumed study goes on where it stopped, not from its first draws)."""
+    import optuna
+
+    seed = (setup.seed + 1_000_003 * done) % 2**32   # done 0: the seed itself
+    if name == "cmaes":
+        return optuna.samplers.CmaEsSampler(seed=seed, warn_independent_sampling=False)
+    return optuna.samplers.TPESampler(seed=seed, constant_liar=True,
+                                      n_startup_trials=max(5, 2 * len(setup.params)))
+
+
 def _difference(a: dict, b: dict) -> str:
     keys = [k for k in b if a.get(k) != b[k]]
     return ", ".join(f"{k}: {a.get(k)!r} then, {b[k]!r} now" for k in keys)[:300]
 
 
-def confirm(setup: Setup, best: Candidate, n: int, seed: int, pool, progress=sys.stderr
-            ) -> tuple[Candidate, Candidate]:
-    """The best candidate and the task's own values on ``n`` fresh seeds from ``seed``."""
+def confirm(setup: Setup, best: Candidate, n: int, seed: int, pool, progress=sys.stderr,
+            study: Study | None = None) -> tuple[Candidate, Candidate]:
+    """The best candidate and the task's own values on ``n`` fresh seeds from ``seed``.
+    With ``study`` (a stored one, ``--storage``), each trial is kept in it as it finishes
+    and the same confirmation again runs only the trials not kept yet (the task's own
+    values' trials serve any candidate)."""
     tuned = setup.trials(best.values, seed, n)
-    own = setup.trials({}, seed, n)
-    results = sweep.execute(tuned + own, pool=pool, progress=progress)
-    return setup.judge(best.values, results[:n]), setup.judge({}, results[n:])
+    own = [replace(t, index=n + t.index) for t in setup.trials({}, seed, n)]
+    keys = [f"confirm:{best.number}:{t.seed}" for t in tuned] + [f"confirm:own:{t.seed}" for t in own]
+    kept = study.study.user_attrs if study is not None else {}
+    results = {k: kept[k] for k in keys if k in kept}
+    # seed by seed, the tuned values then the task's own: stopped early, both have met
+    # the same seeds
+    pairs = [x for both in zip(zip(tuned, keys[:n]), zip(own, keys[n:])) for x in both]
+    todo = [(t, k) for t, k in pairs if k not in results]
+    key_of = {t.index: k for t, k in todo}
+
+    def keep(r: dict) -> None:
+        results[key_of[r["trial"]]] = r
+        if study is not None and r["outcome"] != "error":   # a lost trial runs again
+            study.study.set_user_attr(key_of[r["trial"]], r)
+
+    sweep.execute([t for t, _ in todo], pool=pool, progress=progress, on_result=keep)
+    ordered = [results[k] for k in keys]
+    return setup.judge(best.values, ordered[:n]), setup.judge({}, ordered[n:])
 
 
 def at_least_as_good(tuned: Candidate, own: Candidate) -> bool:
@@ -468,6 +496,25 @@ def format_confirmation(tuned: Candidate, own: Candidate, n: int) -> str:
         why = f"   most common failure: {c.failure}" if c.failure else ""
         return f"  {name:<12}{ok:>4}/{n:<4}{t:>10}{p:>10}   objective {c.objective:.4g}{why}"
     return "\n".join([row("tuned", tuned), row("task's own", own)])
+
+
+def command_of(args) -> str:
+    """The `chamfer tune` command that makes this study (and, with its --storage,
+    resumes it), for the header of the values it writes."""
+    import shlex
+
+    words = ["chamfer", "tune", args.task, *(w for p in args.param for w in ("--param", p)),
+             "--trials", args.trials, "--seeds", args.seeds]
+    for flag, value, default in (("--seed", args.seed, None), ("--objective", args.objective, None),
+                                 ("--min-success", args.min_success, 1.0), ("--sampler", args.sampler, "tpe"),
+                                 ("--confirm", args.confirm, None), ("--controller", args.controller, None),
+                                 ("--robot", args.robot, None), ("--max-time", args.max_time, None),
+                                 ("--jobs", args.jobs, None), ("--storage", args.storage, None),
+                                 ("--study", args.study, None)):
+        if value is not None and value != default:
+            words += [flag, value]
+    words += [w for f in args.set_file for w in ("--set-file", f)] + [w for v in args.set for w in ("--set", v)]
+    return " ".join(shlex.quote(str(w)) for w in words)
 
 
 def write_best(path: Path, params: list[Param], values: dict, header: list[str]) -> None:
@@ -555,15 +602,15 @@ def main(args, overrides: dict[str, str]) -> int:
             print(f"\nplot {plot}")
         if status:
             return status
-        header = [f"chamfer tune {args.task}: {' '.join(p.spec() for p in params)}",
-                  f"candidate {best[0].number} of {len(study.completed())}, tuning seeds "
+        header = [command_of(args), f"candidate {best[0].number} of {len(study.completed())}, tuning seeds "
                   f"{seed}..{seed + args.seeds - 1}, objective {setup.objective.text} = {best[0].objective:.4g}"]
         good = True
         if args.confirm:
             first = seed + args.seeds
             print(f"\nconfirmation on fresh seeds {first}..{first + args.confirm - 1}:")
             try:
-                tuned, own = confirm(setup, best[0], args.confirm, first, pool)
+                tuned, own = confirm(setup, best[0], args.confirm, first, pool,
+                                     study=study if args.storage else None)
             except KeyboardInterrupt:
                 return 130
             print(format_confirmation(tuned, own, args.confirm))

@@ -3,17 +3,15 @@
 
 import json
 import os
-import secrets
 import signal
-import socket
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
 
 from chamfer import cli, sweep
+from chamfer.pool import free_port, ray_head, session_processes
 from sweep_helpers import csv_rows, wait_for
 
 ray = pytest.importorskip("ray")
@@ -21,54 +19,11 @@ ray = pytest.importorskip("ray")
 TASK = Path(__file__).parent.parent / "tasks" / "peg_in_hole.yaml"
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 @pytest.fixture(scope="module")
-def cluster(tmp_path_factory):
+def cluster():
     """A 2-CPU head on 127.0.0.1 with its own token; yields (address, env, session id)."""
-    port = _free_port()
-    temp = Path(f"/tmp/chamfer-ray-{os.getpid()}")   # short: Ray's socket paths have a limit
-    env = dict(os.environ, RAY_AUTH_TOKEN=secrets.token_hex(32))
-    start = subprocess.Popen(
-        [sys.executable, "-m", "ray.scripts.scripts", "start", "--head", f"--port={port}",
-         "--node-ip-address=127.0.0.1", "--num-cpus=2", "--include-dashboard=false",
-         # ports Ray would otherwise fix: another cluster (another test worker) may hold them
-         f"--ray-client-server-port={_free_port()}", f"--dashboard-agent-listen-port={_free_port()}",
-         f"--temp-dir={temp}", "--disable-usage-stats"],
-        env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-        start_new_session=True)   # every process of the cluster is in this session
-    session = start.pid
-    try:
-        out, _ = start.communicate(timeout=600)
-        assert start.returncode == 0, out
-        yield f"127.0.0.1:{port}", env, session
-    finally:
-        for sig in (signal.SIGTERM, signal.SIGKILL):
-            for pid in _session(session):
-                try:
-                    os.kill(pid, sig)
-                except ProcessLookupError:
-                    pass
-            time.sleep(2)
-        subprocess.run(["rm", "-rf", str(temp)], check=False)
-
-
-def _session(sid: int, title: bytes = b"") -> list[int]:
-    """The processes of session ``sid`` (the cluster's: Ray gives its workers their own
-    process groups, not sessions), those whose title starts with ``title``."""
-    out = []
-    for d in Path("/proc").iterdir():
-        try:
-            if d.name.isdigit() and os.getsid(int(d.name)) == sid and \
-                    (d / "cmdline").read_bytes().startswith(title):
-                out.append(int(d.name))
-        except (OSError, ProcessLookupError):
-            continue
-    return out
+    with ray_head(2) as head:
+        yield head.address, head.env, head.session
 
 
 def _sweep(cluster, *args, **popen):
@@ -80,7 +35,7 @@ def _sweep(cluster, *args, **popen):
 
 def _tasks(session: int) -> list[int]:
     """Ray workers of the cluster that are running a trial (Ray titles them by task)."""
-    return _session(session, b"ray::_call")
+    return session_processes(session, b"ray::_call")
 
 
 def test_ray_trials_equal_worker_process_trials(cluster, tmp_path):
@@ -127,7 +82,21 @@ def test_ctrl_c_cancels_the_outstanding_ray_tasks(cluster, tmp_path):
 
 
 def test_an_unreachable_ray_address_is_one_line(capsys):
-    for bad in (f"127.0.0.1:{_free_port()}", "nowhere", "host:port"):
+    for bad in (f"127.0.0.1:{free_port()}", "nowhere", "host:port"):
         assert cli.main(["sweep", str(TASK), "--trials", "2", "--ray", bad]) == 2
         err = capsys.readouterr().err.strip()
         assert len(err.splitlines()) == 1 and "chamfer sweep:" in err, err
+
+
+def test_the_pool_bench_compares_every_field_but_wall_time():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("bench_pool", TASK.parent.parent / "bench" / "pool.py")
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    a = [{"trial": 0, "seed": 1, "outcome": "accept", "sim_time": 8.3, "wall_time": 2.0}]
+    assert bench.difference(a, [dict(a[0], wall_time=9.0)]) == ""
+    assert "sim_time 8.3 / 8.4" in bench.difference(a, [dict(a[0], sim_time=8.4)])
+    assert bench.difference(a, a + a) == "1 trials against 2"
+    busy = bench.figures("p", {"wall": 10.0, "load": 0.0, "trials": [dict(a[0], wall_time=15.0)]}, 2)
+    assert (busy["busy"], busy["trials_per_s"], busy["successes"]) == (0.75, 0.1, 1)

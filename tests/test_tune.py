@@ -150,3 +150,60 @@ def test_tune_plot_draws_objective_and_importance(tmp_path):
         study.tell(t, 3 * a + b)
     plot_study(study, "time_mean", tmp_path / "t.png")
     assert (tmp_path / "t.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+class _Scripted:
+    """A pool that runs no simulation: a trial accepts in 5 s, or 4 s with overrides
+    (the tuned values), and the seeds it was asked for are recorded."""
+
+    workers = 1
+
+    def __init__(self):
+        self.ran = []
+
+    def map(self, fn, trials):
+        for i, t in enumerate(trials):
+            self.ran.append(t.seed)
+            yield i, {"controller": "nac", "trial": t.index, "seed": t.seed, "outcome": "accept",
+                      "sim_time": 4.0 if t.overrides else 5.0, "wall_time": 1.0, "peak_force": 20.0,
+                      "fault": "", "fault_by": "", "last_event": "", "last_state": "accept"}
+
+
+def test_a_stored_confirmation_keeps_its_trials_and_a_resumed_one_runs_only_the_rest(tmp_path):
+    params = tune.read_params(str(TASK), [f"{SPEED}=10mm/s..30mm/s"], {})
+    setup = tune.Setup(str(TASK), params, tune.Objective("time_mean"), seeds=1, seed=3)
+    study = tune.Study(setup, storage=str(tmp_path / "s.journal"))
+    best = tune.Candidate({SPEED: 20.0}, {}, 4.0, True, number=0)
+    pool = _Scripted()
+    first = pool.map
+
+    def interrupted(fn, trials):   # Ctrl-C after three of the eight trials, seed by seed
+        for n, item in enumerate(first(fn, trials)):
+            if n == 3:
+                raise KeyboardInterrupt
+            yield item
+
+    pool.map = interrupted
+    with pytest.raises(KeyboardInterrupt):
+        tune.confirm(setup, best, 4, 10, pool, progress=None, study=study)
+    assert pool.ran == [10, 10, 11, 11]
+    pool.map, pool.ran = first, []
+    again = tune.Study(setup, storage=str(tmp_path / "s.journal"))   # the same command again
+    tuned, own = tune.confirm(setup, best, 4, 10, pool, progress=None, study=again)
+    assert pool.ran == [11, 12, 12, 13, 13]   # the rest
+    assert (tuned.stats["success_rate"], tuned.objective, own.objective) == (1.0, 4.0, 5.0)
+    pool.ran = []
+    other = tune.Candidate({SPEED: 25.0}, {}, 4.0, True, number=1)   # another best: own kept
+    tune.confirm(setup, other, 4, 10, pool, progress=None, study=again)
+    assert pool.ran == [10, 11, 12, 13]
+
+
+def test_a_resumed_study_proposes_new_candidates_not_its_first_ones_again(tmp_path):
+    params = tune.read_params(str(TASK), [f"{SPEED}=10mm/s..30mm/s"], {})
+    setup = tune.Setup(str(TASK), params, tune.Objective("time_mean"), seeds=1, seed=3)
+    journal = str(tmp_path / "s.journal")
+    tune.Study(setup, storage=journal).run(3, _Scripted(), progress=None)
+    study = tune.Study(setup, storage=journal)
+    study.run(6, _Scripted(), progress=None)
+    speeds = [t.params[SPEED] for t in study.completed()]
+    assert len(speeds) == 6 and len(set(speeds)) == 6, speeds
