@@ -19,6 +19,7 @@ there f = −wrench.
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from typing import ClassVar
 
@@ -147,15 +148,27 @@ class Controller(ABC):
         is pushed back with F and stiction keeps it there, so the arm is stiffer than
         commanded (up to 2F; 24 % at 0.04 N/mm on the Gen3 Lite, 002's experiment 2).
         """
-        mode = self.friction_mode
-        if mode == "velocity":
-            return self.friction * np.sign(dq)
-        net = tau if load is None else tau + load
-        tdir = np.tanh(net * self._inv_tau_band)
-        if mode == "torque":
-            return self.friction * tdir
-        w = np.minimum(np.abs(dq) * self._inv_threshold, 1.0)
-        return self.friction * (tdir + w * (np.sign(dq) - tdir))
+        return np.array(self.friction_values(np.asarray(tau, float).tolist(), np.asarray(dq, float).tolist(),
+                                             None if load is None else np.asarray(load, float).tolist()))
+
+    def friction_values(self, tau: list, dq: list, load: list | None = None) -> list:
+        """``friction_compensation`` of plain lists, as a list: joint by joint in Python
+        floats, the array form's operations in the same order (np.sign as ``sign``), but
+        tanh numpy's (math.tanh rounds differently)."""
+        F = self.friction.tolist()
+        if self.friction_mode == "velocity":
+            return [f * sign(v) for f, v in zip(F, dq)]
+        net = tau if load is None else [t + x for t, x in zip(tau, load)]
+        tdir = np.tanh([x * b for x, b in zip(net, self._inv_tau_band.tolist())]).tolist()
+        if self.friction_mode == "torque":
+            return [f * t for f, t in zip(F, tdir)]
+        inv = self._inv_threshold
+        out = []
+        for f, t, v in zip(F, tdir, dq):
+            w = abs(v) * inv
+            w = 1.0 if w > 1.0 else w   # np.minimum(w, 1): NaN stays NaN
+            out.append(f * (t + w * (sign(v) - t)))
+        return out
 
     def task_inertia(self, q: np.ndarray, J: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(Λ, M⁻¹): task-space inertia Λ = (J M⁻¹ Jᵀ)⁻¹ (002 eq. 3.4 with the
@@ -174,7 +187,10 @@ class Controller(ABC):
     def clip(self, tau: np.ndarray) -> np.ndarray:
         """Saturate at the effort limits (np.minimum/maximum: np.clip is slower here),
         then at the torque rate if one is set."""
-        np.minimum(np.maximum(tau, -self.effort_limit, out=tau), self.effort_limit, out=tau)
+        # one test on the good path: finite and within the smallest limit, so within every one
+        v, floor = tau.tolist(), min(self.effort_limit.tolist())
+        if not (math.isfinite(sum(v)) and max(v) <= floor and -min(v) <= floor):
+            np.minimum(np.maximum(tau, -self.effort_limit, out=tau), self.effort_limit, out=tau)
         if self._max_step is not None:
             last = self._last_tau
             if last is not None:
@@ -182,3 +198,8 @@ class Controller(ABC):
                            last + self._max_step, out=tau)
             self._last_tau = tau.copy()
         return tau
+
+
+def sign(x: float) -> float:
+    """np.sign of one float (+0.0 for either zero, NaN stays NaN)."""
+    return 1.0 if x > 0.0 else -1.0 if x < 0.0 else 0.0 if x == 0.0 else x

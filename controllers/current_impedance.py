@@ -39,7 +39,7 @@ the limit makes it 0.06; x and y move 0.35 kg at the tool, so 300 N s/m becomes 
 import numpy as np
 import pinocchio as pin
 
-from .base import Controller, Param, per_axis
+from .base import Controller, Param, per_axis, sign
 
 # The share of an explicit loop's stable gains the law uses (``stability``); also the
 # bound behind ``{robot: max_stiffness.*}`` (chamfer/feasibility.py)
@@ -76,6 +76,7 @@ class CurrentImpedance(Controller):
         self._load = np.zeros(model.nv)   # environment's joint torque, held at rest
         rows = list(kin.rows)
         self.held = [r for r in (3, 4) if r not in rows] if hold_rotations else []
+        self._held_rows = np.array(self.held, dtype=np.intp)  # an index array: a list costs more
         self.n_task = len(rows) + len(self.held)
         self.redundant = model.nv > self.n_task
         self.kh, self.dh = float(hold_stiffness), float(hold_damping)
@@ -115,14 +116,15 @@ class CurrentImpedance(Controller):
             d.append(x if x < dd else dd)
             x = rr / a
             k.append(x if x < kk else kk)
-        k, d = np.array(k), np.array(d)
         sd = np.sqrt(d)
         S = sd[:, None] * A * sd[None, :]
-        # Gershgorin's bound first (cheap); the eigenvalue only when it is not enough
-        if np.abs(S).sum(axis=1).max() > 2.0 * r:
+        # Gershgorin's bound first (cheap; the ufuncs' reduce, not the methods' wrappers);
+        # the eigenvalue only when it is not enough
+        if np.maximum.reduce(np.add.reduce(np.abs(S), axis=1)) > 2.0 * r:
             rho = np.linalg.eigvalsh(S)[-1]
             if rho > 2.0 * r:
-                d *= 2.0 * r / rho
+                cut = 2.0 * r / rho
+                d = [x * cut for x in d]
         return k, d
 
     def held_load(self, load, dq):
@@ -130,6 +132,10 @@ class CurrentImpedance(Controller):
         moving, less the dead band; None when the robot does not estimate it."""
         if load is None:
             return None
+        return np.array(self.held_load_values(load, dq))
+
+    def held_load_values(self, load, dq) -> list:
+        """``held_load`` as a list (``load`` not None)."""
         # joint by joint in plain floats (the same arithmetic as the array form)
         held, out = self._load.tolist(), []
         for k, (x, v, band) in enumerate(zip(load.tolist(), dq.tolist(), self._load_band.tolist())):
@@ -138,45 +144,54 @@ class CurrentImpedance(Controller):
             h = held[k]
             m = abs(h) - band
             m = m if m > 0.0 else 0.0
-            out.append(_sign(h) * m)
+            out.append(sign(h) * m)
         self._load[:] = held
-        return np.array(out)
+        return out
 
     def compute(self, q, dq, wrench, behaviour, load=None):
+        # Direction by direction in plain floats wherever the arithmetic is elementwise
+        # (the array form's operations in the same order; six directions, where every
+        # numpy call costs more than its arithmetic); products with matrices numpy's.
         kin, n = self.kin, self._n
         Jc = self._Jc
         Jc[:n] = kin.J
         if self.held:  # the rows of the Jacobian the kinematics computed this tick
-            Jc[n:] = kin.J6[self.held]
+            Jc[n:] = kin.J6[self._held_rows]
         Minv = pin.computeMinverse(self.model, self.data, q)
-        A = Jc @ (Minv @ Jc.T)          # inverse task inertia, Λ = A⁻¹
-        feed = behaviour.attractor_acceleration.any()
+        A = Jc.dot(Minv.dot(Jc.T))          # inverse task inertia, Λ = A⁻¹
+        feed = any(behaviour.attractor_acceleration.tolist())
         Lam = np.linalg.inv(A) if (feed or self.redundant) else None
         Kall, Dall = self._gains(A, behaviour)
-        K, D = Kall[:n], Dall[:n]
-        v = kin.velocity
-        spring = K * (behaviour.attractor - kin.pose) + D * (behaviour.attractor_velocity - v)
-        f_task = np.where(behaviour.force_axis, behaviour.force - D * v, spring)
-        f = np.empty(self.n_task)
-        f[:n] = f_task
+        mask = behaviour.force_axis.tolist()
+        v = kin.velocity.tolist()
+        # the spring-damper, or on a force axis the setpoint with its damper
+        f = [fo - d * x if m else k * (a - p) + d * (av - x)
+             for a, p, av, x, k, d, fo, m in zip(
+                 behaviour.attractor.tolist(), kin.pose.tolist(), behaviour.attractor_velocity.tolist(),
+                 v, Kall, Dall, behaviour.force.tolist(), mask)]
+        pos = [0.0 if m else x for x, m in zip(f, mask)]   # the position axes' share
         if self.held:
             # tilt of the tool axis from its held direction, as a rotation vector (world)
             zx, zy, zz = kin.placement.rotation[:, 2].tolist()
             hx, hy, hz = self.z_hold.tolist()
             tilt = (zy * hz - zz * hy, zz * hx - zx * hz)  # (z x z_hold) x, y; np.cross costs 50 µs
-            f[n:] = Kall[n:] * [tilt[r - 3] for r in self.held] - Dall[n:] * (Jc[n:] @ dq)
-        pos = f.copy()
-        pos[:n] = np.where(behaviour.force_axis, 0.0, f_task)
+            rate = Jc[n:].dot(dq).tolist()
+            hold = [k * tilt[r - 3] - d * x for k, d, r, x in zip(Kall[n:], Dall[n:], self.held, rate)]
+            f += hold
+            pos += hold
+        f = np.array(f)
         if feed:
             f += Lam[:, :n] @ behaviour.attractor_acceleration  # Λ ẍ_d, held rows at rest
-        tau = Jc.T @ f
+        tau = Jc.T.dot(f)
         if self.redundant:
             tau += self.nullspace(Jc, Lam, Minv, self.kn * (self.q_posture - q) - self.dn * dq)
         kept = self.gravity(q)   # the model's compensation, never scaled (within_limits)
         if self.friction_mode != "none":
-            held = self.held_load(load, dq) if self.friction_load else None
-            kept = kept + self.friction_compensation(Jc.T @ pos, dq, held)
+            held = self.held_load_values(load, dq) if self.friction_load and load is not None else None
+            fc = self.friction_values(Jc.T.dot(pos).tolist(), dq.tolist(), held)
+            kept = np.array([g + c for g, c in zip(kept.tolist(), fc)])
         return self.clip(within_limits(tau, kept, self.effort_limit))
+
     cite = "002 eq. 3.11-3.16"
     params = {
         "hold_stiffness": Param("rot_stiffness", 100.0, "spring holding the rotations the task leaves free"),
@@ -224,8 +239,3 @@ def within_limits(task: np.ndarray, kept: np.ndarray, limit: np.ndarray) -> np.n
         return total
     s = s if s > 0.0 else 0.0   # plain floats: 0 x inf is NaN here too, without a warning
     return np.array([k + s * t for t, k in zip(task.tolist(), kept.tolist())])
-
-
-def _sign(x: float) -> float:
-    """np.sign of one float (+0.0 for either zero, NaN stays NaN)."""
-    return 1.0 if x > 0.0 else -1.0 if x < 0.0 else 0.0 if x == 0.0 else x

@@ -22,6 +22,8 @@ tool point, world axes (the ``RobotState.wrench`` convention).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pinocchio as pin
 
@@ -50,11 +52,12 @@ class WrenchObserver:
         g = pin.computeGeneralizedGravity(model, data, q).copy()
         # p = M(q) q̇ as inverse dynamics at rest with q̇ for the acceleration: RNEA
         # (q, 0, q̇) = M q̇ + g, cheaper than assembling M
-        p = pin.rnea(model, data, q, self._zero, dq) - g
+        gv = g.tolist()
+        p = [a - b for a, b in zip(pin.rnea(model, data, q, self._zero, dq).tolist(), gv)]
         C = pin.computeCoriolisMatrix(model, data, q, dq)
         if self.integral is None:
-            self.integral = np.zeros_like(p)
-            self.p0 = p.copy()
+            self.integral = np.zeros(len(p))
+            self.p0 = np.array(p)
             self.r[:] = 0.0
         # Joint by joint in plain floats (six of them, where every numpy call costs more
         # than its arithmetic; the same operations in the same order as the array form):
@@ -62,8 +65,8 @@ class WrenchObserver:
         dt, K, inv_vt = self.dt, self.K, self._inv_vt
         integral, r = [], []
         for tm, gk, fk, v, ctv, rk, ik, pk, p0k in zip(
-                tau_m.tolist(), g.tolist(), self.F.tolist(), dq.tolist(), (C.T @ dq).tolist(),
-                self.r.tolist(), self.integral.tolist(), p.tolist(), self.p0.tolist()):
+                tau_m.tolist(), gv, self.F.tolist(), dq.tolist(), C.T.dot(dq).tolist(),
+                self.r.tolist(), self.integral.tolist(), p, self.p0.tolist()):
             w = min(abs(v) * inv_vt, 1.0)
             static = tm - gk
             static = fk if static > fk else -fk if static < -fk else static
@@ -96,10 +99,15 @@ try:  # numpy's own LAPACK kernels without the wrappers' checks (half the cost a
         return _umath_linalg.det(a, signature="d->d")
 
     def _solve(a, b):
-        with np.errstate(invalid="raise", over="ignore", divide="ignore", under="ignore"):
-            try:
-                return _umath_linalg.solve1(a, b, signature="dd->d")
-            except FloatingPointError:
-                raise np.linalg.LinAlgError("Singular matrix") from None
+        # Called where |det| > 1e-4 (update): a singular matrix is not expected, so no
+        # np.errstate (4 µs a tick); one that were would come back non-finite from a
+        # finite right-hand side, and is refused as np.linalg.solve refuses it.
+        try:  # (a caller's np.errstate may still make it raise)
+            x = _umath_linalg.solve1(a, b, signature="dd->d")
+        except FloatingPointError:
+            raise np.linalg.LinAlgError("Singular matrix") from None
+        if not math.isfinite(sum(x.tolist())) and math.isfinite(sum(b.tolist())):
+            raise np.linalg.LinAlgError("Singular matrix")
+        return x
 except (ImportError, AttributeError):  # another numpy: the public functions, same numbers
     _det, _solve = np.linalg.det, np.linalg.solve
