@@ -498,6 +498,57 @@ def format_confirmation(tuned: Candidate, own: Candidate, n: int) -> str:
     return "\n".join([row("tuned", tuned), row("task's own", own)])
 
 
+def replaced_expressions(task: str, params: list[Param]) -> list[str]:
+    """What a values file takes away from the task file: each tuned value the file writes
+    as an expression or a variable (not a plain quantity) becomes a constant, and one
+    that reads the robot, directly or through a variable an action sets from it (``turn =
+    3 rad/s * min(1, wrist_k / …)``), stops following the robot it runs on."""
+    import re
+
+    file = str(task)
+    root = parse_yaml(read_text(task, file), file)
+    apply_includes(root, file)
+    variables = root.get("variables") or {}
+    robot = {n for n, v in variables.items() if isinstance(v, dict) and "robot" in v}
+    scene = {n for n, v in variables.items() if isinstance(v, dict) and "scene" in v}
+    words = lambda text: set(re.findall(r"[A-Za-z_]\w*", text))
+    assigned: dict[str, set[str]] = {}   # variable -> the names its actions read
+
+    def walk(node):
+        if isinstance(node, str):
+            m = re.match(r"\s*([A-Za-z_]\w*)\s*[-+*/]?=(?!=)(.*)", node)
+            if m:
+                assigned.setdefault(m.group(1), set()).update(words(m.group(2)))
+        elif isinstance(node, dict):
+            for v in node.values():
+                walk(v)
+        elif isinstance(node, list):
+            for v in node:
+                walk(v)
+
+    walk(root)
+    out = []
+    for p in params:
+        try:
+            v = value_at(root, p.path)
+        except TaskError:   # left at its default: nothing replaced
+            continue
+        if p.kind == "choice" or not isinstance(v, str):   # a name or a plain number
+            continue
+        try:
+            parse_quantity(v)
+            continue
+        except UnitError:
+            pass
+        names = words(v)
+        reads = names | {w for n in names for w in assigned.get(n, ())}
+        what = ("reads the robot (" + ", ".join(sorted(reads & robot)) + ")" if reads & robot else
+                "reads the scene (" + ", ".join(sorted(reads & scene)) + ")" if reads & scene else "an expression")
+        out.append(f"replaces {p.path}: {v!r} in the task file, which {what}, with a constant"
+                   if reads & (robot | scene) else f"replaces {p.path}: {v!r} in the task file with a constant")
+    return out
+
+
 def command_of(args) -> str:
     """The `chamfer tune` command that makes this study (and, with its --storage,
     resumes it), for the header of the values it writes."""
@@ -602,7 +653,7 @@ def main(args, overrides: dict[str, str]) -> int:
             print(f"\nplot {plot}")
         if status:
             return status
-        header = [command_of(args), f"candidate {best[0].number} of {len(study.completed())}, tuning seeds "
+        header = [command_of(args), *replaced_expressions(args.task, params), f"candidate {best[0].number} of {len(study.completed())}, tuning seeds "
                   f"{seed}..{seed + args.seeds - 1}, objective {setup.objective.text} = {best[0].objective:.4g}"]
         good = True
         if args.confirm:

@@ -207,3 +207,33 @@ def test_a_resumed_study_proposes_new_candidates_not_its_first_ones_again(tmp_pa
     study.run(6, _Scripted(), progress=None)
     speeds = [t.params[SPEED] for t in study.completed()]
     assert len(speeds) == 6 and len(set(speeds)) == 6, speeds
+
+
+def test_the_values_file_says_which_expressions_it_replaces_and_what_they_read(tmp_path):
+    from chamfer.automata.source import parse_yaml
+
+    text = """\
+variables:
+  wrist_k: {robot: max_stiffness.rz}
+  pilot: {scene: pilot_length}
+  turn: 3 rad/s
+states:
+  deep:
+    entry: ["turn = 3 rad/s * min(1, wrist_k / (40 N*m/rad))"]
+behaviours:
+  twist: {skill: twist_spiral, params: {turn_speed: turn, pitch: 0.3 mm}, force: {z: -20 N}}
+detectors:
+  centred: {signal: z, above: 0.5 * pilot}
+"""
+    task = tmp_path / "t.yaml"
+    task.write_text(text)
+    root = parse_yaml(text, str(task))
+    specs = ["behaviours.twist.params.turn_speed=3rad/s..10rad/s", "detectors.centred.above=0.9mm..1.5mm",
+             "behaviours.twist.params.pitch=0.2mm..0.4mm", "behaviours.twist.force.z=-45N..-20N"]
+    params = [tune.parse_param(s, root) for s in specs]
+    assert tune.replaced_expressions(str(task), params) == [
+        # `turn` is a plain 3 rad/s, but an entry sets it from the wrist's stiffness
+        "replaces behaviours.twist.params.turn_speed: 'turn' in the task file, which reads "
+        "the robot (wrist_k), with a constant",
+        "replaces detectors.centred.above: '0.5 * pilot' in the task file, which reads the "
+        "scene (pilot), with a constant"]
