@@ -17,6 +17,9 @@
 # less than the spring a state asks ({robot: max_stiffness.rz}: a light wrist under a
 # 1 kHz loop) turns that much slower, so the spring lags the turn no more than asked.
 # SEARCH keeps its fast turn: the sliding it adds lets the spiral drag the hub in x-y.
+# The hub drags the rings already on it across to the next ring's bore; a robot that
+# holds less x-y spring than the task's 50,000 N/m lags that much more behind the spiral
+# ({robot: max_stiffness.x}), so its spiral reaches further by the difference.
 name: forward-clutch
 robot: adeptone
 controller:
@@ -48,6 +51,8 @@ variables:
   rz0: 69 deg                    # the start pose's rz
   wrist: {robot: rz_range}       # the tool's turn each way before the wrist's limits
   wrist_k: {robot: max_stiffness.rz}  # the rz stiffness the robot can hold
+  hold_xy: {robot: max_stiffness.x}   # and the x-y stiffness
+  drag: 10 N                     # x-y pull that slides the rings on the hub over the pressed one
   turn: 3 rad/s                  # TURN's rate, as the robot holds the state's spring
   rz_lo: -190 deg                # the turn's limits: the AdeptOne flange's -259..+259 deg
   rz_hi: 328 deg                 #   from rz0, or 14 deg inside the wrist's room (approach)
@@ -65,7 +70,8 @@ detectors:
 behaviours:
   spiral_search:                 # SEARCH: spiral about the housing axis, flange turning
     skill: twist_spiral
-    params: {x: 0 mm, y: 0 mm, clearance: tolerance, speed: 20 mm/s, max_radius: play + 0.4 mm,
+    params: {x: 0 mm, y: 0 mm, clearance: tolerance, speed: 20 mm/s,
+             max_radius: "play + 0.4 mm + drag * max(0, 1 / hold_xy - 1 / (50000 N/m))",
              max_rate: 30 rad/s, turn_speed: 3 rad/s,
              rz_min: rz_lo, rz_max: rz_hi}
     force: {z: -20 N}            # light, but above the joint-3 nut's 12 N stiction (implicit
