@@ -12,8 +12,12 @@ generated ``client_stubs``). Behaviour copied from the real arm where it is docu
 - positions are reported in degrees in [0, 360), velocities in degrees per second,
   currents in amperes;
 - ``BaseCyclic.Refresh`` outside low-level servoing raises (Kortex answers
-  WRONG_SERVOING_MODE, issue #106 of the Kinova repository); ``RefreshFeedback`` works in
-  any mode;
+  WRONG_SERVOING_MODE); ``RefreshFeedback`` works in any mode. The client that ran 002's
+  experiments sends ``Refresh(command)`` only while its controller is connected in low
+  level and not changing servoing mode, ``RefreshFeedback()`` otherwise, and takes a
+  ``KServerException`` from ``Refresh`` as control lost
+  (tud-amr/mobile-manipulator-compliance, ``kinova_compliant_control/kinova/kortex_client.py``,
+  ``KortexClient._refresh``);
 - as the real arm did for the client that ran 002's experiments
   (tud-amr/mobile-manipulator-compliance, ``kinova/kortex_client.py``): ``SetControlMode
   (POSITION)`` is accepted in single-level servoing (that client sets it on every
