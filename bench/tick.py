@@ -148,7 +148,8 @@ def main() -> int:
     print(f"{'phase':<22}{'median µs':>10}{'mean µs':>10}{'p99 µs':>10}")
     for name, s in phases.items():
         print(f"{name:<22}{s['median']:>10.1f}{s['mean']:>10.1f}{s['p99']:>10.1f}")
-    print(f"{'  of it MuJoCo step':<22}{step['median']:>10.1f}{step['mean']:>10.1f}{step['p99']:>10.1f}")
+        if name == "physics":  # MuJoCo's own step is part of the physics phase
+            print(f"{'  of it MuJoCo step':<22}{step['median']:>10.1f}{step['mean']:>10.1f}{step['p99']:>10.1f}")
     print(f"{'whole tick':<22}{tick['median']:>10.1f}{tick['mean']:>10.1f}{tick['p99']:>10.1f}")
     print(f"\nratio (tick / MuJoCo step, medians) {report['ratio']:.2f}")
     print(f"real-time factor {report['real_time_factor']:.1f}x  ({sim:.2f} s simulated in {wall:.2f} s)")

@@ -36,6 +36,8 @@ is one light wrist joint (2e-4 kg m²), so an AdeptOne-sized 2 N m s/rad would d
 the limit makes it 0.06; x and y move 0.35 kg at the tool, so 300 N s/m becomes ~100.
 """
 
+import math
+
 import numpy as np
 import pinocchio as pin
 
@@ -116,11 +118,19 @@ class CurrentImpedance(Controller):
             d.append(x if x < dd else dd)
             x = rr / a
             k.append(x if x < kk else kk)
-        sd = np.sqrt(d)
-        S = sd[:, None] * A * sd[None, :]
-        # Gershgorin's bound first (cheap; the ufuncs' reduce, not the methods' wrappers);
-        # the eigenvalue only when it is not enough
-        if np.maximum.reduce(np.add.reduce(np.abs(S), axis=1)) > 2.0 * r:
+        # Gershgorin's bound first (cheap); the eigenvalue only when it is not enough.
+        # The bound in plain floats: the same products as numpy's S; its row sums add in
+        # another order (a few ulp), so within 1e-12 of the limit numpy's own bound decides.
+        sd = [math.sqrt(x) for x in d]
+        rows = [sum(abs(si * a * sj) for a, sj in zip(row, sd)) for si, row in zip(sd, A.tolist())]
+        bound = max(rows)
+        if not math.isfinite(sum(rows)) or abs(bound - 2.0 * r) <= 1e-12 * 2.0 * r:
+            bound = None  # non-finite (NaN: max() takes whichever comes first) or too close
+        if bound is None or bound > 2.0 * r:
+            sd = np.array(sd)
+            S = sd[:, None] * A * sd[None, :]
+            if bound is None and not np.maximum.reduce(np.add.reduce(np.abs(S), axis=1)) > 2.0 * r:
+                return k, d
             rho = np.linalg.eigvalsh(S)[-1]
             if rho > 2.0 * r:
                 cut = 2.0 * r / rho
