@@ -237,3 +237,17 @@ detectors:
         "the robot (wrist_k), with a constant",
         "replaces detectors.centred.above: '0.5 * pilot' in the task file, which reads the "
         "scene (pilot), with a constant"]
+
+
+TUNED = sorted((Path(__file__).parent.parent / "tasks" / "tuned").glob("*.yaml"))
+
+
+@pytest.mark.parametrize("values", TUNED, ids=lambda p: p.name)
+def test_the_shipped_tuned_values_apply_to_their_task_file(values):
+    # docs/tuning.md measures tasks/X.yaml with --set-file tasks/tuned/X.yaml: every path
+    # must still be one the task file has, in units it takes
+    overrides = tune.read_set_file(str(values))
+    assert overrides
+    from chamfer.automata import load_task
+
+    load_task(values.parent.parent / values.name, overrides)
