@@ -178,6 +178,11 @@ states:
 
   backtrack:                     # up into the C above the DS, half a turn (band_a sets
     initial: back                # turn), down its other slot
+    # The way back is about position, not compliance: the loose DS stays where the peg
+    # left it, and each state starts its attractor where the tool is, so a soft x-y
+    # spring adds up every state's error on the way back (a sensorless arm's model error,
+    # a few newtons: 4 mm at 2000 N/m, off the DS's 3.5 mm clearance).
+    behaviour: {stiffness: {x: 8000 N/m, y: 8000 N/m}}
     transitions:
       - {on: too_long, to: fault}
     states:
