@@ -75,13 +75,18 @@ class CurrentImpedance(Controller):
         self.friction_load = bool(friction_load)
         self.load_speed = float(load_speed)
         self._load_band = float(load_deadband) * self.friction
-        self._load = np.zeros(model.nv)   # environment's joint torque, held at rest
+        self._load = [0.0] * model.nv   # environment's joint torque, held at rest
+        self._load_band_list = self._load_band.tolist()
+        self._inv_tau_band_list = self._inv_tau_band.tolist()
+        self._friction_list = self.friction.tolist()
         rows = list(kin.rows)
         self.held = [r for r in (3, 4) if r not in rows] if hold_rotations else []
-        self._held_rows = np.array(self.held, dtype=np.intp)  # an index array: a list costs more
+        # the held rows of the spatial Jacobian: a slice (3:5), else an index array (a list costs more)
+        self._held_rows = (slice(3, 5) if self.held == [3, 4] else np.array(self.held, dtype=np.intp))
         self.n_task = len(rows) + len(self.held)
         self.redundant = model.nv > self.n_task
         self.kh, self.dh = float(hold_stiffness), float(hold_damping)
+        self._kh, self._dh = [self.kh] * len(self.held), [self.dh] * len(self.held)
         self.kn = per_axis(nullspace_stiffness, model.nv, "nullspace_stiffness")
         self.dn = per_axis(nullspace_damping, model.nv, "nullspace_damping")
         self.q_posture = None if posture is None else per_axis(posture, model.nq, "posture")
@@ -93,7 +98,7 @@ class CurrentImpedance(Controller):
 
     def reset(self, q, dq):
         super().reset(q, dq)
-        self._load[:] = 0.0
+        self._load = [0.0] * self.model.nv
         if not self._fixed_posture:
             self.q_posture = np.array(q, float)
         pin.framesForwardKinematics(self.model, self.data, q)
@@ -106,23 +111,18 @@ class CurrentImpedance(Controller):
         dt ρ(A D) < 2. Each direction is first limited on its own (D_i ≤ κ / (A_ii dt),
         K_i ≤ (κ / dt)² / (4 A_ii)), then all together if their coupling still exceeds
         2κ / dt (ρ from the symmetric D^½ A D^½)."""
-        held = len(self.held)
         r = self.kappa / self.dt
         rr = 0.25 * r * r
         # direction by direction in plain floats (the array form's arithmetic, cheaper
         # for six directions)
-        k, d = [], []
-        for kk, dd, a in zip(behaviour.stiffness.tolist() + [self.kh] * held,
-                             behaviour.damping.tolist() + [self.dh] * held, A.diagonal().tolist()):
-            x = r / a
-            d.append(x if x < dd else dd)
-            x = rr / a
-            k.append(x if x < kk else kk)
+        diag = A.diagonal().tolist()
+        d = [x if x < dd else dd for x, dd in zip([r / a for a in diag], behaviour.damping.tolist() + self._dh)]
+        k = [x if x < kk else kk for x, kk in zip([rr / a for a in diag], behaviour.stiffness.tolist() + self._kh)]
         # Gershgorin's bound first (cheap); the eigenvalue only when it is not enough.
-        # The bound in plain floats: the same products as numpy's S; its row sums add in
-        # another order (a few ulp), so within 1e-12 of the limit numpy's own bound decides.
+        # The bound's rows sd_i Σ_j |A_ij| sd_j as |A| sd: the same sums as numpy's S
+        # within a few ulp, so within 1e-12 of the limit numpy's own bound decides.
         sd = [math.sqrt(x) for x in d]
-        rows = [sum(abs(si * a * sj) for a, sj in zip(row, sd)) for si, row in zip(sd, A.tolist())]
+        rows = [si * x for si, x in zip(sd, np.abs(A).dot(sd).tolist())]
         bound = max(rows)
         if not math.isfinite(sum(rows)) or abs(bound - 2.0 * r) <= 1e-12 * 2.0 * r:
             bound = None  # non-finite (NaN: max() takes whichever comes first) or too close
@@ -147,15 +147,15 @@ class CurrentImpedance(Controller):
     def held_load_values(self, load, dq) -> list:
         """``held_load`` as a list (``load`` not None)."""
         # joint by joint in plain floats (the same arithmetic as the array form)
-        held, out = self._load.tolist(), []
-        for k, (x, v, band) in enumerate(zip(load.tolist(), dq.tolist(), self._load_band.tolist())):
-            if abs(v) > self.load_speed:
-                held[k] = x
-            h = held[k]
+        held, out, speed = [], [], self.load_speed
+        for h, x, v, band in zip(self._load, load.tolist(), dq.tolist(), self._load_band_list):
+            if abs(v) > speed:
+                h = x
+            held.append(h)
             m = abs(h) - band
             m = m if m > 0.0 else 0.0
             out.append(sign(h) * m)
-        self._load[:] = held
+        self._load = held
         return out
 
     def compute(self, q, dq, wrench, behaviour, load=None):
@@ -173,20 +173,19 @@ class CurrentImpedance(Controller):
         Lam = np.linalg.inv(A) if (feed or self.redundant) else None
         Kall, Dall = self._gains(A, behaviour)
         mask = behaviour.force_axis.tolist()
-        v = kin.velocity.tolist()
         # the spring-damper, or on a force axis the setpoint with its damper
         f = [fo - d * x if m else k * (a - p) + d * (av - x)
              for a, p, av, x, k, d, fo, m in zip(
                  behaviour.attractor.tolist(), kin.pose.tolist(), behaviour.attractor_velocity.tolist(),
-                 v, Kall, Dall, behaviour.force.tolist(), mask)]
+                 kin.velocity.tolist(), Kall, Dall, behaviour.force.tolist(), mask)]
         pos = [0.0 if m else x for x, m in zip(f, mask)]   # the position axes' share
         if self.held:
             # tilt of the tool axis from its held direction, as a rotation vector (world)
             zx, zy, zz = kin.placement.rotation[:, 2].tolist()
             hx, hy, hz = self.z_hold.tolist()
             tilt = (zy * hz - zz * hy, zz * hx - zx * hz)  # (z x z_hold) x, y; np.cross costs 50 µs
-            rate = Jc[n:].dot(dq).tolist()
-            hold = [k * tilt[r - 3] - d * x for k, d, r, x in zip(Kall[n:], Dall[n:], self.held, rate)]
+            hold = [k * tilt[r - 3] - d * x
+                    for k, d, r, x in zip(Kall[n:], Dall[n:], self.held, Jc[n:].dot(dq).tolist())]
             f += hold
             pos += hold
         f = np.array(f)
@@ -195,12 +194,40 @@ class CurrentImpedance(Controller):
         tau = Jc.T.dot(f)
         if self.redundant:
             tau += self.nullspace(Jc, Lam, Minv, self.kn * (self.q_posture - q) - self.dn * dq)
-        kept = self.gravity(q)   # the model's compensation, never scaled (within_limits)
-        if self.friction_mode != "none":
+        # the model's compensation, never scaled (within_limits)
+        kept = self.gravity(q).tolist()
+        if self.friction_mode == "blend" and self.friction_load and load is not None:
+            kept = self._blend_kept(kept, Jc.T.dot(pos).tolist(), dq.tolist(), load.tolist())
+        elif self.friction_mode != "none":
             held = self.held_load_values(load, dq) if self.friction_load and load is not None else None
             fc = self.friction_values(Jc.T.dot(pos).tolist(), dq.tolist(), held)
-            kept = np.array([g + c for g, c in zip(kept.tolist(), fc)])
-        return self.clip(within_limits(tau, kept, self.effort_limit))
+            kept = [g + c for g, c in zip(kept, fc)]
+        limit = self.effort_limit.tolist()
+        total = within_limit_values(tau.tolist(), kept, limit)
+        floor = min(limit)
+        if self._max_step is None and math.isfinite(sum(total)) and max(total) <= floor and -min(total) <= floor:
+            return np.array(total)  # within every limit: what clip would leave as it is
+        return self.clip(np.array(total))
+
+    def _blend_kept(self, g: list, tau: list, dq: list, load: list) -> list:
+        """g + the blended friction compensation along the net load (``held_load_values``
+        then ``friction_values``, fused into two passes, the same operations in the same
+        order): in plain floats, the tanh numpy's."""
+        held, arg, speed = [], [], self.load_speed
+        for h, x, v, band, t, b in zip(self._load, load, dq, self._load_band_list, tau, self._inv_tau_band_list):
+            if abs(v) > speed:
+                h = x
+            held.append(h)
+            m = abs(h) - band
+            m = m if m > 0.0 else 0.0
+            arg.append((t + (1.0 if h > 0.0 else -1.0 if h < 0.0 else 0.0 if h == 0.0 else h) * m) * b)
+        self._load = held
+        inv, out = self._inv_threshold, []
+        for gk, f, t, v in zip(g, self._friction_list, np.tanh(arg).tolist(), dq):
+            w = abs(v) * inv
+            w = 1.0 if w > 1.0 else w   # np.minimum(w, 1): NaN stays NaN
+            out.append(gk + f * (t + w * ((1.0 if v > 0.0 else -1.0 if v < 0.0 else 0.0 if v == 0.0 else v) - t)))
+        return out
 
     cite = "002 eq. 3.11-3.16"
     params = {
@@ -232,9 +259,14 @@ def within_limits(task: np.ndarray, kept: np.ndarray, limit: np.ndarray) -> np.n
     exceeds its limit sets no scale (none could bring it back) and is left to the clip;
     a non-finite input stays non-finite, for the command guard to fault on
     (chamfer/guard.py)."""
-    total = task + kept
+    return np.array(within_limit_values(task.tolist(), kept.tolist(), limit.tolist()))
+
+
+def within_limit_values(task: list, kept: list, limit: list) -> list:
+    """``within_limits`` of plain lists, as a list (the same arithmetic)."""
+    total = [t + k for t, k in zip(task, kept)]
     s = 1.0
-    for x, t, k, m in zip(total.tolist(), task.tolist(), kept.tolist(), limit.tolist()):
+    for x, t, k, m in zip(total, task, kept, limit):
         if -m <= x <= m or not -m <= k <= m:  # within; or no scale can bring it back
             continue
         if t > 0.0:
@@ -248,4 +280,4 @@ def within_limits(task: np.ndarray, kept: np.ndarray, limit: np.ndarray) -> np.n
     if s == 1.0:
         return total
     s = s if s > 0.0 else 0.0   # plain floats: 0 x inf is NaN here too, without a warning
-    return np.array([k + s * t for t, k in zip(task.tolist(), kept.tolist())])
+    return [k + s * t for t, k in zip(task, kept)]

@@ -51,8 +51,8 @@ class CurrentModeArm(ABC):
     def read(self) -> ActuatorFeedback: ...
 
     @abstractmethod
-    def write(self, current: np.ndarray) -> None:
-        """Command motor currents (A) for the next period."""
+    def write(self, current) -> None:
+        """Command motor currents (A, n numbers: an array or a list) for the next period."""
 
     @abstractmethod
     def stop(self) -> None: ...

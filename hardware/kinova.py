@@ -193,6 +193,7 @@ class Kinova(Robot):
         description.adopt(self)
         self.dt = arm.dt
         self.ratio = np.asarray(calibration["ratio"], float)
+        self._ratio = self.ratio.tolist()
         self.observer = observer or WrenchObserver(self.model, self.tool_frame, self.friction, self.dt)
         self.last_torque = np.zeros(6)
         self._closed = False
@@ -212,7 +213,8 @@ class Kinova(Robot):
 
     def read(self) -> RobotState:
         fb = self.arm.read()
-        wrench = self.observer.update(fb.q, fb.dq, fb.current / self.ratio)
+        # the motor torques current / ratio, divided joint by joint in the observer
+        wrench = self.observer.update(fb.q, fb.dq, fb.current, self._ratio)
         return RobotState(fb.t, fb.q, fb.dq, wrench, self.observer.r)
 
     def write(self, tau) -> None:
@@ -220,7 +222,7 @@ class Kinova(Robot):
         v = tau.tolist() if isinstance(tau, np.ndarray) else [float(x) for x in tau]
         t = [m if x > m else -m if x < -m else x for x, m in zip(v, self.effort_limit.tolist())]
         self.last_torque = np.array(t)
-        self.arm.write(np.array([r * x for r, x in zip(self.ratio.tolist(), t)]))
+        self.arm.write([r * x for r, x in zip(self._ratio, t)])   # a list: every arm takes one
 
     def close(self) -> None:
         if not self._closed:

@@ -45,6 +45,7 @@ SIZE_RATIO = {"large": 0.307416, "medium": 1.028151, "small": 1.972365}
 COM_COORDS = (("upper_wrist", 1, 11.76), ("lower_wrist", 1, 7.66), ("forearm", 0, 37.33),
               ("arm", 0, 28.29), ("upper_wrist", 0, 8.34), ("lower_wrist", 0, 7.34))
 DEFAULT_NOISE = 0.02  # A
+NOISE_BATCH = 256     # ticks of measurement noise drawn from the generator at once
 
 
 @dataclass
@@ -108,9 +109,14 @@ class KinovaPlant(CurrentModeArm):
         self.dt = self.sim.dt
         self.limit = limit
         self._inv_ratio = 1.0 / truth.ratio
+        self._inv_ratio_list, self._limit_list = self._inv_ratio.tolist(), limit.tolist()
         self._rng = np.random.default_rng([80, seed])
+        self._batch: list = []   # standard normals, one row a tick (_noise)
+        self._next = 0
+        self._pattern = None
+        self._state = None
         # the current that holds the arm at q0 (the sim's reset holds it with true torques)
-        self._current = self.sim._ctrl * truth.ratio
+        self._current_list = (self.sim._ctrl * truth.ratio).tolist()
         self.running = False
 
     @property
@@ -129,19 +135,49 @@ class KinovaPlant(CurrentModeArm):
         self.running = True
 
     def read(self) -> ActuatorFeedback:
-        d = self.sim.mj_data
-        noise = self._rng.normal(0.0, self.truth.noise, 6) if self.truth.noise > 0 else 0.0
-        dq = self.sim._qvel.copy()
-        if self.truth.velocity_noise > 0:
-            dq += self._rng.normal(0.0, self.truth.velocity_noise, 6)
-        return ActuatorFeedback(d.time, self.sim._qpos.copy(), dq, self._current + noise)
+        t, sim = self.truth, self.sim
+        s, sv = t.noise, t.velocity_noise
+        z = self._noise(s > 0, sv > 0) if s > 0 or sv > 0 else None
+        # normal(0, s) is 0 + s z (numpy's own arithmetic), in plain floats; without
+        # noise the command + 0.0, as the array form adds it
+        current = ([c + (0.0 + s * x) for c, x in zip(self._current_list, z)] if s > 0
+                   else [c + 0.0 for c in self._current_list])
+        if sv > 0:
+            dq = np.array([v + (0.0 + sv * x) for v, x in zip(sim._qvel.tolist(), z[-6:])])
+        else:
+            dq = sim._qvel.copy()
+        return ActuatorFeedback(sim.mj_data.time, sim._qpos.copy(), dq, np.array(current))
+
+    def _noise(self, current: bool, velocity: bool) -> list:
+        """This tick's standard normals: six for the current, then six for the velocities,
+        as the truth has them. Drawn ``NOISE_BATCH`` ticks at a time, the same numbers in
+        the same order as one draw per tick (the generator keeps nothing between draws).
+        When the truth changes what it draws, the generator goes back to where one draw
+        per tick would have left it."""
+        pattern = (current, velocity)
+        if pattern != self._pattern or self._next == len(self._batch):
+            rng = self._rng
+            if self._next < len(self._batch):   # the rest of the old batch: not drawn
+                rng.bit_generator.state = self._state
+                rng.standard_normal((self._next, len(self._batch[0])))
+            self._state = rng.bit_generator.state
+            self._batch = rng.standard_normal((NOISE_BATCH, 6 * (current + velocity))).tolist()
+            self._pattern, self._next = pattern, 0
+        z = self._batch[self._next]
+        self._next += 1
+        return z
+
+    @property
+    def _current(self) -> np.ndarray:
+        """The current commanded last (A)."""
+        return np.array(self._current_list)
 
     def write(self, current) -> None:
-        self._current = np.array(current, float)
+        c = current.tolist() if isinstance(current, np.ndarray) else [float(x) for x in current]
+        self._current_list = c
         # plain floats: the same arithmetic as the array form, for six joints cheaper
         self.sim.write([m if x > m else -m if x < -m else x for x, m in zip(
-            [c * k for c, k in zip(self._current.tolist(), self._inv_ratio.tolist())],
-            self.limit.tolist())])
+            [a * k for a, k in zip(c, self._inv_ratio_list)], self._limit_list)])
 
     def stop(self) -> None:
         # simulation: "high-level servoing" = the arm stops being driven

@@ -52,6 +52,29 @@ def test_plant_torque_is_current_over_true_ratio_and_reports_noisy_current():
     plant.stop()  # idempotent
 
 
+def test_the_plants_noise_is_its_generators_draws_in_order_a_batch_at_a_time():
+    """The noise is drawn NOISE_BATCH ticks at once: the same numbers, bit for bit, as
+    one draw of six per reading, also when the truth starts drawing velocity noise
+    in the middle of a batch, and across a batch's end."""
+    from chamfer.hardware.kinova_plant import NOISE_BATCH
+
+    m = mujoco.MjModel.from_xml_path(str(robot_path("kinova_gen3_lite")))
+    truth = ArmTruth.draw(3, noise=0.05)
+    plant = KinovaPlant(m, np.zeros(6), truth, seed=7, tool_site="tool_frame")
+    plant.write(np.array([0.5, -0.2, 0.3, 0.1, -0.1, 0.05]))
+    rng = np.random.default_rng([80, 7])
+    current = plant._current
+    for k in range(NOISE_BATCH + 120):
+        if k == 100:
+            truth.velocity_noise = 0.003
+        fb = plant.read()
+        assert fb.current.tobytes() == (current + rng.normal(0.0, truth.noise, 6)).tobytes()
+        dq = plant.sim._qvel.copy()
+        if truth.velocity_noise > 0:
+            dq += rng.normal(0.0, truth.velocity_noise, 6)
+        assert fb.dq.tobytes() == dq.tobytes()
+
+
 @pytest.fixture(scope="module")
 def held_arm():
     scene = build_scene("peg_in_hole", {}, 1, ORIGIN)
@@ -189,6 +212,23 @@ def test_law_limits_gains_to_what_the_1khz_loop_keeps_stable(held_arm):
     assert rho * robot.dt <= 2 * ctrl.kappa + 1e-9
     assert d[3] < 0.2 < 2   # the yaw damping is the one cut hardest
     assert k[0] == 2000 and k[4] == ctrl.kh  # stiffness within its limits is left alone
+
+
+def test_the_fused_friction_pass_is_the_held_load_then_the_blend(held_arm):
+    """The law's one pass over held load, net-load direction and blend (``_blend_kept``)
+    gives, bit for bit, gravity + friction_values(τ, q̇, held_load_values(load, q̇)),
+    and holds the same loads after it."""
+    _, _, ctrl = held_arm
+    rng = np.random.default_rng(5)
+    for _ in range(200):
+        g, tau, load = (rng.normal(0.0, 1.0, 6).tolist() for _ in range(3))
+        dq = (rng.normal(0.0, 0.02, 6) * rng.integers(0, 2, 6)).tolist()  # some joints at rest
+        before = list(ctrl._load)
+        fused = ctrl._blend_kept(g, tau, dq, load)
+        after, ctrl._load = ctrl._load, before
+        fc = ctrl.friction_values(tau, dq, ctrl.held_load_values(np.array(load), np.array(dq)))
+        assert np.array(fused).tobytes() == np.array([a + c for a, c in zip(g, fc)]).tobytes()
+        assert after == ctrl._load
 
 
 def test_a_kortex_link_builds_the_real_arm_behind_the_same_adapter():
