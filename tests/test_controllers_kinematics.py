@@ -42,7 +42,8 @@ def test_velocity_is_the_derivative_of_the_pose(arm):
     assert ((k.pose - p0) / h)[:3] == pytest.approx(v[:3], rel=1e-4, abs=1e-6)
 
 
-def test_task_frame_to_world():
-    f = TaskFrame((1.0, 2.0, 3.0), math.pi / 2)
-    w = f.to_world(np.array([0.1, 0.0, 0.02, 0.3]), ("x", "y", "z", "rz"))
-    assert w == pytest.approx([1.0, 2.1, 3.02, 0.3 + math.pi / 2])  # task x is world y
+def test_task_frame_to_world_turns_and_shifts_every_axis():
+    frame = TaskFrame(origin=(0.5, -0.2, 0.1), yaw=math.pi / 2)
+    w = frame.to_world(np.array([0.01, 0.02, 0.03, 0.1]), ("x", "y", "z", "rz"))
+    # x along world y, y along world -x
+    np.testing.assert_allclose(w, [0.5 - 0.02, -0.2 + 0.01, 0.13, 0.1 + math.pi / 2], atol=1e-15)

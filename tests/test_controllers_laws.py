@@ -253,16 +253,3 @@ def test_friction_compensation_follows_the_net_load_when_one_is_given():
     assert ctrl.friction_compensation(tau, rest, np.array([-0.5]))[0] == pytest.approx(2.0, rel=1e-3)
     # moving, the velocity direction rules whatever the load
     assert ctrl.friction_compensation(tau, np.array([-1.0]), np.array([0.8]))[0] == pytest.approx(-2.0, rel=1e-3)
-
-
-def test_torque_rate_limit():
-    model, fid, rows = one_axis(1.0)
-    kin = Kinematics(model, fid, rows)
-    ctrl = REGISTRY["impedance"](model, kin, DT, [0.0], [1e6], torque_rate=1000.0)
-    q = np.zeros(1)
-    kin.update(q, q)
-    ctrl.reset(q, q)
-    beh = Behaviour(np.zeros(1), np.zeros(1), np.array([1e4]), np.zeros(1), np.zeros(1))
-    ctrl.compute(q, q, np.zeros(1), beh)
-    beh.attractor[0] = 0.01  # asks for 100 N at once
-    assert ctrl.compute(q, q, np.zeros(1), beh)[0] == pytest.approx(1.0)  # 1000 N/s · 1 ms

@@ -80,10 +80,13 @@ MODULES = {
                 "tests/test_skills_sun_gear.py", "tests/test_skills_paths.py", "tests/test_judges.py"]),
     "controllers": (["chamfer/controllers/*"],
                     ["tests/test_controllers_kinematics.py", "tests/test_controllers_nac.py",
-                     "tests/test_controllers_switch.py", "tests/test_controllers_laws.py"]),
+                     "tests/test_controllers_switch.py", "tests/test_controllers_laws.py",
+                     "tests/test_kinova_saturation.py", "tests/test_hardware_kinova_current.py",
+                     "tests/test_controllers_contracts.py"]),
 }
 # tests too slow to run per mutant (seconds of CPU each), left out of a module's run
-DESELECT = ["tests/test_controllers_laws.py::test_an_hollerbach_jinv_hybrid_unstable_where_pinv_is_stable"]
+DESELECT = ["tests/test_controllers_laws.py::test_an_hollerbach_jinv_hybrid_unstable_where_pinv_is_stable",
+            "tests/test_hardware_kinova_current.py::test_peg_in_hole_accepts_on_the_kinova"]
 # mutmut's CPU-time limit per mutant is (tests' clean time + constant) * multiplier * 2
 TIMEOUT = {"timeout_multiplier": 3.0, "timeout_constant": 2.0}
 

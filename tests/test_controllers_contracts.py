@@ -1,0 +1,315 @@
+"""What every law promises, checked in a few ticks on numpy plants (no MuJoCo): the
+friction mode's meaning, the law switch's cross-fade, the position baseline's designed
+loop, the external hybrid law's force regulation, NAC's anti wind-up, the task frame."""
+
+import math
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from chamfer.controllers import REGISTRY, Behaviour, Kinematics, Switch
+from chamfer.controllers.plants import Plant, one_axis, two_link, wall
+
+DT = 1e-3
+Q0 = np.array([0.2, 1.6])
+# the laws whose Coulomb compensation is the friction_mode's (NAC feeds its model's
+# friction forward as part of the law, 004 eq. 4.4; implicit force control has none)
+COMPENSATING = [n for n in REGISTRY if n not in ("nac", "implicit", "switch", "current_impedance")]
+
+
+def law(name, friction=(0.0, 0.0), model=None, **params):
+    model, fid, rows = model or two_link()
+    kin = Kinematics(model, fid, rows)
+    ctrl = REGISTRY[name](model, kin, DT, np.asarray(friction, float), np.full(model.nv, 1e6), **params)
+    return model, kin, ctrl
+
+
+def one_tick(name, friction, q=Q0, **params):
+    """The torque at rest with the attractor 2 cm off in x and -1 cm in y."""
+    model, kin, ctrl = law(name, friction, **params)
+    dq = np.zeros(2)
+    kin.update(q, dq)
+    ctrl.reset(q, dq)
+    att = kin.pose + np.array([0.02, -0.01])
+    beh = Behaviour(att, np.zeros(2), np.full(2, 800.0), np.full(2, 40.0), np.zeros(2))
+    return ctrl.compute(q, dq, np.zeros(2), beh), pin.computeGeneralizedGravity(model, model.createData(), q)
+
+
+@pytest.mark.parametrize("name", COMPENSATING)
+def test_friction_mode_none_ignores_the_friction_table(name):
+    tau_f, _ = one_tick(name, (3.0, 2.0), friction_mode="none")
+    tau_0, _ = one_tick(name, (0.0, 0.0), friction_mode="none")
+    np.testing.assert_allclose(tau_f, tau_0, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("name", COMPENSATING)
+def test_torque_mode_compensation_adds_friction_in_the_springs_direction(name):
+    """At rest (002 eq. 3.15): F sign(tau), each joint pushed the way its spring torque
+    already pushes, by about its friction."""
+    F = np.array([3.0, 2.0])
+    tau_f, g = one_tick(name, F, friction_mode="torque")
+    tau_0, _ = one_tick(name, (0.0, 0.0), friction_mode="torque")
+    spring = tau_0 - g
+    assert np.all(np.abs(spring) > 1.0)  # the case is not degenerate
+    np.testing.assert_allclose(tau_f - tau_0, F * np.sign(spring), rtol=1e-6)
+
+
+def test_law_switch_cross_fades_the_two_laws_by_a_smooth_step():
+    """During blend_time after select(), the torque is old + s (new - old) with s the
+    smooth step of the elapsed time, both laws fed this tick's wrench; after it, the new
+    law's alone. Checked against two copies of the laws run side by side."""
+    model, fid, rows = two_link()
+    plant = Plant(model, fid, rows, Q0)
+    kin = Kinematics(model, fid, rows)
+    T = 0.02
+    sw = Switch(model, kin, DT, np.zeros(2), np.full(2, 1e6), initial="impedance_ff",
+                laws={"impedance_ff": {}, "nac": {}}, blend_time=T, gain_time=0.0)
+    _, kin_a, old = law("impedance_ff", model=(model, fid, rows))
+    _, kin_b, new = law("nac", model=(model, fid, rows))
+    for k in (kin, kin_a, kin_b):
+        k.update(plant.q, plant.dq)
+    sw.reset(plant.q, plant.dq)
+    old.reset(plant.q, plant.dq)
+    # a force axis pressing a wall: impedance_ff's torque reads the sensed wrench
+    plant.environment = wall(0, kin.pose[0] + 1e-3, 1e4)
+    beh = Behaviour(kin.pose + np.array([0.0, 0.01]), np.zeros(2), np.full(2, 800.0),
+                    np.full(2, 40.0), np.array([5.0, 0.0]), np.array([True, False]))
+    for i in range(60):
+        for k in (kin, kin_a, kin_b):
+            k.update(plant.q, plant.dq)
+        if i == 10:
+            sw.select("nac", plant.q, plant.dq)
+            new.reset(plant.q, plant.dq)
+        tau = sw.compute(plant.q, plant.dq, plant.wrench, beh)
+        t_old = old.compute(plant.q, plant.dq, plant.wrench, beh)
+        if i < 10:
+            np.testing.assert_allclose(tau, t_old, rtol=1e-12, atol=1e-9)
+        else:
+            t_new = new.compute(plant.q, plant.dq, plant.wrench, beh)
+            s = min((i - 9) * DT / T, 1.0)
+            s = s * s * (3 - 2 * s)
+            np.testing.assert_allclose(tau, t_old + s * (t_new - t_old), rtol=1e-9, atol=1e-9)
+        plant.step(tau)
+    assert plant.wrench[0] < -1.0  # it pressed the wall throughout the blend
+    assert sw.previous is None  # the old law is dropped once the blend is over
+
+
+def _position_step(bandwidth, damping_ratio, steps=1500):
+    model, fid, rows = two_link()
+    plant = Plant(model, fid, rows, Q0)
+    _, kin, ctrl = law("position", model=(model, fid, rows), bandwidth=bandwidth,
+                       damping_ratio=damping_ratio, friction_mode="none")
+    kin.update(plant.q, plant.dq)
+    ctrl.reset(plant.q, plant.dq)
+    x0 = kin.pose.copy()
+    beh = Behaviour(x0 + np.array([0.01, 0.0]), np.zeros(2), np.zeros(2), np.zeros(2), np.zeros(2))
+    x = np.empty(steps)
+    for i in range(steps):
+        kin.update(plant.q, plant.dq)
+        plant.step(ctrl.compute(plant.q, plant.dq, np.zeros(2), beh))
+        kin.update(plant.q, plant.dq)
+        x[i] = (kin.pose[0] - x0[0]) / 0.01
+    return x
+
+
+@pytest.mark.parametrize("bandwidth", [3.0, 6.0])
+def test_position_law_is_a_critically_damped_loop_at_its_bandwidth(bandwidth):
+    """Computed torque cancels the arm's dynamics, so a small step is (1 + wt) e^-wt away
+    after t: half way at wt = 1.678, no overshoot."""
+    x = _position_step(bandwidth, 1.0)
+    t50 = (np.argmax(x >= 0.5) + 1) * DT
+    assert t50 * 2 * math.pi * bandwidth == pytest.approx(1.678, rel=0.05)
+    assert x.max() < 1.005 and x[-1] == pytest.approx(1.0, abs=5e-3)
+
+
+def test_position_law_damping_ratio_sets_the_overshoot():
+    x = _position_step(5.0, 0.5)
+    assert x.max() - 1 == pytest.approx(math.exp(-math.pi * 0.5 / math.sqrt(0.75)), rel=0.1)  # 16 %
+
+
+def test_external_hybrid_regulates_the_force_on_a_wall():
+    """001 eq. 15.28: the force loop's integral brings the normal force to f_d on a wall
+    stiffer than the inner loop (10 kN/m against 2 kN/m), where the feed-forward alone
+    leaves it at 1/(1 + Ke/K) ... short; the position axis follows its attractor."""
+    model, fid, rows = two_link()
+    plant = Plant(model, fid, rows, Q0)
+    _, kin, ctrl = law("external", model=(model, fid, rows))
+    kin.update(plant.q, plant.dq)
+    ctrl.reset(plant.q, plant.dq)
+    plant.environment = wall(0, kin.pose[0], 1e4)
+    beh = Behaviour(kin.pose.copy(), np.zeros(2), np.full(2, 2000.0), np.full(2, 80.0),
+                    np.array([10.0, 0.0]), np.array([True, False]))
+    y0 = kin.pose[1]
+    beh.attractor[1] = y0 + 0.005
+    force = np.empty(4000)
+    for i in range(force.size):
+        kin.update(plant.q, plant.dq)
+        plant.step(ctrl.compute(plant.q, plant.dq, plant.wrench, beh))
+        force[i] = -plant.wrench[0]
+    kin.update(plant.q, plant.dq)
+    assert force[-1000:].mean() == pytest.approx(10.0, rel=0.03)
+    assert force[-1000:].std() < 0.3
+    assert kin.pose[1] - y0 == pytest.approx(0.005, abs=3e-4)
+
+
+@pytest.mark.parametrize("direction", [1.0, -1.0])
+def test_nac_model_lead_stops_at_its_limit_either_way(direction):
+    """A robot held still while the springs pull its model: the model runs ahead by at
+    most max_model_lead, on the side it is pulled (anti wind-up, so a released jam does
+    not lunge)."""
+    model, fid, rows = one_axis()
+    _, kin, ctrl = law("nac", friction=(0.0,), model=(model, fid, rows), max_model_lead=0.01)
+    q, dq = np.zeros(1), np.zeros(1)
+    kin.update(q, dq)
+    ctrl.reset(q, dq)
+    beh = Behaviour(kin.pose + direction * 0.2, np.zeros(1), np.full(1, 2000.0), np.full(1, 50.0),
+                    np.zeros(1))
+    for _ in range(500):
+        ctrl.compute(q, dq, np.zeros(1), beh)  # the robot does not move
+    assert ctrl.q_model[0] - q[0] == pytest.approx(direction * 0.01, abs=1e-12)
+
+
+# the laws a task file may name with one robot's model alone (switch holds others; the
+# Kinova's current law is tested with its arm, tests/test_kinova_saturation.py)
+LAWS = [n for n in REGISTRY if n not in ("switch", "current_impedance")]
+
+
+@pytest.mark.parametrize("name", LAWS)
+def test_every_law_keeps_its_torque_rate(name):
+    """`torque_rate` (N·m/s) bounds the torque's change per tick, whatever the law asks."""
+    _, kin, ctrl = law(name, torque_rate=1000.0)
+    q, dq = Q0.copy(), np.zeros(2)
+    kin.update(q, dq)
+    ctrl.reset(q, dq)
+    beh = Behaviour(kin.pose.copy(), np.zeros(2), np.full(2, 5000.0), np.full(2, 50.0), np.zeros(2))
+    first = ctrl.compute(q, dq, np.zeros(2), beh).copy()
+    beh.attractor += np.array([0.1, 0.1])  # hundreds of N·m at once
+    step = ctrl.compute(q, dq, np.zeros(2), beh) - first
+    assert np.abs(step).max() == pytest.approx(1.0, rel=1e-9)  # 1000 N·m/s x 1 ms
+
+
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+@pytest.mark.parametrize("name", LAWS)
+def test_every_law_stays_within_its_effort_limit_both_ways(name, sign):
+    model, fid, rows = two_link()
+    kin = Kinematics(model, fid, rows)
+    limit = np.array([5.0, 3.0])
+    ctrl = REGISTRY[name](model, kin, DT, np.zeros(2), limit)
+    q, dq = Q0.copy(), np.zeros(2)
+    kin.update(q, dq)
+    ctrl.reset(q, dq)
+    beh = Behaviour(kin.pose + sign * np.array([0.2, 0.2]), np.zeros(2), np.full(2, 5000.0),
+                    np.full(2, 50.0), np.zeros(2))
+    for _ in range(3):  # NAC's model runs ahead over a few ticks
+        tau = ctrl.compute(q, dq, np.zeros(2), beh)
+    assert np.all(np.abs(tau) <= limit + 1e-12)
+    assert np.isclose(np.abs(tau), limit).any()  # and it asked for more
+
+
+def test_nac_refuses_an_unknown_springs_choice():
+    with pytest.raises(ValueError, match="springs must be 'model'.*or 'robot'"):
+        law("nac", springs="attractor")
+
+
+@pytest.mark.parametrize("name", ["nac", "implicit", "impedance", "impedance_ff", "opspace",
+                                  "stiffness", "external"])
+def test_every_impedance_law_settles_on_a_wall_where_the_springs_balance(name):
+    """The attractor 5 mm into a 10 kN/m wall, springs of 1 kN/m: at rest the wall's force
+    equals the spring's, 1000 (5 mm - p) = 1e4 p, 4.55 N at p = 0.45 mm (with force
+    feedback, inertia shaping or a model in between, the statics are the springs')."""
+    model, fid, rows = two_link()
+    plant = Plant(model, fid, rows, Q0)
+    _, kin, ctrl = law(name, model=(model, fid, rows))
+    kin.update(plant.q, plant.dq)
+    ctrl.reset(plant.q, plant.dq)
+    plant.environment = wall(0, kin.pose[0], 1e4)
+    beh = Behaviour(kin.pose + np.array([0.005, 0.0]), np.zeros(2), np.full(2, 1000.0),
+                    np.full(2, 60.0), np.zeros(2))
+    for _ in range(2500):
+        kin.update(plant.q, plant.dq)
+        plant.step(ctrl.compute(plant.q, plant.dq, plant.wrench, beh))
+    assert -plant.wrench[0] == pytest.approx(1000 * 0.005 / 1.1, rel=0.03)
+
+
+def test_hybrid_position_axes_are_a_critically_damped_loop_at_their_bandwidth():
+    """001 §15.5: on position axes the joint PD of inertia h, kp = w^2 h, kv = 2 zeta w h;
+    on one axis (h is the mass) a step is half done at w t = 1.678, without overshoot."""
+    model, fid, rows = one_axis()
+    plant = Plant(model, fid, rows, np.zeros(1))
+    _, kin, ctrl = law("hybrid", friction=(0.0,), model=(model, fid, rows), position_bandwidth=3.0)
+    kin.update(plant.q, plant.dq)
+    ctrl.reset(plant.q, plant.dq)
+    beh = Behaviour(np.array([0.01]), np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(1))
+    x = np.empty(1000)
+    for i in range(x.size):
+        kin.update(plant.q, plant.dq)
+        plant.step(ctrl.compute(plant.q, plant.dq, np.zeros(1), beh))
+        x[i] = plant.q[0] / 0.01
+    t50 = (np.argmax(x >= 0.5) + 1) * DT
+    assert t50 * 2 * math.pi * 3.0 == pytest.approx(1.678, rel=0.05)
+    assert x.max() < 1.005
+
+
+@pytest.mark.parametrize("name", LAWS)
+def test_every_law_carries_gravity(name):
+    """On a SCARA whose quill carries its weight, every law holds the attractor (the
+    springs stretched only by what the model does not cancel)."""
+    from chamfer.controllers.plants import scara
+
+    model, fid, rows = scara()
+    assert np.linalg.norm(model.gravity.linear) > 9  # the case is not degenerate
+    q0 = np.array([0.3, 1.2, 0.1, 0.0])[: model.nq]
+    plant = Plant(model, fid, rows, q0)
+    _, kin, ctrl = law(name, friction=np.zeros(model.nv), model=(model, fid, rows))
+    kin.update(plant.q, plant.dq)
+    ctrl.reset(plant.q, plant.dq)
+    hold = kin.pose.copy()
+    beh = Behaviour(hold.copy(), np.zeros(4), np.full(4, 2000.0), np.full(4, 80.0), np.zeros(4))
+    for _ in range(1000):
+        kin.update(plant.q, plant.dq)
+        plant.step(ctrl.compute(plant.q, plant.dq, np.zeros(4), beh))
+    kin.update(plant.q, plant.dq)
+    assert abs(kin.pose[2] - hold[2]) < 1e-3
+
+
+def test_impedance_ff_damps_a_redundant_arms_null_space():
+    """002 eq. 3.14's posture damper: joints kicked along the null space of a 6-DOF arm
+    on a 4-axis task slow down with nullspace_damping, and keep moving without it."""
+    from chamfer.controllers.plants import six_dof
+
+    def speed_after(damping):
+        model, fid, rows = six_dof()
+        q0 = np.array([0.1, -0.4, 0.6, 0.2, 0.5, -0.3])
+        plant = Plant(model, fid, rows, q0)
+        _, kin, ctrl = law("impedance_ff", friction=np.zeros(6), model=(model, fid, rows),
+                           nullspace_damping=damping)
+        kin.update(plant.q, plant.dq)
+        ctrl.reset(plant.q, plant.dq)
+        _, s, vt = np.linalg.svd(kin.J)
+        plant.dq = 0.5 * vt[-1]  # a joint velocity that moves no task axis
+        beh = Behaviour(kin.pose.copy(), np.zeros(4), np.full(4, 1000.0), np.full(4, 60.0), np.zeros(4))
+        for _ in range(500):
+            kin.update(plant.q, plant.dq)
+            plant.step(ctrl.compute(plant.q, plant.dq, np.zeros(4), beh))
+        return np.linalg.norm(plant.dq)
+
+    assert speed_after(5.0) < 0.5 * speed_after(0.0)
+
+
+def test_joint_target_follows_on_a_joint_whose_configuration_is_not_its_angle():
+    """A continuous joint (pinocchio's RUBZ: q = (cos, sin), one velocity) is integrated
+    on its manifold, not added to."""
+    model = pin.Model()
+    j = model.addJoint(0, pin.JointModelRUBZ(), pin.SE3.Identity(), "j")
+    model.appendBodyToJoint(j, pin.Inertia.FromSphere(1.0, 0.05), pin.SE3.Identity())
+    fid = model.addFrame(pin.Frame("tool", j, 0, pin.SE3(np.eye(3), np.array([0.3, 0, 0])),
+                                   pin.FrameType.OP_FRAME))
+    from chamfer.controllers.kinematics import JointTarget
+
+    kin = Kinematics(model, fid, (1,))  # task axis y
+    target = JointTarget(kin)
+    target.reset(pin.neutral(model))
+    for _ in range(20):
+        target.track(np.array([0.3 * math.sin(0.5)]), np.zeros(1))
+    assert math.atan2(target.q[1], target.q[0]) == pytest.approx(0.5, abs=1e-9)
