@@ -11,7 +11,9 @@ speed and keep every other axis where the skill started.
   over the recorded boundaries, evaluated when the state is entered.
 - ``rect_search``: a rectangle of increasing side around the start point, legs growing
   by ``step`` every two legs (a square spiral: every point of the square lies within
-  step/2 of the path), done when the half side passes ``max_half_side``.
+  step/2 of the path, but for the first cell beside the start, whose two sides through
+  the start are not walked: there within step·√2/(1 + √2) = 0.59 step), done when the
+  half side passes ``max_half_side``.
 """
 
 import math

@@ -59,6 +59,21 @@ def test_a_band_over_the_rectangle_suspends_and_resumes_where_it_was():
     assert np.allclose(b.update(5.5)[0], a.update(1.5)[0])
 
 
+def test_once_the_rectangle_is_done_the_key_stays_where_it_was():
+    """The x-y search ends the skill; rz holds the angle it had then, and the attractor
+    is still, however long the state goes on."""
+    s = REGISTRY["rotational_search"](heading=0.0, amplitude=math.radians(10), rate=math.radians(90),
+                                      step=0.004, speed=0.02, max_half_side=0.004)
+    s.start(np.zeros(4), 0.0)
+    t = 0.0
+    while not s.done:
+        t += 1e-3
+        pose, _ = s.update(t)
+    for later in (t + 0.05, t + 0.1234, t + 3.0):
+        p, v = s.update(later)
+        assert np.array_equal(p, pose) and not v.any()
+
+
 def test_the_rectangle_starts_where_the_key_reaches_the_band():
     """A band half a turn away: the peg stays over the spiral's start (often the hole,
     after a recentre) until the key is there, not already 4 mm off when it arrives."""

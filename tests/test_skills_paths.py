@@ -40,6 +40,23 @@ def test_goto_walks_straight_at_its_speed_and_stops_done_on_the_target(start, ta
     assert pose[2:] == pytest.approx(start[2:])
 
 
+@pytest.mark.parametrize("direction, unit", [("+x", (1, 0)), ("-y", (0, -1))])
+def test_sweep_is_done_at_its_distance_and_holds_there(direction, unit):
+    """Boundary location's drag (004 §5.5.1): along its direction at its speed, done
+    after ``distance`` with the attractor left there and still."""
+    start = (0.01, -0.02, 0.003, 0.1)
+    s = REGISTRY["sweep"](direction=direction, speed=0.01, distance=0.004)
+    steps = _walk(s, start, 600)  # 0.4 s to go, then 0.2 s more
+    pose, vel = steps[199]        # half way
+    assert pose[:2] == pytest.approx(np.add(start[:2], np.multiply(unit, 0.002)), abs=1e-12)
+    assert vel[:2] == pytest.approx(np.multiply(unit, 0.01))
+    assert steps[398][1][:2] == pytest.approx(np.multiply(unit, 0.01))  # still walking at 0.399 s
+    for pose, vel in steps[400:]:
+        assert pose[:2] == pytest.approx(np.add(start[:2], np.multiply(unit, 0.004)), abs=1e-12)
+        assert not vel.any() and pose[2:] == pytest.approx(start[2:])
+    assert s.done
+
+
 def test_goto_is_done_on_the_tick_it_arrives():
     g = REGISTRY["goto"](x=0.01, y=0.0, speed=0.01)     # 1 s to go
     _walk(g, (0.0, 0.0, 0.0, 0.0), 999)

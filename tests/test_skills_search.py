@@ -1,4 +1,4 @@
-"""The search patterns (raster, lissajous, circle, spiral's modes) and wiggle: velocity
+"""The search patterns (raster, rect_search, lissajous, circle, spiral's modes) and wiggle: velocity
 against the finite difference of the position, coverage of their area, done, suspend
 and resume, bounded work per tick."""
 
@@ -15,6 +15,8 @@ DT = 1e-3
 CASES = {
     "raster": ("raster", dict(width=0.02, height=0.012, step=0.003, speed=0.015)),
     "raster_one_row_step": ("raster", dict(width=0.01, height=0.004, step=0.004, speed=0.02)),
+    # seven legs' pairs: far enough that the closed form's pair index m is past its first few
+    "rect_search": ("rect_search", dict(step=0.003, max_half_side=0.01, speed=0.015)),
     "lissajous": ("lissajous", dict(amplitude_x=0.01, amplitude_y=0.008, freq_x=0.3, freq_y=0.33,
                                     cycles=10.0)),
     "lissajous_phase": ("lissajous", dict(amplitude_x=0.01, amplitude_y=0.008, freq_x=0.3, freq_y=0.33,
@@ -28,6 +30,9 @@ CASES = {
 # (half-width x, half-width y, largest allowed distance from the path) of the area each covers
 AREAS = {
     "raster": (0.01, 0.006, 0.0015), "raster_one_row_step": (0.005, 0.002, 0.00205),
+    # its square to two steps out; the cell beside the start, walked on two sides only,
+    # is the exception to step/2: its farthest point is step √2/(1 + √2) away
+    "rect_search": (0.006, 0.006, 0.003 * math.sqrt(2) / (1 + math.sqrt(2)) + 1e-9),
     "lissajous": (0.01, 0.008, 1.1 * 0.01 / 10), "lissajous_phase": (0.01, 0.008, 2.1 * 0.01 / 10),
     "circles": (0.007, 0.007, 0.0015), "hexagon": (0.007, 0.007, 0.0015),
     # a spiral's last turn covers its disc out to max_radius - pitch/2
@@ -104,6 +109,23 @@ def _at(name, params, t_end):
     for t in np.arange(0.0, t_end, DT):
         sk.update(t)
     return sk.update(t_end)[0]
+
+
+def test_rect_search_just_before_a_corner_is_still_on_the_leg_it_ends():
+    """The closed form's pair index from a square root that rounds up at arc lengths
+    just short of a pair's start (u = m(m+1), legs of m steps): the point is the corner,
+    the direction still the ending leg's (x legs +, y legs alternating), not the next's."""
+    step = 0.002
+    sk = REGISTRY["rect_search"](step=step, max_half_side=1.0, speed=0.01)
+    sk.start(ORIGIN, 0.0)
+    for m in range(1, 40):
+        s = m * (m + 1.0) * step
+        while s / step >= m * (m + 1.0):  # the longest arc length the skill reads as short of it
+            s = math.nextafter(s, 0.0)
+        x, y, ux, uy = sk.point(s)
+        c = (m + 1) // 2 if m % 2 else -(m // 2)  # the corner pair m starts from, in steps
+        assert (x, y) == pytest.approx((ORIGIN[0] + c * step, ORIGIN[1] + c * step), abs=1e-12)
+        assert (ux, uy) == (0.0, 1.0 if m % 2 else -1.0), f"pair {m}"
 
 
 def test_raster_rows_are_evenly_spaced_within_step_and_it_ends_on_the_far_edge():
@@ -190,10 +212,25 @@ def test_wiggle_passes_done_through():
     ("raster", dict(width=0.0, height=0.01, step=0.002), "positive"),
     ("circle", dict(step=-0.001, max_radius=0.01), "positive"),
     ("lissajous", dict(amplitude_x=0.01, amplitude_y=0.01, freq_x=0.0), "positive"),
+    ("lissajous", dict(amplitude_x=0.0, amplitude_y=0.0), "amplitudes must not be negative, and one"),
 ])
 def test_degenerate_patterns_are_refused_on_start(name, params, match):
     with pytest.raises(ValueError, match=match):  # by the Param declaration, when made
         REGISTRY[name](**params).start(ORIGIN, 0.0)
+
+
+@pytest.mark.parametrize("ax, ay", [(0.01, 0.0), (0.0, 0.01)])
+def test_a_lissajous_on_one_axis_is_a_line(ax, ay):
+    """One amplitude zero is allowed (the other positive): a back-and-forth on one axis."""
+    sk, P, _ = walk("lissajous", dict(amplitude_x=ax, amplitude_y=ay, cycles=1.0))
+    assert sk.done
+    assert np.ptp(P[:, 0]) == pytest.approx(2 * ax, abs=1e-6) and np.ptp(P[:, 1]) == pytest.approx(2 * ay, abs=1e-6)
+
+
+def test_a_wiggle_on_an_axis_the_task_has_not_is_refused_by_name():
+    with pytest.raises(ValueError, match="wiggle axis 'ry' is not a task axis \\(x, y, z, rz\\)"):
+        MODIFIERS["wiggle"](REGISTRY["press"](axis="z", force=-5.0), ("x", "y", "z", "rz"),
+                            axis="ry", amplitude=0.01, frequency=1.0)
 
 
 # ----------------------------------------------------------------- in a task file

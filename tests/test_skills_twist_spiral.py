@@ -49,6 +49,17 @@ def test_done_after_max_reversals_and_a_twist_alone_holds_x_y():
     assert all(np.allclose(p[:3], [0.0012, -0.0004, 0.0]) and np.allclose(v[:3], 0) for _, p, v, _ in trace)
 
 
+def test_reversals_are_counted_from_the_start_when_it_turns_down_first():
+    """From near rz_max the turn starts falling (the unfolded coordinate past one span):
+    the reversals still count from zero, at rz_min after 2.5 rad and at rz_max 3 rad on."""
+    s = twist(max_radius=0.0, max_reversals=2)
+    s.start(np.array([0.0, 0.0, 0.0, 1.5]), 0.0)
+    trace = run(s, 4.0)
+    assert trace[0][2][3] == -2.0                                # towards rz_min
+    done_at = next(t for t, _, _, done in trace if done)
+    assert done_at == pytest.approx(1.25 + 1.5, abs=2e-3)
+
+
 def test_spiral_about_the_given_centre_after_a_lead_in():
     s = twist(x=0.0, y=0.0, turn_speed=0.0, max_rate=1000.0)
     s.start(np.array([0.0006, 0.0008, 0.0, 0.0]), 0.0)       # 1 mm from the centre
