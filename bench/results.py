@@ -5,6 +5,8 @@
     python bench/results.py sun_gear --write       # run it and put it in docs/results.md
     python bench/results.py --check sun_gear       # re-run; exit 1 if the page differs
     python bench/results.py --check                # the small ones (SMALL), the same way
+    python bench/results.py sun_gear --write --from LOG   # the table from a log of this script
+    python bench/results.py --scenarios tasks      # every scenario's slowest seed and time_below
 
 Each table is the output of one `chamfer sweep` command (the one printed above it in the
 page), run on the code as it is; the page keeps the command, the date and the commit
@@ -26,21 +28,24 @@ ROOT = Path(__file__).resolve().parent.parent
 PAGE = ROOT / "docs" / "results.md"
 
 TABLES = {
-    "identify": "identify --robot adeptone --check 1-5",
-    "sun_gear": "sweep tasks/sun_gear.yaml --trials 30 --controller nac,implicit --jobs 2 --seed 100",
-    "forward_clutch": "sweep tasks/forward_clutch.yaml --trials 20 --controller nac,implicit --jobs 2 --seed 100",
-    "forward_clutch_200": "sweep tasks/forward_clutch.yaml --trials 30 --controller nac,implicit --jobs 2 --seed 200",
-    "keyed_maze": "sweep tasks/keyed_maze.yaml --trials 10 --controller nac --jobs 2 --seed 100",
-    "multi_tier": "sweep tasks/multi_tier.yaml --trials 10 --controller nac,implicit --jobs 2 --seed 100",
+    "identify": "chamfer identify --robot adeptone --check 1-5",
+    # arm 0, the one the shipped scenes/adeptone*.yaml were identified on
+    "identify_0": "chamfer identify --robot adeptone --check 0",
+    "sun_gear": "chamfer sweep tasks/sun_gear.yaml --trials 30 --controller nac,implicit --jobs 2 --seed 100",
+    "forward_clutch": "chamfer sweep tasks/forward_clutch.yaml --trials 20 --controller nac,implicit --jobs 2 --seed 100",
+    "forward_clutch_200": "chamfer sweep tasks/forward_clutch.yaml --trials 30 --controller nac,implicit --jobs 2 --seed 200",
+    "keyed_maze": "chamfer sweep tasks/keyed_maze.yaml --trials 10 --controller nac --jobs 2 --seed 100",
+    "multi_tier": "chamfer sweep tasks/multi_tier.yaml --trials 10 --controller nac,implicit --jobs 2 --seed 100",
     # four trials each: what two shared cores re-measure in a quarter of an hour
-    "multi_tier_4": "sweep tasks/multi_tier.yaml --trials 4 --controller nac,implicit --jobs 2 --seed 100",
-    "peg_in_hole": "sweep tasks/peg_in_hole.yaml --trials 30 --controller nac,implicit --jobs 2 --seed 100",
+    "multi_tier_4": "chamfer sweep tasks/multi_tier.yaml --trials 4 --controller nac,implicit --jobs 2 --seed 100",
+    "peg_in_hole": "chamfer sweep tasks/peg_in_hole.yaml --trials 30 --controller nac,implicit --jobs 2 --seed 100",
 }
-SMALL = ("sun_gear", "forward_clutch")
+# the ones `--check` re-runs by default: minutes of CPU, not hours
+SMALL = ("identify_0", "sun_gear", "forward_clutch", "keyed_maze")
 
 
 def command(name: str) -> str:
-    return f"chamfer {TABLES[name]}"
+    return TABLES[name]
 
 
 def run(name: str) -> str:
@@ -52,10 +57,42 @@ def run(name: str) -> str:
     if out.returncode not in (0, 1):         # 1: a check beyond its limits, still a table
         sys.stderr.write(out.stderr)
         raise SystemExit(f"{command(name)}: exit {out.returncode}")
-    lines = out.stdout.splitlines()
+    return table_of(out.stdout)
+
+
+def table_of(text: str) -> str:
+    lines = text.splitlines()
     start = next((i for i, line in enumerate(lines) if line.startswith("controller")), 0)
     return "\n".join(line.rstrip() for line in lines[start:] if line.strip()
                      and not line.startswith("results "))
+
+
+def logged(name: str, text: str) -> str:
+    """The table this script printed under ``name``'s command in a log of its output."""
+    lines = text.splitlines()
+    if command(name) not in lines:
+        raise SystemExit(f"no `{command(name)}` in the log")
+    start = lines.index(command(name)) + 1
+    end = next((i for i in range(start, len(lines)) if not lines[i].strip()), len(lines))
+    return "\n".join(lines[start:end])
+
+
+def scenarios(paths: list[str], jobs: int = 2) -> int:
+    """Every scenario of the task files under ``paths``: seeds passed (the expectations and
+    the truth's audit), its slowest seed's simulated time and its ``time_below`` bound,
+    the figures `time_below` is set from (1.5 x the slowest seed)."""
+    from chamfer.testing import collect, execute, load, rows_of
+
+    cases, _ = collect(paths)
+    rows = rows_of(cases, execute(cases, jobs))
+    print(f"{'scenario':44s} {'passed':>7s} {'slowest':>9s} {'time_below':>10s}")
+    for row in rows:
+        scenario = next(s for s in load(row.case.path).scenarios if s.name == row.case.scenario)
+        bound = scenario.expect.time_below
+        slowest = max((r.sim_time for r in row.results if not r.error), default=float("nan"))
+        print(f"{row.case.id:44s} {row.passed:3d}/{len(row.results):<3d} {slowest:7.2f} s "
+              + (f"{bound:8.0f} s" if bound is not None else f"{'-':>10s}"))
+    return 0 if all(row.ok for row in rows) else 1
 
 
 def _block(name: str) -> re.Pattern:
@@ -86,10 +123,16 @@ def write(name: str, table: str) -> None:
 def main() -> int:
     ap = argparse.ArgumentParser(description="the results tables of docs/results.md")
     ap.add_argument("names", nargs="*", help=f"tables ({', '.join(TABLES)}); none: the small ones")
+    ap.add_argument("--scenarios", nargs="+", metavar="PATH",
+                    help="print every scenario's seeds passed, slowest seed and time_below")
+    ap.add_argument("--from", dest="source", metavar="LOG",
+                    help="with --write: the table from a log of this script's output, not a new run")
     ap.add_argument("--list", action="store_true")
     ap.add_argument("--write", action="store_true", help="put the new tables in docs/results.md")
     ap.add_argument("--check", action="store_true", help="exit 1 when a re-run differs from the page")
     a = ap.parse_args()
+    if a.scenarios:
+        return scenarios(a.scenarios)
     if a.list:
         for name in TABLES:
             print(f"{name:20s} {command(name)}")
@@ -100,7 +143,7 @@ def main() -> int:
         ap.error(f"unknown table {unknown[0]!r} (known: {', '.join(TABLES)})")
     status = 0
     for name in names:
-        table = run(name)
+        table = logged(name, Path(a.source).read_text()) if a.source else run(name)
         print(f"{command(name)}\n{table}\n", flush=True)
         if a.check:
             old = committed(name)
