@@ -23,7 +23,8 @@ import numpy as np
 
 from chamfer.automata import Executor, compile_task
 from chamfer.controllers import REGISTRY as CONTROLLERS
-from chamfer.controllers import Kinematics, TaskFrame
+from chamfer.controllers import TaskFrame
+from chamfer.controllers.scara_kinematics import task_kinematics
 from chamfer.controllers.switch import Switch
 from chamfer.hardware import ROBOTS
 from chamfer.robots import resolve
@@ -165,7 +166,7 @@ class Run:
         self.frame, self.scene, start = task_world(task, self.seed, scene_params, self.robot_name)
         self.robot = ROBOTS[self.robot_name](self.scene, start, **({"link": link} if link else {}))
         r, model = self.robot, self.robot.model
-        self.kin = Kinematics(model, r.tool_frame, r.axis_rows, self.frame)
+        self.kin = task_kinematics(model, r.tool_frame, r.axis_rows, self.frame)
         program = compile_task(task)
         for var, param in task.scene_variables.items():  # the scene as built, not as written
             program.variables[var] = self.scene.params[param]
@@ -240,7 +241,7 @@ class Run:
                 t1 = clock()
                 kin.update(state.q, state.dq)
                 t2 = clock()
-                sense.update(state.t, kin.pose, kin.velocity, state.wrench, state.q, kin.J)
+                sense.update(state.t, kin.pose_values, kin.velocity_values, state.wrench, state.q, kin.J_values)
                 t3 = clock()
                 # the robot's own fault first (a lost link): its readings are stale then
                 reason = robot.fault or safety.check(signals, state.q, state.dq, sense.raw)
@@ -250,7 +251,7 @@ class Run:
                 if ex.final:
                     behaviour = hold.behaviour(kin.pose)
                 else:
-                    behaviour = ex.tick(signals, kin.pose)
+                    behaviour = ex.tick(signals, kin.pose_values)
                     reason = guard.behaviour(behaviour, ex.state)
                     if reason:  # never handed on: the robot holds where it is
                         ex.fault(reason, state.t)

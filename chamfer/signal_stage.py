@@ -101,8 +101,8 @@ class SignalStage:
         """The signals of this tick; ``w``: the filtered wrench as a list, if at hand."""
         s = self.signals
         s["t"] = t
-        s.update(zip(self.axes, np.asarray(pose, float).tolist()))
-        s.update(zip(self._vel, np.asarray(velocity, float).tolist()))
+        s.update(zip(self.axes, pose if type(pose) is list else np.asarray(pose, float).tolist()))
+        s.update(zip(self._vel, velocity if type(velocity) is list else np.asarray(velocity, float).tolist()))
         if w is None:
             w = self.wrench.tolist()
         s.update(zip(WRENCH, w))
@@ -133,7 +133,7 @@ class _WristRoom:
         k = self.wrist
         if k is None:
             return
-        rate = J.item(self.rz, k)
+        rate = J[self.rz][k] if type(J) is list else J.item(self.rz, k)
         if rate == 0.0:  # the wrist no longer turns the tool (a singular pose)
             signals["rz_room_up"] = signals["rz_room_down"] = 0.0
             return

@@ -111,6 +111,11 @@ class Controller(ABC):
             per_axis(torque_rate, model.nv, "torque_rate") * dt)
         self._last_tau: np.ndarray | None = None
         self.n_axes = len(kin.rows)
+        # an arm whose joints all turn about or slide along the vertical (a SCARA) carries
+        # its weight on the vertical strokes alone, the same at every pose: computed once
+        self._gravity = (pin.computeGeneralizedGravity(model, model.createData(), pin.neutral(model)).copy()
+                         if vertical_axes(model) else None)
+        self._gravity_values = None if self._gravity is None else self._gravity.tolist()
 
     def reset(self, q: np.ndarray, dq: np.ndarray) -> None:
         """Start from the robot's present state (at t = 0 and when switching laws)."""
@@ -128,7 +133,15 @@ class Controller(ABC):
         return None
 
     def gravity(self, q: np.ndarray) -> np.ndarray:
+        if self._gravity is not None:
+            return self._gravity.copy()
         return pin.computeGeneralizedGravity(self.model, self.data, q)
+
+    def gravity_values(self, q: np.ndarray) -> list:
+        """``gravity`` as a list (for a law that stays in plain floats)."""
+        if self._gravity_values is not None:
+            return self._gravity_values
+        return pin.computeGeneralizedGravity(self.model, self.data, q).tolist()
 
     def friction_compensation(self, tau: np.ndarray, dq: np.ndarray,
                               load: np.ndarray | None = None) -> np.ndarray:
@@ -198,6 +211,20 @@ class Controller(ABC):
                            last + self._max_step, out=tau)
             self._last_tau = tau.copy()
         return tau
+
+
+def vertical_axes(model: pin.Model) -> bool:
+    """Gravity along -z and every joint turning about or sliding along z, placed without
+    a tilt: then no turning joint feels the weight (its moment about a vertical axis is
+    zero) and each stroke carries the weight below it, whatever the pose (exactly: the
+    rotations about z leave the vertical force untouched, term for term)."""
+    g = model.gravity.linear.tolist()
+    if g[0] != 0.0 or g[1] != 0.0:
+        return False
+    if any(j.shortname() not in ("JointModelRZ", "JointModelPZ") for j in model.joints[1:]):
+        return False
+    return all(p.rotation[2].tolist() == [0.0, 0.0, 1.0] and p.rotation[:, 2].tolist() == [0.0, 0.0, 1.0]
+               for p in model.jointPlacements[1:])
 
 
 def sign(x: float) -> float:

@@ -97,6 +97,32 @@ class Kinematics:
             self.pose[i] = a + 2 * math.pi * round((self.pose.item(i) - a) / (2 * math.pi))
         self.J.dot(dq, out=self.velocity)
 
+    def follow(self, other) -> None:
+        """Keep rz continuous with ``other``'s last pose (another evaluation of this arm)."""
+        self.pose[:] = other.pose
+
+    # The list forms of the closed form (controllers/scara_kinematics.py), for laws and
+    # stages that stay in plain floats.
+    @property
+    def pose_values(self) -> list:
+        return self.pose.tolist()
+
+    @property
+    def velocity_values(self) -> list:
+        return self.velocity.tolist()
+
+    @property
+    def J_values(self) -> list:
+        return self.J.tolist()
+
+    def J_dot(self, v) -> list:
+        """J v, as a list."""
+        return self.J.dot(v).tolist()
+
+    def JT_dot(self, f) -> list:
+        """Jᵀ f, as a list."""
+        return self.J.T.dot(f).tolist()
+
 
 class JointTarget:
     """A joint configuration that follows a task-space target (closed-loop IK).

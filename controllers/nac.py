@@ -20,11 +20,13 @@ gives the original eq. 4.1.
 
 from __future__ import annotations
 
+from math import tanh
+
 import numpy as np
 import pinocchio as pin
 
 from .base import Controller, Param
-from .kinematics import Kinematics
+from .scara_kinematics import task_kinematics
 
 
 class NAC(Controller):
@@ -50,7 +52,7 @@ class NAC(Controller):
         if springs not in ("model", "robot"):
             raise ValueError("springs must be 'model' (eq. 4.5) or 'robot' (eq. 4.1)")
         self.springs = springs
-        self.model_kin = Kinematics(model, kin.fid, tuple(kin.rows), kin.frame)
+        self.model_kin = task_kinematics(model, kin.fid, tuple(kin.rows), kin.frame)
         self.servo_bandwidth = servo_bandwidth
         self.servo_damping = servo_damping
         # Coulomb feed-forward F·sign(ω_model), smoothed below friction_velocity (rad/s, m/s)
@@ -80,9 +82,9 @@ class NAC(Controller):
     def model_pose(self):
         return np.array(self._model_pose)
 
-    def _model_kinematics(self, q, lead: list) -> tuple[list, list, np.ndarray]:
-        """Task pose and velocity (as lists) and Jacobian of the model (``lead`` =
-        q_model - q, a list).
+    def _model_kinematics(self, lead: list, dq_model: list):
+        """Task pose and velocity (as lists) of the model, and the kinematics whose
+        Jacobian is the model's (``lead`` = q_model - q).
 
         The robot tracks the model under stiff PD (on the default task the model leads by
         0.8 mrad median, 2 mrad at most), so the model's kinematics follow from the robot's
@@ -90,39 +92,38 @@ class NAC(Controller):
         v_m = J dq_m, J_m = J. What that neglects is O(|q_m - q|^2 * arm length): 2e-5 m
         at the 5 mrad default of exact_model_lead, 0.04 N through a 2000 N/m spring.
         Beyond it (a jam, a saturated motor) they are evaluated exactly. Saves a second
-        pinocchio evaluation per tick, the largest cost of the law.
+        evaluation of the kinematics per tick.
         """
         kin = self.kin
         if max(lead) > self.exact_model_lead or -min(lead) > self.exact_model_lead:
             mk = self.model_kin
             # rz is kept continuous against the last pose it computed: seed it with the
             # robot's, or a model evaluated rarely reads a turn of 200° as -160°
-            mk.pose[:] = kin.pose
+            mk.follow(kin)
             mk.update(self.q_model, self.dq_model)
-            return mk.pose.tolist(), mk.velocity.tolist(), mk.J
-        J = kin.J
-        return ([p + d for p, d in zip(kin.pose.tolist(), J.dot(lead).tolist())],
-                J.dot(self.dq_model).tolist(), J)
+            return mk.pose_values, mk.velocity_values, mk
+        return [p + d for p, d in zip(kin.pose_values, kin.J_dot(lead))], kin.J_dot(dq_model), kin
 
     def compute(self, q, dq, wrench, behaviour, load=None):
-        # In plain floats over lists wherever the arithmetic is elementwise (the same
-        # operations in the same order as the array form: a handful of joints, where
-        # each numpy call costs more than its arithmetic); the products with matrices
-        # stay numpy's (ndarray.dot: the BLAS call of @ with less dispatch).
-        dt, qv = self.dt, q.tolist()
-        lead = [a - b for a, b in zip(self.q_model.tolist(), qv)]
-        pose_m, vel_m, J_m = self._model_kinematics(q, lead)
+        # In plain floats over lists wherever the arithmetic is elementwise (a handful of
+        # joints, where each numpy call costs more than its arithmetic); the Jacobian's
+        # products are the kinematics' own (closed form on a SCARA), the model's inverse
+        # mass matrix pinocchio's.
+        dt, qv, kin = self.dt, q.tolist(), self.kin
+        qm, dqm = self.q_model.tolist(), self.dq_model.tolist()
+        lead = [a - b for a, b in zip(qm, qv)]
+        pose_m, vel_m, mk = self._model_kinematics(lead, dqm)
         self._model_pose = pose_m
         if self.springs == "model":
             f_vir = behaviour.virtual_force_values(pose_m, vel_m)
         else:
-            f_vir = behaviour.virtual_force_values(self.kin.pose.tolist(), self.kin.velocity.tolist())
+            f_vir = behaviour.virtual_force_values(kin.pose_values, kin.velocity_values)
 
         # Model dynamics (4.2)-(4.3), integrated semi-implicitly (velocity first).
         Minv = pin.computeMinverse(self.model, self.data, self.q_model)
-        acc = Minv.dot(J_m.T.dot([f + w for f, w in zip(f_vir, wrench.tolist())])).tolist()
-        dqm = [v + a * dt for v, a in zip(self.dq_model.tolist(), acc)]
-        qm = [x + v * dt for x, v in zip(self.q_model.tolist(), dqm)]
+        acc = Minv.dot(mk.JT_dot([f + w for f, w in zip(f_vir, wrench.tolist())])).tolist()
+        dqm = [v + a * dt for v, a in zip(dqm, acc)]
+        qm = [x + v * dt for x, v in zip(qm, dqm)]
         # Anti wind-up: a robot held back (a jam, a saturated motor) must not let the
         # model run away, or it would lunge when released.
         lead = [a - b for a, b in zip(qm, qv)]
@@ -133,10 +134,11 @@ class NAC(Controller):
         self.q_model[:] = qm
         self.dq_model[:] = dqm
 
-        # Robot servo (4.4).
-        ff = self.kin.J.T.dot(f_vir).tolist()
-        fric = np.tanh(self.dq_model * self._inv_friction_velocity).tolist()
-        g = self.gravity(q).tolist()
+        # Robot servo (4.4): Coulomb feed-forward F tanh(w_model / friction_velocity)
+        ff = kin.JT_dot(f_vir)
+        inv = self._inv_friction_velocity
+        g = self.gravity_values(q)
+        fric = np.tanh(self.dq_model * inv).tolist()
         tau = [kp * x + kv * (w - v) + f + fr * th + gk
                for kp, x, kv, w, v, f, fr, th, gk in zip(
                    self._kp, lead, self._kv, dqm, dq.tolist(), ff, self._friction, fric, g)]

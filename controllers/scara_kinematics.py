@@ -1,0 +1,164 @@
+"""The tool's task-frame kinematics of a SCARA in closed form, in plain floats.
+
+A SCARA's joints all turn about, or slide along, the vertical (004 ch. 2: the AdeptOne's
+j1, j2 and j4 turn about z, j3 strokes the quill), so its forward kinematics and
+Jacobian are a few sines and cosines:
+
+    o1 = t1,  o2 = o1 + Rz(q1) t2,  o4 = o2 + Rz(q1+q2) t3 + (0, 0, q3) + Rz(q1+q2) t4
+    p  = o4 + Rz(q1+q2+q4) t_tool,   yaw = q1 + q2 + q4 + yaw_tool
+    J[:, k] = (z x (p - o_k), z) for a turning joint, (z, 0) for the stroke
+
+with t_k the joint placements of the pinocchio model and t_tool the tool frame's. The
+run loop evaluates this once a tick, and under NAC the model's too now and then: one
+pinocchio call and four small numpy products cost more than the arithmetic. Pinocchio
+stays the reference (tests/test_controllers_kinematics.py checks the two agree to
+1e-12) and the fallback for any other arm (``Kinematics``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+
+from .kinematics import Kinematics, TaskFrame
+
+_SCARA = ("JointModelRZ", "JointModelRZ", "JointModelPZ", "JointModelRZ")
+_TASK_ROWS = [0, 1, 2, 5]  # x, y, z, rz
+
+
+def is_scara(model: pin.Model, tool_frame: int, rows, frame: TaskFrame | None = None) -> bool:
+    """The closed form applies: joints j1..j4 turn, turn, stroke, turn about z in a
+    serial chain, every joint placement and the tool frame's unrotated, the task axes
+    x, y, z, rz and the task frame not turned (a turned one would take numpy's products
+    of the rotation, whose rounding the closed form does not repeat)."""
+    if model.nq != 4 or model.nv != 4 or list(rows) != _TASK_ROWS:
+        return False
+    if frame is not None and frame.yaw != 0.0:
+        return False
+    if tuple(j.shortname() for j in model.joints[1:]) != _SCARA or list(model.parents[1:]) != [0, 1, 2, 3]:
+        return False
+    f = model.frames[tool_frame]
+    eye = np.eye(3).tolist()
+    return (f.parentJoint == 4 and f.placement.rotation.tolist() == eye
+            and all(p.rotation.tolist() == eye for p in model.jointPlacements[1:]))
+
+
+class ScaraTaskKinematics:
+    """``Kinematics`` of a SCARA (``is_scara``) in closed form: the same ``pose``,
+    ``velocity`` and ``J`` (arrays, reused between calls) and their list forms
+    ``pose_values``, ``velocity_values`` and ``J_values`` (a list of rows), for laws
+    that stay in plain floats. ``J6`` and ``placement`` (rarely read) come from
+    pinocchio on demand."""
+
+    def __init__(self, model: pin.Model, tool_frame: int, rows: tuple[int, ...],
+                 frame: TaskFrame | None = None):
+        self.model = model
+        self.data = model.createData()
+        self.fid = tool_frame
+        self.rows = list(rows)
+        self.frame = frame or TaskFrame()
+        # the arrays are written from the lists when read (most ticks nobody does)
+        self._pose, self._velocity, self._J = np.zeros(4), np.zeros(4), np.zeros((4, 4))
+        self._stale = False
+        self._t = [p.translation.tolist() for p in model.jointPlacements[1:]]
+        self._tool = model.frames[tool_frame].placement.translation.tolist()
+        self._origin = self.frame.origin.tolist()
+        self._q = [0.0] * 4
+        self.pose_values = [0.0] * 4
+        self.velocity_values = [0.0] * 4
+        # the stroke lifts the tool, nothing else does; each turning joint turns it by its angle
+        self.J_values = [[0.0] * 4, [0.0] * 4, [0.0, 0.0, 1.0, 0.0], [1.0, 1.0, 0.0, 1.0]]
+
+    def update(self, q: np.ndarray, dq: np.ndarray) -> None:
+        # pinocchio's own operations in its order (oMi = oMi-1 * placement * joint), the
+        # products with its exact zeros and ones left out: the same numbers to the bit
+        q1, q2, q3, q4 = self._q = q.tolist()
+        d1, d2, d3, d4 = dq.tolist()
+        (p1x, p1y, _), (ax, ay, az), (bx, by, bz), (cx, cy, cz) = self._t
+        tx, ty, tz = self._tool
+        c1, s1, c2, s2, c4, s4 = math.cos(q1), math.sin(q1), math.cos(q2), math.sin(q2), math.cos(q4), math.sin(q4)
+        p2x, p2y = p1x + (c1 * ax - s1 * ay), p1y + (s1 * ax + c1 * ay)    # j2's axis
+        r00, r01 = c1 * c2 - s1 * s2, c1 * -s2 - s1 * c2                    # Rz(q1) Rz(q2)
+        r10, r11 = s1 * c2 + c1 * s2, s1 * -s2 + c1 * c2
+        p3x, p3y = p2x + (r00 * bx + r01 * by), p2y + (r10 * bx + r11 * by)  # the stroke's
+        p4x, p4y = p3x + (r00 * cx + r01 * cy), p3y + (r10 * cx + r11 * cy)  # j4's axis
+        R00, R01 = r00 * c4 + r01 * s4, r00 * -s4 + r01 * c4                # ... Rz(q4)
+        R10, R11 = r10 * c4 + r11 * s4, r10 * -s4 + r11 * c4
+        px, py = p4x + (R00 * tx + R01 * ty), p4y + (R10 * tx + R11 * ty)  # the tool point
+        pz = (((self._t[0][2] + az) + (bz + q3)) + cz) + tz  # the stroke's q3 in its placement
+        # x and y rows: z x (p - o_k) for the turning joints (the stroke moves only z)
+        jx = [p1y - py, p2y - py, 0.0, p4y - py]
+        jy = [px - p1x, px - p2x, 0.0, px - p4x]
+        J = self.J_values
+        J[0], J[1] = jx, jy
+        # rz continuous through ±180°: the turn nearest the last pose (Kinematics.update)
+        a = math.atan2(R10, R00)
+        rz = a + 2 * math.pi * round((self.pose_values[3] - a) / (2 * math.pi))
+        ox, oy, oz = self._origin
+        self.pose_values = [px - ox, py - oy, pz - oz, rz]
+        self.velocity_values = self.J_dot((d1, d2, d3, d4))
+        self._stale = True
+
+    def J_dot(self, v) -> list:
+        """J v, as a list: numpy's pairwise order ((J0 v0 + J2 v2) + (J1 v1 + J3 v3)),
+        its products with the zeros and ones of the stroke's and the turns' columns
+        left out (the same numbers)."""
+        v1, v2, v3, v4 = v
+        jx, jy = self.J_values[0], self.J_values[1]
+        return [jx[0] * v1 + (jx[1] * v2 + jx[3] * v4), jy[0] * v1 + (jy[1] * v2 + jy[3] * v4), v3, v1 + (v2 + v4)]
+
+    def JT_dot(self, f) -> list:
+        """Jᵀ f, as a list: numpy's order (J0 f0 + J2 f2) + (J1 f1 + J3 f3), as J's zeros
+        and ones reduce its fused products."""
+        f1, f2, f3, f4 = f
+        jx, jy = self.J_values[0], self.J_values[1]
+        return [jx[0] * f1 + (jy[0] * f2 + f4), jx[1] * f1 + (jy[1] * f2 + f4), f3, jx[3] * f1 + (jy[3] * f2 + f4)]
+
+    def follow(self, other) -> None:
+        """Keep rz continuous with ``other``'s last pose (another evaluation of this arm)."""
+        self.pose_values = list(other.pose_values)
+
+    def _sync(self) -> None:
+        self._pose[:] = self.pose_values
+        self._velocity[:] = self.velocity_values
+        self._J[:] = self.J_values
+        self._stale = False
+
+    @property
+    def pose(self) -> np.ndarray:
+        if self._stale:
+            self._sync()
+        return self._pose
+
+    @property
+    def velocity(self) -> np.ndarray:
+        if self._stale:
+            self._sync()
+        return self._velocity
+
+    @property
+    def J(self) -> np.ndarray:
+        if self._stale:
+            self._sync()
+        return self._J
+
+    @property
+    def J6(self) -> np.ndarray:
+        """The whole spatial Jacobian (world axes) at the last q, from pinocchio."""
+        return pin.computeFrameJacobian(self.model, self.data, np.array(self._q), self.fid,
+                                        pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+
+    @property
+    def placement(self):
+        """The tool frame's placement (world) at the last q, from pinocchio."""
+        pin.framesForwardKinematics(self.model, self.data, np.array(self._q))
+        return self.data.oMf[self.fid]
+
+
+def task_kinematics(model: pin.Model, tool_frame: int, rows: tuple[int, ...],
+                    frame: TaskFrame | None = None) -> Kinematics:
+    """The closed form for a SCARA, pinocchio's ``Kinematics`` for any other arm."""
+    cls = ScaraTaskKinematics if is_scara(model, tool_frame, rows, frame) else Kinematics
+    return cls(model, tool_frame, rows, frame)

@@ -1,0 +1,85 @@
+"""The SCARA's closed-form kinematics against pinocchio's, and its gravity load at any pose."""
+
+import math
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from chamfer.controllers import Kinematics, TaskFrame
+from chamfer.controllers.base import vertical_axes
+from chamfer.controllers.nac import NAC
+from chamfer.controllers.scara_kinematics import ScaraTaskKinematics, is_scara, task_kinematics
+from chamfer.hardware import describe_adeptone
+from chamfer.scenes import build_scene
+
+ORIGIN = (0.55, 0.25, 0.40)
+ROWS = (0, 1, 2, 5)
+
+
+@pytest.fixture(scope="module")
+def adeptone():
+    d = describe_adeptone(build_scene("peg_in_hole", {}, 3, ORIGIN))
+    return d.model, d.tool_frame
+
+
+def _states(n, seed=0):
+    rng = np.random.default_rng(seed)
+    for k in range(n):
+        q = rng.uniform(-3.0, 3.0, 4)
+        q[2] *= 0.05  # the stroke: centimetres
+        dq = np.zeros(4) if k % 7 == 0 else rng.normal(size=4)
+        yield q, dq, rng.normal(size=4).tolist()
+
+
+def test_the_closed_form_gives_pinocchio_s_numbers_to_the_bit(adeptone):
+    model, fid = adeptone
+    frame = TaskFrame(ORIGIN)
+    ref, closed = Kinematics(model, fid, ROWS, frame), task_kinematics(model, fid, ROWS, frame)
+    assert isinstance(closed, ScaraTaskKinematics)
+    for q, dq, v in _states(3000):
+        ref.update(q, dq)
+        closed.update(q, dq)
+        assert closed.pose_values == ref.pose.tolist()
+        assert closed.velocity_values == ref.velocity.tolist()
+        assert closed.J_values == ref.J.tolist()
+        assert closed.J_dot(v) == ref.J_dot(v) and closed.JT_dot(v) == ref.JT_dot(v)
+    # the arrays, when read, are the lists; J6 and the placement are pinocchio's own
+    assert closed.pose.tolist() == closed.pose_values and closed.J.tolist() == closed.J_values
+    assert np.abs(closed.J6 - ref.J6).max() < 1e-12
+    assert np.abs(closed.placement.homogeneous - ref.placement.homogeneous).max() < 1e-12
+
+
+def test_the_closed_form_within_1e_12_of_pinocchio_through_many_turns(adeptone):
+    """rz stays continuous the same way (the turn nearest the last pose), however far
+    the wrist has turned."""
+    model, fid = adeptone
+    ref, closed = Kinematics(model, fid, ROWS), ScaraTaskKinematics(model, fid, ROWS)
+    q = np.array([0.3, 1.2, 0.02, 0.0])
+    for q4 in np.linspace(0.0, 6 * math.pi, 400):
+        q[3] = q4
+        ref.update(q, np.ones(4))
+        closed.update(q, np.ones(4))
+        assert closed.pose == pytest.approx(ref.pose, abs=1e-12)
+    assert closed.pose[3] == pytest.approx(1.5 + 6 * math.pi, abs=1e-9)
+
+
+def test_other_arms_and_turned_task_frames_stay_on_pinocchio(adeptone):
+    model, fid = adeptone
+    assert is_scara(model, fid, ROWS)
+    assert not is_scara(model, fid, (0, 1, 2))                             # other task axes
+    assert not is_scara(model, fid, ROWS, TaskFrame(ORIGIN, 0.3))          # a turned task frame
+    arm = pin.buildSampleModelManipulator()
+    assert type(task_kinematics(arm, arm.nframes - 1, ROWS)) is Kinematics  # a 6-DOF arm
+
+
+def test_a_scara_s_gravity_load_is_the_same_at_every_pose(adeptone):
+    model, fid = adeptone
+    assert vertical_axes(model)
+    assert not vertical_axes(pin.buildSampleModelManipulator())
+    law = NAC(model, Kinematics(model, fid, ROWS), 1e-3, np.zeros(4), np.full(4, 100.0))
+    data = model.createData()
+    for q, _, _ in _states(500, seed=1):
+        g = pin.computeGeneralizedGravity(model, data, q)
+        assert law.gravity(q).tolist() == g.tolist() == law.gravity_values(q)
+    assert g[2] > 0.0 and g[[0, 1, 3]].tolist() == [0.0, 0.0, 0.0]
