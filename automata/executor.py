@@ -191,7 +191,7 @@ class Executor:
             att, vel = self._skill.update(t)
         if self._news:
             self._deliver()
-        return Behaviour(att, vel, self._stiff, self._damp, self._force, self._mask, self._no_acc)
+        return Behaviour(att, vel, self._stiff, self._damp, self._force, self._mask, self._no_acc, self._gains)
 
     def fault(self, reason: str, t: float) -> None:
         """Safety supervisor: go to ``fault`` from anywhere; recorded as an event. The
@@ -415,3 +415,4 @@ class Executor:
         else:
             self._force, self._mask = sp.force, sp.force_mask
         self._no_acc = np.zeros(len(self.axes))
+        self._gains = list(zip(self._stiff.tolist(), self._damp.tolist(), self._force.tolist(), self._mask.tolist()))

@@ -30,6 +30,10 @@ class Behaviour:
     force_axis: np.ndarray = field(default=None)  # bool mask
     # optional: the laws with inertia feed-forward (opspace, impedance_ff) use it
     attractor_acceleration: np.ndarray = field(default=None)
+    # optional: (stiffness, damping, force, force_axis) per axis as plain values, from
+    # whoever holds them fixed for a while (the executor, once per state), so that the
+    # tick does not convert them again; None: read from the arrays
+    gains: list | None = field(default=None, repr=False, compare=False)
 
     def __post_init__(self):
         if self.force_axis is None:
@@ -58,6 +62,10 @@ class Behaviour:
         """``virtual_force`` of plain lists, as a list (for a law that stays in floats)."""
         # axis by axis in plain floats: the array form's arithmetic in the same order, at a
         # third of its cost on a handful of axes
+        if self.gains is not None:
+            return [f - d * v if m else k * (a - p) + d * (av - v)
+                    for a, p, av, v, (k, d, f, m) in zip(
+                        self.attractor.tolist(), pose, self.attractor_velocity.tolist(), velocity, self.gains)]
         return [f - d * v if m else k * (a - p) + d * (av - v)
                 for a, p, av, v, k, d, f, m in zip(
                     self.attractor.tolist(), pose, self.attractor_velocity.tolist(), velocity,

@@ -44,6 +44,8 @@ class SignalStage:
             del signals["t_state"]  # the executor's own
         self.signals = signals
         self.R6t = None if rotation is None else np.asarray(rotation, float)
+        if self.R6t is not None and self.R6t.tolist() == np.eye(6).tolist():
+            self.R6t = None  # an unturned task frame: the reading is in task axes already
         self.alpha = None if cutoff is None else 1.0 - math.exp(-2 * math.pi * cutoff * dt)
         self.injector = Injector(inject, dt) if inject else None
         self.raw = np.zeros(6)      # this tick's reading in task axes, injected faults included
@@ -51,6 +53,7 @@ class SignalStage:
         self.contact = np.zeros(3)  # the filtered true force, while faults are injected
         self.peak = 0.0             # N, of the filtered contact force (without injected faults)
         self._vel = [velocity_name(a) for a in self.axes]
+        self._keys = (*self.axes, *self._vel, *WRENCH)  # filled together, each tick
         self._att = [attractor_name(a) for a in self.axes]
         self._room = _WristRoom(self.axes, joint_limits) if joint_limits is not None else None
 
@@ -101,11 +104,13 @@ class SignalStage:
         """The signals of this tick; ``w``: the filtered wrench as a list, if at hand."""
         s = self.signals
         s["t"] = t
-        s.update(zip(self.axes, pose if type(pose) is list else np.asarray(pose, float).tolist()))
-        s.update(zip(self._vel, velocity if type(velocity) is list else np.asarray(velocity, float).tolist()))
+        if type(pose) is not list:
+            pose = np.asarray(pose, float).tolist()
+        if type(velocity) is not list:
+            velocity = np.asarray(velocity, float).tolist()
         if w is None:
             w = self.wrench.tolist()
-        s.update(zip(WRENCH, w))
+        s.update(zip(self._keys, pose + velocity + w))
         s["f_norm"] = math.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
         if self._room is not None:
             self._room.fill(s, q, J)
