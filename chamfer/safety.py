@@ -70,7 +70,7 @@ class SafetySupervisor:
         if f > self.limits.max_force:
             return f"contact force {f:.1f} N above the limit {self.limits.max_force:.0f} N"
         if self._lo is not None:
-            if any(x < lo or x > hi for x, lo, hi in zip(qv, self._lo_v, self._hi_v)):
+            if _outside(qv, self._lo_v, self._hi_v):
                 out = (q < self._lo) | (q > self._hi)
                 k = int(np.argmax(out))
                 limit = self._joint_limits[1 if q[k] > self._hi[k] else 0][k]
@@ -99,3 +99,11 @@ class SafetySupervisor:
 
 
 _WRENCH = ("fx", "fy", "fz", "tx", "ty", "tz")
+
+
+def _outside(values, lo, hi) -> bool:
+    """Any value outside [lo, hi] (a loop: any() over a generator costs more here)."""
+    for x, a, b in zip(values, lo, hi):
+        if x < a or x > b:
+            return True
+    return False
