@@ -4,15 +4,17 @@ A SCARA's joints all turn about, or slide along, the vertical (004 ch. 2: the Ad
 j1, j2 and j4 turn about z, j3 strokes the quill), so its forward kinematics and
 Jacobian are a few sines and cosines:
 
-    o1 = t1,  o2 = o1 + Rz(q1) t2,  o4 = o2 + Rz(q1+q2) t3 + (0, 0, q3) + Rz(q1+q2) t4
-    p  = o4 + Rz(q1+q2+q4) t_tool,   yaw = q1 + q2 + q4 + yaw_tool
+    o1 = t1,  o2 = o1 + Rz(q1) t2,  o3 = o2 + R12 (t3 + (0, 0, q3)),  o4 = o3 + R12 t4
+    p  = o4 + R124 t_tool,  R12 = Rz(q1) Rz(q2),  R124 = R12 Rz(q4),  rz = atan2 of R124
     J[:, k] = (z x (p - o_k), z) for a turning joint, (z, 0) for the stroke
 
-with t_k the joint placements of the pinocchio model and t_tool the tool frame's. The
-run loop evaluates this once a tick, and under NAC the model's too now and then: one
-pinocchio call and four small numpy products cost more than the arithmetic. Pinocchio
-stays the reference (tests/test_controllers_kinematics.py checks the two agree to
-1e-12) and the fallback for any other arm (``Kinematics``).
+with t_k the joint placements of the pinocchio model and t_tool the tool frame's, in
+pinocchio's own order of operations (its products with exact zeros and ones left out),
+so the numbers are pinocchio's to the bit. The run loop evaluates this once a tick, and
+under NAC the model's too now and then: one pinocchio call and four small numpy products
+cost more than the arithmetic. Pinocchio stays the reference
+(tests/test_controllers_scara_kinematics.py) and the fallback for any other arm
+(``Kinematics``).
 """
 
 from __future__ import annotations

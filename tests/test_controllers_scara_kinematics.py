@@ -32,7 +32,7 @@ def _states(n, seed=0):
         yield q, dq, rng.normal(size=4).tolist()
 
 
-def test_the_closed_form_gives_pinocchio_s_numbers_to_the_bit(adeptone):
+def test_the_closed_form_gives_pinocchio_s_pose_and_jacobian_to_the_bit(adeptone):
     model, fid = adeptone
     frame = TaskFrame(ORIGIN)
     ref, closed = Kinematics(model, fid, ROWS, frame), task_kinematics(model, fid, ROWS, frame)
@@ -41,9 +41,12 @@ def test_the_closed_form_gives_pinocchio_s_numbers_to_the_bit(adeptone):
         ref.update(q, dq)
         closed.update(q, dq)
         assert closed.pose_values == ref.pose.tolist()
-        assert closed.velocity_values == ref.velocity.tolist()
         assert closed.J_values == ref.J.tolist()
-        assert closed.J_dot(v) == ref.J_dot(v) and closed.JT_dot(v) == ref.JT_dot(v)
+        # the products repeat this machine's OpenBLAS order; another CPU's kernel may sum
+        # in another (the last bit or two)
+        for a, b in ((closed.velocity_values, ref.velocity.tolist()), (closed.J_dot(v), ref.J_dot(v)),
+                     (closed.JT_dot(v), ref.JT_dot(v))):
+            assert a == pytest.approx(b, rel=1e-15, abs=1e-15)
     # the arrays, when read, are the lists; J6 and the placement are pinocchio's own
     assert closed.pose.tolist() == closed.pose_values and closed.J.tolist() == closed.J_values
     assert np.abs(closed.J6 - ref.J6).max() < 1e-12
