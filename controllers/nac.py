@@ -131,8 +131,8 @@ class NAC(Controller):
         if max(lead) > m or min(lead) < -m:
             qm = [b + (m if x > m else -m if x < -m else x) for x, b in zip(lead, qv)]
             lead = [a - b for a, b in zip(qm, qv)]
-        self.q_model[:] = qm
-        self.dq_model[:] = dqm
+        self.q_model = np.array(qm)  # new arrays: cheaper than writing the old ones in place
+        self.dq_model = np.array(dqm)
 
         # Robot servo (4.4): Coulomb feed-forward F tanh(w_model / friction_velocity)
         ff = kin.JT_dot(f_vir)
