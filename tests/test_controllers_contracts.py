@@ -313,3 +313,78 @@ def test_joint_target_follows_on_a_joint_whose_configuration_is_not_its_angle():
     for _ in range(20):
         target.track(np.array([0.3 * math.sin(0.5)]), np.zeros(1))
     assert math.atan2(target.q[1], target.q[0]) == pytest.approx(0.5, abs=1e-9)
+
+
+def test_nac_servo_is_critically_damped_at_its_bandwidth_on_each_joint():
+    """004 eq. 4.5's joint servo to the model: kp = h w², kv = 2 ζ h w with h the mass
+    matrix's diagonal where the law starts and w = 2π servo_bandwidth."""
+    model, kin, ctrl = law("nac", servo_bandwidth=6.0, servo_damping=0.8)
+    kin.update(Q0, np.zeros(2))
+    ctrl.reset(Q0, np.zeros(2))
+    h = np.diag(pin.crba(model, model.createData(), Q0))
+    w = 2 * math.pi * 6.0
+    np.testing.assert_allclose(ctrl.kp, h * w * w, rtol=1e-12)
+    np.testing.assert_allclose(ctrl.kv, 2 * 0.8 * h * w, rtol=1e-12)
+
+
+@pytest.mark.parametrize("lead", [(0.02, 0.01), (-0.01, -0.02), (0.02, -0.01), (1e-3, -1e-3)])
+def test_nac_model_kinematics_are_the_models_in_the_robots_task_frame(lead):
+    """The model's task pose: exact (its own kinematics, in the robot's turned and shifted
+    task frame) once it leads the robot by more than exact_model_lead on any joint, either
+    way; within it the robot's to first order, O(lead² · arm length)."""
+    from chamfer.controllers.kinematics import TaskFrame
+
+    model, fid, rows = two_link()
+    frame = TaskFrame(origin=(0.1, -0.3, 0.0), yaw=math.pi / 3)
+    kin = Kinematics(model, fid, rows, frame)
+    ctrl = REGISTRY["nac"](model, kin, DT, np.zeros(2), np.full(2, 1e6), exact_model_lead=5e-3)
+    q = Q0.copy()
+    kin.update(q, np.zeros(2))
+    ctrl.reset(q, np.zeros(2))
+    ctrl.q_model[:] = q + lead
+    pose, _, _ = ctrl._model_kinematics(q, list(lead))
+    truth = Kinematics(model, fid, rows, frame)
+    truth.update(q + lead, np.zeros(2))
+    exact = max(map(abs, lead)) > 5e-3
+    np.testing.assert_allclose(pose, truth.pose, rtol=0, atol=1e-12 if exact else 1e-5)
+
+
+@pytest.mark.parametrize("direction", [1.0, -1.0])
+def test_position_law_velocity_friction_follows_the_motion_not_the_torque(direction):
+    """friction_mode velocity (002 eq. 3.16): F sign(q̇) while moving, even where the
+    servo's torque is braking the joint."""
+    F = np.array([3.0, 2.0])
+    dq = direction * np.array([0.5, 0.4])
+
+    def tau(friction):
+        _, kin, ctrl = law("position", friction, friction_mode="velocity")
+        kin.update(Q0, np.zeros(2))
+        ctrl.reset(Q0, np.zeros(2))
+        beh = Behaviour(kin.pose.copy(), np.zeros(2), np.zeros(2), np.zeros(2), np.zeros(2))
+        kin.update(Q0, dq)
+        return ctrl.compute(Q0, dq, np.zeros(2), beh)
+
+    braking = tau((0.0, 0.0)) - pin.nonLinearEffects(two_link()[0], two_link()[0].createData(), Q0, dq)
+    assert np.all(np.sign(braking) == -np.sign(dq))  # the case is not degenerate
+    np.testing.assert_allclose(tau(F) - tau((0.0, 0.0)), F * np.sign(dq), rtol=1e-3)
+
+
+def test_impedance_ff_feeds_the_attractor_acceleration_forward_through_the_task_inertia():
+    """002 eq. 3.14: at rest on the attractor, an attractor acceleration a adds Jᵀ Λ a."""
+    model, kin, ctrl = law("impedance_ff")
+    kin.update(Q0, np.zeros(2))
+    ctrl.reset(Q0, np.zeros(2))
+    a = np.array([0.3, -0.2])
+
+    def tau(acc):
+        beh = Behaviour(kin.pose.copy(), np.zeros(2), np.full(2, 800.0), np.full(2, 40.0), np.zeros(2),
+                        attractor_acceleration=acc)
+        return ctrl.compute(Q0, np.zeros(2), np.zeros(2), beh)
+
+    lam, _ = ctrl.task_inertia(Q0, kin.J)
+    np.testing.assert_allclose(tau(a) - tau(np.zeros(2)), kin.J.T @ lam @ a, rtol=1e-9, atol=1e-12)
+
+
+def test_an_unknown_friction_mode_is_refused_naming_the_choices():
+    with pytest.raises(ValueError, match="friction_mode must be one of .*none.*torque"):
+        law("impedance", friction_mode="viscous")
