@@ -273,7 +273,11 @@ class RerunSink(Telemetry):
         # Preallocated rows: one sample is a handful of float copies.
         self._sig_keys = list(WRENCH) + list(axes) + [attractor_name(a) for a in axes]
         self._get_sig = itemgetter(*self._sig_keys)  # one C call instead of a comprehension
-        n, nb = self.batch, len(self._moving)
+        # MuJoCo's arrays are views of mjData's buffers, fixed for its life: a sample
+        # copies every body's pose whole (~1 µs) and the moving ones are picked per batch
+        # (picking them per sample, a fancy index, cost 15-20 µs).
+        self._xpos_live, self._xquat_live = (self._d.xpos, self._d.xquat) if sim is not None else (None, None)
+        n, nb = self.batch, (self._m.nbody if sim is not None else 0)
         self._t = np.zeros(n)
         self._tick = np.zeros(n, dtype=np.int64)
         self._wall = np.zeros(n)
@@ -361,8 +365,8 @@ class RerunSink(Telemetry):
         self._wall[i] = time.time()
         self._sig[i] = self._get_sig(signals)
         if self._d is not None:
-            self._xpos[i] = self._d.xpos[self._moving]
-            self._xquat[i] = self._d.xquat[self._moving]
+            self._xpos[i] = self._xpos_live
+            self._xquat[i] = self._xquat_live
         if self._model is not None:
             self._mpose[i] = self._model()
         self._n = i + 1
@@ -380,7 +384,7 @@ class RerunSink(Telemetry):
                  pa.array(self._tick[:n].copy()),
                  pa.array((self._wall[:n] * _NS).astype(np.int64), pa.timestamp("ns"))]
         sig = self._sig[:n].copy()
-        xpos, xquat = self._xpos[:n].copy(), xyzw(self._xquat[:n])
+        xpos, xquat = self._xpos[:n, self._moving], xyzw(self._xquat[:n, self._moving])
         mpose = self._mpose[:n].copy() if self._model is not None else None
         self._pending.append(lambda: self._send(index, self._signal_columns(sig)))
         self._pending.append(lambda: self._send(index, self._body_columns(xpos, xquat)))
