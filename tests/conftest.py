@@ -6,6 +6,8 @@ import os
 import shutil
 import tempfile
 
+import pytest
+
 _made: list[str] = []
 
 
@@ -20,3 +22,42 @@ def pytest_unconfigure(config):
         shutil.rmtree(d, ignore_errors=True)
         if os.environ.get("CHAMFER_CACHE_DIR") == d:
             del os.environ["CHAMFER_CACHE_DIR"]
+
+
+class UserData:
+    """The user's data directory of one test (``XDG_DATA_HOME`` and ``HOME`` in its
+    tmp_path, no ``$CHAMFER_CALIBRATION_DIR``), and what the installed package held
+    before: ``package_unchanged()`` says whether the package's files are as they were."""
+
+    def __init__(self, root):
+        from chamfer.hardware.calibration_files import package_root
+        from chamfer.scenes.base import HERE as scenes
+
+        self.calibration = root / "data" / "chamfer" / "calibration"
+        # In a checkout the package root is the repository: its hidden folders (.git, a
+        # CI's .venv of several GB) are no part of the package and are not read.
+        self.roots = (package_root(), scenes)
+        self.before = self._files()
+
+    def _files(self):
+        files = {}
+        for root in self.roots:
+            for folder, dirs, names in os.walk(root):
+                dirs[:] = sorted(d for d in dirs if not d.startswith(".") and d != "__pycache__")
+                for name in names:
+                    if not name.startswith("."):
+                        path = os.path.join(folder, name)
+                        with open(path, "rb") as f:
+                            files[path] = f.read()
+        return files
+
+    def package_unchanged(self) -> bool:
+        return self._files() == self.before
+
+
+@pytest.fixture
+def user_data(tmp_path, monkeypatch):
+    monkeypatch.setenv("XDG_DATA_HOME", str(tmp_path / "data"))
+    monkeypatch.setenv("HOME", str(tmp_path))
+    monkeypatch.delenv("CHAMFER_CALIBRATION_DIR", raising=False)
+    return UserData(tmp_path)

@@ -10,6 +10,8 @@ import pytest
 from chamfer.hardware.calibration import Sweep, fit_phase, fit_ratio_friction
 from chamfer.hardware.kinova import kinova_model, load_calibration
 
+from cli_helpers import chamfer
+
 
 # the rising leg and the falling one, as joint-4 angles: a symmetric sweep covers -90..90
 # deg both ways; an asymmetric one falls back only to -30 deg, so friction no longer
@@ -49,10 +51,21 @@ def test_ratio_and_friction_least_squares_on_the_models_gravity_torque(legs):
     assert fit_ratio_friction(model, [sw], ratio=1.9)[1] == pytest.approx(0.3, rel=1e-9)
 
 
-def test_calibrating_a_hidden_arm_recovers_it():
-    from chamfer.calibrate import LIMITS, errors, run_once
+ARM = 7  # the hidden arm calibrated below
 
-    arm, cal = run_once(7)
+
+@pytest.fixture(scope="module")
+def calibrated():
+    """`chamfer calibrate`'s plan on hidden arm ARM, run once for the tests below."""
+    from chamfer.calibrate import run_once
+
+    return run_once(ARM)
+
+
+def test_calibrating_a_hidden_arm_recovers_it(calibrated):
+    from chamfer.calibrate import LIMITS, errors
+
+    arm, cal = calibrated
     e = errors(cal, arm.truth)
     assert e["ratio"].max() < LIMITS["ratio"]
     assert e["friction"].max() < LIMITS["friction"]
@@ -75,3 +88,21 @@ def test_bad_calibration_file_is_one_clear_error(tmp_path):
         load_calibration(p)
     with pytest.raises(FileNotFoundError, match="chamfer calibrate"):
         load_calibration(tmp_path / "missing.yaml")
+
+
+def test_calibrate_writes_to_the_user_data_dir_not_the_package(calibrated, user_data, tmp_path, monkeypatch):
+    """`chamfer calibrate --robot kinova --seed ARM`: the file goes to the user's data
+    directory, the installed package is left as it was, and the package refuses to be
+    written into. The calibration is the one above (the same arm, the same sweeps)."""
+    from chamfer import calibrate
+    from chamfer.hardware.calibration_files import package_root
+
+    real = calibrate.run_once
+    monkeypatch.setattr(calibrate, "run_once",
+                        lambda seed, speed: calibrated if (seed, speed) == (ARM, 0.5) else real(seed, speed))
+    r = chamfer("calibrate", "--robot", "kinova", "--seed", ARM, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert user_data.package_unchanged()
+    assert [p.name for p in user_data.calibration.iterdir()] == ["kinova_calibration.yaml"]
+    r = chamfer("calibrate", "--out", package_root() / "scenes", cwd=tmp_path)
+    assert r.returncode == 2 and "read-only" in r.stderr

@@ -1,23 +1,18 @@
 """The `chamfer` command as a user meets it: exit codes, one-line errors, the summary."""
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
+
+from cli_helpers import chamfer, spawned
 
 ROOT = Path(__file__).parent.parent
 TASK = ROOT / "tasks" / "peg_in_hole.yaml"
 
 
-def chamfer(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "chamfer.cli", *map(str, args)],
-                          capture_output=True, text=True, cwd=cwd)
-
-
 def test_validate_accepts_the_default_task():
-    r = chamfer("validate", TASK)
+    r = spawned("validate", TASK)  # the command as a process: the entry point itself
     assert r.returncode == 0, r.stderr
     assert "ok" in r.stdout
 

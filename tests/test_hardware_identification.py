@@ -9,6 +9,8 @@ import pytest
 from chamfer.hardware.actuators import Actuator, ActuatorSet
 from chamfer.hardware.identification import fit_actuator, fit_inertia
 
+from cli_helpers import chamfer
+
 
 @pytest.mark.parametrize("true", [Actuator(3.0, 1.0, 0.0, 0.0), Actuator(0.0, 4 / 3, 0.0, 0.0),
                                   Actuator(0.0, 1.4815, 0.3, 4.3), Actuator(2.2, 0.9, 0.1, 0.0)])
@@ -40,18 +42,28 @@ def test_compensation_inverts_the_model():
     assert a.produced(a.command_for(d)) == pytest.approx(d, abs=1e-9)
 
 
-def test_the_shipped_files_are_what_identification_finds_on_their_arm():
+@pytest.fixture(scope="module")
+def shipped_arm():
+    """Identification of the arm the shipped files name (``chamfer identify``'s default
+    arm), run once for the tests below: (arm, robot, found, truth)."""
+    from chamfer.hardware.adeptone import load_identified
+    from chamfer.identify import run_once
+
+    arm = int(load_identified()["arm"])
+    return (arm, *run_once(arm))
+
+
+def test_the_shipped_files_are_what_identification_finds_on_their_arm(shipped_arm):
     """scenes/adeptone.yaml and its actuators file are `chamfer identify --robot
     adeptone`'s output on the arm they name: identifying that arm again (the same hidden
     draw, the same experiments) gives them back, and they lie within identification's
     stated accuracy (chamfer/identify.py ``check``) of the arm's truth."""
     from chamfer.hardware.adeptone import load_identified
     from chamfer.hardware.adeptone_plant import MOTORS
-    from chamfer.identify import run_once
 
     ident = load_identified()
     shipped = ActuatorSet.load(ident["path"].parent / ident["actuators_file"], MOTORS)
-    _, found, truth = run_once(int(ident["arm"]))
+    _, _, found, truth = shipped_arm
     assert found.friction == pytest.approx(ident["motor_friction"], rel=1e-3)
     assert found.gravity[2:] == pytest.approx(ident["motor_gravity"][2:], rel=1e-3)
     assert found.inertia == pytest.approx(ident["motor_inertia"], rel=1e-3)
@@ -64,3 +76,18 @@ def test_the_shipped_files_are_what_identification_finds_on_their_arm():
     for a, t in zip(found.actuators.actuators, truth["actuators"]):
         assert a.dead_band == pytest.approx(t.dead_band, abs=0.2)
         assert a.scale == pytest.approx(t.scale, rel=0.02)
+
+
+def test_identify_writes_to_the_user_data_dir_not_the_package(shipped_arm, user_data, tmp_path, monkeypatch):
+    """`chamfer identify --robot adeptone` (its default arm, the shipped one): the files go
+    to the user's data directory and the installed package is left as it was. The
+    identification is the one above (the same arm, the same experiments)."""
+    from chamfer import identify
+
+    arm, *once = shipped_arm
+    real = identify.run_once
+    monkeypatch.setattr(identify, "run_once", lambda seed: tuple(once) if seed == arm else real(seed))
+    r = chamfer("identify", "--robot", "adeptone", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert user_data.package_unchanged()
+    assert sorted(p.name for p in user_data.calibration.iterdir()) == ["adeptone.yaml", "adeptone_actuators.yaml"]

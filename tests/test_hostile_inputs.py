@@ -15,8 +15,6 @@ import math
 import os
 import re
 import signal
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -31,6 +29,7 @@ from chamfer.safety import Limits
 from chamfer.scene_check import load
 
 import parts_cases
+from cli_helpers import chamfer
 
 BASE = """\
 name: hostile
@@ -443,8 +442,7 @@ RUNTIME = {
 @pytest.mark.parametrize("case", sorted(RUNTIME))
 def test_a_run_time_error_is_a_clean_fault_with_its_reason(case, tmp_path):
     p = _write(tmp_path, RUNTIME[case].replace("max_time: 20 s", "max_time: 0.4 s"))
-    r = subprocess.run([sys.executable, "-m", "chamfer.cli", "run", str(p), "--json"],
-                       capture_output=True, text=True, cwd=tmp_path, timeout=120)
+    r = chamfer("run", p, "--json", cwd=tmp_path)
     assert "Traceback" not in r.stderr, r.stderr
     assert r.returncode == 1, r.stderr
     out = json.loads(r.stdout, parse_constant=_no_nan)

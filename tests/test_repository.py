@@ -12,15 +12,12 @@ import pytest
 from chamfer.examples import catalogue, description, resolve, task_files
 from chamfer.statistical import RateReport, lower_bound, min_trials
 
+from cli_helpers import chamfer
+
 ROOT = Path(__file__).parent.parent
 TASK = ROOT / "tasks" / "peg_in_hole.yaml"
 # seed 16 draws the hole under the start: the peg drops in, a short run
 QUICK = "  - name: drop in\n    seeds: [16]\n    expect: {outcome: accept, time_below: 10 s, visited: [approach, accept]}\n"
-
-
-def chamfer(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "chamfer.cli", *map(str, args)],
-                          capture_output=True, text=True, cwd=cwd)
 
 
 def two_files(folder: Path, scenarios: str = QUICK) -> Path:
@@ -218,30 +215,6 @@ def test_statistical_scenario_in_chamfer_test(tmp_path):
 
 
 # -- results written where the user says --------------------------------------------------
-
-def _tree(root: Path) -> dict:
-    return {p: p.read_bytes() for p in sorted(root.rglob("*")) if p.is_file() and "__pycache__" not in p.parts}
-
-
-def test_identify_and_calibrate_write_to_the_user_data_dir_not_the_package(tmp_path):
-    from chamfer.hardware.calibration_files import package_root
-    from chamfer.scenes.base import HERE as SCENES
-
-    before = {**_tree(package_root()), **_tree(SCENES)}
-    env = {**__import__("os").environ, "XDG_DATA_HOME": str(tmp_path / "data"), "HOME": str(tmp_path)}
-    env.pop("CHAMFER_CALIBRATION_DIR", None)
-    for cmd in (("identify", "--robot", "adeptone"), ("calibrate", "--robot", "kinova")):
-        r = subprocess.run([sys.executable, "-m", "chamfer.cli", *cmd], capture_output=True, text=True,
-                           cwd=tmp_path, env=env)
-        assert r.returncode == 0, r.stderr
-    assert {**_tree(package_root()), **_tree(SCENES)} == before
-    out = tmp_path / "data" / "chamfer" / "calibration"
-    assert sorted(p.name for p in out.iterdir()) == ["adeptone.yaml", "adeptone_actuators.yaml",
-                                                     "kinova_calibration.yaml"]
-    # the package refuses to be written into
-    r = chamfer("calibrate", "--out", package_root() / "scenes", cwd=tmp_path)
-    assert r.returncode == 2 and "read-only" in r.stderr
-
 
 def test_run_reads_the_calibration_dir_it_is_given(tmp_path):
     (tmp_path / "kinova_calibration.yaml").write_text("ratio: [1, 1, 1]\nfriction: [0, 0, 0, 0, 0, 0]\n")
