@@ -2,8 +2,6 @@
 and the ``{robot: ...}`` values a task reads from it."""
 
 import math
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -13,6 +11,8 @@ from chamfer.automata.errors import TaskError
 from chamfer.automata.loader import load_task
 from chamfer.automata.robot_values import ROBOT_VALUES
 from chamfer.feasibility import check, measure, refused
+
+from cli_helpers import chamfer
 
 ROOT = Path(__file__).parent.parent
 TASKS = ROOT / "tasks"
@@ -175,17 +175,12 @@ def test_a_signal_dependent_parameter_is_not_guessed():
 
 def test_validate_robot_and_run_refuse_with_exit_2(tmp_path):
     path, line = variant(tmp_path, INSERT, INSERT.replace("-20 N", "-200 N"))
-
-    def chamfer(*args):
-        return subprocess.run([sys.executable, "-m", "chamfer.cli", *map(str, args)],
-                              capture_output=True, text=True, cwd=tmp_path)
-
-    r = chamfer("validate", path, "--robot", "kinova")
+    r = chamfer("validate", path, "--robot", "kinova", cwd=tmp_path)
     assert r.returncode == 2 and f"{path}:{line}:" in r.stderr and "Traceback" not in r.stderr
-    r = chamfer("run", path, "--robot", "adeptone", "--log", tmp_path / "ev.jsonl")
+    r = chamfer("run", path, "--robot", "adeptone", "--log", tmp_path / "ev.jsonl", cwd=tmp_path)
     assert r.returncode == 2 and f"{path}:{line}:" in r.stderr
     assert not (tmp_path / "ev.jsonl").exists()  # refused before anything moved
-    r = chamfer("validate", TASKS / "peg_in_hole.yaml", "--robot", "kinova", "--strict")
+    r = chamfer("validate", TASKS / "peg_in_hole.yaml", "--robot", "kinova", "--strict", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
 
 
