@@ -4,8 +4,9 @@
 the environment restored after it (``--calibration`` sets a variable). A spawned CLI
 costs two seconds of CPU for its interpreter and imports before it does anything; tests
 of what a command prints and returns get the same from this process. ``spawned`` is the
-user's own process (``python -m chamfer.cli``): kept for the tests of the entry point,
-the interpreter's start-up and the environment a process inherits."""
+user's own process (``python -m chamfer.cli``): kept for the tests of the entry point
+and of commands with worker processes (``--jobs 2``: a spawned worker starts from its
+parent's main module, which in this process is pytest's)."""
 
 from __future__ import annotations
 

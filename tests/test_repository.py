@@ -12,7 +12,7 @@ import pytest
 from chamfer.examples import catalogue, description, resolve, task_files
 from chamfer.statistical import RateReport, lower_bound, min_trials
 
-from cli_helpers import chamfer
+from cli_helpers import chamfer, spawned
 
 ROOT = Path(__file__).parent.parent
 TASK = ROOT / "tasks" / "peg_in_hole.yaml"
@@ -92,7 +92,8 @@ def test_chamfer_test_passes_a_folder_then_names_the_broken_expectation(tmp_path
     folder = two_files(tmp_path / "cell", QUICK + QUICK.replace("drop in", "drop in fast")
                        .replace("time_below: 10 s", "time_below: 0.5 s"))
     junit = tmp_path / "report.xml"
-    r = chamfer("test", folder, "--jobs", "2", "--junit", junit, cwd=tmp_path)
+    # worker processes: the command as its own process (a spawned worker starts from it)
+    r = spawned("test", folder, "--jobs", "2", "--junit", junit, cwd=tmp_path)
     assert r.returncode == 1, r.stdout + r.stderr
     fails = [l for l in r.stdout.splitlines() if l.startswith("FAIL")]
     assert len(fails) == 1
@@ -204,7 +205,7 @@ def test_statistical_scenario_in_chamfer_test(tmp_path):
     folder = two_files(tmp_path / "cell", "  - {name: robust, trials: 1, seed: 16, expect: "
                        "{success_rate: {at_least: 0.05, confidence: 0.9}, time_mean_below: 60 s}}\n"
                        "  - {name: too sure, trials: 1, seed: 16, expect: {success_rate: {at_least: 0.5}}}\n")
-    r = chamfer("test", folder, "--jobs", "2", cwd=tmp_path)
+    r = spawned("test", folder, "--jobs", "2", cwd=tmp_path)
     line = next(l for l in r.stdout.splitlines() if l.startswith("cell:robust:"))
     # one success: the bound is 1 - confidence
     assert "1/1 succeeded" in line and "bound 0.100" in line and "first-time-through 1.000" in line, r.stdout
