@@ -307,3 +307,27 @@ def test_a_threshold_is_strict_at_its_value():
     """``above: 8 N`` fires above 8 N, not at it; ``below: 2 N`` below 2 N, not at it."""
     assert feed(make("{signal: fz, above: 8 N}"), "fz", [0.0, 8.0, 8.0, 8.001]) == [False, False, False, True]
     assert feed(make("{signal: fz, below: 2 N}"), "fz", [5.0, 2.0, 2.0, 1.999]) == [False, False, False, True]
+
+
+def test_edge_rises_to_strictly_above_and_waits_for_its_hold():
+    """``rises_from: 2 N, to: 20 N`` fires above 20 N, not at it; with ``hold: 2 ms`` it
+    fires only once the signal has stayed past ``to`` for 2 ms."""
+    rise = make("{edge: fz, rises_from: 2 N, to: 20 N}")
+    assert feed(rise, "fz", [10, 1, 20, 20, 20.001]) == [False, False, False, False, True]
+    held = make("{edge: fz, falls_from: 8 N, to: 2 N, hold: 2 ms}")
+    assert feed(held, "fz", [0, 9, 1, 1, 1, 1]) == [False, False, False, False, True, False]
+
+
+def test_change_and_stall_lowpass_filter_every_signal_they_read():
+    """A change's ``lowpass`` filters its signal: at 10 Hz a step of 20 N reads a change
+    beyond 5 N after ln(4/3) / (2π·10 Hz) ≈ 4.6 ms. A stall's filters its force as well
+    as its speed: a force stepping to 30 N reads above 20 N after ln 3 / (2π·10 Hz) ≈
+    17.5 ms (the ticks at 5 ms and 18 ms after the step), where unfiltered both fire on
+    the step's tick."""
+    step = [0.0] + [20.0] * 40
+    assert feed(make("{change: fz, from: entry, beyond: 5 N}"), "fz", step).index(True) == 1
+    assert feed(make("{change: fz, from: entry, beyond: 5 N, lowpass: 10 Hz}"), "fz", step).index(True) == 5
+    spec = "{stall: vx, below: 1 mm/s, force: f_norm, above: 20 N%s}"
+    push = [0.0] + [30.0] * 40
+    assert feed(make(spec % ""), "f_norm", push, vx=0.0).index(True) == 1
+    assert feed(make(spec % ", lowpass: 10 Hz"), "f_norm", push, vx=0.0).index(True) == 18

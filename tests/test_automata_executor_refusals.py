@@ -161,6 +161,28 @@ CASES |= {
 }
 
 
+GAINS = "behaviour: {skill: press, params: {axis: z, force: -15 N}, stiffness: "
+
+CASES |= {  # a behaviour's stiffness as a constant expression, and a plain one past float range
+    "behaviour_stiffness_expression_not_positive": (
+        APPROACH, GAINS + "{x: '2000 N/m - 3000 N/m'}}", "'2000 N/m -",
+        "x stiffness must be positive, got '2000 N/m - 3000 N/m'"),
+    "behaviour_stiffness_not_finite": (
+        APPROACH, GAINS + "{x: 1e400 N/m}}", "1e400 N/m}",
+        "x stiffness: expected a finite value, got '1e400 N/m'"),
+    "edge_falls_from_of_another_kind": (
+        DETECTOR, DETECTOR + "\n  drop: {edge: fz, falls_from: 8 mm, to: 2 N}", "8 mm,",
+        "detector 'drop' falls_from expects force, got length"),
+}
+
+
+def test_a_constant_stiffness_expression_is_read_and_the_next_axis_too(tmp_path):
+    """A constant expression is folded to its SI value where it is written, and the axes
+    after it are read as well (each axis its own value)."""
+    path = edited(tmp_path, APPROACH, GAINS + "{x: '2 * 1000 N/m', y: 3000 N/m}}")
+    assert load_task(path).states["approach"].behaviour.stiffness == {"x": 2000.0, "y": 3000.0}
+
+
 def test_a_skill_parameters_place_is_its_value(tmp_path):
     """Each skill parameter's place, kept for the feasibility findings about it
     (chamfer/feasibility.py), is where its value is written."""
