@@ -120,15 +120,17 @@ states:
 scenarios:
   # `chamfer test tasks/sun_gear.yaml --robot kinova`: the kinova values where a value
   # is given per robot (bounds about 1.5x that robot's slowest seed).
-  # The nominal seeds take two paths on the AdeptOne: seed 2 drops straight into mesh
-  # from the approach, seeds 1 and 3 hunt first. Each is held to its own whole path
-  # (`paths`), so a false mesh's recovery (hunt, insert, hunt, insert) on any seed fails.
+  # The nominal seeds take two paths, the same on both robots (traced with `chamfer run
+  # tasks/sun_gear.yaml --scenario nominal --seed N --json [--robot kinova]`): seed 2
+  # drops straight into mesh from the approach, seeds 1 and 3 hunt first. Each is held
+  # to its own whole path (`paths`), so a false mesh's recovery (hunt, insert, hunt,
+  # insert) on any seed fails.
   - name: nominal
     seeds: [1, 2, 3]
     expect: {outcome: accept, time_below: {adeptone: 5 s, kinova: 3 s}, peak_force_below: 60 N,
              visited: [approach, accept],
-             paths: {adeptone: {1: [approach, hunt, insert, accept], 2: [approach, accept],
-                                3: [approach, hunt, insert, accept]}}}
+             paths: {1: [approach, hunt, insert, accept], 2: [approach, accept],
+                     3: [approach, hunt, insert, accept]}}
   - name: worst phase and play       # teeth tip on tip, every planet pushed in to its play
     seeds: [4]
     params: {phase_fraction: 0.5, radial_fraction: -1}

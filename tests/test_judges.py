@@ -153,15 +153,16 @@ def test_sun_gear_nominal_paths_fail_a_false_mesh_the_old_list_passed():
     old subsequence [approach, accept] passed a false mesh's recovery on every seed,
     each seed's own path fails it."""
     sc = next(s for s in load_task(REPO_TASKS / "sun_gear.yaml").scenarios if s.name == "nominal")
-    ex = sc.expect.on("adeptone")
     old = Expect(visited=["approach", "accept"])
     recovery = ["approach", "hunt", "insert", "hunt", "insert", "accept"]   # the false contact's path
-    assert sorted(ex.paths) == sc.seeds and ex.paths[2] == ["approach", "accept"]
-    for seed in sc.seeds:
-        assert unmet(old, _result(visited=recovery, seed=seed)) == []
-        assert any("exactly" in p for p in unmet(ex, _result(visited=recovery, seed=seed)))
-        assert unmet(ex, _result(visited=ex.paths[seed], seed=seed)) == []
-    assert sc.expect.on("kinova").paths == {}       # the Kinova's paths are not traced
+    for robot in ("adeptone", "kinova"):              # traced on each: the same paths
+        ex = sc.expect.on(robot)
+        assert sorted(ex.paths) == sc.seeds and ex.paths[2] == ["approach", "accept"]
+        for seed in sc.seeds:
+            assert unmet(old, _result(visited=recovery, seed=seed)) == []
+            assert any("exactly" in p for p in unmet(ex, _result(visited=recovery, seed=seed)))
+            assert unmet(ex, _result(visited=ex.paths[seed], seed=seed)) == []
+        assert any("seed 2's path" in p for p in unmet(ex, _result(visited=ex.paths[1], seed=2)))
 
 
 def test_keyed_maze_nominal_paths_fail_a_missed_backtrack_the_old_list_passed():
