@@ -197,7 +197,8 @@ def _variable_value(ctx: Ctx, m, k, name=None):
 
 def _looks_numeric(text: str) -> bool:
     t = text.strip().lstrip("+-")
-    if t.lower().split(" ")[0] in ("nan", "inf", "infinity"):  # a number, if not a finite one
+    # a number, if not a finite one; YAML's own spellings (.nan, .inf) with a unit too
+    if t.lower().split(" ")[0].removeprefix(".") in ("nan", "inf", "infinity"):
         return True
     return bool(t) and (t[0].isdigit() or t[0] == "." and t[1:2].isdigit())
 

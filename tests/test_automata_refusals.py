@@ -501,6 +501,8 @@ CASES |= {
         "variable 'depth': list longer than 1000 items"),
     "variable_nan_with_a_unit": (
         "  depth: 9 mm ", "  depth: nan mm ", "nan mm", "variable 'depth': expected a finite value, got 'nan mm'"),
+    "variable_yaml_nan_with_a_unit": (   # not a string: refused where written, not where used
+        "  depth: 9 mm ", "  depth: .nan mm ", ".nan mm", "variable 'depth': expected a value such as '30 N', got '.nan mm'"),
     "variable_unknown_scene_parameter": (
         "  depth: 9 mm ", "  depth: {scene: hole_diam} ", "hole_diam}",
         "variable 'depth': no scene parameter 'hole_diam' (scene params: peg_diameter, hole_diameter, "
