@@ -144,11 +144,11 @@ class Ctx:
         if kind == "torque":
             if abs(value) > self.max_torque:
                 raise self.val_loc(m, key).error(
-                    f"{what} {value:g} N·m is above the {self.max_torque:g} N·m the "
-                    f"{self.robot}'s wrist can exert")
+                    f"{what} {value:g} N·m: {abs(value):g} N·m is above the {self.max_torque:g} N·m "
+                    f"the {self.robot}'s wrist can exert")
         elif abs(value) > FORCE_LIMIT:
             raise self.val_loc(m, key).error(
-                f"{what} {value:g} N is above the safety limit of {FORCE_LIMIT:g} N")
+                f"{what} {value:g} N: {abs(value):g} N is above the safety limit of {FORCE_LIMIT:g} N")
 
     def expr(self, m, key, expect_kind=None, what: str | None = None):
         """Compile the expression at ``m[key]``; ``expect_kind`` (a kind or a tuple of

@@ -139,7 +139,7 @@ CASES |= {
         "controller of state 'accept' must be a name, got 3"),
     "skill_force_expression_above_the_limit": (  # a constant expression is checked as a value
         APPROACH, "behaviour: {skill: press, params: {axis: z, force: '-150 N * 2'}}", "'-150",
-        "press force -300 N is above the safety limit of 200 N"),
+        "press force -300 N: 300 N is above the safety limit of 200 N"),
     "skill_parameter_expression_not_positive": (
         APPROACH, "behaviour: {skill: spiral, params: {clearance: '1 mm - 2 mm', max_radius: 5 mm}}", "'1 mm",
         "spiral clearance must be positive, got '1 mm - 2 mm'"),

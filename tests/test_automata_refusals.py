@@ -148,7 +148,7 @@ CASES |= {
         "sweep direction: '+z' is not a direction (+x, -x, +y, -y)"),
     "torque_above_the_wrist": (  # under the 200 N force limit: checked as a torque
         APPROACH, "behaviour: {skill: press, params: {axis: rz, force: -150 N*m}}", "-150 N*m",
-        "press force -150 N·m is above the 4.394 N·m the adeptone's wrist can exert"),
+        "press force -150 N·m: 150 N·m is above the 4.394 N·m the adeptone's wrist can exert"),
     "substates_without_initial": (
         "  fault: {final: true}", "  fault: {final: true}\n  spare: {states: {s1: {}}}", "states: {s1",
         "state 'spare' has substates but no 'initial'"),
@@ -572,7 +572,7 @@ CASES |= {
         "name: peg-in-hole", "name: peg-in-hole\ndescription: [a]", "[a]", "description must be a string (one line)"),
     "behaviour_torque_above_the_wrist": (  # a behaviour's force on rz is a torque: the wrist's bound
         "force: -20 N}}", "force: -20 N}, force: {rz: -150 N*m}}", "-150 N*m",
-        "rz force -150 N·m is above the 4.394 N·m the adeptone's wrist can exert"),
+        "rz force -150 N·m: 150 N·m is above the 4.394 N·m the adeptone's wrist can exert"),
 }
 
 

@@ -1,4 +1,4 @@
-# expect: 13:49: press force -300 N is above the safety limit of 200 N
+# expect: 13:49: press force -300 N: 300 N is above the safety limit of 200 N
 robot: adeptone
 controller:
   type: nac
