@@ -126,10 +126,11 @@ class ScaraKinematics:
         into (-pi, pi]. Raises ValueError outside the workspace or joint ranges.
         """
         x, y, z, rz = map(float, pose)
+        where = f"the tool at ({x * 1e3:.1f}, {y * 1e3:.1f}, {z * 1e3:.1f}) mm, rz {math.degrees(rz):.1f} deg (world)"
         dx, dy = x - self.base_xy[0], y - self.base_xy[1]
         c2 = (dx * dx + dy * dy - self.a1 ** 2 - self.a2 ** 2) / (2 * self.a1 * self.a2)
         if not -1.0 <= c2 <= 1.0:
-            raise ValueError(f"pose {pose} out of reach")
+            raise ValueError(f"{where} is out of the arm's reach")
         q2 = math.acos(c2)
         q1 = math.atan2(dy, dx) - math.atan2(self.a2 * math.sin(q2), self.a1 + self.a2 * c2)
         q1 = math.remainder(q1, 2 * math.pi)
@@ -137,8 +138,12 @@ class ScaraKinematics:
         q4 = math.remainder(rz - q1 - q2, 2 * math.pi)
         q = np.array([q1, q2, q3, q4])
         lo, hi = np.array(self.lower), np.array(self.upper)
-        if np.any(q < lo - 1e-12) or np.any(q > hi + 1e-12):
-            raise ValueError(f"pose {pose} needs q = {q}, outside joint ranges")
+        out = np.flatnonzero((q < lo - 1e-12) | (q > hi + 1e-12))
+        if out.size:
+            i = int(out[0])
+            unit, k = ("mm", 1e3) if i == 2 else ("deg", math.degrees(1.0))   # j3 the quill
+            raise ValueError(f"{where} needs {JOINTS[i]} at {q[i] * k:.1f} {unit}, outside its range "
+                             f"{lo[i] * k:.1f} .. {hi[i] * k:.1f} {unit}")
         return q
 
 

@@ -134,10 +134,12 @@ def test_ik_round_trip(robot):
         got = kin.forward(q)
         assert got[:3] == pytest.approx(pose[:3], abs=1e-12)
         assert np.remainder(got[3] - pose[3] + np.pi, 2 * np.pi) - np.pi == pytest.approx(0, abs=1e-12)
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match=r"^the tool at \(900\.0, 0\.0, 400\.0\) mm, rz 0\.0 deg "
+                       r"\(world\) is out of the arm's reach$"):
         kin.inverse((0.9, 0.0, 0.4, 0.0))   # beyond the 0.8 m reach
-    with pytest.raises(ValueError):
-        kin.inverse((0.5, 0.2, 0.9, 0.0))   # above the stroke
+    # above the stroke: the joint, where it would have to be and its range, in its units
+    with pytest.raises(ValueError, match=r"needs j3 at \d+\.\d mm, outside its range -?\d+\.\d \.\. -?\d+\.\d mm$"):
+        kin.inverse((0.5, 0.2, 0.9, 0.0))
 
 
 def test_start_pose_in_mujoco_and_pinocchio(scene):
