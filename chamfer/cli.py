@@ -128,10 +128,12 @@ def cmd_validate(args) -> int:
     from .scene_check import validate
 
     overrides = _parse_sets(args.set)
+    if args.robot:
+        args.robot = _robot(args.robot, "chamfer validate")
     status = 0
     for path in args.task:
         try:
-            warnings = _checked(path, overrides, validate)
+            warnings = _checked(path, overrides, lambda p, o: validate(p, o, args.robot))
         except _Exit as e:
             print(str(e), file=sys.stderr)
             status = EXIT_USAGE
@@ -405,10 +407,8 @@ def cmd_tune(args) -> int:
     _load(args.task, overrides)
     if args.controller:
         args.controller = _law(args.controller, "chamfer tune")
-    from chamfer.hardware import ROBOTS
-
-    if args.robot and args.robot not in ROBOTS:
-        raise _Exit(f"chamfer tune: unknown robot {args.robot!r} (known: {', '.join(ROBOTS)})")
+    if args.robot:
+        args.robot = _robot(args.robot, "chamfer tune")
     try:
         return tune.main(args, overrides)
     except (tune.TuneError, PoolError) as e:

@@ -21,13 +21,13 @@ def load(path, overrides=None):
     return load_task(path, overrides, fixtures=fixtures())
 
 
-def validate(path, overrides=None) -> list[str]:
+def validate(path, overrides=None, robot: str | None = None) -> list[str]:
     """``chamfer validate``: the loader's checks and warnings; a scene from files is built
-    (for its own seed) and placed at the start pose."""
+    (for its own seed) and placed at the start pose, on ``robot`` (default: the file's)."""
     task = load(path, overrides)
     warnings = check(task)
     if task.scene.fixture_file is not None:
-        warnings += place(task)
+        warnings += place(task, robot=robot)
     return warnings
 
 

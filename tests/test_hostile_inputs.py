@@ -415,6 +415,19 @@ def test_a_file_named_runs_in_the_working_directory(tmp_path, capsys, monkeypatc
     assert rc == 2 and "'runs' is a file" in line, line
 
 
+def test_validate_reads_a_robot_name_as_run_reads_it(tmp_path, capsys, monkeypatch):
+    """An unknown robot is named as such, not an internal error; an alias is the robot
+    (chamfer/robots.py's resolve, as run, sweep and the loader read it)."""
+    monkeypatch.chdir(tmp_path)
+    _write(tmp_path, BASE)
+    rc, line = one_line(capsys, ["validate", TASK, "--robot", "kuka"])
+    assert rc == 2 and line.startswith("chamfer validate: unknown robot 'kuka' (known: adeptone, kinova"), line
+    seen = []   # a part-and-fixture scene is placed on that robot too, not the file's
+    monkeypatch.setattr("chamfer.scene_check.validate", lambda path, o, robot: seen.append(robot) or [])
+    monkeypatch.setattr("chamfer.cli._feasible", lambda path, o, robot, strict: seen.append(robot) or ([], []))
+    assert main(["validate", TASK, "--robot", "kinova_gen3_lite"]) == 0 and seen == ["kinova", "kinova"]
+
+
 def test_a_task_file_that_is_a_fifo(tmp_path, capsys, no_hang):
     os.mkfifo(tmp_path / "t.yaml")
     rc, line = one_line(capsys, ["validate", tmp_path / "t.yaml"])
