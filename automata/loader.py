@@ -449,7 +449,8 @@ def _scenarios(ctx: Ctx, root: MDict, task: Task) -> list[ScenarioSpec]:
         elif "seeds" in m:
             seeds = m["seeds"]
             if not isinstance(seeds, MList) or not seeds:
-                raise ctx.val_loc(m, "seeds").error("seeds must be a list of integers")
+                raise ctx.val_loc(m, "seeds").error("seeds must be a list of integers"
+                                                    + (", at least one" if isinstance(seeds, MList) else ""))
             sc.seeds = [_int(ctx, seeds, j, "seed") for j in range(len(seeds))]
         elif task.scene.seed is not None:
             sc.seeds = [task.scene.seed]

@@ -184,6 +184,8 @@ CASES |= {
         "  - name: nominal\n", "  - seed: 1\n", "seed: 1\n    seeds", "scenario needs 'name'"),
     "seeds_not_a_list": (
         "    seeds: [1, 2, 3, 4, 5, 6, 7, 8, 9, 10]", "    seeds: 3", "3\n    expect", "seeds must be a list of integers"),
+    "seeds_empty": (
+        "    seeds: [1, 2, 3, 4, 5, 6, 7, 8, 9, 10]", "    seeds: []", "[]", "seeds must be a list of integers, at least one"),
     "success_rate_above_1": (
         RATE, "    trials: 4\n    expect: {success_rate: {at_least: 1.5}, ", "1.5",
         "success_rate at_least must be between 0 and 1, got 1.5"),
