@@ -458,8 +458,9 @@ def _scenarios(ctx: Ctx, root: MDict, task: Task) -> list[ScenarioSpec]:
             pm = ctx.mapping(m["params"], "scenario params", ctx.val_loc(m, "params"))
             for k in pm:
                 if k not in task.scene.params:
-                    raise ctx.key_loc(pm, k).error(
-                        f"scenario {sc.name!r}: unknown scene parameter {k!r}{suggest(k, task.scene.params)}")
+                    why = suggest(k, task.scene.params) if task.scene.params else \
+                        " (this scene has no parameters; a variable is set with --set)"
+                    raise ctx.key_loc(pm, k).error(f"scenario {sc.name!r}: unknown scene parameter {k!r}{why}")
                 sc.params[k] = ctx.value(pm, k, task.scene.param_kinds[k], f"scene parameter {k}")
         if "inject" in m:
             sc.inject = _injections(ctx, m, sc.name)

@@ -476,6 +476,18 @@ def scene_of(tmp_path, text):
     return load_task(scene(tmp_path, text), fixtures=FIXTURES).scene
 
 
+def test_a_scenario_parameter_of_a_scene_from_files_without_any(tmp_path):
+    """A scene from files has only the parameters its own ``params:`` writes: with none,
+    the refusal says so, and where a variable is changed instead."""
+    path = scene(tmp_path, FILES)
+    path.write_text(path.read_text().replace(SEEDS, SEEDS + "    params: {depth: 5 mm}\n"))
+    with pytest.raises(TaskError) as info:
+        load_task(path, fixtures=FIXTURES)
+    assert f"{info.value.line}:{info.value.col}: {info.value.message}" == (
+        f"{place(path, 'depth: 5')}: scenario 'nominal': unknown scene parameter 'depth' "
+        "(this scene has no parameters; a variable is set with --set)")
+
+
 def test_booleans_in_any_capitalisation_a_leading_point_and_exact(tmp_path):
     """``True``/``FALSE`` are booleans (YAML 1.2's spellings, not 1.1's ``yes``), ``.5 mm``
     a length, and ``exact: true`` is kept with its visited list."""
