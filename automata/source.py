@@ -154,7 +154,9 @@ def parse_yaml(text: str, file: str):
             if _BASE is yaml.SafeLoader:
                 raise
             # the pure-Python parser words its errors better (it names a tab, the
-            # token it got); read again with it, up to the error
+            # token it got); read again with it, up to the error, from the last
+            # top-level key libyaml read before it where that reading is the same
+            _python_error_after(text, file)
             return _parse(text, file, yaml.SafeLoader)
     except yaml.MarkedYAMLError as e:
         mark = e.problem_mark or e.context_mark
@@ -169,6 +171,81 @@ def parse_yaml(text: str, file: str):
         raise TaskError(file, 1, 1, f"YAML error: {e}") from None
     except RecursionError:
         raise TaskError(file, 1, 1, "YAML nested too deeply") from None
+
+
+_BREAK = re.compile("\r\n|[\r\n\x85\u2028\u2029]")   # the line breaks YAML counts
+_DIFFER = re.compile("[\t!]")   # where libyaml and the pure-Python parser read apart
+
+
+def _restart_line(text: str, limit: int) -> int:
+    """The line of the last top-level key (at column 0 of the root block mapping, no
+    directive or ``---`` above it, no anchor or alias before it, at most line ``limit``)
+    that libyaml reads before its error; 0 if there is none. The pure-Python parser's
+    state there is the same whatever came before: the root mapping, awaiting its next
+    key."""
+    loader = _BASE(text)
+    line, depth, want_key = 0, 0, False
+    try:
+        while True:
+            ev = loader.get_event()
+            if ev is None or isinstance(ev, yaml.StreamEndEvent):
+                return line
+            if isinstance(ev, yaml.AliasEvent) or getattr(ev, "anchor", None) is not None:
+                return line
+            if isinstance(ev, yaml.DocumentStartEvent):
+                if ev.explicit:
+                    return 0
+            elif isinstance(ev, yaml.CollectionStartEvent):
+                if depth == 0 and not isinstance(ev, yaml.MappingStartEvent):
+                    return 0
+                if depth == 1 and want_key:
+                    return line   # a collection as a key
+                depth += 1
+                want_key = depth == 1
+            elif isinstance(ev, yaml.CollectionEndEvent):
+                depth -= 1
+                if depth == 0:
+                    return line
+                if depth == 1:
+                    want_key = True
+            elif isinstance(ev, yaml.ScalarEvent):
+                if depth == 0:
+                    return 0
+                if depth == 1:
+                    if want_key and ev.start_mark.column == 0:
+                        if ev.start_mark.line > limit:
+                            return line
+                        line = ev.start_mark.line
+                    want_key = not want_key
+    except yaml.MarkedYAMLError:
+        return line
+    finally:
+        loader.dispose()
+
+
+def _python_error_after(text: str, file: str) -> None:
+    """Raise the pure-Python parser's error if it lies past ``_restart_line``: that
+    parser reads the text from there, the lines above blank (so marks keep their line
+    and column). Return if the restart finds none; the caller then reads it all.
+    The two parsers differ on a tab (libyaml reads it as a blank where the other refuses
+    it) and on a tag (libyaml ends it at a flow indicator): the restart is at or above
+    the first line with either."""
+    yaml.reader.Reader(text)  # a character it refuses anywhere is refused first, as before
+    differ = _DIFFER.search(text)
+    start = _restart_line(text, len(_BREAK.findall(text, 0, differ.start())) if differ else len(text))
+    if start == 0:
+        return
+    breaks = _BREAK.finditer(text)
+    for _ in range(start):
+        end = next(breaks).end()
+    loader = _make_loader(file, yaml.SafeLoader, text)("\n" * start + text[end:])
+    try:
+        loader.get_single_node()
+    except yaml.MarkedYAMLError as e:
+        if e.problem_mark is not None and e.problem_mark.line >= start:
+            raise
+    finally:
+        loader.dispose()
 
 
 def _parse(text: str, file: str, base):

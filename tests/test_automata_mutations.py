@@ -11,6 +11,7 @@ import re
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from chamfer.automata import Executor, TaskError, compile_task
 from chamfer.automata.graph import render
@@ -100,3 +101,39 @@ def test_mutated_task_files_never_raise_anything_but_located_task_errors():
             raise AssertionError(f"case {case} loads but fails: {type(e).__name__}: {e}\n---\n{text}") from e
     # both outcomes are exercised in quantity (a mutator that only breaks YAML proves little)
     assert errors > CASES // 4 and loaded > CASES // 20, (errors, loaded)
+
+
+
+def _full_python_error(text: str) -> str:
+    """The located error of the whole text read by the pure-Python parser."""
+    import yaml
+
+    from chamfer.automata import source
+    with pytest.raises(yaml.MarkedYAMLError) as e:
+        source._parse(text, "m.yaml", yaml.SafeLoader)
+    m, e = e.value.problem_mark, e.value
+    return f"m.yaml:{m.line + 1}:{m.column + 1}: YAML syntax error: " + " ".join(filter(None, [e.context, e.problem]))
+
+
+def test_a_yaml_error_read_from_the_last_top_level_key_is_the_whole_texts():
+    from chamfer.automata import source
+
+    head = "name: a\nrobot: adeptone\nstates:\n  s: {final: true}\n"
+    bad = "scenarios:\n  - {seed: 1\n    x: 2\n"
+    texts = {"after a top-level key": head + bad,
+             "a tab above it (libyaml reads it as a blank)": head.replace("a\n", "a\t\n", 1) + bad,
+             "a tag above it (libyaml ends it at a flow indicator)":
+                 head.replace("{final: true}", "{final: !!str, y: 1}") + bad,
+             "an anchor above it": head.replace("adeptone", "&r adeptone") + bad,
+             "an explicit document": "---\n" + head + bad,
+             "a complex key above it": "? [a]\n: 1\n" + head + bad}
+    for why, text in texts.items():
+        with pytest.raises(TaskError) as e:
+            source.parse_yaml(text, "m.yaml")
+        assert str(e.value) == _full_python_error(text), why
+    # where it restarts: the last top-level key libyaml read, above any tab or tag
+    restart = {why: source._restart_line(text, 99) for why, text in texts.items()}
+    assert restart == {"after a top-level key": 4, "a tab above it (libyaml reads it as a blank)": 4,
+                       "a tag above it (libyaml ends it at a flow indicator)": 4,
+                       "an anchor above it": 1, "an explicit document": 0, "a complex key above it": 0}
+    assert source._restart_line(head + bad, 1) == 1
