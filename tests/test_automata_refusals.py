@@ -792,3 +792,42 @@ CASES |= {
         RATE, "    trials: 4\n    expect: {success_rate: {at_least: 0.5, confidense: 0.9}, ", "confidense",
         "unknown key 'confidense' in success_rate (allowed: at_least, confidence); did you mean 'confidence'?"),
 }
+
+
+TIMEOUT = "  too_long:      {after: 60 s}"
+EXPECT = ("    expect: {outcome: accept, time_below: 30 s, peak_force_below: 80 N,\n"
+          "             visited: [approach, search, insert, accept]}")
+
+CASES |= {
+    "detector_name_not_a_name": (
+        TIMEOUT, TIMEOUT + "\n  2nd: {after: 1 s}", "2nd",
+        "detector name '2nd' must be a name (letters, digits, '_', starting with a letter)"),
+    "expect_not_a_mapping": (EXPECT, "    expect: 3", "3\n", "expect must be a mapping (key: value), got 3"),
+    # a value is finite unless a key says otherwise (an injected fault): a timeout at
+    # infinity would never fire
+    "timeout_after_infinite": (
+        "{after: 60 s}", "{after: inf s}", "inf s", "detector 'too_long' after: expected a finite value, got 'inf s'"),
+}
+
+
+def test_an_override_of_a_variable_in_a_task_without_variables(tmp_path):
+    """The refusal says there are none (it does not fail listing them)."""
+    from test_automata_loader import DATA
+    path = tmp_path / "task.yaml"
+    path.write_text((DATA / "minimal.yaml").read_text().replace("variables: {z0: 0 mm, depth: 9 mm}\n", ""))
+    load_task(path)
+    with pytest.raises(TaskError) as info:
+        load_task(path, {"depth": "8 mm"})
+    assert info.value.message == ("override 'depth': no variable 'depth' (variables: none); "
+                                  "use a dotted path for other values")
+
+
+def test_a_place_without_a_node_is_the_files_first_line():
+    """A refusal about a value that carries no place of its own is still one located
+    line: at the default given, or the file's line 1, column 1."""
+    from chamfer.automata.context import Ctx
+    from chamfer.automata.schema import Loc
+
+    ctx = Ctx("t.yaml")
+    assert ctx.val_loc(None, "x") == ctx.key_loc(3, "x") == Loc("t.yaml", 1, 1)
+    assert ctx.loc_of(None, Loc("t.yaml", 4, 2)) == Loc("t.yaml", 4, 2)
