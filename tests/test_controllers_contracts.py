@@ -540,6 +540,23 @@ def test_external_hybrids_offset_stops_at_max_offset_either_way(sign):
     assert np.array_equal(taus[0], taus[1])
 
 
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_hybrids_force_integral_stops_at_its_limit_either_way(sign):
+    """001 eq. 15.21's force-error integral is bounded by ±integral_limit: under an error
+    that would wind it up by 100 N a tick, it adds exactly the limit along the force axis
+    from the first tick on, and no more later."""
+    def taus(limit):
+        _, kin, ctrl = law("hybrid", force_integral=1000.0, integral_limit=limit)
+        kin.update(Q0, np.zeros(2))
+        ctrl.reset(Q0, np.zeros(2))
+        beh = Behaviour(kin.pose.copy(), np.zeros(2), np.zeros(2), np.zeros(2),
+                        np.array([sign * 100.0, 0.0]), np.array([True, False]))
+        return [ctrl.compute(Q0, np.zeros(2), np.zeros(2), beh) for _ in range(5)], kin.J.copy()
+    (two, J), (four, _) = taus(2.0), taus(4.0)
+    assert np.array_equal(two[0], two[-1]) and np.array_equal(four[0], four[-1])
+    assert four[-1] - two[-1] == pytest.approx(J.T @ [sign * 2.0, 0.0], rel=1e-9)
+
+
 def test_the_current_laws_posture_spring_acts_in_the_null_space_of_a_redundant_task():
     """002 eq. 3.14: on the 6-DOF arm with a 4-axis task and no held rotations, at rest on
     the attractor, the law commands g + N K_n (q_n − q), N = I − Jᵀ Λ J M⁻¹."""

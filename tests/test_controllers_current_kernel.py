@@ -59,12 +59,15 @@ def test_the_kernel_gives_the_array_forms_torques_in_a_closed_loop(monkeypatch, 
     assert np.isfinite(plant.q).all()
 
 
-def _coupled_damping_case(corr, dq):
+def _coupled_damping_case(corr, dq, share=None):
     """law_step with every direction damped (force axes, setpoint 0, no spring, no
     friction, no gravity, limits far off, the tool on its held axis): its torques are
     -Jcᵀ D Jc q̇. ``corr`` is the correlation of the directions' inverse inertias
     A = Jc M⁻¹ Jcᵀ (M = I): each D_i at its own limit κ/(dt A_ii) makes D½ A D½ =
-    (κ/dt) corr, so the coupled limit of _gains binds where ρ(corr) > 2."""
+    (κ/dt) corr, so the coupled limit of _gains binds where ρ(corr) > 2. ``share``: the
+    task rows' damping asked as that share of their own limits (the tilts' at theirs),
+    so D½ A D½ = (κ/dt) W½ corr W½ with unlike diagonal entries. Also returns the
+    kernel's scratch ``e``, D½ A D½ after its Jacobi rotations."""
     corr = np.asarray(corr, float)
     m = nv = len(corr)
     scale = np.array([1.0, 2.0, 0.5, 3.0][:m])      # directions of unlike inertias
@@ -76,16 +79,18 @@ def _coupled_damping_case(corr, dq):
     par = [r, 0.25 * r * r, 0.0, 1e12, 0.02, 1.0 / 0.007]
     jp = [[0.0] * nv, [1.0] * nv, [0.0] * nv, [1e12] * nv]
     vel = (Jc[:n] @ dq).tolist()
+    A = Jc @ Jc.T
+    d = r / A.diagonal()
+    damp = [1e12] * n if share is None else (np.asarray(share) * d[:n]).tolist()
     scratch = [[[0.0] * c for _ in range(rw)] for rw, c in ((m, nv), (nv, m), (m, m), (m, m), (5, m))]
     out = [0.0] * nv
     law_step(Jc[:n].tolist(), J6.tolist(), np.eye(nv).tolist(), list(dq), [0.0] * n, vel, [0.0] * n,
-             [0.0] * n, [0.0] * n, [True] * n, [0.0] * n, [1e12] * n, np.eye(3).tolist(), [0.0, 0.0, 1.0],
+             [0.0] * n, [0.0] * n, [True] * n, [0.0] * n, damp, np.eye(3).tolist(), [0.0, 0.0, 1.0],
              [0.0] * nv, [0.0] * nv, [0.0] * nv, par, jp, *scratch, out)
-    A = Jc @ Jc.T
-    d = r / A.diagonal()
+    d[:n] = np.minimum(d[:n], damp)
     sd = np.sqrt(d)
     rho = np.linalg.eigvalsh(sd[:, None] * A * sd[None, :])[-1]
-    return np.array(out), Jc, d, rho, r
+    return np.array(out), Jc, d, rho, r, np.array(scratch[3])
 
 
 @pytest.mark.parametrize("corr", [
@@ -96,11 +101,63 @@ def test_the_kernels_coupled_damping_cut_is_the_largest_eigenvalues(corr):
     """002 §3.2's explicit-loop bound dt ρ(A D) < 2κ with the directions coupled: law_step
     finds ρ by its Jacobi rotations and scales D by 2κ/(dt ρ), as eigvalsh gives it."""
     dq = np.array([0.3, -0.2, 0.5, 0.1][:len(corr)])
-    tau, Jc, d, rho, r = _coupled_damping_case(corr, dq)
+    tau, Jc, d, rho, r, _ = _coupled_damping_case(corr, dq)
     assert rho > 2.0 * r * 1.05      # the case binds
     want = -Jc.T @ ((d * 2.0 * r / rho) * (Jc @ dq))
     assert tau == pytest.approx(want, rel=1e-10, abs=1e-12)
     assert _array_forms_damping(Jc, r) == pytest.approx(d * 2.0 * r / rho, rel=1e-10)
+
+
+@pytest.mark.parametrize("share", [[1.0, 0.3], [0.3, 1.0]], ids=["theta_negative", "theta_positive"])
+def test_the_kernels_jacobi_rotations_diagonalize_unlike_directions(share):
+    """The rotation that zeroes e_pq solves t² + 2θt - 1 = 0 for t = tan φ with θ =
+    (e_qq - e_pp) / 2e_pq; its smaller root is sign(θ) / (|θ| + √(θ² + 1)). With the
+    first pair's diagonal entries unlike (the first task row damped at its own limit,
+    the second at 0.3 of it), θ starts negative or positive: either way the rotations
+    leave eigvalsh's eigenvalues on the diagonal, and the cut is the largest one's."""
+    corr = [[1.0, 0.9, 0.8, 0.7], [0.9, 1.0, 0.9, 0.8], [0.8, 0.9, 1.0, 0.9], [0.7, 0.8, 0.9, 1.0]]
+    dq = np.array([0.3, -0.2, 0.5, 0.1])
+    tau, Jc, d, rho, r, e = _coupled_damping_case(corr, dq, share)
+    sd = np.sqrt(d)
+    e0 = sd[:, None] * (Jc @ Jc.T) * sd[None, :]
+    theta = (e0[1, 1] - e0[0, 0]) / (2.0 * e0[0, 1])
+    assert (theta < 0) == (share[0] > share[1]) and abs(theta) > 0.1
+    assert rho > 2.0 * r * 1.05      # the case binds
+    # rows 0 and 1 of the scratch hold the torques' two parts afterwards; rows 2 and 3 are
+    # the rotated matrix's: off-diagonal zero, eigenvalues on the diagonal
+    ev = np.linalg.eigvalsh(e0)
+    for i in (2, 3):
+        assert np.abs(np.delete(e[i], i)).max() < 1e-10 * rho
+        assert np.abs(ev - e[i, i]).min() < 1e-10 * rho
+    want = -Jc.T @ ((d * 2.0 * r / rho) * (Jc @ dq))
+    assert tau == pytest.approx(want, rel=1e-10, abs=1e-12)
+
+
+def test_the_kernels_stiffness_is_limited_by_each_directions_inverse_inertia():
+    """002 §3.2's explicit-loop limit on a spring: K_i ≤ (κ/dt)² / (4 A_ii). On position
+    axes at rest, no damping, no friction, no gravity, the tool on its held axis, the
+    torque is Jᵀ K (x_d - x): the first direction asks for far more than its limit, the
+    second for less."""
+    corr = np.array([[1.0, 0.3, 0.2, 0.1], [0.3, 1.0, 0.2, 0.1], [0.2, 0.2, 1.0, 0.1], [0.1, 0.1, 0.1, 1.0]])
+    scale = np.array([2.0, 0.5, 1.0, 3.0])
+    Jc = np.linalg.cholesky(corr * np.outer(scale, scale))
+    m = nv = 4
+    n = 2
+    J6 = np.zeros((6, nv))
+    J6[3:5] = Jc[n:]
+    r = 0.3 / DT
+    rr = 0.25 * r * r
+    A = Jc @ Jc.T
+    stiff = [1e12, 0.5 * rr / A[1, 1]]
+    att = [0.01, -0.02]
+    scratch = [[[0.0] * c for _ in range(rw)] for rw, c in ((m, nv), (nv, m), (m, m), (m, m), (5, m))]
+    out = [0.0] * nv
+    law_step(Jc[:n].tolist(), J6.tolist(), np.eye(nv).tolist(), [0.0] * nv, [0.0] * n, [0.0] * n, att,
+             [0.0] * n, [0.0] * n, [False] * n, stiff, [0.0] * n, np.eye(3).tolist(), [0.0, 0.0, 1.0],
+             [0.0] * nv, [0.0] * nv, [0.0] * nv, [r, rr, 0.0, 0.0, 0.02, 1.0 / 0.007],
+             [[0.0] * nv, [1.0] * nv, [0.0] * nv, [1e12] * nv], *scratch, out)
+    k = np.array([rr / A[0, 0], stiff[1]])
+    assert out == pytest.approx(Jc[:n].T @ (k * np.array(att)), rel=1e-12, abs=1e-15)
 
 
 def _array_forms_damping(Jc, r):
@@ -119,7 +176,7 @@ def test_the_kernel_does_not_cut_where_only_gershgorins_bound_exceeds_the_limit(
     the directions' own limits stand."""
     corr = [[1.0, 0.5, 0.55], [0.5, 1.0, 0.0], [0.55, 0.0, 1.0]]     # ρ 1.74, a row of 2.05
     dq = np.array([0.3, -0.2, 0.5])
-    tau, Jc, d, rho, r = _coupled_damping_case(corr, dq)
+    tau, Jc, d, rho, r, _ = _coupled_damping_case(corr, dq)
     assert rho < 2.0 * r and np.abs(corr).sum(axis=1).max() > 2.0
     assert tau == pytest.approx(-Jc.T @ (d * (Jc @ dq)), rel=1e-10, abs=1e-12)
     assert _array_forms_damping(Jc, r) == pytest.approx(d, rel=1e-12)
