@@ -72,10 +72,12 @@ scenarios:
   # 30 ms 0.15 s after the first contact, the press meets the ring's face again 50 ms
   # later near z0 and the spiral resumes (a false found hole from the signal itself, 004
   # Fig. 5.11); each seed is held to its own whole path.
+  # On the Kinova every nominal seed takes the one path (traced with `python
+  # bench/event_trace.py record DIR --tasks FILE --robot kinova --scenario nominal`): exact.
   - name: nominal
     seeds: [1, 2, 3, 4, 5]
     expect: {outcome: accept, time_below: 7 s, peak_force_below: 80 N,   # seed 5: 4.4 s
-             visited: [approach, search, insert, accept],
+             visited: [approach, search, insert, accept], exact: {adeptone: false, kinova: true},
              paths: {adeptone: {1: [approach, search, insert, accept],
                                 2: [approach, search, insert, search, insert, accept],
                                 3: [approach, search, insert, accept], 4: [approach, search, insert, accept],

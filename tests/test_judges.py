@@ -165,6 +165,20 @@ def test_sun_gear_nominal_paths_fail_a_false_mesh_the_old_list_passed():
         assert any("seed 2's path" in p for p in unmet(ex, _result(visited=ex.paths[1], seed=2)))
 
 
+@pytest.mark.parametrize("name", ["floating_ring", "round_peg_bushing"])
+def test_an_examples_kinova_nominal_is_exact_where_its_adeptone_seeds_have_paths(name):
+    """The AdeptOne's seeds 2 (and 5) leave the insert once; the Kinova's all take the one
+    path, so there the list is exact and that false found hole's path fails it."""
+    sc = next(s for s in load_task(REPO_TASKS.parent / "examples" / f"{name}.yaml").scenarios
+              if s.name == "nominal")
+    ada, kin = sc.expect.on("adeptone"), sc.expect.on("kinova")
+    detour = ada.paths[2]
+    assert detour == ["approach", "search", "insert", "search", "insert", "accept"]
+    assert unmet(ada, _result(visited=detour, seed=2)) == []
+    assert kin.exact and not kin.paths and any("exactly" in p for p in unmet(kin, _result(visited=detour, seed=2)))
+    assert unmet(kin, _result(visited=kin.visited, seed=2)) == []
+
+
 def test_keyed_maze_nominal_paths_fail_a_missed_backtrack_the_old_list_passed():
     """Seed 3 backtracks once (up into the C above a DS, half a turn, down its other
     slot; 004 §5.6), seed 5 does not: the old list passed seed 3 without its backtrack,
