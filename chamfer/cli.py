@@ -214,7 +214,7 @@ def cmd_run(args) -> int:
     from chamfer.automata.signals import signal_kinds
 
     from .run import Run, sigterm_stops_runs
-    from .summary import format_summary
+    from .summary import detector_kinds, format_summary
     from .telemetry import EventLogSink
 
     task = _load(args.task, _parse_sets(args.set, args.set_file))
@@ -293,7 +293,8 @@ def cmd_run(args) -> int:
                          default=lambda o: strict(o.tolist() if hasattr(o, "tolist") else float(o)),
                          allow_nan=False))
     else:
-        print(format_summary(result, signal_kinds(task.axes) | task.variable_kinds))
+        print(format_summary(result, signal_kinds(task.axes) | task.variable_kinds,
+                             detectors=detector_kinds(task)))
         if link:
             from chamfer.hardware.servo_link.client import format_link_stats
 

@@ -5,13 +5,32 @@ from __future__ import annotations
 
 # How the summary shows a value of each quantity kind: scale from SI, unit.
 _DISPLAY = {"length": (1e3, "mm"), "angle": (57.29577951308232, "deg"), "force": (1.0, "N"),
-            "torque": (1.0, "N·m"), "time": (1.0, "s"), "speed": (1e3, "mm/s")}
+            "torque": (1.0, "N·m"), "time": (1.0, "s"), "speed": (1e3, "mm/s"),
+            "angular_speed": (57.29577951308232, "deg/s")}
 
 
-def _fmt_values(values: dict, kinds: dict[str, str]) -> str:
+# An event's own values beside the names it read: a threshold's signal and threshold, an
+# edge's peak, a change's from and change are of the detector's signal's kind, a stall's
+# speed and force of its two signals', ``held`` a time.
+_OF_SIGNAL = ("signal", "threshold", "peak", "from", "change")
+
+
+def detector_kinds(task) -> dict[str, dict[str, str]]:
+    """For each detector, the quantity kind of each value its events record, where known."""
+    out = {}
+    for name, spec in task.detectors.items():
+        opts = spec.options if isinstance(spec.options, dict) else {}
+        kinds = {k: e.kind for k in ("signal", "speed", "force") if getattr(e := opts.get(k), "kind", None)}
+        if "signal" in kinds:
+            kinds |= dict.fromkeys(_OF_SIGNAL, kinds["signal"])
+        out[name] = kinds | {"held": "time"}
+    return out
+
+
+def _fmt_values(values: dict, kinds: dict[str, str], own: dict[str, str] | None = None) -> str:
     out = []
     for k, v in values.items():
-        scale, unit = _DISPLAY.get(kinds.get(k, ""), (1.0, ""))
+        scale, unit = _DISPLAY.get((own or {}).get(k) or kinds.get(k, ""), (1.0, ""))
         out.append(f"{k}={v * scale:.4g}{' ' + unit if unit else ''}")
     return "  ".join(out)
 
@@ -25,9 +44,11 @@ def _path(states: list[str], keep: int = 12) -> str:
     return " → ".join(head) + f" → … {len(states) - keep} more … → " + " → ".join(tail)
 
 
-def format_summary(r, kinds: dict[str, str] | None = None, max_events: int = 20) -> str:
-    """``kinds`` names the quantity of each signal and variable, for units."""
-    kinds = kinds or {}
+def format_summary(r, kinds: dict[str, str] | None = None, max_events: int = 20,
+                   detectors: dict[str, dict[str, str]] | None = None) -> str:
+    """``kinds`` names the quantity of each signal and variable, ``detectors`` that of
+    each value a detector's events record (``detector_kinds``), for units."""
+    kinds, detectors = kinds or {}, detectors or {}
     lines = [
         f"{r.task}  seed {r.seed}  controller {r.controller}  →  {r.outcome.upper()}",
         f"  simulated {r.sim_time:.3f} s in {r.wall_time:.3f} s wall "
@@ -42,7 +63,7 @@ def format_summary(r, kinds: dict[str, str] | None = None, max_events: int = 20)
                 lines.append(f"    … {len(r.events) - max_events + 2} more (all of them in the event log and in --json)")
                 continue
             lines.append(f"    {e['t']:8.3f} s  {e['name']:<16} {e['from']} → {e['to']:<10} "
-                         f"{_fmt_values(e['values'], kinds)}")
+                         f"{_fmt_values(e['values'], kinds, detectors.get(e['name']))}")
     lines.append(f"  peak contact force {r.peak_force:.1f} N")
     limited = {j: f for j, f in r.saturation.items() if f >= 0.01}
     if limited:
