@@ -105,7 +105,7 @@ class SafetySupervisor:
     def _why(self, code: int, signals, q, dq, raw) -> str:
         lim = self.limits
         if code == RAW:
-            return self._reading(np.asarray(raw, float))
+            return self._reading(raw)
         if code == FORCE_NOT_FINITE:
             return "non-finite force/torque reading"
         if code == JOINTS_NOT_FINITE:
@@ -114,9 +114,9 @@ class SafetySupervisor:
             f = signals["f_norm"]
             return f"contact force {f:.1f} N above the limit {lim.max_force:.0f} N"
         if code == POSITION:
-            return self._position(np.asarray(q, float))
+            return self._position(q)
         if code == SPEED:
-            return self._speed(np.asarray(dq, float))
+            return self._speed(dq)
         if code == POSE_NOT_FINITE:
             return "non-finite tool pose"
         reach = max(abs(signals["x"]), abs(signals["y"]), abs(signals["z"]))
@@ -137,10 +137,11 @@ class SafetySupervisor:
                 f"limit {self._vmax[k]:.2f} {unit}")
 
     def _reading(self, raw: np.ndarray) -> str | None:
-        fx, fy, fz, tx, ty, tz = raw.tolist()
-        f = math.sqrt(fx * fx + fy * fy + fz * fz)
-        if not math.isfinite(f + tx + ty + tz):
-            k = int(np.argmax(~np.isfinite(raw)))
+        fx, fy, fz = raw.tolist()[:3]
+        f = math.sqrt(fx * fx + fy * fy + fz * fz)  # as limits_broken computes it
+        finite = np.isfinite(raw)
+        if not finite.all():  # a channel, not a force so large its norm overflows
+            k = int(np.argmax(~finite))
             return f"non-finite force/torque reading ({_WRENCH[k]} = {raw[k]})"
         if f > self.limits.max_raw_force:
             return (f"contact force reading {f:.1f} N above the raw limit "

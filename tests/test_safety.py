@@ -93,3 +93,28 @@ def test_a_joint_speed_above_its_limit_faults_on_that_reading_at_it_not():
     assert SafetySupervisor(joint_speeds=[1.0, 1.0]).check(_signals(), Q, np.array([0.0, 3.51])) == \
         "joint 2 moving at 3.51 rad/s, above its speed limit 3.50 rad/s"  # the default 3.5x
     assert SafetySupervisor().check(_signals(), Q, np.array([0.0, 100.0])) is None  # none declared
+
+
+@pytest.mark.parametrize("case", [
+    {}, {"raw": [0.0, 0.0, math.nan, 0.0, 0.0, 0.0]}, {"raw": [0.0, 0.0, 450.0, 0.0, 0.0, 0.0]},
+    {"f": math.nan}, {"f": 250.0}, {"q": [0.0, math.nan]}, {"dq": [0.0, math.nan]},
+    {"q": [0.0, 1.0]}, {"dq": [0.0, -3.0]}, {"dq": [2.0, 0.0]}, {"x": math.nan}, {"y": 0.3},
+])
+def test_the_array_branch_finds_what_the_list_branch_finds(case):
+    """``check`` hands the robot's float64 arrays to the compiled kernel and lists to its
+    Python form; the mutation run (``CHAMFER_JIT=0``) takes only the list branch, so the
+    array branch runs here by Python (``limits_broken`` reads both) on every limit in turn."""
+    from chamfer.safety import limits_broken
+
+    def made(compiled):
+        s = SafetySupervisor(joint_limits=([-1.0, -1.0], [1.0, 1.0]), joint_speeds=[0.5, 0.5])
+        s._broken, s._compiled = limits_broken, compiled
+        return s
+
+    q, dq = np.array(case.get("q", [0.0, 0.0])), np.array(case.get("dq", [0.0, 0.0]))
+    raw = np.array(case.get("raw", [1.0, 0.0, 0.0, 0.0, 0.0, 0.0]))
+    sig = _signals(case.get("f", 1.0), case.get("x", 0.0), case.get("y", 0.0))
+    lists = made(False).check(sig, q, dq, raw)
+    assert made(True).check(sig, q, dq, raw) == lists
+    assert made(True).check(sig, q, dq) == made(False).check(sig, q, dq)
+    assert (lists is None) == (case == {})

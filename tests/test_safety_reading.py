@@ -99,3 +99,10 @@ def test_a_non_finite_pose_faults_and_says_so():
 def test_the_workspace_reach_is_printed_in_mm():
     why = SafetySupervisor(Limits(workspace=0.2)).check(dict(CALM, z=0.5), Q, Q)
     assert why == "tool 500 mm from the task frame, beyond the workspace limit"
+
+
+def test_a_finite_reading_whose_norm_overflows_is_a_force_over_the_limit_not_a_non_finite_one():
+    """1e200 N on fx is finite; its norm overflows to inf, past the raw limit: the message
+    says so, and names no channel as non-finite."""
+    why = SafetySupervisor().check(CALM, Q, Q, _raw(fx=1e200))
+    assert why == "contact force reading inf N above the raw limit 400 N"
