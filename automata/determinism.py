@@ -22,6 +22,8 @@ MAX_TERMS = 64  # conjunctions kept per guard; beyond that a guard counts as "ma
 
 _FLIP = {ast.Lt: ast.Gt, ast.Gt: ast.Lt, ast.LtE: ast.GtE, ast.GtE: ast.LtE,
          ast.Eq: ast.Eq, ast.NotEq: ast.NotEq}
+# an interval's end where it has no bound: open, at infinity
+_NO_LOWER, _NO_UPPER = (-math.inf, False), (math.inf, False)
 _NEGATE = {ast.Lt: ast.GtE, ast.GtE: ast.Lt, ast.Gt: ast.LtE, ast.LtE: ast.Gt,
            ast.Eq: ast.NotEq, ast.NotEq: ast.Eq}
 
@@ -29,8 +31,8 @@ _NEGATE = {ast.Lt: ast.GtE, ast.GtE: ast.Lt, ast.Gt: ast.LtE, ast.LtE: ast.Gt,
 def _const(node):
     if isinstance(node, ast.Constant) and not isinstance(node.value, bool):
         return True, node.value
-    if isinstance(node, ast.Name) and node.id in ("true", "false", "True", "False"):
-        return True, node.id in ("true", "True")
+    if isinstance(node, ast.Name) and node.id in ("true", "false"):  # Python's True is a Constant
+        return True, node.id == "true"
     if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub) and \
             isinstance(node.operand, ast.Constant) and isinstance(node.operand.value, (int, float)):
         return True, -node.operand.value
@@ -43,9 +45,9 @@ def _atom(term, opcls, value):
     if isinstance(value, (int, float)) and not isinstance(value, bool):
         v = float(value)
         if opcls is ast.NotEq:
-            return [[(key, "num", (-math.inf, False, v, False))], [(key, "num", (v, False, math.inf, False))]]
-        lo, lc, hi, hc = {ast.Lt: (-math.inf, False, v, False), ast.LtE: (-math.inf, False, v, True),
-                          ast.Gt: (v, False, math.inf, False), ast.GtE: (v, True, math.inf, False),
+            return [[(key, "num", (*_NO_LOWER, v, False))], [(key, "num", (v, False, *_NO_UPPER))]]
+        lo, lc, hi, hc = {ast.Lt: (*_NO_LOWER, v, False), ast.LtE: (*_NO_LOWER, v, True),
+                          ast.Gt: (v, False, *_NO_UPPER), ast.GtE: (v, True, *_NO_UPPER),
                           ast.Eq: (v, True, v, True)}[opcls]
         return [[(key, "num", (lo, lc, hi, hc))]]
     if opcls in (ast.Eq, ast.NotEq):
@@ -110,7 +112,7 @@ def _satisfiable(conj) -> bool:
     ne: dict[str, set] = {}
     for key, what, v in conj:
         if what == "num":
-            lo, lc, hi, hc = intervals.get(key, (-math.inf, False, math.inf, False))
+            lo, lc, hi, hc = intervals.get(key, (*_NO_LOWER, *_NO_UPPER))
             nlo, nlc, nhi, nhc = v
             if nlo > lo or nlo == lo and not nlc:
                 lo, lc = nlo, nlc

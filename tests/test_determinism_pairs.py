@@ -162,3 +162,56 @@ def test_an_unguarded_transition_among_many_is_paired_with_every_other():
     trs = [_tr(f"layer == {k}", k + 1) for k in range(8)] + [_tr(None, 9)]
     dnfs = [_dnf_of(t.guard) for t in trs]
     assert set(_candidate_pairs(trs, dnfs)) == set(itertools.combinations(range(9), 2))
+
+
+MORE = {**NAMES, "layers": "number", "other": "number", "label": "str", "flag": "bool"}
+
+
+def _refused(*guards):
+    trs = [SimpleNamespace(on="contact", guard=compile_expr(g, MORE), priority=None, loc=Loc("t.yaml", k + 1, 7))
+           for k, g in enumerate(guards)]
+    try:
+        check_determinism(_task(*trs))
+    except TaskError:
+        return True
+    return False
+
+
+def test_a_comparison_of_two_names_is_read_as_their_difference_against_zero():
+    """``a op b`` is the atom ``(a - b) op 0``: the same term as a guard written on
+    ``a - b``, and another term than ``a - c``."""
+    assert _refused("layer > layers", "layer - layers < 0.5")      # (0, 0.5) holds both
+    assert not _refused("layer > layers", "layer - layers <= 0")
+    assert _refused("layer > layers", "layer < other")             # two terms: may both hold
+    assert not _refused("layer > layers", "layer < layers")
+
+
+def test_constant_guards_true_may_hold_false_never():
+    from chamfer.automata.determinism import dnf
+
+    def d(text):
+        return dnf(compile_expr(text, MORE).tree)
+
+    for true, false in (("true", "false"), ("True", "False")):  # names, Python's constants
+        assert d(true) == [[]] and d(f"not {false}") == [[]]
+        assert d(false) == [] and d(f"not {true}") == []
+    assert not _refused("false", "layer > 1") and _refused("true", "layer > 1")
+
+
+def test_a_guard_of_exactly_max_terms_conjunctions_is_analysed_one_more_is_not():
+    """Six two-way choices make 2**6 = 64 = MAX_TERMS conjunctions: kept, and so shown
+    exclusive of ``layer == 3``; a seventh makes 128, and the guard "may hold"."""
+    from chamfer.automata.determinism import MAX_TERMS
+
+    six = " and ".join(f"(layer == {2 * k + 10} or flag)" for k in range(6))
+    assert 2 ** 6 == MAX_TERMS
+    assert not _refused(f"layer == 1 and {six}", "layer == 3")
+    assert _refused(f"layer == 1 and {six} and (flag or label == 'x')", "layer == 3")
+
+
+def test_many_guards_without_a_numeric_term_are_compared_pairwise():
+    """Eight or more transitions whose guards bound no number (string equalities) have no
+    interval to sweep: every pair is compared, exclusive ones pass and a repeat is found."""
+    labels = [f"label == 'k{k}'" for k in range(9)]
+    assert not _refused(*labels)
+    assert _refused(*labels, "label == 'k4'")
