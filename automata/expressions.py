@@ -35,7 +35,7 @@ from dataclasses import dataclass, field
 from typing import Callable
 
 from .errors import ExpressionError
-from .units import UNITS, dimension, kind_of
+from .units import COMPOUND, UnitError, dimension, kind_of, lookup_unit
 
 MAX_EXPR_LEN = 300   # characters of expression text
 MAX_DEPTH = 40       # nesting of the syntax tree
@@ -70,9 +70,10 @@ def _add(a, b):
     return r
 
 
-_UNIT_ALT = "|".join(re.escape(u) for u in sorted(UNITS, key=len, reverse=True))
+# a unit of the table or a compound of its single units (units.COMPOUND: ``5 N*s``), not
+# followed by a name's character, nor ending in ``min`` before a call (``2 mm*min(a, b)``)
 _LITERAL_RE = re.compile(
-    rf"(?<![A-Za-z0-9_.])((?:\d+(?:\.\d*)?|\.\d+)(?:[eE][-+]?\d+)?)\s*({_UNIT_ALT})(?![A-Za-z0-9_])")
+    rf"(?<![A-Za-z0-9_.])((?:\d+(?:\.\d*)?|\.\d+)(?:[eE][-+]?\d+)?)\s*({COMPOUND})(?![A-Za-z0-9_])(?!(?<=min)\()")
 _UNKNOWN_UNIT_RE = re.compile(
     r"(?<![A-Za-z0-9_.])((?:\d+(?:\.\d*)?|\.\d+)(?:[eE][-+]?\d+)?)(?![eE][-+]?\d|[\d.])\s*([A-Za-z][A-Za-z0-9]*(?:[*/][A-Za-z]+)*)")
 _WORDS = {"and", "or", "not", "in", "is", "if", "else", "for"}
@@ -176,7 +177,10 @@ def _substitute_units(text: str) -> tuple[str, dict[str, tuple[float, str]], lis
                                   "expressions: names and operators are ASCII", at + p.index(bad))
         piece, where, j = [], [], 0
         for m in _LITERAL_RE.finditer(p):
-            factor, kind = UNITS[m.group(2)]
+            try:
+                factor, kind = lookup_unit(m.group(2))
+            except UnitError as e:
+                raise ExpressionError(str(e), at + m.start()) from None
             value = float(m.group(1)) * factor
             if not math.isfinite(value):
                 raise ExpressionError(f"{m.group(0).strip()!r} is not a finite value", at + m.start())

@@ -85,6 +85,47 @@ def kind_of(dim) -> str:
     return text
 
 
+# A compound unit: the table's single units (no '*', '/' or '^'), each with an optional
+# power, joined by '*', with at most one '/' before one of them or a parenthesised
+# product: the spelling ``_spell`` prints (``N*s``, ``N/s``, ``m/s^2``, ``N/(m*s)``,
+# ``1/kg``), so a derived kind's value can be written as its messages name it. Its kind
+# is its dimension's (``kind_of``): named (``kN*m`` a torque) or derived.
+_ATOMS = {u: v for u, v in UNITS.items() if not set(u) & set("*/^")}
+_FACTOR = "(?:{})(?:\\^[1-9])?".format("|".join(re.escape(u) for u in sorted(_ATOMS, key=len, reverse=True)))
+_PER = rf"/(?:{_FACTOR}|\({_FACTOR}(?:\*{_FACTOR})+\))"
+# in an expression no "1/kg": "11/kg" would read as 1 times 1/kg
+COMPOUND = rf"{_FACTOR}(?:\*{_FACTOR})*(?:{_PER})?"
+_VALUE_UNIT_RE = re.compile(rf"{COMPOUND}|1{_PER}")
+
+
+def lookup_unit(text: str) -> tuple[float, str] | None:
+    """``(factor to SI, kind)`` of a unit of the table or a compound of its single units
+    (``"N*s"`` -> ``(1.0, "N*s")``, ``"kN*m"`` -> ``(1000.0, "torque")``); None when it is
+    neither. A compound without a dimension (``m/mm``) is refused: write a plain number."""
+    if text in UNITS:
+        return UNITS[text]
+    return _compound(text) if _VALUE_UNIT_RE.fullmatch(text) else None
+
+
+def _compound(text: str) -> tuple[float, str]:
+    """A compound's factor and kind from its single units (the table's compound units
+    read the same, tests/test_units_values.py)."""
+    factor, dim = 1.0, [0, 0, 0, 0]
+    num, _, den = text.partition("/")
+    for sign, part in ((1, num), (-1, den.strip("()"))):
+        for f in filter(None, part.split("*")):
+            atom, _, power = f.partition("^")
+            if atom == "1":
+                continue
+            scale, kind = _ATOMS[atom]
+            e = sign * int(power or 1)
+            factor *= scale ** e
+            dim = [a + e * b for a, b in zip(dim, DIMENSIONS[kind])]
+    if not any(dim):
+        raise UnitError(f"unit {text!r} has no dimension: write a plain number")
+    return factor, kind_of(dim)
+
+
 # the unit a message suggests for a kind
 CANONICAL: dict[str, str] = {}
 for _u, (_f, _k) in UNITS.items():
@@ -152,9 +193,10 @@ def parse_quantity(text, finite: bool = True) -> Quantity:
     number, unit = float(m.group()), normalize_unit(stripped[m.end():])
     if not unit:
         return _finite(Quantity(number, "number", ""), text, finite)
-    if unit not in UNITS:
+    known = lookup_unit(unit)
+    if known is None:
         raise UnitError(f"unknown unit {unit!r} in {text!r}")
-    factor, kind = UNITS[unit]
+    factor, kind = known
     return _finite(Quantity(number * factor, kind, unit), text, finite)
 
 

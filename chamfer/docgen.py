@@ -180,7 +180,12 @@ def units_page() -> str:
     out = _head("Units",
                 "Values in a task file carry units (`30 N`, `11 mm`, `5 deg`, `20 ms`); each is "
                 "converted to SI once, at load time. A unit of the wrong quantity is an error "
-                "where it is written. Products are written with `*`, ratios with `/`.") + _table(
+                "where it is written. Products are written with `*`, ratios with `/`. Any product of "
+                "the single units below (each with a power `^2`..`^9`), with at most one `/` before "
+                "one of them or a parenthesised product, is a unit too, of its dimension's kind: a "
+                "named one (`kN*m` is a torque, `mm/min` a speed) or a derived kind spelled in SI "
+                "(`N*s`, `N/s`, `m/s^2`, `N/(m*s)`, `1/kg`), the kind of a signal such as `fz * t`. "
+                "One without a dimension (`m/mm`) is refused: write a plain number.") + _table(
                 "quantity", "units (factor to SI)")
     for kind in sorted(by_kind):
         units = ", ".join(f"`{u}` ({f:g})" for u, f in by_kind[kind])

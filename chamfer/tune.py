@@ -29,7 +29,7 @@ from chamfer.automata import TaskError, load_task
 from chamfer.automata.errors import ExpressionError
 from chamfer.automata.expressions import compile_expr
 from chamfer.automata.source import apply_includes, parse_yaml, read_text, value_at
-from chamfer.automata.units import UNITS, UnitError, parse_quantity
+from chamfer.automata.units import UnitError, lookup_unit, parse_quantity
 
 from . import sweep
 from .progress import Progress
@@ -113,7 +113,7 @@ def parse_param(text: str, root) -> Param:
         return Param(path, "int", lo.value, hi.value)
     # searched in the unit written (a range in mm/s is sampled, and shown, in mm/s)
     unit = lo.unit or hi.unit
-    factor = UNITS[unit][0] if unit else 1.0
+    factor = lookup_unit(unit)[0] if unit else 1.0
     return Param(path, "float", lo.value / factor, hi.value / factor, unit)
 
 
@@ -286,7 +286,7 @@ def own_values(task: str, params: list[Param]) -> dict[str, object] | None:
                 return None
             out[p.path] = int(q.value)
         else:
-            x = q.value / (UNITS[p.unit][0] if p.unit else 1.0)
+            x = q.value / (lookup_unit(p.unit)[0] if p.unit else 1.0)
             if not p.low <= x <= p.high:
                 return None
             out[p.path] = x

@@ -263,6 +263,18 @@ def test_a_derived_kind_signal_takes_a_threshold_of_its_own_kind_only():
         make("{signal: 'fz * t', above: '2 N * 1 s', hysteresis: 100 N*mm}")
 
 
+def test_a_derived_kind_signal_has_its_threshold_and_hysteresis_in_its_si_spelling():
+    """``fz * vz`` (a power, N*m/s, no named kind): ``above: 2 N*m/s`` and ``hysteresis:
+    500 N*mm/s`` are values of that kind, read in SI; the dip to 1.6 (above 2 - 0.5) keeps
+    the 2 ms hold."""
+    d = make("{signal: 'fz * vz', above: 2 N*m/s, hold: 2 ms, hysteresis: 500 N*mm/s}")
+    assert d.hyst == pytest.approx(0.5)
+    assert feed(d, "fz", [25, 25, 16, 25], vz=0.1) == [False, False, True, False]
+    assert feed(d, "fz", [25, 25, 14, 25], vz=0.1) == [False, False, False, False]
+    with pytest.raises(TaskError, match=re.escape("hysteresis expects N*m/s, got N*s")):
+        make("{signal: 'fz * vz', above: 2 N*m/s, hysteresis: 1 N*s}")
+
+
 def test_a_combination_names_its_parts_values_by_their_detectors():
     extra = "  hi: {signal: fz, above: 8 N}\n  moved: {change: z, from: entry, beyond: 5 mm}\n"
     both = make("{all: [hi, moved]}", extra)

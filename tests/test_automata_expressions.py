@@ -226,6 +226,7 @@ def test_nesting_is_counted_through_every_node_kind(kind):
     ("z > 3 mm and fz > 3 mmm", "3 mmm"),              # an unknown unit
     ("'a' == 'b' and z > 3 mmm", "3 mmm"),
     ("z > 1e400 mm", "1e400 mm"),                      # a literal that is not finite
+    ("z > 1 mm and fz * t > 3 m/mm", "3 m/mm"),        # a compound without a dimension
     ("'é' == 'é' and ｚ > 1", "ｚ"),                   # a non-ASCII name
     ("z > 10 mm and < 1", "< 1"),                      # a syntax error
     ("z > 10 mm and fz.real > 1", "fz.real"),          # a refused node
@@ -357,3 +358,19 @@ def test_a_plain_zero_may_be_assigned_to_a_quantity():
     env = dict(ENV)
     compile_assignment("z0 = 0", VARS, NAMES).apply(env)
     assert env["z0"] == 0.0
+
+
+def test_a_compound_unit_in_an_expression_is_one_literal_of_its_dimension():
+    """``5 N*s`` is one literal (the derived kind ``fz * t`` has), ``1 kN*m`` a torque,
+    ``2 N/s`` a force rate; a unit ending in ``min`` before a parenthesis is not one:
+    ``2 mm*min(z, z0)`` is 2 mm times the minimum, not 2 mm*min."""
+    env = {"fz": 4.0, "t": 2.0, "z": 0.003, "z0": 0.005}
+    assert compile_expr("fz * t > 5 N*s", NAMES)(env) is True
+    assert compile_expr("fz * t < 9 N*s", NAMES)(env) is True
+    e = compile_expr("fz * z + 1 kN*m", NAMES)
+    assert e.kind == "torque" and e(env) == pytest.approx(1000.012)
+    e = compile_expr("2 mm*min(z, z0)", NAMES)
+    assert e.kind == "m^2" and e(env) == pytest.approx(6e-6)
+    assert compile_expr("fz / 2 N/s", NAMES).kind == "time"
+    with pytest.raises(ExpressionError, match=re.escape("cannot compare N*s with force")):
+        compile_expr("fz * t > 5 N", NAMES)

@@ -77,7 +77,8 @@ CASES = [
     ("speed: 15 mm/s", "speed: 15 mm", "spiral speed expects m/s, got mm"),
     ("{x: 2000 N/m, y: 2000 N/m", "{x: 2000 mm, y: 2000 N/m", "x stiffness expects N/m, got mm"),
     ("rz: 20 N*m/rad", "rz: 20 N/m", "rz stiffness expects N*m/rad, got N/m"),
-    ("z: 600 N*s/m", "z: 600 N*s", "unknown unit"),
+    ("z: 600 N*s/m", "z: 600 N*s", "z damping expects N*s/m, got N*s"),
+    ("z: 600 N*s/m", "z: 600 N*s/q", "unknown unit 'N*s/q'"),
     ("{on: force_dropped,", "{on: force_drop,", "unknown event 'force_drop'"),
     ("{on: inserted, to: accept}", "{on: inserted, to: acept}", "unknown state 'acept'"),
     ("initial: approach", "initial: aproach", "initial state 'aproach'"),
@@ -185,7 +186,7 @@ def test_overrides(tmp_path):
     assert t.scene.seed == 7
     assert t.variables["depth"] == pytest.approx(0.008)
     assert t.states["search"].behaviour.params["speed"] == pytest.approx(0.020)
-    err = load_error(DATA / "peg_in_hole.yaml", overrides={"variables.depth": "8 N*s"})
+    err = load_error(DATA / "peg_in_hole.yaml", overrides={"variables.depth": "8 furlong"})
     assert err.file == "<override variables.depth>"
     err = load_error(DATA / "peg_in_hole.yaml", overrides={"nothing.here": "1"})
     assert "no 'nothing'" in err.message

@@ -6,8 +6,9 @@ import math
 
 import pytest
 
-from chamfer.automata.units import (MAX_VALUE_LEN, Quantity, UnitError, describe,
+from chamfer.automata.units import (MAX_VALUE_LEN, UNITS, Quantity, UnitError, describe,
                                     normalize_unit, parse_quantity, parse_value)
+from chamfer.automata.units import _compound
 
 
 @pytest.mark.parametrize("text", [math.nan, math.inf, -math.inf, "1e400", "-1e400", "1e400 mm",
@@ -81,3 +82,45 @@ def test_parse_value_names_what_it_read_or_says_value():
         parse_value("3", "force", "press force")
     assert str(e.value) == "press force expects N, got a plain number"
     assert parse_value("0", "force") == 0.0              # zero fits any quantity
+
+
+@pytest.mark.parametrize("text, value, kind", [
+    ("5 N*s", 5.0, "N*s"), ("2 N/s", 2.0, "N/s"), ("3 m/s^2", 3.0, "m/s^2"),
+    ("4 N/(m*s)", 4.0, "N/(m*s)"), ("2 1/kg", 2.0, "1/kg"), ("1 m^2", 1.0, "m^2"),
+    ("2 kN*m", 2000.0, "torque"), ("6 mm/min", 1e-4, "speed"), ("1 kg*m/s^2", 1.0, "force"),
+    ("1 N*m/deg", 180 / math.pi, "rot_stiffness"), ("3 g*cm^2", 3e-7, "kg*m^2"),
+    ("1 N * s", 1.0, "N*s"),
+])
+def test_a_product_or_ratio_of_single_units_has_the_kind_of_its_dimension(text, value, kind):
+    """A compound of the table's single units, in the SI spelling a derived kind's message
+    prints (``N*s``, ``N/(m*s)``, ``1/kg``), is a value of its dimension's kind: named
+    (``kN*m`` a torque) or derived, so a threshold on ``fz * t`` can have a hysteresis."""
+    q = parse_quantity(text)
+    assert (q.value, q.kind) == (pytest.approx(value), kind)
+    assert parse_value(text, kind) == pytest.approx(value)
+
+
+def test_every_compound_unit_of_the_table_reads_the_same_from_its_single_units():
+    """The table's ``N*m/rad``, ``kg/m^3``, ``deg/s``, ...: the factor and kind their single
+    units give are the table's (DIMENSIONS agrees with UNITS)."""
+    compounds = [u for u in UNITS if set(u) & set("*/^")]
+    assert len(compounds) == 14
+    for unit in compounds:
+        factor, kind = _compound(unit)
+        assert (factor, kind) == (pytest.approx(UNITS[unit][0], rel=1e-15), UNITS[unit][1])
+
+
+@pytest.mark.parametrize("text, msg", [
+    ("1 m/mm", "unit 'm/mm' has no dimension: write a plain number"),
+    ("1 N*s/(N*s)", "unit 'N*s/(N*s)' has no dimension: write a plain number"),
+    ("1 N/s/s", "unknown unit 'N/s/s' in '1 N/s/s'"),       # one '/' only
+    ("1 N**s", "unknown unit 'N**s' in '1 N**s'"),
+    ("1 N*q", "unknown unit 'N*q' in '1 N*q'"),
+    ("1 N/m*s", "unknown unit 'N/m*s' in '1 N/m*s'"),       # the denominator in parentheses
+    ("1 s^0", "unknown unit 's^0' in '1 s^0'"),
+    ("1 1", "unknown unit '1' in '1 1'"),
+])
+def test_a_compound_that_is_not_one_is_refused(text, msg):
+    with pytest.raises(UnitError) as e:
+        parse_quantity(text)
+    assert str(e.value) == msg
