@@ -52,6 +52,8 @@ def test_the_workspace_box_on_every_axis(axis):
     assert s.check(_signals(**{axis: 0.201}), Q, Q) == \
         "tool 201 mm from the task frame, beyond the workspace limit"
     assert s.check(_signals(**{axis: -0.25}), Q, Q) is not None
+    assert s.check(_signals(**{axis: 0.6}), Q, Q) == \
+        "tool 600 mm from the task frame, beyond the workspace limit"   # metres to mm, exactly
 
 
 def test_joint_limits_with_their_margin_names_and_units():

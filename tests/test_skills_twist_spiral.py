@@ -132,5 +132,5 @@ def test_suspended_twist_resumes_where_it_was():
 
 def test_bad_limits_are_refused():
     s = twist(rz_min=1.0, rz_max=1.0)
-    with pytest.raises(ValueError, match="rz_max > rz_min"):
+    with pytest.raises(ValueError, match=r"^twist_spiral needs rz_max > rz_min$"):
         s.start(np.zeros(4), 0.0)
