@@ -104,6 +104,9 @@ def test_the_error_names_the_state_the_event_both_lines_and_why():
     with pytest.raises(TaskError) as e:
         check_determinism(_task(_tr(None, 4), _tr(None, 5)))
     assert "neither has a guard" in str(e.value)
+    for pair in ((None, "z0 < 7 mm"), ("z0 < 7 mm", None)):   # one has a guard: it can hold
+        with pytest.raises(TaskError, match="their guards can both hold"):
+            check_determinism(_task(_tr(pair[0], 4), _tr(pair[1], 5)))
 
 
 def test_priorities_order_overlapping_transitions_only_when_they_differ():
@@ -215,3 +218,20 @@ def test_many_guards_without_a_numeric_term_are_compared_pairwise():
     labels = [f"label == 'k{k}'" for k in range(9)]
     assert not _refused(*labels)
     assert _refused(*labels, "label == 'k4'")
+
+
+def test_a_negated_chain_may_hold():
+    """``not (1 < layer < 5)`` is ``layer <= 1 or layer >= 5``, not read (no atom of a
+    chain's negation): it may hold, and does with ``layer == 0``."""
+    assert _refused("not (1 < layer < 5)", "layer == 0")
+    assert _refused("not (1 < layer)", "layer == 0")
+    assert not _refused("not (1 < layer)", "layer == 3")
+
+
+def test_the_sweep_reads_each_guard_on_its_own_term_among_others():
+    """Nine guards on ``layer`` ranges that touch their neighbours', each also bounding
+    ``other``: the sweep's interval of ``layer`` is read from the layer atoms only, so the
+    touching pairs are compared and found."""
+    ladder = [f"layer >= {k} and layer <= {k + 1} and other > 100" for k in range(9)]
+    assert not _refused(*(g.replace(" and layer <=", " and layer <") for g in ladder))
+    assert _refused(*ladder)
