@@ -51,7 +51,12 @@ def test_every_unit_kind_has_one_dimension_of_its_own():
 @pytest.mark.parametrize("dim, kind", [
     ((3, 1, -2, 0), "N*m^2"), ((0, -1, 2, 0), "m/N"), ((1, 1, -1, 0), "N*s"),
     ((2, 0, 0, 0), "m^2"), ((-1, 0, 0, 0), "1/m"), ((0, -1, 0, 0), "1/kg"),
-    ((0, 1, -3, 0), "N/(m*s)"),
+    ((0, 1, -3, 0), "N/(m*s)"), ((0, 1, 1, 0), "kg*s"), ((1, 1, -2, 1), "N*rad"),
+    ((0, 1, 0, 1), "kg*rad"), ((0, 0, 0, 2), "rad^2"),
+    ((-3, 2, -3, 0), "N^2*s/m^5"),       # as long as kg^2/(m^3*s^3): N's spelling
 ])
 def test_a_dimension_no_kind_names_is_spelt_in_si(dim, kind):
+    """In N, m, s, rad, or in kg, m, s, rad when that is shorter; and the spelling, as a
+    message prints it, is a unit that reads back as the same kind."""
     assert kind_of(dim) == kind and dimension(kind) == dim
+    assert parse_quantity(f"2 {kind}").kind == kind

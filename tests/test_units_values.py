@@ -124,3 +124,9 @@ def test_a_compound_that_is_not_one_is_refused(text, msg):
     with pytest.raises(UnitError) as e:
         parse_quantity(text)
     assert str(e.value) == msg
+
+
+def test_a_derived_kind_asked_for_is_named_by_its_spelling():
+    with pytest.raises(UnitError) as e:
+        parse_value("1 N", ("N*s", "time"), "hysteresis")
+    assert str(e.value) == "hysteresis expects N*s or s, got N"
