@@ -3,6 +3,7 @@
     python bench/event_trace.py record OUT [--source CHECKOUT] [--tasks a.yaml ...] [--jobs 2]
                                   [--robot NAME] [--scenario NAME ...]
     python bench/event_trace.py compare A B [--json]
+    python bench/event_trace.py paths DIR --robot NAME
 
 ``record`` runs each seed of each scenario of ``tasks/*.yaml`` (or ``--tasks``) and writes
 ``OUT/<task>/<scenario>-seed<N>.jsonl``: the run's event log, then one ``digest`` line (a
@@ -18,6 +19,9 @@ later version adds on purpose (the log's ``end`` record, say) are listed with
 ``--ignore KIND`` so the rest can still be compared byte for byte.
 
 A refactor that claims to change nothing shows ``identical`` for every file.
+
+``paths`` prints, for each scenario recorded in DIR, every seed's whole path (the result
+line's ``visited``) as a task file's ``paths: {NAME: {seed: [...]}}`` expectation.
 """
 
 from __future__ import annotations
@@ -182,6 +186,23 @@ def compare(args) -> int:
     return 0 if same == len(names) else 1
 
 
+def paths(args) -> int:
+    """Each traced scenario's seeds and the whole path each took, as a task file's
+    ``paths`` expectation for ``--robot`` (docs/testing.md#expectations-that-bite)."""
+    root = Path(args.dir)
+    for task in sorted(p for p in root.iterdir() if p.is_dir()):
+        by_scenario: dict[str, dict[int, list[str]]] = {}
+        for f in task.glob("*-seed*.jsonl"):
+            scenario, _, seed = f.stem.rpartition("-seed")
+            result = json.loads(f.read_text().splitlines()[-1])
+            by_scenario.setdefault(scenario, {})[int(seed)] = result["visited"]
+        for scenario, seeds in sorted(by_scenario.items()):
+            print(f"# {task.name}: {scenario.replace('_', ' ')}")
+            rows = [f"  {seed}: [{', '.join(seeds[seed])}]" for seed in sorted(seeds)]
+            print(f"paths: {{{args.robot}: {{\n" + ",\n".join(rows) + "}}")
+    return 0
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     sub = ap.add_subparsers(dest="cmd", required=True)
@@ -200,6 +221,10 @@ def main() -> int:
                    help="leave out records of this kind (e.g. end), repeatable")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=compare)
+    p = sub.add_parser("paths", help="print each scenario's seeds' whole paths as a `paths` expectation")
+    p.add_argument("dir")
+    p.add_argument("--robot", required=True, help="the robot the traces ran on (the mapping's key)")
+    p.set_defaults(func=paths)
     args = ap.parse_args()
     return args.func(args)
 
