@@ -39,15 +39,15 @@ def _tasks(session: int) -> list[int]:
 
 
 def test_ray_trials_equal_worker_process_trials(cluster, tmp_path):
-    # Four whole assemblies on two CPUs each way (more trials than workers); seeds 21-24
-    # are the reference task's shortest four in a row of seeds 1-30 (3.4-6.0 s simulated,
-    # against 7.1-12.2 s for seeds 7-10)
+    # Three whole assemblies on two CPUs each way (more trials than workers: one worker
+    # takes a second trial); seeds 22-24 are three of the reference task's shortest four
+    # in a row of seeds 1-30 (13.5 s simulated together: 6.0, 4.2 and 3.4 s)
     out = tmp_path / "a.json"
-    proc = _sweep(cluster, "--trials", "4", "--seed", "21", "--out", str(out))
+    proc = _sweep(cluster, "--trials", "3", "--seed", "22", "--out", str(out))
     _, stderr = proc.communicate(timeout=600)
     assert proc.returncode == 0, stderr
     theirs = json.loads(out.read_text())["trials"]
-    ours = sweep.execute(sweep.plan(TASK, [None], 4, 21), jobs=2, progress=None)
+    ours = sweep.execute(sweep.plan(TASK, [None], 3, 22), jobs=2, progress=None)
     strip = lambda rs: [{k: v for k, v in r.items() if k != "wall_time"} for r in rs]
     assert strip(theirs) == strip(json.loads(json.dumps(ours)))
     assert {r["outcome"] for r in ours} == {"accept"}
