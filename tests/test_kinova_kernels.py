@@ -18,6 +18,7 @@ from chamfer.run import Run
 
 numba = pytest.importorskip("numba")
 TASK = Path(__file__).resolve().parent.parent / "tasks" / "peg_in_hole.yaml"
+REPLAYED = 5   # every fifth call of a run is copied, and replayed compiled
 
 
 def _arrays(x):
@@ -29,13 +30,20 @@ def _arrays(x):
 
 @pytest.fixture(scope="module")
 def recorded():
-    """Every call of both kernels in a second and a half of a Kinova peg-in-hole run (the
-    approach and the first contact), Python's inputs (copied before the call) and outputs
-    (its mutable arguments after it)."""
-    calls = {}
+    """Every fifth call of each kernel in a second and a half of a Kinova peg-in-hole run
+    (the approach and the first contact), Python's inputs (copied before the call) and
+    outputs (its mutable arguments after it), and how many calls there were."""
+    calls, counts = {}, {}
     mp = pytest.MonkeyPatch()
     for kern in (kinova_wrench.OBSERVER, current_impedance.LAW, model_terms.TERMS):
-        def spy(*args, fn=kern.fn, log=calls.setdefault(kern.fn.__name__, [])):
+        name = kern.fn.__name__
+        counts[name] = 0
+
+        def spy(*args, fn=kern.fn, name=name, log=calls.setdefault(name, [])):
+            counts[name] += 1
+            if (counts[name] - 1) % REPLAYED:
+                fn(*args)
+                return
             before = copy.deepcopy(args)
             fn(*args)
             log.append((before, copy.deepcopy(args)))
@@ -47,7 +55,7 @@ def recorded():
         Run(load_task(TASK), seed=1, robot="kinova", max_time=1.5).execute()
     finally:
         mp.undo()
-    return calls
+    return calls, counts
 
 
 def _same(a, b):
@@ -70,9 +78,9 @@ def _replay(kern, args):
 @pytest.mark.parametrize("kern", [kinova_wrench.OBSERVER, current_impedance.LAW, model_terms.TERMS],
                          ids=["observer", "law", "terms"])
 def test_numba_gives_pythons_numbers_on_a_runs_inputs(recorded, kern):
-    calls = recorded[kern.fn.__name__]
-    assert len(calls) > 1000
-    for before, after in calls[::5]:
+    calls, counts = recorded
+    assert counts[kern.fn.__name__] > 1000
+    for before, after in calls[kern.fn.__name__]:
         got = _replay(kern, before)
         for x, y in zip(after, got):
             if isinstance(x, list):
