@@ -480,19 +480,24 @@ def measure(task, robot: str | None = None, seed: int | None = None,
             scene_params: dict | None = None) -> RobotAtPose:
     """Build ``robot`` (default: the task's) in process at the task's start pose, as a
     run would, and measure it there. A real arm is measured on its simulated twin: the
-    same model and start pose, nothing connected."""
+    same model and start pose, nothing connected. The world is built without its display
+    meshes and the robot without compiling its kernels: both would cost a command about
+    two seconds of CPU (trimesh's and numba's imports) for one look at the start pose."""
     from chamfer.controllers import Kinematics
     from chamfer.hardware import ROBOTS
+    from chamfer.scenes import display
 
+    from . import jit
     from .run import task_world
 
-    frame, scene, start = task_world(task, task.scene.seed if seed is None else seed, scene_params)
-    r = ROBOTS[robot or task.robot](scene, start)
-    try:
-        kin = Kinematics(r.model, r.tool_frame, r.axis_rows, frame)
-        return RobotAtPose(r, kin, r.read().q)
-    finally:
-        r.close()
+    with display.without_meshes(), jit.plain():
+        frame, scene, start = task_world(task, task.scene.seed if seed is None else seed, scene_params)
+        r = ROBOTS[robot or task.robot](scene, start)
+        try:
+            kin = Kinematics(r.model, r.tool_frame, r.axis_rows, frame)
+            return RobotAtPose(r, kin, r.read().q)
+        finally:
+            r.close()
 
 
 def refused(task, robot: str | None = None, seed: int | None = None,

@@ -14,11 +14,16 @@ are cheaper than numpy's scalars).
 numba is imported only when a kernel is first resolved (its import costs about a second
 of CPU), and compiles each kernel on its first call; compiled code is cached in the
 user's cache directory (``platformdirs``, ``chamfer/numba``), never inside the installed
-package, or where ``NUMBA_CACHE_DIR`` says.
+package, or where ``NUMBA_CACHE_DIR`` says. A kernel first resolved within ``plain()``
+is its Python function there and unresolved again after it: a robot built only to be
+looked at once (the feasibility check's, at its start pose) does not import numba for
+it, and what is built after it runs compiled.
 """
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import os
 import types
 
@@ -33,6 +38,22 @@ def enabled() -> bool:
 
 
 _NUMBA: list = []
+_PLAIN = contextvars.ContextVar("chamfer_jit_plain", default=None)
+
+
+@contextlib.contextmanager
+def plain():
+    """Kernels not yet resolved resolve inside to their Python functions (``compiled``
+    False) and are left unresolved when it ends, as they were. What was built inside
+    keeps the function it was given: use it only inside, or drop it."""
+    resolved: list[Kernel] = []
+    token = _PLAIN.set(resolved)
+    try:
+        yield
+    finally:
+        _PLAIN.reset(token)
+        for k in resolved:
+            k._resolved, k.compiled = None, False
 
 
 def cache_dir() -> str:
@@ -76,7 +97,11 @@ class Kernel:
 
     def resolve(self):
         if self._resolved is None:
-            if enabled():
+            plain = _PLAIN.get()
+            if plain is not None:
+                plain.append(self)
+                self._resolved = self.fn
+            elif enabled():
                 self._resolved = self.jitted()
                 self.compiled = True
             else:

@@ -13,6 +13,8 @@ ring is a few lines: ``plate_profile(w, d, [circle(...), slot(...)])``.
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 from typing import TYPE_CHECKING
 
 import mujoco
@@ -26,6 +28,19 @@ if TYPE_CHECKING:  # trimesh (and the scipy it imports) load when a mesh is made
 
 COLLISION_GROUP = 3   # hidden in MuJoCo's viewer by default, and in chamfer.rerun_scene
 DISPLAY_GROUP = 1
+_SHOWN = contextvars.ContextVar("chamfer_display_meshes", default=True)
+
+
+@contextlib.contextmanager
+def without_meshes():
+    """Scenes built inside carry no display meshes (``extrude`` gives None, ``attach``
+    adds nothing, trimesh is not imported for them): for a world only measured, never
+    drawn. Physics is the same: the meshes are visual-only and massless."""
+    token = _SHOWN.set(False)
+    try:
+        yield
+    finally:
+        _SHOWN.reset(token)
 
 
 def circle(centre, diameter: float, resolution: int = 24) -> sg.Polygon:
@@ -49,7 +64,10 @@ def plate_profile(width: float, depth: float, openings=()) -> sg.Polygon:
 
 
 def extrude(profile: sg.Polygon, thickness: float, top: float = 0.0) -> trimesh.Trimesh:
-    """The profile as a solid from z = top - thickness to z = top (a watertight mesh)."""
+    """The profile as a solid from z = top - thickness to z = top (a watertight mesh);
+    None inside ``without_meshes``."""
+    if not _SHOWN.get():
+        return None
     import trimesh
 
     mesh = trimesh.creation.extrude_polygon(profile, thickness)
@@ -58,8 +76,11 @@ def extrude(profile: sg.Polygon, thickness: float, top: float = 0.0) -> trimesh.
 
 
 def attach(spec: mujoco.MjSpec, body: mujoco.MjsBody, name: str, mesh: trimesh.Trimesh,
-           rgba, pos=(0.0, 0.0, 0.0)) -> mujoco.MjsGeom:
-    """Add ``mesh`` to ``body`` as a visual-only geom (asset ``name``)."""
+           rgba, pos=(0.0, 0.0, 0.0)) -> mujoco.MjsGeom | None:
+    """Add ``mesh`` to ``body`` as a visual-only geom (asset ``name``); nothing inside
+    ``without_meshes``."""
+    if not _SHOWN.get():
+        return None
     spec.add_mesh(name=name, uservert=np.asarray(mesh.vertices, float).ravel().tolist(),
                   userface=np.asarray(mesh.faces, int).ravel().tolist())
     return body.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_MESH, meshname=name,

@@ -28,3 +28,20 @@ def test_fixtures_show_meshes_and_collide_with_boxes(fixture, mesh_geom, box_geo
     assert m.geom_contype[mesh] == m.geom_conaffinity[mesh] == 0      # physics never sees it
     assert m.geom_group[mesh] == display.DISPLAY_GROUP
     assert m.geom_group[box] == display.COLLISION_GROUP and m.geom_conaffinity[box] != 0
+
+
+def test_a_world_without_its_display_meshes_is_the_same_physics():
+    """display.without_meshes (the feasibility check's world): no mesh, and every other
+    geom, body mass and inertia as in the world drawn."""
+    import numpy as np
+
+    with display.without_meshes():
+        bare = build_scene("multi_tier", None, 1, (0.55, 0.25, 0.40)).mj_model
+    full = build_scene("multi_tier", None, 1, (0.55, 0.25, 0.40)).mj_model
+    shown = full.geom_type == mujoco.mjtGeom.mjGEOM_MESH
+    assert bare.nmesh == 0 and full.nmesh == shown.sum() > 0
+    assert np.array_equal(bare.geom_type, full.geom_type[~shown])
+    for field in ("geom_size", "geom_pos", "geom_quat", "geom_contype", "geom_conaffinity", "geom_friction"):
+        assert np.array_equal(getattr(bare, field), getattr(full, field)[~shown]), field
+    for field in ("body_mass", "body_inertia", "body_ipos", "body_pos"):
+        assert np.array_equal(getattr(bare, field), getattr(full, field)), field

@@ -1,0 +1,55 @@
+"""chamfer/jit.py's plain(): a kernel first resolved inside is its Python function there
+and compiled after it; the feasibility check measures its robot that way, in a world
+without display meshes (no numba, no trimesh for one look at the start pose)."""
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from chamfer import jit
+from chamfer.automata.loader import load_task
+from chamfer.feasibility import measure
+
+TASK = Path(__file__).resolve().parent.parent / "tasks" / "peg_in_hole.yaml"
+
+
+def _add(a, b):
+    return a + b
+
+
+def test_a_kernel_first_resolved_plain_is_python_there_and_compiled_after(monkeypatch):
+    k = jit.Kernel(_add)
+    compiled = object()
+    monkeypatch.setattr(jit, "enabled", lambda: True)
+    monkeypatch.setattr(k, "jitted", lambda: compiled)
+    with jit.plain():
+        assert k.resolve() is _add and not k.compiled
+        assert k(1.0, 2.0) == 3.0 and k._resolved is _add
+    assert k._resolved is None and not k.compiled        # unresolved again, as before
+    assert k.resolve() is compiled and k.compiled
+    with jit.plain():
+        assert k.resolve() is compiled and k.compiled    # already compiled: kept
+    assert k._resolved is compiled
+
+
+def _boom(*args, **kw):
+    raise AssertionError("compiled or extruded for the check")
+
+
+@pytest.mark.parametrize("robot", ["adeptone", "kinova"])
+def test_the_check_measures_without_compiling_a_kernel_or_making_a_display_mesh(monkeypatch, robot):
+    import trimesh
+
+    for mod in [m for name, m in sys.modules.items() if name.startswith("chamfer")]:
+        for k in [v for v in vars(mod).values() if isinstance(v, jit.Kernel)]:
+            for attr, value in (("_resolved", None), ("compiled", False)):
+                monkeypatch.setattr(k, attr, value)
+    monkeypatch.setattr(jit.Kernel, "jitted", _boom)
+    monkeypatch.setattr(trimesh.creation, "extrude_polygon", _boom)
+    at = measure(load_task(TASK), robot)
+    assert np.isfinite(at.J).all() and np.isfinite(at.gravity).all()
+    at.travel("z", -1)   # the walk after the check's robot is gone: its kinematics still run
+    assert all(k._resolved is None for mod in list(sys.modules.values()) if getattr(mod, "__name__", "").startswith("chamfer")
+               for k in vars(mod).values() if isinstance(k, jit.Kernel))
