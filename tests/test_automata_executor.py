@@ -362,6 +362,30 @@ def test_a_fault_state_whose_entry_fails_is_still_final_and_holds():
         assert b.attractor == pytest.approx(pose) and not b.force_axis.any()
 
 
+def test_a_fault_state_whose_entry_fails_still_takes_its_stiffness_expression():
+    """Standing in ``fault`` without its entry, the executor evaluates the fault state's
+    stiffness expression then (it was never entered, so nothing evaluated it before)."""
+    ex = _minimal(("depth: 9 mm}", "depth: 9 mm, k: 500}"),
+                  ("  fault: {final: true}", "  fault: {final: true, entry: [z0 = z / (z - z) * 1 mm],\n"
+                   "          behaviour: {stiffness: {x: 'k * 1 N/m'}}}"))
+    pose = np.array([0.01, 0.0, 0.02, 0.0])
+    ex.start(_signals(0.0, pose), pose)
+    ex.fault("force limit", 0.5)
+    b = ex.tick(_signals(0.6, pose), pose)
+    assert ex.state == "fault" and "entering 'fault' failed" in ex.events[-1].reason
+    assert b.stiffness.tolist() == [500.0, 2000.0, 2000.0, 20.0]
+
+
+def test_the_initial_states_entry_reads_a_state_time_of_zero():
+    """``t_state`` is 0 when the initial state is entered, before the first tick: its
+    entry actions may read it, and a state time the given signals carry (a recorded
+    environment replayed) is not taken for it."""
+    ex = _minimal(("depth: 9 mm}", "depth: 9 mm, t0: 5 s}"), ("  wait:\n", "  wait:\n    entry: [t0 = t_state]\n"))
+    pose = [0.0, 0.0, 0.02, 0.0]
+    ex.start(dict(_signals(3.0, pose), t_state=4.0), np.array(pose))
+    assert ex.state == "wait" and ex.env["t0"] == 0.0
+
+
 def test_a_wiggle_on_a_linear_axis_takes_a_length():
     """wiggle on x: its amplitude is a length (the unit follows the axis it names), added
     to the held pose on x only, 2 mm at the quarter period."""

@@ -176,6 +176,13 @@ CASES |= {  # a behaviour's stiffness as a constant expression, and a plain one 
 }
 
 
+CASES |= {
+    "change_lowpass_a_time": (
+        DETECTOR, DETECTOR + "\n  moved: {change: z, from: entry, by: 1 mm, lowpass: 5 ms}", "5 ms}",
+        "detector 'moved' lowpass expects Hz, got ms"),
+}
+
+
 def test_a_constant_stiffness_expression_is_read_and_the_next_axis_too(tmp_path):
     """A constant expression is folded to its SI value where it is written, and the axes
     after it are read as well (each axis its own value)."""
