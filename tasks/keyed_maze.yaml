@@ -46,6 +46,7 @@ variables:
   layers: {scene: layers}       # how many the maze has (its counts or layer_code)
   thickness: 11 mm
   z0: 0 mm                       # height at the last found hole
+  zl: 0 mm                       # height where the peg met the layer being searched
   zb: 0 mm                       # height where a backtrack began
   sx: 0 mm                       # where the peg met this layer (x-y)
   sy: 0 mm
@@ -79,6 +80,9 @@ detectors:
   stopped_up:      {signal: dir * tz, below: -0.8 N*m, hold: 10 ms}
   stopped_down:    {signal: dir * tz, above: 0.8 N*m, hold: 10 ms}
   lifted:          {change: z, from: entry, by: thickness + 2 mm}
+  # down the DS's other slot the key may line up with the layer below's slot too (the SS
+  # that sent it back): the peg falls past it, half a layer or more under zb, position alone
+  passed_below:    {signal: zb - z, above: thickness / 2}
   too_long:        {after: 240 s}
 
 behaviours:
@@ -101,7 +105,7 @@ states:
   approach:
     behaviour: move_down
     transitions:
-      - {on: contacted_layer, to: search}
+      - {on: contacted_layer, do: [zl = z], to: search}
       - {on: too_long, to: fault}
 
   search:                        # SEARCH(layer)
@@ -215,6 +219,8 @@ states:
             do: [flipped = true, heading = heading + turn, reset(search)]
             to: search
           - {on: contacted_layer, if: z - zb >= 3 mm, to: reenter}  # on the DS: key beside its slot
+          # past the layer below as well: that layer's hole was found at zb (as holes_aligned)
+          - {on: passed_below, do: [z0 = zb, layer += 1, "seen = seen + ['?']", fell = true], to: move}
       reenter:                   # sweep the key over the DS's other slot until it drops in
         behaviour: resweep
         transitions:
@@ -233,16 +239,18 @@ states:
   move:                          # MOVE(layer)
     behaviour: move_down
     transitions:
-      # after a fall past a layer by position (holes_aligned) a contact is never a false
-      # found hole, though z0 may lie less than 6 mm above it: a found hole's z0 is where
-      # it fired, a few mm below the layer's top when the peg was already sinking
-      - {on: contacted_layer, if: layer > layers and (z0 - z > 6 mm or fell), to: accept}
+      # 004 Fig. 5.11: a contact within 6 mm of the layer the peg met (zl) is a false found
+      # hole. Not within 6 mm of z0: a found hole's z0 is where it fired, up to 6 mm below
+      # the layer's top when the peg was already sinking, so the next layer (or the floor)
+      # may lie less than 6 mm under it. After a fall past a layer by position
+      # (holes_aligned) a contact is never a false found hole.
+      - {on: contacted_layer, if: layer > layers and (zl - z > 6 mm or fell), to: accept}
       - on: contacted_layer                         # true found hole: the next layer
-        if: layer <= layers and (z0 - z > 6 mm or fell)
-        do: [reset(search), identified = false, flipped = false, sx = x, sy = y, fell = false]
+        if: layer <= layers and (zl - z > 6 mm or fell)
+        do: [reset(search), identified = false, flipped = false, sx = x, sy = y, zl = z, fell = false]
         to: search
       - on: contacted_layer                         # false found hole: back where it was
-        if: z0 - z <= 6 mm and not fell
+        if: zl - z <= 6 mm and not fell
         do: [layer -= 1]
         to: search
         resume: true
