@@ -319,3 +319,15 @@ def test_graph_of_every_task_file():
         m = render(t, "mermaid")
         for s in t.all_states():
             assert s in m
+
+
+def test_a_diagrams_transition_label_names_its_history():
+    """``history: shallow`` is drawn ``(H)``, ``deep`` (and ``resume: true``) ``(H*)``,
+    after the event, guard and actions, before the priority."""
+    from types import SimpleNamespace
+
+    from chamfer.automata.graph import label
+
+    tr = SimpleNamespace(on="lost", guard=None, actions=[], history="shallow", priority=2)
+    assert label(tr) == "lost (H) #2"
+    assert label(SimpleNamespace(**(vars(tr) | {"history": "deep", "priority": 0}))) == "lost (H*)"

@@ -515,6 +515,9 @@ CASES |= {
         "variable 'depth': list longer than 1000 items"),
     "variable_nan_with_a_unit": (
         "  depth: 9 mm ", "  depth: nan mm ", "nan mm", "variable 'depth': expected a finite value, got 'nan mm'"),
+    "variable_infinity_spelt_out": (   # a number, if not a finite one: not the string 'Infinity'
+        "  depth: 9 mm ", "  depth: -Infinity mm ", "-Infinity mm",
+        "variable 'depth': expected a finite value, got '-Infinity mm'"),
     "variable_yaml_nan_with_a_unit": (   # not a string: refused where written, not where used
         "  depth: 9 mm ", "  depth: .nan mm ", ".nan mm", "variable 'depth': expected a value such as '30 N', got '.nan mm'"),
     "variable_unknown_scene_parameter": (
