@@ -73,7 +73,6 @@ class StateProgram:
 
 @dataclass
 class Program:
-    task: Task
     axes: tuple[str, ...]
     states: dict[str, StateProgram]          # by path
     by_name: dict[str, str]                  # state name -> path
@@ -157,5 +156,5 @@ def compile_task(task: Task) -> Program:
             # equal-priority transitions on one event never both hold)
             sp.by_event[ev] = sorted((t for t in sp.transitions if t.event == ev),
                                      key=lambda t: -t.priority)
-    return Program(task, axes, states, by_name, transitions, dict(task.detectors),
+    return Program(axes, states, by_name, transitions, dict(task.detectors),
                    dict(task.variables), by_name[task.initial])
