@@ -269,8 +269,11 @@ scenarios:
     seeds: [3, 5]
     # The two nominal seeds take two paths on the AdeptOne (seed 3 backtracks once, seed 5
     # does not): each is held to its own whole path, traced on its seed (`chamfer run
-    # tasks/keyed_maze.yaml --scenario nominal --seed N --json`); the Kinova's are not
-    # traced and stay a subsequence.
+    # tasks/keyed_maze.yaml --scenario nominal --seed N --json`). On the Kinova seed 3
+    # backtracks once too (its way back walks the layer again: backtrack.rewalk), seed 5
+    # does not; traced on main d1dca71 with `python bench/event_trace.py record DIR --tasks
+    # tasks/keyed_maze.yaml --robot kinova --scenario nominal` and `python
+    # bench/event_trace.py paths DIR --robot kinova`.
     expect: {outcome: accept, time_below: {adeptone: 49 s, kinova: 65 s}, peak_force_below: 80 N,
              visited: [approach, search.known_hole, move, search.identify.turn_up, search.band_a, move, accept],
              paths: {adeptone: {
@@ -285,7 +288,20 @@ scenarios:
                    search.identify, search.identify.turn_up, search.centre, search.band_a, move,
                    search, search.identify, search.identify.turn_up, move, search,
                    search.identify, search.identify.turn_up, move, search, search.identify,
-                   search.identify.turn_up, search.identify.turn_down, move, move, accept]}}}
+                   search.identify.turn_up, search.identify.turn_down, move, move, accept]},
+             kinova: {
+               3: [approach, search, search.known_hole, search.band_a, move, search,
+                   search.identify, search.identify.turn_up, search.centre, search.band_a, move,
+                   search, search.identify, search.identify.turn_up, search.identify.turn_down,
+                   search.centre, search.band_a, backtrack, backtrack.back, backtrack.lift,
+                   backtrack.half_turn, backtrack.redescend, backtrack.reenter, backtrack.rewalk,
+                   backtrack.redescend, search, search.band_a, move, move, search, search.identify,
+                   search.identify.turn_up, search.identify.turn_down, search.centre,
+                   search.band_a, move, move, accept],
+               5: [approach, search, search.known_hole, search.band_a, move, search,
+                   search.identify, search.identify.turn_up, search.centre, search.band_a, move,
+                   move, move, search, search.identify, search.identify.turn_up, move, move,
+                   accept]}}}
   - name: worst-case order          # C DS SS- C SS- C: the DS is entered by its +x slot,
     seeds: [1]                      # the SS- below needs the other: back to where the
     params: {layer_code: 124141}    # search began, up into the C, half a turn, down again

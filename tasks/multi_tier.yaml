@@ -162,8 +162,11 @@ scenarios:
     # The nominal seeds take four paths on the AdeptOne (they differ in which layers the
     # peg drops through one after another and which holes the search's initialisation
     # already finds): each seed is held to its own whole path, traced on its seed
-    # (`chamfer run tasks/multi_tier.yaml --scenario nominal --seed N --json`); the
-    # Kinova's are not traced and stay a subsequence.
+    # (`chamfer run tasks/multi_tier.yaml --scenario nominal --seed N --json`). The
+    # Kinova's four seeds take four paths of their own, none its AdeptOne seed's, traced
+    # on main 8cd2fd8 with `python bench/event_trace.py record DIR --tasks
+    # tasks/multi_tier.yaml --robot kinova --scenario nominal` and `python
+    # bench/event_trace.py paths DIR --robot kinova`.
     expect: {outcome: accept, time_below: {adeptone: 48 s, kinova: 42 s}, peak_force_below: 80 N,
              visited: [approach, search, search.search_initialisation, move,
                        search.boundary_location, move, accept],
@@ -197,7 +200,39 @@ scenarios:
                    search.boundary_location.to_ymin, search.search_initialisation,
                    search.rectangular_search, move, move, search, search.search_initialisation,
                    move, search, search.search_initialisation, search.rectangular_search, move,
-                   search, search.search_initialisation, search.rectangular_search, move, accept]}}}
+                   search, search.search_initialisation, search.rectangular_search, move, accept]},
+             kinova: {
+               1: [approach, search, search.search_initialisation, search.rectangular_search,
+                   move, search, search.boundary_location, search.boundary_location.to_xmax,
+                   search.boundary_location.to_xmin, search.boundary_location.to_ymax,
+                   search.boundary_location.to_ymin, search.search_initialisation,
+                   search.rectangular_search, move, search, search.search_initialisation,
+                   search.rectangular_search, move, search, search.search_initialisation,
+                   search.rectangular_search, move, search, search.search_initialisation,
+                   search.rectangular_search, move, move, accept],
+               2: [approach, search, search.search_initialisation, search.rectangular_search,
+                   move, move, search, search.boundary_location, search.boundary_location.to_xmax,
+                   search.boundary_location.to_xmin, search.boundary_location.to_ymax,
+                   search.boundary_location.to_ymin, search.search_initialisation,
+                   search.rectangular_search, move, search, search.search_initialisation,
+                   search.rectangular_search, move, move, search, search.search_initialisation,
+                   search.rectangular_search, move, accept],
+               5: [approach, search, search.search_initialisation, search.rectangular_search,
+                   move, search, search.boundary_location, search.boundary_location.to_xmax,
+                   search.boundary_location.to_xmin, search.boundary_location.to_ymax,
+                   search.boundary_location.to_ymin, search.search_initialisation,
+                   search.rectangular_search, move, search, search.search_initialisation, move,
+                   search, search.search_initialisation, search.rectangular_search, move, search,
+                   search.search_initialisation, search.rectangular_search, move, search,
+                   search.search_initialisation, search.rectangular_search, move, accept],
+               6: [approach, search, search.search_initialisation, search.rectangular_search,
+                   move, search, search.boundary_location, search.boundary_location.to_xmax,
+                   search.boundary_location.to_xmin, search.boundary_location.to_ymax,
+                   search.boundary_location.to_ymin, search.search_initialisation,
+                   search.rectangular_search, move, search, search.search_initialisation, move,
+                   search, search.search_initialisation, move, search,
+                   search.search_initialisation, search.rectangular_search, move, search,
+                   search.search_initialisation, search.rectangular_search, move, accept]}}}
   - name: worst-case eccentricity   # every lower hole 12-22 mm off the container's centre
     seeds: [4, 7]
     params: {min_eccentricity: 12 mm}

@@ -192,6 +192,23 @@ def test_keyed_maze_nominal_paths_fail_a_missed_backtrack_the_old_list_passed():
     assert any("seed 3's path" in p for p in unmet(ex, _result(visited=no_backtrack, seed=3)))
 
 
+@pytest.mark.parametrize("name", ["multi_tier", "keyed_maze"])
+def test_the_kinovas_nominal_paths_fail_a_detour_the_old_list_passed(name):
+    """Traced on the Kinova, each seed's whole path is its own (none is the AdeptOne's):
+    one more move before the accept (a layer dropped through again) and another seed's
+    path pass the old subsequence and fail the seed's path."""
+    sc = next(s for s in load_task(REPO_TASKS / f"{name}.yaml").scenarios if s.name == "nominal")
+    kin, ada = sc.expect.on("kinova"), sc.expect.on("adeptone")
+    old = Expect(visited=sc.expect.visited)
+    assert sorted(kin.paths) == sc.seeds and all(kin.paths[s] != ada.paths[s] for s in sc.seeds)
+    for i, seed in enumerate(sc.seeds):
+        own, other = kin.paths[seed], kin.paths[sc.seeds[i - 1]]
+        assert unmet(kin, _result(visited=own, seed=seed)) == []
+        for detour in (own[:-1] + ["move"] + own[-1:], other):
+            assert unmet(old, _result(visited=detour, seed=seed)) == []
+            assert any(f"seed {seed}'s path" in p for p in unmet(kin, _result(visited=detour, seed=seed)))
+
+
 def test_audit_problems_read_the_truth_never_the_program():
     ok, bad = (True, "peg tip 5.0 mm deep"), (False, "peg tip 12.0 mm above the plate top")
     assert audit_problems("accept", ok) == []
