@@ -177,6 +177,9 @@ CASES |= {  # a behaviour's stiffness as a constant expression, and a plain one 
 
 
 CASES |= {
+    "initial_choice_without_to": (  # placed at the choice, not at the composite
+        COMPOSITE, COMPOSITE + "    initial: [{if: z > 0 mm, to: inner}, {}]\n" + INNER, "{}]",
+        "initial choice needs 'to'"),
     "change_lowpass_a_time": (
         DETECTOR, DETECTOR + "\n  moved: {change: z, from: entry, by: 1 mm, lowpass: 5 ms}", "5 ms}",
         "detector 'moved' lowpass expects Hz, got ms"),
