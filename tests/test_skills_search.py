@@ -134,6 +134,10 @@ def test_raster_rows_are_evenly_spaced_within_step_and_it_ends_on_the_far_edge()
     rows = ys[np.isin(np.round(ys, 6), np.round(np.linspace(-0.005, 0.005, 5), 6))]
     assert len(rows) >= 5  # 10 mm at most 3 mm apart: 5 rows, 2.5 mm apart
     assert P[-1, 1] - ORIGIN[1] == pytest.approx(0.005)
+    # done at the last row's end (the fifth runs +x), never past the rectangle's sides
+    assert P[-1, 0] - ORIGIN[0] == pytest.approx(0.01)
+    assert np.abs(P[:, 0] - ORIGIN[0]).max() <= 0.01 + 1e-12
+    assert np.abs(P[:, 1] - ORIGIN[1]).max() <= 0.005 + 1e-12
 
 
 def test_spiral_defaults_are_unchanged():
