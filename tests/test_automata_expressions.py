@@ -374,3 +374,26 @@ def test_a_compound_unit_in_an_expression_is_one_literal_of_its_dimension():
     assert compile_expr("fz / 2 N/s", NAMES).kind == "time"
     with pytest.raises(ExpressionError, match=re.escape("cannot compare N*s with force")):
         compile_expr("fz * t > 5 N", NAMES)
+
+
+def test_min_and_max_keep_a_quantity_past_a_later_plain_zero():
+    """0 fits any quantity: ``min(z, 0)`` is a length, as ``min(0, z)`` is."""
+    for text in ("min(z, 0)", "max(z, 0)", "min(0, z)", "max(0, 0, z)"):
+        assert compile_expr(text, NAMES).kind == "length", text
+    compile_expr("min(z, 0) < 2 mm", NAMES)
+
+
+def test_refusals_of_a_plain_value_and_an_assignment_without_variables_say_what():
+    with pytest.raises(ExpressionError, match=r"^expected a finite number, got nan$"):
+        compile_expr(float("nan"), NAMES)
+    with pytest.raises(ExpressionError, match=re.escape(
+            "cannot assign to 'x': not a declared variable (variables: none)")):
+        compile_assignment("x = 1", {}, NAMES)
+
+
+def test_a_string_sum_may_reach_max_str_characters_and_no_more():
+    from chamfer.automata.expressions import MAX_STR, LimitError, _add
+
+    assert len(_add("a" * (MAX_STR - 1), "b")) == MAX_STR
+    with pytest.raises(LimitError, match=f"string longer than {MAX_STR} characters"):
+        _add("a" * MAX_STR, "b")
