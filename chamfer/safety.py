@@ -98,7 +98,7 @@ class SafetySupervisor:
         inf = np.full(n, np.inf)
         lo, hi = (-inf, inf) if self._lo is None else (self._lo, self._hi)
         vmin, vmax = (-inf, inf) if self._vmax is None else (-self._vmax, self._vmax)
-        bounds = tuple(np.array(a, float) for a in (lo, hi, vmin, vmax))
+        bounds = (lo, hi, vmin, vmax)  # float64 already (__init__'s arrays, infinities)
         self._bounds_v = tuple(a.tolist() for a in bounds)
         return bounds
 
@@ -136,17 +136,16 @@ class SafetySupervisor:
         return (f"{self._names[k]} moving at {abs(dq[k]):.2f} {unit}, above its speed "
                 f"limit {self._vmax[k]:.2f} {unit}")
 
-    def _reading(self, raw: np.ndarray) -> str | None:
-        fx, fy, fz = raw.tolist()[:3]
-        f = math.sqrt(fx * fx + fy * fy + fz * fz)  # as limits_broken computes it
+    def _reading(self, raw: np.ndarray) -> str:
+        """Why ``limits_broken`` refused the raw reading: a non-finite channel, else (a
+        force so large its norm overflows, too) a force over the raw limit."""
         finite = np.isfinite(raw)
-        if not finite.all():  # a channel, not a force so large its norm overflows
+        if not finite.all():
             k = int(np.argmax(~finite))
             return f"non-finite force/torque reading ({_WRENCH[k]} = {raw[k]})"
-        if f > self.limits.max_raw_force:
-            return (f"contact force reading {f:.1f} N above the raw limit "
-                    f"{self.limits.max_raw_force:.0f} N")
-        return None
+        fx, fy, fz = raw.tolist()[:3]
+        f = math.sqrt(fx * fx + fy * fy + fz * fz)  # as limits_broken computes it
+        return f"contact force reading {f:.1f} N above the raw limit {self.limits.max_raw_force:.0f} N"
 
 
 _WRENCH = ("fx", "fy", "fz", "tx", "ty", "tz")
