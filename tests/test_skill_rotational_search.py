@@ -97,3 +97,17 @@ def test_a_band_entered_from_above_starts_at_its_upper_edge():
     assert path[k // 2] == pytest.approx(40 - 12.5, abs=0.1)
     assert path[k] == pytest.approx(15, abs=0.1)
     assert path[k + 100] == pytest.approx(15 - 6, abs=0.1)   # and on down
+
+
+def test_a_heading_held_during_an_x_y_search_has_no_angular_velocity():
+    """amplitude 0 with an x-y search: once the turn reaches the heading, rz stays there
+    while the rectangle grows, and its velocity is 0 (the finite difference of a constant)."""
+    s = REGISTRY["rotational_search"](heading=math.radians(10), rate=math.radians(50),
+                                      max_half_side=0.004, step=0.002, speed=0.01)
+    s.start(np.zeros(4), 0.0)
+    out = [s.update(t) for t in np.arange(0.0, 1.0, 1e-3)]   # the turn takes 0.2 s
+    assert not s.done
+    rz = np.array([p[3] for p, _ in out[300:]])
+    w = np.array([v[3] for _, v in out[300:]])
+    assert np.all(rz == math.radians(10)) and np.all(w == 0.0)
+    assert np.ptp([p[0] for p, _ in out[300:]]) > 0.001          # the x-y search moves meanwhile
