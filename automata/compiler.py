@@ -70,6 +70,9 @@ class StateProgram:
     # stiffness/damping written as expressions, evaluated on entry: {("stiffness", axis
     # index): Expr}; their entries in ``stiffness``/``damping`` are NaN until then
     gain_exprs: dict[tuple[str, int], Expr] = field(default_factory=dict)
+    # the spring's cap per axis (N, N·m; inf: none), inherited like the stiffness; None
+    # where no axis has one (chamfer/behaviour.py ``held_attractor``)
+    max_spring_force: np.ndarray | None = None
 
 @dataclass
 class Program:
@@ -91,6 +94,11 @@ def frozen(a: np.ndarray) -> np.ndarray:
     return a
 
 
+def _capped(cap: np.ndarray, exprs: dict) -> bool:
+    """Whether some axis has a spring cap: a value, or an expression still to evaluate."""
+    return bool(np.isfinite(cap).any()) or any(sect == "max_spring_force" for sect, _ in exprs)
+
+
 def compile_task(task: Task) -> Program:
     axes = tuple(task.axes)
     idx = {a: i for i, a in enumerate(axes)}
@@ -104,13 +112,14 @@ def compile_task(task: Task) -> Program:
             stiff = np.array([ctrl.stiffness[a] for a in axes], float)
             damp = np.array([ctrl.damping[a] for a in axes], float)
             force, mask = np.zeros(len(axes)), np.zeros(len(axes), bool)
-            exprs = {}
+            exprs, cap = {}, np.full(len(axes), np.inf)
         else:
             stiff, damp = parent.stiffness.copy(), parent.damping.copy()
             force, mask = parent.force.copy(), parent.force_mask.copy()
             exprs = dict(parent.gain_exprs)
+            cap = parent.max_spring_force.copy() if parent.max_spring_force is not None else np.full(len(axes), np.inf)
         if b:
-            for sect, arr in (("stiffness", stiff), ("damping", damp)):
+            for sect, arr in (("stiffness", stiff), ("damping", damp), ("max_spring_force", cap)):
                 for a, v in getattr(b, sect).items():
                     exprs.pop((sect, idx[a]), None)
                     if isinstance(v, Expr):
@@ -134,7 +143,8 @@ def compile_task(task: Task) -> Program:
             force_mask=frozen(mask), events=events, entry=list(st.entry), exit=list(st.exit),
             chain=(parent.chain if parent else ()) + (st.path,),
             controller=st.controller or (parent.controller if parent else None),
-            modifiers=dict(b.modifiers) if b else {}, gain_exprs=exprs)
+            modifiers=dict(b.modifiers) if b else {}, gain_exprs=exprs,
+            max_spring_force=frozen(cap) if _capped(cap, exprs) else None)
         states[st.path] = sp
         specs[st.path] = st
         for c in st.states.values():

@@ -36,7 +36,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..behaviour import Behaviour
+from ..behaviour import Behaviour, held_attractor
 from ..skills import MODIFIERS
 from ..skills import REGISTRY as SKILLS
 from .compiler import FAULT_STATE, Program, frozen
@@ -115,7 +115,8 @@ class Executor:
         self._t_leaf = 0.0
         self._pose = np.zeros(len(self.axes))
         self._skills: dict = {}        # path -> running or suspended skill instance
-        self._gains_at: dict = {}      # path -> (stiffness, damping) its expressions gave on entry
+        self._gains_at: dict = {}      # path -> (stiffness, damping, cap) its expressions gave on entry
+        self._cap = None               # the active state's (stiffness, spring cap) as lists, if capped
         self._entered: dict[str, float] = {}
         self._deep: dict[str, str] = {}     # composite path -> last active leaf below it
         self._shallow: dict[str, str] = {}  # composite path -> last active child
@@ -195,6 +196,8 @@ class Executor:
             att, vel = self._skill.update(t)
         if self._news:
             self._deliver()
+        if self._cap is not None:  # a spring the arm can hold: pulled with the cap at most
+            att = held_attractor(att, pose, *self._cap)
         b = self._behaviour  # the active state's, made once on entry: this tick's attractor
         b.attractor, b.attractor_velocity = att, vel
         return b
@@ -349,17 +352,20 @@ class Executor:
         self.final = sp.final
         self.outcome = sp.name if sp.final else None  # "accept" or "fault" (or another final)
 
-    def _evaluated_gains(self, sp) -> tuple[np.ndarray, np.ndarray]:
-        """The state's stiffness and damping with its expressions evaluated now (after its
-        entry actions, as its skill's parameters): each must be finite and positive."""
+    def _evaluated_gains(self, sp) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        """The state's stiffness, damping and spring cap with its expressions evaluated now
+        (after its entry actions, as its skill's parameters): each finite and positive."""
         env, arrays = self.env, {"stiffness": sp.stiffness.copy(), "damping": sp.damping.copy()}
+        if sp.max_spring_force is not None:
+            arrays["max_spring_force"] = sp.max_spring_force.copy()
         for (sect, i), e in sp.gain_exprs.items():
             v = e.fn(env)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise NonFinite(f"state {sp.path!r}: {self.axes[i]} {sect} = {v}, not a finite "
                                 "positive value")
             arrays[sect][i] = v
-        return frozen(arrays["stiffness"]), frozen(arrays["damping"])
+        cap = arrays.get("max_spring_force")
+        return frozen(arrays["stiffness"]), frozen(arrays["damping"]), None if cap is None else frozen(cap)
 
     def _params(self, values: dict, what: str = "skill") -> dict:
         env = self.env
@@ -422,9 +428,11 @@ class Executor:
                            if path in self._skills)
         if sp.gain_exprs:  # a leaf not entered (stood in as final) evaluates them now
             gains = self._gains_at.get(self._leaf) or self._gains_at.setdefault(self._leaf, self._evaluated_gains(sp))
-            self._stiff, self._damp = gains
+            self._stiff, self._damp, cap = gains
         else:
-            self._stiff, self._damp = sp.stiffness, sp.damping
+            self._stiff, self._damp, cap = sp.stiffness, sp.damping, sp.max_spring_force
+        # the spring's cap, as lists for the tick (``held_attractor``); None: no axis has one
+        self._cap = None if cap is None else (self._stiff.tolist(), cap.tolist())
         # A skill's own force setpoints (press) join the state's; they are fixed while
         # the skill runs, so they are merged here, once, not every tick.
         af = self._skill.axis_forces()

@@ -78,7 +78,11 @@ def _skill_params(name, table=SKILLS) -> dict:
 def _behaviour() -> dict:
     props = {"use": {"type": "string", "description": "a template of 'behaviours:'"},
              "skill": {"enum": sorted(SKILLS)}, "params": {"type": "object"},
-             "force": _axes(), "stiffness": _axes(GAIN), "damping": _axes(GAIN)}
+             "force": _axes(), "stiffness": _axes(GAIN), "damping": _axes(GAIN),
+             "max_spring_force": dict(_axes(GAIN), description=(
+                 "the most the spring may pull with on each axis (N; N*m on a rotation), a value "
+                 "or an expression such as '0.8 * push_x' with push_x: {robot: max_force.x}: "
+                 "beyond it the attractor is held cap / stiffness from the tool"))}
     props |= {mod: _skill_params(mod, MODIFIERS) for mod in MODIFIERS}
     assert set(props) == set(BEHAVIOUR_KEYS)
     per_skill = [{"if": {"properties": {"skill": {"const": n}}, "required": ["skill"]},

@@ -77,6 +77,8 @@ class BehaviourSpec:
     force: dict[str, float] = field(default_factory=dict)      # per-axis force setpoints
     stiffness: dict[str, float] = field(default_factory=dict)  # overrides of the controller
     damping: dict[str, float] = field(default_factory=dict)
+    # the most the spring may pull with, per axis (N, N·m; none: no cap): ``held_attractor``
+    max_spring_force: dict[str, float] = field(default_factory=dict)
     # added on top of the skill's attractor, by name (wiggle): their params as above
     modifiers: dict[str, dict[str, Any]] = field(default_factory=dict)
     loc: Loc | None = None

@@ -19,8 +19,11 @@ from .source import MDict, MList
 from .units import NonFiniteValue, UnitError, WrongUnit, axis_kind, parse_quantity, parse_value
 
 STATE_KEYS = ("behaviour", "transitions", "final", "states", "initial", "entry", "exit", "controller")
-BEHAVIOUR_KEYS = ("use", "skill", "params", "force", "stiffness", "damping", *MODIFIERS)
-MERGED = ("params", "force", "stiffness", "damping", *MODIFIERS)
+BEHAVIOUR_KEYS = ("use", "skill", "params", "force", "stiffness", "damping", "max_spring_force", *MODIFIERS)
+MERGED = ("params", "force", "stiffness", "damping", "max_spring_force", *MODIFIERS)
+# the per-axis sections written as values or expressions (``_gains``), and the kind each
+# expects on a translation (a rotation's: automata/units.py ``axis_kind``)
+GAINS = {"stiffness": "stiffness", "damping": "damping", "max_spring_force": "force"}
 TRANSITION_KEYS = ("on", "if", "do", "to", "resume", "history", "priority")
 HISTORY = ("shallow", "deep")
 DIRECTIONS = ("+x", "-x", "+y", "-y")
@@ -74,7 +77,7 @@ def parse_behaviour(ctx: Ctx, m: MDict, state: str) -> BehaviourSpec:
         if mod in m:
             mm = ctx.mapping(m[mod], f"{mod} of {what}", ctx.val_loc(m, mod))
             b.modifiers[mod] = _params(ctx, mm, cls.params, mod, mod, mm.loc)
-    for sect in ("force", "stiffness", "damping"):
+    for sect in ("force", *GAINS):
         if sect in m:
             sm = ctx.mapping(m[sect], f"{sect} of state {state!r}", ctx.val_loc(m, sect))
             values = ctx.axis_values(sm, sect, sect) if sect == "force" else _gains(ctx, sm, sect)
@@ -84,15 +87,16 @@ def parse_behaviour(ctx: Ctx, m: MDict, state: str) -> BehaviourSpec:
 
 
 def _gains(ctx: Ctx, sm: MDict, sect: str) -> dict:
-    """A behaviour's stiffness or damping per axis: a positive value with units, or an
-    expression over the variables, robot values among them (``x: min(4000 N/m, 0.8 *
-    push_x / 14 mm)``), its unit checked here and its value when the state is entered."""
+    """A behaviour's stiffness, damping or spring cap (``max_spring_force``) per axis: a
+    positive value with units, or an expression over the variables, robot values among
+    them (``x: min(4000 N/m, 0.8 * push_x / 14 mm)``, ``x: 0.8 * push_x``), its unit
+    checked here and its value when the state is entered."""
     out = {}
     for ax in sm:
         if ax not in ctx.axes:
             raise ctx.key_loc(sm, ax).error(
                 f"{sect}: axis {ax!r} is not an axis of the robot ({', '.join(ctx.axes)})")
-        kind, what = axis_kind(sect, ax), f"{ax} {sect}"
+        kind, what = axis_kind(GAINS[sect], ax), f"{ax} {sect}"
         try:  # a plain value: the unit message names units ("expects N/m, got mm")
             parse_quantity(sm[ax])
         except NonFiniteValue as err:

@@ -8,6 +8,7 @@ Mason's artificial force constraints; the others are position constraints.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -71,3 +72,23 @@ class Behaviour:
                     self.attractor.tolist(), pose, self.attractor_velocity.tolist(), velocity,
                     self.stiffness.tolist(), self.damping.tolist(), self.force.tolist(),
                     self.force_axis.tolist())]
+
+
+def held_attractor(attractor: np.ndarray, pose: list, stiffness: list, cap: list) -> np.ndarray:
+    """The attractor a spring capped at ``cap`` pulls towards: on each axis where
+    stiffness x (attractor - pose) would exceed ±cap, the attractor is brought to
+    cap / stiffness from the pose, so the spring asks the cap and no more (a behaviour's
+    ``max_spring_force``: what the arm can hold). Elsewhere it is the attractor itself,
+    to the bit (an axis with an infinite cap, or one whose spring stays within it).
+
+    The cap moves the attractor the law sees, not the skill's path: where the parts stop
+    the tool (004 §5.6: the holes above hold the peg) the spring pulls with the cap while
+    the path runs on, and once the tool is free it follows again from where it is."""
+    out = None
+    for i, (a, p, k, c) in enumerate(zip(attractor.tolist(), pose, stiffness, cap)):
+        e = a - p
+        if k * abs(e) > c:   # c = inf: never; NaN anywhere: left for the guard to refuse
+            if out is None:
+                out = attractor.copy()
+            out[i] = p + math.copysign(c / k, e)
+    return attractor if out is None else out

@@ -79,7 +79,7 @@ def test_a_child_state_inherits_the_expression_and_a_plain_value_replaces_it():
 
     program = compile_(load_task(TASKS / "multi_tier.yaml"))
     rect = program.states["search.rectangular_search"]
-    assert {s for s, _ in rect.gain_exprs} <= {"stiffness", "damping"}
+    assert {s for s, _ in rect.gain_exprs} == {"max_spring_force"}   # its cap: 0.8 * push_x, push_y
     for (sect, i), e in rect.gain_exprs.items():
         assert math.isnan(getattr(rect, sect)[i]) and isinstance(e, Expr)
     assert not program.states["approach"].gain_exprs
@@ -133,3 +133,73 @@ def test_the_validator_checks_a_gain_expression_at_its_start_pose_value(tmp_path
                          "  push: {robot: max_force.x}\n")
     errors, _ = refused(load_task(path), "adeptone")
     assert any(f":{line}:" in e and "makes NAC's model unstable" in e for e in errors), errors
+
+
+# -- max_spring_force: a spring the arm can hold ---------------------------------------
+
+def test_a_capped_spring_holds_the_attractor_cap_over_stiffness_from_the_pose():
+    from chamfer.behaviour import held_attractor
+
+    att, pose = np.array([0.05, -0.002, 0.0, -0.3]), [0.0, 0.0, 0.0, 0.0]
+    out = held_attractor(att, pose, [4000.0, 4000.0, 2000.0, 20.0], [16.0, 16.0, math.inf, 2.0])
+    # x: 200 N asked, held at 16 N / 4000 N/m; y: 8 N, within; z: no cap; rz: -6 N*m -> -2
+    assert out.tolist() == [0.004, -0.002, 0.0, -0.1]
+    assert att.tolist() == [0.05, -0.002, 0.0, -0.3]   # the skill's own array untouched
+    assert held_attractor(att, [0.01, 0.0, 0.0, 0.0], [100.0, 100.0, 100.0, 10.0], [16.0] * 4) is att  # within: itself
+
+
+def capped_search(path, env, pose):
+    """The attractor the executor hands the law in the search, the tool at ``pose``."""
+    ex = Executor(compile_task(load_task(path)), AXES)
+    ex.env.update(env)
+    sb, at = SignalStage(AXES), np.array([0.0, 0.0, 0.025, 0.0])
+    ex.start(sb.update(0.0, at, np.zeros(4), [0] * 6), at)
+    t = 0.0
+    for _ in range(40):  # contact: 20 ms at 9 N
+        t = round(t + 1e-3, 9)
+        b = ex.tick(sb.update(t, at, np.zeros(4), [0, 0, 9.0, 0, 0, 0]), at.copy())
+    assert ex.state == "search", ex.state
+    skill = ex.tick(sb.update(t + 1e-3, at, np.zeros(4), [0, 0, 9.0, 0, 0, 0]), at.copy()).attractor.copy()
+    return skill, ex.tick(sb.update(t + 2e-3, pose, np.zeros(4), [0, 0, 9.0, 0, 0, 0]), pose).attractor
+
+
+def test_max_spring_force_follows_a_robot_value_and_holds_a_stopped_tool_s_attractor(tmp_path):
+    path, _ = variant(tmp_path, '      max_spring_force: {x: "0.8 * push"}\n', "  push: {robot: max_force.x}\n")
+    spec = load_task(path).states["search"].behaviour
+    assert isinstance(spec.max_spring_force["x"], Expr)
+    program = compile_task(load_task(path))
+    assert program.states["approach"].max_spring_force is None   # no cap written: none
+    skill, att = capped_search(path, {"push": 10.0}, np.array([0.010, 0.0, 0.025, 0.0]))
+    # 10 mm off, 2000 N/m asks 20 N: held at 8 N / 2000 N/m = 4 mm from the tool
+    assert att[0] == pytest.approx(0.006, abs=1e-12) and abs(skill[0]) < 1e-3
+    assert att[1:].tolist() == pytest.approx(skill[1:].tolist(), abs=1e-5)  # y, z, rz: the skill's
+    _, free = capped_search(path, {"push": 1000.0}, np.array([0.010, 0.0, 0.025, 0.0]))
+    assert abs(free[0]) < 1e-3   # 800 N: not reached, the skill's attractor
+
+
+@pytest.mark.parametrize("cap,message,col", [
+    ("{x: 40 mm}", "x max_spring_force expects N, got mm", 28),
+    ("{rz: 2 N}", "rz max_spring_force expects N*m", 29),
+    ('{x: "push / 1 mm"}', "x max_spring_force expects force, got stiffness", 28),
+    ("{x: -3 N}", "x max_spring_force must be positive", 28),
+])
+def test_a_bad_spring_cap_is_refused_where_it_is_written(tmp_path, cap, message, col):
+    path, line = variant(tmp_path, f"      max_spring_force: {cap}\n", "  push: {robot: max_force.x}\n")
+    with pytest.raises(TaskError) as e:
+        load_task(path)
+    assert message in str(e.value), str(e.value)
+    assert e.value.line == line and e.value.col >= col, str(e.value)
+
+
+def test_a_spring_cap_that_evaluates_to_nothing_positive_faults_the_run(tmp_path):
+    path, _ = variant(tmp_path, '      max_spring_force: {x: "0.8 * push"}\n', "  push: {robot: max_force.x}\n")
+    ex = Executor(compile_task(load_task(path)), AXES)
+    ex.env["push"] = -1.0
+    sb, pose = SignalStage(AXES), np.array([0.0, 0.0, 0.025, 0.0])
+    ex.start(sb.update(0.0, pose, np.zeros(4), [0] * 6), pose)
+    t = 0.0
+    for _ in range(40):
+        t = round(t + 1e-3, 9)
+        ex.tick(sb.update(t, pose, np.zeros(4), [0, 0, 9.0, 0, 0, 0]), pose.copy())
+    assert ex.outcome == "fault"
+    assert "x max_spring_force" in ex.events[-1].reason, ex.events[-1].reason
