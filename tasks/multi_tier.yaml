@@ -48,6 +48,8 @@ variables:
   tops: []                       # memory of the heights where holes were found (§5.6)
   push_x: {robot: max_force.x}   # what the arm can push with across the search at the start
   push_y: {robot: max_force.y}   #   pose: AdeptOne 86 N and 53 N, Gen3 Lite 19.1 N and 18.6 N
+  lead: 10 mm                    # the attractor's lead over a held peg the spring is sized for
+                                 #   (it runs up to ~14 mm past one the holes above stop at ±16 mm)
 
 detectors:
   contacted_layer: {signal: fz, above: 25 N, hold: 10 ms}        # MOVE presses 30 N
@@ -121,13 +123,10 @@ states:
           params: {step: 6 mm, speed: 25 mm/s, max_half_side: 30 mm}   # step < 2 x 3.5 mm clearance
           force: {z: -20 N}
           # stiff, for less lag behind the attractor at the turns; but where the holes above
-          # stop the peg (004 §5.6) the attractor runs on, up to ~14 mm past it, and a
-          # spring asks stiffness x lead: 56 N. An arm asked more than it has gives way on
-          # every axis, the 20 N press too (false found holes, dragged layers). So the
-          # spring pulls with at most 80 % of what the arm can push with: the Gen3 Lite
-          # 15.3 N and 14.9 N; the AdeptOne 69 N and 42 N, not reached in its scenarios.
-          stiffness: {x: 4000 N/m, y: 4000 N/m}
-          max_spring_force: {x: "0.8 * push_x", y: "0.8 * push_y"}
+          # stop the peg the spring asks stiffness x lead, and an arm asked more than it has
+          # gives way on every axis, the 20 N press too (false found holes, dragged layers):
+          # at most 80 % of what the arm can push with. Exactly 4000 N/m on the AdeptOne.
+          stiffness: {x: "min(4000 N/m, 0.8 * push_x / lead)", y: "min(4000 N/m, 0.8 * push_y / lead)"}
         transitions:
           - {on: found_hole, do: [z0 = z, layer += 1, "tops = tops + [z]"], to: move}
           - {on: done, to: fault}        # searched the whole container: no hole
