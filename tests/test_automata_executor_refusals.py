@@ -106,7 +106,7 @@ CASES |= {  # each remaining refusal of states.py and detectors.py, placed and w
         "detector 'rise': 'to' must be above 'rises_from'"),
 }
 
-KEYS = "(allowed: use, skill, params, force, stiffness, damping, wiggle)"
+KEYS = "(allowed: use, skill, params, force, stiffness, damping, max_spring_force, wiggle)"
 
 CASES |= {
     "template_unknown_key": (
