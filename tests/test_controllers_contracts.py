@@ -178,6 +178,25 @@ def test_external_hybrid_keeps_a_force_axis_integral_when_another_axis_changes()
     assert ctrl.integral[0] == pytest.approx(6.0 * 5.0 * DT)
 
 
+
+def test_external_hybrid_keeps_a_force_axis_reference_when_another_axis_turns_force():
+    """001 eq. 15.28's reference x0 + dX_f starts where each axis turned force-controlled:
+    another axis turning later takes its own x0 from the pose then, and leaves the first
+    axis's, though the tool has moved since."""
+    _, kin, ctrl = law("external")
+    kin.update(Q0, np.zeros(2))
+    ctrl.reset(Q0, np.zeros(2))
+    first = kin.pose.copy()
+    beh = Behaviour(first.copy(), np.zeros(2), np.full(2, 2000.0), np.full(2, 80.0),
+                    np.array([10.0, 0.0]), np.array([True, False]))
+    ctrl.compute(Q0, np.zeros(2), np.zeros(2), beh)
+    q1 = Q0 + [0.05, -0.08]
+    kin.update(q1, np.zeros(2))
+    beh.force_axis[1] = True
+    ctrl.compute(q1, np.zeros(2), np.zeros(2), beh)
+    assert ctrl.x0 == pytest.approx([first[0], kin.pose[1]], rel=1e-12)
+    assert abs(kin.pose[0] - first[0]) > 1e-3     # the tool did move along the first axis
+
 @pytest.mark.parametrize("direction", [1.0, -1.0])
 def test_nac_model_lead_stops_at_its_limit_either_way(direction):
     """A robot held still while the springs pull its model: the model runs ahead by at
@@ -275,6 +294,29 @@ def test_hybrid_position_axes_are_a_critically_damped_loop_at_their_bandwidth():
     assert t50 * 2 * math.pi * 3.0 == pytest.approx(1.678, rel=0.05)
     assert x.max() < 1.005
 
+
+
+def test_hybrid_position_damping_scales_its_velocity_gain_and_jinv_is_accepted():
+    """001 §15.5's joint PD kv = 2 ζ ω h: at the attractor, moving, the torque is -kv q̇,
+    so ζ = 2 gives four times ζ = 0.5's. And the J⁻¹ projection (15.21), accepted, gives
+    the pinv form's torque where the task is square and every axis a position axis."""
+    model = one_axis()
+    taus = []
+    for zeta in (0.5, 2.0):
+        _, kin, ctrl = law("hybrid", friction=(0.0,), model=model, position_damping=zeta)
+        kin.update(np.zeros(1), np.array([0.1]))
+        ctrl.reset(np.zeros(1), np.zeros(1))
+        beh = Behaviour(kin.pose.copy(), np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(1))
+        taus.append(ctrl.compute(np.zeros(1), np.array([0.1]), np.zeros(1), beh)[0])
+    assert taus[0] < 0 and taus[1] == pytest.approx(4.0 * taus[0], rel=1e-9)
+    both = []
+    for projection in ("pinv", "jinv"):
+        _, kin, ctrl = law("hybrid", projection=projection)
+        kin.update(Q0, np.array([0.2, -0.1]))
+        ctrl.reset(Q0, np.zeros(2))
+        beh = Behaviour(kin.pose + [0.01, -0.02], np.zeros(2), np.zeros(2), np.zeros(2), np.zeros(2))
+        both.append(ctrl.compute(Q0, np.array([0.2, -0.1]), np.zeros(2), beh))
+    assert both[1] == pytest.approx(both[0], rel=1e-4)
 
 @pytest.mark.parametrize("name", LAWS)
 def test_every_law_carries_gravity(name):

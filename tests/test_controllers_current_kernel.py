@@ -160,6 +160,28 @@ def test_the_kernels_stiffness_is_limited_by_each_directions_inverse_inertia():
     assert out == pytest.approx(Jc[:n].T @ (k * np.array(att)), rel=1e-12, abs=1e-15)
 
 
+
+def test_the_kernels_held_load_counts_by_its_excess_over_the_dead_band():
+    """At rest on the attractor (no spring, no damper, no gravity) each joint's torque is
+    F tanh(sign(h) (|h| - band) / (0.05 F)) of the load h held from when it last moved
+    (002 eq. 3.16 smoothed, the dead band taken off): loads just past the band, where
+    the tanh is far from ±1, each on its own side."""
+    m = nv = 4
+    n = 2
+    J = np.array([[1.0, 0.5, 0.2, 0.1], [0.0, 1.0, 0.4, 0.3]])
+    J6 = np.zeros((6, nv))
+    J6[3:5] = [[0.0, 0.0, 1.0, 0.2], [0.0, 0.0, 0.0, 1.0]]
+    F, band = 0.4, 0.02
+    held = [0.03, -0.05, 0.5, -0.021]
+    scratch = [[[0.0] * c for _ in range(rw)] for rw, c in ((m, nv), (nv, m), (m, m), (m, m), (5, m))]
+    out = [0.0] * nv
+    law_step(J.tolist(), J6.tolist(), np.eye(nv).tolist(), [0.0] * nv, [0.0] * n, [0.0] * n, [0.0] * n,
+             [0.0] * n, [0.0] * n, [False] * n, [0.0] * n, [0.0] * n, np.eye(3).tolist(), [0.0, 0.0, 1.0],
+             [0.0] * nv, [0.0] * nv, list(held), [0.3 / DT, 0.0, 0.0, 0.0, 0.02, 1.0 / 0.007],
+             [[band] * nv, [1.0 / (0.05 * F)] * nv, [F] * nv, [1e12] * nv], *scratch, out)
+    h = np.array(held)
+    assert out == pytest.approx(F * np.tanh(np.sign(h) * (np.abs(h) - band) / (0.05 * F)), rel=1e-12)
+
 def _array_forms_damping(Jc, r):
     """The array form's ``_gains`` (a redundant arm's, a feed-forward's) on the same
     inverse inertia, every direction asking for far more damping than it can have."""
