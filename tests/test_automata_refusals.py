@@ -834,3 +834,16 @@ def test_a_place_without_a_node_is_the_files_first_line():
     ctx = Ctx("t.yaml")
     assert ctx.val_loc(None, "x") == ctx.key_loc(3, "x") == Loc("t.yaml", 1, 1)
     assert ctx.loc_of(None, Loc("t.yaml", 4, 2)) == Loc("t.yaml", 4, 2)
+
+
+def test_a_friction_of_exactly_5_is_read(tmp_path):
+    """A scene part's friction is 0-5: 5 itself is allowed."""
+    assert scene_of(tmp_path, FILES.replace("units: mm}", "units: mm, friction: 5}")).fixture_file["friction"] == 5
+
+
+CASES |= {
+    "task_frame_not_a_mapping": (
+        "task_frame:                       # nominal hole centre on the plate top, world axes\n"
+        "  origin: [0.55 m, 0.25 m, 0.40 m]\n", "task_frame: 3\n", "3\n",
+        "task_frame must be a mapping (key: value), got 3"),
+}

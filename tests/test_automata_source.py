@@ -132,6 +132,7 @@ def test_the_diagrams_label_priorities_exits_and_quote_their_text(tmp_path):
     assert "    approach --> fault : too_long no.2\n" in mermaid and "    insert : exit / z0 = z\n" in mermaid
     dot = to_dot(t)
     assert dot.startswith('digraph "peg \\"in\\" hole" {\n') and 'label="too_long #2"' in dot
+    assert 'accept [label="accept", peripheries=2];' in dot  # a final state: a double ring
     assert _dot_str('a\\b"c') == '"a\\\\b\\"c"'
 
 
