@@ -37,9 +37,7 @@ class Circle(_PlanarPath):
     }
 
     def _begin(self):
-        step, reach = self.p["step"], self.p["max_radius"]
-        if not (step > 0 and reach > 0 and self.p["speed"] > 0):
-            raise ValueError("circle step, max_radius and speed must be positive")
+        step, reach = self.p["step"], self.p["max_radius"]  # positive: Skill.__init__
         # ring k (1-based) has radius (k - 1 + f)·D (a hexagon's: its corners'), a loop
         # of length lam times that, and a move out to it from ring k-1 (from the centre)
         if self.p["pattern"] == "hexagon":

@@ -32,12 +32,6 @@ class GearHunt(Skill):
         "max_turn": Param("angle", math.radians(180.0), "done beyond this from the start", nonnegative=True),
     }
 
-    def _begin(self):
-        if self.p["pitch"] <= 0 or self.p["speed"] <= 0:
-            raise ValueError("gear_hunt pitch and speed must be positive")
-        if self.p["forward"] <= 0 or self.p["back"] <= 0:
-            raise ValueError("gear_hunt strokes must be positive")
-
     def offset(self, s: float) -> tuple[float, float]:
         """Angle from the start and the stroke's direction (+1, -1) after turning
         through ``s`` radians of stroke path."""

@@ -35,10 +35,8 @@ class Lissajous(Skill):
 
     def _begin(self):
         p = self.p
-        if not (p["amplitude_x"] >= 0 and p["amplitude_y"] >= 0 and p["amplitude_x"] + p["amplitude_y"] > 0):
+        if not p["amplitude_x"] + p["amplitude_y"] > 0:  # each >= 0, frequencies > 0: Skill.__init__
             raise ValueError("lissajous amplitudes must not be negative, and one must be positive")
-        if not (p["freq_x"] > 0 and p["freq_y"] > 0 and p["cycles"] > 0):
-            raise ValueError("lissajous frequencies and cycles must be positive")
         self.wx, self.wy = 2 * math.pi * p["freq_x"], 2 * math.pi * p["freq_y"]
         self.y_start = p["amplitude_y"] * math.sin(p["phase"])
         peak = max(p["amplitude_x"] * self.wx, p["amplitude_y"] * self.wy)

@@ -28,9 +28,7 @@ class Raster(_PlanarPath):
     }
 
     def _begin(self):
-        w, h, step = self.p["width"], self.p["height"], self.p["step"]
-        if not (w > 0 and h > 0 and step > 0 and self.p["speed"] > 0):
-            raise ValueError("raster width, height, step and speed must be positive")
+        w, h, step = self.p["width"], self.p["height"], self.p["step"]  # positive: Skill.__init__
         self.rows = math.ceil(h / step - 1e-9) + 1
         self.dy = h / (self.rows - 1)
         self.lead = math.hypot(w, h) / 2

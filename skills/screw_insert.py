@@ -31,8 +31,6 @@ class ScrewInsert(Skill):
     }
 
     def _begin(self):
-        if self.p["speed"] <= 0:
-            raise ValueError("screw_insert speed must be positive")
         self.duration = abs(self.p["depth"]) / self.p["speed"]
 
     def attractor(self):

@@ -105,3 +105,36 @@ def test_a_skill_is_started_only_by_start():
 def test_a_skill_without_a_required_parameter_names_it():
     with pytest.raises(TypeError, match=r"^skill 'goto' needs parameter 'x'$"):
         REGISTRY["goto"](y=0.0)
+
+
+def test_every_declared_default_has_its_declared_sign():
+    """``Skill.__init__`` checks the values written (or computed on entry), not the
+    defaults: a skill's ``_begin`` relies on a default speed or stroke having the sign
+    its ``Param`` declares, so each one must."""
+    from chamfer.skills import MODIFIERS
+
+    for cls in (*REGISTRY.values(), *MODIFIERS.values()):
+        for k, spec in cls.params.items():
+            if isinstance(spec.default, float) and (spec.positive or spec.nonnegative):
+                assert spec.problem(spec.default) is None, (cls.name, k, spec.default)
+
+
+def test_a_skill_parameter_not_positive_when_its_state_is_entered_is_a_fault_naming_it():
+    """``step: z0`` is an expression, evaluated on entry (z0 = 0 mm): the value the
+    skill is made with is refused by its declaration, so the run stands in ``fault``
+    with the reason and never starts the raster (a few ms: a load, no physics)."""
+    from pathlib import Path
+
+    from chamfer.automata.compiler import compile_task
+    from chamfer.automata.executor import Executor
+    from chamfer.automata.loader import load_task_text
+    from chamfer.signal_stage import SignalStage
+
+    axes = ("x", "y", "z", "rz")
+    text = (Path(__file__).parent / "data" / "minimal.yaml").read_text().replace(
+        "  wait:\n", "  wait:\n    behaviour: {skill: raster, params: {width: 4 mm, height: 4 mm, step: z0}}\n")
+    ex = Executor(compile_task(load_task_text(text, "t.yaml")), axes)
+    pose = np.array([0.0, 0.0, 0.02, 0.0])
+    ex.start(SignalStage(axes).update(0.0, pose, np.zeros(4), [0.0] * 6), pose)
+    assert ex.state == "fault"
+    assert ex.events[-1].reason.endswith("skill 'raster' parameter 'step' must be positive, got 0.0")
