@@ -385,3 +385,34 @@ def test_an_outward_spiral_at_a_slow_angular_rate_turns_at_that_rate(rate):
         th = rate * t
         assert pose[:2] - ORIGIN[:2] == pytest.approx([a * th * math.cos(th), a * th * math.sin(th)], abs=1e-12)
     assert not sk.done
+
+
+@pytest.mark.parametrize("pattern, reach, ring", [
+    ("circles", 0.003, 0.0015),                                 # max_radius = step: the ring at step/2
+    ("hexagon", 0.0015, 0.5 * (1 + math.sqrt(3) / 2) * 0.003 * 2 / math.sqrt(3)),  # step/2: corners
+])
+def test_a_disc_within_one_ring_is_searched_by_that_ring_alone(pattern, reach, ring):
+    """A disc that the first ring already covers (every point within step/2 of it) is
+    searched by that ring: the walk never goes farther out than it, and is done."""
+    sk, P, _ = walk("circle", dict(pattern=pattern, step=0.003, max_radius=reach, speed=0.015))
+    assert sk.done
+    assert np.max(np.hypot(P[:, 0] - ORIGIN[0], P[:, 1] - ORIGIN[1])) == pytest.approx(ring, rel=1e-6)
+
+
+def test_a_rect_search_with_a_step_too_small_for_floats_is_done_where_it_started():
+    """step 1e-320 m (positive, finite): 2·max_half_side/step overflows, so there is no
+    path to walk; the skill is done at once, at its start (not a search that never ends)."""
+    sk = REGISTRY["rect_search"](step=1e-320, max_half_side=0.01)
+    sk.start(ORIGIN, 0.0)
+    pose, vel = sk.update(0.5)
+    assert sk.done and pose[:2] == pytest.approx(ORIGIN[:2]) and not np.any(vel[:2])
+
+
+def test_a_band_entered_from_above_counts_its_sweeps_from_the_upper_edge():
+    """From 40° into the ±15° band about 0° with one sweep: the turn to the nearer edge,
+    +15° (25° at 60°/s), then one sweep of 60° (1 s): done at 1.417 s, not after a turn
+    to the far edge (55°: 1.917 s)."""
+    sk, P, _ = walk("rotational_search", dict(heading=0.0, amplitude=math.radians(15),
+                                              rate=math.radians(60), sweeps=1.0),
+                    origin=np.array([0.1, -0.3, 0.3, math.radians(40)]))
+    assert sk.done and len(P) * DT == pytest.approx(25 / 60 + 1, abs=2e-3)
