@@ -31,18 +31,32 @@ def variant(tmp_path, gains: str, variables: str = ""):
     return path, text.count("\n", 0, text.index(gains)) + 1 if gains else None
 
 
-def search_gains(path, env=None):
-    """The stiffness and damping the executor runs the search with, the variables set
-    from ``env`` first (as the run sets robot values before the program starts)."""
+def pressed(path, env=None):
+    """An executor run through 40 ms, the last 20 ms in contact at 9 N (the search's
+    entry), the variables set from ``env`` first (as the run sets robot values before the
+    program starts): the executor, its signal stage, the start pose, the last tick's time
+    and behaviour."""
     ex = Executor(compile_task(load_task(path)), AXES)
     ex.env.update(env or {})
     sb, pose = SignalStage(AXES), np.array([0.0, 0.0, 0.025, 0.0])
     ex.start(sb.update(0.0, pose, np.zeros(4), [0] * 6), pose)
     t = 0.0
-    for _ in range(40):  # contact: 20 ms at 9 N
+    for _ in range(40):
         t = round(t + 1e-3, 9)
         b = ex.tick(sb.update(t, pose, np.zeros(4), [0, 0, 9.0, 0, 0, 0]), pose.copy())
-    assert ex.state == "search", ex.state
+    return ex, sb, pose, t, b
+
+
+def in_search(path, env=None):
+    """``pressed``, checked to be in the search."""
+    run = pressed(path, env)
+    assert run[0].state == "search", run[0].state
+    return run
+
+
+def search_gains(path, env=None):
+    """The stiffness and damping the executor runs the search with."""
+    b = in_search(path, env)[-1]
     return b.stiffness.tolist(), b.damping.tolist()
 
 
@@ -111,14 +125,7 @@ def test_a_bad_gain_expression_is_refused_where_it_is_written(tmp_path, gain, va
 def test_a_gain_that_evaluates_to_nothing_positive_faults_the_run(tmp_path):
     path, _ = variant(tmp_path, '      stiffness: {x: "min(4000 N/m, push / 14 mm)"}\n',
                       "  push: {robot: max_force.x}\n")
-    ex = Executor(compile_task(load_task(path)), AXES)
-    ex.env["push"] = -1.0
-    sb, pose = SignalStage(AXES), np.array([0.0, 0.0, 0.025, 0.0])
-    ex.start(sb.update(0.0, pose, np.zeros(4), [0] * 6), pose)
-    t = 0.0
-    for _ in range(40):
-        t = round(t + 1e-3, 9)
-        b = ex.tick(sb.update(t, pose, np.zeros(4), [0, 0, 9.0, 0, 0, 0]), pose.copy())
+    ex, *_, b = pressed(path, {"push": -1.0})
     assert ex.outcome == "fault"
     assert "x stiffness" in ex.events[-1].reason and "not a finite positive value" in ex.events[-1].reason
     assert np.isfinite(b.stiffness).all()
@@ -150,15 +157,7 @@ def test_a_capped_spring_holds_the_attractor_cap_over_stiffness_from_the_pose():
 
 def capped_search(path, env, pose):
     """The attractor the executor hands the law in the search, the tool at ``pose``."""
-    ex = Executor(compile_task(load_task(path)), AXES)
-    ex.env.update(env)
-    sb, at = SignalStage(AXES), np.array([0.0, 0.0, 0.025, 0.0])
-    ex.start(sb.update(0.0, at, np.zeros(4), [0] * 6), at)
-    t = 0.0
-    for _ in range(40):  # contact: 20 ms at 9 N
-        t = round(t + 1e-3, 9)
-        b = ex.tick(sb.update(t, at, np.zeros(4), [0, 0, 9.0, 0, 0, 0]), at.copy())
-    assert ex.state == "search", ex.state
+    ex, sb, at, t, _ = in_search(path, env)
     skill = ex.tick(sb.update(t + 1e-3, at, np.zeros(4), [0, 0, 9.0, 0, 0, 0]), at.copy()).attractor.copy()
     return skill, ex.tick(sb.update(t + 2e-3, pose, np.zeros(4), [0, 0, 9.0, 0, 0, 0]), pose).attractor
 
@@ -193,13 +192,6 @@ def test_a_bad_spring_cap_is_refused_where_it_is_written(tmp_path, cap, message,
 
 def test_a_spring_cap_that_evaluates_to_nothing_positive_faults_the_run(tmp_path):
     path, _ = variant(tmp_path, '      max_spring_force: {x: "0.8 * push"}\n', "  push: {robot: max_force.x}\n")
-    ex = Executor(compile_task(load_task(path)), AXES)
-    ex.env["push"] = -1.0
-    sb, pose = SignalStage(AXES), np.array([0.0, 0.0, 0.025, 0.0])
-    ex.start(sb.update(0.0, pose, np.zeros(4), [0] * 6), pose)
-    t = 0.0
-    for _ in range(40):
-        t = round(t + 1e-3, 9)
-        ex.tick(sb.update(t, pose, np.zeros(4), [0, 0, 9.0, 0, 0, 0]), pose.copy())
+    ex = pressed(path, {"push": -1.0})[0]
     assert ex.outcome == "fault"
     assert "x max_spring_force" in ex.events[-1].reason, ex.events[-1].reason
