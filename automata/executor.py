@@ -54,8 +54,33 @@ class NonFinite(ValueError):
     downstream (an attractor, a torque) may be computed from it."""
 
 
-def _reason(e: Exception) -> str:
-    return str(e) if isinstance(e, NonFinite) else f"expression error: {e}"
+class Refused(ValueError):
+    """A skill or modifier that refused the parameters its state gave it on entry."""
+
+
+def _at(e: Exception, path: str) -> Exception:
+    """Mark ``e`` with the state whose code raised it (the innermost mark is kept)."""
+    if getattr(e, "state", None) is None:
+        e.state = path
+    return e
+
+
+def _made(what: str, path: str, make, *args, **params):
+    """``make(*args, **params)``: a skill or a modifier, whose refusal of its parameters
+    is worded as the executor's other faults, "<what> in state <path>: why"."""
+    try:
+        return make(*args, **params)
+    except (TypeError, ValueError) as e:
+        why = str(e).removeprefix(f"{what} ")
+        raise Refused(f"{what} in state {path!r}: {why}") from e
+
+
+def _reason(e: Exception, state: str | None) -> str:
+    """A run-time fault's reason, naming the state it arose in (the executor's own
+    refusals name it already)."""
+    if isinstance(e, (NonFinite, Refused)):
+        return str(e)
+    return f"expression error in state {getattr(e, 'state', None) or state!r}: {e}"
 
 
 @dataclass
@@ -164,7 +189,7 @@ class Executor:
         try:
             self._enter_path((), self.program.initial, None)
         except RUNTIME_ERRORS as e:
-            self.fault(_reason(e), self._t)
+            self.fault(_reason(e, self.program.initial), self._t)
             return
         self._refresh()
         self._tell(None)
@@ -188,7 +213,7 @@ class Executor:
             if fired:
                 self._fire(fired, t)
         except RUNTIME_ERRORS as e:  # a guard or action that divides by zero, ...
-            self.fault(_reason(e), t)
+            self.fault(_reason(e, self._leaf), t)
         try:
             att, vel = self._skill.update(t)
         except RUNTIME_ERRORS as e:  # a skill whose parameters it cannot follow
@@ -218,7 +243,7 @@ class Executor:
         try:
             self._enter_path((), fault_path, None)
         except RUNTIME_ERRORS as e:  # the fault state's own entry failed: be there anyway
-            reason = f"{reason}; and entering {FAULT_STATE!r} failed: {_reason(e)}"
+            reason = f"{reason}; and entering {FAULT_STATE!r} failed: {_reason(e, fault_path)}"
             self._be_final(fault_path)
         env = self.env
         snap = {k: float(env[k]) for k in self._snapshot}
@@ -246,9 +271,12 @@ class Executor:
         for ev, d in fired:
             for path in reversed(chain):
                 for tp in states[path].by_event.get(ev, ()):
-                    if tp.guard is None or tp.guard.fn(env):
-                        self._take(tp, ev, d, t)
-                        return
+                    try:
+                        if tp.guard is None or tp.guard.fn(env):
+                            self._take(tp, ev, d, t)
+                            return
+                    except RUNTIME_ERRORS as e:  # its guard or actions: the declaring state's
+                        raise _at(e, path)
 
     def _take(self, tp, ev, d, t) -> None:
         self._t = t
@@ -319,12 +347,21 @@ class Executor:
 
     def _initial_child(self, sp) -> str:
         env = self.env
-        for guard, child in sp.initial_choices[:-1]:
-            if guard(env):
-                return child
+        try:
+            for guard, child in sp.initial_choices[:-1]:
+                if guard(env):
+                    return child
+        except RUNTIME_ERRORS as e:
+            raise _at(e, sp.path)
         return sp.initial  # the last choice, unguarded (the loader refuses a guarded one)
 
     def _enter(self, path: str, resume: bool) -> None:
+        try:
+            self._enter_state(path, resume)
+        except RUNTIME_ERRORS as e:  # its entry actions, gains or skill: this state's
+            raise _at(e, path)
+
+    def _enter_state(self, path: str, resume: bool) -> None:
         t = self._t
         sp = self.program.states[path]
         self.visited.append(path)
@@ -342,9 +379,11 @@ class Executor:
             inherits = any(states[a].skill_cls is not None for a in sp.chain[:-1])
             cls = sp.skill_cls or (None if inherits else SKILLS["hold"])
             if cls is not None:
-                sk = cls(**self._params(sp.skill_params, f"skill {cls.name!r} in state {sp.path!r}"))
+                what = f"skill {cls.name!r}"
+                sk = _made(what, path, cls, **self._params(sp.skill_params, f"{what} in state {path!r}"))
                 for mod, values in sp.modifiers.items():  # wiggle: on top of the skill
-                    sk = MODIFIERS[mod](sk, self.axes, **self._params(values, f"{mod} in state {sp.path!r}"))
+                    sk = _made(mod, path, MODIFIERS[mod], sk, self.axes,
+                               **self._params(values, f"{mod} in state {path!r}"))
                 sk.start(self._pose, t)
                 self._skills[path] = sk
             else:
@@ -388,7 +427,10 @@ class Executor:
         sk = self._skills.get(path)
         if sk is not None and sk.started:
             sk.suspend(self._t)
-        self._run(self.program.states[path].exit)
+        try:
+            self._run(self.program.states[path].exit)
+        except RUNTIME_ERRORS as e:
+            raise _at(e, path)
 
     def _run(self, actions) -> dict:
         if not actions:

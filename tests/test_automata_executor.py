@@ -341,7 +341,7 @@ def test_an_initial_entry_that_fails_faults_at_start_with_its_error():
     assert ex.state == "fault" and ex.outcome == "fault" and ex.final
     ev = ex.events[-1]
     assert ev.name == "fault" and heard == [ev]
-    assert ev.reason.startswith("expression error: ") and "division by zero" in ev.reason
+    assert ev.reason == "expression error in state 'wait': float division by zero"
 
 
 def test_a_fault_state_whose_entry_fails_is_still_final_and_holds():
@@ -355,7 +355,7 @@ def test_a_fault_state_whose_entry_fails_is_still_final_and_holds():
     ex.fault("force limit", 0.5)
     assert ex.state == "fault" and ex.outcome == "fault" and ex.final
     reason = ex.events[-1].reason
-    assert reason.startswith("force limit; and entering 'fault' failed: expression error: ")
+    assert reason == "force limit; and entering 'fault' failed: expression error in state 'fault': float division by zero"
     for t in (0.6, 0.7):
         b = ex.tick(_signals(t, pose), pose)
         assert ex.env["t_state"] == pytest.approx(t - 0.5)
@@ -603,7 +603,7 @@ def test_an_action_that_assigns_a_non_finite_value_faults():
     sig = _signals(0.001, pose, fz=9.0)
     sig["z"] = math.nan
     ex.tick(sig, pose)
-    assert ex.state == "fault" and ex.events[-1].reason == "expression error: 'z0 = z' gives z0 = nan"
+    assert ex.state == "fault" and ex.events[-1].reason == "expression error in state 'wait': 'z0 = z' gives z0 = nan"
     assert ex.variables["z0"] == 0.0
 
 

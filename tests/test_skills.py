@@ -137,4 +137,4 @@ def test_a_skill_parameter_not_positive_when_its_state_is_entered_is_a_fault_nam
     pose = np.array([0.0, 0.0, 0.02, 0.0])
     ex.start(SignalStage(axes).update(0.0, pose, np.zeros(4), [0.0] * 6), pose)
     assert ex.state == "fault"
-    assert ex.events[-1].reason.endswith("skill 'raster' parameter 'step' must be positive, got 0.0")
+    assert ex.events[-1].reason == "skill 'raster' in state 'wait': parameter 'step' must be positive, got 0.0"

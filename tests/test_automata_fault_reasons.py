@@ -1,0 +1,65 @@
+"""Every run-time fault's reason names the state it arose in (automata/executor.py
+``_reason``): the entry, exit and transition actions, a guard, an initial choice, a skill
+or a modifier refusing its parameters. A load and two ticks each, no physics (ms)."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from chamfer.automata.compiler import compile_task
+from chamfer.automata.executor import Executor
+from chamfer.automata.loader import load_task_text
+from chamfer.signal_stage import SignalStage
+
+AXES = ("x", "y", "z", "rz")
+MINIMAL = (Path(__file__).parent / "data" / "minimal.yaml").read_text()
+WAIT = "  wait:\n    transitions:\n      - {on: contact, to: accept}\n"
+DIV = "z0 / (z0 - z0) * 1 mm"  # z0 = 0 mm: a division by zero at run time
+
+# the states section's edit -> the fault's exact reason (contact at the first and third ticks)
+CASES = {
+    "entry action of a substate": (
+        "  wait:\n    transitions:\n      - {on: contact, to: inner}\n"
+        f"  work:\n    initial: inner\n    states:\n      inner: {{entry: [depth = {DIV}]}}\n",
+        "expression error in state 'work.inner': float division by zero"),
+    "exit action": (
+        f"  wait:\n    exit: [depth = {DIV}]\n    transitions:\n      - {{on: contact, to: accept}}\n",
+        "expression error in state 'wait': float division by zero"),
+    "guard declared by the parent": (
+        "  wait:\n    transitions:\n      - {on: contact, to: child}\n"
+        "  work:\n    initial: child\n    transitions:\n"
+        f"      - {{on: contact, if: {DIV} > 0 mm, to: accept}}\n"
+        "    states:\n      child: {}\n",
+        "expression error in state 'work': float division by zero"),
+    "transition action": (
+        f"  wait:\n    transitions:\n      - {{on: contact, do: [depth = {DIV}], to: accept}}\n",
+        "expression error in state 'wait': float division by zero"),
+    "initial choice": (
+        "  wait:\n    transitions:\n      - {on: contact, to: work}\n"
+        f"  work:\n    initial: [{{if: {DIV} > 0 mm, to: a}}, {{to: b}}]\n"
+        "    states: {a: {}, b: {}}\n",
+        "expression error in state 'work': float division by zero"),
+    "skill refusing a parameter": (
+        "  wait:\n    transitions:\n      - {on: contact, to: search}\n"
+        "  search:\n    behaviour: {skill: raster, params: {width: 4 mm, height: 4 mm, step: z0}}\n",
+        "skill 'raster' in state 'search': parameter 'step' must be positive, got 0.0"),
+    "modifier refusing a parameter": (
+        "  wait:\n    transitions:\n      - {on: contact, to: shake}\n"
+        "  shake:\n    behaviour: {skill: hold, wiggle: {axis: x, amplitude: z0 - 1 mm, frequency: 5 Hz}}\n",
+        "wiggle in state 'shake': amplitude must be finite and not negative, got -0.001"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_a_run_time_fault_names_the_state_it_arose_in(case):
+    states, reason = CASES[case]
+    text = MINIMAL.replace(WAIT, states)
+    ex = Executor(compile_task(load_task_text(text, "t.yaml")), AXES)
+    pose = np.array([0.0, 0.0, 0.02, 0.0])
+    stage = SignalStage(AXES)
+    ex.start(stage.update(0.0, pose, np.zeros(4), [0.0] * 6), pose)
+    assert ex.state != "fault"
+    for i, fz in enumerate((9.0, 0.0, 9.0)):  # contact, then (re-armed) contact again
+        ex.tick(stage.update(0.001 * (i + 1), pose, np.zeros(4), [0.0, 0.0, fz, 0.0, 0.0, 0.0]), pose)
+    assert ex.state == "fault" and ex.events[-1].reason == reason
