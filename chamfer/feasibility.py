@@ -203,8 +203,8 @@ def model_limit(model, k: int, upper: bool) -> float:
 @dataclass(frozen=True)
 class Demand:
     """One thing a state's behaviour asks: ``kind`` force (along ``axis``, signed),
-    turn (a task-frame rz to reach, absolute) or travel (metres along ``axis``, signed,
-    from the start pose)."""
+    turn (a task-frame rz to reach, absolute), travel (metres along ``axis``, signed,
+    from the start pose) or reach (a radius, metres along each of ±x and ±y)."""
 
     kind: str
     axis: str
@@ -248,9 +248,7 @@ def _turns(b, lo, hi, what_lo, what_hi, key_lo, key_hi):
 
 
 def _radius(b, r, key, what):
-    if r is None:
-        return []
-    return [Demand("travel", a, s * r, _loc(b, key), what) for a in ("x", "y") for s in (1, -1)]
+    return [] if r is None else [Demand("reach", "xy", r, _loc(b, key), what)]
 
 
 @demands("twist_spiral")
@@ -444,8 +442,33 @@ def _travel(d: Demand, at: RobotAtPose):
                                  f"start pose ({lim.why})")
 
 
+def _reach(d: Demand, at: RobotAtPose):
+    """One radius asked along ±x and ±y: one finding, at the direction with the least
+    room, the other directions short of it listed after it."""
+    short = []
+    for axis in (a for a in ("x", "y") if a in at.axes):
+        for sign in (1, -1):
+            lim = at.travel(axis, sign)
+            level = _level(abs(d.value), lim.value)
+            if level is not None:
+                short.append((lim.value, f"{'+-'[sign < 0]}{axis}", lim.why, level))
+    if not short:
+        return None
+    short.sort(key=lambda w: w[0])
+    (room, way, why, _), rest = short[0], short[1:]
+    msg = (f"{d.what} {abs(d.value) * 1e3:.0f} mm, the {at.name} reaches {room * 1e3:.0f} mm along "
+           f"{way} from the start pose ({why})")
+    if rest:  # grouped as they end: "250 mm along -x, +y, -y (the workspace's 0.25 m)"
+        groups: dict[tuple, list[str]] = {}
+        for r, w, y, _ in rest:
+            groups.setdefault((round(r * 1e3), y), []).append(w)
+        msg += "; " + "; ".join(f"{mm} mm along {', '.join(ws)} ({y})" for (mm, y), ws in groups.items())
+    level = "error" if any(w[3] == "error" for w in short) else "warning"
+    return Finding(level, d.loc, msg)
+
+
 CHECKS: dict[str, Callable[[Demand, RobotAtPose], "Finding | None"]] = {
-    "force": _force, "turn": _turn, "travel": _travel}
+    "force": _force, "turn": _turn, "travel": _travel, "reach": _reach}
 
 
 def _law_params(task, at: RobotAtPose) -> list[Finding]:

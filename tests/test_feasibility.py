@@ -10,7 +10,7 @@ import pytest
 from chamfer.automata.errors import TaskError
 from chamfer.automata.loader import load_task
 from chamfer.automata.robot_values import ROBOT_VALUES
-from chamfer.feasibility import check, measure, refused
+from chamfer.feasibility import CHECKS, Limit, check, measure, refused, task_demands
 
 from cli_helpers import chamfer
 
@@ -246,3 +246,36 @@ def test_the_kinova_law_never_drops_a_parameter_silently():
     with pytest.raises(ValueError, match="servo_bandwidth"):
         REGISTRY["current_impedance"](at.model, at.kin, 0.001, np.zeros(6), np.ones(6),
                                       servo_bandwidth=12.0)
+
+
+class _Room:
+    """A robot at its start pose with the room given per direction (no model: ms)."""
+
+    name, axes, pose = "kinova", ("x", "y", "z", "rz"), np.array([0.3, 0.0, 0.1, 0.0])
+
+    def __init__(self, **room):
+        self.room = {way: Limit(metres, None, why) for way, (metres, why) in room.items()}
+
+    def travel(self, axis, sign):
+        return self.room[f"{'+-'[sign < 0]}{axis}"]
+
+
+def test_one_radius_too_large_is_one_located_line_naming_the_worst_direction(tmp_path):
+    """``max_radius: 1e9 mm`` is one value: one finding at it, the direction with the
+    least room first with its numbers, the other short directions after it."""
+    path, line = variant(tmp_path, "max_radius: 23 mm", "max_radius: 1e9 mm")
+    stretch, box = "the arm's full stretch", "the workspace's 0.25 m"
+    at = _Room(**{"+x": (0.145, stretch), "-x": (0.25, box), "+y": (0.25, box), "-y": (0.25, box)})
+    (d,) = [d for d in task_demands(load_task(path), at) if d.what == "spiral radius"]
+    f = CHECKS[d.kind](d, at)
+    assert (f.level, f.loc.line) == ("error", line)
+    assert f.message == ("spiral radius 1000000000 mm, the kinova reaches 145 mm along +x from the start "
+                         "pose (the arm's full stretch); 250 mm along -x, +y, -y (the workspace's 0.25 m)")
+    # within the room one way and near it another: a warning naming only that one
+    at = _Room(**{"+x": (0.145, stretch), "-x": (0.02, box), "+y": (0.25, box), "-y": (0.25, box)})
+    d = d.__class__(d.kind, d.axis, 0.019, d.loc, d.what)
+    f = CHECKS[d.kind](d, at)
+    assert (f.level, f.message) == ("warning", "spiral radius 19 mm, the kinova reaches 20 mm along -x "
+                                               "from the start pose (the workspace's 0.25 m)")
+    d = d.__class__(d.kind, d.axis, 0.01, d.loc, d.what)
+    assert CHECKS[d.kind](d, at) is None
