@@ -16,7 +16,11 @@ Kinds (the task-file form, SI after loading):
   threshold  {signal: fz, above: 8 N, hold: 20 ms, hysteresis: 1 N, lowpass: 20 Hz}
              ``below:`` instead of ``above:``; ``signal`` and the threshold may be
              expressions (``z0 - z``, ``depth``); a torque threshold is the same on
-             ``tz`` or ``norm(tx, ty)`` in N*m.
+             ``tz`` or ``norm(tx, ty)`` in N*m. Once on, hysteresis keeps it on until
+             the signal is back past threshold - hysteresis (above; + for below).
+             On a force, torque, speed or magnitude (``f_norm``, ``norm``, ``abs``)
+             it must be smaller than a constant threshold: at or past zero the
+             detector would never re-arm, or only on a reversed signal.
   edge       {edge: fz, falls_from: 8 N, to: 2 N, hold: 10 ms}: the signal was above
              ``falls_from`` (since the state was entered) and is now below ``to``: a
              force that drops after contact. ``rises_from``/``to`` the other way.
@@ -35,7 +39,40 @@ signal with a first-order low-pass before the test; the filter restarts on state
 
 from __future__ import annotations
 
+import ast
+
 from .detector_base import EPS, Detector, Held, Signal, hold_time, lowpass, quantity_expr
+
+# signals whose zero is physical (no contact, at rest): a threshold on one re-arms on
+# the threshold's side of zero; a length's or an angle's zero is the frame's, any band fits
+ZERO_AT_REST = ("force", "torque", "speed", "angular_speed")
+
+
+def _is_magnitude(tree) -> bool:
+    """``f_norm``, ``norm(...)``, ``abs(...)``: a signal never below zero."""
+    if isinstance(tree, ast.Name):
+        return tree.id == "f_norm"
+    return isinstance(tree, ast.Call) and isinstance(tree.func, ast.Name) and tree.func.id in ("norm", "abs")
+
+
+def _check_rearm(ctx, spec, name, side, sig, thr, hyst) -> None:
+    """A hysteresis as large as its constant threshold carries the re-arm level (``above:``
+    threshold - hysteresis, ``below:`` threshold + hysteresis) to zero or past it: on a
+    magnitude the detector never re-arms, on a force, torque or speed only once the signal
+    reverses, which is another event than the one it detects (an ``edge`` detector's)."""
+    t = thr.const
+    if not isinstance(t, (int, float)) or not (t > 0 if side == "above" else t < 0) or hyst < abs(t):
+        return
+    magnitude = sig.tree is not None and _is_magnitude(sig.tree)
+    if not (magnitude or sig.kind in ZERO_AT_REST):
+        return
+    after = ("never re-arms: a magnitude is never below zero" if magnitude and side == "above" else
+             f"re-arms only once {sig.text.strip()} {'falls below' if side == 'above' else 'rises above'} "
+             "zero, reversed")
+    raise ctx.val_loc(spec, "hysteresis").error(
+        f"detector {name!r} hysteresis {spec['hysteresis']} is not smaller than its threshold "
+        f"{side} {spec[side]}: it {after}")
+
 
 class Threshold(Held):
     kind = "threshold"
@@ -54,6 +91,7 @@ class Threshold(Held):
                              f"detector {name!r} hysteresis", any_kind=sig.kind is None)
             if hyst < 0:
                 raise ctx.val_loc(spec, "hysteresis").error("hysteresis must not be negative")
+            _check_rearm(ctx, spec, name, side, sig, thr, hyst)
         return {"signal": sig, "threshold": thr, "above": side == "above", "hold": hold_time(ctx, spec, name),
                 "hysteresis": hyst, "lowpass": lowpass(ctx, spec, name),
                 "names": sig.names | thr.names}

@@ -207,6 +207,20 @@ def test_change_by_a_positive_amount_fires_on_a_rise_of_it_only():
     assert feed(d, "z", [0.1, 0.1, 0.09, 0.104, 0.1051]) == [False, False, False, False, True]
 
 
+@pytest.mark.parametrize("spec", [
+    "{signal: rz, above: 5 deg, hysteresis: 8 deg}",   # an angle's zero is the frame's: a band
+    "{signal: z0 - z, above: 1 mm, hysteresis: 2 mm}",
+    "{signal: f_norm, below: 5 N, hysteresis: 8 N}",   # re-arms above 13 N
+    "{signal: fz, above: 8 N, hysteresis: 7.9 N}",
+    "{signal: fz, above: -2 N, hysteresis: 8 N}",      # re-arms below -10 N: the same sign
+    "{signal: fz, above: depth * 1 N/mm, hysteresis: 80 N}",  # an expression: judged by no one
+])
+def test_a_hysteresis_that_keeps_the_re_arm_on_the_thresholds_side_is_accepted(spec):
+    """Only a hysteresis carrying a force's, torque's, speed's or magnitude's re-arm level
+    to zero or past it is refused (tests/test_automata_executor_refusals.py); these load."""
+    make(spec)
+
+
 def test_a_hysteresis_of_zero_is_no_hysteresis():
     """``hysteresis: 0 N`` is accepted (only a negative one is refused) and behaves as
     none: a dip below the threshold restarts the hold."""

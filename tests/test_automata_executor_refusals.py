@@ -86,6 +86,18 @@ CASES |= {  # each remaining refusal of states.py and detectors.py, placed and w
                      "lowpass must be a positive frequency"),
     "hysteresis_negative": (THRESHOLD, "above: 8 N, hold: 20 ms, hysteresis: -1 N}", "-1 N",
                             "hysteresis must not be negative"),
+    "hysteresis_not_below_the_threshold": (  # re-arming would need a pull, not a release
+        THRESHOLD, "above: 8 N, hold: 20 ms, hysteresis: 8 N}", "8 N}",
+        "detector 'contact' hysteresis 8 N is not smaller than its threshold above 8 N: it re-arms "
+        "only once fz falls below zero, reversed"),
+    "hysteresis_below_a_negative_threshold": (
+        DETECTOR, DETECTOR + "\n  lift: {signal: fz, below: -5 N, hysteresis: 6 N}", "6 N}",
+        "detector 'lift' hysteresis 6 N is not smaller than its threshold below -5 N: it re-arms "
+        "only once fz rises above zero, reversed"),
+    "hysteresis_of_a_magnitude": (
+        DETECTOR, DETECTOR + "\n  push: {signal: 'norm(fx, fy)', above: 5 N, hysteresis: 8 N}", "8 N}",
+        "detector 'push' hysteresis 8 N is not smaller than its threshold above 5 N: it never "
+        "re-arms: a magnitude is never below zero"),
     "combination_nested": (
         DETECTOR, DETECTOR + "\n  both: {all: [contact, too_long]}\n  nested: {any: [both, contact]}",
         "both, contact", "detector 'nested': combinations cannot nest ('both' is one)"),
