@@ -41,11 +41,16 @@ def run_trial(trial: Trial) -> dict:
     from chamfer.automata import load_task
     from chamfer.run import Run
     from chamfer.scenarios import audit_fields
+    from chamfer.scenes.display import without_meshes
 
     task = load_task(trial.path, dict(trial.overrides))
-    run = Run(task, seed=trial.seed, controller=trial.controller, robot=trial.robot,
-              max_time=trial.max_time)
-    r = run.execute()
+    # A trial is never drawn: its world has no display meshes (visual-only, massless;
+    # the physics is the same), which spares each worker trimesh's import and the
+    # meshes' making, about 0.7 s of CPU.
+    with without_meshes():
+        run = Run(task, seed=trial.seed, controller=trial.controller, robot=trial.robot,
+                  max_time=trial.max_time)
+        r = run.execute()
     return {**audit_fields(run, r.outcome), "controller": r.controller, "trial": trial.index, "seed": trial.seed,
             "outcome": r.outcome, "sim_time": r.sim_time, "wall_time": r.wall_time,
             "peak_force": r.peak_force, "fault": r.fault or "", "fault_by": r.fault_by or "",

@@ -33,9 +33,14 @@ def test_summary_counts_successes_and_names_the_failures():
     assert "nac" in sweep.format_table(rows)
 
 
-def test_a_small_sweep_is_deterministic(tmp_path):
+def test_a_small_sweep_is_deterministic(tmp_path, monkeypatch):
+    from chamfer.scenes import display
+
+    shown, extrude = [], display.extrude
+    monkeypatch.setattr(display, "extrude", lambda *a, **k: shown.append(display._SHOWN.get()) or extrude(*a, **k))
     trials = sweep.plan(TASK, ["nac"], 2, 5, max_time=4.0)
     a = sweep.execute(trials, jobs=1, progress=None)
+    assert shown and not any(shown)   # a trial's world is built without display meshes
     b = sweep.execute(trials, jobs=1, progress=None)
     strip = lambda rs: [{k: v for k, v in r.items() if k != "wall_time"} for r in rs]
     assert strip(a) == strip(b)
