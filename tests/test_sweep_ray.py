@@ -26,10 +26,10 @@ def cluster():
         yield head.address, head.env, head.session
 
 
-def _sweep(cluster, *args, **popen):
+def _sweep(cluster, *args, task=TASK, **popen):
     address, env, _ = cluster
     return subprocess.Popen(
-        [sys.executable, "-m", "chamfer.cli", "sweep", str(TASK), "--ray", address, *args],
+        [sys.executable, "-m", "chamfer.cli", "sweep", str(task), "--ray", address, *args],
         env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **popen)
 
 
@@ -38,35 +38,28 @@ def _tasks(session: int) -> list[int]:
     return session_processes(session, b"ray::_call")
 
 
-def test_ray_trials_equal_worker_process_trials(cluster, tmp_path):
-    # Three whole assemblies on two CPUs each way (more trials than workers: one worker
-    # takes a second trial); seeds 22-24 are three of the reference task's shortest four
-    # in a row of seeds 1-30 (13.5 s simulated together: 6.0, 4.2 and 3.4 s)
-    out = tmp_path / "a.json"
-    proc = _sweep(cluster, "--trials", "3", "--seed", "22", "--out", str(out))
-    _, stderr = proc.communicate(timeout=600)
-    assert proc.returncode == 0, stderr
-    theirs = json.loads(out.read_text())["trials"]
-    ours = sweep.execute(sweep.plan(TASK, [None], 3, 22), jobs=2, progress=None)
-    strip = lambda rs: [{k: v for k, v in r.items() if k != "wall_time"} for r in rs]
-    assert strip(theirs) == strip(json.loads(json.dumps(ours)))
-    assert {r["outcome"] for r in ours} == {"accept"}
-
-
-def test_a_killed_ray_worker_is_that_trials_failure(cluster, tmp_path):
-    out = tmp_path / "r.csv"
+def test_ray_trials_equal_worker_process_trials_and_a_killed_worker_is_its_trials_failure(cluster, tmp_path):
+    # Four trials on two CPUs (more trials than workers); one Ray worker is killed inside
+    # its trial. That trial is an error and the sweep finishes; every other trial, the
+    # one run on the worker started in the dead one's place included, equals the local
+    # pool's (worker processes) in every field but wall time.
+    out = tmp_path / "r.json"
     proc = _sweep(cluster, "--trials", "4", "--seed", "1", "--max-time", "3", "--out", str(out))
     try:
-        wait_for(lambda: len(csv_rows(out)) >= 1 and _tasks(cluster[2]))
+        wait_for(lambda: out.exists() and json.loads(out.read_text())["trials"] and _tasks(cluster[2]))
         os.kill(_tasks(cluster[2])[0], signal.SIGKILL)
         stdout, stderr = proc.communicate(timeout=600)
     finally:
         proc.kill()
     assert proc.returncode == 0, stderr
-    rows = csv_rows(out)
-    assert sorted(int(r["trial"]) for r in rows) == [0, 1, 2, 3]
-    (dead,) = [r for r in rows if r["outcome"] == "error"]
+    theirs = json.loads(out.read_text())["trials"]
+    assert sorted(r["trial"] for r in theirs) == [0, 1, 2, 3]
+    (dead,) = [r for r in theirs if r["outcome"] == "error"]
     assert dead["fault"].startswith("Ray worker died")
+    ours = sweep.execute(sweep.plan(TASK, [None], 4, 1, max_time=3.0), jobs=2, progress=None)
+    strip = lambda rs: [{k: v for k, v in r.items() if k != "wall_time"} for r in rs if r["trial"] != dead["trial"]]
+    assert strip(theirs) == strip(json.loads(json.dumps(ours)))
+    assert len({r["peak_force"] for r in ours}) == 4 and "error" not in {r["outcome"] for r in ours}
 
 
 def test_ctrl_c_cancels_the_outstanding_ray_tasks(cluster, tmp_path):
