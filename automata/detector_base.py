@@ -17,6 +17,8 @@ from typing import Any, ClassVar
 
 from chamfer.params import Param
 
+from .expressions import is_quantity, kind_name
+
 EPS = 1e-9  # float slack on hold times
 
 
@@ -191,9 +193,8 @@ class Held(Detector):
 
 def quantity_expr(ctx, spec, key, name):
     e = ctx.expr(spec, key)
-    if e.kind in ("bool", "str", "list"):
-        raise ctx.val_loc(spec, key).error(
-            f"detector {name!r} {key} must be a quantity, got {'a boolean' if e.kind == 'bool' else 'a ' + e.kind}")
+    if not is_quantity(e.kind):
+        raise ctx.val_loc(spec, key).error(f"detector {name!r} {key} must be a quantity, got {kind_name(e.kind)}")
     return e
 
 

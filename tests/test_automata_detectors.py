@@ -1,6 +1,7 @@
 """Every detector kind on hand-made signal sequences, built through the loader (so the
 task-file form and its units are what is tested)."""
 
+import math
 import re
 from pathlib import Path
 
@@ -141,6 +142,7 @@ def test_all_and_any_combine_levels():
     ("{change: z, by: 1 mm}", "needs 'from'"),
     ("{signal: fz, above: 8 N, lowpass: 5 ms}", "expects Hz"),
     ("{signal: fz > 1 N, above: 1}", "must be a quantity"),
+    ("{edge: \"'fz'\", falls_from: 8 N, to: 2 N}", "detector 'd' edge must be a quantity, got a string"),
 ])
 def test_detector_errors(spec, match):
     with pytest.raises(TaskError, match=match):
@@ -189,6 +191,46 @@ def test_a_declared_kinds_filter_restarts_on_entry(band):
     assert not any(feed(d, "fz", [0.0] * 10))
     d.reset(env(0.010, fz=20.0))
     assert d.update(env(0.011, fz=20.0))     # filter restarted: 20 N at once
+
+
+def test_a_declared_kinds_lowpass_filters_its_signal(band):
+    """A declared ``lowpass`` key filters the marker's signal: at 10 Hz a step from 0 to
+    20 N reads within 1 N of 20 N once 20 N·a^k <= 1 N, a = exp(-2π·10 Hz·1 ms), the
+    48th tick after the step; unfiltered, the first."""
+    step = [0.0] + [20.0] * 60
+    a = math.exp(-2 * math.pi * 10.0 * 1e-3)
+    assert math.ceil(math.log(1 / 20) / math.log(a)) == 48
+    assert feed(make("{band: fz, at: 20 N, within: 1 N, lowpass: 10 Hz}"), "fz", step).index(True) == 48
+    assert feed(make("{band: fz, at: 20 N, within: 1 N}"), "fz", step).index(True) == 1   # 1 MHz
+
+
+class _Level(Held):
+    """A declared kind with neither ``hold`` nor ``lowpass`` among its keys."""
+    kind = marker = "level"
+    params = {"above": Param("force", None, "the level it rises above")}
+
+    def update(self, env):
+        s = self.signal(env)
+        return self._step(env, s > self.arg("above", env), {"signal": s})
+
+
+def test_a_declared_kind_without_hold_or_lowpass_fires_at_once_unfiltered(monkeypatch):
+    """Without a declared ``hold`` the condition need not last (hold 0), without a
+    ``lowpass`` the signal is read as it is: the first tick above the level fires."""
+    monkeypatch.setitem(REGISTRY, "level", _Level)
+    assert feed(make("{level: fz, above: 8 N}"), "fz", [0.0, 9.0, 9.0, 0.0, 9.0]) == [False, True, False, False, True]
+
+
+@pytest.mark.parametrize("spec, crossing", [("falls_from: 8 N, to: 2 N", (8.0, 1.0)),
+                                            ("rises_from: 2 N, to: 8 N", (2.0, 9.0))])
+def test_an_edge_arms_only_beyond_its_from_not_at_it(spec, crossing):
+    """``falls_from: 8 N`` arms once the signal is above 8 N, not at 8 N (``rises_from``:
+    below): a signal that starts exactly there and crosses ``to`` is no edge; a hair
+    beyond, it is."""
+    start, end = crossing
+    assert feed(make("{edge: fz, %s}" % spec), "fz", [start, end]) == [False, False]
+    beyond = start + (1e-6 if spec.startswith("falls") else -1e-6)
+    assert feed(make("{edge: fz, %s}" % spec), "fz", [beyond, end]) == [False, True]
 
 
 def test_change_by_is_signed_and_waits_for_its_hold():

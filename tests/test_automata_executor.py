@@ -324,6 +324,14 @@ def _signals(t, pose, fz=0.0):
     return SignalStage(AXES).update(t, np.asarray(pose, float), np.zeros(4), [0, 0, fz, 0, 0, 0])
 
 
+def test_an_executor_given_no_axes_takes_the_programs():
+    """``Executor(program)``: the task's own axes, as if given them."""
+    from chamfer.automata.loader import load_task_text
+
+    program = compile_task(load_task_text(MINIMAL, "t.yaml"))
+    assert Executor(program).axes == program.axes == AXES
+
+
 def test_an_executor_not_started_is_in_no_state_and_not_final():
     ex = _minimal()
     assert ex.state is None and not ex.final and ex.outcome is None and ex.events == []

@@ -48,6 +48,11 @@ CASES = {
         "  wait:\n    transitions:\n      - {on: contact, to: shake}\n"
         "  shake:\n    behaviour: {skill: hold, wiggle: {axis: x, amplitude: z0 - 1 mm, frequency: 5 Hz}}\n",
         "wiggle in state 'shake': amplitude must be finite and not negative, got -0.001"),
+    "modifier parameter overflowing to inf": (
+        "  wait:\n    transitions:\n      - {on: contact, to: shake}\n"
+        "  shake:\n    behaviour: {skill: hold, wiggle: {axis: x, amplitude: '(z0 - 1 mm) * 1e300 * 1e300',"
+        " frequency: 5 Hz}}\n",
+        "wiggle in state 'shake': parameter amplitude = -inf, not a finite value"),
 }
 
 

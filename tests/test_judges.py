@@ -102,6 +102,24 @@ def test_exact_visited_fails_on_a_detour():
     assert unmet(ex, _result(visited=["approach", "search", "accept", "x"])) != []
 
 
+def test_exact_per_robot_beside_a_per_robot_visited_list_judges_each_robot_by_its_own():
+    """``exact: {adeptone: true, kinova: false}`` beside ``visited: {adeptone: [...],
+    kinova: [...]}`` (the loader's form, tests/test_automata_loader.py): on the AdeptOne a
+    detour fails its whole path; on the Kinova the same detour passes its subsequence,
+    and a run missing one of its states fails it."""
+    ade, kin = ["approach", "search", "insert", "accept"], ["search", "accept"]
+    ex = Expect(outcome="accept", visited=ade, exact=True,
+                per_robot={"visited": {"adeptone": ade, "kinova": kin},
+                           "exact": {"adeptone": True, "kinova": False}})
+    detour = _result(visited=["approach", "search", "recover", "search", "insert", "accept"])
+    assert unmet(ex.on("adeptone"), _result(visited=ade)) == []
+    problems = unmet(ex.on("adeptone"), detour)
+    assert len(problems) == 1 and "expected exactly" in problems[0]
+    assert unmet(ex.on("kinova"), detour) == []
+    problems = unmet(ex.on("kinova"), _result(visited=["approach", "insert", "accept"]))
+    assert len(problems) == 1 and "in that order" in problems[0]
+
+
 # multi_tier seed 1 on the AdeptOne (`chamfer run tasks/multi_tier.yaml --scenario nominal
 # --json`): every layer's search starts afresh, no suspended search resumed
 MULTI_TIER_NOMINAL_SEED_1 = [
