@@ -316,6 +316,17 @@ def test_exact_per_robot_makes_only_that_robots_path_exact(tmp_path):
     assert other.exact is False
 
 
+def test_a_scenario_may_expect_the_supervisors_fault_event(tmp_path):
+    """``events: [fault]``: the supervisor's fault (automata/executor.py) is an event a
+    scenario may expect beside the file's detectors and ``done``; a misspelt one is not."""
+    path, _ = broken(tmp_path, "outcome: accept, time_below: 30 s",
+                     "outcome: fault, time_below: 30 s, events: [contact, done, fault]")
+    assert load_task(path).scenarios[0].expect.events == ["contact", "done", "fault"]
+    path, line = broken(tmp_path, "outcome: accept, time_below: 30 s", "outcome: fault, time_below: 30 s, events: [faults]")
+    e = load_error(path)
+    assert e.line == line and "faults" in str(e)
+
+
 @pytest.mark.parametrize("edit, message", [
     ("exact: {adeptone: true, kinova: 1}", "exact on kinova must be true or false, got 1"),
     ("exact: {kinova: true}", "exact: no value for the file's robot 'adeptone'"),

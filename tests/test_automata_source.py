@@ -133,6 +133,7 @@ def test_the_diagrams_label_priorities_exits_and_quote_their_text(tmp_path):
     dot = to_dot(t)
     assert dot.startswith('digraph "peg \\"in\\" hole" {\n') and 'label="too_long #2"' in dot
     assert 'accept [label="accept", peripheries=2];' in dot  # a final state: a double ring
+    assert '    node [shape=box, style=rounded, fontname="Helvetica"];\n' in dot   # states: rounded boxes
     assert _dot_str('a\\b"c') == '"a\\\\b\\"c"'
 
 
@@ -233,3 +234,15 @@ def test_the_diagrams_label_an_unguarded_initial_choice_else(tmp_path):
     t = load_task(path)
     assert "        search_initial --> narrow : [z > 1 mm]\n        search_initial --> wide : [else]\n" in to_mermaid(t)
     assert 'choice_search -> narrow [label="[z > 1 mm]"];\n        choice_search -> wide [label="[else]"];\n' in to_dot(t)
+
+
+def test_the_first_error_in_reading_order_is_the_one_reported():
+    """A duplicate key inside a section (line 3) is reported before a duplicate key at
+    the top level further down (line 5): a nested mapping is read whole where it stands
+    (``deep=True``), not after the rest of its parent."""
+    with pytest.raises(TaskError) as info:
+        parse_yaml("a:\n  b: 1\n  b: 2\nc: 1\nc: 2\n", "t.yaml")
+    assert str(info.value) == "t.yaml:3:3: duplicate key 'b' (first at line 2)"
+    with pytest.raises(TaskError) as info:
+        parse_yaml("a:\n  - {b: 1, b: 2}\nc: 1\nc: 2\n", "t.yaml")
+    assert str(info.value).startswith("t.yaml:2:")
