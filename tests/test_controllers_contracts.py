@@ -619,3 +619,40 @@ def test_the_current_laws_posture_spring_acts_in_the_null_space_of_a_redundant_t
     N = np.eye(6) - J.T @ np.linalg.inv(J @ Minv @ J.T) @ J @ Minv
     want = pin.computeGeneralizedGravity(model, data, q) + N @ (3.0 * (posture - q))
     assert ctrl.compute(q, dq, np.zeros(4), beh) == pytest.approx(want, abs=1e-9)
+
+
+@pytest.mark.parametrize("name", ["hybrid", "external"])
+def test_a_hybrid_laws_reset_starts_its_force_integral_from_zero(name):
+    """001 eq. 15.21 and 15.28 integrate the force error from the law's start: a law reset
+    after winding up (as ``Switch.select`` resets the law it switches to) then commands,
+    with no force error, at rest on the attractor, the setpoint alone, J^T f_d + g."""
+    model, kin, ctrl = law(name, friction_mode="none")
+    q, dq = Q0, np.zeros(2)
+    kin.update(q, dq)
+    ctrl.reset(q, dq)
+    beh = Behaviour(kin.pose.copy(), np.zeros(2), np.full(2, 2000.0), np.zeros(2),
+                    np.array([10.0, 0.0]), np.array([True, False]))
+    for _ in range(50):                # 6 N short of the 10 asked for: 1.5 N of integral
+        ctrl.compute(q, dq, np.array([-4.0, 0.0]), beh)
+    assert ctrl.integral[0] == pytest.approx(1.5)
+    ctrl.reset(q, dq)
+    g = pin.computeGeneralizedGravity(model, model.createData(), q)
+    tau = ctrl.compute(q, dq, np.array([-10.0, 0.0]), beh)
+    assert tau == pytest.approx(kin.J.T @ [10.0, 0.0] + g, abs=1e-9)
+
+
+@pytest.mark.parametrize("name", [n for n in LAWS if n != "position"])
+def test_every_force_law_at_rest_against_its_setpoint_commands_it_through_the_jacobian(name):
+    """On a force axis the setpoint replaces the spring (001 eq. 15.3, 15.21, 15.28; 004
+    eq. 4.1): at rest, the contact pushing back with exactly f_d and the position axis on
+    its attractor, every law commands J^T f_d + g, wherever the attractor sits along the
+    force axis (here 2 cm inside the surface)."""
+    model, kin, ctrl = law(name)
+    q, dq = Q0, np.zeros(2)
+    kin.update(q, dq)
+    ctrl.reset(q, dq)
+    beh = Behaviour(kin.pose + np.array([0.02, 0.0]), np.zeros(2), np.full(2, 800.0), np.full(2, 40.0),
+                    np.array([10.0, 0.0]), np.array([True, False]))
+    g = pin.computeGeneralizedGravity(model, model.createData(), q)
+    tau = ctrl.compute(q, dq, np.array([-10.0, 0.0]), beh)
+    assert tau == pytest.approx(kin.J.T @ [10.0, 0.0] + g, abs=1e-9)

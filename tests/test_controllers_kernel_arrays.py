@@ -101,3 +101,27 @@ def test_the_current_law_gives_the_same_torques_from_arrays_as_from_lists(monkey
         assert np.array_equal(la.compute(plant.q, plant.dq, np.zeros(4), b, load), tau), tick
         assert np.array_equal(la._load, ll._load), tick   # the held loads written back
         plant.step(tau)
+
+
+def test_a_chains_task_rows_from_arrays_are_its_lists(monkeypatch):
+    """``Kinematics.update`` on a chain (the Gen3 Lite's case, chamfer/model_terms.py):
+    ``task_step`` handed the arrays, as compiled, gives the pose, velocity and Jacobian
+    its list branch gives, tick after tick."""
+    from chamfer import model_terms
+    from chamfer.controllers import Kinematics, kinematics
+
+    model, fid, rows = six_dof()
+    kins = []
+    for compiled in (False, True):
+        for k in (kinematics.TASK, model_terms.TERMS):
+            monkeypatch.setattr(k, "_resolved", k.fn)
+            monkeypatch.setattr(k, "compiled", compiled)
+        kins.append(Kinematics(model, fid, rows))
+    assert kins[0].terms.chain and not kins[0]._task_compiled and kins[1]._task_compiled
+    q, dq = np.array([0.1, -0.4, 0.6, 0.2, 0.5, -0.3]), np.array([0.3, -0.2, 0.1, 0.0, 0.4, 3.0])
+    for _ in range(5):
+        for k in kins:
+            k.update(q, dq)
+        assert np.array_equal(kins[0].pose, kins[1].pose) and np.array_equal(kins[0].J, kins[1].J)
+        assert np.array_equal(kins[0].velocity, kins[1].velocity)
+        q = q + 0.1 * dq

@@ -60,3 +60,16 @@ def test_shared_terms_of_another_frame_or_model_are_refused(arm):
     for terms in (ModelTerms(model, fid - 1), ModelTerms(model.copy(), fid)):
         with pytest.raises(ValueError, match="shared terms of another model or frame"):
             Kinematics(model, fid, rows, terms=terms)
+
+
+def test_the_chain_kernels_rz_ties_a_half_turn_to_the_even_turn():
+    """``task_step`` (a chain's task rows) keeps rz nearest the last pose as
+    ``Kinematics.update``'s ``round`` does: at exactly half a turn, the even turn."""
+    from chamfer.controllers.kinematics import task_step
+
+    frame = [[0.0] * 10 + [1.0, 0.0]]  # one rz row, the frame unturned
+    eye = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
+    for k in range(-3, 3):
+        pose = [(2 * k + 1) * math.pi]  # (pose - 0) / 2 pi = k + 1/2 exactly
+        task_step([[0.0]] * 6, eye, [0.0, 0.0, 0.0], [0.0], frame, [[0.0]], pose, [0.0])
+        assert pose[0] == 2 * math.pi * round(k + 0.5)

@@ -9,7 +9,7 @@ import pytest
 from chamfer.controllers import Behaviour, Kinematics, TaskFrame
 from chamfer.controllers.base import vertical_axes
 from chamfer.controllers.nac import NAC
-from chamfer.controllers.scara_kinematics import ScaraTaskKinematics, is_scara, task_kinematics
+from chamfer.controllers.scara_kinematics import ScaraTaskKinematics, is_scara, nearest_integer, task_kinematics
 from chamfer.hardware import describe_adeptone
 from chamfer.scenes import build_scene
 
@@ -209,3 +209,21 @@ def test_nac_s_scara_kernel_holds_sideways_offsets_and_centres_of_mass():
         I = model.inertias[j]
         model.inertias[j] = pin.Inertia(I.mass, np.array([*c, 0.0]), I.inertia)
     _nac_kernel_against_its_general_form(model, fid, rows, None, 120, 11)
+
+
+def test_rz_half_a_turn_from_the_last_pose_takes_the_even_turn_as_pinocchio_s_form(adeptone):
+    """At exactly half a turn from the last pose both turns are nearest: ``Kinematics``
+    takes Python's ``round`` (halves to even), and the closed form's ``nearest_integer``
+    must tie the same way, or the robot's rz and NAC's model's read a turn apart."""
+    halves = [k + 0.5 for k in range(-4, 4)]
+    assert [nearest_integer(x) for x in halves] == [float(round(x)) for x in halves]
+    assert [nearest_integer(x) for x in (-2.51, -0.49, 0.0, 0.49, 2.51)] == [-3.0, 0.0, 0.0, 0.0, 3.0]
+    model, fid = adeptone
+    ref, closed = Kinematics(model, fid, ROWS), task_kinematics(model, fid, ROWS)
+    q = np.zeros(4)                    # the tool unturned: rz = atan2(0, 1) = 0 exactly
+    for k in range(-3, 3):
+        last = (2 * k + 1) * math.pi   # (last - 0) / 2 pi = k + 1/2 exactly
+        ref.pose[3], closed.pose_values = last, [0.0, 0.0, 0.0, last]
+        ref.update(q, q)
+        closed.update(q, q)
+        assert ref.pose[3] == closed.pose[3] == 2 * math.pi * round(k + 0.5)
