@@ -302,7 +302,10 @@ def ray_head(cpus: int = 2, timeout: float = 600.0):
          "--node-ip-address=127.0.0.1", f"--num-cpus={cpus}", "--include-dashboard=false",
          # ports Ray would otherwise fix: another local cluster may hold them
          f"--ray-client-server-port={free_port()}", f"--dashboard-agent-listen-port={free_port()}",
-         f"--temp-dir={temp}", "--disable-usage-stats"],
+         f"--temp-dir={temp}", "--disable-usage-stats",
+         # no driver here asks for its workers' output (chamfer.pool.Ray: log_to_driver
+         # off): the process that would stream it is not started
+         "--include-log-monitor=false"],
         env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
         start_new_session=True)   # every process of the cluster is in this session
     try:
