@@ -14,7 +14,11 @@ are cheaper than numpy's scalars).
 numba is imported only when a kernel is first resolved (its import costs about a second
 of CPU), and compiles each kernel on its first call; compiled code is cached in the
 user's cache directory (``platformdirs``, ``chamfer/numba``), never inside the installed
-package, or where ``NUMBA_CACHE_DIR`` says. A kernel first resolved within ``plain()``
+package, or where ``NUMBA_CACHE_DIR`` says. Processes sharing that cache resolve a kernel
+one at a time (a lock file beside it): the first compiles it and writes the cache, the
+others wait and load it, so the workers of a ``--jobs N`` sweep on a cold cache, or of the
+test suite, do not each compile it at once (a signature's kernel is compiled when it is
+resolved; one without, on its first call, outside the lock). A kernel first resolved within ``plain()``
 is its Python function there and unresolved again after it: a robot built only to be
 looked at once (the feasibility check's, at its start pose) does not import numba for
 it, and what is built after it runs compiled.
@@ -64,6 +68,24 @@ def cache_dir() -> str:
     import platformdirs
 
     return os.path.join(platformdirs.user_cache_dir("chamfer"), "numba")
+
+
+@contextlib.contextmanager
+def _one_at_a_time(name: str):
+    """Holds an exclusive lock on ``name``'s lock file in the cache directory while the
+    block runs; without ``fcntl`` (Windows) or a writable cache directory, no lock."""
+    try:
+        import fcntl
+
+        folder = cache_dir()
+        os.makedirs(folder, exist_ok=True)
+        f = open(os.path.join(folder, name + ".lock"), "a")
+    except (ImportError, OSError):
+        yield
+        return
+    with f:
+        fcntl.flock(f, fcntl.LOCK_EX)   # released when the file closes, or the process ends
+        yield
 
 
 def _numba():
@@ -119,6 +141,10 @@ class Kernel:
         arrays once, in the shapes the signature declares (tests/test_kinova_kernels.py
         calls both through it)."""
         nb = _numba()
+        with _one_at_a_time(f"{self.fn.__module__}.{self.fn.__qualname__}"):
+            return self._compile(nb)
+
+    def _compile(self, nb):
         fn = self.fn
         if self.helpers:   # the kernel's own code, its helpers' names bound to their compilations
             names = dict(fn.__globals__)

@@ -34,6 +34,26 @@ def test_a_kernel_first_resolved_plain_is_python_there_and_compiled_after(monkey
     assert k._resolved is compiled
 
 
+def test_a_kernel_another_process_is_compiling_is_waited_for(monkeypatch, tmp_path):
+    """The lock file beside the cache: held elsewhere (another open file, as another
+    process holds it), the kernel waits; released, it compiles (or loads) at once."""
+    import fcntl
+    import threading
+
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
+    monkeypatch.setattr(jit, "_numba", lambda: None)
+    k, compiled, done = jit.Kernel(_add), object(), threading.Event()
+    monkeypatch.setattr(k, "_compile", lambda nb: compiled)
+    got = []
+    with open(tmp_path / f"{_add.__module__}._add.lock", "a") as other:
+        fcntl.flock(other, fcntl.LOCK_EX)
+        thread = threading.Thread(target=lambda: (got.append(k.jitted()), done.set()))
+        thread.start()
+        assert not done.wait(0.3) and got == []
+    assert done.wait(30) and got == [compiled]
+    thread.join()
+
+
 def _boom(*args, **kw):
     raise AssertionError("compiled or extruded for the check")
 
