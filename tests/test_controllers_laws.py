@@ -8,7 +8,6 @@ J⁻¹S hybrid form, the dynamically consistent nullspace, friction compensation
 import numpy as np
 import pinocchio as pin
 import pytest
-from scipy.optimize import least_squares
 
 from chamfer.controllers import REGISTRY, Behaviour, Kinematics
 from chamfer.controllers.plants import Plant, one_axis, six_dof, two_link, wall
@@ -52,6 +51,8 @@ def step_response(name, arm, q0, axis, amp, k, b, steps=3000, **params):
 
 def fit_second_order(x, amp):
     """(ωn, ζ, worst residual / amp) of the best-fitting underdamped step response."""
+    from scipy.optimize import least_squares  # here: half a second of import for each worker
+
     t = np.arange(1, len(x) + 1) * DT
 
     def model(p):

@@ -6,7 +6,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import trimesh
 
 from chamfer.cli import main
 from chamfer.scene_check import load
@@ -109,6 +108,8 @@ BAD = {
 def test_bad_part_input_is_one_located_line(case, task_dir, capsys):
     (task_dir / "parts" / "empty.stl").write_text("solid x\nendsolid x\n")
     (task_dir / "parts" / "garbage.stl").write_bytes((task_dir / "parts" / "bushing.stl").read_bytes()[:300])
+    import trimesh  # here, as the scenes import it: with the scipy it brings, most of a second
+
     mesh = trimesh.load(task_dir / "parts" / "bushing.stl")
     mesh.update_faces(list(range(len(mesh.faces) - 4)))
     mesh.export(task_dir / "parts" / "open.stl")
@@ -171,6 +172,7 @@ def test_a_stepped_fixture_s_wedges_are_cut_at_their_steps_not_sent_to_coacd(mon
     """A flanged bushing's wedge is an L in section (flange over body): not convex. Cut at
     the flange's underside, each slab is convex, and its hull keeps the bore."""
     import manifold3d as mf
+    import trimesh
 
     def cyl(d, h, z0):
         return mf.Manifold.cylinder(h, d / 2, d / 2, 96).translate((0, 0, z0))
@@ -193,6 +195,7 @@ def test_a_corner_inside_a_wedge_is_caught_and_the_wedges_turned_onto_it(tmp_pat
     hulls cut chords across them, 0.07 mm of 0.4 mm left); 32 put the corners on wedge
     edges and keep the flat walls exact."""
     import manifold3d as mf
+    import trimesh
 
     def box(x, h, z0):
         return mf.Manifold.cube((x, x, h), True).translate((0, 0, z0 + h / 2))

@@ -10,18 +10,26 @@ from pathlib import Path
 import mujoco
 import numpy as np
 import pytest
-import rerun as rr
-from rerun.chunk import RrdReader
 
 from chamfer import cli
 from chamfer.automata import load_task
-from chamfer.rerun_sink import WRENCH_SCALE, RerunSink, grpc_url
-from chamfer.rerun_scene import VISIBLE_GROUPS
 from chamfer.run import Run
 from chamfer.telemetry import EventLogSink, Fanout, Telemetry
 
 ROOT = Path(__file__).parent.parent
 TASK = ROOT / "tasks" / "peg_in_hole.yaml"
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _rerun():
+    """rerun (and the sink and scene that import it) imported when these tests run, not
+    when a worker collects them: about half a second of CPU the other worker is spared."""
+    global rr, RrdReader, WRENCH_SCALE, RerunSink, grpc_url, VISIBLE_GROUPS
+    import rerun as rr
+    from rerun.chunk import RrdReader
+
+    from chamfer.rerun_scene import VISIBLE_GROUPS
+    from chamfer.rerun_sink import WRENCH_SCALE, RerunSink, grpc_url
 
 
 class Probe(Telemetry):
@@ -40,9 +48,9 @@ class Probe(Telemetry):
                                  model=None if mp is None else np.array(mp))
 
 
-def record(tmp_path, *, rate=100.0, seed=1, max_time=None, sink_cls=RerunSink):
+def record(tmp_path, *, rate=100.0, seed=1, max_time=None):
     rrd, log = tmp_path / "run.rrd", tmp_path / "run.events.jsonl"
-    sink = sink_cls(save=rrd, rate=rate, event_log=log)
+    sink = RerunSink(save=rrd, rate=rate, event_log=log)
     probe = Probe()
     run = Run(load_task(TASK), seed=seed, max_time=max_time,
               telemetry=Fanout(EventLogSink(log), sink, probe))
