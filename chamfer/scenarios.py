@@ -43,7 +43,7 @@ def unmet(expect, result: RunResult) -> list[str]:
             problems.append(f"visited {result.visited}, expected exactly {expect.visited}")
     elif expect.visited and not is_subsequence(expect.visited, result.visited):
         problems.append(f"visited {result.visited}, expected {expect.visited} in that order")
-    path = expect.paths.get(getattr(result, "seed", None)) if expect.paths else None
+    path = expect.paths.get(getattr(result, "seed", None))
     if path is not None and not is_path(path, result.visited):
         problems.append(f"visited {result.visited}, expected exactly seed {result.seed}'s path {path}")
     names = [e["name"] for e in result.events]
@@ -58,7 +58,7 @@ def audit(run: Run) -> tuple[bool, str] | None:
     where the fixture declares no such truth."""
     # the robot's own scene: an arm that rebuilds the scene around itself (the Kinova)
     # runs in that one (same fixture, seed and truth)
-    scene = getattr(run.robot, "scene", None) or getattr(run, "scene", None)
+    scene = getattr(run.robot, "scene", None) or run.scene
     check = getattr(scene, "assembled", None)
     if check is None:
         return None

@@ -91,12 +91,14 @@ def test_audit_counts_count_each_kind_only_where_the_truth_is_known():
         {"outcome": "accept"},                       # an errored trial: no field
         {"outcome": "fault", "assembled": True},     # hidden success
         {"outcome": "fault", "assembled": True},     # hidden success
+        {"outcome": "fault", "assembled": True},     # hidden success (three: no other count of
+                                                     # the list's fault or True entries is three)
         {"outcome": "fault", "assembled": False},
         {"outcome": "fault", "assembled": None},
         {"outcome": "timeout", "assembled": True},   # not a fault: not hidden
         {"outcome": "error"},
     ]
-    assert audit_counts(trials) == {"false_accepts": 2, "hidden_successes": 2}
+    assert audit_counts(trials) == {"false_accepts": 2, "hidden_successes": 3}
     assert audit_counts([]) == {"false_accepts": 0, "hidden_successes": 0}
 
 
