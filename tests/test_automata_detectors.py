@@ -143,6 +143,7 @@ def test_all_and_any_combine_levels():
     ("{signal: fz, above: 8 N, lowpass: 5 ms}", "expects Hz"),
     ("{signal: fz > 1 N, above: 1}", "must be a quantity"),
     ("{edge: \"'fz'\", falls_from: 8 N, to: 2 N}", "detector 'd' edge must be a quantity, got a string"),
+    ("{edge: fz, falls_from: 8 N}", "^t.yaml:9:6: detector 'd' needs 'to'$"),
 ])
 def test_detector_errors(spec, match):
     with pytest.raises(TaskError, match=match):
@@ -219,6 +220,15 @@ def test_a_declared_kind_without_hold_or_lowpass_fires_at_once_unfiltered(monkey
     ``lowpass`` the signal is read as it is: the first tick above the level fires."""
     monkeypatch.setitem(REGISTRY, "level", _Level)
     assert feed(make("{level: fz, above: 8 N}"), "fz", [0.0, 9.0, 9.0, 0.0, 9.0]) == [False, True, False, False, True]
+
+
+def test_a_lowpass_below_1_hz_is_a_positive_frequency_and_an_edges_to_reads_signals():
+    """``lowpass: 0.5 Hz`` is accepted (only zero or less is refused); an edge's ``to``
+    may be an expression read each tick: 2.5 N is below ``fx + 2 N`` at fx = 1 N, not at 0."""
+    assert make("{signal: fz, above: 8 N, lowpass: 0.5 Hz}").sig.fc == 0.5
+    d = make("{edge: fz, falls_from: 8 N, to: 'fx + 2 N'}")
+    assert feed(d, "fz", [0, 10, 2.5], fx=1.0) == [False, False, True]
+    assert feed(d, "fz", [0, 10, 2.5], fx=0.0) == [False, False, False]
 
 
 @pytest.mark.parametrize("spec, crossing", [("falls_from: 8 N, to: 2 N", (8.0, 1.0)),
