@@ -16,7 +16,7 @@ each names the file, line and column where the value is written.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Callable
 
 import numpy as np
@@ -306,9 +306,12 @@ class Finding:
 
 def task_demands(task, at: RobotAtPose) -> list[Demand]:
     """Every state's force setpoints and its skill's demands, its parameters evaluated
-    with the variables' initial values. A parameter that reads a signal (``heading: rz +
-    key_turn``) is left out: where it points depends on where the run has gone."""
+    with the variables' initial values, and again with each value an action gives a
+    variable that the check can know (``push = 200 N``). A parameter that reads a signal
+    (``heading: rz + key_turn``) is left out: where it points depends on where the run
+    has gone."""
     env = _start_env(task, at)
+    alternatives = [({**env, a.target: v}, a.text.strip()) for a, v in _assigned(task, env)]
     out = []
     for st in task.all_states().values():
         b = st.behaviour
@@ -318,7 +321,31 @@ def task_demands(task, at: RobotAtPose) -> list[Demand]:
             out.append(Demand("force", axis, f, _loc(b, f"force.{axis}"), "force setpoint"))
         fn = DEMANDS.get(b.skill) if b.skill else None
         if fn is not None:
-            out.extend(fn(_evaluator(b, env), b))
+            base = fn(_evaluator(b, env), b)
+            out.extend(base)
+            for alt, text in alternatives:  # what the same parameter asks after ``text``
+                out.extend(replace(d, what=f"with {text}, {d.what}")
+                           for d in fn(_evaluator(b, alt), b) if d not in base)
+    return list(dict.fromkeys(out))
+
+
+def _assigned(task, env) -> list[tuple]:
+    """Each action (``entry:``, ``exit:``, an unguarded ``do:``) that gives a variable a
+    value the check can know: its right side reads only variables no action changes
+    (``push = 200 N``), with that value where it differs from the one ``env`` starts
+    with. A guarded transition's value is the run's choice (the maze's half turn goes
+    the way the wrist has room): left out, like a parameter that reads a signal."""
+    states = task.all_states().values()
+    actions = [a for st in states for a in st.entry + st.exit]
+    actions += [a for st in states for tr in st.transitions if tr.guard is None for a in tr.actions]
+    assigns = [a for a in actions if getattr(a, "expr", None) is not None]
+    fixed = env.keys() - {a.target for a in assigns} - {"@"}
+    out = []
+    for a in assigns:
+        if a.expr.names <= fixed:
+            v = _value(a.expr, env)
+            if v is not None and v != env.get(a.target):
+                out.append((a, v))
     return out
 
 

@@ -279,3 +279,28 @@ def test_one_radius_too_large_is_one_located_line_naming_the_worst_direction(tmp
                                                "from the start pose (the workspace's 0.25 m)")
     d = d.__class__(d.kind, d.axis, 0.01, d.loc, d.what)
     assert CHECKS[d.kind](d, at) is None
+
+
+def test_a_value_an_action_gives_is_checked_and_a_guarded_one_is_the_runs(tmp_path):
+    """``push = 200 N`` on entering the insert (or on the transition into it) is a value
+    the press will ask: a demand at the press's line, named with the action. Behind an
+    ``if:`` the value is the run's choice, and ``push = push + 1 N`` reads a variable
+    the run changes: neither is guessed."""
+    text = PEG.replace("  depth: 9 mm", "  depth: 9 mm\n  push: 20 N")
+    insert = INSERT.replace("-20 N", '"-push"')
+    text = text.replace(INSERT, insert)
+    found = "- {on: force_dropped, do: [z0 = z], to: insert}"
+
+    def presses(old, new):
+        path, _ = variant(tmp_path, old, new, text)
+        return {(d.value, d.what, d.loc.line) for d in task_demands(load_task(path), _Room())
+                if d.what.endswith("press force") and d.loc.line > 50}
+
+    line = text[:text.index(insert)].count("\n") + 1
+    assert presses(insert, "entry: [push = 200 N]\n    " + insert) == {
+        (-20.0, "press force", line + 1), (-200.0, "with push = 200 N, press force", line + 1)}
+    assert presses(found, found.replace("z0 = z", "z0 = z, push = 200 N")) == {
+        (-20.0, "press force", line), (-200.0, "with push = 200 N, press force", line)}
+    assert presses(found, found.replace("do: [z0 = z]", "if: z0 < 1 mm, do: [push = 200 N]")) == {
+        (-20.0, "press force", line)}
+    assert presses(found, found.replace("z0 = z", "push = push + 1 N")) == {(-20.0, "press force", line)}
