@@ -182,6 +182,58 @@ def test_a_ring_is_found_in_closed_form_late_in_a_search_too(pattern):
     assert not sk.done
 
 
+@pytest.mark.parametrize("pattern", ["circles", "hexagon"])
+def test_a_ring_s_closed_form_root_is_exact_inside_every_ring(pattern):
+    """Inside a ring (away from its ends, where rounding may put the root one ring off)
+    the quadratic's root is that ring: the guard checks it, twice, and takes no step.
+    A root off by a ring that the guard puts right would cost a tick more work, and one
+    off by more than its four steps would walk the wrong ring."""
+    sk = REGISTRY["circle"](pattern=pattern, step=0.001, max_radius=0.1, speed=0.5)
+    sk.start(ORIGIN, 0.0)
+    calls = []
+    before = sk._before
+    sk._before = lambda k: calls.append(k) or before(k)
+    for k in range(1, sk.rings + 1):
+        lo, hi = before(k), before(k + 1)
+        for frac in (0.01, 0.25, 0.5, 0.75, 0.99):
+            calls.clear()
+            assert sk._ring(lo + frac * (hi - lo)) == k
+            assert len(calls) <= 2, f"ring {k} at {frac}: the guard stepped ({calls})"
+
+
+def test_a_lissajous_without_a_lead_in_starts_on_the_figure():
+    """φ = 0: the figure starts where the skill does, so there is no lead-in and the
+    first tick's velocity is already the figure's, (A ω_x, B ω_y)."""
+    sk = REGISTRY["lissajous"](amplitude_x=0.01, amplitude_y=0.008, freq_x=0.3, freq_y=0.33)
+    sk.start(ORIGIN, 0.0)
+    pose, vel = sk.update(0.0)
+    assert np.array_equal(pose, ORIGIN)
+    assert vel[:2] == pytest.approx([0.01 * 2 * math.pi * 0.3, 0.008 * 2 * math.pi * 0.33], rel=1e-12)
+
+
+def test_theta_at_from_a_cold_start_inverts_the_arc_length_where_a_spiral_makes_one():
+    """theta_at without a last θ (0) guesses θ from the spiral's small-angle arc length
+    a θ²/2, then takes three Newton steps: at an outward spiral's second tick (s = v dt)
+    and at an inward spiral's outer end (s its whole length, the first point after the
+    move out) the result is the arc length's inverse to rounding."""
+    from chamfer.skills.spiral import _arc_length, theta_at
+
+    a = 0.003 / (2 * math.pi)
+    for s in (0.01 * DT, _arc_length(a, 0.01 / a), _arc_length(a, 0.02 / a)):
+        assert _arc_length(a, theta_at(a, 0.0, s)) == pytest.approx(s, rel=1e-12)
+
+
+@pytest.mark.parametrize("warm", [0.005444, 0.05, 0.144, 0.158, 0.3])
+def test_theta_at_the_centre_is_zero_from_any_warm_start(warm):
+    """Newton on the convex arc length approaches θ = 0 from above, but its step's
+    rounding near 0 can land just below it; theta_at clamps there, so θ is never
+    negative and at arc length 0 is 0 (to rounding) whatever θ it started from."""
+    from chamfer.skills.spiral import theta_at
+
+    th = theta_at(0.003 / (2 * math.pi), warm, 0.0)
+    assert 0.0 <= th < 1e-15
+
+
 def test_wiggle_adds_a_sinusoid_on_its_axis_and_keeps_the_skill_s_state():
     axes = ("x", "y", "z", "rz")
     inner = REGISTRY["press"](axis="z", force=-20.0)
@@ -216,7 +268,8 @@ def test_wiggle_passes_done_through():
     ("raster", dict(width=0.0, height=0.01, step=0.002), "positive"),
     ("circle", dict(step=-0.001, max_radius=0.01), "positive"),
     ("lissajous", dict(amplitude_x=0.01, amplitude_y=0.01, freq_x=0.0), "positive"),
-    ("lissajous", dict(amplitude_x=0.0, amplitude_y=0.0), "amplitudes must not be negative, and one"),
+    ("lissajous", dict(amplitude_x=0.0, amplitude_y=0.0),
+     "^lissajous amplitudes must not be negative, and one must be positive$"),
 ])
 def test_degenerate_patterns_are_refused_on_start(name, params, match):
     with pytest.raises(ValueError, match=match):  # by the Param declaration, when made

@@ -1,6 +1,7 @@
 """twist_spiral: the forward clutch's x-y spiral with the flange turning limit to limit."""
 
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -98,6 +99,17 @@ def test_the_spiral_winds_about_a_centre_off_both_axes():
     assert np.linalg.norm(xy, axis=1).max() <= 0.002 + 1e-9
     assert xy[:, 0].min() < -0.0005 and xy[:, 0].max() > 0.0005
     assert xy[:, 1].min() < -0.0005 and xy[:, 1].max() > 0.0005
+
+
+def test_a_start_at_the_centre_computes_no_lead_in_direction():
+    """With no lead-in (the start is the centre) there is no direction to walk it in:
+    no 0/0, no NaN kept in the skill, no warning from numpy."""
+    s = twist(x=0.0012, y=-0.0007)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        s.start(np.array([0.0012, -0.0007, 0.0, 0.0]), 0.0)
+        s.update(0.001)
+    assert np.all(np.isfinite(s.lead_dir))
 
 
 def test_angular_rate_near_the_centre_is_limited():
