@@ -141,6 +141,9 @@ MORE_ENV = dict(ENV, b=True, mode="search", seen=(1.0, 2.0))
     ("max(0, fz)", 0.0),                        # a literal 0 fits any quantity, first too
     ("layer ** 64 > 1", True),                  # the largest exponent allowed
     ("z * fz + fz * z > 1 N*m", False),         # a product of quantities has its kind
+    ("len(mode)", 6.0),                         # a string's length
+    ("true and b", True),                       # a boolean constant beside a name is evaluated
+    ("b and False or True", True),
 ])
 def test_more_values(text, value):
     assert compile_expr(text, MORE).fn(MORE_ENV) == pytest.approx(value)
@@ -172,6 +175,7 @@ def test_plain_values_compile_to_their_own_kind_and_value():
     ("layer > 3 furlong", "unknown unit 'furlong' in '3 furlong'"),
     ("abs(b) > 1", "abs() needs quantities, got a boolean"),
     ("len(seen, seen) > 1", "len() takes 1 argument, got 2"),
+    ("len(layer) > 1", "len() needs a list or a string, got a plain number"),
     ("mode == 0", "cannot compare a string with a plain number (==)"),
     ("mode < b", "cannot order a string and a boolean (<)"),
     ("layer in mode", "cannot look for a plain number in a string (in)"),
@@ -188,6 +192,32 @@ def test_refusals_say_what(text, message):
     with pytest.raises(ExpressionError) as e:
         compile_expr(text, MORE)
     assert str(e.value) == message
+
+
+UNTYPED = {"u": None, "fz": "force", "mode": "str"}  # u: a name of no known kind
+
+
+def test_a_sum_with_a_name_of_no_known_kind_has_no_known_kind_either_way_round():
+    """fz + u is not known to be a force (u may be anything a force can be added to, as
+    far as the compiler knows): its kind is None whichever side u is on, so comparing it
+    with a length is not refused."""
+    assert compile_expr("fz + u", UNTYPED).kind is None
+    assert compile_expr("u - fz", UNTYPED).kind is None
+    assert compile_expr("fz + u > 2 mm", UNTYPED).kind == "bool"
+
+
+def test_a_name_of_no_known_kind_is_named_a_quantity_in_refusals():
+    with pytest.raises(ExpressionError) as e:
+        compile_expr("u + mode", UNTYPED)
+    assert str(e.value) == "cannot add a quantity and a string"
+
+
+def test_boolean_constants_fold():
+    """A boolean expression of constants only is a constant, as a number's is
+    (``Expr.const``: its value when it depends on no name)."""
+    e = compile_expr("true and not false", {})
+    assert (e.const, e.kind, e.fn({})) == (True, "bool", True)
+    assert compile_expr("false or true and false", {}).const is False
 
 
 NEST = {  # n levels of each node kind around one name
