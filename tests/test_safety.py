@@ -70,6 +70,16 @@ def test_joint_limits_with_their_margin_names_and_units():
     assert s.check(_signals(), np.array([0.0, -0.0015, 0.0]), z) == "j3 at -1.5 mm, at its limit (0.0 mm)"
 
 
+@pytest.mark.parametrize("q", [[-1.0, 1.5], [1.0, -1.5]])
+def test_the_joint_named_is_the_one_past_its_limit_not_one_at_it(q):
+    """A joint exactly at its limit is within it (the check is strict), so the message
+    names the joint that is past its own, even after one that is at its limit."""
+    s = SafetySupervisor(Limits(joint_margin=0.0), joint_limits=([-1.0, -1.0], [1.0, 1.0]),
+                         joint_names=["j1", "j2"])
+    assert s.check(_signals(), np.array([q[0], 0.0]), Q) is None
+    assert s.check(_signals(), np.array(q), Q).startswith("j2 at")
+
+
 def test_joints_are_named_by_number_without_names_and_checked_before_the_workspace():
     s = SafetySupervisor(joint_limits=([-1.0, -1.0], [1.0, 1.0]))
     assert s.check(_signals(x=1.0), np.array([0.0, 1.0]), Q).startswith("joint 2 at")
