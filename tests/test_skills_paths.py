@@ -100,6 +100,19 @@ def test_wiggle_refuses_an_unknown_parameter_by_name():
         Wiggle(REGISTRY["hold"](), AXES, amplitud=0.01, frequency=1.0, zz=1)
 
 
+@pytest.mark.parametrize("values, got", [
+    (dict(amplitude=math.inf, frequency=1.0), "amplitude must be finite and not negative, got inf"),
+    (dict(amplitude=0.1, frequency=math.nan), "frequency must be finite and not negative, got nan"),
+    (dict(amplitude=-0.1, frequency=1.0), "amplitude must be finite and not negative, got -0.1"),
+    (dict(frequency=1.0), "amplitude must be finite and not negative, got None"),   # missing
+])
+def test_wiggle_refuses_an_amplitude_or_frequency_that_is_not_a_finite_non_negative_number(values, got):
+    """Its own check (wiggle's parameters are not Skill parameters): an infinite or NaN
+    amplitude would reach the attractor, and through the law the motors."""
+    with pytest.raises(ValueError, match=f"^wiggle {got}$"):
+        Wiggle(REGISTRY["hold"](), AXES, **values)
+
+
 def test_wiggle_defaults_to_rz():
     w = Wiggle(REGISTRY["hold"](), AXES, amplitude=0.1, frequency=1.0)
     w.start(np.zeros(4), 0.0)

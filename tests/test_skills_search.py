@@ -201,6 +201,43 @@ def test_a_ring_s_closed_form_root_is_exact_inside_every_ring(pattern):
             assert len(calls) <= 2, f"ring {k} at {frac}: the guard stepped ({calls})"
 
 
+@pytest.mark.parametrize("pattern", ["circles", "hexagon"])
+def test_a_ring_starts_at_its_own_arc_length_not_a_float_before(pattern):
+    """At each ring's first arc length the ring is that ring, and one float before it
+    the one inside: there the quadratic's root rounds to either side, and the guard
+    steps it back (down from above, up from below)."""
+    sk = REGISTRY["circle"](pattern=pattern, step=0.001, max_radius=0.1, speed=0.5)
+    sk.start(ORIGIN, 0.0)
+    for k in range(2, sk.rings + 1):
+        u = sk._before(k)
+        assert (sk._ring(math.nextafter(u, -math.inf)), sk._ring(u)) == (k - 1, k), f"ring {k}"
+
+
+@pytest.mark.parametrize("pattern", ["circles", "hexagon"])
+@pytest.mark.parametrize("rings", [1, 2, 3, 5, 8])
+def test_a_disc_reaching_exactly_a_ring_s_cover_needs_that_many_rings(pattern, rings):
+    """max_radius exactly the cover of ring n (n steps; a hexagon's: step/2 past its
+    n-th apothem) is searched by n rings, not n + 1 (the rounding of the exact ratio
+    is not counted as a ring more)."""
+    step = 0.003
+    apothem = 0.5 * (1 + math.sqrt(3) / 2) * step
+    reach = rings * step if pattern == "circles" else step / 2 + rings * apothem
+    sk = REGISTRY["circle"](pattern=pattern, step=step, max_radius=reach)
+    sk.start(ORIGIN, 0.0)
+    assert sk.rings == rings
+
+
+def test_a_raster_s_lead_in_runs_at_its_speed_to_the_first_corner():
+    """From the centre to the corner (-w/2, -h/2), half the diagonal long, at ``speed``."""
+    w, h, v = 0.02, 0.012, 0.015
+    sk = REGISTRY["raster"](width=w, height=h, step=0.003, speed=v)
+    sk.start(ORIGIN, 0.0)
+    _, vel = sk.update(0.1)
+    assert np.linalg.norm(vel[:2]) == pytest.approx(v, rel=1e-12)
+    pose, _ = sk.update(math.hypot(w, h) / 2 / v)
+    assert pose[:2] == pytest.approx(ORIGIN[:2] - [w / 2, h / 2], abs=1e-12)
+
+
 def test_a_lissajous_without_a_lead_in_starts_on_the_figure():
     """φ = 0: the figure starts where the skill does, so there is no lead-in and the
     first tick's velocity is already the figure's, (A ω_x, B ω_y)."""
