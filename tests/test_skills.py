@@ -138,3 +138,73 @@ def test_a_skill_parameter_not_positive_when_its_state_is_entered_is_a_fault_nam
     ex.start(SignalStage(axes).update(0.0, pose, np.zeros(4), [0.0] * 6), pose)
     assert ex.state == "fault"
     assert ex.events[-1].reason == "skill 'raster' in state 'wait': parameter 'step' must be positive, got 0.0"
+
+
+# ---------------------------------------- every skill's velocity is its position's derivative
+# (the attractor's velocity is the law's feed-forward: 004 §4.3's virtual attractor moves,
+# and the spring's damping acts on the difference). One case per registered skill and per
+# modifier, each moving on every axis it drives, about a second long; a new skill without
+# a case here fails the coverage test below.
+START = np.array([0.1, -0.2, 0.3, 0.4])
+VELOCITY_CASES = {
+    "circle": dict(pattern="hexagon", step=0.002, max_radius=0.004, speed=0.015),
+    "gear_hunt": dict(pitch=0.4, speed=1.0, forward=1.0, back=2.0),
+    "goto": dict(x=0.108, y=-0.195, speed=0.01),
+    "hold": {},
+    "lissajous": dict(amplitude_x=0.004, amplitude_y=0.003, freq_x=1.0, freq_y=1.1, phase=1.2, cycles=1.0),
+    "press": dict(axis="z", force=-10.0),
+    "raster": dict(width=0.006, height=0.004, step=0.002, speed=0.02),
+    "rect_search": dict(step=0.002, max_half_side=0.004, speed=0.02),
+    "rotational_search": dict(heading=0.0, amplitude=0.2, rate=1.0, sweeps=2.0, step=0.002, speed=0.01,
+                              max_half_side=0.003),
+    "screw_insert": dict(depth=0.004, turn=2.0, speed=0.005),
+    "spiral": dict(clearance=0.001, max_radius=0.003, speed=0.02),
+    "sweep": dict(direction="-y", speed=0.01, distance=0.006),
+    # a lead-in to a centre 2 mm off on both axes, the spiral, the flange reversing at ±0.6 rad
+    "twist_spiral": dict(clearance=0.0005, max_radius=0.002, speed=0.02, x=0.1012, y=-0.1984, turn_speed=2.0,
+                         rz_min=-0.6, rz_max=0.6),
+    "wiggle": dict(axis="y", amplitude=0.001, frequency=3.0),   # over a goto
+}
+# the largest median difference, as a share of the axis's largest speed: the central
+# difference's own error on a curve, (ω dt)²/6, is below 1e-4. twist_spiral's walk takes
+# its speed, rate-limited near the centre, from the last tick's θ: while that speed ramps
+# up (by ṙ/r = max_rate/θ a second) the velocity lags the pose's by a tick, 0.1-0.4 % of
+# the spiral's own speed there.
+VELOCITY_MEDIAN = {"twist_spiral": 1e-3}
+
+
+def _trajectory(name, params, seconds=1.0, dt=1e-3):
+    from chamfer.skills import MODIFIERS
+
+    if name in MODIFIERS:
+        sk = MODIFIERS[name](REGISTRY["goto"](**VELOCITY_CASES["goto"]), ("x", "y", "z", "rz"), **params)
+    else:
+        sk = REGISTRY[name](**params)
+    sk.start(START, 0.0)
+    out = [tuple(a.copy() for a in sk.update(k * dt)) for k in range(int(seconds / dt) + 1)]
+    return np.array([p for p, _ in out]), np.array([v for _, v in out])
+
+
+def test_every_skill_and_modifier_has_a_velocity_case():
+    from chamfer.skills import MODIFIERS
+
+    assert set(VELOCITY_CASES) == set(REGISTRY) | set(MODIFIERS)
+
+
+@pytest.mark.parametrize("name", VELOCITY_CASES)
+def test_every_skill_s_velocity_is_the_derivative_of_its_position(name):
+    """On each axis the central difference of the pose is the velocity the skill gives,
+    but on the few ticks where the path turns a corner, reverses or ends; an axis the
+    skill does not move has neither position change nor velocity."""
+    dt = 1e-3
+    P, V = _trajectory(name, VELOCITY_CASES[name], dt=dt)
+    fd = (P[2:] - P[:-2]) / (2 * dt)
+    for ax in range(4):
+        v, d = V[1:-1, ax], fd[:, ax]
+        scale = np.abs(V[:, ax]).max()
+        if scale == 0.0:
+            assert np.all(P[:, ax] == START[ax]), f"{name}: axis {ax} moves without a velocity"
+            continue
+        off = np.abs(d - v) > 1e-3 * scale
+        assert off.mean() < 0.02, f"{name}: axis {ax} differs on {off.sum()} of {len(v)} ticks"
+        assert np.median(np.abs(d - v)) < VELOCITY_MEDIAN.get(name, 1e-4) * scale, f"{name}: axis {ax}"
