@@ -430,6 +430,8 @@ def _binop_kind(opcls, lk, lc, rk, rc, at: int):
         if opcls is ast.Add and lk == rk and lk in ("str", "list"):
             return lk
         raise ExpressionError(f"cannot {_VERB[opcls]} {kind_name(lk)} and {kind_name(rk)}", at)
+    if opcls in (ast.Div, ast.FloorDiv, ast.Mod) and _is_zero(rc):  # at load, not a fault at run time
+        raise ExpressionError(f"cannot {_VERB[opcls]} {kind_name(lk)} by zero", at)
     if opcls in (ast.Add, ast.Sub):
         _check_same(lk, lc, rk, rc, f"cannot {_VERB[opcls]} {{}} and {{}}", at)
         if lk is None or rk is None:
@@ -441,7 +443,7 @@ def _binop_kind(opcls, lk, lc, rk, rc, at: int):
         sign = 1 if opcls is ast.Mult else -1
         return kind_of(a + sign * b for a, b in zip(dimension(lk), dimension(rk)))
     if opcls is ast.Mod:  # a - b*floor(a/b): b is of a's kind, or a plain number
-        if rk != lk and rk != "number" and not _is_zero(rc):
+        if rk != lk and rk != "number":
             raise ExpressionError(f"cannot take the remainder of {kind_name(lk)} by {kind_name(rk)}", at)
         return lk
     if opcls is ast.Pow:

@@ -67,7 +67,10 @@ def test_names_and_kind():
     ("z >", "syntax error"),
     ("z" + " + z" * 200, "longer than"),
     ("2 ** 1000", "exponent"),
-    ("1 / 0", "does not evaluate"),
+    ("1 / 0", "^cannot divide a plain number by zero$"),
+    ("0 ** -1", "^constant part does not evaluate: "),
+    ("", "^empty expression$"),
+    ("  ", "^empty expression$"),
     ("z if z else z0", "not allowed"),
     ("(z := 1)", "not allowed"),
 ])
@@ -151,7 +154,7 @@ def test_more_values(text, value):
 
 def test_plain_values_compile_to_their_own_kind_and_value():
     t = compile_expr(True, MORE)
-    assert (t.kind, t.const, t.fn({})) == ("bool", True, True)
+    assert (t.text, t.kind, t.const, t.fn({})) == ("true", "bool", True, True)
     n = compile_expr(3, MORE)
     assert (n.text, n.kind, n.const) == ("3", "number", 3.0)
     with pytest.raises(ExpressionError, match="^expected an expression, got list$"):
@@ -192,6 +195,21 @@ def test_refusals_say_what(text, message):
     with pytest.raises(ExpressionError) as e:
         compile_expr(text, MORE)
     assert str(e.value) == message
+
+
+def test_a_number_looked_for_in_a_string_is_refused_at_the_string():
+    text = "z > 1 mm and layer in mode"
+    with pytest.raises(ExpressionError, match=re.escape("cannot look for a plain number in a string (in)")) as info:
+        compile_expr(text, MORE)
+    assert info.value.offset == text.index("mode")
+
+
+def test_a_power_past_the_limit_at_run_time_names_its_exponent():
+    from chamfer.automata.expressions import LimitError
+
+    e = compile_expr("layer ** depth_n > 1", dict(MORE, depth_n="number"))
+    with pytest.raises(LimitError, match="^exponent 100 above 64$"):
+        e.fn(dict(MORE_ENV, depth_n=100.0))
 
 
 UNTYPED = {"u": None, "fz": "force", "mode": "str"}  # u: a name of no known kind
@@ -258,6 +276,7 @@ def test_nesting_is_counted_through_every_node_kind(kind):
     ("z > 1e400 mm", "1e400 mm"),                      # a literal that is not finite
     ("z > 1 mm and fz * t > 3 m/mm", "3 m/mm"),        # a compound without a dimension
     ("'é' == 'é' and ｚ > 1", "ｚ"),                   # a non-ASCII name
+    ("ｚ + ｚ > 1", "ｚ"),                              # the first of two
     ("z > 10 mm and < 1", "< 1"),                      # a syntax error
     ("z > 10 mm and fz.real > 1", "fz.real"),          # a refused node
     ("z > 1 mm and max(z) > 1 mm", "max(z)"),
@@ -339,6 +358,12 @@ def test_a_derived_kind_compares_with_itself_and_no_other():
     ("z ** layer", "a power of length needs a constant integer exponent", "layer"),
     ("2 ** z", "an exponent is a plain number, got length", "z"),
     ("z % 1 s", "cannot take the remainder of length by time", "1 s"),
+    # a constant zero divisor, of any kind, is refused when the task is read, not met as
+    # a fault on the first tick that evaluates it
+    ("z / 0 > 1 m", "cannot divide length by zero", "0 > 1 m"),
+    ("layer // (1 - 1)", "cannot divide a plain number by zero", "1 - 1"),
+    ("z % 0 mm", "cannot take the remainder of length by zero", "0 mm"),
+    ("z % 0", "cannot take the remainder of length by zero", "0"),
 ])
 def test_a_product_of_the_wrong_dimension_is_refused_where_written(text, message, at):
     with pytest.raises(ExpressionError, match=re.escape(message)) as info:
