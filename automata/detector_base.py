@@ -173,10 +173,14 @@ class Held(Detector):
         v.update(extra)
         self.values = v
 
+    def _release(self) -> None:
+        """Its hold starts afresh: the next tick its condition holds is the first."""
+        self.since = None
+        self.fired = self.on = False
+
     def _step(self, env, cond: bool, extra) -> bool:
         if not cond:
-            self.since = None
-            self.fired = self.on = False
+            self._release()
             return False
         t = env["t"]
         if self.since is None:

@@ -161,7 +161,10 @@ class Edge(Held):
         s = self.read(env)
         if not self.armed:
             if s > self.frm(env) if self.falls else s < self.frm(env):
+                # a new edge (thesis 5.5.2: found hole is the force's fall from contact to zero):
+                # its hold starts afresh, or a fall on the very next tick finds it still fired
                 self.armed, self.peak = True, s
+                self._release()
             return False
         if self.falls and s > self.peak or not self.falls and s < self.peak:
             self.peak = s

@@ -43,6 +43,16 @@ def test_an_edge_fires_again_only_after_the_signal_has_risen_past_falls_from_aga
     assert feed(d, "fz", [10, 1, 9, 5, 1]) == [False, True, False, False, True]
 
 
+@pytest.mark.parametrize("hold, fired", [("", [False, True, False, True]),
+                                         (", hold: 2 ms", [False, False, False, True, False, False, False, True])])
+def test_an_edge_re_armed_fires_on_the_very_next_ticks_fall(hold, fired):
+    """Re-armed (back above falls_from) and below ``to`` on the next tick: a new edge, whose
+    hold starts on that tick, as the first one's did."""
+    d = make("{edge: fz, falls_from: 8 N, to: 2 N%s}" % hold)
+    fz = [10, 1, 9, 1] if not hold else [10, 1, 1, 1, 9, 1, 1, 1]
+    assert feed(d, "fz", fz) == fired
+
+
 # -- the restricted evaluator's run-time limits ---------------------------------------
 def test_an_exponent_beyond_the_limit_is_refused_either_sign():
     assert _pow(2.0, -MAX_POW_EXPONENT) == 2.0 ** -MAX_POW_EXPONENT
