@@ -67,8 +67,9 @@ class StateProgram:
     chain: tuple[str, ...] = ()  # root ... self
     controller: str | None = None  # the law while active: its own, else its parent's
     modifiers: dict[str, dict[str, Any]] = field(default_factory=dict)  # wiggle: its params
-    # stiffness/damping written as expressions, evaluated on entry: {("stiffness", axis
-    # index): Expr}; their entries in ``stiffness``/``damping`` are NaN until then
+    # stiffness, damping, spring cap and force setpoints written as expressions, evaluated
+    # on entry: {("stiffness", axis index): Expr}; their entries in ``stiffness``,
+    # ``damping``, ``max_spring_force``, ``force`` are NaN until then
     gain_exprs: dict[tuple[str, int], Expr] = field(default_factory=dict)
     # the spring's cap per axis (N, N·m; inf: none), inherited like the stiffness; None
     # where no axis has one (chamfer/behaviour.py ``held_attractor``)
@@ -126,6 +127,9 @@ def compile_task(task: Task) -> Program:
                         exprs[sect, idx[a]], v = v, np.nan
                     arr[idx[a]] = v
             for a, v in b.force.items():
+                exprs.pop(("force", idx[a]), None)
+                if isinstance(v, Expr):
+                    exprs["force", idx[a]], v = v, np.nan
                 force[idx[a]] = v
                 mask[idx[a]] = True
         events = list(dict.fromkeys(tr.on for tr in st.transitions))

@@ -36,7 +36,8 @@ def _describe(s: StateSpec) -> list[str]:
     if s.behaviour and s.behaviour.skill:
         out.append(f"do {s.behaviour.skill}")
     if s.behaviour and s.behaviour.force:
-        out.append("force " + ", ".join(f"{a} {v:g} N" for a, v in s.behaviour.force.items()))
+        out.append("force " + ", ".join(f"{a} {v:g} N" if isinstance(v, float) else f"{a} {v.text}"
+                                        for a, v in s.behaviour.force.items()))
     if s.entry:
         out.append(f"entry / {_actions(s.entry)}")
     if s.exit:

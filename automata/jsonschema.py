@@ -27,6 +27,9 @@ EXPR = {"description": "an expression (restricted: arithmetic, comparisons, and/
 GAIN = {"description": "a value with units such as '4000 N/m', or an expression over the "
                        "variables, robot values among them: 'min(4000 N/m, 0.8 * push_x / 14 mm)'",
         "type": ["number", "string"]}
+FORCE = {"description": "a value with units such as '-20 N', or an expression over the variables, "
+                        "robot values among them: '-press' with press set from max_force",
+         "type": ["number", "string"]}
 NAME = {"type": "string", "pattern": "^[A-Za-z][A-Za-z0-9_]*$"}
 ACTIONS = {"description": "assignments (z0 = z, layer += 1) and reset(state)",
            "oneOf": [{"type": "string"}, {"type": "array", "items": {"type": "string"}}]}
@@ -78,7 +81,7 @@ def _skill_params(name, table=SKILLS) -> dict:
 def _behaviour() -> dict:
     props = {"use": {"type": "string", "description": "a template of 'behaviours:'"},
              "skill": {"enum": sorted(SKILLS)}, "params": {"type": "object"},
-             "force": _axes(), "stiffness": _axes(GAIN), "damping": _axes(GAIN),
+             "force": _axes(FORCE), "stiffness": _axes(GAIN), "damping": _axes(GAIN),
              "max_spring_force": dict(_axes(GAIN), description=(
                  "the most the spring may pull with on each axis (N; N*m on a rotation), a value "
                  "or an expression such as '0.8 * push_x' with push_x: {robot: max_force.x}: "

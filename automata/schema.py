@@ -74,7 +74,7 @@ class BehaviourSpec:
     skill: str | None = None
     # SI floats, strings (axis names), or Expr evaluated when the state is entered
     params: dict[str, Any] = field(default_factory=dict)
-    force: dict[str, float] = field(default_factory=dict)      # per-axis force setpoints
+    force: dict[str, float | Expr] = field(default_factory=dict)  # per-axis force setpoints
     stiffness: dict[str, float] = field(default_factory=dict)  # overrides of the controller
     damping: dict[str, float] = field(default_factory=dict)
     # the most the spring may pull with, per axis (N, N·m; none: no cap): ``held_attractor``

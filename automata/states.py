@@ -80,10 +80,37 @@ def parse_behaviour(ctx: Ctx, m: MDict, state: str) -> BehaviourSpec:
     for sect in ("force", *GAINS):
         if sect in m:
             sm = ctx.mapping(m[sect], f"{sect} of state {state!r}", ctx.val_loc(m, sect))
-            values = ctx.axis_values(sm, sect, sect) if sect == "force" else _gains(ctx, sm, sect)
+            values = _forces(ctx, sm) if sect == "force" else _gains(ctx, sm, sect)
             setattr(b, sect, values)
             b.locs.update({f"{sect}.{a}": ctx.val_loc(sm, a) for a in getattr(b, sect)})
     return b
+
+
+def _forces(ctx: Ctx, sm: MDict) -> dict:
+    """A behaviour's force setpoints per axis: a value with units (N; N*m on a rotation),
+    or an expression over the variables, robot values among them (``z: -press`` with
+    ``press`` set from ``max_force``), its unit checked here and its value taken when the
+    state is entered. A constant is held to the supervisor's force limit here."""
+    out = {}
+    for ax in sm:
+        if ax not in ctx.axes:
+            raise ctx.key_loc(sm, ax).error(
+                f"force: axis {ax!r} is not an axis of the robot ({', '.join(ctx.axes)})")
+        kind, what = axis_kind("force", ax), f"{ax} force"
+        try:  # a plain value: the unit message names units ("expects N, got mm")
+            parse_quantity(sm[ax])
+        except NonFiniteValue as err:
+            raise ctx.val_loc(sm, ax).error(f"{what}: {err}") from None
+        except UnitError:  # not a value: an expression
+            e = ctx.expr(sm, ax, kind, what)
+            if not isinstance(e.const, float):
+                out[ax] = e
+                continue
+            out[ax] = e.const
+        else:
+            out[ax] = ctx.value(sm, ax, kind, what)
+        ctx.within_force_limit(sm, ax, out[ax], what, kind)
+    return out
 
 
 def _gains(ctx: Ctx, sm: MDict, sect: str) -> dict:

@@ -318,7 +318,9 @@ def task_demands(task, at: RobotAtPose) -> list[Demand]:
         if b is None:
             continue
         for axis, f in b.force.items():
-            out.append(Demand("force", axis, f, _loc(b, f"force.{axis}"), "force setpoint"))
+            f = _value(f, env)  # an expression over variables: its value at the start
+            if f is not None:
+                out.append(Demand("force", axis, f, _loc(b, f"force.{axis}"), "force setpoint"))
         fn = DEMANDS.get(b.skill) if b.skill else None
         if fn is not None:
             base = fn(_evaluator(b, env), b)

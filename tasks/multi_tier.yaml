@@ -50,13 +50,20 @@ variables:
   push_y: {robot: max_force.y}   #   pose: AdeptOne 86 N and 53 N, Gen3 Lite 19.1 N and 18.6 N
   lead: 10 mm                    # the attractor's lead over a held peg the spring is sized for
                                  #   (it runs up to ~14 mm past one the holes above stop at ±16 mm)
+  # the search's press, 20 N (004 §5.5.1: "kept at a minimum to avoid excessive frictional
+  # forces ... which would affect the searching movement"), at most 80 % of what the arm
+  # can push across with (approach's entry): 20 N on the AdeptOne, 14.8 N on the Gen3 Lite.
+  # There the peg's tip friction tilts the peg on its held wrist, the leading edge dips
+  # into the searched layer's hole and hooks its rim, and the layer is dragged away from
+  # where the holes above let the peg reach (the lower layers' lost searches).
+  press: 20 N
 
 detectors:
   contacted_layer: {signal: fz, above: 25 N, hold: 10 ms}        # MOVE presses 30 N
-  # found hole: the 20 N SEARCH press falls away, or the peg sinks: dragged against the
+  # found hole: the SEARCH press falls away, or the peg sinks: dragged against the
   # walls of the holes above, a peg that has found its hole can slide down on friction
   # with the force never dropping cleanly (seen on seeds 5 and 6)
-  force_dropped:   {edge: fz, falls_from: 15 N, to: 3 N, hold: 20 ms}
+  force_dropped:   {edge: fz, falls_from: 0.75 * press, to: 3 * press / 20, hold: 20 ms}  # 15 N, 3 N
   sank:            {change: z, from: entry, by: -3 mm}
   found_hole:      {any: [force_dropped, sank]}
   holes_aligned:   {signal: z0 - z, above: thickness + 2 mm}      # position alone
@@ -72,6 +79,7 @@ behaviours:
 initial: approach
 states:
   approach:                      # M1: only contacted layer is possible
+    entry: ["press = min(press, 0.8 * min(push_x, push_y))"]
     behaviour: move_down
     transitions:
       - {on: contacted_layer, to: search}
@@ -109,11 +117,11 @@ states:
                 do: [ymin = y, located = true, hole_x = (xmin + xmax) / 2, hole_y = (ymin + ymax) / 2]
                 to: search_initialisation
               - {on: done, to: fault}
-      search_initialisation:     # lead the peg to where the search starts, pressing 20 N
+      search_initialisation:     # lead the peg to where the search starts, pressing
         behaviour:
           skill: goto
           params: {x: hole_x, y: hole_y, speed: 10 mm/s}
-          force: {z: -20 N}
+          force: {z: -press}
         transitions:
           - {on: found_hole, do: [z0 = z, layer += 1, "tops = tops + [z]"], to: move}
           - {on: done, to: rectangular_search}
@@ -121,10 +129,10 @@ states:
         behaviour:
           skill: rect_search
           params: {step: 6 mm, speed: 25 mm/s, max_half_side: 30 mm}   # step < 2 x 3.5 mm clearance
-          force: {z: -20 N}
+          force: {z: -press}
           # stiff, for less lag behind the attractor at the turns; but where the holes above
           # stop the peg the spring asks stiffness x lead, and an arm asked more than it has
-          # gives way on every axis, the 20 N press too (false found holes, dragged layers):
+          # gives way on every axis, the press too (false found holes, dragged layers):
           # at most 80 % of what the arm can push with. Exactly 4000 N/m on the AdeptOne.
           stiffness: {x: "min(4000 N/m, 0.8 * push_x / lead)", y: "min(4000 N/m, 0.8 * push_y / lead)"}
         transitions:
@@ -164,7 +172,8 @@ scenarios:
     # already finds): each seed is held to its own whole path, traced on its seed
     # (`chamfer run tasks/multi_tier.yaml --scenario nominal --seed N --json`). The
     # Kinova's four seeds take four paths of their own, none its AdeptOne seed's, traced
-    # on main 8cd2fd8 with `python bench/event_trace.py record DIR --tasks
+    # with the search's lighter press (the layer-1 hole found as the search initialisation
+    # leads the peg to it) with `python bench/event_trace.py record DIR --tasks
     # tasks/multi_tier.yaml --robot kinova --scenario nominal` and `python
     # bench/event_trace.py paths DIR --robot kinova`.
     expect: {outcome: accept, time_below: {adeptone: 48 s, kinova: 42 s}, peak_force_below: 80 N,
@@ -202,35 +211,36 @@ scenarios:
                    move, search, search.search_initialisation, search.rectangular_search, move,
                    search, search.search_initialisation, search.rectangular_search, move, accept]},
              kinova: {
-               1: [approach, search, search.search_initialisation, search.rectangular_search,
-                   move, search, search.boundary_location, search.boundary_location.to_xmax,
+               1: [approach, search, search.search_initialisation, move, search,
+                   search.boundary_location, search.boundary_location.to_xmax,
                    search.boundary_location.to_xmin, search.boundary_location.to_ymax,
                    search.boundary_location.to_ymin, search.search_initialisation,
-                   search.rectangular_search, move, search, search.search_initialisation,
-                   search.rectangular_search, move, search, search.search_initialisation,
-                   search.rectangular_search, move, search, search.search_initialisation,
-                   search.rectangular_search, move, move, accept],
-               2: [approach, search, search.search_initialisation, search.rectangular_search,
-                   move, move, search, search.boundary_location, search.boundary_location.to_xmax,
-                   search.boundary_location.to_xmin, search.boundary_location.to_ymax,
-                   search.boundary_location.to_ymin, search.search_initialisation,
-                   search.rectangular_search, move, search, search.search_initialisation,
-                   search.rectangular_search, move, move, search, search.search_initialisation,
-                   search.rectangular_search, move, accept],
-               5: [approach, search, search.search_initialisation, search.rectangular_search,
-                   move, search, search.boundary_location, search.boundary_location.to_xmax,
-                   search.boundary_location.to_xmin, search.boundary_location.to_ymax,
-                   search.boundary_location.to_ymin, search.search_initialisation,
-                   search.rectangular_search, move, search, search.search_initialisation, move,
-                   search, search.search_initialisation, search.rectangular_search, move, search,
+                   search.rectangular_search, move, move, search,
                    search.search_initialisation, search.rectangular_search, move, search,
-                   search.search_initialisation, search.rectangular_search, move, accept],
-               6: [approach, search, search.search_initialisation, search.rectangular_search,
-                   move, search, search.boundary_location, search.boundary_location.to_xmax,
+                   search.search_initialisation, search.rectangular_search, move, move,
+                   accept],
+               2: [approach, search, search.search_initialisation, move, move, search,
+                   search.boundary_location, search.boundary_location.to_xmax,
                    search.boundary_location.to_xmin, search.boundary_location.to_ymax,
                    search.boundary_location.to_ymin, search.search_initialisation,
-                   search.rectangular_search, move, search, search.search_initialisation, move,
-                   search, search.search_initialisation, move, search,
+                   search.rectangular_search, move, search, search.search_initialisation,
+                   search.rectangular_search, move, move, search,
+                   search.search_initialisation, move, accept],
+               5: [approach, search, search.search_initialisation, move, search,
+                   search.boundary_location, search.boundary_location.to_xmax,
+                   search.boundary_location.to_xmin, search.boundary_location.to_ymax,
+                   search.boundary_location.to_ymin, search.search_initialisation,
+                   search.rectangular_search, move, search, search.search_initialisation,
+                   move, search, search.search_initialisation, search.rectangular_search,
+                   move, search, search.search_initialisation, search.rectangular_search,
+                   move, search, search.search_initialisation, search.rectangular_search,
+                   move, accept],
+               6: [approach, search, search.search_initialisation, move, search,
+                   search.boundary_location, search.boundary_location.to_xmax,
+                   search.boundary_location.to_xmin, search.boundary_location.to_ymax,
+                   search.boundary_location.to_ymin, search.search_initialisation,
+                   search.rectangular_search, move, search, search.search_initialisation,
+                   move, search, search.search_initialisation, move, search,
                    search.search_initialisation, search.rectangular_search, move, search,
                    search.search_initialisation, search.rectangular_search, move, accept]}}}
   - name: worst-case eccentricity   # every lower hole 12-22 mm off the container's centre

@@ -1,6 +1,7 @@
-"""A behaviour's stiffness and damping as expressions over the variables, robot values
-among them (automata/states.py ``_gains``): units checked where written, the value taken
-when the state is entered, the check (chamfer/feasibility.py) at the start pose's."""
+"""A behaviour's stiffness, damping, spring cap and force setpoints as expressions over
+the variables, robot values among them (automata/states.py ``_gains``, ``_forces``): units
+checked where written, the value taken when the state is entered, the check
+(chamfer/feasibility.py) at the start pose's."""
 
 import math
 from pathlib import Path
@@ -93,7 +94,7 @@ def test_a_child_state_inherits_the_expression_and_a_plain_value_replaces_it():
 
     program = compile_(load_task(TASKS / "multi_tier.yaml"))
     rect = program.states["search.rectangular_search"]
-    assert {s for s, _ in rect.gain_exprs} <= {"stiffness", "damping"}
+    assert {s for s, _ in rect.gain_exprs} <= {"stiffness", "damping", "force"}
     for (sect, i), e in rect.gain_exprs.items():
         assert math.isnan(getattr(rect, sect)[i]) and isinstance(e, Expr)
     assert not program.states["approach"].gain_exprs
@@ -195,3 +196,56 @@ def test_a_spring_cap_that_evaluates_to_nothing_positive_faults_the_run(tmp_path
     ex = pressed(path, {"push": -1.0})[0]
     assert ex.outcome == "fault"
     assert "x max_spring_force" in ex.events[-1].reason, ex.events[-1].reason
+
+
+# -- force setpoints: a press the arm can make ------------------------------------------
+
+def force_variant(tmp_path, force: str):
+    """The test peg program with the search's force setpoint ``force`` and ``push`` a robot
+    value; the line where ``force`` is written."""
+    text = PEG.replace(SEARCH_FORCE, f"      force: {force}\n")
+    text = text.replace("  depth: 9 mm", "  depth: 9 mm\n  push: {robot: max_force.z}")
+    path = tmp_path / "task.yaml"
+    path.write_text(text)
+    return path, text.count("\n", 0, text.index(f"force: {force}")) + 1
+
+
+def test_a_force_setpoint_follows_a_robot_value_and_caps_to_the_written_one(tmp_path):
+    path, _ = force_variant(tmp_path, '{z: "-min(10 N, 0.5 * push)"}')
+    assert isinstance(load_task(path).states["search"].behaviour.force["z"], Expr)
+    weak = in_search(path, {"push": 14.0})[-1]
+    assert weak.force.tolist() == [0.0, 0.0, -7.0, 0.0] and weak.force_axis.tolist()[2]
+    strong = in_search(path, {"push": 500.0})[-1]
+    assert strong.force.tolist()[2] == -10.0   # exactly the written value on a strong arm
+
+
+@pytest.mark.parametrize("force,message", [
+    ('{z: "push / 1 mm"}', "z force expects force, got stiffness"),
+    ('{z: "-300 N"}', "above the safety limit of 200 N"),
+    ('{z: "-min(10 N, 0.5 * pish)"}', "unknown name 'pish'"),
+    ("{z: 10 mm}", "expects N, got mm"),
+    ('{rz: "-push"}', "rz force expects torque"),
+])
+def test_a_bad_force_setpoint_is_refused_where_it_is_written(tmp_path, force, message):
+    path, line = force_variant(tmp_path, force)
+    with pytest.raises(TaskError) as e:
+        load_task(path)
+    assert message in str(e.value), str(e.value)
+    assert e.value.line == line, str(e.value)
+
+
+def test_a_force_setpoint_that_evaluates_to_nothing_finite_faults_the_run(tmp_path):
+    path, _ = force_variant(tmp_path, '{z: "-0.5 * push"}')
+    ex, *_, b = pressed(path, {"push": math.nan})
+    assert ex.outcome == "fault"
+    assert "z force = nan, not a finite value" in ex.events[-1].reason, ex.events[-1].reason
+    assert np.isfinite(b.force).all()
+
+
+def test_the_validator_checks_a_force_expression_at_its_start_pose_value(tmp_path):
+    """Ten times what the arm can press with, evaluated on the robot: refused at its line."""
+    from chamfer.feasibility import refused
+
+    path, line = force_variant(tmp_path, '{z: "-10 * push"}')
+    errors, _ = refused(load_task(path), "adeptone")
+    assert any(f":{line}:" in e and "force setpoint" in e for e in errors), errors
