@@ -78,6 +78,9 @@ class Fixture:
     # Elliptic friction cones with impratio 100: loaded contacts that must not creep
     # below their friction limit (MuJoCo's documented remedy; scenes/multi_tier.py).
     elliptic_cones: ClassVar[bool] = False
+    # MuJoCo's convex-collision tolerance (opt.ccd_tolerance, m), or None for its default
+    # (1e-6): a fixture whose contacts the default lets go wrong sets a tighter one
+    ccd_tolerance: ClassVar[float | None] = None
 
     def __init_subclass__(cls, **kw):
         super().__init_subclass__(**kw)
@@ -124,6 +127,8 @@ class Fixture:
         if self.elliptic_cones:
             spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
             spec.option.impratio = 100.0
+        if self.ccd_tolerance is not None:
+            spec.option.ccd_tolerance = self.ccd_tolerance
         mass = self.part_mass = self.add_part(spec)
         robot_xml = spec.to_xml()  # robot + part only, rigid: the controller's model
         part = spec.body(self.part_body)

@@ -143,6 +143,12 @@ class KeyedMaze(Fixture):
     name = "keyed_maze"
     params = PARAMS
     elliptic_cones = True  # creep: see scenes/multi_tier.py
+    # The peg's flat end sliding over the top layer's rim (004 §5.5.1's known hole) meets
+    # the seam of two overlapping wedges of the plate; at MuJoCo's default tolerance the
+    # cylinder-box test there can stop on a wedge's buried side face and report an 8.9 mm
+    # sideways penetration for one step, which throws the loose layer and the wrist
+    # (tests/test_scene_keyed_maze.py). 1e-7 finds the true 0.2 mm contact.
+    ccd_tolerance = 1e-7
 
     def prepare(self, rng):
         p = self.p

@@ -11,7 +11,7 @@ import pytest
 
 from chamfer.scenes import build_scene
 from chamfer.scenes.geometry import holed_plate, profiled_plate
-from chamfer.scenes.keyed_maze import PARAMS, draw_order, feasible, key_fits, slot_half_angle
+from chamfer.scenes.keyed_maze import PARAMS, KeyedMaze, draw_order, feasible, key_fits, slot_half_angle
 from chamfer.scenes.base import PART_BIT
 from chamfer.scenes.fixture import merge_params
 from chamfer.scenes import preflight
@@ -50,6 +50,7 @@ def test_orders_follow_the_seed_and_can_be_assembled():
 def test_layer_code_fixes_the_order_and_bad_codes_are_refused():
     s = build_scene("keyed_maze", {"layer_code": 124131}, 1, ORIGIN)
     assert s.truth["order"] == ["C", "DS", "SS-", "C", "SS+", "C"]
+    assert s.mj_model.opt.ccd_tolerance == KeyedMaze.ccd_tolerance
     for code, msg in ((125, "digits"), (214, "top and bottom"), (13441, "both ways")):
         with pytest.raises(ValueError, match=msg):
             build_scene("keyed_maze", {"layer_code": code}, 1, ORIGIN)
@@ -138,3 +139,32 @@ def test_profiled_plate_keeps_out_of_the_opening():
     # the round-hole builder multi_tier uses is unchanged: 4 frame boxes + 24 wedges
     assert len(holed_plate(0.16, 0.17, 0.011, (0.0, 0.0), 0.058)) == 28
     assert slot_half_angle(merge_params(PARAMS, {})) == pytest.approx(math.asin(6.5 / 29) + math.radians(2.5))
+
+
+def test_the_peg_over_the_top_layers_rim_meets_it_where_it_is():
+    """004 §5.5.1's slide to the known hole: the peg's flat end (0.4 µm above the plate)
+    over the seam of two wedges of the top layer, 33.9 mm from the hole's centre, as the
+    Gen3 Lite held it at 1.629 s of seed 9. At MuJoCo's default ccd tolerance the
+    cylinder-box test reports an 8.9 mm sideways penetration there (the throw of the
+    layer and the wrist); at the fixture's, contact at the plate's face."""
+    p = merge_params(PARAMS, {})
+    spec = mujoco.MjSpec()
+    plate = spec.worldbody.add_body(name="plate")
+    for b in holed_plate(p["layer_width"], p["layer_depth"], p["layer_thickness"], (0.0, 0.0),
+                         p["large_hole"], int(p["segments"])):
+        plate.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=list(b.half), pos=list(b.centre), quat=b.quat)
+    peg = spec.worldbody.add_body(name="peg")
+    peg.add_freejoint()
+    peg.add_geom(type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[0.5 * p["peg_diameter"], 0.06, 0])
+    m = spec.compile()
+    d = mujoco.MjData(m)
+    d.qpos[:] = [0.03389191746736847, 0.00031195292915504717, 0.060000382928003304,
+                 0.999866128263981, 1.2623317698270926e-05, 3.1951742807888725e-05, -0.016362284991239557]
+
+    def deepest(tolerance):
+        m.opt.ccd_tolerance = tolerance
+        mujoco.mj_forward(m, d)
+        return min(d.contact[i].dist for i in range(d.ncon))
+
+    assert deepest(m.opt.ccd_tolerance) < -0.008     # MuJoCo's default: the false contact
+    assert deepest(KeyedMaze.ccd_tolerance) > -1e-5  # the fixture's: at the plate's face
