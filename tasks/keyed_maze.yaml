@@ -271,7 +271,7 @@ scenarios:
     # does not): each is held to its own whole path, traced on its seed (`chamfer run
     # tasks/keyed_maze.yaml --scenario nominal --seed N --json`). On the Kinova seed 3
     # backtracks once too (its way back walks the layer again: backtrack.rewalk, then falls
-    # past the layers below by position), seed 5 does not; traced with 9de1965's fixture
+    # past the layers below by position), seed 5 does not; traced with 14d35fb's fixture
     # (`python bench/event_trace.py record DIR --tasks tasks/keyed_maze.yaml --robot kinova
     # --scenario nominal`, then `python bench/event_trace.py paths DIR --robot kinova`).
     expect: {outcome: accept, time_below: {adeptone: 49 s, kinova: 65 s}, peak_force_below: 80 N,
