@@ -656,3 +656,12 @@ def test_every_force_law_at_rest_against_its_setpoint_commands_it_through_the_ja
     g = pin.computeGeneralizedGravity(model, model.createData(), q)
     tau = ctrl.compute(q, dq, np.array([-10.0, 0.0]), beh)
     assert tau == pytest.approx(kin.J.T @ [10.0, 0.0] + g, abs=1e-9)
+
+
+def test_the_torque_direction_is_a_tanh_over_five_percent_of_the_friction():
+    """002 eq. 3.15's sign(τ) smoothed, so it does not chatter ±F where the torque
+    crosses zero at rest: F tanh(τ / (0.05 F)), so a torque of 5 % of F gets F tanh 1."""
+    F = np.array([3.0, 2.0])
+    _, _, ctrl = law("impedance", friction=F, friction_mode="torque")
+    comp = ctrl.friction_compensation(np.array([0.05 * 3.0, -0.05 * 2.0]), np.zeros(2))
+    assert comp == pytest.approx(F * np.tanh(1.0) * [1.0, -1.0], rel=1e-6)

@@ -183,3 +183,25 @@ def test_torque_mode_compensates_along_the_sensed_load():
     assert np.all(np.abs(spring) > 0.01) and np.all(np.abs(spring) < 50.0)
     assert out["spring"] - out["none"] == pytest.approx(F * np.sign(spring), rel=1e-6)
     assert out["load"] - out["none"] == pytest.approx(F * np.sign(push), rel=1e-6)
+
+
+@pytest.mark.parametrize("feed", [False, True], ids=["kernel", "array_form"])
+def test_a_non_finite_load_on_a_moving_joint_reaches_its_command(feed):
+    """A NaN in the load estimate (``RobotState.load``) of a joint moving past
+    ``load_speed`` becomes that joint's torque direction (002 eq. 3.15 with τ + τ_ext),
+    so its command is NaN, for the command guard to fault on (chamfer/guard.py), not a
+    finite torque that dropped the reading; the other joints' stay finite. Both forms:
+    the kernel, and the array form an acceleration feed-forward takes."""
+    model, fid, rows = six_dof()
+    q, dq = np.array([0.1, -0.4, 0.6, 0.2, 0.5, -0.3]), np.full(6, 0.05)
+    kin = Kinematics(model, fid, rows)
+    law = REGISTRY["current_impedance"](model, kin, DT, np.full(6, 0.5), np.full(6, 1e6), friction_mode="blend")
+    kin.update(q, dq)
+    law.reset(q, dq)
+    b = Behaviour.hold(kin.pose.copy(), np.full(4, 1000.0), np.full(4, 20.0))
+    if feed:
+        b.attractor_acceleration[0] = 0.1
+    load = np.full(6, 1.0)
+    load[2] = np.nan
+    tau = law.compute(q, dq, np.zeros(4), b, load)
+    assert np.isnan(tau[2]) and np.isfinite(np.delete(tau, 2)).all()
