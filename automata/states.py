@@ -91,25 +91,10 @@ def _forces(ctx: Ctx, sm: MDict) -> dict:
     or an expression over the variables, robot values among them (``z: -press`` with
     ``press`` set from ``max_force``), its unit checked here and its value taken when the
     state is entered. A constant is held to the supervisor's force limit here."""
-    out = {}
-    for ax in sm:
-        if ax not in ctx.axes:
-            raise ctx.key_loc(sm, ax).error(
-                f"force: axis {ax!r} is not an axis of the robot ({', '.join(ctx.axes)})")
-        kind, what = axis_kind("force", ax), f"{ax} force"
-        try:  # a plain value: the unit message names units ("expects N, got mm")
-            parse_quantity(sm[ax])
-        except NonFiniteValue as err:
-            raise ctx.val_loc(sm, ax).error(f"{what}: {err}") from None
-        except UnitError:  # not a value: an expression
-            e = ctx.expr(sm, ax, kind, what)
-            if not isinstance(e.const, float):
-                out[ax] = e
-                continue
-            out[ax] = e.const
-        else:
-            out[ax] = ctx.value(sm, ax, kind, what)
-        ctx.within_force_limit(sm, ax, out[ax], what, kind)
+    out = _axis_values(ctx, sm, "force", "force", positive=False)
+    for ax, v in out.items():
+        if isinstance(v, float):
+            ctx.within_force_limit(sm, ax, v, f"{ax} force", axis_kind("force", ax))
     return out
 
 
@@ -118,12 +103,18 @@ def _gains(ctx: Ctx, sm: MDict, sect: str) -> dict:
     positive value with units, or an expression over the variables, robot values among
     them (``x: min(4000 N/m, 0.8 * push_x / 14 mm)``, ``x: 0.8 * push_x``), its unit
     checked here and its value when the state is entered."""
+    return _axis_values(ctx, sm, sect, GAINS[sect], positive=True)
+
+
+def _axis_values(ctx: Ctx, sm: MDict, sect: str, quantity: str, positive: bool) -> dict:
+    """Per axis of ``sm``: an SI float for a plain value or a constant expression, else
+    the compiled expression, evaluated on entry; each of ``quantity``'s kind on its axis."""
     out = {}
     for ax in sm:
         if ax not in ctx.axes:
             raise ctx.key_loc(sm, ax).error(
                 f"{sect}: axis {ax!r} is not an axis of the robot ({', '.join(ctx.axes)})")
-        kind, what = axis_kind(GAINS[sect], ax), f"{ax} {sect}"
+        kind, what = axis_kind(quantity, ax), f"{ax} {sect}"
         try:  # a plain value: the unit message names units ("expects N/m, got mm")
             parse_quantity(sm[ax])
         except NonFiniteValue as err:
@@ -133,11 +124,11 @@ def _gains(ctx: Ctx, sm: MDict, sect: str) -> dict:
             if not isinstance(e.const, float):
                 out[ax] = e
                 continue
-            if not e.const > 0:  # finite: the evaluator refuses a constant that is not
+            if positive and not e.const > 0:  # finite: the evaluator refuses one that is not
                 raise ctx.val_loc(sm, ax).error(f"{what} must be positive, got {show(sm[ax])}")
             out[ax] = e.const
-            continue
-        out[ax] = ctx.value(sm, ax, kind, what, positive=True)
+        else:
+            out[ax] = ctx.value(sm, ax, kind, what, positive=positive)
     return out
 
 
