@@ -78,6 +78,12 @@ class PegInHole(Fixture):
     centre on the plate's top surface (world, m); the true centre is drawn from the seed."""
 
     name = "peg_in_hole"
+    # The search's peg (004 §5.3) slides flat on the plate with its rim over the wedges
+    # around the hole; at MuJoCo's default ccd tolerance the cylinder-box test there can
+    # report a 1-10 mm sideways penetration for one step, which the stiff contact
+    # (2 ms time constant) turns into a throw of the Gen3 Lite's wrist roll
+    # (tests/test_scene_peg_in_hole.py). 1e-7 finds the true contact at the plate's face.
+    ccd_tolerance = 1e-7
     params = PARAMS
 
     def prepare(self, rng):
