@@ -213,16 +213,16 @@ class Writer:
         self._results: list[dict] = []
         self._written = 0.0
         try:
-            self._file = open(self.out, "w", newline="")
+            if self.out.suffix == ".csv":
+                self._file = open(self.out, "w", newline="")
+            else:  # written whole through a rename: never seen empty, not even now
+                self._dump([], [])
         except OSError as e:
             raise ValueError(f"{out}: cannot write: {e.strerror or e}") from None
         if self.out.suffix == ".csv":
             self._csv = csv.DictWriter(self._file, fieldnames=FIELDS, extrasaction="ignore")
             self._csv.writeheader()
             self._file.flush()
-        else:
-            self._file.close()
-            self._dump([], [])
 
     def add(self, result: dict) -> None:
         self._results.append(result)

@@ -1,5 +1,6 @@
 """`chamfer sweep`: deterministic for a seed, same scenes for every controller, statistics."""
 
+import json
 import math
 from pathlib import Path
 
@@ -82,3 +83,18 @@ def test_sweep_plot_draws_a_png(tmp_path):
                 "sim_time": 5.0 + s / 10} for c in ("nac", "implicit") for s in range(30)]
     plot_sweep(results, tmp_path / "s.png")
     assert (tmp_path / "s.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_a_json_out_is_never_an_empty_file(tmp_path, monkeypatch):
+    # a reader polling --out while the sweep starts (a dashboard, Ctrl-C's test) must find
+    # either no file or a whole one: the JSON file is only ever written through a rename
+    out, seen = tmp_path / "r.json", []
+    dump = sweep.Writer._dump
+
+    def spy(self, rows, results):
+        seen.append(out.exists() and out.read_text() == "")
+        dump(self, rows, results)
+
+    monkeypatch.setattr(sweep.Writer, "_dump", spy)
+    sweep.Writer(out)
+    assert seen == [False] and json.loads(out.read_text())["trials"] == []
