@@ -15,6 +15,7 @@ from chamfer.scenes.keyed_maze import PARAMS, KeyedMaze, draw_order, feasible, k
 from chamfer.scenes.base import PART_BIT
 from chamfer.scenes.fixture import merge_params
 from chamfer.scenes import preflight
+from contact_probe import deepest_contact
 
 ORIGIN = (0.55, 0.25, 0.40)
 
@@ -148,23 +149,11 @@ def test_the_peg_over_the_top_layers_rim_meets_it_where_it_is():
     cylinder-box test reports an 8.9 mm sideways penetration there (the throw of the
     layer and the wrist); at the fixture's, contact at the plate's face."""
     p = merge_params(PARAMS, {})
-    spec = mujoco.MjSpec()
-    plate = spec.worldbody.add_body(name="plate")
-    for b in holed_plate(p["layer_width"], p["layer_depth"], p["layer_thickness"], (0.0, 0.0),
-                         p["large_hole"], int(p["segments"])):
-        plate.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=list(b.half), pos=list(b.centre), quat=b.quat)
-    peg = spec.worldbody.add_body(name="peg")
-    peg.add_freejoint()
-    peg.add_geom(type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[0.5 * p["peg_diameter"], 0.06, 0])
-    m = spec.compile()
-    d = mujoco.MjData(m)
-    d.qpos[:] = [0.03389191746736847, 0.00031195292915504717, 0.060000382928003304,
-                 0.999866128263981, 1.2623317698270926e-05, 3.1951742807888725e-05, -0.016362284991239557]
-
-    def deepest(tolerance):
-        m.opt.ccd_tolerance = tolerance
-        mujoco.mj_forward(m, d)
-        return min(d.contact[i].dist for i in range(d.ncon))
-
-    assert deepest(m.opt.ccd_tolerance) < -0.008     # MuJoCo's default: the false contact
+    deepest = deepest_contact(
+        holed_plate(p["layer_width"], p["layer_depth"], p["layer_thickness"], (0.0, 0.0),
+                    p["large_hole"], int(p["segments"])),
+        0.5 * p["peg_diameter"], 0.06,
+        [0.03389191746736847, 0.00031195292915504717, 0.060000382928003304,
+         0.999866128263981, 1.2623317698270926e-05, 3.1951742807888725e-05, -0.016362284991239557])
+    assert deepest(deepest.default) < -0.008           # MuJoCo's default: the false contact
     assert deepest(KeyedMaze.ccd_tolerance) > -1e-5  # the fixture's: at the plate's face

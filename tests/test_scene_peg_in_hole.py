@@ -13,6 +13,7 @@ from chamfer.scenes import FIXTURES, PreflightError, build_scene
 from chamfer.scenes import preflight
 from chamfer.scenes.geometry import holed_plate
 from chamfer.scenes.peg_in_hole import PegInHole, check_hole
+from contact_probe import deepest_contact
 
 ORIGIN = (0.55, 0.25, 0.40)
 PARAMS = {"peg_diameter": 0.051, "hole_diameter": 0.058, "plate_thickness": 0.011,
@@ -124,23 +125,10 @@ def test_the_flat_peg_over_the_holes_wedges_meets_the_plate_where_it_is(scene):
     Gen3 Lite held it at 6.722 s of seed 800. At MuJoCo's default ccd tolerance the
     cylinder-box test reports a 5.0 mm sideways penetration of a wedge (the throw of
     joint 6 to 16 rad/s in one step); at the fixture's, contact at the plate's face."""
-    spec = mujoco.MjSpec()
-    plate = spec.worldbody.add_body(name="plate")
-    for b in holed_plate(0.26, 0.26, 0.011, (0.0, 0.0), 0.058, 24):
-        plate.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=list(b.half), pos=list(b.centre), quat=b.quat)
-    peg = spec.worldbody.add_body(name="peg")
-    peg.add_freejoint()
-    peg.add_geom(type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[0.0255, 0.03, 0])
-    m = spec.compile()
-    d = mujoco.MjData(m)
-    d.qpos[:] = [0.0035760628910512793, 0.026647563128916973, 0.030001565338470704,
-                 0.9999218852018136, 0.00014861990655327928, -8.049133849149622e-06, -0.012498053519896746]
-
-    def deepest(tolerance):
-        m.opt.ccd_tolerance = tolerance
-        mujoco.mj_forward(m, d)
-        return min(d.contact[i].dist for i in range(d.ncon))
-
-    assert deepest(m.opt.ccd_tolerance) < -0.004      # MuJoCo's default: the false contact
+    deepest = deepest_contact(
+        holed_plate(0.26, 0.26, 0.011, (0.0, 0.0), 0.058, 24), 0.0255, 0.03,
+        [0.0035760628910512793, 0.026647563128916973, 0.030001565338470704,
+         0.9999218852018136, 0.00014861990655327928, -8.049133849149622e-06, -0.012498053519896746])
+    assert deepest(deepest.default) < -0.004            # MuJoCo's default: the false contact
     assert deepest(PegInHole.ccd_tolerance) > -1e-5   # the fixture's: at the plate's face
     assert scene.mj_model.opt.ccd_tolerance == PegInHole.ccd_tolerance
