@@ -44,8 +44,8 @@ class Switch(Controller):
     def reset(self, q, dq):
         super().reset(q, dq)
         self.active.reset(q, dq)
-        self.previous = None
-        self._gains = None
+        self.previous = None   # a blend under way ends: the active law alone
+        self._gains = self._filtered = None   # the gain filter starts again from the behaviour's
 
     def select(self, name: str, q: np.ndarray, dq: np.ndarray) -> None:
         """Switch to law ``name`` (no-op if active), blending over blend_time."""

@@ -127,3 +127,39 @@ def test_the_smoothed_behaviour_carries_each_gain_in_its_own_place():
     np.testing.assert_allclose(f.stiffness, [800.0 + a * 1000.0, 700.0])
     np.testing.assert_array_equal(f.damping, [40.0, 30.0])
     np.testing.assert_array_equal(f.force, [0.0, 5.0])
+
+
+def test_a_reset_switch_runs_as_a_new_one_mid_blend_and_after_gain_steps():
+    """``reset`` starts the law from the robot's state (Controller.reset): a blend under
+    way ends (the active law alone, not the cross-fade with the old one) and the gain
+    filter starts again from the behaviour's own gains, not from the arrays it filtered
+    before. So a switch reset in the middle of a blend, after a stiffness step, gives a
+    new switch's torques, tick for tick, through the next gain steps."""
+    model, fid, rows = two_link()
+    kin = Kinematics(model, fid, rows)
+    q, dq = np.array([0.2, 1.6]), np.array([0.05, -0.02])
+    kin.update(q, dq)
+
+    def switch(initial):
+        sw = Switch(model, kin, DT, np.zeros(2), np.full(2, 1e6), initial=initial,
+                    laws={"implicit": {}, "nac": {}}, blend_time=0.05, gain_time=0.02)
+        sw.reset(q, dq)
+        return sw
+
+    beh = Behaviour(kin.pose + [0.01, -0.02], np.zeros(2), np.array([800.0, 800.0]),
+                    np.array([40.0, 40.0]), np.zeros(2))
+    used = switch("implicit")
+    for _ in range(5):
+        used.compute(q, dq, np.zeros(2), beh)
+    beh.stiffness = np.array([2000.0, 300.0])       # the filter ramps towards it
+    used.select("nac", q, dq)
+    for _ in range(3):                              # mid-blend, mid-ramp
+        used.compute(q, dq, np.zeros(2), beh)
+    used.reset(q, dq)
+    fresh = switch("nac")
+    for tick in range(6):
+        if tick == 3:
+            beh.stiffness = np.array([500.0, 1200.0])
+        a = used.compute(q, dq, np.zeros(2), beh)
+        b = fresh.compute(q, dq, np.zeros(2), beh)
+        assert np.array_equal(a, b), tick
