@@ -151,9 +151,12 @@ class CurrentImpedance(Controller):
         rr = 0.25 * r * r
         # direction by direction in plain floats (the array form's arithmetic, cheaper
         # for six directions)
+        # (a direction no joint moves, A_ii = 0, has no limit of its own: law_step's rule)
         diag = A.diagonal().tolist()
-        d = [x if x < dd else dd for x, dd in zip([r / a for a in diag], behaviour.damping.tolist() + self._dh)]
-        k = [x if x < kk else kk for x, kk in zip([rr / a for a in diag], behaviour.stiffness.tolist() + self._kh)]
+        d = [x if x < dd else dd for x, dd in zip([r / a if a != 0.0 else math.inf for a in diag],
+                                                 behaviour.damping.tolist() + self._dh)]
+        k = [x if x < kk else kk for x, kk in zip([rr / a if a != 0.0 else math.inf for a in diag],
+                                                 behaviour.stiffness.tolist() + self._kh)]
         # Gershgorin's bound first (cheap); the eigenvalue only when it is not enough.
         # The bound's rows sd_i Σ_j |A_ij| sd_j as |A| sd: the same sums as numpy's S
         # within a few ulp, so within 1e-12 of the limit numpy's own bound decides.

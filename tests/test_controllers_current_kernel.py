@@ -59,7 +59,7 @@ def test_the_kernel_gives_the_array_forms_torques_in_a_closed_loop(monkeypatch, 
     assert np.isfinite(plant.q).all()
 
 
-def _coupled_damping_case(corr, dq, share=None):
+def _coupled_damping_case(corr, dq, share=None, scale=(1.0, 2.0, 0.5, 3.0)):
     """law_step with every direction damped (force axes, setpoint 0, no spring, no
     friction, no gravity, limits far off, the tool on its held axis): its torques are
     -Jcᵀ D Jc q̇. ``corr`` is the correlation of the directions' inverse inertias
@@ -67,10 +67,11 @@ def _coupled_damping_case(corr, dq, share=None):
     (κ/dt) corr, so the coupled limit of _gains binds where ρ(corr) > 2. ``share``: the
     task rows' damping asked as that share of their own limits (the tilts' at theirs),
     so D½ A D½ = (κ/dt) W½ corr W½ with unlike diagonal entries. Also returns the
-    kernel's scratch ``e``, D½ A D½ after its Jacobi rotations."""
+    kernel's scratch ``e``, D½ A D½ after its Jacobi rotations. ``scale``: the square
+    roots of the directions' inverse inertias A_ii."""
     corr = np.asarray(corr, float)
     m = nv = len(corr)
-    scale = np.array([1.0, 2.0, 0.5, 3.0][:m])      # directions of unlike inertias
+    scale = np.array(scale[:m])                     # directions of unlike inertias
     Jc = np.linalg.cholesky(corr * np.outer(scale, scale))   # Jc Jcᵀ = S corr S
     n = m - 2                                   # the task's rows; the last two the tilts'
     J6 = np.zeros((6, nv))
@@ -106,6 +107,19 @@ def test_the_kernels_coupled_damping_cut_is_the_largest_eigenvalues(corr):
     want = -Jc.T @ ((d * 2.0 * r / rho) * (Jc @ dq))
     assert tau == pytest.approx(want, rel=1e-10, abs=1e-12)
     assert _array_forms_damping(Jc, r) == pytest.approx(d * 2.0 * r / rho, rel=1e-10)
+
+
+def test_the_kernels_coupled_cut_counts_a_direction_damped_below_one():
+    """The Gen3 Lite's yaw is one light wrist joint: its damping limit κ/(dt A_ii) is
+    0.06 N·m·s/rad (module doc), below 1. The coupled bound must count such a direction
+    like any other (its √D_i is a number, not a NaN that drops its row): here the
+    lightest direction's own limit is 0.19 and the directions still bind together."""
+    corr = [[1.0, 0.9, 0.9], [0.9, 1.0, 0.9], [0.9, 0.9, 1.0]]             # ρ(corr) = 2.8
+    dq = np.array([0.3, -0.2, 0.5])
+    tau, Jc, d, rho, r, _ = _coupled_damping_case(corr, dq, scale=(1.0, 2.0, 40.0))
+    assert d.min() < 1.0 and rho > 2.0 * r * 1.05
+    want = -Jc.T @ ((d * 2.0 * r / rho) * (Jc @ dq))
+    assert tau == pytest.approx(want, rel=1e-10, abs=1e-12)
 
 
 @pytest.mark.parametrize("share", [[1.0, 0.3], [0.3, 1.0]], ids=["theta_negative", "theta_positive"])
@@ -159,6 +173,34 @@ def test_the_kernels_stiffness_is_limited_by_each_directions_inverse_inertia():
     k = np.array([rr / A[0, 0], stiff[1]])
     assert out == pytest.approx(Jc[:n].T @ (k * np.array(att)), rel=1e-12, abs=1e-15)
 
+
+
+def test_a_task_direction_the_arm_cannot_move_keeps_its_gains_in_both_forms():
+    """A task row of the Jacobian that is zero (a singular pose: no joint moves the tool
+    along that axis) has A_ii = 0, no inertia to limit its gains by (002 §3.2's D_i ≤
+    κ/(dt A_ii) is no limit): the direction keeps the behaviour's gains, and the torques
+    are the other directions' alone, in the kernel and in the array form's ``_gains``,
+    with no division by zero."""
+    m = nv = 4
+    n = 2
+    J = np.array([[1.0, 0.5, 0.2, 0.1], [0.0, 0.0, 0.0, 0.0]])
+    J6 = np.zeros((6, nv))
+    J6[3:5] = [[0.0, 0.0, 1.0, 0.2], [0.0, 0.0, 0.0, 1.0]]
+    r = 0.3 / DT
+    stiff, damp, att = [500.0, 700.0], [3.0, 4.0], [0.01, -0.02]
+    scratch = [[[0.0] * c for _ in range(rw)] for rw, c in ((m, nv), (nv, m), (m, m), (m, m), (5, m))]
+    out = [0.0] * nv
+    law_step(J.tolist(), J6.tolist(), np.eye(nv).tolist(), [0.0] * nv, [0.0] * n, [0.0] * n, att,
+             [0.0] * n, [0.0] * n, [False] * n, stiff, damp, np.eye(3).tolist(), [0.0, 0.0, 1.0],
+             [0.0] * nv, [0.0] * nv, [0.0] * nv, [r, 0.25 * r * r, 0.0, 0.0, 0.02, 1.0 / 0.007],
+             [[0.0] * nv, [1.0] * nv, [0.0] * nv, [1e12] * nv], *scratch, out)
+    assert out == pytest.approx(J[0] * stiff[0] * att[0], rel=1e-12, abs=1e-15)
+    model, fid, rows = six_dof()
+    _, law = _law(model, fid, rows, 1e3)
+    Jc = np.vstack([J, J6[3:5]])
+    b = Behaviour(np.zeros(n), np.zeros(n), np.array(stiff), np.array(damp), np.zeros(n))
+    k, d = law._gains(Jc @ Jc.T, b)
+    assert np.isfinite(k + d).all() and k[1] == stiff[1] and d[1] == damp[1]
 
 
 def test_the_kernels_held_load_counts_by_its_excess_over_the_dead_band():
