@@ -256,6 +256,24 @@ def test_nac_refuses_an_unknown_springs_choice():
         law("nac", springs="attractor")
 
 
+def test_hybrid_refuses_an_unknown_projection_naming_both_forms():
+    with pytest.raises(ValueError, match=r"^projection must be 'pinv' \(\(SJ\)\+, 15.26\) or 'jinv' \(J\^-1 S\)$"):
+        law("hybrid", projection="jt")
+
+
+def test_each_laws_line_names_the_class_its_module_defines():
+    """controllers.LAWS, "module:Class" per law: each line resolves to that class of
+    that module, registered under its own name."""
+    import importlib
+
+    from chamfer import controllers
+
+    for entry in controllers.LAWS:
+        module, cls = entry.split(":")
+        want = getattr(importlib.import_module(f"chamfer.controllers.{module}"), cls)
+        assert controllers._law(entry) is want and REGISTRY[want.name] is want, entry
+
+
 @pytest.mark.parametrize("name", ["nac", "implicit", "impedance", "impedance_ff", "opspace",
                                   "stiffness", "external"])
 def test_every_impedance_law_settles_on_a_wall_where_the_springs_balance(name):
