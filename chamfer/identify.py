@@ -45,7 +45,10 @@ def run_once(arm: int):
     from chamfer.hardware.adeptone_plant import ArmTruth
     from chamfer.hardware.identification_check import plant_truth
 
-    scene = build_scene("peg_in_hole", {}, 0, (0.55, 0.25, 0.40))
+    from chamfer.scenes.display import without_meshes
+
+    with without_meshes():   # measured, never drawn: no display meshes (the same physics)
+        scene = build_scene("peg_in_hole", {}, 0, (0.55, 0.25, 0.40))
     robot = make_adeptone(scene, POSE, truth=ArmTruth.draw(arm))
     truth = plant_truth(robot.motors)
     result = identify(robot, DragRig(robot))

@@ -73,26 +73,35 @@ class DragRig:
 
     def apply(self, target_q, target_dq):
         """Pull the tool towards the pose of joints ``target_q`` (moving at ``target_dq``)."""
-        r = self.robot
-        kin = r.kinematics
-        p_t = kin.forward(target_q)
-        J = _jacobian(r, target_q, self.pin_data)
-        v_t = J[[0, 1, 2, 5]] @ target_dq
+        self.pull(*self.target(target_q, target_dq))
+
+    def target(self, target_q, target_dq):
+        """The pose (x, y, z, rz) of joints ``target_q`` and its velocity at ``target_dq``,
+        as lists: the rig's path, which the arm's state does not change."""
+        p_t = self.robot.kinematics.forward(target_q)
+        J = _jacobian(self.robot, target_q, self.pin_data)
+        return p_t.tolist(), (J[[0, 1, 2, 5]] @ target_dq).tolist()
+
+    def pull(self, p_t, v_t):
+        """Pull the tool towards pose ``p_t`` moving at ``v_t`` (``target``'s lists): the
+        spring-damper on plain floats, the same arithmetic as on 3-vectors."""
         d = self.d
-        p = d.site_xpos[self.site]
-        R = d.site_xmat[self.site].reshape(3, 3)
-        rz = math.atan2(R[1, 0], R[0, 0])
+        px, py, pz = d.site_xpos[self.site].tolist()
+        R = d.site_xmat[self.site]
+        rz = math.atan2(R[3], R[0])
         self._mujoco.mj_objectVelocity(self.m, d, self._mujoco.mjtObj.mjOBJ_SITE, self.flange,
                                        self._v, 0)
-        w, v = self._v[:3], self._v[3:]
-        f = self.k * (p_t[:3] - p) + self.dl * (v_t[:3] - v)
-        tz = self.kr * math.remainder(p_t[3] - rz, 2 * math.pi) + self.dr * (v_t[3] - w[2])
+        _, _, w, vx, vy, vz = self._v.tolist()
+        k, dl = self.k, self.dl
+        fx = k * (p_t[0] - px) + dl * (v_t[0] - vx)
+        fy = k * (p_t[1] - py) + dl * (v_t[1] - vy)
+        fz = k * (p_t[2] - pz) + dl * (v_t[2] - vz)
+        tz = self.kr * math.remainder(p_t[3] - rz, 2 * math.pi) + self.dr * (v_t[3] - w)
         # the force's moment about the body's centre of mass, (p - com) x f, plus tz
-        rx, ry, rz_ = (p - d.xipos[self.body]).tolist()
-        fx, fy, fz = f.tolist()
-        out = d.xfrc_applied[self.body]
-        out[:3] = f
-        out[3:] = (ry * fz - rz_ * fy, rz_ * fx - rx * fz, (rx * fy - ry * fx) + tz)
+        cx, cy, cz = d.xipos[self.body].tolist()
+        rx, ry, rz_ = px - cx, py - cy, pz - cz
+        d.xfrc_applied[self.body] = (fx, fy, fz, ry * fz - rz_ * fy, rz_ * fx - rx * fz,
+                                     (rx * fy - ry * fx) + tz)
 
     def release(self):
         self.d.xfrc_applied[self.body] = 0.0
@@ -116,23 +125,38 @@ def _hold(robot, psi_ref, s, k, tau_k):
     return tau
 
 
-def _drag(robot, rig, k, command, speed, stroke, psi0):
-    """Motor k at a constant command while the rig drags it +stroke and back at ``speed``.
-    Returns the mean motor-k environment torque over the constant-speed part of each leg."""
+def _path(robot, rig, k, speed, stroke, psi0):
+    """Motor k's drag path, +stroke and back at ``speed`` from ``psi0``: per leg, per tick,
+    the motor references and the rig's target (``DragRig.target``). The same for every
+    command on motor k, so computed once for all of them."""
     T, dt = robot.T, robot.dt
     leg = int(round(stroke / speed / dt))
-    means = []
+    legs = []
     for sign in (+1, -1):
-        acc = []
+        ticks = []
         for i in range(leg):
-            s = robot.read_motors()
             off = stroke * (i / leg if sign > 0 else 1 - i / leg)
             psi_t = psi0.copy()
             psi_t[k] += off
             dpsi_t = np.zeros(4)
             dpsi_t[k] = sign * speed
-            rig.apply(T @ psi_t, T @ dpsi_t)
-            if i > leg // 3:          # past the start-up transient
+            ticks.append((psi_t, *rig.target(T @ psi_t, T @ dpsi_t)))
+        legs.append(ticks)
+    return legs
+
+
+def _drag(robot, rig, k, command, path):
+    """Motor k at a constant command while the rig drags it along ``path`` (``_path``).
+    Returns the mean motor-k environment torque over the constant-speed part of each leg."""
+    T = robot.T
+    means = []
+    for ticks in path:
+        acc = []
+        start = len(ticks) // 3
+        for i, (psi_t, p_t, v_t) in enumerate(ticks):
+            s = robot.read_motors()
+            rig.pull(p_t, v_t)
+            if i > start:             # past the start-up transient
                 q = T @ s.q
                 acc.append(motor_env_torque(robot, q, s.wrench, rig.pin_data)[k])
             robot.write_motors(_hold(robot, psi_t, s, k, command))
@@ -151,10 +175,10 @@ def characterise(robot, rig, ranges, speeds, strokes, n=6) -> tuple[ActuatorSet,
         off = np.ones(4, bool)
         off[k] = False
         robot.set_enabled(off)
-        zero = 0.5 * sum(_drag(robot, rig, k, 0.0, speeds[k], strokes[k], psi0))
+        path = _path(robot, rig, k, speeds[k], strokes[k], psi0)
+        zero = 0.5 * sum(_drag(robot, rig, k, 0.0, path))
         robot.set_enabled(np.ones(4, bool))
-        p = np.array([zero - 0.5 * sum(_drag(robot, rig, k, float(c), speeds[k], strokes[k], psi0))
-                      for c in cmds])
+        p = np.array([zero - 0.5 * sum(_drag(robot, rig, k, float(c), path)) for c in cmds])
         produced[k] = (cmds, p)
         models.append(fit_actuator(cmds, p, R))
     rig.release()
