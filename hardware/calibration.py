@@ -55,14 +55,25 @@ class JointServo:
         self.kp = np.maximum(h * w * w, 5.0)
         self.kd = np.minimum(np.maximum(2 * h * w, 0.05), 0.5 * h / dt + 0.05)
         self.ki = 3.0 * self.kp
-        self.integral = np.zeros(model.nv)
+        self._gains = list(zip(self.kp.tolist(), self.kd.tolist(), self.ki.tolist(), self.ratio.tolist()))
+        self._sum = [0.0] * model.nv   # the integral of the error, per joint
 
-    def current(self, q, dq, q_ref, dq_ref) -> np.ndarray:
-        e = q_ref - q
-        self.integral += e * self.dt
-        tau = self.kp * e + self.kd * (dq_ref - dq) + self.ki * self.integral
-        tau += pin.computeGeneralizedGravity(self.model, self.data, q)
-        return self.ratio * tau
+    @property
+    def integral(self) -> np.ndarray:
+        return np.array(self._sum)
+
+    def current(self, q, dq, q_ref, dq_ref) -> list:
+        """The currents (a list) for measured ``q``, ``dq`` (arrays) and references
+        ``q_ref``, ``dq_ref`` (sequences): per joint in plain floats, the arithmetic of
+        ``ratio * (kp e + kd (dq_ref - dq) + ki integral + g(q))`` on arrays, in its order."""
+        g = pin.computeGeneralizedGravity(self.model, self.data, q).tolist()
+        dt, acc, out = self.dt, self._sum, []
+        for i, (qi, dqi, qr, dqr, gi, (kp, kd, ki, r)) in enumerate(
+                zip(q.tolist(), dq.tolist(), q_ref, dq_ref, g, self._gains)):
+            e = qr - qi
+            acc[i] = x = acc[i] + e * dt
+            out.append(r * (kp * e + kd * (dqr - dqi) + ki * x + gi))
+        return out
 
 
 def _run(arm, servo, ref, ticks, record=None):
@@ -86,22 +97,26 @@ def sweep(arm: CurrentModeArm, servo: JointServo, posture, joint: int, speed: fl
     T = max(1.0, float(np.abs(q_to - q_from).max()) / (0.5 * speed) * 0.5)
     n = int(T / dt)
 
+    span = (q_to - q_from).tolist()
+    start_q = q_from.tolist()
+
     def move(k):  # smooth point-to-point (minimum jerk) to the sweep's start
         s = min(k / n, 1.0)
         b = 10 * s**3 - 15 * s**4 + 6 * s**5
         db = (30 * s**2 - 60 * s**3 + 30 * s**4) / T
-        return q_from + b * (q_to - q_from), db * (q_to - q_from)
+        return [a + b * d for a, d in zip(start_q, span)], [db * d for d in span]
 
     _run(arm, servo, move, n + int(settle / dt))
     qs, cs, ds = [], [], []
+    held = q_to.tolist()
     for sign in (1.0, -1.0):
         a = -sign * start
         m = int(2 * start / speed / dt)
 
         def ramp(k, a=a, sign=sign, m=m):
-            q = q_to.copy()
+            q = list(held)
             q[joint] = a + sign * speed * dt * min(k, m)
-            dq = np.zeros_like(q)
+            dq = [0.0] * len(q)
             dq[joint] = sign * speed if k < m else 0.0
             return q, dq
 
