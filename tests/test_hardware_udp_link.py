@@ -207,11 +207,15 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
-def start_emulator(*extra):
+def start_emulator(*extra, compiled=True):
+    """The emulator in its own process; ``compiled=False``: its plant's kernels as Python
+    (``CHAMFER_JIT=0``, the same numbers), for tests of the link alone, where numba's
+    import and cache load would be 0.7 s of the process's 2.1 s of CPU."""
     port = free_port()
+    env = None if compiled else dict(os.environ, CHAMFER_JIT="0")
     p = subprocess.Popen([sys.executable, "-m", "chamfer.cli", "servo", str(TASK), "--port", str(port),
                           "--seconds", "30", "--json", *extra],
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT, env=env)
     return p, f"udp://127.0.0.1:{port}"
 
 
@@ -246,7 +250,7 @@ def steady_session(link, cycles=200, attempts=5):
 
 @pytest.mark.parametrize("how", ["kill", "stop"])
 def test_a_killed_or_hung_emulator_faults_the_controller_within_3_periods(how):
-    p, link = start_emulator("--rt")
+    p, link = start_emulator("--rt", compiled=False)
     c = None
     try:
         c = steady_session(link)
