@@ -40,18 +40,34 @@ def _same(a, b):
     return a.shape == b.shape and np.array_equal(a.view(np.int64), b.view(np.int64))
 
 
+REPLAYED = 5    # every fifth call of a run is copied, and replayed compiled
+BRANCHED = 97   # every 97th plain NAC tick (no model handed in, no model asked for) is varied
+
+
 @pytest.fixture(scope="module")
 def recorded():
     """Every call of the kernels in a second and a half of a peg-in-hole run (the approach
-    and the first contact) as Python: inputs copied before the call, the call's result
-    and its mutable arguments after it."""
-    calls = {}
+    and the first contact) as Python, counted; every fifth copied: inputs before the call,
+    the call's result and its mutable arguments after it. And the inputs of every 97th
+    plain NAC tick (a result False, ``args[15]`` False), with how many there were."""
+    calls, counts, plain = {}, {}, {"count": 0, "inputs": []}
     mp = pytest.MonkeyPatch()
     for name, kern in KERNELS.items():
-        def spy(*args, fn=kern.fn, log=calls.setdefault(name, [])):
-            before = copy.deepcopy(args)
+        counts[name] = 0
+
+        def spy(*args, fn=kern.fn, name=name, log=calls.setdefault(name, [])):
+            counts[name] += 1
+            keep = (counts[name] - 1) % REPLAYED == 0
+            # copied in case it is the 97th plain tick: known after the call (its result)
+            branch = name == "nac" and not args[15] and plain["count"] % BRANCHED == 0
+            before = copy.deepcopy(args) if keep or branch else None
             r = fn(*args)
-            log.append((before, r, copy.deepcopy(args)))
+            if keep:
+                log.append((before, r, copy.deepcopy(args)))
+            if name == "nac" and r is False and not args[15]:
+                if branch:
+                    plain["inputs"].append(before)
+                plain["count"] += 1
             return r
 
         mp.setattr(kern, "_resolved", spy)
@@ -61,7 +77,7 @@ def recorded():
         Run(load_task(TASK), seed=1, max_time=1.5).execute()
     finally:
         mp.undo()
-    return calls
+    return calls, counts, plain
 
 
 _JITTED = {}
@@ -87,9 +103,9 @@ def _check(kern, before, result, after):
 
 @pytest.mark.parametrize("name", list(KERNELS))
 def test_numba_gives_pythons_numbers_on_a_runs_inputs(recorded, name):
-    calls = recorded[name]
-    assert len(calls) > 1000
-    for before, result, after in calls[::5]:
+    calls, counts, _ = recorded
+    assert counts[name] > 1000 and len(calls[name]) == (counts[name] + REPLAYED - 1) // REPLAYED
+    for before, result, after in calls[name]:
         _check(KERNELS[name], before, result, after)
 
 
@@ -100,9 +116,9 @@ def test_nac_kernel_branches_give_the_same_numbers_compiled(recorded, case):
     robot, a non-finite wrench (NaN reaches the torques, for the command guard)."""
     rng = np.random.default_rng(11)
     step = nac.nac_step
-    plain = [c for c in recorded["nac"] if c[1] is False and not c[0][15]]
-    assert len(plain) > 1000
-    for before, _, _ in plain[::97]:
+    _, _, plain = recorded
+    assert plain["count"] > 1000 and len(plain["inputs"]) == (plain["count"] + BRANCHED - 1) // BRANCHED
+    for before in plain["inputs"]:
         args = copy.deepcopy(list(before))
         st, par, jp = args[16], args[17], args[18]
         if case == "exact":
