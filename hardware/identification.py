@@ -35,6 +35,7 @@ from .actuators import Actuator, ActuatorSet
 # Locking gains per motor (N m/rad, N/m; N m s/rad, N s/m): stiff holds for the others.
 KP = np.array([4000.0, 3000.0, 2e5, 40.0])
 KD = np.array([300.0, 150.0, 3000.0, 1.5])
+_KP, _KD = KP.tolist(), KD.tolist()
 
 
 @dataclass
@@ -119,8 +120,9 @@ def motor_env_torque(robot, q, wrench, data):
 
 
 def _hold(robot, psi_ref, s, k, tau_k):
-    """Motor commands: motor k gets tau_k, the others stiff PD to psi_ref."""
-    tau = KP * (psi_ref - s.q) - KD * s.dq
+    """Motor commands (a list): motor k gets tau_k, the others stiff PD to ``psi_ref`` (a
+    list), ``KP * (psi_ref - q) - KD * dq`` per motor in plain floats."""
+    tau = [kp * (r - q) - kd * v for kp, kd, r, q, v in zip(_KP, _KD, psi_ref, s.q.tolist(), s.dq.tolist())]
     tau[k] = tau_k
     return tau
 
@@ -140,7 +142,7 @@ def _path(robot, rig, k, speed, stroke, psi0):
             psi_t[k] += off
             dpsi_t = np.zeros(4)
             dpsi_t[k] = sign * speed
-            ticks.append((psi_t, *rig.target(T @ psi_t, T @ dpsi_t)))
+            ticks.append((psi_t.tolist(), *rig.target(T @ psi_t, T @ dpsi_t)))
         legs.append(ticks)
     return legs
 
