@@ -9,7 +9,9 @@ The filter is first order (contact forces of a stiff simulated contact, like a r
 sensor's, are noisy at 1 kHz). A reading that is not finite never enters it: the filter
 keeps its last value, and the supervisor faults on the raw reading of that very tick
 (``raw``). The attractor the behaviour chose joins the set after the controller phase,
-so the detectors of the next tick see it.
+so the detectors of the next tick see it. The filter, the law's rows, f_norm and the
+wrist's room are one kernel (``stage``, chamfer/jit.py): numba's on the arrays, or plain
+floats on lists, the same numbers.
 
 The same class serves the run loop and the tests of the automata (no filter, no frame).
 """
@@ -52,33 +54,39 @@ class SignalStage:
         self.alpha = None if cutoff is None else 1.0 - math.exp(-2 * math.pi * cutoff * dt)
         self.injector = Injector(inject, dt) if inject else None
         self.raw = np.zeros(6)      # this tick's reading in task axes, injected faults included
-        self.wrench = np.zeros(6)   # the filtered reading: what detectors and laws see
-        self._w = [0.0] * 6         # the same, as floats (the filter's state)
+        # the kernel's output: the filtered reading (the filter's state: what detectors and
+        # laws see, ``wrench``), f_norm, rz_room_up and rz_room_down
+        self._stage, self._compiled = STAGE.resolve(), STAGE.compiled
+        self._vals = np.zeros(9)
+        self.wrench = self._vals[:6]
         # its task rows for the law: one array, rewritten each tick (a law reads it in its
         # compute and keeps no reference; controllers/base.py)
         self._rows = np.array(range(6) if law_rows is None else law_rows, dtype=np.intp)
         self.law_wrench = np.zeros(len(self._rows))
-        self._rows_v = self._rows.tolist()
-        # the filter (``lowpass``): numba's on the arrays, or Python's on lists
-        self._lowpass = self._compiled = None
-        if self.alpha is not None:
-            self._lowpass, self._compiled = LOWPASS.resolve(), LOWPASS.compiled
         self.contact = np.zeros(3)  # the filtered true force, while faults are injected
         self.peak = 0.0             # N, of the filtered contact force (without injected faults)
         self._vel = [velocity_name(a) for a in self.axes]
-        self._keys = (*self.axes, *self._vel, *WRENCH)  # filled together, each tick
         self._att = [attractor_name(a) for a in self.axes]
         self._room = _WristRoom(self.axes, joint_limits) if joint_limits is not None else None
+        # the wrist, the rz row and the wrist's limits, for the kernel (wrist -1: none)
+        self._wrist = np.array([-1.0, 0.0, 0.0, 0.0])
+        self._no_q, self._no_J = np.zeros(1), np.zeros((1, 1))
+        self._filled(False)
+        if not self._compiled:   # as Python, on lists: their state, the arrays written from it
+            self._vals_v, self._rows_v, self._law_v = [0.0] * 9, self._rows.tolist(), [0.0] * len(self._rows)
+
+    def _filled(self, room: bool) -> None:
+        """The names the kernel's output fills, after the pose and the velocity."""
+        self._keys = (*self.axes, *self._vel, *WRENCH, "f_norm", *(("rz_room_up", "rz_room_down") if room else ()))
 
     def start(self, t, pose, velocity, wrench, q=None, J=None) -> dict:
         """The first tick's signals: the reading unfiltered, the attractor at the tool."""
         self.raw[:] = self._task(wrench)
-        self.wrench[:] = self.raw
-        self._w = self.wrench.tolist()
-        self.law_wrench[:] = self.wrench[self._rows]
-        if self._room is not None:
-            self._room.find_wrist(J)
-        self._fill(t, pose, velocity, q, J)
+        if self._room is not None and self._room.find_wrist(J):
+            r = self._room
+            self._wrist[:] = (r.wrist, r.rz, r.lo[r.wrist], r.hi[r.wrist])
+            self._filled(True)
+        self._run(self.raw, -1.0, q, J, t, pose, velocity)   # no filter: the reading itself
         self.attractor(pose)
         return self.signals
 
@@ -89,30 +97,46 @@ class SignalStage:
             self.contact += self.alpha * (raw[:3] - self.contact)
             self.injector(t, raw)
         self.raw = raw
-        if self._compiled:
-            # the filter, its state and the law's rows written in place, where a list
-            # written into an array costs more than the arithmetic
-            self._lowpass(raw, self.alpha, self.wrench, self._rows, self.law_wrench)
-            r = self.wrench.tolist()
-        else:
-            r = raw.tolist()
-            if self.alpha is not None:  # as Python, on lists (its state: ``_w``)
-                x, r = r, list(self._w)
-                self._lowpass(x, self.alpha, r, self._rows_v, [0.0] * len(self._rows_v))
-            self.wrench[:] = r
-            self.law_wrench[:] = self.wrench[self._rows]
-        self._w = r
-        s = self.signals
-        f = self._fill(t, pose, velocity, q, J, r)
+        f = self._run(raw, -1.0 if self.alpha is None else self.alpha, q, J, t, pose, velocity)
         if self.injector is not None:
             f = math.sqrt(self.contact @ self.contact)
         if f > self.peak:
             self.peak = f
-        return s
+        return self.signals
+
+    def _run(self, raw, alpha, q, J, t, pose, velocity) -> float:
+        """The kernel on this tick's reading, its output into the signals with ``t``, the
+        pose and the velocity (lists or arrays). Returns f_norm."""
+        if self._wrist[0] < 0.0:
+            q, J = self._no_q, self._no_J
+        elif type(J) is not np.ndarray or type(q) is not np.ndarray:
+            q, J = np.asarray(q, float), np.asarray(J, float)
+        if self._compiled:
+            self._stage(raw, alpha, self._vals, self._rows, self.law_wrench, q, J, self._wrist)
+            v = self._vals.tolist()
+        else:
+            v = self._vals_v
+            self._stage(np.asarray(raw, float).tolist(), alpha, v, self._rows_v, self._law_v,
+                        np.asarray(q, float).tolist(), np.asarray(J, float).tolist(), self._wrist.tolist())
+            self._vals[:] = v
+            self.law_wrench[:] = self._law_v
+        return self._fill(t, pose, velocity, v)
+
+    def _fill(self, t, pose, velocity, v) -> float:
+        s = self.signals
+        s["t"] = t
+        if type(pose) is not list:
+            pose = np.asarray(pose, float).tolist()
+        if type(velocity) is not list:
+            velocity = np.asarray(velocity, float).tolist()
+        s.update(zip(self._keys, pose + velocity + v))
+        return v[6]
 
     def attractor(self, attractor) -> None:
         """The behaviour's attractor, as the signals ``a<axis>``."""
-        self.signals.update(zip(self._att, np.asarray(attractor, float).tolist()))
+        if type(attractor) is not np.ndarray:
+            attractor = np.asarray(attractor, float)
+        self.signals.update(zip(self._att, attractor.tolist()))
 
     def _task(self, wrench) -> np.ndarray:
         if self.R6t is not None:
@@ -121,43 +145,48 @@ class SignalStage:
         # injected faults are to change it
         return np.asarray(wrench, float) if self.injector is None else np.array(wrench, float)
 
-    def _fill(self, t, pose, velocity, q, J, w=None) -> float:
-        """The signals of this tick; ``w``: the filtered wrench as a list, if at hand.
-        Returns f_norm."""
-        s = self.signals
-        s["t"] = t
-        if type(pose) is not list:
-            pose = np.asarray(pose, float).tolist()
-        if type(velocity) is not list:
-            velocity = np.asarray(velocity, float).tolist()
-        if w is None:
-            w = self._w
-        s.update(zip(self._keys, pose + velocity + w))
-        s["f_norm"] = f = math.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
-        if self._room is not None:
-            self._room.fill(s, q, J)
-        return f
 
-
-def lowpass(raw, alpha, w, rows, law):
+def stage(raw, alpha, vals, rows, law, q, J, wrist):
     """The six channels ``raw`` through the first-order filter whose state (its last
-    output) is ``w``, in place, unless one is not finite (NaN or inf anywhere survives
-    the sum): then ``w`` keeps its value and the filter never sees the reading. ``law``:
-    ``w``'s ``rows``. A kernel (chamfer/jit.py)."""
-    s = raw[0] + raw[1] + raw[2] + raw[3] + raw[4] + raw[5]
-    if math.isfinite(s):
+    output) is ``vals[:6]``, in place, unless one is not finite (NaN or inf anywhere
+    survives the sum): then it keeps its value and the filter never sees the reading
+    (``alpha`` < 0: no filter, the reading itself). ``law``: the state's ``rows``.
+    ``vals[6]``: f_norm; ``vals[7:9]``: rz_room_up, rz_room_down, the wrist joint's room
+    (``q`` against its limits) over its share of the tool's yaw rate (``J``'s rz row),
+    when ``wrist`` names one (its index, the rz row, the joint's limits; index -1: none).
+    A kernel (chamfer/jit.py)."""
+    if alpha < 0.0:
         for k in range(6):
-            w[k] = w[k] + alpha * (raw[k] - w[k])
+            vals[k] = raw[k]
+    else:
+        s = raw[0] + raw[1] + raw[2] + raw[3] + raw[4] + raw[5]
+        if math.isfinite(s):
+            for k in range(6):
+                vals[k] = vals[k] + alpha * (raw[k] - vals[k])
     for k in range(len(rows)):
-        law[k] = w[rows[k]]
+        law[k] = vals[rows[k]]
+    vals[6] = math.sqrt(vals[0] * vals[0] + vals[1] * vals[1] + vals[2] * vals[2])
+    k = int(wrist[0])
+    if k < 0:
+        return
+    rate = J[int(wrist[1])][k]
+    if rate == 0.0:  # the wrist no longer turns the tool (a singular pose)
+        vals[7], vals[8] = 0.0, 0.0
+        return
+    qk = q[k]
+    up, down = wrist[3] - qk, qk - wrist[2]
+    if rate < 0:
+        up, down = down, up
+    vals[7], vals[8] = up / abs(rate), down / abs(rate)
 
 
-LOWPASS = kernel(lowpass, signature=lambda t: t.void(*arrays(t, "r1"), t.float64, *arrays(t, "w1 i1 w1")))
+STAGE = kernel(stage, signature=lambda t: t.void(*arrays(t, "r1"), t.float64, *arrays(t, "w1 i1 w1 r1 r2 r1")))
 
 
 class _WristRoom:
-    """rz_room_up/down: the tool's turn about z left before its wrist meets a position
-    limit (the wrist joint's room over its share of the tool's yaw rate)."""
+    """Which joint is the wrist (rz_room_up/down: the tool's turn about z left before its
+    wrist meets a position limit, the wrist joint's room over its share of the tool's
+    yaw rate, in ``stage``)."""
 
     def __init__(self, axes, joint_limits):
         self.rz = axes.index("rz") if "rz" in axes else None
@@ -165,24 +194,13 @@ class _WristRoom:
         self.lo, self.hi = (np.asarray(a, float).tolist() for a in joint_limits)
         self.wrist: int | None = None
 
-    def find_wrist(self, J) -> None:
+    def find_wrist(self, J) -> bool:
         """The wrist: the joint with the most yaw per metre of tool travel (a SCARA's j1
-        and j2 turn the tool too, but carry it round; the wrist turns it in place)."""
+        and j2 turn the tool too, but carry it round; the wrist turns it in place).
+        Whether there is one."""
         if self.rz is None or J is None:
-            return
+            return False
+        J = np.asarray(J, float)
         travel = np.linalg.norm(J[self.travel_rows], axis=0)
         self.wrist = int(np.argmax(np.abs(J[self.rz]) / (travel + 1e-3)))
-
-    def fill(self, signals, q, J) -> None:
-        k = self.wrist
-        if k is None:
-            return
-        rate = J[self.rz][k] if type(J) is list else J.item(self.rz, k)
-        if rate == 0.0:  # the wrist no longer turns the tool (a singular pose)
-            signals["rz_room_up"] = signals["rz_room_down"] = 0.0
-            return
-        qk = q.item(k)
-        up, down = self.hi[k] - qk, qk - self.lo[k]
-        if rate < 0:
-            up, down = down, up
-        signals["rz_room_up"], signals["rz_room_down"] = up / abs(rate), down / abs(rate)
+        return True

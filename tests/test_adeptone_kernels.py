@@ -1,5 +1,6 @@
 """The AdeptOne's plain-float kernels (NAC's tick, the SCARA's kinematics, the F/T
-conversion, the motor commands and the plant's actuator faults): numba's compilation
+conversion, the motor commands, the plant's actuator faults, the signal stage, the
+supervisor's limits and the command guard's pass): numba's compilation
 gives Python's numbers to the bit on a real run's inputs and on the branches a nominal
 run seldom takes; NAC's closed-form H⁻¹ is pinocchio's to rounding."""
 
@@ -11,7 +12,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from chamfer import jit, safety, signal_stage
+from chamfer import guard, jit, safety, signal_stage
 from chamfer.automata import load_task
 from chamfer.controllers import nac, scara_kinematics
 from chamfer.hardware import actuators, adeptone, mujoco_backend
@@ -22,7 +23,7 @@ numba = pytest.importorskip("numba")
 TASK = Path(__file__).resolve().parent.parent / "tasks" / "peg_in_hole.yaml"
 KERNELS = {"nac": nac.STEP, "pose": scara_kinematics.POSE, "wrench": mujoco_backend.WRENCH,
            "commands": actuators.COMMANDS, "produced": actuators.PRODUCED, "joint_state": adeptone.COUPLE,
-           "lowpass": signal_stage.LOWPASS, "limits": safety.BROKEN}
+           "stage": signal_stage.STAGE, "limits": safety.BROKEN, "guard": guard.PASS}
 
 
 def _arrays(x):
