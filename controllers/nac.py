@@ -121,17 +121,55 @@ class NAC(Controller):
         """
         kin = self.kin
         if max(lead) > self.exact_model_lead or -min(lead) > self.exact_model_lead:
+            self._model_follows()
             mk = self.model_kin
-            # rz is kept continuous against the last pose it computed: seed it with the
-            # robot's, or a model evaluated rarely reads a turn of 200° as -160°
-            mk.follow(kin)
-            mk.update(self.q_model, self.dq_model)
             return mk.pose_values, mk.velocity_values, mk
         return [p + d for p, d in zip(kin.pose_values, kin.J_dot(lead))], kin.J_dot(dq_model), kin
 
-    def compute(self, q, dq, wrench, behaviour, load=None):
-        if self._scara:
-            return self._compute_scara(q, dq, wrench, behaviour)
+    def compute(self, q, dq, wrench, b, load=None):
+        """On a SCARA by ``nac_step`` (arrays to numba's compilation, lists to Python's);
+        again with the model's own kinematics when it leads the robot by more than
+        exact_model_lead (``_model_kinematics``). Any other arm: ``_compute_general``."""
+        if not self._scara:
+            return self._compute_general(q, dq, wrench, b)
+        kin, out = self.kin, self._out
+        if self._compiled:
+            J, pose, vel = self._kin_arrays
+            att, attv, stiff, damp, force, mask = (b.attractor, b.attractor_velocity, b.stiffness, b.damping,
+                                                   b.force, b.force_axis)
+            st, par, jp, geo = self._st, self._par, self._jp, self._geo
+            # the call written out (no argument tuple): it runs every tick
+            if self._step(q, dq, wrench, J, pose, vel, att, attv, stiff, damp, force, mask, J, pose, vel, False,
+                          st, par, jp, geo, out):
+                self._model_follows()
+                mk = self.model_kin
+                self._step(q, dq, wrench, J, pose, vel, att, attv, stiff, damp, force, mask, mk.J, mk.pose,
+                           mk.velocity, True, st, par, jp, geo, out)
+            out = out.copy()
+            return out if self._max_step is None else self.clip(out)
+        args = [q.tolist(), dq.tolist(), wrench.tolist(), kin.J_values, kin.pose_values, kin.velocity_values,
+                b.attractor.tolist(), b.attractor_velocity.tolist(), b.stiffness.tolist(), b.damping.tolist(),
+                b.force.tolist(), b.force_axis.tolist()]
+        st = self._st.tolist()
+        if self._step(*args, args[3], args[4], args[5], False, st, self._par, self._jp, self._geo, out):
+            self._model_follows()
+            mk = self.model_kin
+            self._step(*args, mk.J_values, mk.pose_values, mk.velocity_values, True, st, self._par, self._jp,
+                       self._geo, out)
+        self._st[:] = st
+        out = np.array(out)
+        return out if self._max_step is None else self.clip(out)
+
+    def _model_follows(self) -> None:
+        """The model's own kinematics at its state."""
+        mk = self.model_kin
+        # rz is kept continuous against the last pose it computed: seed it with the
+        # robot's, or a model evaluated rarely reads a turn of 200° as -160°
+        mk.follow(self.kin)
+        mk.update(self.q_model, self.dq_model)
+
+    def _compute_general(self, q, dq, wrench, behaviour):
+        """``compute`` on any arm."""
         # In plain floats over lists wherever the arithmetic is elementwise (a handful of
         # joints, where each numpy call costs more than its arithmetic); the Jacobian's
         # products are the kinematics' own (closed form on a SCARA), the model's inverse
@@ -173,42 +211,6 @@ class NAC(Controller):
             return self.clip(np.array(tau))
         return np.array([lim if t > lim else -lim if t < -lim else t
                          for t, lim in zip(tau, self._limit)])
-
-    def _compute_scara(self, q, dq, wrench, b):
-        """``compute`` on a SCARA by ``nac_step`` (arrays to numba's compilation, lists
-        to Python's); again with the model's own kinematics when it leads the robot by
-        more than exact_model_lead (``_model_kinematics``)."""
-        kin, out = self.kin, self._out
-        if self._compiled:
-            J, pose, vel = self._kin_arrays
-            args = (q, dq, wrench, J, pose, vel, b.attractor, b.attractor_velocity,
-                    b.stiffness, b.damping, b.force, b.force_axis)
-            st = self._st
-        else:
-            args = [q.tolist(), dq.tolist(), wrench.tolist(), kin.J_values, kin.pose_values, kin.velocity_values,
-                    b.attractor.tolist(), b.attractor_velocity.tolist(), b.stiffness.tolist(), b.damping.tolist(),
-                    b.force.tolist(), b.force_axis.tolist()]
-            st = self._st.tolist()
-        step = self._step
-        if step(*args, args[3], args[4], args[5], False, st, self._par, self._jp, self._geo, out):
-            mk = self.model_kin
-            # rz is kept continuous against the last pose it computed: seed it with the
-            # robot's, or a model evaluated rarely reads a turn of 200° as -160°
-            mk.follow(kin)
-            mk.update(self.q_model, self.dq_model)
-            if self._compiled:
-                step(*args, mk.J, mk.pose, mk.velocity, True, st, self._par, self._jp, self._geo, out)
-            else:
-                step(*args, mk.J_values, mk.pose_values, mk.velocity_values, True, st, self._par, self._jp,
-                     self._geo, out)
-        if not self._compiled:
-            self._st[:] = st
-            out = np.array(out)
-        else:
-            out = out.copy()
-        if self._max_step is not None:
-            return self.clip(out)
-        return out
 
 
 def inertia_values(model) -> list:

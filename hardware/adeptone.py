@@ -38,7 +38,7 @@ from chamfer.scenes import preflight
 from chamfer.scenes.base import HERE as SCENES_DIR
 from chamfer.yaml_data import safe_load
 
-from .actuators import ActuatorSet
+from .actuators import COMMANDS, ActuatorSet
 from .adeptone_plant import MOTORS, AdeptOnePlant, ArmTruth
 from .calibration_files import calibration_file
 from .mujoco_backend import RobotDescription, velocity_limit
@@ -288,11 +288,14 @@ class AdeptOne(Robot):
 
     def write(self, tau) -> None:
         # tau_psi = T^T tau (the bolt also carries J34 times the z force), the clip and
-        # the compensation in one kernel (ActuatorSet.command_into)
+        # the compensation in one kernel (ActuatorSet.command_into, called here directly)
         if self.compensate:
             lim = self._limited
             if lim.compiled:
-                lim.command_into(np.asarray(tau, float), self._Tt_k, self._command)
+                try:  # the loop's float64 array as it is; anything else converted
+                    COMMANDS._resolved(tau, self._Tt_k, lim.table, self._command)
+                except TypeError:
+                    COMMANDS._resolved(np.asarray(tau, float), self._Tt_k, lim.table, self._command)
                 self.motors.write(self._command)
             else:
                 out = [0.0] * 4

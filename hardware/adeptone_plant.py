@@ -31,7 +31,7 @@ from functools import lru_cache
 import mujoco
 import numpy as np
 
-from .actuators import Actuator, ActuatorSet
+from .actuators import PRODUCED, Actuator, ActuatorSet
 from .mujoco_backend import MujocoRobot
 
 MOTORS = ("m1", "m2", "m3", "m4")
@@ -150,14 +150,19 @@ class AdeptOnePlant(MujocoRobot):
 
     def write(self, command) -> None:
         # through the fault, into MuJoCo's controls (ActuatorSet.produced_into: arrays to
-        # numba's kernel, lists to Python's)
-        if self.faults.compiled:
-            c = command if isinstance(command, np.ndarray) else np.array(command, float)
+        # numba's kernel, lists to Python's), then the step (``MujocoRobot.write``'s): both
+        # written out here, where the calls cost more than what they do
+        faults = self.faults
+        if faults.compiled:
+            c = command if type(command) is np.ndarray else np.array(command, float)
             self._command = c.tolist()
-            self.faults.produced_into(c, self._ctrl)
+            ctrl = self._ctrl
+            PRODUCED._resolved(c, faults.table, ctrl)
             for k in self._disabled:
-                self._ctrl[k] *= 0.0
-            self._advance()
+                ctrl[k] *= 0.0
+            m, d = self.mj_model, self.mj_data
+            mujoco.mj_step2(m, d)
+            mujoco.mj_step1(m, d)
             return
         c = command if type(command) is list else (
             command.tolist() if isinstance(command, np.ndarray) else [float(x) for x in command])

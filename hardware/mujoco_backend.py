@@ -243,9 +243,14 @@ class MujocoRobot(Robot):
     def read(self) -> RobotState:
         """State after mj_step1: fresh q, dq; wrench one tick late (see module doc).
 
-        Returned arrays are new each tick (callers may keep them)."""
-        return RobotState(self.mj_data.time, self._pos.copy(), self._vel.copy(),
-                          self._environment_wrench())
+        Returned arrays are new each tick (callers may keep them). The wrench's kernel
+        compiled is called here, not through ``_environment_wrench``: a call fewer."""
+        if WRENCH.compiled:
+            w = np.empty(6)
+            WRENCH._resolved(self._ft, self._site_R, self._tare_k, w)
+        else:
+            w = self._environment_wrench()
+        return RobotState(self.mj_data.time, self._pos.copy(), self._vel.copy(), w)
 
     def write(self, tau) -> None:
         """Command joint efforts for one period and advance physics by dt.
@@ -254,12 +259,9 @@ class MujocoRobot(Robot):
         job). Then mj_step1 so the next ``read`` is fresh.
         """
         self._ctrl[:] = tau
-        self._advance()
-
-    def _advance(self) -> None:
-        """Advance physics by dt under the controls as they are set (``write``'s second half)."""
-        mujoco.mj_step2(self.mj_model, self.mj_data)
-        mujoco.mj_step1(self.mj_model, self.mj_data)
+        m, d = self.mj_model, self.mj_data
+        mujoco.mj_step2(m, d)
+        mujoco.mj_step1(m, d)
 
     def close(self) -> None:
         if not self._closed:
