@@ -61,6 +61,7 @@ class WrenchObserver:
         if self._compiled:
             self._par, self._st = np.array(par), np.zeros((3, n))
             self._a, self._w = np.zeros((n, n)), np.zeros(n)
+            self._rows = (self._st[0], self._st[1])   # ∫ and r, the views taken once
         else:
             self._par, self._st = par, [[0.0] * n for _ in range(3)]
             self._a, self._w = [[0.0] * n for _ in range(n)], [0.0] * n
@@ -103,8 +104,11 @@ class WrenchObserver:
             self.p0 = np.array(st[2], float)
         self._step(c, ratio, g, p, ctq, dq, J if J is not None else st, self._par, st, self._a, self._w,
                    J is not None)
-        self.integral = st[0]
-        self.r = st[1].copy() if self._compiled else np.array(st[1], float)
+        if self._compiled:
+            self.integral, r = self._rows
+            self.r = r.copy()
+        else:
+            self.integral, self.r = st[0], np.array(st[1], float)
 
 
 def observer_step(c, ratio, g, p, ctq, dq, J, par, st, a, w, wrench):
