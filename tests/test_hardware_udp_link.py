@@ -285,7 +285,8 @@ def test_a_short_loopback_run_is_the_in_process_run_when_no_period_is_missed():
     this checks protocol, servo rules and adapter over a real socket without depending
     on this shared machine's scheduling; keeping 1 kHz is bench/udp_link.py's question
     (a version of this test on the wall clock missed periods in 8 tries out of 8 in a
-    full CI run)."""
+    full CI run). The servo's plant runs its kernels as Python, the reference's compiled:
+    the same numbers, so the same run."""
     import json
 
     from chamfer.automata import load_task
@@ -293,7 +294,7 @@ def test_a_short_loopback_run_is_the_in_process_run_when_no_period_is_missed():
 
     task = load_task(TASK)
     reference = Run(task, robot="adeptone", max_time=0.3).execute()
-    p, link = start_emulator("--lockstep")
+    p, link = start_emulator("--lockstep", compiled=False)
     # silent periods mean nothing without a clock: only a dead servo loses the link
     # the servo process loads its model first: on a loaded machine that outlasts 10 s
     run = Run(task, robot="adeptone", link=link + "?missed=1000&timeout=120", max_time=0.3)
