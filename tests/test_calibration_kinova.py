@@ -106,3 +106,26 @@ def test_calibrate_writes_to_the_user_data_dir_not_the_package(calibrated, user_
     assert [p.name for p in user_data.calibration.iterdir()] == ["kinova_calibration.yaml"]
     r = chamfer("calibrate", "--out", package_root() / "scenes", cwd=tmp_path)
     assert r.returncode == 2 and "read-only" in r.stderr
+
+
+def test_the_servos_plain_float_pid_is_its_array_form_to_the_bit():
+    """JointServo.current works per joint on plain floats (160k ticks a calibration): the
+    same numbers as ratio * (kp e + kd (dq_ref - dq) + ki integral + g(q)) on arrays."""
+    import pinocchio as pin
+
+    from chamfer.hardware.calibration import JointServo
+    from chamfer.hardware.kinova_calibration import RATIO_GUESS
+
+    model, _ = kinova_model()
+    servo, data = JointServo(model, RATIO_GUESS, 0.001), model.createData()
+    rng = np.random.default_rng(4)
+    integral = np.zeros(6)
+    for _ in range(50):
+        q, dq, q_ref, dq_ref = (rng.normal(0.0, 1.0, 6) for _ in range(4))
+        got = servo.current(q, dq, q_ref.tolist(), dq_ref.tolist())
+        e = q_ref - q
+        integral += e * servo.dt
+        tau = servo.kp * e + servo.kd * (dq_ref - dq) + servo.ki * integral
+        tau += pin.computeGeneralizedGravity(model, data, q)
+        assert np.array(got).tobytes() == (servo.ratio * tau).tobytes()
+    assert servo.integral.tobytes() == integral.tobytes()

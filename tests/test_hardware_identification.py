@@ -91,3 +91,44 @@ def test_identify_writes_to_the_user_data_dir_not_the_package(shipped_arm, user_
     assert r.returncode == 0, r.stderr
     assert user_data.package_unchanged()
     assert sorted(p.name for p in user_data.calibration.iterdir()) == ["adeptone.yaml", "adeptone_actuators.yaml"]
+
+
+def test_the_rigs_plain_float_pull_is_its_array_form_to_the_bit():
+    """DragRig.apply (its target, then ``pull`` on plain floats) writes the wrench of the
+    spring-damper on 3-vectors, to the bit, on moving states of the arm: the tool pulled
+    towards the target pose, the force's moment about the body's centre of mass."""
+    import mujoco
+    import pinocchio as pin
+
+    from chamfer import jit
+    from chamfer.hardware import make_adeptone
+    from chamfer.hardware.identification import DragRig
+    from chamfer.identify import POSE
+    from chamfer.scenes import build_scene
+    from chamfer.scenes.display import without_meshes
+
+    with without_meshes(), jit.plain():   # the rig's arithmetic is what is checked
+        robot = make_adeptone(build_scene("peg_in_hole", {}, 0, (0.55, 0.25, 0.40)), POSE)
+    rig, plant = DragRig(robot), robot.motors
+    m, d = rig.m, rig.d
+    rng = np.random.default_rng(3)
+    q0 = plant._qpos.copy()    # joints (the robot built inside plain() is not read outside)
+    for _ in range(20):
+        plant._qpos[:] = q0 + rng.normal(0.0, 0.01, 4)
+        plant._qvel[:] = rng.normal(0.0, 0.2, 4)
+        mujoco.mj_forward(m, d)
+        target_q, target_dq = q0 + rng.normal(0.0, 0.01, 4), rng.normal(0.0, 0.1, 4)
+        rig.apply(target_q, target_dq)
+        p_t = robot.kinematics.forward(target_q)
+        J = pin.computeFrameJacobian(robot.model, robot.model.createData(), target_q, robot.tool_frame,
+                                     pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        v_t = J[[0, 1, 2, 5]] @ target_dq
+        p, R = d.site_xpos[rig.site], d.site_xmat[rig.site].reshape(3, 3)
+        vel = np.zeros(6)
+        mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_SITE, rig.flange, vel, 0)
+        f = rig.k * (p_t[:3] - p) + rig.dl * (v_t[:3] - vel[3:])
+        tz = rig.kr * math.remainder(p_t[3] - math.atan2(R[1, 0], R[0, 0]), 2 * math.pi) + rig.dr * (v_t[3] - vel[2])
+        rx, ry, rz = (p - d.xipos[rig.body]).tolist()
+        fx, fy, fz = f.tolist()
+        want = np.array([fx, fy, fz, ry * fz - rz * fy, rz * fx - rx * fz, (rx * fy - ry * fx) + tz])
+        assert d.xfrc_applied[rig.body].tobytes() == want.tobytes()
