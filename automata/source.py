@@ -174,75 +174,145 @@ def parse_yaml(text: str, file: str):
 
 
 _BREAK = re.compile("\r\n|[\r\n\x85\u2028\u2029]")   # the line breaks YAML counts
-_DIFFER = re.compile("[\t!]")   # where libyaml and the pure-Python parser read apart
+_DIFFER = re.compile(r"[\t!?]|:[,\[\]{}]")   # where libyaml and the pure-Python parser read apart
 
 
-def _restart_line(text: str, limit: int) -> int:
-    """The line of the last top-level key (at column 0 of the root block mapping, no
-    directive or ``---`` above it, no anchor or alias before it, at most line ``limit``)
-    that libyaml reads before its error; 0 if there is none. The pure-Python parser's
-    state there is the same whatever came before: the root mapping, awaiting its next
-    key."""
+_ENTRY = re.compile(" *- +")   # a line's text before the node of its block sequence entry
+_START = (yaml.MappingStartEvent, yaml.SequenceStartEvent)
+_END = (yaml.MappingEndEvent, yaml.SequenceEndEvent)
+
+
+def _restart(text: str, limit: int):
+    """Where the pure-Python parser can start reading: the last block-mapping key first on
+    its line (at most line ``limit``) that libyaml reads before its error, with the block
+    entries that enclose it, as ``(line, [(line, column, "k:" or "-"), ...])``; ``(0, [])``
+    if there is none. Those entries alone above the key put that parser where it was at
+    the key: inside the same block collections at the same indents, the key's mapping
+    open (task files nest states, transitions and scenarios so). None from a directive or
+    ``---``, a root that is not a mapping, inside a flow collection, or past an anchor,
+    an alias or a complex key."""
     loader = _BASE(text)
-    line, depth, want_key = 0, 0, False
+    best: tuple[int, list] = (0, [])
+    # the block collections open: [is a mapping, awaits a key, its current entry]
+    stack: list[list] = []
+    flow = 0   # flow collections open (no restart inside one)
     try:
         while True:
             ev = loader.get_event()
-            if ev is None or isinstance(ev, yaml.StreamEndEvent):
-                return line
-            if isinstance(ev, yaml.AliasEvent) or getattr(ev, "anchor", None) is not None:
-                return line
-            if isinstance(ev, yaml.DocumentStartEvent):
+            kind = type(ev)
+            if kind is yaml.StreamEndEvent:
+                return best
+            if kind is yaml.AliasEvent or getattr(ev, "anchor", None) is not None:
+                return best
+            if kind is yaml.DocumentStartEvent:
                 if ev.explicit:
-                    return 0
-            elif isinstance(ev, yaml.CollectionStartEvent):
-                if depth == 0 and not isinstance(ev, yaml.MappingStartEvent):
-                    return 0
-                if depth == 1 and want_key:
-                    return line   # a collection as a key
-                depth += 1
-                want_key = depth == 1
-            elif isinstance(ev, yaml.CollectionEndEvent):
-                depth -= 1
-                if depth == 0:
-                    return line
-                if depth == 1:
-                    want_key = True
-            elif isinstance(ev, yaml.ScalarEvent):
-                if depth == 0:
-                    return 0
-                if depth == 1:
-                    if want_key and ev.start_mark.column == 0:
-                        if ev.start_mark.line > limit:
-                            return line
-                        line = ev.start_mark.line
-                    want_key = not want_key
+                    return 0, []
+                continue
+            if kind in _END:
+                if flow:
+                    flow -= 1
+                    continue
+                stack.pop()
+                if not stack:
+                    return best
+                continue
+            if kind is yaml.StreamStartEvent or kind is yaml.DocumentEndEvent:
+                continue
+            mark = ev.start_mark
+            if not stack:
+                if kind is not yaml.MappingStartEvent:
+                    return 0, []
+            elif mark.line > limit:
+                return best
+            elif flow:
+                pass
+            else:   # an item, a key or a value of the innermost block collection
+                top = stack[-1]
+                lead = text[mark.index - mark.column:mark.index]
+                if not top[0]:
+                    top[2] = (mark.line, lead.index("-"), "-") if _ENTRY.fullmatch(lead) else None
+                elif not top[1]:
+                    top[1] = True
+                elif kind is not yaml.ScalarEvent:
+                    return best   # a collection as a key
+                else:
+                    top[1] = False
+                    top[2] = (mark.line, mark.column, "k:")
+                    if not lead.strip(" "):
+                        chain = [o[2] for o in stack[:-1]]
+                    elif _ENTRY.fullmatch(lead):   # a mapping's first key after its dash
+                        chain = [o[2] for o in stack[:-2]]
+                    else:
+                        top[2] = chain = None
+                    if chain is not None and None not in chain:
+                        best = (mark.line, chain)
+            if kind in _START:
+                if flow or ev.flow_style:
+                    flow += 1
+                else:
+                    stack.append([kind is yaml.MappingStartEvent, kind is yaml.MappingStartEvent, None])
     except yaml.MarkedYAMLError:
-        return line
+        return best
     finally:
         loader.dispose()
 
 
+class _Alias(Exception):
+    pass
+
+
+class _Reread(yaml.SafeLoader):
+    """The pure-Python parser and composer, only to find an error: no tags resolved, the
+    characters checked before (``_python_error_after``), an alias refused as read."""
+
+    def check_printable(self, data):
+        pass
+
+    def resolve(self, kind, value, implicit):
+        return ""
+
+    def compose_node(self, parent, index):
+        if self.check_event(yaml.events.AliasEvent):
+            raise _Alias(self.peek_event().start_mark)
+        return yaml.SafeLoader.compose_node(self, parent, index)
+
+
 def _python_error_after(text: str, file: str) -> None:
-    """Raise the pure-Python parser's error if it lies past ``_restart_line``: that
-    parser reads the text from there, the lines above blank (so marks keep their line
-    and column). Return if the restart finds none; the caller then reads it all.
-    The two parsers differ on a tab (libyaml reads it as a blank where the other refuses
-    it) and on a tag (libyaml ends it at a flow indicator): the restart is at or above
-    the first line with either."""
+    """Raise the pure-Python parser's error if it lies past ``_restart``'s key: that parser
+    reads the text from there, above it one line for each line of the entries that
+    enclose the key (marks are then put back at their lines). Return if the restart finds
+    none; the caller then reads it all. The two parsers differ on a tab (libyaml reads it
+    as a blank where the other refuses it) and on a tag (libyaml ends it at a flow
+    indicator): the restart is at or above the first line with either."""
     yaml.reader.Reader(text)  # a character it refuses anywhere is refused first, as before
     differ = _DIFFER.search(text)
-    start = _restart_line(text, len(_BREAK.findall(text, 0, differ.start())) if differ else len(text))
+    start, chain = _restart(text, len(_BREAK.findall(text, 0, differ.start())) if differ else len(text))
     if start == 0:
         return
-    breaks = _BREAK.finditer(text)
+    rows: dict[int, str] = {}
+    for row, column, symbol in chain:
+        rows[row] = rows.get(row, "").ljust(column) + symbol
+    lines = list(rows)
+    brk = _BREAK.finditer(text)
     for _ in range(start):
-        end = next(breaks).end()
-    loader = _make_loader(file, yaml.SafeLoader, text)("\n" * start + text[end:])
+        end = next(brk).end()
+
+    def line(n: int) -> int:   # a line of the text read -> of the task file
+        return lines[n] if n < len(lines) else n - len(lines) + start
+
+    loader = _Reread("".join(r + "\n" for r in rows.values()) + text[end:])
     try:
         loader.get_single_node()
+    except _Alias as e:
+        (m,) = e.args
+        raise TaskError(file, line(m.line) + 1, m.column + 1,
+                        "YAML aliases (*name) are not allowed in task files") from None
     except yaml.MarkedYAMLError as e:
-        if e.problem_mark is not None and e.problem_mark.line >= start:
+        if e.problem_mark is not None and e.problem_mark.line >= len(lines):
+            for name in ("context_mark", "problem_mark"):
+                m = getattr(e, name)
+                if m is not None:
+                    setattr(e, name, yaml.Mark(m.name, m.index, line(m.line), m.column, None, None))
             raise
     finally:
         loader.dispose()

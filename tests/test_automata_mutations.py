@@ -115,25 +115,46 @@ def _full_python_error(text: str) -> str:
     return f"m.yaml:{m.line + 1}:{m.column + 1}: YAML syntax error: " + " ".join(filter(None, [e.context, e.problem]))
 
 
-def test_a_yaml_error_read_from_the_last_top_level_key_is_the_whole_texts():
+def test_a_yaml_error_read_from_the_last_key_libyaml_read_is_the_whole_texts():
+    import yaml
+
     from chamfer.automata import source
 
     head = "name: a\nrobot: adeptone\nstates:\n  s: {final: true}\n"
     bad = "scenarios:\n  - {seed: 1\n    x: 2\n"
+    deep = "scenarios:\n  - name: n\n    expect:\n      outcome: accept\n      visited: [a\n        b: 1\n"
     texts = {"after a top-level key": head + bad,
              "a tab above it (libyaml reads it as a blank)": head.replace("a\n", "a\t\n", 1) + bad,
              "a tag above it (libyaml ends it at a flow indicator)":
                  head.replace("{final: true}", "{final: !!str, y: 1}") + bad,
              "an anchor above it": head.replace("adeptone", "&r adeptone") + bad,
              "an explicit document": "---\n" + head + bad,
-             "a complex key above it": "? [a]\n: 1\n" + head + bad}
+             "a complex key above it": "? [a]\n: 1\n" + head + bad,
+             "after a nested key": head + deep,
+             "a dash and a key on one line": head + deep.replace("n\n    expect", "n\n  - expect"),
+             "an item not on its dash's line": head + deep.replace("- name", "-\n    name"),
+             "an alias after the key": head + deep.replace("[a", "[*a")}
     for why, text in texts.items():
         with pytest.raises(TaskError) as e:
             source.parse_yaml(text, "m.yaml")
-        assert str(e.value) == _full_python_error(text), why
-    # where it restarts: the last top-level key libyaml read, above any tab or tag
-    restart = {why: source._restart_line(text, 99) for why, text in texts.items()}
-    assert restart == {"after a top-level key": 4, "a tab above it (libyaml reads it as a blank)": 4,
-                       "a tag above it (libyaml ends it at a flow indicator)": 4,
-                       "an anchor above it": 1, "an explicit document": 0, "a complex key above it": 0}
-    assert source._restart_line(head + bad, 1) == 1
+        if why == "an alias after the key":   # refused as read, where it is
+            with pytest.raises(TaskError) as whole:
+                source._parse(text, "m.yaml", yaml.SafeLoader)
+            assert str(e.value) == str(whole.value) == \
+                "m.yaml:9:17: YAML aliases (*name) are not allowed in task files"
+        else:
+            assert str(e.value) == _full_python_error(text), why
+    # where it restarts: the last key first on its line libyaml read, above any tab or tag,
+    # and the keys and dashes of the block collections that enclose it
+    restart = {why: source._restart(text, 99) for why, text in texts.items()}
+    below = [(4, 0, "k:"), (5, 2, "-"), (6, 4, "k:")]
+    assert restart == {"after a top-level key": (4, []), "a tab above it (libyaml reads it as a blank)": (4, []),
+                       "a tag above it (libyaml ends it at a flow indicator)": (4, []),
+                       "an anchor above it": (1, []), "an explicit document": (0, []),
+                       "a complex key above it": (0, []),
+                       "after a nested key": (8, below), "an alias after the key": (8, below),
+                       "a dash and a key on one line": (8, [(4, 0, "k:"), (6, 2, "-"), (6, 4, "k:")]),
+                       "an item not on its dash's line": (4, [])}
+    assert source._restart(head + bad, 1) == (1, [])
+    assert source._restart(head + deep, 7) == (7, below)
+    assert source._restart(head + deep, 6) == (6, below[:2])
