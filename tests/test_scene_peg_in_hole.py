@@ -12,7 +12,7 @@ from chamfer.hardware import make_adeptone
 from chamfer.scenes import FIXTURES, PreflightError, build_scene
 from chamfer.scenes import preflight
 from chamfer.scenes.geometry import holed_plate
-from chamfer.scenes.peg_in_hole import PegInHole, check_hole
+from chamfer.scenes.peg_in_hole import DEFAULTS, PegInHole, check_hole
 from contact_probe import deepest_contact
 
 ORIGIN = (0.55, 0.25, 0.40)
@@ -125,8 +125,13 @@ def test_the_flat_peg_over_the_holes_wedges_meets_the_plate_where_it_is(scene):
     Gen3 Lite held it at 6.722 s of seed 800. At MuJoCo's default ccd tolerance the
     cylinder-box test reports a 5.0 mm sideways penetration of a wedge (the throw of
     joint 6 to 16 rad/s in one step); at the fixture's, contact at the plate's face."""
+    p = DEFAULTS  # the fixture's own plate and peg, as the scene builds them
+    boxes = holed_plate(p["plate_size"], p["plate_size"], p["plate_thickness"], (0.0, 0.0),
+                        p["hole_diameter"], int(p["segments"]))
+    m = scene.mj_model
+    assert [m.geom(f"plate_{k}").size.tolist() for k in range(len(boxes))] == [list(b.half) for b in boxes]
     deepest = deepest_contact(
-        holed_plate(0.26, 0.26, 0.011, (0.0, 0.0), 0.058, 24), 0.0255, 0.03,
+        boxes, 0.5 * p["peg_diameter"], 0.5 * p["peg_length"],
         [0.0035760628910512793, 0.026647563128916973, 0.030001565338470704,
          0.9999218852018136, 0.00014861990655327928, -8.049133849149622e-06, -0.012498053519896746])
     assert deepest(deepest.default) < -0.004            # MuJoCo's default: the false contact
