@@ -268,11 +268,31 @@ def test_change_by_a_positive_amount_fires_on_a_rise_of_it_only():
     "{signal: fz, above: 8 N, hysteresis: 7.9 N}",
     "{signal: fz, above: -2 N, hysteresis: 8 N}",      # re-arms below -10 N: the same sign
     "{signal: fz, above: depth * 1 N/mm, hysteresis: 80 N}",  # an expression: judged by no one
+    # thresholds under 1 in SI, and at zero: the re-arm level stays on the threshold's side
+    "{signal: fz, below: 0.5 N, hysteresis: 0.6 N}",   # re-arms above 1.1 N
+    "{signal: fz, below: 0 N, hysteresis: 0.1 N}",     # re-arms above 0.1 N
+    "{signal: fz, above: 0 N, hysteresis: 0.1 N}",     # re-arms below -0.1 N
+    "{signal: fz, below: -0.5 N, hysteresis: 0.49 N}",  # re-arms above -0.01 N, still pulling
+    "{signal: fz, above: 0.5 N, hysteresis: 0.49 N}",
 ])
 def test_a_hysteresis_that_keeps_the_re_arm_on_the_thresholds_side_is_accepted(spec):
     """Only a hysteresis carrying a force's, torque's, speed's or magnitude's re-arm level
     to zero or past it is refused (tests/test_automata_executor_refusals.py); these load."""
     make(spec)
+
+
+@pytest.mark.parametrize("signal,side,threshold,unit", [
+    ("fz", "below", -0.5, "N"), ("fz", "above", 0.5, "N"), ("tz", "below", -0.5, "N*m")])
+def test_a_hysteresis_of_exactly_a_small_thresholds_size_is_refused(signal, side, threshold, unit):
+    """Under 1 in SI the check is the same: a hysteresis equal to the threshold's size
+    carries the re-arm level to zero (refused, at the hysteresis); a hair less loads."""
+    size = abs(threshold)
+    spec = f"{{signal: {signal}, {side}: {threshold} {unit}, hysteresis: {size} {unit}}}"
+    col = 6 + spec.index("hysteresis: ") + len("hysteresis: ")  # the spec starts at column 6
+    with pytest.raises(TaskError, match=re.escape(f"t.yaml:9:{col}: detector 'd' hysteresis {size} {unit} is not "
+                                                  f"smaller than its threshold {side} {threshold} {unit}: ")):
+        make(spec)
+    make(f"{{signal: {signal}, {side}: {threshold} {unit}, hysteresis: {size - 0.001} {unit}}}")
 
 
 def test_a_hysteresis_of_zero_is_no_hysteresis():
