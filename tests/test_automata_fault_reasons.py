@@ -68,3 +68,23 @@ def test_a_run_time_fault_names_the_state_it_arose_in(case):
     for i, fz in enumerate((9.0, 0.0, 9.0)):  # contact, then (re-armed) contact again
         ex.tick(stage.update(0.001 * (i + 1), pose, np.zeros(4), [0.0, 0.0, fz, 0.0, 0.0, 0.0]), pose)
     assert ex.state == "fault" and ex.events[-1].reason == reason
+
+
+@pytest.mark.parametrize("sect,value", [("stiffness", "z0 / depth * 2000 N/m"),
+                                        ("damping", "z0 / depth * 600 N*s/m"),
+                                        ("max_spring_force", "z0 / depth * 20 N")])
+def test_a_gain_expression_of_exactly_zero_on_entry_faults_and_holds_on_positive_gains(sect, value):
+    """``z0 / depth * 2000 N/m`` is 0 N/m when ``search`` is entered (z0 = 0 mm): a spring of
+    zero holds no position, a cap of zero pulls with none (docs/robots.md: a gain not
+    finite and positive faults the run). The run faults with the state, axis and value in its reason, and the behaviour
+    the motors get next is the fault state's hold on the controller's positive gains,
+    never the zero."""
+    states = ("  wait:\n    transitions:\n      - {on: contact, to: search}\n"
+              f"  search:\n    behaviour: {{skill: hold, {sect}: {{z: '{value}'}}}}\n")
+    ex = Executor(compile_task(load_task_text(MINIMAL.replace(WAIT, states), "t.yaml")), AXES)
+    pose = np.array([0.0, 0.0, 0.02, 0.0])
+    stage = SignalStage(AXES)
+    ex.start(stage.update(0.0, pose, np.zeros(4), [0.0] * 6), pose)
+    b = ex.tick(stage.update(0.001, pose, np.zeros(4), [0.0, 0.0, 9.0, 0.0, 0.0, 0.0]), pose)
+    assert ex.state == "fault" and ex.events[-1].reason == f"state 'search': z {sect} = 0.0, not a finite positive value"
+    assert b.stiffness.tolist() == [2000, 2000, 2000, 20] and b.damping.tolist() == [300, 300, 600, 2]
