@@ -41,7 +41,9 @@ from __future__ import annotations
 
 import ast
 
+from .context import show, suggest
 from .detector_base import EPS, Detector, Held, Signal, hold_time, lowpass, quantity_expr
+from .source import MList
 
 # signals whose zero is physical (no contact, at rest): a threshold on one re-arms on
 # the threshold's side of zero; a length's or an angle's zero is the frame's, any band fits
@@ -293,19 +295,22 @@ class _Combination(Detector):
 
     @classmethod
     def parse(cls, name, spec, ctx):
-        items = spec[cls.marker]
-        seq = ctx.sequence(items, ctx.val_loc(spec, cls.marker))
+        seq, where = spec[cls.marker], ctx.val_loc(spec, cls.marker)
+        if not isinstance(seq, MList):  # a name, a number, a mapping: not the list it combines
+            raise where.error(f"detector {name!r}: '{cls.marker}' must be a list of two or more "
+                              f"detectors ([a, b]), got {show(seq)}")
         if len(seq) < 2:
-            raise ctx.val_loc(spec, cls.marker).error(f"detector {name!r}: '{cls.marker}' needs two or more detectors")
+            raise where.error(f"detector {name!r}: '{cls.marker}' needs two or more detectors")
         parts = []
         for i, sub in enumerate(seq):
             if sub == name:
                 raise seq.locs[i].error(f"detector {name!r} cannot combine itself")
             if not isinstance(sub, str) or sub not in ctx.detectors:
-                from .context import suggest
                 known = list(ctx.detectors)
                 raise seq.locs[i].error(f"detector {name!r}: unknown detector {sub!r} in "
                                         f"'{cls.marker}'{suggest(sub, known)}")
+            if sub in seq[:i]:  # a detector combined with itself says nothing more: a slip
+                raise seq.locs[i].error(f"detector {name!r} names {sub!r} twice in '{cls.marker}'")
             spec_ = ctx.detectors[sub]
             if REGISTRY[spec_.kind].combination:
                 raise seq.locs[i].error(f"detector {name!r}: combinations cannot nest ({sub!r} is one)")

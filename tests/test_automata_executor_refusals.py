@@ -104,6 +104,22 @@ CASES |= {  # each remaining refusal of states.py and detectors.py, placed and w
     "combination_of_one": (
         DETECTOR, DETECTOR + "\n  single: {any: [contact]}", "[contact]",
         "detector 'single': 'any' needs two or more detectors"),
+    # not a list: refused in its own words at the value, not read as a one-item list
+    "combination_of_a_name": (
+        DETECTOR, DETECTOR + "\n  single: {all: contact}", "contact}",
+        "detector 'single': 'all' must be a list of two or more detectors ([a, b]), got 'contact'"),
+    "combination_of_a_text_of_names": (
+        DETECTOR, DETECTOR + "\n  either: {any: 'contact, too_long'}", "'contact, too_long'",
+        "detector 'either': 'any' must be a list of two or more detectors ([a, b]), got 'contact, too_long'"),
+    "combination_of_a_mapping": (
+        DETECTOR, DETECTOR + "\n  either: {any: {contact: 1, too_long: 2}}", "{contact: 1",
+        "detector 'either': 'any' must be a list of two or more detectors ([a, b]), got a mapping"),
+    "combination_of_nothing": (
+        DETECTOR, DETECTOR + "\n  both: {all: null}", "null}",
+        "detector 'both': 'all' must be a list of two or more detectors ([a, b]), got None"),
+    "combination_naming_one_twice": (
+        DETECTOR, DETECTOR + "\n  both: {all: [contact, too_long, contact]}", "contact]",
+        "detector 'both' names 'contact' twice in 'all'"),
     "stall_of_a_length": (
         DETECTOR, DETECTOR + "\n  stuck: {stall: z, below: 1 mm, force: fz, above: 5 N}", "z, below: 1 mm,",
         "detector 'stuck': stall needs a speed (such as norm(vx, vy, vz)), got length"),
