@@ -148,8 +148,10 @@ def _params(ctx: Ctx, pm: MDict, specs: dict, owner: str, short: str, loc: Loc) 
             out[k] = pm[k]
             continue
         quantity = spec.quantity
-        if quantity == "axis_length":  # an angle on a rotational axis, a length on the others
-            quantity = axis_kind("length", str(pm["axis"] if "axis" in pm else specs["axis"].default))
+        if quantity.startswith("axis_"):  # on the skill's axis, written or its default:
+            # an angle (a torque) about a rotational one, a length (a force) along the others
+            axis = pm["axis"] if "axis" in pm else specs["axis"].default
+            quantity = (axis_kind(quantity[len("axis_"):], str(axis)),)
         out[k] = _param(ctx, pm, k, spec, quantity, f"{short} {k}")
     missing = [k for k, p in specs.items() if p.default is None and k not in pm]
     if missing:
@@ -157,7 +159,7 @@ def _params(ctx: Ctx, pm: MDict, specs: dict, owner: str, short: str, loc: Loc) 
     return out
 
 
-def _param(ctx: Ctx, pm: MDict, k: str, spec, quantity: str, what: str):
+def _param(ctx: Ctx, pm: MDict, k: str, spec, quantity: str | tuple, what: str):
     """A skill parameter: an axis name, a value with units, or an expression over the
     variables and signals (evaluated when the state is entered: ``x: (xmin + xmax) / 2``).
     A value known at load time is checked against the skill's declaration (``Param``:
@@ -172,7 +174,8 @@ def _param(ctx: Ctx, pm: MDict, k: str, spec, quantity: str, what: str):
         if v not in DIRECTIONS:
             raise ctx.val_loc(pm, k).error(f"{what}: {v!r} is not a direction ({', '.join(DIRECTIONS)})")
         return v
-    kinds = ("force", "torque") if quantity == "force" else (quantity,)
+    # a tuple: the one kind its axis gives; a plain force (a detector's): force or torque
+    kinds = quantity if isinstance(quantity, tuple) else ("force", "torque") if quantity == "force" else (quantity,)
     try:  # a plain value: the unit message names units ("expects m/s, got mm")
         value, kind = parse_value(v, kinds, what), parse_quantity(v).kind
     except WrongUnit as err:

@@ -64,9 +64,14 @@ def _table(*columns: str) -> list[str]:
 
 
 def _param_rows(params: dict) -> list[str]:
+    from chamfer.automata.units import ROTATIONAL
+
     rows = _table("parameter", "quantity", "default (SI)", "description")
     for name, p in params.items():
         quantity = " or ".join(getattr(p, "choices", ())) or getattr(p, "quantity", "") or ""
+        if quantity.startswith("axis_"):  # the kind follows the skill's axis (automata/states.py)
+            base = quantity[len("axis_"):]
+            quantity = f"{base}; {ROTATIONAL[base]} on rx, ry, rz"
         doc = getattr(p, "doc", "") or getattr(p, "description", "")
         sign = " > 0" if getattr(p, "positive", False) else " ≥ 0" if getattr(p, "nonnegative", False) else ""
         rows.append(f"| `{name}` | {_cell(quantity + sign)} | {_with_unit(getattr(p, 'default', None), quantity)} "

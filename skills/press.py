@@ -15,7 +15,7 @@ class Press(Skill):
     name = "press"
     params = {
         "axis": Param("axis", "z", "task axis to push along"),
-        "force": Param("force", None, "signed force (or torque) along the axis"),
+        "force": Param("axis_force", None, "signed force along x, y, z; a torque about rx, ry, rz"),
     }
 
     def attractor(self):

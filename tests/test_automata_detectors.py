@@ -185,6 +185,9 @@ def test_a_declared_kind_takes_its_keys_from_params(band):
         make("{band: fz, at: 2 N, within: 2 mm}")
     with pytest.raises(TaskError, match=r"^t.yaml:9:34: detector 'd' within must be positive, got '-2 N'$"):
         make("{band: fz, at: 2 N, within: -2 N}")
+    # a declared force (no axis to follow) is a force or a torque, as an expression too
+    with pytest.raises(TaskError, match=r"^t.yaml:9:21: detector 'd' at expects force or torque, got length$"):
+        make("{band: fz, at: depth, within: 2 N}")
 
 
 def test_a_declared_kinds_filter_restarts_on_entry(band):

@@ -404,6 +404,16 @@ def test_a_wiggle_on_a_linear_axis_takes_a_length():
     assert b.attractor == pytest.approx(pose + [0.002, 0, 0, 0], abs=1e-9)
 
 
+def test_a_wiggle_without_an_axis_turns_about_its_default_rz_in_radians():
+    """wiggle's axis left to its default, rz: the amplitude is an angle (2 deg, read in
+    rad), added on rz only, 2 deg at the quarter period."""
+    ex = _minimal(("  wait:\n", "  wait:\n    behaviour: {skill: hold, wiggle: {amplitude: 2 deg, frequency: 5 Hz}}\n"))
+    pose = np.array([0.01, 0.0, 0.02, 0.1])
+    ex.start(_signals(0.0, pose), pose)
+    b = ex.tick(_signals(0.05, pose), pose)
+    assert b.attractor == pytest.approx(pose + [0, 0, 0, math.radians(2)], abs=1e-12)
+
+
 def test_a_press_on_the_rotational_axis_takes_a_torque():
     """press's force on rz is a torque (N*m), the force setpoint on rz alone."""
     ex = _minimal(("  wait:\n", "  wait:\n    behaviour: {skill: press, params: {axis: rz, force: 0.5 N*m}}\n"))

@@ -134,6 +134,25 @@ CASES |= {  # each remaining refusal of states.py and detectors.py, placed and w
         "detector 'rise': 'to' must be above 'rises_from'"),
 }
 
+# a skill parameter whose kind follows the skill's axis, the axis written or its default
+CASES |= {
+    "press_force_a_torque_along_the_default_z": (
+        APPROACH, "behaviour: {skill: press, params: {force: -1.5 N*m}}", "-1.5 N*m",
+        "press force expects N, got N*m"),
+    "press_force_a_force_about_rz": (
+        APPROACH, "behaviour: {skill: press, params: {axis: rz, force: -15 N}}", "-15 N}",
+        "press force expects N*m, got N"),
+    "press_force_expression_a_force_about_rz": (
+        APPROACH, "behaviour: {skill: press, params: {axis: rz, force: '-15 N * depth / depth'}}", "'-15 N",
+        "press force expects torque, got force"),
+    "wiggle_amplitude_a_length_about_the_default_rz": (
+        APPROACH, APPROACH[:-1] + ", wiggle: {amplitude: 2 mm, frequency: 5 Hz}}", "2 mm",
+        "wiggle amplitude expects rad, got mm"),
+    "wiggle_amplitude_an_angle_along_x": (
+        APPROACH, APPROACH[:-1] + ", wiggle: {axis: x, amplitude: 2 deg, frequency: 5 Hz}}", "2 deg",
+        "wiggle amplitude expects m, got deg"),
+}
+
 KEYS = "(allowed: use, skill, params, force, stiffness, damping, max_spring_force, wiggle)"
 
 CASES |= {

@@ -689,7 +689,7 @@ CASES |= {
 
 def test_a_parameter_given_as_an_expression_of_another_quantity(tmp_path):
     path = edited(tmp_path, "force: -20 N}}", "force: depth}}")
-    assert refusal(path) == f"{place(path, 'depth}}')}: press force expects force or torque, got length"
+    assert refusal(path) == f"{place(path, 'depth}}')}: press force expects force, got length"  # along z
 
 
 def test_a_law_parameter_is_placed_at_its_key(tmp_path):

@@ -299,7 +299,7 @@ def test_no_guard_overlaps_everything():
 
 # -- skills: the attractor's velocity is its position's derivative ------------------
 
-_VALUES = {"length": 0.01, "angle": 0.4, "force": 10.0, "speed": 0.01, "angular_speed": 0.5,
+_VALUES = {"length": 0.01, "angle": 0.4, "force": 10.0, "axis_force": 10.0, "speed": 0.01, "angular_speed": 0.5,
            "number": 2.0, "time": 1.0, "direction": "+x", "axis": "z"}
 
 
