@@ -32,6 +32,10 @@ Kinds (the task-file form, SI after loading):
   timeout    {after: 20 s}: the state that uses it has been active that long.
   all / any  {all: [contact, slow]}: the named detectors' conditions hold together
              (all) or one of them does (any); fires when the combination turns true.
+             An edge is a moment (004 §5.5.2: the event is the force's transition),
+             on for the one tick it fires: ``all: [drop, deep]`` is the drop while the
+             peg is deep; the others are on while their condition holds (a timeout
+             from its time on).
 
 ``lowpass:`` (a cutoff frequency) on threshold, edge, change and stall filters the
 signal with a first-order low-pass before the test; the filter restarts on state entry.
@@ -162,6 +166,9 @@ class Edge(Held):
     def update(self, env):
         s = self.read(env)
         if not self.armed:
+            # an edge is a moment (004 §5.5.2: the force's transition is the event): its
+            # level, what all/any read, is on only on the tick it fires
+            self.on = False
             if s > self.frm(env) if self.falls else s < self.frm(env):
                 # a new edge (thesis 5.5.2: found hole is the force's fall from contact to zero):
                 # its hold starts afresh, or a fall on the very next tick finds it still fired

@@ -135,6 +135,45 @@ def test_all_and_any_combine_levels():
     assert either.update(env(0, fz=9))
 
 
+EDGE_AND_DEPTH = "  drop: {edge: fz, falls_from: 15 N, to: 3 N}\n  deep: {signal: z0 - z, above: depth}\n"
+
+
+def test_an_edge_is_on_only_on_the_tick_it_fires():
+    """004 §5.5.2's found hole is the force's fall, a moment: the edge's level is on the
+    tick it fires and off after it, while the force stays low or comes back between
+    ``to`` and ``falls_from``; on again only at the next edge."""
+    d = make("{edge: fz, falls_from: 15 N, to: 3 N}")
+    d.reset(env(0, fz=0))
+    levels = []
+    for i, f in enumerate([20, 1, 1, 8, 1, 20, 1]):
+        d.update(env(i * 1e-3, fz=f))
+        levels.append(d.on)
+    assert levels == [False, True, False, False, False, False, True]
+
+
+def test_any_of_an_edge_fires_again_on_its_other_detector_after_the_edges_tick():
+    """``any: [drop, deep]`` fires on the drop; the force then back at 8 N (between 3 N
+    and 15 N) leaves the edge off, so the peg sinking past ``depth`` later is a second
+    event (before, the edge's level stayed on and hid it)."""
+    either = make("{any: [drop, deep]}", EDGE_AND_DEPTH)
+    either.reset(env(0, fz=0))
+    fired = [either.update(env(i * 1e-3, fz=f, z0=0.01, z=z))
+             for i, (f, z) in enumerate([(20, 0.01), (1, 0.01), (8, 0.01), (8, 0.01), (8, 0.0)])]
+    assert fired == [False, True, False, False, True]
+
+
+def test_all_of_an_edge_is_the_edge_while_the_other_holds():
+    """``all: [drop, deep]``: the drop while the peg is deep fires; the peg sinking past
+    ``depth`` after the drop, the force still low, is not the drop."""
+    both = make("{all: [drop, deep]}", EDGE_AND_DEPTH)
+    both.reset(env(0, fz=0))
+    seq = [(20, 0.0), (1, 0.0), (1, 0.0)]  # deep already: the drop fires it, once
+    assert [both.update(env(i * 1e-3, fz=f, z0=0.01, z=z)) for i, (f, z) in enumerate(seq)] == [False, True, False]
+    both.reset(env(0, fz=0))
+    seq = [(20, 0.01), (1, 0.01), (1, 0.0), (1, 0.0)]  # deep only after the drop: no event
+    assert not any(both.update(env(i * 1e-3, fz=f, z0=0.01, z=z)) for i, (f, z) in enumerate(seq))
+
+
 @pytest.mark.parametrize("spec,match", [
     ("{all: [d]}", "needs two or more"),
     ("{all: [contact, nope]}", "unknown detector 'nope'"),
