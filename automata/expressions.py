@@ -497,6 +497,25 @@ def compile_expr(text, names: dict[str, str | None]) -> Expr:
     return Expr(text, fn, frozenset(c.used), kind, const, _Unsubstituted(consts).visit(tree.body))
 
 
+def conjuncts(e: Expr, names: dict[str, str | None]) -> list[Expr]:
+    """The operands of ``e``'s top-level ``and`` (nested ones flattened), each compiled on
+    its own over ``names``, or ``[e]`` when it is none: a guard judged part by part (the
+    feasibility check knows some of the names a guard reads, not all)."""
+    if not isinstance(e.text, str):
+        return [e]
+    src, consts, _ = _substitute_units(e.text)
+    todo, out = [ast.parse(src.strip(), mode="eval").body], []
+    while todo:
+        node = todo.pop(0)
+        if isinstance(node, ast.BoolOp) and isinstance(node.op, ast.And):
+            todo[:0] = node.values
+            continue
+        c = _Compiler(names, consts)
+        fn, const, kind = c.visit(node)
+        out.append(Expr(ast.unparse(_Unsubstituted(consts).visit(node)), fn, frozenset(c.used), kind, const))
+    return out
+
+
 class _Unsubstituted(ast.NodeTransformer):
     """Put the unit constants back as numbers, for analyses that read the tree."""
 
@@ -537,5 +556,5 @@ def compile_assignment(text, variables: dict[str, str | None], names: dict[str, 
     return Assignment(text, target, expr, expr.names)
 
 
-__all__ = ["Expr", "Assignment", "compile_expr", "compile_assignment", "FUNCTIONS",
+__all__ = ["Expr", "Assignment", "compile_expr", "compile_assignment", "conjuncts", "FUNCTIONS",
            "MAX_EXPR_LEN", "LimitError", "kind_of_value", "kind_name"]

@@ -22,8 +22,10 @@ from typing import Callable
 import numpy as np
 import pinocchio as pin
 
+from chamfer.automata.expressions import conjuncts
 from chamfer.automata.robot_values import AXES as LINEAR, ROBOT_VALUES
 from chamfer.automata.schema import Loc
+from chamfer.automata.signals import signal_kinds
 from chamfer.skills import REGISTRY as SKILLS
 
 from .safety import Limits
@@ -211,6 +213,7 @@ class Demand:
     value: float
     loc: Loc | None
     what: str
+    guarded: bool = False  # asked only behind an ``if:`` the start pose cannot judge: a warning at most
 
 
 Params = Callable[[str], "float | None"]  # a parameter's value at the start pose, or None
@@ -307,11 +310,12 @@ class Finding:
 def task_demands(task, at: RobotAtPose) -> list[Demand]:
     """Every state's force setpoints and its skill's demands, its parameters evaluated
     with the variables' initial values, and again with each value an action gives a
-    variable that the check can know (``push = 200 N``). A parameter that reads a signal
-    (``heading: rz + key_turn``) is left out: where it points depends on where the run
-    has gone."""
+    variable that the check can know (``push = 200 N``, behind an ``if:`` too: ``_assigned``).
+    A parameter that reads a signal (``heading: rz + ...``) is left out: where it points
+    depends on where the run has gone."""
     env = _start_env(task, at)
-    alternatives = [({**env, a.target: v}, a.text.strip()) for a, v in _assigned(task, env)]
+    alternatives = [({**env, a.target: v}, a.text.strip() + (f" (if {guard})" if guard else ""), guard is not None)
+                    for a, v, guard in _assigned(task, env, at)]
     out = []
     for st in task.all_states().values():
         b = st.behaviour
@@ -325,30 +329,63 @@ def task_demands(task, at: RobotAtPose) -> list[Demand]:
         if fn is not None:
             base = fn(_evaluator(b, env), b)
             out.extend(base)
-            for alt, text in alternatives:  # what the same parameter asks after ``text``
-                out.extend(replace(d, what=f"with {text}, {d.what}")
+            for alt, text, guarded in alternatives:  # what the same parameter asks after ``text``
+                out.extend(replace(d, what=f"with {text}, {d.what}", guarded=guarded)
                            for d in fn(_evaluator(b, alt), b) if d not in base)
     return list(dict.fromkeys(out))
 
 
-def _assigned(task, env) -> list[tuple]:
-    """Each action (``entry:``, ``exit:``, an unguarded ``do:``) that gives a variable a
+def _assigned(task, env, at) -> list[tuple]:
+    """Each action (``entry:``, ``exit:``, a transition's ``do:``) that gives a variable a
     value the check can know: its right side reads only variables no action changes
     (``push = 200 N``), with that value where it differs from the one ``env`` starts
-    with. A guarded transition's value is the run's choice (the maze's half turn goes
-    the way the wrist has room): left out, like a parameter that reads a signal."""
+    with, and the text of the ``if:`` it waits behind where the start pose cannot judge
+    it (None where there is none, or the start pose makes it true). A guard false at the
+    start pose (``_guard``) leaves its value out: the maze's half turn goes the way the
+    wrist has room (``rz_room_up < rz_room_down``), not the other."""
     states = task.all_states().values()
-    actions = [a for st in states for a in st.entry + st.exit]
-    actions += [a for st in states for tr in st.transitions if tr.guard is None for a in tr.actions]
-    assigns = [a for a in actions if getattr(a, "expr", None) is not None]
-    fixed = env.keys() - {a.target for a in assigns} - {"@"}
+    actions = [(a, None) for st in states for a in st.entry + st.exit]
+    actions += [(a, tr.guard) for st in states for tr in st.transitions for a in tr.actions]
+    assigns = [(a, g) for a, g in actions if getattr(a, "expr", None) is not None]
+    fixed = env.keys() - {a.target for a, _ in assigns} - {"@"}
+    known = _known_at_start(env, fixed, at)
+    names = {**signal_kinds(task.axes), **task.variable_kinds}
     out = []
-    for a in assigns:
+    for a, guard in assigns:
         if a.expr.names <= fixed:
             v = _value(a.expr, env)
-            if v is not None and v != env.get(a.target):
-                out.append((a, v))
+            verdict = True if guard is None else _guard(guard, known, names)
+            if v is not None and v != env.get(a.target) and verdict is not False:
+                out.append((a, v, None if verdict else guard.text.strip()))
     return out
+
+
+def _known_at_start(env, fixed, at) -> dict:
+    """What a guard may read that the check knows at the start pose: the variables no
+    action changes, the pose and the wrist's room there (``rz_room_up``/``_down``), as
+    every parameter is judged there; not the forces and speeds of contact."""
+    known = {n: env[n] for n in fixed}
+    known.update(env["@"])
+    if "rz" in at.axes and hasattr(at, "rz_room"):
+        known["rz_room_up"], known["rz_room_down"] = at.rz_room(1).value, at.rz_room(-1).value
+    return known
+
+
+def _guard(guard, known: dict, names: dict) -> bool | None:
+    """A guard at the start pose: False where an operand of its top-level ``and`` that
+    reads only ``known`` names is false there, True where every operand is known and
+    true, None (the run decides) otherwise."""
+    verdict = True
+    for part in conjuncts(guard, names):
+        if not part.names <= known.keys():
+            verdict = None
+            continue
+        try:
+            if not part.fn(known):
+                return False
+        except (ArithmeticError, TypeError, ValueError):
+            verdict = None
+    return verdict
 
 
 def _start_env(task, at: RobotAtPose) -> dict:
@@ -411,6 +448,8 @@ def check(task, at: RobotAtPose) -> list[Finding]:
         found[(f.loc, f.message)] = f
     for d in task_demands(task, at):
         f = CHECKS[d.kind](d, at)
+        if f is not None and d.guarded and f.level == "error":
+            f = replace(f, level="warning")  # the run's guard may never let it be asked
         if f is not None:
             found.setdefault((d.loc, f.message), f)
     return sorted(found.values(), key=lambda f: (f.level != "error",))

@@ -452,3 +452,22 @@ def test_a_string_sum_may_reach_max_str_characters_and_no_more():
     assert len(_add("a" * (MAX_STR - 1), "b")) == MAX_STR
     with pytest.raises(LimitError, match=f"string longer than {MAX_STR} characters"):
         _add("a" * MAX_STR, "b")
+
+
+def test_a_guards_conjuncts_are_its_top_level_and_operands_each_compiled():
+    """``conjuncts`` (the feasibility check judges a guard part by part): the operands of
+    a top-level ``and``, nested ones flattened, each reading only its own names and
+    evaluating as it would inside the whole; an ``or``, a ``not`` or one comparison is
+    one part."""
+    from chamfer.automata.expressions import conjuncts
+
+    names = {"above": "str", "flipped": "bool", "z0": "length", "z": "length"}
+    e = compile_expr("above == 'DS' and (not flipped and z0 - z > 2 mm)", names)
+    parts = conjuncts(e, names)
+    assert [sorted(p.names) for p in parts] == [["above"], ["flipped"], ["z", "z0"]]
+    env = {"above": "DS", "flipped": True, "z0": 0.01, "z": 0.0075}
+    assert [p.fn(env) for p in parts] == [True, False, True] and e.fn(env) is False
+    for text in ("z0 < 1 mm or flipped", "not (flipped and z0 < 1 mm)", "z0 < 1 mm"):
+        (whole,) = conjuncts(compile_expr(text, names), names)
+        assert whole.names == compile_expr(text, names).names
+    assert conjuncts(compile_expr(True, names), names)[0].const is True

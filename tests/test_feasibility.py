@@ -281,11 +281,12 @@ def test_one_radius_too_large_is_one_located_line_naming_the_worst_direction(tmp
     assert CHECKS[d.kind](d, at) is None
 
 
-def test_a_value_an_action_gives_is_checked_and_a_guarded_one_is_the_runs(tmp_path):
+def test_a_value_an_action_gives_is_checked_and_a_guarded_one_under_its_guard(tmp_path):
     """``push = 200 N`` on entering the insert (or on the transition into it) is a value
     the press will ask: a demand at the press's line, named with the action. Behind an
-    ``if:`` the value is the run's choice, and ``push = push + 1 N`` reads a variable
-    the run changes: neither is guessed."""
+    ``if:`` the start pose cannot judge (``z0`` is the run's) it is asked too, named with
+    its guard and marked guarded (a warning at most, below); ``push = push + 1 N`` reads
+    a variable the run changes: not guessed."""
     text = PEG.replace("  depth: 9 mm", "  depth: 9 mm\n  push: 20 N")
     insert = INSERT.replace("-20 N", '"-push"')
     text = text.replace(INSERT, insert)
@@ -293,7 +294,8 @@ def test_a_value_an_action_gives_is_checked_and_a_guarded_one_is_the_runs(tmp_pa
 
     def presses(old, new):
         path, _ = variant(tmp_path, old, new, text)
-        return {(d.value, d.what, d.loc.line) for d in task_demands(load_task(path), _Room())
+        return {(d.value, d.what, d.loc.line) + ((True,) if d.guarded else ())
+                for d in task_demands(load_task(path), _Room())
                 if d.what.endswith("press force") and d.loc.line > 50}
 
     line = text[:text.index(insert)].count("\n") + 1
@@ -302,5 +304,59 @@ def test_a_value_an_action_gives_is_checked_and_a_guarded_one_is_the_runs(tmp_pa
     assert presses(found, found.replace("z0 = z", "z0 = z, push = 200 N")) == {
         (-20.0, "press force", line), (-200.0, "with push = 200 N, press force", line)}
     assert presses(found, found.replace("do: [z0 = z]", "if: z0 < 1 mm, do: [push = 200 N]")) == {
-        (-20.0, "press force", line)}
+        (-20.0, "press force", line), (-200.0, "with push = 200 N (if z0 < 1 mm), press force", line, True)}
     assert presses(found, found.replace("z0 = z", "push = push + 1 N")) == {(-20.0, "press force", line)}
+
+
+def test_a_guard_the_start_pose_decides_includes_or_excludes_its_value(tmp_path):
+    """A guard's operands that read only what the start pose knows (a variable no action
+    changes, the pose, the wrist's room) are judged there: one false leaves the value out,
+    all true ask it as if unguarded; an operand the run decides (``z0``) makes it guarded."""
+    text = PEG.replace("  depth: 9 mm", "  depth: 9 mm\n  push: 20 N\n  soft: true")
+    insert = INSERT.replace("-20 N", '"-push"')
+    text = text.replace(INSERT, insert)
+    found = "- {on: force_dropped, do: [z0 = z], to: insert}"
+
+    def asked(guard):
+        path, _ = variant(tmp_path, found, found.replace("do: [z0 = z]", f"if: {guard}, do: [push = 200 N]"), text)
+        return {(d.what, d.guarded) for d in task_demands(load_task(path), _Room())
+                if d.value == -200.0 and d.what.endswith("press force")}
+
+    assert asked("not soft") == set()                             # false at the start: left out
+    assert asked("soft and z0 < 1 mm") == {("with push = 200 N (if soft and z0 < 1 mm), press force", True)}
+    assert asked("not soft and z0 < 1 mm") == set()               # one known operand false
+    assert asked("soft and z > 0.05 m") == {("with push = 200 N, press force", False)}  # the pose: z = 0.1 m
+    assert asked("soft and z > 0.2 m") == set()
+    assert asked("soft or z0 < 1 mm") == {("with push = 200 N (if soft or z0 < 1 mm), press force", True)}
+
+
+def test_a_guarded_demand_beyond_the_robot_is_a_warning(tmp_path, kinova_peg):
+    """The press's 200 N behind ``if: z0 < 1 mm`` is beyond the Gen3 Lite; the run may
+    never take it: a warning at the press, naming the guard (unguarded, an error)."""
+    text = PEG.replace("  depth: 9 mm", "  depth: 9 mm\n  push: 20 N").replace(INSERT, INSERT.replace("-20 N", '"-push"'))
+    found = "- {on: force_dropped, do: [z0 = z], to: insert}"
+    for guard, level in (("if: z0 < 1 mm, ", "warning"), ("", "error")):
+        path, _ = variant(tmp_path, found, found.replace("do: [z0 = z]", f"{guard}do: [push = 200 N]"), text)
+        (f,) = [f for f in check(load_task(path), kinova_peg) if "push = 200 N" in f.message]
+        assert f.level == level and ("(if z0 < 1 mm)" in f.message) == bool(guard), f
+
+
+def test_the_mazes_half_turn_goes_the_way_its_guard_gives_the_wrist_room(tmp_path):
+    """keyed_maze's ``turn = -180 deg`` waits behind ``rz_room_up < rz_room_down``: at the
+    Gen3 Lite's start pose the wrist has more room up, so the turn down is not asked (it
+    would be 180 deg against 65 deg of room). With that operand one the run decides (the
+    force's sign, say), the turn down is asked, as a warning naming the guard."""
+    text = (TASKS / "keyed_maze.yaml").read_text()
+    task = load_task(TASKS / "keyed_maze.yaml")
+    at = measure(task, "kinova")
+    assert at.rz_room(1).value > at.rz_room(-1).value
+    assert not [f for f in check(task, at) if "turn = -180 deg" in f.message]
+    for old, new in ((" rz_room_up >= rz_room_down, do: [turn = 180 deg]", " fz >= 0 N, do: [turn = 180 deg]"),
+                     (" rz_room_up < rz_room_down, do: [turn = -180 deg]", " fz < 0 N, do: [turn = -180 deg]")):
+        assert text.count(old) == 1
+        text = text.replace(old, new)
+    path = tmp_path / "maze.yaml"
+    path.write_text(text)
+    found = [f for f in check(load_task(path), at) if "turn = -180 deg" in f.message]
+    assert found and all(f.level == "warning" and "(if above == 'DS' and not flipped and fz < 0 N)" in f.message
+                         for f in found), found
