@@ -249,6 +249,19 @@ def test_a_skill_parameters_place_is_its_value(tmp_path):
         assert f"{locs[key].line}:{locs[key].col}" == place(path, needle)
 
 
+@pytest.mark.parametrize("template,state_writes,needle", [
+    ("-15 N", "{use: pushing, params: {force: 5 mm}}", "5 mm}"),        # the state's override
+    ("-15 mm", "{use: pushing, params: {axis: z}}", "-15 mm}")])         # the template's own
+def test_a_parameter_merged_from_a_template_is_refused_where_it_is_written(tmp_path, template, state_writes, needle):
+    """A template's parameters merged with the state's (``use:``): a wrong unit is refused
+    at its own value, the state's override or the template's."""
+    path = edited(tmp_path, "initial: approach\n",
+                  f"behaviours:\n  pushing: {{skill: press, params: {{axis: z, force: {template}}}}}\ninitial: approach\n")
+    path.write_text(path.read_text().replace("behaviour: {skill: press, params: {axis: z, force: -20 N}}",
+                                             f"behaviour: {state_writes}"))
+    assert refusal(path) == f"{place(path, needle)}: press force expects N, got mm"
+
+
 def test_a_behaviour_from_a_template_is_placed_where_the_state_writes_it(tmp_path):
     """A behaviour expanded from a template, by its name alone or by ``use:``, is placed
     at the state's own behaviour (where feasibility findings about it point), not at the
