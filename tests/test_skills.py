@@ -83,6 +83,19 @@ def test_an_inward_spiral_at_a_slow_angular_rate_turns_at_that_rate():
     assert np.diff(theta) / 1e-3 == pytest.approx(-0.5, rel=1e-3)
 
 
+@pytest.mark.parametrize("rate", [0.0, 4.0])
+def test_an_inward_spiral_ends_still_at_its_centre(rate):
+    """direction: in, at constant speed or angular rate: on the tick it is done the
+    attractor is back where the skill started, its velocity zero (no feed-forward left)."""
+    s = spiral(direction="in", angular_rate=rate, max_radius=0.006, speed=0.05)  # < 1 s
+    s.start(np.array([0.1, 0.2, 0.3, 0.0]), 0.0)
+    t = 0.0
+    while not s.done and t < 60.0:
+        t += 1e-3
+        pose, vel = s.update(t)
+    assert s.done and pose == pytest.approx([0.1, 0.2, 0.3, 0.0], abs=1e-12) and vel.tolist() == [0.0] * 4
+
+
 def test_a_skill_started_from_whole_numbers_moves_in_floats():
     """The pose the skill starts from is copied as floats: a start given in whole
     numbers (a list or an int array) still moves by fractions of a metre."""
