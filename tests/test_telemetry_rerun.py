@@ -85,7 +85,9 @@ class Recording:
 
 @pytest.fixture(scope="module")
 def recorded(tmp_path_factory):
-    run, result, sink, probe, rrd, log = record(tmp_path_factory.mktemp("rerun"))
+    # seed 6: the shortest nominal run (3.5 s simulated; seed 1 8.4 s), through all four
+    # states, its search long enough for the attractor and the NAC model to part
+    run, result, sink, probe, rrd, log = record(tmp_path_factory.mktemp("rerun"), seed=6)
     assert sink.error is None
     return run, result, probe, Recording(rrd), log
 
