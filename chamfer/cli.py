@@ -23,6 +23,7 @@ from __future__ import annotations
 import argparse
 import gc
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -84,8 +85,6 @@ def _task_path(text: str) -> Path:
 
 
 def _use_calibration(folder: str) -> None:
-    import os
-
     from chamfer.hardware.calibration_files import ENV
 
     if not Path(folder).is_dir():
@@ -476,6 +475,11 @@ def cmd_calibrate(args) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
+    # MuJoCo's import finds an OpenGL library for its offscreen renderer (for GLFW's it
+    # starts a second Python to read the library's version: about 0.07 s of CPU a
+    # process); no command renders with it (the viewer is Rerun's). Set for the command's
+    # workers too; a user's MUJOCO_GL wins.
+    os.environ.setdefault("MUJOCO_GL", "disable")
     parser = Parser(prog="chamfer", description=__doc__.split("\n")[0])
     sub = parser.add_subparsers(dest="command", required=True)
 
