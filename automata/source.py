@@ -58,9 +58,21 @@ class MList(list):
 _BASE = SAFE_LOADER
 
 
+# A node's tag from its kind and text, as every loader below resolves it (the same
+# implicit resolvers; no path resolvers): kept, since a task file repeats its words.
+_TAGS: dict = {}
+
+
 def _make_loader(file: str, base, text: str):
     class _Loader(base):
-        pass
+        def resolve(self, kind, value, implicit):
+            key = (kind, value, implicit)
+            tag = _TAGS.get(key)
+            if tag is None:
+                if len(_TAGS) > 100_000:
+                    _TAGS.clear()
+                tag = _TAGS[key] = base.resolve(self, kind, value, implicit)
+            return tag
 
     _Loader.yaml_implicit_resolvers = {
         k: [(tag, rx) for tag, rx in v if tag != "tag:yaml.org,2002:bool"]
