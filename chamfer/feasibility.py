@@ -444,7 +444,7 @@ def _evaluator(b, env) -> Params:
 def check(task, at: RobotAtPose) -> list[Finding]:
     """The task's demands against the robot at its start pose, errors first."""
     found: dict[tuple, Finding] = {}
-    for f in _start_pose(task, at) + _nac_stability(task, at) + _law_params(task, at):
+    for f in _start_pose(task, at) + _nac_stability(task, at) + _law_params(task, at) + _gain_signs(task, at):
         found[(f.loc, f.message)] = f
     for d in task_demands(task, at):
         f = CHECKS[d.kind](d, at)
@@ -680,6 +680,25 @@ def _nac_stability(task, at: RobotAtPose) -> list[Finding]:
         if state is not None and out and key not in locs:
             continue  # the controller's own value, inherited: said once, where it is written
         out.append(finding)
+    return out
+
+
+def _gain_signs(task, at: RobotAtPose) -> list[Finding]:
+    """A behaviour's stiffness, damping or spring cap written as an expression whose value
+    at the start pose is not positive: entering its state would fault the run (a spring
+    of zero holds nothing, docs/robots.md). A warning, at the expression: its state's own
+    ``entry:`` runs first and may change what it reads."""
+    env = _start_env(task, at)
+    out = []
+    for st in task.all_states().values():
+        b = st.behaviour
+        for sect in ("stiffness", "damping", "max_spring_force"):
+            for axis, e in (getattr(b, sect) if b is not None else {}).items():
+                v = _value(e, env) if callable(e) else None
+                if v is not None and v <= 0:
+                    out.append(Finding("warning", b.locs.get(f"{sect}.{axis}", b.loc),
+                                       f"state {st.name!r}: {axis} {sect} {e.text.strip()} is {v:g} at the start "
+                                       f"pose, not positive: entering it would fault the run"))
     return out
 
 

@@ -360,3 +360,16 @@ def test_the_mazes_half_turn_goes_the_way_its_guard_gives_the_wrist_room(tmp_pat
     found = [f for f in check(load_task(path), at) if "turn = -180 deg" in f.message]
     assert found and all(f.level == "warning" and "(if above == 'DS' and not flipped and fz < 0 N)" in f.message
                          for f in found), found
+
+
+def test_a_gain_expression_not_positive_at_the_start_is_a_warning_at_it(tmp_path, adeptone_peg):
+    """``z: z0 / depth * 2000 N/m`` is 0 N/m with z0 at its start value: entering the state
+    would fault the run; ``validate`` says so where it is written, as a warning (the
+    state's own ``entry:`` may set z0 first). Positive there, nothing."""
+    for value, warned in (("z0 / depth * 2000 N/m", True), ("(z0 + depth) / depth * 2000 N/m", False)):
+        path, line = variant(tmp_path, INSERT, INSERT[:-1] + f", stiffness: {{z: '{value}'}}}}")
+        found = [f for f in check(load_task(path), adeptone_peg) if "not positive" in f.message]
+        assert [(f.level, f.loc.line) for f in found] == ([("warning", line)] if warned else []), found
+        if warned:
+            assert found[0].message == (f"state 'insert': z stiffness {value} is 0 at the start pose, "
+                                        "not positive: entering it would fault the run")
