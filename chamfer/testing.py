@@ -147,12 +147,17 @@ def run_seed(path: str, scenario_name: str, seed: int, overrides: Overrides = ()
     """One seed of one scenario, in this process, on ``robot`` (None: the file's)."""
     from .run import Run
     from .scenarios import audit, audit_problems, unmet
+    from .scenes.display import without_meshes
 
     task = load(path, overrides)
     scenario = next(s for s in task.scenarios if s.name == scenario_name)
     out = SeedResult(path, scenario_name, seed)
     try:
-        run = Run(task, seed=seed, inject=scenario.inject, scene_params=scenario.params, robot=robot)
+        # A seed is judged, never drawn: its world has no display meshes (visual-only,
+        # massless; the same physics), which spares each worker trimesh's and scipy's
+        # imports, about 0.5 s of CPU.
+        with without_meshes():
+            run = Run(task, seed=seed, inject=scenario.inject, scene_params=scenario.params, robot=robot)
     except (KeyError, ValueError, RuntimeError, OSError) as e:
         msg = e.args[0] if isinstance(e, KeyError) and e.args else e
         out.error = f"{path}:{scenario.loc.line if scenario.loc else 1}:1: scenario {scenario_name!r} " \
