@@ -49,6 +49,7 @@ class CommandGuard:
         self.saturation = Saturation(joint_names)
         self._passed = False  # a command has passed (``_last`` holds the last one)
         self._force_ok = None  # the force setpoints last found finite
+        self.attractor: list | None = None  # the last behaviour's attractor, as a list
         self._lim = None  # (limits, saturation levels), at the first check
         self._pass = PASS.resolve()
         self._compiled = PASS.compiled
@@ -65,7 +66,9 @@ class CommandGuard:
             if not math.isfinite(sum(b.force.tolist())):
                 return f"non-finite attractor or force setpoint in state {state!r}"
             self._force_ok = b.force
-        if math.isfinite(sum(b.attractor.tolist()) + sum(b.attractor_velocity.tolist())):
+        # kept for the loop, which hands the attractor on to the signals as this list
+        self.attractor = a = b.attractor.tolist()
+        if math.isfinite(sum(a) + sum(b.attractor_velocity.tolist())):
             return None
         return f"non-finite attractor or force setpoint in state {state!r}"
 

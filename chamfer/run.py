@@ -283,13 +283,16 @@ class Run:
                 t4 = clock()
                 if ex.final:
                     behaviour = hold.behaviour(kin.pose)
+                    attractor = behaviour.attractor
                 else:
                     behaviour = ex.tick(signals, pose)
                     reason = guard.behaviour(behaviour, ex.state)
+                    attractor = guard.attractor  # the list the guard checked
                     if reason:  # never handed on: the robot holds where it is
                         ex.fault(reason, state.t)
                         behaviour = hold.behaviour(kin.pose)
-                sense.attractor(behaviour.attractor)
+                        attractor = behaviour.attractor
+                sense.attractor(attractor)
                 if laws is not None:
                     laws.apply(state.q, state.dq)
                 t5 = clock()

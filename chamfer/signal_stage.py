@@ -133,10 +133,11 @@ class SignalStage:
         return v[6]
 
     def attractor(self, attractor) -> None:
-        """The behaviour's attractor, as the signals ``a<axis>``."""
-        if type(attractor) is not np.ndarray:
-            attractor = np.asarray(attractor, float)
-        self.signals.update(zip(self._att, attractor.tolist()))
+        """The behaviour's attractor (an array, or a list of floats), as the signals
+        ``a<axis>``."""
+        if type(attractor) is not list:
+            attractor = np.asarray(attractor, float).tolist()
+        self.signals.update(zip(self._att, attractor))
 
     def _task(self, wrench) -> np.ndarray:
         if self.R6t is not None:

@@ -176,9 +176,21 @@ class ScaraTaskKinematics:
             self._stale = False
         return self
 
-    pose = property(lambda self: self._arrays()._pose, doc="The task pose (an array, reused).")
-    velocity = property(lambda self: self._arrays()._velocity, doc="The task velocity (an array, reused).")
-    J = property(lambda self: self._arrays()._J, doc="The task Jacobian (an array, reused).")
+    @property
+    def pose(self) -> np.ndarray:
+        """The task pose (an array, reused)."""
+        return (self._arrays() if self._stale else self)._pose
+
+    @property
+    def velocity(self) -> np.ndarray:
+        """The task velocity (an array, reused)."""
+        return (self._arrays() if self._stale else self)._velocity
+
+    @property
+    def J(self) -> np.ndarray:
+        """The task Jacobian (an array, reused): read by the loop every tick, so the
+        arrays are brought up to date only when stale (as Python)."""
+        return (self._arrays() if self._stale else self)._J
 
     @property
     def J6(self) -> np.ndarray:
