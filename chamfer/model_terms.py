@@ -135,7 +135,8 @@ class ModelTerms:
         """The tool frame's spatial Jacobian at q (world axes, LOCAL_WORLD_ALIGNED); it
         also places the frame (``rotation``, ``translation``)."""
         if self.chain:
-            self._at(q)
+            if q.tobytes() != self._q:   # ``_at``'s test at level 0, without its call
+                self._at(q)
             return self._J
         key = q.tobytes()
         if key != self._q:
@@ -149,7 +150,8 @@ class ModelTerms:
     def gravity(self, q: np.ndarray) -> np.ndarray:
         """g(q), the generalized gravity."""
         if self.chain:
-            self._at(q)
+            if q.tobytes() != self._q:
+                self._at(q)
             return self._g
         key = q.tobytes()
         if key != self._gq:
@@ -160,7 +162,8 @@ class ModelTerms:
     def minverse(self, q: np.ndarray) -> np.ndarray:
         """M⁻¹(q)."""
         if self.chain:
-            self._at(q, None, 1)
+            if q.tobytes() != self._q or self._level < 1:
+                self._at(q, None, 1)
             return self._Minv
         key = q.tobytes()
         if key != self._mq:
