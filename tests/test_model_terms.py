@@ -78,6 +78,8 @@ def test_numba_gives_pythons_numbers_and_a_non_finite_state_gives_nan():
     model, fid = _kinova()
     T = ModelTerms(model, fid)
     jitted = TERMS.jitted()
+    # ModelTerms keeps its arrays as lists when kernels run as Python (CHAMFER_JIT=0)
+    geo = np.asarray(T._geo, dtype=float)
     rng = np.random.default_rng(11)
     states = [rng.uniform(-3.0, 3.0, (2, 6)) for _ in range(20)]
     states.append(np.array([[0.1, math.nan, 0.2, 0.3, 0.4, 0.5], [0.0] * 6]))
@@ -85,9 +87,9 @@ def test_numba_gives_pythons_numbers_and_a_non_finite_state_gives_nan():
     for q, dq in states:
         for level in (0, 1, 2):
             out, s = np.zeros_like(T._out), np.zeros_like(T._s)
-            jitted(q, dq, T._geo, out, s, level)
+            jitted(q, dq, geo, out, s, level)
             out_l, s_l = np.zeros_like(T._out).tolist(), np.zeros_like(T._s).tolist()
-            TERMS.fn(q.tolist(), dq.tolist(), T._geo.tolist(), out_l, s_l, level)
+            TERMS.fn(q.tolist(), dq.tolist(), geo.tolist(), out_l, s_l, level)
             assert np.array_equal(np.array(out_l).view(np.int64), out.view(np.int64))
     # NaN in, NaN out, no error: the tool's placement, its Jacobian's linear rows, g, M⁻¹
     assert np.isnan(out[15:, :3]).all() and np.isnan(out[:3]).all() and np.isnan(out[6]).all()
