@@ -256,6 +256,25 @@ def test_nac_refuses_an_unknown_springs_choice():
         law("nac", springs="attractor")
 
 
+@pytest.mark.parametrize("fv", [0.01, 0.04])
+def test_nacs_coulomb_feed_forward_is_smoothed_by_its_friction_velocity(fv):
+    """004 eq. 4.4's friction feed-forward F tanh(ω_model / friction_velocity): the model
+    moving at half that velocity under no force (no spring, no damper, no contact, so it
+    keeps its speed), the friction's share of the torque is F tanh(1/2), neither the
+    sign's F nor a steeper tanh's."""
+    model = one_axis()
+    taus = []
+    for F in (0.0, 2.0):
+        _, kin, ctrl = law("nac", friction=(F,), model=model, friction_velocity=fv)
+        q, dq = np.zeros(1), np.zeros(1)
+        kin.update(q, dq)
+        ctrl.reset(q, dq)
+        ctrl.dq_model[:] = 0.5 * fv
+        beh = Behaviour(kin.pose.copy(), np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(1))
+        taus.append(ctrl.compute(q, dq, np.zeros(1), beh)[0])
+    assert taus[1] - taus[0] == pytest.approx(2.0 * math.tanh(0.5), rel=1e-9)
+
+
 def test_hybrid_refuses_an_unknown_projection_naming_both_forms():
     with pytest.raises(ValueError, match=r"^projection must be 'pinv' \(\(SJ\)\+, 15.26\) or 'jinv' \(J\^-1 S\)$"):
         law("hybrid", projection="jt")

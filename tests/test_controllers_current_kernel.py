@@ -109,15 +109,24 @@ def test_the_kernels_coupled_damping_cut_is_the_largest_eigenvalues(corr):
     assert _array_forms_damping(Jc, r) == pytest.approx(d * 2.0 * r / rho, rel=1e-10)
 
 
-def test_the_kernels_coupled_cut_counts_a_direction_damped_below_one():
+@pytest.mark.parametrize("case", ["below_one", "none"])
+def test_the_kernels_coupled_cut_counts_a_direction_damped_below_one_or_not_at_all(case):
     """The Gen3 Lite's yaw is one light wrist joint: its damping limit κ/(dt A_ii) is
     0.06 N·m·s/rad (module doc), below 1. The coupled bound must count such a direction
-    like any other (its √D_i is a number, not a NaN that drops its row): here the
-    lightest direction's own limit is 0.19 and the directions still bind together."""
-    corr = [[1.0, 0.9, 0.9], [0.9, 1.0, 0.9], [0.9, 0.9, 1.0]]             # ρ(corr) = 2.8
-    dq = np.array([0.3, -0.2, 0.5])
-    tau, Jc, d, rho, r, _ = _coupled_damping_case(corr, dq, scale=(1.0, 2.0, 40.0))
-    assert d.min() < 1.0 and rho > 2.0 * r * 1.05
+    like any other (its √D_i is a number, not a NaN that drops every row's sum): here
+    the lightest direction's own limit is 0.19; or one direction asks for no damping at
+    all (√0 = 0) and the other three still bind together."""
+    if case == "below_one":
+        corr = [[1.0, 0.9, 0.9], [0.9, 1.0, 0.9], [0.9, 0.9, 1.0]]         # ρ(corr) = 2.8
+        dq = np.array([0.3, -0.2, 0.5])
+        tau, Jc, d, rho, r, _ = _coupled_damping_case(corr, dq, scale=(1.0, 2.0, 40.0))
+        assert 0.0 < d.min() < 1.0
+    else:
+        corr = [[1.0, 0.9, 0.8, 0.7], [0.9, 1.0, 0.9, 0.8], [0.8, 0.9, 1.0, 0.9], [0.7, 0.8, 0.9, 1.0]]
+        dq = np.array([0.3, -0.2, 0.5, 0.1])
+        tau, Jc, d, rho, r, _ = _coupled_damping_case(corr, dq, share=[0.0, 1.0])
+        assert d[0] == 0.0
+    assert rho > 2.0 * r * 1.05
     want = -Jc.T @ ((d * 2.0 * r / rho) * (Jc @ dq))
     assert tau == pytest.approx(want, rel=1e-10, abs=1e-12)
 
