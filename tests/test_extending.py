@@ -168,7 +168,9 @@ def test_an_installed_package_extends_the_chamfer_command_and_its_workers(tmp_pa
     info.mkdir()
     (info / "METADATA").write_text("Metadata-Version: 2.1\nName: my-cell\nVersion: 0.1\n")
     (info / "entry_points.txt").write_text("[chamfer.extensions]\nmy_cell = my_cell_ext\n")
-    env = {**__import__("os").environ, "PYTHONPATH": str(site)}
+    # CHAMFER_JIT=0: the extension's route is checked, not the compiled kernels (the same
+    # numbers in plain Python, without numba's import and cache load in each process)
+    env = {**__import__("os").environ, "PYTHONPATH": str(site), "CHAMFER_JIT": "0"}
 
     def chamfer(*args):
         return subprocess.run([sys.executable, "-m", "chamfer.cli", *map(str, args)], capture_output=True,

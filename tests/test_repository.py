@@ -1,6 +1,7 @@
 """Chamfer in a user's own repository: shipped examples by name, `chamfer test`, the
 pytest plugin, statistical scenarios (the bound's arithmetic), `chamfer examples`."""
 
+import os
 import re
 import subprocess
 import sys
@@ -17,6 +18,10 @@ from cli_helpers import chamfer, spawned
 ROOT = Path(__file__).parent.parent
 TASK = ROOT / "tasks" / "peg_in_hole.yaml"
 # seed 16 draws the hole under the start: the peg drops in, a short run
+# The spawned commands and pytest runs check what is run and reported, not the compiled
+# kernels (tests/test_jit.py does): CHAMFER_JIT=0 gives the same numbers in plain Python
+# without numba's import and cache load in each process.
+PLAIN = dict(os.environ, CHAMFER_JIT="0")
 QUICK = "  - name: drop in\n    seeds: [16]\n    expect: {outcome: accept, time_below: 10 s, visited: [approach, accept]}\n"
 
 
@@ -93,7 +98,7 @@ def test_chamfer_test_passes_a_folder_then_names_the_broken_expectation(tmp_path
                        .replace("time_below: 10 s", "time_below: 0.5 s"))
     junit = tmp_path / "report.xml"
     # worker processes: the command as its own process (a spawned worker starts from it)
-    r = spawned("test", folder, "--jobs", "2", "--junit", junit, cwd=tmp_path)
+    r = spawned("test", folder, "--jobs", "2", "--junit", junit, cwd=tmp_path, env=PLAIN)
     assert r.returncode == 1, r.stdout + r.stderr
     fails = [l for l in r.stdout.splitlines() if l.startswith("FAIL")]
     assert len(fails) == 1
@@ -185,7 +190,7 @@ def test_plugin_collects_one_test_per_seed_from_the_ini_option(tmp_path):
 def test_plugin_runs_a_seed_and_reports_the_unmet_expectation(tmp_path):
     folder = two_files(tmp_path / "cells", QUICK.replace("time_below: 10 s", "time_below: 0.5 s"))
     r = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
-                        "--chamfer-tasks", str(folder), "-x"], capture_output=True, text=True, cwd=tmp_path)
+                        "--chamfer-tasks", str(folder), "-x"], capture_output=True, text=True, cwd=tmp_path, env=PLAIN)
     assert r.returncode == 1, r.stdout
     assert "scenario 'drop in' seed 16: took" in r.stdout and "expected below 0.5 s" in r.stdout
 
@@ -281,7 +286,7 @@ def test_init_makes_a_project_that_passes_chamfer_test_and_pytest(tmp_path):
     r = chamfer("test", "tasks", "-k", "right below", cwd=proj)
     assert r.returncode == 0, r.stdout + r.stderr
     r = subprocess.run([sys.executable, "-m", "pytest", "-p", "no:cacheprovider", "-v"],
-                       capture_output=True, text=True, cwd=proj)
+                       capture_output=True, text=True, cwd=proj, env=PLAIN)
     assert r.returncode == 0, r.stdout
     assert "tasks/peg_in_hole.yaml::nominal[seed1] PASSED" in r.stdout
     assert "tasks/peg_in_hole.yaml::hole right below[seed16] PASSED" in r.stdout
@@ -334,7 +339,7 @@ def test_serve_hosts_the_web_viewer_and_the_recording_reaches_a_client(tmp_path,
     port = _free_port_pair()
     proc = subprocess.Popen([sys.executable, "-m", "chamfer.cli", "run", "peg_in_hole", "--seed", "16",
                              "--max-time", "1", "--serve", str(port), "--serve-for", "300"],
-                            cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            cwd=tmp_path, env=PLAIN, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     client = None
     try:
         lines = iter(proc.stderr.readline, "")
