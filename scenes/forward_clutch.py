@@ -314,6 +314,11 @@ class ForwardClutch(Fixture):
     params = PARAMS
     part_body = "hub"
     elliptic_cones = True  # loaded contacts must not creep (multi_tier.py: the same remedy)
+    # The hub's pilot searching flat on a ring (004 §4.3) has its rim over the ring's lugs;
+    # at MuJoCo's default ccd tolerance the cylinder-box test there can report a 0.4-1.4 mm
+    # penetration with a sideways normal for one step, where the pilot is microns into the
+    # lug's top (tests/test_scene_forward_clutch.py). 1e-7 finds the true contact.
+    ccd_tolerance = 1e-7
 
     def prepare(self, rng):
         p = self.p

@@ -13,7 +13,8 @@ from shapely.geometry import Point
 
 from chamfer.scenes import FIXTURES, PreflightError, build_scene
 from chamfer.scenes import preflight
-from chamfer.scenes.forward_clutch import DEFAULTS, check_rings, lug_half_width
+from chamfer.scenes.forward_clutch import DEFAULTS, ForwardClutch, _quat_z, check_rings, lug_half_width, ring_boxes
+from contact_probe import deepest_contact
 
 ORIGIN = (0.55, 0.25, 0.40)
 
@@ -218,3 +219,22 @@ def test_the_audit_measures_each_ring_from_the_hub_axis_where_it_passes(scene):
     assert np.hypot(*(tip[:2] - (tip + axis * (rings[0]["top_z"] - tip[2]) / axis[2])[:2])) > 0.00073
     ok, why = scene.assembled(m, state(0.0008))
     assert not ok and "ring 1 0.80 mm off the hub's axis" in why, why
+
+
+def test_the_pilot_flat_over_a_rings_lugs_meets_them_where_they_are(scene):
+    """004 §4.3's search: the hub's pilot 0.1° off flat on the top ring, its bottom centre
+    42 µm above the ring's top so its low rim is 6 µm into a lug, its axis 3.5 mm off the
+    bore's centre (in the ring's frame; a pose from a systematic probe of seed 3's rings).
+    At MuJoCo's default ccd tolerance the cylinder-box test reports a 1.33 mm penetration
+    of the lug with a sideways normal; at the fixture's, the 6 µm."""
+    p = DEFAULTS
+    pilot_half = 0.5 * (p["pilot_length"] + 0.001)   # as add_hub makes it
+    lugs = [type("Box", (), dict(half=h, centre=c, quat=_quat_z(yaw)))
+            for h, c, yaw in ring_boxes(p, lug_half_width(p, p["tooth_clearance"]))]
+    deepest = deepest_contact(
+        lugs, p["hub_radius"], pilot_half,
+        [0.0023317360659145542, -0.0026651875178243445, 0.0015423575663468525,
+         0.687802428667868, -0.0004172387655469248, 0.0007664562405483281, -0.7258974153248007])
+    assert deepest(deepest.default) < -0.001                  # MuJoCo's default: the false contact
+    assert -1e-5 < deepest(ForwardClutch.ccd_tolerance) < 0   # the fixture's: microns into the lug
+    assert scene.mj_model.opt.ccd_tolerance == ForwardClutch.ccd_tolerance
