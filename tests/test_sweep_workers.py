@@ -17,6 +17,9 @@ from sweep_helpers import csv_rows, wait_for
 
 TASK = Path(__file__).parent.parent / "tasks" / "peg_in_hole.yaml"
 SWEEP = [sys.executable, "-m", "chamfer.cli", "sweep", str(TASK), "--seed", "1", "--max-time", "3"]
+# what the pool does with its workers is checked, not the compiled kernels (tests/test_jit.py):
+# CHAMFER_JIT=0, the same numbers without numba's import and cache load in each process
+PLAIN = dict(os.environ, CHAMFER_JIT="0")
 
 
 def _die_on_two(n: int) -> int:
@@ -57,7 +60,7 @@ def _workers(pid: int) -> list[int]:
 def test_kill_9_of_a_worker_is_that_trials_failure_and_the_sweep_finishes(tmp_path):
     out = tmp_path / "r.csv"
     proc = subprocess.Popen([*SWEEP, "--trials", "4", "--jobs", "2", "--out", str(out)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            env=PLAIN, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         wait_for(lambda: len(csv_rows(out)) >= 1)   # both workers are now inside a trial
         os.kill(_workers(proc.pid)[0], signal.SIGKILL)
@@ -83,7 +86,7 @@ def test_ctrl_c_stops_cleanly_and_keeps_the_finished_trials(tmp_path, jobs, sig)
     out = tmp_path / "r.json"
     # its own process group, signalled as a terminal does on Ctrl-C
     proc = subprocess.Popen([*SWEEP, "--trials", "8", "--jobs", jobs, "--out", str(out)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=PLAIN, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             start_new_session=True)
     try:
         wait_for(lambda: out.exists() and _strict_json(out.read_text())["trials"])
