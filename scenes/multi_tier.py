@@ -217,6 +217,12 @@ class MultiTier(Fixture):
     name = "multi_tier"
     params = PARAMS
     elliptic_cones = True  # see the module doc: creep
+    # A searching peg lying flat with its rim over a hole's wedges meets, at MuJoCo's
+    # default ccd tolerance, a false 5-10 mm sideways contact for one step, which throws
+    # the Gen3 Lite's wrist roll past its speed limit (Kinova seed 702: 7.7 mm in layer 2);
+    # 1e-7 finds the true contact at the layer's face, as on the plate and the maze
+    # (tests/test_scene_multi_tier.py).
+    ccd_tolerance = 1e-7
 
     def prepare(self, rng):
         self.layout = draw_layout(self.p, rng)

@@ -7,8 +7,9 @@ import pytest
 
 from chamfer.scenes import build_scene
 from chamfer.scenes.geometry import holed_plate
-from chamfer.scenes.multi_tier import DEFAULTS, check_layers
+from chamfer.scenes.multi_tier import DEFAULTS, MultiTier, check_layers
 from chamfer.scenes.preflight import PreflightError
+from contact_probe import deepest_contact
 
 ORIGIN = (0.55, 0.20, 0.40)
 
@@ -139,3 +140,22 @@ def test_worst_case_layouts_keep_their_holes_off_centre_and_stay_assemblable():
     assert all(reachable(layout[:k], layout[k], play, p["peg_diameter"]) for k in range(1, len(layout)))
     with pytest.raises(ValueError, match="min_eccentricity"):
         draw_layout(dict(DEFAULTS, min_eccentricity=0.030), np.random.default_rng(4), tries=200)
+
+
+def test_a_flat_peg_over_a_layers_wedges_meets_no_false_contact(scene):
+    """004 §5.5's rectangular search: the peg flat (0.02° of tilt, 3 µm above the layer),
+    its axis 25.8 mm from the hole's centre so its rim lies over the wedges around the
+    hole, as the Gen3 Lite held it on layer 2 at 15.621 s of seed 702. At MuJoCo's default
+    ccd tolerance the cylinder-box test reports a 7.7 mm penetration of a wedge (the throw
+    of joint 6 to 13.6 rad/s); at the fixture's, contact at the layer's face. (The hook of
+    seeds 130 and 602, a leaning peg's edge on a hole's wall, is 0.016 mm deep at both.)"""
+    p = DEFAULTS
+    boxes = holed_plate(p["layer_width"], p["layer_depth"], p["layer_thickness"],
+                        (0.003465873736160474, 0.002592674003603579), p["small_hole"], int(p["segments"]))
+    deepest = deepest_contact(boxes, 0.5 * p["peg_diameter"], 0.5 * p["peg_length"],
+                              [-0.02104985071571211, -0.006195447441856429, 0.06000287617059224,
+                               0.9993743705206856, 0.0001666876879124999, -0.00013068562041641127,
+                               -0.03536697163834467])
+    assert deepest(deepest.default) < -0.004            # MuJoCo's default: the false contact
+    assert deepest(MultiTier.ccd_tolerance) > -1e-5   # the fixture's: at the layer's face
+    assert scene.mj_model.opt.ccd_tolerance == MultiTier.ccd_tolerance
