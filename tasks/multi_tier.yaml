@@ -51,11 +51,13 @@ variables:
   lead: 10 mm                    # the attractor's lead over a held peg the spring is sized for
                                  #   (it runs up to ~14 mm past one the holes above stop at ±16 mm)
   # the search's press, 20 N (004 §5.5.1: "kept at a minimum to avoid excessive frictional
-  # forces ... which would affect the searching movement"), at most 80 % of what the arm
-  # can push across with (approach's entry): 20 N on the AdeptOne, 14.8 N on the Gen3 Lite.
-  # There the peg's tip friction tilts the peg on its held wrist, the leading edge dips
-  # into the searched layer's hole and hooks its rim, and the layer is dragged away from
-  # where the holes above let the peg reach (the lower layers' lost searches).
+  # forces ... which would affect the searching movement"), at most half of what the arm
+  # can push across with (approach's entry): 20 N on the AdeptOne, 9.27 N on the Gen3 Lite.
+  # There the sliding peg's friction (its tip on the searched layer, the layers above
+  # dragged along by its shaft) leans it on the wrist the law holds with a spring: 2 deg
+  # at 14.8 N (seed 602), its low edge 0.35 mm under the searched layer's top over the
+  # hole, where it meets the hole's wall and drags the layer out of the peg's reach
+  # (seeds 130, 602). A real catch, not MuJoCo's: 0.016 mm deep at both ccd tolerances.
   press: 20 N
 
 detectors:
@@ -79,7 +81,7 @@ behaviours:
 initial: approach
 states:
   approach:                      # M1: only contacted layer is possible
-    entry: ["press = min(press, 0.8 * min(push_x, push_y))"]
+    entry: ["press = min(press, 0.5 * min(push_x, push_y))"]
     behaviour: move_down
     transitions:
       - {on: contacted_layer, to: search}
@@ -172,8 +174,8 @@ scenarios:
     # already finds): each seed is held to its own whole path, traced on its seed
     # (`chamfer run tasks/multi_tier.yaml --scenario nominal --seed N --json`). The
     # Kinova's four seeds take four paths of their own, none its AdeptOne seed's, traced
-    # with the search's lighter press (the layer-1 hole found as the search initialisation
-    # leads the peg to it) with `python bench/event_trace.py record DIR --tasks
+    # with the search's lighter press (9.27 N; the layer-1 hole found as the search
+    # initialisation leads the peg to it) with `python bench/event_trace.py record DIR --tasks
     # tasks/multi_tier.yaml --robot kinova --scenario nominal` and `python
     # bench/event_trace.py paths DIR --robot kinova`.
     expect: {outcome: accept, time_below: {adeptone: 48 s, kinova: 42 s}, peak_force_below: 80 N,
@@ -215,34 +217,30 @@ scenarios:
                    search.boundary_location, search.boundary_location.to_xmax,
                    search.boundary_location.to_xmin, search.boundary_location.to_ymax,
                    search.boundary_location.to_ymin, search.search_initialisation,
-                   search.rectangular_search, move, move, search,
-                   search.search_initialisation, search.rectangular_search, move, search,
-                   search.search_initialisation, search.rectangular_search, move, move,
-                   accept],
+                   search.rectangular_search, move, move, search, search.search_initialisation,
+                   search.rectangular_search, move, search, search.search_initialisation,
+                   search.rectangular_search, move, move, accept],
                2: [approach, search, search.search_initialisation, move, move, search,
                    search.boundary_location, search.boundary_location.to_xmax,
                    search.boundary_location.to_xmin, search.boundary_location.to_ymax,
                    search.boundary_location.to_ymin, search.search_initialisation,
-                   search.rectangular_search, move, search, search.search_initialisation,
-                   search.rectangular_search, move, move, search,
-                   search.search_initialisation, move, accept],
+                   search.rectangular_search, move, search, search.search_initialisation, move,
+                   move, move, accept],
                5: [approach, search, search.search_initialisation, move, search,
                    search.boundary_location, search.boundary_location.to_xmax,
                    search.boundary_location.to_xmin, search.boundary_location.to_ymax,
                    search.boundary_location.to_ymin, search.search_initialisation,
-                   search.rectangular_search, move, search, search.search_initialisation,
-                   move, search, search.search_initialisation, search.rectangular_search,
-                   move, search, search.search_initialisation, search.rectangular_search,
-                   move, search, search.search_initialisation, search.rectangular_search,
-                   move, accept],
+                   search.rectangular_search, move, search, search.search_initialisation, move,
+                   search, search.search_initialisation, search.rectangular_search, move, search,
+                   search.search_initialisation, search.rectangular_search, move, search,
+                   search.search_initialisation, search.rectangular_search, move, accept],
                6: [approach, search, search.search_initialisation, move, search,
                    search.boundary_location, search.boundary_location.to_xmax,
                    search.boundary_location.to_xmin, search.boundary_location.to_ymax,
                    search.boundary_location.to_ymin, search.search_initialisation,
-                   search.rectangular_search, move, search, search.search_initialisation,
-                   move, search, search.search_initialisation, move, search,
-                   search.search_initialisation, search.rectangular_search, move, search,
-                   search.search_initialisation, search.rectangular_search, move, accept]}}}
+                   search.rectangular_search, move, move, search, search.search_initialisation,
+                   move, search, search.search_initialisation, search.rectangular_search, move,
+                   search, search.search_initialisation, search.rectangular_search, move, accept]}}}
   - name: worst-case eccentricity   # every lower hole 12-22 mm off the container's centre
     seeds: [4, 7]
     params: {min_eccentricity: 12 mm}
