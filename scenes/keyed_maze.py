@@ -46,6 +46,7 @@ PARAMS: dict[str, Param] = {
     "key_width": Param("length", 0.013, "the key's width"),
     "key_thickness": Param("length", 0.009, "the key's thickness, flush with the peg's bottom face"),
     "key_reach": Param("length", 0.009, "how far the key juts out of the peg"),
+    "key_edge_radius": Param("length", 0.0005, "radius of the key's two long bottom edges"),
     "slot_tolerance": Param("angle", math.radians(5.0), "turn the key has in an SS slot, peg centred"),
     "double_slot_width": Param("angle", math.radians(90.0), "each DS slot's angular width"),
     "slot_reach": Param("length", 0.0395, "a slot's outer radius (key tip + the peg's play)"),
@@ -128,15 +129,32 @@ def layer_boxes(kind: str, p: dict[str, float], hole_xy, jammed: bool = False):
 
 
 def add_key(spec: mujoco.MjSpec, p: dict[str, float]) -> None:
-    """The key: a box on the peg body, flush with its bottom, jutting along +x. It
-    reaches 1 mm into the peg so the two make one solid."""
+    """The key: a box on the peg body, flush with its bottom, jutting along +x, with its
+    two long bottom edges rounded (``key_edge_radius``): a capsule along each, the box
+    above them. It reaches 1 mm into the peg so the two make one solid.
+
+    A flat-bottomed box sliding over a layer's top meets the vertical edges of the
+    layer's wedge boxes that lie buried in their neighbours (the plate is a union of
+    overlapping boxes): while the key has crossed such an edge by less than its own
+    0.02-0.03 mm contact penetration, MuJoCo's box-box test reports a sideways contact
+    there, and the key stops against a wall that is not in the part. The rounded edges
+    meet the layer's top only by the capsules, whose axes stay above it: the normal there
+    points up from the top face or at most ~18° off it at an edge
+    (tests/test_scene_keyed_maze.py)."""
     peg = spec.body("peg")
-    r, reach = 0.5 * p["peg_diameter"], p["key_reach"]
+    r, reach, rho = 0.5 * p["peg_diameter"], p["key_reach"], p["key_edge_radius"]
+    half_w, thick, bottom = 0.5 * p["key_width"], p["key_thickness"], -p["peg_length"]
     radial_half = 0.5 * (reach + 0.001)
-    peg.add_geom(spec.geoms[-1].classname, name="key", type=mujoco.mjtGeom.mjGEOM_BOX,
-                 size=[radial_half, 0.5 * p["key_width"], 0.5 * p["key_thickness"]],
-                 pos=[r + reach - radial_half, 0, -p["peg_length"] + 0.5 * p["key_thickness"]],
-                 rgba=[0.85, 0.55, 0.3, 1], contype=1 | PART_BIT)
+    x = r + reach - radial_half
+    cls, rgba = spec.geoms[-1].classname, [0.85, 0.55, 0.3, 1]
+    peg.add_geom(cls, name="key", type=mujoco.mjtGeom.mjGEOM_BOX,
+                 size=[radial_half, half_w, 0.5 * (thick - rho)],
+                 pos=[x, 0, bottom + rho + 0.5 * (thick - rho)], rgba=rgba, contype=1 | PART_BIT)
+    along_x = [math.cos(math.pi / 4), 0, math.sin(math.pi / 4), 0]   # the capsule's axis z -> x
+    for side, name in ((1, "key_edge_left"), (-1, "key_edge_right")):
+        peg.add_geom(cls, name=name, type=mujoco.mjtGeom.mjGEOM_CAPSULE,
+                     size=[rho, radial_half - rho, 0], pos=[x, side * (half_w - rho), bottom + rho],
+                     quat=along_x, rgba=rgba, contype=1 | PART_BIT)
 
 
 class KeyedMaze(Fixture):

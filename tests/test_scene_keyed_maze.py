@@ -11,11 +11,12 @@ import pytest
 
 from chamfer.scenes import build_scene
 from chamfer.scenes.geometry import holed_plate, profiled_plate
-from chamfer.scenes.keyed_maze import PARAMS, KeyedMaze, draw_order, feasible, key_fits, slot_half_angle
+from chamfer.scenes.keyed_maze import (PARAMS, KeyedMaze, add_key, draw_order, feasible, key_fits,
+                                       layer_boxes, slot_half_angle)
 from chamfer.scenes.base import PART_BIT
 from chamfer.scenes.fixture import merge_params
 from chamfer.scenes import preflight
-from contact_probe import deepest_contact
+from contact_probe import contacts, deepest_contact
 
 ORIGIN = (0.55, 0.25, 0.40)
 
@@ -109,12 +110,20 @@ def test_key_is_flush_with_the_peg_bottom_and_the_stack_rests():
     d = mujoco.MjData(m)
     mujoco.mj_kinematics(m, d)
     key = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "key")
+    edges = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, f"key_edge_{s}") for s in ("left", "right")]
     tip = d.site_xpos[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "tool")]
-    half = m.geom_size[key]
-    assert d.geom_xpos[key][2] - half[2] == pytest.approx(tip[2], abs=1e-9)        # flush
+    half, rho = m.geom_size[key], 0.0005
+    for e in edges:                                       # the rounded bottom edges
+        assert m.geom_size[e][0] == pytest.approx(rho)
+        assert d.geom_xpos[e][2] - rho == pytest.approx(tip[2], abs=1e-9)          # flush
+        assert m.geom_size[e][0] + m.geom_size[e][1] == pytest.approx(half[0])     # as long
+        side = abs((d.geom_xpos[e] - d.geom_xpos[key]) @ d.geom_xmat[key].reshape(3, 3)[:, 1])
+        assert side + rho == pytest.approx(half[1], abs=1e-9)                      # as wide
+    assert d.geom_xpos[key][2] - half[2] == pytest.approx(tip[2] + rho, abs=1e-9)  # above them
     outer = np.hypot(*(d.geom_xpos[key][:2] - tip[:2])) + half[0]
     assert outer == pytest.approx(0.0255 + 0.009, abs=1e-9)                       # juts 9 mm
-    assert 2 * half[1] == pytest.approx(0.013) and 2 * half[2] == pytest.approx(0.009)
+    assert 2 * half[1] == pytest.approx(0.013)
+    assert d.geom_xpos[key][2] + half[2] - tip[2] == pytest.approx(0.009, abs=1e-9)  # 9 mm thick
     q0 = d.qpos.copy()
     for _ in range(300):
         mujoco.mj_step(m, d)
@@ -157,3 +166,31 @@ def test_the_peg_over_the_top_layers_rim_meets_it_where_it_is():
          0.999866128263981, 1.2623317698270926e-05, 3.1951742807888725e-05, -0.016362284991239557])
     assert deepest(deepest.default) < -0.008           # MuJoCo's default: the false contact
     assert deepest(KeyedMaze.ccd_tolerance) > -1e-5  # the fixture's: at the plate's face
+
+
+def test_the_key_slides_over_the_seams_of_a_slotted_layer_without_catching():
+    """The key turning on an SS layer's top (004 §5.6's rotational search), as the Gen3
+    Lite held it at 25.608 s of seed 135: tilted 0.95°, its leading bottom edge over the
+    seam of two wedges, one wedge's vertical edge buried in the other. A flat-bottomed box
+    key meets that edge sideways, on a face the layer does not have (it held the key 14°
+    behind its attractor, then let go and threw the wrist past its speed limit); the
+    fixture's key, its bottom edges rounded, meets the layer only from the top."""
+    p = merge_params(PARAMS, {})
+    boxes, _ = layer_boxes("SS-", p, (0.00037892981436937756, 0.00086606080649132))
+    peg = [0.00048515771692848105, -0.0028575966892199775, 0.11973704523107812,   # in the
+           0.787395079274961, -0.002184809359292025, -0.007956514885718554, 0.6163934698003501]  # layer
+
+    def box_key(spec, body):
+        reach, half = p["key_reach"] + 0.001, 0.5 * p["key_thickness"]
+        body.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.5 * reach, 0.5 * p["key_width"], half],
+                      pos=[0.5 * p["peg_diameter"] + p["key_reach"] - 0.5 * reach, 0,
+                           -p["peg_length"] + half])
+
+    def fixture_key(spec, body):
+        body.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.001, 0, 0], contype=0, conaffinity=0)
+        add_key(spec, p)
+
+    flat = contacts(boxes, box_key, peg)
+    assert any(nz < 0.5 and buried for nz, buried in flat)       # sideways, inside a wedge
+    rounded = contacts(boxes, fixture_key, peg)
+    assert rounded and all(nz > 0.9 for nz, _ in rounded)        # the layer's top face
