@@ -126,8 +126,10 @@ states:
           - {on: done, to: band_a}
       identify:                  # which kind of layer is the key in?
         initial: turn_up
-        # the wrist turns ±277°: turn toward rz = 0 first (dir -1 above 90°)
-        entry: ["dir = 1 - 2 * clip((rz - 90 deg) / (1 deg), 0, 1)"]
+        # turn first the way the wrist has more room (rz_room_up/down: its turn left each
+        # way to its joint limit; the AdeptOne's ±277° j4 has equal room at rz = 62°, the
+        # Gen3 Lite's ±149° joint 6 at 83°): half its range or more, past key_turn
+        entry: ["dir = 1 - 2 * clip((rz_room_down - rz_room_up) / (1 deg), 0, 1)"]
         states:
           turn_up:
             behaviour: turn
@@ -139,7 +141,12 @@ states:
                 do: [above = 'C', "seen = seen + ['C']", identified = true, heading = 0 deg, amp = 12 deg]
                 to: centre
           turn_down:
-            behaviour: {use: turn, params: {heading: rz - dir * 2 * key_turn}}
+            # back the other way, within 85 % of the wrist's room that way: a slotted layer
+            # stops the key within about 70° of rz_hi, so a turn that runs out of room is no
+            # kind we know (done: fault below), not a turn into the wrist's stop
+            behaviour:
+              use: turn
+              params: {heading: "rz + clip(-dir * 2 * key_turn, -0.85 * rz_room_down, 0.85 * rz_room_up)"}
             transitions:
               - {on: found_hole, do: [z0 = z, layer += 1, "seen = seen + ['?']"], to: move}
               - on: stopped_down
