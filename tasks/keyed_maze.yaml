@@ -141,12 +141,15 @@ states:
                 do: [above = 'C', "seen = seen + ['C']", identified = true, heading = 0 deg, amp = 12 deg]
                 to: centre
           turn_down:
-            # back the other way, within 85 % of the wrist's room that way: a slotted layer
-            # stops the key within about 70° of rz_hi, so a turn that runs out of room is no
-            # kind we know (done: fault below), not a turn into the wrist's stop
+            # back the other way, up to 10° short of the wrist's limit that way (the
+            # supervisor faults 1.5° short of it on the Gen3 Lite): a slotted layer stops
+            # the key within about 90° of rz_hi, the loose layer turned with it, so a turn
+            # that runs out of room is no kind we know (done: fault below), not a turn into
+            # the wrist's stop
             behaviour:
               use: turn
-              params: {heading: "rz + clip(-dir * 2 * key_turn, -0.85 * rz_room_down, 0.85 * rz_room_up)"}
+              params: {heading: "rz + clip(-dir * 2 * key_turn, min(0 deg, 10 deg - rz_room_down),
+                                           max(0 deg, rz_room_up - 10 deg))"}
             transitions:
               - {on: found_hole, do: [z0 = z, layer += 1, "seen = seen + ['?']"], to: move}
               - on: stopped_down
