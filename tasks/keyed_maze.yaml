@@ -141,15 +141,19 @@ states:
                 do: [above = 'C', "seen = seen + ['C']", identified = true, heading = 0 deg, amp = 12 deg]
                 to: centre
           turn_down:
-            # back the other way, up to 10° short of the wrist's limit that way (the
-            # supervisor faults 1.5° short of it on the Gen3 Lite): a slotted layer stops
-            # the key within about 90° of rz_hi, the loose layer turned with it, so a turn
-            # that runs out of room is no kind we know (done: fault below), not a turn into
-            # the wrist's stop
+            # back the other way, at most to 3° short of the wrist's limit that way (the
+            # supervisor faults 1.5° short of it on the Gen3 Lite; the key, overdamped,
+            # never passes its attractor), and held there a moment (a 0.5° band swept
+            # three times, 0.1 s) so that a wall near the limit still raises the torque
+            # the stop needs (0.8 N·m: 7° of the Gen3 Lite's 6.6 N·m/rad wrist). A slotted
+            # layer stops the key within about 90° of rz_hi, the loose layer turned with
+            # it, so a turn that runs out of room is no kind we know (done: fault below),
+            # not a turn into the wrist's stop
             behaviour:
               use: turn
-              params: {heading: "rz + clip(-dir * 2 * key_turn, min(0 deg, 10 deg - rz_room_down),
-                                           max(0 deg, rz_room_up - 10 deg))"}
+              params: {heading: "rz + clip(-dir * 2 * key_turn, min(0 deg, 3.5 deg - rz_room_down),
+                                           max(0 deg, rz_room_up - 3.5 deg))",
+                       amplitude: 0.5 deg, sweeps: 3}
             transitions:
               - {on: found_hole, do: [z0 = z, layer += 1, "seen = seen + ['?']"], to: move}
               - on: stopped_down
