@@ -284,10 +284,10 @@ scenarios:
     # The two nominal seeds take two paths on the AdeptOne (seed 3 backtracks once, seed 5
     # does not): each is held to its own whole path, traced on its seed (`chamfer run
     # tasks/keyed_maze.yaml --scenario nominal --seed N --json`). On the Kinova seed 3
-    # backtracks once too (its way back walks the layer again: backtrack.rewalk, then falls
-    # past the layers below by position), seed 5 does not; traced with 14d35fb's fixture
-    # (`python bench/event_trace.py record DIR --tasks tasks/keyed_maze.yaml --robot kinova
-    # --scenario nominal`, then `python bench/event_trace.py paths DIR --robot kinova`).
+    # backtracks once too (then falls past a layer by position and identifies the one
+    # below), seed 5 does not; both robots traced with the key's rounded edges
+    # (`python bench/event_trace.py record DIR --tasks tasks/keyed_maze.yaml [--robot kinova
+    # --scenario nominal]`, then `python bench/event_trace.py paths DIR --robot ROBOT`).
     expect: {outcome: accept, time_below: {adeptone: 49 s, kinova: 65 s}, peak_force_below: 80 N,
              visited: [approach, search.known_hole, move, search.identify.turn_up, search.band_a, move, accept],
              paths: {adeptone: {
@@ -296,32 +296,36 @@ scenarios:
                    search.centre, search.band_a, backtrack, backtrack.back, backtrack.lift,
                    backtrack.half_turn, backtrack.redescend, backtrack.reenter,
                    backtrack.redescend, search, search.band_a, move, search, search.identify,
-                   search.identify.turn_up, move, move, move, accept],
+                   search.identify.turn_up, search.identify.turn_down, search.centre,
+                   search.band_a, move, search, search.identify, search.identify.turn_up,
+                   search.identify.turn_down, move, move, accept],
                5: [approach, search, search.known_hole, search.band_a, move, search,
-                   search.identify, search.identify.turn_up, search.centre, search.band_a, move,
-                   search, search.identify, search.identify.turn_up, move, search,
-                   search.identify, search.identify.turn_up, move, search, search.identify,
-                   search.identify.turn_up, search.identify.turn_down, move, move, accept]},
+                   search.identify, search.identify.turn_up, search.centre, search.band_a,
+                   move, move, move, search, search.identify, search.identify.turn_up,
+                   search.identify.turn_down, move, move, accept]},
              kinova: {
                3: [approach, search, search.known_hole, search.band_a, move, search,
-                   search.identify, search.identify.turn_up, search.centre, search.band_a, move,
-                   search, search.identify, search.identify.turn_up, search.identify.turn_down,
-                   search.centre, search.band_a, backtrack, backtrack.back, backtrack.lift,
-                   backtrack.half_turn, backtrack.redescend, backtrack.reenter, backtrack.rewalk,
-                   backtrack.redescend, move, move, move, move, accept],
+                   search.identify, search.identify.turn_up, search.centre, search.band_a,
+                   move, search, search.identify, search.identify.turn_up,
+                   search.identify.turn_down, search.centre, search.band_a, backtrack,
+                   backtrack.back, backtrack.lift, backtrack.half_turn, backtrack.redescend,
+                   backtrack.reenter, backtrack.redescend, move, move, search,
+                   search.identify, search.identify.turn_up, search.identify.turn_down,
+                   search.centre, search.band_a, move, move, accept],
                5: [approach, search, search.known_hole, search.band_a, move, search,
-                   search.identify, search.identify.turn_up, search.centre, search.band_a, move,
-                   move, move, search, search.identify, search.identify.turn_up, move, move,
-                   accept]}}}
+                   search.identify, search.identify.turn_up, search.centre, search.band_a,
+                   move, move, move, search, search.identify, search.identify.turn_up, move,
+                   move, accept]}}}
   - name: worst-case order          # C DS SS- C SS- C: the DS is entered by its +x slot,
     seeds: [1]                      # the SS- below needs the other: back to where the
     params: {layer_code: 124141}    # search began, up into the C, half a turn, down again
     expect: {outcome: accept, time_below: 82 s, peak_force_below: 80 N,
              visited: {adeptone: [approach, search, known_hole, band_a, move, move, search,
                                   identify, turn_up, turn_down, centre, band_a, backtrack,
-                                  back, lift, half_turn, redescend, reenter, redescend, move,
-                                  move, search, identify, turn_up, centre, band_a, recentre,
-                                  band_b, move, move, accept],
+                                  back, lift, half_turn, redescend, reenter, redescend,
+                                  search, band_a, move, search, identify, turn_up, turn_down,
+                                  centre, band_a, move, search, identify, turn_up, centre,
+                                  band_a, recentre, band_b, move, move, accept],
                        kinova: [search.identify.turn_down, search.band_a, backtrack.back, backtrack.lift,
                                 backtrack.half_turn, backtrack.redescend, search.band_a, move, accept]},
              exact: {adeptone: true, kinova: false},
@@ -330,10 +334,11 @@ scenarios:
     seeds: [2]                      # points along +x; the band about 0° runs out, the one
     params: {layer_code: 131421}    # about 180° finds the SS-
     expect: {outcome: accept, time_below: 55 s, peak_force_below: 80 N,
-             visited: {adeptone: [approach, search, known_hole, band_a, move, search, identify,
-                                  turn_up, centre, band_a, move, search, identify, turn_up,
-                                  turn_down, centre, band_a, move, search, identify, turn_up,
-                                  centre, band_a, recentre, band_b, move, move, move, accept],
+             visited: {adeptone: [approach, search, known_hole, band_a, move, search,
+                                  identify, turn_up, centre, band_a, move, search, identify,
+                                  turn_up, turn_down, centre, band_a, move, search, identify,
+                                  turn_up, centre, band_a, recentre, band_b, move, move, move,
+                                  accept],
                        kinova: [search.identify.turn_up, search.band_a, search.recentre, search.band_b,
                                 move, accept]},
              exact: {adeptone: true, kinova: false}}
@@ -345,16 +350,16 @@ scenarios:
              visited: {adeptone: [approach, search, known_hole, band_a, move,
                                   search, identify, turn_up, centre, band_a, move,
                                   search, band_a, move,      # layer--: the band resumes
-                                  search, identify, turn_up, move, search, identify, turn_up, move,
-                                  search, identify, turn_up, turn_down, move, move, accept],
+                                  move, move, search, identify, turn_up, turn_down, move, move,
+                                  accept],
                        kinova: [search.band_a, move, search.band_a, move, accept]},
              exact: {adeptone: true, kinova: false}}
   - name: jammed layer              # layer 2's slot narrower than the key: both bands run
     seeds: [1]                      # out, the program faults, the peg held still
     params: {layer_code: 131241, jammed_layer: 2}
     expect: {outcome: fault, time_below: 64 s, peak_force_below: 80 N,
-             visited: {adeptone: [approach, search, known_hole, band_a, move,
-                                  search, identify, turn_up, centre, band_a, recentre, band_b, fault],
+             visited: {adeptone: [approach, search, known_hole, band_a, move, search,
+                                  identify, turn_up, centre, band_a, recentre, band_b, fault],
                        kinova: [search.identify.turn_up, search.band_a, search.recentre, search.band_b,
                                 fault]},
              exact: {adeptone: true, kinova: false}}
