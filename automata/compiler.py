@@ -84,6 +84,9 @@ class Program:
     detectors: dict[str, DetectorSpec]
     variables: dict[str, Any]
     initial: str                             # path
+    # the controller's stiffness and damping per axis: what the fault state stands in with
+    # where its own gain expressions fail (Executor.fault)
+    hold_gains: dict[str, tuple[float, ...]] = field(default_factory=dict)
 
     def make_detector(self, event: str):
         spec = self.detectors[event]
@@ -170,5 +173,7 @@ def compile_task(task: Task) -> Program:
             # equal-priority transitions on one event never both hold)
             sp.by_event[ev] = sorted((t for t in sp.transitions if t.event == ev),
                                      key=lambda t: -t.priority)
+    hold_gains = {"stiffness": tuple(float(ctrl.stiffness[a]) for a in axes),
+                  "damping": tuple(float(ctrl.damping[a]) for a in axes)}
     return Program(axes, states, by_name, transitions, dict(task.detectors),
-                   dict(task.variables), by_name[task.initial])
+                   dict(task.variables), by_name[task.initial], hold_gains)

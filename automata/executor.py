@@ -140,7 +140,7 @@ class Executor:
         self._t_leaf = 0.0
         self._pose = np.zeros(len(self.axes))
         self._skills: dict = {}        # path -> running or suspended skill instance
-        self._gains_at: dict = {}      # path -> (stiffness, damping, cap, force) its expressions gave on entry
+        self._gains_at: dict = {}      # path -> (stiffness, damping, cap, force, mask) its expressions gave on entry
         self._cap = None               # the active state's (stiffness, spring cap) as lists, if capped
         self._entered: dict[str, float] = {}
         self._deep: dict[str, str] = {}     # composite path -> last active leaf below it
@@ -391,23 +391,35 @@ class Executor:
         self.final = sp.final
         self.outcome = sp.name if sp.final else None  # "accept" or "fault" (or another final)
 
-    def _evaluated_gains(self, sp) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, np.ndarray]:
-        """The state's stiffness, damping, spring cap and force setpoints with its
-        expressions evaluated now (after its entry actions, as its skill's parameters):
-        each finite, and a gain or cap positive."""
+    def _evaluated_gains(self, sp, stand_in: bool = False) -> tuple:
+        """The state's stiffness, damping, spring cap, force setpoints and force mask with
+        its expressions evaluated now (after its entry actions, as its skill's parameters):
+        each finite, and a gain or cap positive. ``stand_in``: the fault state stood in
+        after its entry failed, where nothing may fail any more: an expression that fails
+        or gives an unusable value takes the controller's gain on its axis, no cap, and
+        a force expression's axis is held by position instead."""
         env = self.env
         arrays = {"stiffness": sp.stiffness.copy(), "damping": sp.damping.copy(), "force": sp.force.copy()}
+        mask = sp.force_mask
         if sp.max_spring_force is not None:
             arrays["max_spring_force"] = sp.max_spring_force.copy()
         for (sect, i), e in sp.gain_exprs.items():
-            v = e.fn(env)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and (v > 0 or sect == "force")):
-                raise NonFinite(f"state {sp.path!r}: {self.axes[i]} {sect} = {v}, not a finite "
-                                f"{'' if sect == 'force' else 'positive '}value")
+            try:
+                v = e.fn(env)
+                if not (isinstance(v, (int, float)) and math.isfinite(v) and (v > 0 or sect == "force")):
+                    raise NonFinite(f"state {sp.path!r}: {self.axes[i]} {sect} = {v}, not a finite "
+                                    f"{'' if sect == 'force' else 'positive '}value")
+            except RUNTIME_ERRORS:
+                if not stand_in:
+                    raise
+                v = self.program.hold_gains.get(sect, (math.inf,) * len(self.axes))[i]
+                if sect == "force":
+                    v, mask = 0.0, mask.copy()
+                    mask[i] = False
             arrays[sect][i] = v
         cap = arrays.get("max_spring_force")
         return (frozen(arrays["stiffness"]), frozen(arrays["damping"]), None if cap is None else frozen(cap),
-                frozen(arrays["force"]))
+                frozen(arrays["force"]), frozen(mask) if mask is not sp.force_mask else mask)
 
     def _params(self, values: dict, what: str = "skill") -> dict:
         env = self.env
@@ -472,22 +484,25 @@ class Executor:
         self._skill = next(self._skills[path] for path in reversed(sp.chain)
                            if path in self._skills)
         if sp.gain_exprs:  # a leaf not entered (stood in as final) evaluates them now
-            gains = self._gains_at.get(self._leaf) or self._gains_at.setdefault(self._leaf, self._evaluated_gains(sp))
-            self._stiff, self._damp, cap, force = gains
+            gains = self._gains_at.get(self._leaf)
+            if gains is None:
+                gains = self._gains_at[self._leaf] = self._evaluated_gains(sp, stand_in=True)
+            self._stiff, self._damp, cap, force, mask = gains
         else:
-            self._stiff, self._damp, cap, force = sp.stiffness, sp.damping, sp.max_spring_force, sp.force
+            self._stiff, self._damp, cap, force, mask = (sp.stiffness, sp.damping, sp.max_spring_force, sp.force,
+                                                         sp.force_mask)
         # the spring's cap, as lists for the tick (``held_attractor``); None: no axis has one
         self._cap = None if cap is None else (self._stiff.tolist(), cap.tolist())
         # A skill's own force setpoints (press) join the state's; they are fixed while
         # the skill runs, so they are merged here, once, not every tick.
         af = self._skill.axis_forces()
         if af:
-            self._force, self._mask = force.copy(), sp.force_mask.copy()
+            self._force, self._mask = force.copy(), mask.copy()
             for ax, v in af.items():
                 self._force[self._idx[ax]] = v
                 self._mask[self._idx[ax]] = True
         else:
-            self._force, self._mask = force, sp.force_mask
+            self._force, self._mask = force, mask
         self._no_acc = np.zeros(len(self.axes))
         self._gains = list(zip(self._stiff.tolist(), self._damp.tolist(), self._force.tolist(), self._mask.tolist()))
         # the behaviour ``tick`` returns while this state is active: only its attractor

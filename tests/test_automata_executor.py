@@ -384,6 +384,31 @@ def test_a_fault_state_whose_entry_fails_still_takes_its_stiffness_expression():
     assert b.stiffness.tolist() == [500.0, 2000.0, 2000.0, 20.0]
 
 
+@pytest.mark.parametrize("behaviour, stiffness, force_axes", [
+    # the fault state's own stiffness expression is 0 once its entry has run: the
+    # controller's stiffness on x instead, the other axes as written
+    ("{stiffness: {x: 'k * 1 N/m', z: 300 N/m}}", [2000.0, 2000.0, 300.0, 20.0], []),
+    # a force setpoint that fails: that axis held by position, the others' setpoints kept
+    ("{force: {z: '1 N / k', y: 2 N}}", [2000.0, 2000.0, 2000.0, 20.0], [1]),
+])
+def test_a_fault_state_whose_gains_fail_stands_in_with_the_controllers(behaviour, stiffness, force_axes):
+    """The fault state's entry runs (k = 0) and then its behaviour's expressions fail:
+    the run still stands in ``fault``, says why, and the motors get finite gains, the
+    controller's on the axis that failed (nothing may fail once faulting)."""
+    ex = _minimal(("depth: 9 mm}", "depth: 9 mm, k: 500}"),
+                  ("  fault: {final: true}", "  fault: {final: true, entry: [k = 0],\n"
+                   f"          behaviour: {behaviour}}}"))
+    pose = np.array([0.01, 0.0, 0.02, 0.0])
+    ex.start(_signals(0.0, pose), pose)
+    ex.fault("force limit", 0.5)
+    assert ex.state == "fault" and ex.outcome == "fault"
+    assert ex.events[-1].reason.startswith("force limit; and entering 'fault' failed: ")
+    for t in (0.6, 0.7):
+        b = ex.tick(_signals(t, pose), pose)
+        assert b.stiffness.tolist() == stiffness and np.isfinite(b.damping).all() and (b.damping > 0).all()
+        assert np.flatnonzero(b.force_axis).tolist() == force_axes and np.isfinite(b.force).all()
+
+
 def test_the_initial_states_entry_reads_a_state_time_of_zero():
     """``t_state`` is 0 when the initial state is entered, before the first tick: its
     entry actions may read it, and a state time the given signals carry (a recorded
