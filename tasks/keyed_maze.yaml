@@ -141,7 +141,7 @@ states:
                 do: [above = 'C', "seen = seen + ['C']", identified = true, heading = 0 deg, amp = 12 deg]
                 to: centre
           turn_down:
-            # back the other way, at most to 3° short of the wrist's limit that way (the
+            # back the other way, at most to 2° short of the wrist's limit that way (the
             # supervisor faults 1.5° short of it on the Gen3 Lite; the key, overdamped,
             # never passes its attractor), and held there a moment (a 0.5° band swept
             # three times, 0.1 s) so that a wall near the limit still raises the torque
@@ -151,8 +151,8 @@ states:
             # not a turn into the wrist's stop
             behaviour:
               use: turn
-              params: {heading: "rz + clip(-dir * 2 * key_turn, min(0 deg, 3.5 deg - rz_room_down),
-                                           max(0 deg, rz_room_up - 3.5 deg))",
+              params: {heading: "rz + clip(-dir * 2 * key_turn, min(0 deg, 2.5 deg - rz_room_down),
+                                           max(0 deg, rz_room_up - 2.5 deg))",
                        amplitude: 0.5 deg, sweeps: 3}
             transitions:
               - {on: found_hole, do: [z0 = z, layer += 1, "seen = seen + ['?']"], to: move}
