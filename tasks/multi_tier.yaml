@@ -65,7 +65,13 @@ detectors:
   # found hole: the SEARCH press falls away, or the peg sinks: dragged against the
   # walls of the holes above, a peg that has found its hole can slide down on friction
   # with the force never dropping cleanly (seen on seeds 5 and 6)
-  force_dropped:   {edge: fz, falls_from: 0.75 * press, to: 3 * press / 20, hold: 20 ms}  # 15 N, 3 N
+  # The press "drops to zero" (004 §5.5.2), yet with nothing under it the sinking peg still
+  # feels the holes above drag on its shaft, and that drag is not a share of the press
+  # (2.0 N under the Gen3 Lite's 9.27 N, seed 4): the edge falls from most of the press
+  # to 3 N whatever the press. At 3 * press / 20 (1.39 N there) a peg sinking as the
+  # search initialisation ended went unseen into the rectangular search, whose `sank`
+  # counts from its own entry: z0 5.6 mm low, the next layer read as a false found hole.
+  force_dropped:   {edge: fz, falls_from: 0.75 * press, to: 3 N, hold: 20 ms}  # 15 N, 3 N
   sank:            {change: z, from: entry, by: -3 mm}
   found_hole:      {any: [force_dropped, sank]}
   holes_aligned:   {signal: z0 - z, above: thickness + 2 mm}      # position alone
@@ -175,9 +181,9 @@ scenarios:
     # (`chamfer run tasks/multi_tier.yaml --scenario nominal --seed N --json`). The
     # Kinova's four seeds take four paths of their own, none its AdeptOne seed's, traced
     # with the search's lighter press (9.27 N; the layer-1 hole found as the search
-    # initialisation leads the peg to it) with `python bench/event_trace.py record DIR --tasks
-    # tasks/multi_tier.yaml --robot kinova --scenario nominal` and `python
-    # bench/event_trace.py paths DIR --robot kinova`.
+    # initialisation leads the peg to it) and the found-hole edge's 3 N, with `python
+    # bench/event_trace.py record DIR --tasks tasks/multi_tier.yaml --robot kinova
+    # --scenario nominal` and `python bench/event_trace.py paths DIR --robot kinova`.
     expect: {outcome: accept, time_below: {adeptone: 48 s, kinova: 42 s}, peak_force_below: 80 N,
              visited: [approach, search, search.search_initialisation, move,
                        search.boundary_location, move, accept],
@@ -217,15 +223,16 @@ scenarios:
                    search.boundary_location, search.boundary_location.to_xmax,
                    search.boundary_location.to_xmin, search.boundary_location.to_ymax,
                    search.boundary_location.to_ymin, search.search_initialisation,
-                   search.rectangular_search, move, move, search, search.search_initialisation,
-                   search.rectangular_search, move, search, search.search_initialisation,
-                   search.rectangular_search, move, move, accept],
+                   search.rectangular_search, move, search, search.search_initialisation, move,
+                   search, search.search_initialisation, search.rectangular_search, move, search,
+                   search.search_initialisation, search.rectangular_search, move, move, accept],
                2: [approach, search, search.search_initialisation, move, move, search,
                    search.boundary_location, search.boundary_location.to_xmax,
                    search.boundary_location.to_xmin, search.boundary_location.to_ymax,
                    search.boundary_location.to_ymin, search.search_initialisation,
                    search.rectangular_search, move, search, search.search_initialisation, move,
-                   move, move, accept],
+                   move, search, search.search_initialisation, search.rectangular_search, move,
+                   accept],
                5: [approach, search, search.search_initialisation, move, search,
                    search.boundary_location, search.boundary_location.to_xmax,
                    search.boundary_location.to_xmin, search.boundary_location.to_ymax,
