@@ -46,8 +46,11 @@ def test_ray_trials_equal_worker_process_trials_and_a_killed_worker_is_its_trial
     out = tmp_path / "r.json"
     proc = _sweep(cluster, "--trials", "4", "--seed", "1", "--max-time", "3", "--out", str(out))
     try:
-        wait_for(lambda: out.exists() and json.loads(out.read_text())["trials"] and _tasks(cluster[2]))
-        os.kill(_tasks(cluster[2])[0], signal.SIGKILL)
+        # killed at the first sight of a running trial, with three more to come: waiting for
+        # one to finish first raced the last ones' ends (the worker killed had just finished)
+        running = []
+        wait_for(lambda: running.extend(_tasks(cluster[2])) or running)
+        os.kill(running[0], signal.SIGKILL)
         stdout, stderr = proc.communicate(timeout=600)
     finally:
         proc.kill()
