@@ -201,16 +201,30 @@ def test_a_failing_fault_entry_still_ends_in_fault():
 
 
 def test_sigterm_stops_a_run_like_ctrl_c(tmp_path):
+    import warnings
+
+    from rerun.chunk import RrdReader
+
     rrd, log = tmp_path / "run.rrd", tmp_path / "run.events.jsonl"
-    env = dict(os.environ, HOME=str(tmp_path))
+    # CHAMFER_JIT=0: the stop is checked, not the compiled kernels (the same numbers in plain
+    # Python, without numba's import and cache load in the spawned command)
+    env = dict(os.environ, HOME=str(tmp_path), CHAMFER_JIT="0")
     # paced to the wall clock, so the loop (8 s simulated) still runs when the signal comes
     p = subprocess.Popen([sys.executable, "-m", "chamfer.cli", "run", str(TASK), "--save", str(rrd),
                           "--log", str(log), "--realtime"], stdout=subprocess.PIPE,
                          stderr=subprocess.PIPE, text=True, env=env, cwd=tmp_path)
+
+    def ticked() -> bool:  # the loop has logged signals to the (growing) recording
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")   # no footer yet: the run is still writing
+                return any(c.entity_path.startswith("/signals/") for c in RrdReader(rrd).stream().to_chunks())
+        except (OSError, ValueError, RuntimeError):   # not there yet, or no store in it yet
+            return False
+
     deadline = time.time() + 120
-    while time.time() < deadline and not (log.exists() and '"run"' in log.read_text()):
-        time.sleep(0.2)
-    time.sleep(1.0)  # well into the loop
+    while time.time() < deadline and p.poll() is None and not ticked():
+        time.sleep(0.1)
     p.send_signal(signal.SIGTERM)
     out, err = p.communicate(timeout=120)
     assert "Traceback" not in err, err
@@ -218,8 +232,6 @@ def test_sigterm_stops_a_run_like_ctrl_c(tmp_path):
     lines = [strict(x) for x in log.read_text().splitlines()]
     assert lines[-1]["kind"] == "end" and lines[-1]["outcome"] == "interrupted"
     assert "SIGTERM" in lines[-1]["reason"]
-    from rerun.chunk import RrdReader
-
     chunks = RrdReader(rrd).stream().to_chunks()  # a complete file: it reads to the end
     assert any("events" in str(c.entity_path) or "signals" in str(c.entity_path) for c in chunks)
 
