@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from chamfer.examples import catalogue, description, resolve, task_files
+from chamfer.examples import catalogue, description, resolve, shipped_root, task_files
 from chamfer.statistical import RateReport, lower_bound, min_trials
 
 from cli_helpers import chamfer, spawned
@@ -65,14 +65,41 @@ def test_validate_and_graph_take_an_example_name(tmp_path):
     assert "approach" in chamfer("graph", "peg_in_hole", cwd=tmp_path).stdout
 
 
+def _shipped_files(source: str) -> dict[str, bytes]:
+    root = shipped_root(source)
+    return {p.relative_to(root).as_posix(): p.read_bytes() for p in sorted(root.rglob("*"))
+            if p.is_file() and p.suffix != ".pyc"
+            and not any(x.startswith((".", "__")) for x in p.relative_to(root).parts)}
+
+
 def test_examples_copy_brings_the_files_to_edit(tmp_path):
-    r = chamfer("examples", "--copy", tmp_path / "mine", cwd=tmp_path)
+    import mujoco
+
+    from chamfer.scene_check import load
+
+    mine = tmp_path / "mine"
+    r = chamfer("examples", "--copy", mine, cwd=tmp_path)
     assert r.returncode == 0, r.stderr
-    copied = tmp_path / "mine" / "tasks" / "peg_in_hole.yaml"
-    assert copied.read_text() == TASK.read_text()
+    assert (mine / "tasks" / "peg_in_hole.yaml").read_text() == TASK.read_text()
     for ex in catalogue().values():  # every example, with what it includes
-        assert (tmp_path / "mine" / ex.qualified).with_suffix(ex.path.suffix).is_file()
-    assert chamfer("validate", *task_files(tmp_path / "mine"), cwd=tmp_path).returncode == 0
+        assert (mine / ex.qualified).with_suffix(ex.path.suffix).is_file()
+    # every shipped file, byte for byte (the parts' meshes and MJCF files too), nothing more
+    copied = {p.relative_to(mine).as_posix(): p.read_bytes() for p in mine.rglob("*") if p.is_file()}
+    assert copied == {f"{s}/{rel}": b for s in ("tasks", "examples") for rel, b in _shipped_files(s).items()}
+    # and the copy stands alone: what a task file reads resolves inside it
+    plain, from_files = [], []
+    for path in task_files(mine):
+        task = load(path)   # its includes, and its scene's files found (the loader's checks)
+        (from_files if task.scene.fixture_file is not None else plain).append(path)
+        for spec in (task.scene.fixture_file, task.scene.part):
+            if spec:
+                assert Path(spec["path"]).is_relative_to(mine), spec
+                if spec["source"] == "mjcf":   # its meshes, from the copy's folder
+                    mujoco.MjModel.from_xml_path(spec["path"])
+    assert from_files and chamfer("validate", *plain, cwd=tmp_path).returncode == 0
+    # A scene from files is also built and placed by `chamfer validate`; the copies are the
+    # shipped bytes, reading only the copy's files, and tests/test_scene_parts.py validates
+    # the shipped ones (--strict): built again here, they would cost ~3 s of CPU for no check.
 
 
 def test_descriptions_come_from_the_field_or_the_first_comment(tmp_path):
