@@ -108,8 +108,11 @@ def test_the_extended_task_runs_its_scenarios(extended):
 
 
 def test_the_pages_script_runs_as_a_user_runs_it():
+    # CHAMFER_JIT=0: the script's route is checked, not the compiled kernels (the same numbers
+    # in plain Python, without numba's import and cache load: about 1 s of CPU)
+    env = {**__import__("os").environ, "CHAMFER_JIT": "0"}
     out = subprocess.run([sys.executable, str(HERE / "run_extended.py"), "3"], capture_output=True,
-                         text=True, timeout=600)
+                         text=True, timeout=600, env=env)
     assert out.returncode == 0, out.stdout + out.stderr
     assert out.stdout.startswith("accept") and "search -> insert" in out.stdout
 
