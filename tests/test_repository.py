@@ -38,6 +38,23 @@ def two_files(folder: Path, scenarios: str = QUICK) -> Path:
     return folder
 
 
+def pytest_in(folder: Path, *args) -> tuple[int, str]:
+    """``pytest ARGS`` as a user runs it in ``folder`` (its ini file, the plugin by its entry
+    point), in this process: a fresh interpreter would first spend about a second of CPU
+    on its start and imports. Returns the exit code and what it printed."""
+    import contextlib
+    import io
+
+    out, here = io.StringIO(), os.getcwd()
+    try:
+        os.chdir(folder)
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(out):
+            code = pytest.main([str(a) for a in args])
+    finally:
+        os.chdir(here)
+    return int(code), out.getvalue()
+
+
 # -- examples by name -------------------------------------------------------------------
 
 def test_shipped_examples_resolve_by_name_and_list_with_descriptions(tmp_path):
@@ -208,18 +225,16 @@ def test_chamfer_test_set_file_applies_overrides_as_run_does(tmp_path):
 def test_plugin_collects_one_test_per_seed_from_the_ini_option(tmp_path):
     two_files(tmp_path / "tasks", QUICK.replace("seeds: [16]", "seeds: [16, 16000]"))
     (tmp_path / "pytest.ini").write_text("[pytest]\nchamfer_tasks = tasks\n")
-    r = subprocess.run([sys.executable, "-m", "pytest", "--collect-only", "-q", "-p", "no:cacheprovider"],
-                       capture_output=True, text=True, cwd=tmp_path)
-    ids = [l for l in r.stdout.splitlines() if "::" in l]
-    assert ids == ["tasks/cell.yaml::drop in[seed16]", "tasks/cell.yaml::drop in[seed16000]"], r.stdout
+    _, out = pytest_in(tmp_path, "--collect-only", "-q", "-p", "no:cacheprovider")
+    ids = [l for l in out.splitlines() if "::" in l]
+    assert ids == ["tasks/cell.yaml::drop in[seed16]", "tasks/cell.yaml::drop in[seed16000]"], out
 
 
 def test_plugin_runs_a_seed_and_reports_the_unmet_expectation(tmp_path):
     folder = two_files(tmp_path / "cells", QUICK.replace("time_below: 10 s", "time_below: 0.5 s"))
-    r = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
-                        "--chamfer-tasks", str(folder), "-x"], capture_output=True, text=True, cwd=tmp_path, env=PLAIN)
-    assert r.returncode == 1, r.stdout
-    assert "scenario 'drop in' seed 16: took" in r.stdout and "expected below 0.5 s" in r.stdout
+    code, out = pytest_in(tmp_path, "-q", "-p", "no:cacheprovider", "--chamfer-tasks", folder, "-x")
+    assert code == 1, out
+    assert "scenario 'drop in' seed 16: took" in out and "expected below 0.5 s" in out
 
 
 # -- statistical scenarios --------------------------------------------------------------
@@ -312,11 +327,10 @@ def test_init_makes_a_project_that_passes_chamfer_test_and_pytest(tmp_path):
     assert len(__import__("yaml").safe_load(task)["scenarios"]) == 2
     r = chamfer("test", "tasks", "-k", "right below", cwd=proj)
     assert r.returncode == 0, r.stdout + r.stderr
-    r = subprocess.run([sys.executable, "-m", "pytest", "-p", "no:cacheprovider", "-v"],
-                       capture_output=True, text=True, cwd=proj, env=PLAIN)
-    assert r.returncode == 0, r.stdout
-    assert "tasks/peg_in_hole.yaml::nominal[seed1] PASSED" in r.stdout
-    assert "tasks/peg_in_hole.yaml::hole right below[seed16] PASSED" in r.stdout
+    code, out = pytest_in(proj, "-p", "no:cacheprovider", "-v")   # its pyproject.toml the ini file
+    assert code == 0, out
+    assert "tasks/peg_in_hole.yaml::nominal[seed1] PASSED" in out
+    assert "tasks/peg_in_hole.yaml::hole right below[seed16] PASSED" in out
     r = chamfer("init", proj, cwd=tmp_path)  # never over a project
     assert r.returncode == 2 and "already there; nothing written" in r.stderr
 
