@@ -18,9 +18,11 @@ from cli_helpers import chamfer, spawned
 ROOT = Path(__file__).parent.parent
 TASK = ROOT / "tasks" / "peg_in_hole.yaml"
 # seed 16 draws the hole under the start: the peg drops in, a short run
-# The spawned commands and pytest runs check what is run and reported, not the compiled
-# kernels (tests/test_jit.py does): CHAMFER_JIT=0 gives the same numbers in plain Python
-# without numba's import and cache load in each process.
+# The spawned commands check what is run and reported, not the compiled kernels
+# (tests/test_jit.py does): CHAMFER_JIT=0 gives the same numbers in plain Python without
+# numba's import and cache load in each process. Never set in this process's own
+# environment: a kernel resolves once per process (chamfer/jit.py), and every later test
+# here would run it in Python.
 PLAIN = dict(os.environ, CHAMFER_JIT="0")
 QUICK = "  - name: drop in\n    seeds: [16]\n    expect: {outcome: accept, time_below: 10 s, visited: [approach, accept]}\n"
 
