@@ -21,6 +21,7 @@ and exits with code 2, without a traceback.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import gc
 import json
 import os
@@ -213,6 +214,7 @@ def cmd_run(args) -> int:
     from chamfer.automata.signals import signal_kinds
 
     from .run import Run, sigterm_stops_runs
+    from .scenes.display import without_meshes
     from .summary import detector_kinds, format_summary
     from .telemetry import EventLogSink
 
@@ -264,11 +266,15 @@ def cmd_run(args) -> int:
 
         # The event log first: it is written before the viewer side can fail on an event.
         telemetry = Fanout(telemetry, viewer)
+    # Without a viewer nothing draws the world: no display meshes (visual-only and
+    # massless, the same physics), which spares the command trimesh's and scipy's imports.
+    drawn = contextlib.nullcontext() if viewer is not None else without_meshes()
     try:
-        run = Run(task, seed=seed, controller=args.controller, realtime=args.realtime,
-                  max_time=args.max_time, telemetry=telemetry, robot=args.robot, link=args.link,
-                  inject=scenario.inject if scenario else (),
-                  scene_params=scenario.params if scenario else None)
+        with drawn:
+            run = Run(task, seed=seed, controller=args.controller, realtime=args.realtime,
+                      max_time=args.max_time, telemetry=telemetry, robot=args.robot, link=args.link,
+                      inject=scenario.inject if scenario else (),
+                      scene_params=scenario.params if scenario else None)
     except (KeyError, ValueError, RuntimeError, OSError) as e:
         telemetry.close()
         raise _cannot_build(task, e) from None
@@ -451,10 +457,12 @@ def cmd_servo(args) -> int:
     from chamfer.hardware.servo_link.emulator import run_emulator
 
     from .run import task_world
+    from .scenes.display import without_meshes
 
     task = _load(args.task, _parse_sets(args.set))
     seed = task.scene.seed if args.seed is None else args.seed
-    _, scene, start = task_world(task, seed)
+    with without_meshes():   # the servo computer's twin is stepped, never drawn
+        _, scene, start = task_world(task, seed)
     try:
         return run_emulator(scene, start, args)
     except OSError as e:

@@ -118,6 +118,9 @@ def run_scenario(task, scenario, seed: int, robot: str | None = None) -> tuple[R
                 result, unmet = run_scenario(task, sc, seed)
                 print(sc.name, seed, result.outcome, unmet or "ok")
     """
-    run = Run(task, seed=seed, inject=scenario.inject, scene_params=scenario.params, robot=robot)
+    from .scenes.display import without_meshes
+
+    with without_meshes():   # judged, never drawn: no display meshes (the same physics)
+        run = Run(task, seed=seed, inject=scenario.inject, scene_params=scenario.params, robot=robot)
     result = run.execute()
     return result, unmet(scenario.expect.on(run.robot_name), result) + audit_problems(result.outcome, audit(run))

@@ -27,7 +27,9 @@ so the caller can point at the line of the task file.
 
 from __future__ import annotations
 
+import json
 import math
+import os
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -229,6 +231,47 @@ def source(spec: dict, which: str):
     return MeshSource(spec, which) if spec.get("source") == "mesh" else _Mjcf.of(spec, which)
 
 
+# The loaded part and fixture of each (part mapping, fixture mapping, max_narrowing), with
+# the files they were read from and those files' (size, mtime): a sweep or a test worker
+# builds one scene per seed, and only the fixture's placement depends on the seed.
+_LOADED: dict[str, tuple] = {}
+
+
+def _stamps(paths) -> tuple:
+    out = []
+    for f in paths:
+        try:
+            st = os.stat(f)
+        except OSError:
+            return ()   # a file gone: never a hit (the load reports it)
+        out.append((str(f), st.st_size, st.st_mtime_ns))
+    return tuple(out)
+
+
+def _files(src) -> list[str]:
+    """The files a loaded source was read from: its own, and an MJCF's meshes and textures."""
+    spec = getattr(src, "spec", None)
+    own = [str(src.path if isinstance(spec, mujoco.MjSpec) else Path(src.spec["path"]))]
+    if isinstance(spec, mujoco.MjSpec):
+        own += [a.file for a in (*spec.meshes, *spec.textures, *spec.hfields) if getattr(a, "file", "")]
+    return own
+
+
+def loaded(part_spec: dict, fixture_spec: dict, max_narrowing: float):
+    """(part, fixture): the two sources loaded (read, checked, split into convex pieces,
+    the fixture's sectors chosen), once per process while their files are unchanged.
+    Nothing after the load changes a source (``attach`` copies an MJCF's spec), so the
+    scenes of every seed share them."""
+    key = json.dumps([part_spec, fixture_spec, max_narrowing], sort_keys=True, default=str)
+    hit = _LOADED.get(key)
+    if hit is not None and hit[2] and _stamps(f for f, _, _ in hit[2]) == hit[2]:
+        return hit[0], hit[1]
+    part = source(part_spec, "part").load()
+    fixture = source(fixture_spec, "fixture").load(part, max_narrowing)
+    _LOADED[key] = (part, fixture, _stamps([*_files(part), *_files(fixture)]))
+    return part, fixture
+
+
 class FromFiles(Fixture):
     """A scene whose part and fixture come from the user's files."""
 
@@ -256,8 +299,7 @@ class FromFiles(Fixture):
 
     def prepare(self, rng):
         fs = self.fixture_spec
-        self.part = source(self.part_spec, "part").load()
-        self.fixture = source(fs, "fixture").load(self.part, self.p["max_narrowing"])
+        self.part, self.fixture = loaded(self.part_spec, fs, self.p["max_narrowing"])
         u = fs.get("uncertainty", {})
         x, y, rz = u.get("x", 0.0), u.get("y", 0.0), u.get("rz", 0.0)
         d = rng.uniform(-1.0, 1.0, size=3) * np.array([x, y, rz])  # x, y, rz: always three draws
@@ -328,8 +370,10 @@ class FromFiles(Fixture):
             if bad:
                 raise PartError(fixture.key, f"{fixture.label}: free body {name[len('fixture/'):]!r} starts "
                                              f"{bad[0][2] * 1e3:.2f} mm inside the fixture's welded geoms")
-        report = getattr(fixture, "report", None) or fidelity.clearance(
-            part.drawn, part.built, fixture.drawn, fixture.built, depth=self.fixture_spec.get("depth"))
+        report = getattr(fixture, "report", None)
+        if report is None:  # kept on the (shared) source: the same part, files and depth
+            report = fixture.report = fidelity.clearance(
+                part.drawn, part.built, fixture.drawn, fixture.built, depth=self.fixture_spec.get("depth"))
         truth["clearance_drawn"], truth["clearance_built"] = report.drawn, report.built
         truth["insertion_depth"] = report.depth
         names = f"part {part.label} in fixture {fixture.label}"

@@ -51,13 +51,24 @@ def fcl_shape(m: mujoco.MjModel, g: int):
                          f"type {t} not supported by the pre-flight check")
 
 
-def convex_shape(vertices) -> fcl.Convex:
-    """The convex hull of ``vertices`` as an fcl shape (GJK/EPA: it reports depths)."""
-    import trimesh
+_HULLS: dict[bytes, fcl.Convex] = {}
 
-    hull = trimesh.convex.convex_hull(np.asarray(vertices, float))
-    faces = np.hstack([np.full((len(hull.faces), 1), 3), hull.faces]).ravel()
-    return fcl.Convex(np.asarray(hull.vertices, float), len(hull.faces), faces)
+
+def convex_shape(vertices) -> fcl.Convex:
+    """The convex hull of ``vertices`` as an fcl shape (GJK/EPA: it reports depths). A
+    mesh's hull is the same in every scene built from it (its vertices are in the mesh's
+    own frame; a collision object places it): kept per process, by the vertices' bytes,
+    and shared by the objects made of it."""
+    v = np.ascontiguousarray(vertices, float)
+    key = v.tobytes()
+    shape = _HULLS.get(key)
+    if shape is None:
+        import trimesh
+
+        hull = trimesh.convex.convex_hull(v)
+        faces = np.hstack([np.full((len(hull.faces), 1), 3), hull.faces]).ravel()
+        shape = _HULLS[key] = fcl.Convex(np.asarray(hull.vertices, float), len(hull.faces), faces)
+    return shape
 
 
 def fcl_object(m: mujoco.MjModel, d: mujoco.MjData, g: int, shape=None) -> fcl.CollisionObject:

@@ -1,6 +1,7 @@
 """Scenes from the user's files (scenes/parts.py): convex pieces that keep the clearance,
 the fidelity pre-flight, the decomposition cache, and one located line per bad input."""
 
+import os
 import shutil
 from pathlib import Path
 
@@ -54,16 +55,35 @@ def test_the_fixture_offset_comes_from_the_seed_within_the_uncertainty():
     assert (a == b).all() and (a != c).any() and (abs(a) <= 0.004).all()
 
 
-def test_a_second_build_does_not_decompose_again(tmp_path, monkeypatch):
-    monkeypatch.setenv(convex.CACHE_ENV, str(tmp_path))
-    build_scene(None, {}, 1, ORIGIN, **files())
-    assert len(list(tmp_path.glob("*.npz"))) == 2       # the peg and the bushing
+def test_a_second_build_does_not_decompose_again_nor_read_unchanged_files(tmp_path, monkeypatch):
+    from chamfer.scenes import parts
+
+    monkeypatch.setenv(convex.CACHE_ENV, str(tmp_path / "cache"))
+    for name in ("round_peg", "bushing"):   # copies: the second file is touched below
+        shutil.copy(EXAMPLES / "parts" / f"{name}.stl", tmp_path / f"{name}.stl")
+    scene = files()
+    scene["part"]["path"], scene["fixture_file"]["path"] = str(tmp_path / "round_peg.stl"), str(tmp_path / "bushing.stl")
+    monkeypatch.setattr(parts, "_LOADED", {})    # this process has loaded no source yet
+    first = build_scene(None, {}, 1, ORIGIN, **scene)
+    assert len(list((tmp_path / "cache").glob("*.npz"))) == 2       # the peg and the bushing
 
     def fail(*a):
         raise AssertionError("decomposed again")
 
     monkeypatch.setattr(convex, "_decompose", fail)
-    build_scene(None, {}, 2, ORIGIN, **files())
+    monkeypatch.setattr(parts, "_LOADED", {})    # another process: the pieces from the disk cache
+    build_scene(None, {}, 2, ORIGIN, **scene)
+    reads, read = [], parts.load_mesh
+    monkeypatch.setattr(parts, "load_mesh", lambda spec, which: reads.append(which) or read(spec, which))
+    again = build_scene(None, {}, 3, ORIGIN, **scene)   # the same process: the sources it loaded
+    assert reads == []
+    assert again.truth["pieces"] == first.truth["pieces"]
+    assert again.truth["clearance_built"] == first.truth["clearance_built"]
+    assert (again.truth["fixture_offset"] != first.truth["fixture_offset"]).any()   # the seed's own draw
+    st = (tmp_path / "bushing.stl").stat()
+    os.utime(tmp_path / "bushing.stl", ns=(st.st_atime_ns, st.st_mtime_ns + 10**9))   # the file edited
+    build_scene(None, {}, 3, ORIGIN, **scene)
+    assert reads == ["part", "fixture"]
 
 
 def test_the_kinova_mounts_the_same_part():
