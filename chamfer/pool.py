@@ -282,21 +282,18 @@ def session_processes(sid: int, title: bytes = b"") -> list[int]:
     return out
 
 
-# s: how long ray_head's processes get to end on SIGTERM before SIGKILL. Those that end
-# on SIGTERM do so within half a second; the GCS server, the raylet, the autoscaler's
-# monitor and a worker do not end on it at all (8 s watched, Ray 2.61).
-STOP_GRACE = 1.0
-
-
 @contextmanager
-def ray_head(cpus: int = 2, timeout: float = 600.0):
+def ray_head(cpus: int = 2, timeout: float = 600.0, env: dict | None = None):
     """A local Ray cluster for trying and measuring: ``ray start --head`` on 127.0.0.1
     with ``cpus`` CPUs and a fresh auth token (Ray 2.61 starts none without one), free
-    ports, no dashboard. Stopped on exit by ending the processes of its own session, not
-    by ``ray stop``, which stops every Ray cluster this user runs on the machine."""
+    ports, no dashboard, no autoscaler. ``env``: variables for the cluster's processes
+    beside this one's (its workers inherit the raylet's environment), also in the
+    yielded ``env`` for drivers. Stopped on exit by killing the processes of its own
+    session, not by ``ray stop``, which stops every Ray cluster this user runs on the
+    machine."""
     port = free_port()
     temp = Path(f"/tmp/chamfer-ray-{os.getpid()}-{port}")  # short: Ray's socket paths have a limit
-    env = dict(os.environ, RAY_AUTH_TOKEN=secrets.token_hex(32))
+    env = dict(os.environ, **(env or {}), RAY_AUTH_TOKEN=secrets.token_hex(32))
     start = subprocess.Popen(
         [sys.executable, "-m", "ray.scripts.scripts", "start", "--head", f"--port={port}",
          "--node-ip-address=127.0.0.1", f"--num-cpus={cpus}", "--include-dashboard=false",
@@ -304,8 +301,9 @@ def ray_head(cpus: int = 2, timeout: float = 600.0):
          f"--ray-client-server-port={free_port()}", f"--dashboard-agent-listen-port={free_port()}",
          f"--temp-dir={temp}", "--disable-usage-stats",
          # no driver here asks for its workers' output (chamfer.pool.Ray: log_to_driver
-         # off): the process that would stream it is not started
-         "--include-log-monitor=false"],
+         # off): the process that would stream it is not started; one node of fixed
+         # size: no autoscaler's monitor either
+         "--include-log-monitor=false", "--no-monitor"],
         env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
         start_new_session=True)   # every process of the cluster is in this session
     try:
@@ -316,17 +314,18 @@ def ray_head(cpus: int = 2, timeout: float = 600.0):
     finally:
         start.kill()
         start.wait()
-        # SIGTERM, then SIGKILL to whatever is still there after STOP_GRACE; each waits
-        # only until the session is empty
-        for sig in (signal.SIGTERM, signal.SIGKILL):
-            for pid in session_processes(start.pid):
+        # SIGKILL at once: the GCS server, the raylet and a worker do not end on SIGTERM
+        # at all (8 s watched, Ray 2.61), so a grace for the others was always waited out
+        # in full; the cluster keeps nothing (its temp dir goes next). Until the session
+        # is empty: a process forked as its parent was killed is killed on the next round.
+        end = time.monotonic() + 10.0   # a guard: a killed process is gone in milliseconds
+        while (left := session_processes(start.pid)) and time.monotonic() < end:
+            for pid in left:
                 try:
-                    os.kill(pid, sig)
+                    os.kill(pid, signal.SIGKILL)
                 except ProcessLookupError:
                     pass
-            end = time.monotonic() + STOP_GRACE
-            while session_processes(start.pid) and time.monotonic() < end:
-                time.sleep(0.05)
+            time.sleep(0.02)
         subprocess.run(["rm", "-rf", str(temp)], check=False)
 
 

@@ -19,10 +19,16 @@ ray = pytest.importorskip("ray")
 TASK = Path(__file__).parent.parent / "tasks" / "peg_in_hole.yaml"
 
 
+# The pools are checked here, not the compiled kernels (tests/test_jit.py): CHAMFER_JIT=0
+# gives the same numbers without numba's import and its cache's loading in each driver
+# and worker (about 0.5 s of CPU a process, more than two short trials gain from them).
+PLAIN = {"CHAMFER_JIT": "0"}
+
+
 @pytest.fixture(scope="module")
 def cluster():
     """A 2-CPU head on 127.0.0.1 with its own token; yields (address, env, session id)."""
-    with ray_head(2) as head:
+    with ray_head(2, env=PLAIN) as head:
         yield head.address, head.env, head.session
 
 
@@ -38,7 +44,8 @@ def _tasks(session: int) -> list[int]:
     return session_processes(session, b"ray::_call")
 
 
-def test_ray_trials_equal_worker_process_trials_and_a_killed_worker_is_its_trials_failure(cluster, tmp_path):
+def test_ray_trials_equal_worker_process_trials_and_a_killed_worker_is_its_trials_failure(
+        cluster, tmp_path, monkeypatch):
     # Four trials on two CPUs (more trials than workers); one Ray worker is killed inside
     # its trial. That trial is an error and the sweep finishes; every other trial, the
     # one run on the worker started in the dead one's place included, equals the local
@@ -51,6 +58,9 @@ def test_ray_trials_equal_worker_process_trials_and_a_killed_worker_is_its_trial
         running = []
         wait_for(lambda: running.extend(_tasks(cluster[2])) or running)
         os.kill(running[0], signal.SIGKILL)
+        # the local pool's trials meanwhile (its workers take the environment at spawn)
+        monkeypatch.setenv("CHAMFER_JIT", "0")
+        ours = sweep.execute(sweep.plan(TASK, [None], 4, 1, max_time=3.0), jobs=2, progress=None)
         stdout, stderr = proc.communicate(timeout=600)
     finally:
         proc.kill()
@@ -59,7 +69,6 @@ def test_ray_trials_equal_worker_process_trials_and_a_killed_worker_is_its_trial
     assert sorted(r["trial"] for r in theirs) == [0, 1, 2, 3]
     (dead,) = [r for r in theirs if r["outcome"] == "error"]
     assert dead["fault"].startswith("Ray worker died")
-    ours = sweep.execute(sweep.plan(TASK, [None], 4, 1, max_time=3.0), jobs=2, progress=None)
     strip = lambda rs: [{k: v for k, v in r.items() if k != "wall_time"} for r in rs if r["trial"] != dead["trial"]]
     assert strip(theirs) == strip(json.loads(json.dumps(ours)))
     assert len({r["peak_force"] for r in ours}) == 4 and "error" not in {r["outcome"] for r in ours}
