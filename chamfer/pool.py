@@ -214,6 +214,7 @@ class Ray:
             raise PoolError(f"cannot {what}: {first}") from None
         self.workers = max(1, int(ray.cluster_resources().get("CPU", 1)))
         self._remote = None
+        self._local = address == "local"
 
     def map(self, fn: Callable, items: Sequence) -> Iterator[tuple[int, object]]:
         ray = self._ray
@@ -240,6 +241,17 @@ class Ray:
             refs.clear()
 
     def close(self) -> None:
+        if self._local:
+            # The cluster started here: ray.shutdown() stops its processes one by one,
+            # SIGTERM and up to 1 s each. The autoscaler's monitor, stopped after the GCS
+            # server, spends that second on SIGTERM telling the stopped GCS that it died
+            # (Ray 2.61); killed first, the stop takes the rest's time only. Ray's own
+            # node object (private: if it is not there, the plain shutdown).
+            node = getattr(getattr(getattr(self._ray, "_private", None), "worker", None), "_global_node", None)
+            try:
+                node.kill_monitor(check_alive=False)
+            except Exception:  # noqa: BLE001 - best effort: shutdown() below stops it anyway
+                pass
         self._ray.shutdown()
 
     def __enter__(self):

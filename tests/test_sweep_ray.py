@@ -108,3 +108,32 @@ def test_the_pool_bench_compares_every_field_but_wall_time():
     assert bench.difference(a, a + a) == "1 trials against 2"
     busy = bench.figures("p", {"wall": 10.0, "load": 0.0, "trials": [dict(a[0], wall_time=15.0)]}, 2)
     assert (busy["busy"], busy["trials_per_s"], busy["successes"]) == (0.75, 0.1, 1)
+
+
+def test_a_local_cluster_stops_its_monitor_first_and_a_joined_one_only_disconnects():
+    # --ray local: the autoscaler's monitor is killed before ray.shutdown(), which would
+    # give it a 1 s SIGTERM grace it always waits out; a joined cluster is not ours to stop
+    from types import SimpleNamespace
+
+    from chamfer.pool import Ray
+
+    calls = []
+    node = SimpleNamespace(kill_monitor=lambda check_alive: calls.append(("kill_monitor", check_alive)))
+    fake = SimpleNamespace(_private=SimpleNamespace(worker=SimpleNamespace(_global_node=node)),
+                           shutdown=lambda: calls.append("shutdown"))
+    for local, expected in ((True, [("kill_monitor", False), "shutdown"]), (False, ["shutdown"])):
+        pool = object.__new__(Ray)
+        pool._ray, pool._local = fake, local
+        calls.clear()
+        pool.close()
+        assert calls == expected
+    fake._private.worker._global_node = None    # no node object (Ray's private layout moved)
+    pool._local = True
+    calls.clear()
+    pool.close()
+    assert calls == ["shutdown"]
+    # the names the stop relies on, in the Ray installed
+    import ray._private.node
+    import ray._private.worker
+
+    assert hasattr(ray._private.worker, "_global_node") and callable(ray._private.node.Node.kill_monitor)
