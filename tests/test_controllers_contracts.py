@@ -307,9 +307,11 @@ def test_every_impedance_law_settles_on_a_wall_where_the_springs_balance(name):
     plant.environment = wall(0, kin.pose[0], 1e4)
     beh = Behaviour(kin.pose + np.array([0.005, 0.0]), np.zeros(2), np.full(2, 1000.0),
                     np.full(2, 60.0), np.zeros(2))
-    for _ in range(2500):
+    # at rest by 1.2 s (every law within 0.1 % of its 2.5-s force): the arm must have stopped
+    for _ in range(1200):
         kin.update(plant.q, plant.dq)
         plant.step(ctrl.compute(plant.q, plant.dq, plant.wrench, beh))
+    assert np.abs(plant.dq).max() < 1e-4
     assert -plant.wrench[0] == pytest.approx(1000 * 0.005 / 1.1, rel=0.03)
 
 

@@ -73,15 +73,20 @@ def press_15(t, beh, start):
 
 @pytest.mark.parametrize("name", ["nac", "implicit", "stiffness", "impedance", "impedance_ff",
                                   "opspace", "hybrid", "external"])
-def test_contact_is_stable_pressing_the_plate_for_10_s(name):
-    """Each force-capable law presses 15 N on the stiff MuJoCo plate for 10 s: contact
-    is never lost after touch-down and the force does not chatter."""
-    W, _ = run(name, press_15, 10.0)
+def test_contact_is_stable_pressing_the_plate_for_5_s(name):
+    """Each force-capable law presses 15 N on the stiff MuJoCo plate for 5 s: contact is
+    never lost after touch-down, and over the last 2 s the force does not chatter and
+    does not drift. Implicit force control, the slowest, touches down at 1.47 s and is
+    steady from 3 s; measured over 10 s, every law's last 8 s have the figures of its
+    last 2 of 5 (stiffness' 0.3 N chatter the largest)."""
+    W, _ = run(name, press_15, 5.0)
     fz = W[:, 2]
     touch = int(np.argmax(fz > 5.0))
     assert touch > 0 and touch < 1500
-    after, steady = fz[touch + 500:], fz[-8000:]
-    print(f"{name}: fz mean {steady.mean():.3f} N, std {steady.std():.4f} N (last 8 s)")
+    after, steady = fz[touch + 500:], fz[-2000:]
+    drift = steady[1000:].mean() - steady[:1000].mean()
+    print(f"{name}: fz mean {steady.mean():.3f} N, std {steady.std():.4f} N, drift {drift:+.4f} N (last 2 s)")
     assert after.min() > 10.0  # contact kept
     assert steady.std() < 0.5  # no chatter
+    assert abs(drift) < 0.2    # settled: the last second's mean is the one before's
     assert abs(steady.mean() - 15.0) < 1.0
