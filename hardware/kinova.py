@@ -27,6 +27,7 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 
+from chamfer.jit import arrays, kernel
 from chamfer.model_terms import ModelTerms
 from chamfer.robots import ROBOTS as ROBOT_SPECS
 from chamfer.scenes.base import HERE as SCENES_DIR
@@ -203,6 +204,9 @@ class Kinova(Robot):
         self.observer = observer or WrenchObserver(self.model, self.tool_frame, self.friction, self.dt,
                                                    terms=self.terms)
         self._last_torque = [0.0] * 6
+        # the write's kernel, resolved once (``joint_currents``): its arguments arrays
+        # (numba's) or lists (Python's)
+        self._currents, self._compiled = CURRENTS.resolve(), CURRENTS.compiled
         self._closed = False
         arm.start()
 
@@ -230,16 +234,38 @@ class Kinova(Robot):
         return np.array(self._last_torque)
 
     def write(self, tau) -> None:
-        # six joints in plain floats: the clip and the ratios cost less than one ufunc each
-        v = tau.tolist() if isinstance(tau, np.ndarray) else [float(x) for x in tau]
-        t = [m if x > m else -m if x < -m else x for x, m in zip(v, self.effort_limit.tolist())]
+        # the clip to the effort limits and the currents c = r * tau (002 eq. 3.13), one
+        # kernel; the currents a new array (or list) each tick: an arm may keep it
+        if self._compiled:
+            t, c = np.empty(6), np.empty(6)
+            try:  # the loop's float64 array as it is; anything else converted
+                self._currents(tau, self.effort_limit, self.ratio, t, c)
+            except TypeError:
+                self._currents(np.asarray(tau, float), self.effort_limit, self.ratio, t, c)
+        else:
+            v = tau.tolist() if isinstance(tau, np.ndarray) else [float(x) for x in tau]
+            t, c = [0.0] * 6, [0.0] * 6
+            self._currents(v, self.effort_limit.tolist(), self._ratio, t, c)
         self._last_torque = t
-        self.arm.write([r * x for r, x in zip(self._ratio, t)])   # a list: every arm takes one
+        self.arm.write(c)   # every arm takes an array or a list
 
     def close(self) -> None:
         if not self._closed:
             self._closed = True
             self.arm.stop()
+
+
+def joint_currents(tau, limit, ratio, torque, current):
+    """``Kinova.write``'s arithmetic: each joint's torque clipped to its effort limit
+    into ``torque``, and the current ``ratio * torque`` into ``current``."""
+    for k in range(len(tau)):
+        x, m = tau[k], limit[k]
+        t = m if x > m else -m if x < -m else x
+        torque[k] = t
+        current[k] = ratio[k] * t
+
+
+CURRENTS = kernel(joint_currents, signature=lambda t: t.void(*arrays(t, "r1 r1 r1 w1 w1")))
 
 
 def make_kinova(scene, start_pose_world=None, calibration: dict | None = None, arm_seed: int = 0,

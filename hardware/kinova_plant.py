@@ -28,6 +28,8 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
+from chamfer.jit import arrays, kernel
+
 from .current_mode import ActuatorFeedback, CurrentModeArm
 from .mujoco_backend import MujocoRobot, RobotDescription
 
@@ -110,13 +112,20 @@ class KinovaPlant(CurrentModeArm):
         self.limit = limit
         self._inv_ratio = 1.0 / truth.ratio
         self._inv_ratio_list, self._limit_list = self._inv_ratio.tolist(), limit.tolist()
+        # the tick's kernels (``feedback``, ``produced_torques``), resolved once: numba's
+        # take arrays (the noise batch, the command), Python's lists
+        self._feedback, self._torques = FEEDBACK.resolve(), TORQUES.resolve()
+        self._compiled = FEEDBACK.compiled and TORQUES.compiled
         self._rng = np.random.default_rng([80, seed])
         self._batch: list = []   # standard normals, one row a tick (_noise)
         self._next = 0
         self._pattern = None
         self._state = None
-        # the current that holds the arm at q0 (the sim's reset holds it with true torques)
-        self._current_list = (self.sim._ctrl * truth.ratio).tolist()
+        self._quiet = np.zeros(0) if self._compiled else []   # no noise drawn
+        # the current commanded last (A): at first the one that holds the arm at q0 (the
+        # sim's reset holds it with true torques)
+        cmd = self.sim._ctrl * truth.ratio
+        self._cmd = cmd if self._compiled else cmd.tolist()
         self.running = False
 
     @property
@@ -137,16 +146,14 @@ class KinovaPlant(CurrentModeArm):
     def read(self) -> ActuatorFeedback:
         t, sim = self.truth, self.sim
         s, sv = t.noise, t.velocity_noise
-        z = self._noise(s > 0, sv > 0) if s > 0 or sv > 0 else None
-        # normal(0, s) is 0 + s z (numpy's own arithmetic), in plain floats; without
-        # noise the command + 0.0, as the array form adds it
-        current = ([c + (0.0 + s * x) for c, x in zip(self._current_list, z)] if s > 0
-                   else [c + 0.0 for c in self._current_list])
-        if sv > 0:
-            dq = np.array([v + (0.0 + sv * x) for v, x in zip(sim._qvel.tolist(), z[-6:])])
-        else:
-            dq = sim._qvel.copy()
-        return ActuatorFeedback(sim.mj_data.time, sim._qpos.copy(), dq, np.array(current))
+        z = self._noise(s > 0, sv > 0) if s > 0 or sv > 0 else self._quiet
+        if self._compiled:
+            q, dq, current = np.empty(self.n), np.empty(self.n), np.empty(self.n)
+            self._feedback(self._cmd, z, s, sv, sim._qpos, sim._qvel, q, dq, current)
+            return ActuatorFeedback(sim.mj_data.time, q, dq, current)
+        q, dq, current = [0.0] * self.n, [0.0] * self.n, [0.0] * self.n
+        self._feedback(self._cmd, z, s, sv, sim._qpos.tolist(), sim._qvel.tolist(), q, dq, current)
+        return ActuatorFeedback(sim.mj_data.time, np.array(q), np.array(dq), np.array(current))
 
     def _noise(self, current: bool, velocity: bool) -> list:
         """This tick's standard normals: six for the current, then six for the velocities,
@@ -161,7 +168,8 @@ class KinovaPlant(CurrentModeArm):
                 rng.bit_generator.state = self._state
                 rng.standard_normal((self._next, len(self._batch[0])))
             self._state = rng.bit_generator.state
-            self._batch = rng.standard_normal((NOISE_BATCH, 6 * (current + velocity))).tolist()
+            batch = rng.standard_normal((NOISE_BATCH, 6 * (current + velocity)))
+            self._batch = batch if self._compiled else batch.tolist()
             self._pattern, self._next = pattern, 0
         z = self._batch[self._next]
         self._next += 1
@@ -170,14 +178,27 @@ class KinovaPlant(CurrentModeArm):
     @property
     def _current(self) -> np.ndarray:
         """The current commanded last (A)."""
-        return np.array(self._current_list)
+        return np.array(self._cmd)
 
     def write(self, current) -> None:
+        # the produced torques c / r clipped to the effort limits (``produced_torques``):
+        # numba's kernel straight into MuJoCo's controls, then the step (``MujocoRobot.
+        # write``'s, written out here, where the calls cost more than what they do)
+        sim = self.sim
+        if self._compiled:
+            c = current if type(current) is np.ndarray else np.array(current, float)
+            try:
+                self._torques(c, self._inv_ratio, self.limit, sim._ctrl, self._cmd)
+            except TypeError:   # not float64: converted
+                self._torques(np.asarray(c, float), self._inv_ratio, self.limit, sim._ctrl, self._cmd)
+            m, d = sim.mj_model, sim.mj_data
+            mujoco.mj_step2(m, d)
+            mujoco.mj_step1(m, d)
+            return
         c = current.tolist() if isinstance(current, np.ndarray) else list(map(float, current))
-        self._current_list = c
-        # plain floats: the same arithmetic as the array form, for six joints cheaper
-        self.sim.write([m if (x := a * k) > m else -m if x < -m else x
-                        for a, k, m in zip(c, self._inv_ratio_list, self._limit_list)])
+        tau, self._cmd = [0.0] * len(c), [0.0] * len(c)
+        self._torques(c, self._inv_ratio_list, self._limit_list, tau, self._cmd)
+        sim.write(tau)
 
     def stop(self) -> None:
         # simulation: "high-level servoing" = the arm stops being driven
@@ -187,3 +208,32 @@ class KinovaPlant(CurrentModeArm):
     def true_wrench(self) -> np.ndarray:
         """Ground truth environment wrench on the tool (one tick late; checks only)."""
         return self.sim.true_environment_wrench()
+
+
+def feedback(cmd, z, s, sv, qpos, qvel, q, dq, current):
+    """``KinovaPlant.read``'s arithmetic: ``current`` the command plus its noise, normal(0,
+    s) as numpy draws it, 0 + s z (without noise the command + 0.0, as the array form
+    adds it); ``q`` the joint positions; ``dq`` the velocities plus sv times the row's
+    last normals when ``sv`` > 0. ``z`` this tick's standard normals (``_noise``)."""
+    n = len(cmd)
+    off = len(z) - n
+    for k in range(n):
+        current[k] = cmd[k] + (0.0 + s * z[k]) if s > 0.0 else cmd[k] + 0.0
+        q[k] = qpos[k]
+        dq[k] = qvel[k] + (0.0 + sv * z[off + k]) if sv > 0.0 else qvel[k]
+
+
+def produced_torques(current, inv_ratio, limit, out, kept):
+    """``KinovaPlant.write``'s arithmetic: the torque each current produces, current
+    times the inverse ratio, clipped to the joint's effort limit, into ``out``; the
+    currents themselves into ``kept``."""
+    for k in range(len(current)):
+        c, m = current[k], limit[k]
+        x = c * inv_ratio[k]
+        out[k] = m if x > m else -m if x < -m else x
+        kept[k] = c
+
+
+FEEDBACK = kernel(feedback, signature=lambda t: t.void(*arrays(t, "r1 r1"), t.float64, t.float64,
+                                                      *arrays(t, "r1 r1 w1 w1 w1")))
+TORQUES = kernel(produced_torques, signature=lambda t: t.void(*arrays(t, "r1 r1 r1 w1 w1")))

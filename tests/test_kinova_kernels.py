@@ -1,5 +1,5 @@
 """The Kinova's plain-float kernels (the model's terms, the momentum observer's tick, the
-current law's): numba's compilation gives Python's numbers to the bit on a real run's
+current law's, the adapter's currents, the plant's feedback and produced torques): numba's compilation gives Python's numbers to the bit on a real run's
 inputs and on the branches a nominal run seldom takes (a Jacobian near a singularity, coupled gains cut by
 their largest eigenvalue, torques scaled at the effort limits, non-finite inputs)."""
 
@@ -13,12 +13,14 @@ import pytest
 from chamfer import jit, model_terms
 from chamfer.automata import load_task
 from chamfer.controllers import current_impedance
-from chamfer.hardware import kinova_wrench
+from chamfer.hardware import kinova, kinova_plant, kinova_wrench
 from chamfer.run import Run
 
 numba = pytest.importorskip("numba")
 TASK = Path(__file__).resolve().parent.parent / "tasks" / "peg_in_hole.yaml"
 REPLAYED = 5   # every fifth call of a run is copied, and replayed compiled
+KERNELS = (kinova_wrench.OBSERVER, current_impedance.LAW, model_terms.TERMS, kinova.CURRENTS,
+           kinova_plant.FEEDBACK, kinova_plant.TORQUES)
 
 
 def _arrays(x):
@@ -35,7 +37,7 @@ def recorded():
     outputs (its mutable arguments after it), and how many calls there were."""
     calls, counts = {}, {}
     mp = pytest.MonkeyPatch()
-    for kern in (kinova_wrench.OBSERVER, current_impedance.LAW, model_terms.TERMS):
+    for kern in KERNELS:
         name = kern.fn.__name__
         counts[name] = 0
 
@@ -75,8 +77,7 @@ def _replay(kern, args):
     return out
 
 
-@pytest.mark.parametrize("kern", [kinova_wrench.OBSERVER, current_impedance.LAW, model_terms.TERMS],
-                         ids=["observer", "law", "terms"])
+@pytest.mark.parametrize("kern", KERNELS, ids=["observer", "law", "terms", "currents", "feedback", "torques"])
 def test_numba_gives_pythons_numbers_on_a_runs_inputs(recorded, kern):
     calls, counts = recorded
     assert counts[kern.fn.__name__] > 1000
@@ -164,3 +165,32 @@ def test_coupled_dampers_are_cut_to_the_stable_bound_by_the_largest_eigenvalue()
         current_impedance.law_step(*case)
         d, A = np.sqrt(np.array(case[23][0])), np.array(case[21])     # v[0]: the dampers; a: A
         assert np.linalg.eigvalsh(d[:, None] * A * d[None, :])[-1] == pytest.approx(2 * 300.0, rel=1e-12)
+
+
+@pytest.mark.parametrize("s, sv", [(0.02, 0.0), (0.0, 0.003), (0.05, 0.003), (0.0, 0.0)])
+def test_the_plants_feedback_gives_the_same_numbers_compiled_with_either_noise(s, sv):
+    rng = np.random.default_rng(5)
+    n = 6
+    vec = lambda: rng.normal(size=n).tolist()  # noqa: E731
+    args = [vec(), rng.normal(size=n * ((s > 0) + (sv > 0))).tolist(), s, sv, vec(), vec(),
+            [0.0] * n, [0.0] * n, [0.0] * n]
+    want = copy.deepcopy(args)
+    kinova_plant.FEEDBACK.fn(*want)
+    got = _replay(kinova_plant.FEEDBACK, args)
+    assert all(_same(x, y) for x, y in zip(want[6:], got[6:]))
+    assert want[7] != args[5] if sv > 0 else want[7] == args[5]
+
+
+def test_the_currents_and_torques_clipped_at_the_limits_give_the_same_numbers_compiled():
+    """Torques beyond the effort limits either way (a nominal run seldom reaches them)."""
+    n = 6
+    tau, limit = [30.0, -30.0, 1.0, -1.0, 7.0, float("nan")], [20.0, 20.0, 20.0, 7.0, 7.0, 7.0]
+    ratio = [1.03, 0.31, 1.03, 1.91, 2.04, 1.97]
+    for kern, args in ((kinova.CURRENTS, [tau, limit, ratio, [0.0] * n, [0.0] * n]),
+                       (kinova_plant.TORQUES, [[r * t for r, t in zip(ratio, tau)], [1 / r for r in ratio],
+                                               limit, [0.0] * n, [0.0] * n])):
+        want = copy.deepcopy(args)
+        kern.fn(*want)
+        got = _replay(kern, args)
+        assert all(_same(x, y) for x, y in zip(want[3:], got[3:]))
+        assert want[3][:2] == [20.0, -20.0] and math.isnan(want[3][5])
