@@ -183,6 +183,15 @@ class ModelTerms:
         return h - self.gravity(q), C.T.dot(dq)
 
 
+    def observed(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, ...]:
+        """(M(q) q̇, Cᵀ(q, q̇) q̇, g(q), J(q)): what the momentum observer reads at one
+        state, for a chain from the one call ``momentum`` makes."""
+        if self.chain:
+            self._at(q, dq)
+            return self._p, self._ctq, self._g, self._J
+        p, ctq = self.momentum(q, dq)
+        return p, ctq, self.gravity(q), self.jacobian(q)
+
 def chain_terms(q, dq, geo, out, s, level):
     """The module doc's terms of a serial chain of n joints in plain floats, into the
     rows of ``out``: the tool's Jacobian J6 (0-5), g, M q̇ and Cᵀ q̇ (6-8; the last two

@@ -83,9 +83,11 @@ class WrenchObserver:
 
     def _advance(self, q, dq, tau_m, ratio, wrench) -> None:
         terms = self.terms
-        p, ctq = terms.momentum(q, dq)       # M q̇ and Cᵀ q̇, then g and J at the same q
-        g = terms.gravity(q)
-        J = terms.jacobian(q) if wrench else None
+        if wrench:   # M q̇, Cᵀ q̇, g and J at the same q, one call
+            p, ctq, g, J = terms.observed(q, dq)
+        else:
+            p, ctq = terms.momentum(q, dq)
+            g, J = terms.gravity(q), None
         st = self._st
         ratio = self._ones if ratio is None else ratio
         if self._compiled:
