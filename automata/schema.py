@@ -11,7 +11,7 @@ from .expressions import Assignment, Expr
 SEPARATOR = "."  # nesting separator of state paths ("search.boundary"); never in a name
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, init=False)
 class Loc:
     """Where something was written: 1-based line and column. ``text`` is the column where a
     scalar's text starts when it is written on one line exactly as read (plain, or quoted
@@ -21,6 +21,13 @@ class Loc:
     line: int
     col: int
     text: int | None = field(default=None, compare=False)
+
+    def __init__(self, file: str, line: int, col: int, text: int | None = None):
+        # the fields written into the instance's dict, as the frozen dataclass's own
+        # __init__ does one object.__setattr__ at a time: a quarter of the cost (the
+        # loader makes two for every key of a task file)
+        d = self.__dict__
+        d["file"], d["line"], d["col"], d["text"] = file, line, col, text
 
     def at(self, offset: int | None) -> "Loc":
         """The place of the value's character ``offset`` (its start when not known)."""

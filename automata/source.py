@@ -63,7 +63,20 @@ _BASE = SAFE_LOADER
 _TAGS: dict = {}
 
 
-def _make_loader(file: str, base, text: str):
+_Y = "tag:yaml.org,2002:"
+_STR, _MAP, _SEQ, _MERGE = _Y + "str", _Y + "map", _Y + "seq", _Y + "merge"
+# The scalars a task file may hold, read by PyYAML's own safe constructors (the same
+# values as ``yaml.safe_load``); any other tag is refused where it is written.
+_SAFE = yaml.constructor.SafeConstructor()
+_SCALARS = {_Y + k: getattr(yaml.constructor.SafeConstructor, "construct_yaml_" + k)
+            for k in ("null", "bool", "int", "float", "str")}
+_KIND = {yaml.ScalarNode: "scalar", yaml.SequenceNode: "sequence", yaml.MappingNode: "mapping"}
+
+
+def _make_loader(file: str, base):
+    """The composer of ``base`` (libyaml's or the pure-Python one) with this file's tag
+    rules: YAML 1.1's ``on``/``off``/``yes``/``no`` read as strings, aliases refused as read
+    by the pure-Python one (``_refuse_aliases`` finds libyaml's)."""
     class _Loader(base):
         def resolve(self, kind, value, implicit):
             key = (kind, value, implicit)
@@ -74,15 +87,37 @@ def _make_loader(file: str, base, text: str):
                 tag = _TAGS[key] = base.resolve(self, kind, value, implicit)
             return tag
 
+        def descend_resolver(self, current_node, current_index):
+            pass   # no path resolvers (``add_path_resolver``) here
+
+        def ascend_resolver(self):
+            pass
+
+        def compose_node(self, parent, index):  # the pure-Python parser: aliases refused as read
+            if self.check_event(yaml.events.AliasEvent):
+                raise _loc(file, self.peek_event().start_mark).error(
+                    "YAML aliases (*name) are not allowed in task files")
+            return yaml.SafeLoader.compose_node(self, parent, index)
+
     _Loader.yaml_implicit_resolvers = {
         k: [(tag, rx) for tag, rx in v if tag != "tag:yaml.org,2002:bool"]
         for k, v in yaml.SafeLoader.yaml_implicit_resolvers.items()}
     _Loader.add_implicit_resolver(
         "tag:yaml.org,2002:bool", re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"),
         list("tTfF"))
+    return _Loader
 
-    def loc(mark) -> Loc:
-        return Loc(file, mark.line + 1, mark.column + 1)
+
+def _loc(file: str, mark) -> Loc:
+    return Loc(file, mark.line + 1, mark.column + 1)
+
+
+def _construct(node, file: str, text: str):
+    """A composed node -> MDict/MList tree, depth first in the order written (so the first
+    error met is the one reported): PyYAML's constructors for the scalars, without its
+    bookkeeping for shared and recursive nodes (a task file has none: aliases are refused
+    before)."""
+    scalar, mapping, sequence = yaml.ScalarNode, yaml.MappingNode, yaml.SequenceNode
 
     def value_loc(node, value) -> Loc:
         """A value's place; for a one-line scalar written as read, where its text starts
@@ -93,47 +128,45 @@ def _make_loader(file: str, base, text: str):
                  and text[a.index + q:b.index - q] == value)
         return Loc(file, a.line + 1, a.column + 1, a.column + 1 + q if exact else None)
 
-    def compose_node(self, parent, index):  # the pure-Python parser: aliases refused as read
-        if self.check_event(yaml.events.AliasEvent):
-            raise loc(self.peek_event().start_mark).error(
-                "YAML aliases (*name) are not allowed in task files")
-        return yaml.SafeLoader.compose_node(self, parent, index)
-
-    def construct_map(loader, node):
-        d = MDict(loc(node.start_mark))
-        yield d
-        for knode, vnode in node.value:
-            if knode.tag == "tag:yaml.org,2002:merge":
-                raise loc(knode.start_mark).error("YAML merge keys (<<) are not allowed in task files")
-            k = loader.construct_object(knode, deep=True)
+    def build(node):
+        tag, kind = node.tag, type(node)
+        if tag == _STR and kind is scalar:
+            return node.value
+        if tag == _MAP and kind is mapping:
+            d = MDict(_loc(file, node.start_mark))
+            kloc, vloc = d.kloc, d.vloc
+            for knode, vnode in node.value:
+                if knode.tag == _MERGE:
+                    raise _loc(file, knode.start_mark).error("YAML merge keys (<<) are not allowed in task files")
+                k = build(knode)
+                try:
+                    hash(k)
+                except TypeError:
+                    raise _loc(file, knode.start_mark).error("a mapping key must be a plain name") from None
+                if k in d:
+                    raise _loc(file, knode.start_mark).error(
+                        f"duplicate key {k!r} (first at line {kloc[k].line})")
+                d[k] = v = build(vnode)
+                kloc[k], vloc[k] = _loc(file, knode.start_mark), value_loc(vnode, v)
+            return d
+        if tag == _SEQ and kind is sequence:
+            lst = MList(_loc(file, node.start_mark))
+            for item in node.value:
+                lst.append(v := build(item))
+                lst.locs.append(value_loc(item, v))
+            return lst
+        if tag in _SCALARS:   # on a collection: PyYAML's "expected a scalar node" error
             try:
-                hash(k)
-            except TypeError:
-                raise loc(knode.start_mark).error("a mapping key must be a plain name") from None
-            if k in d:
-                raise loc(knode.start_mark).error(
-                    f"duplicate key {k!r} (first at line {d.kloc[k].line})")
-            v = loader.construct_object(vnode, deep=True)
-            d.put(k, v, loc(knode.start_mark), value_loc(vnode, v))
+                return _SCALARS[tag](_SAFE, node)
+            except (ValueError, KeyError, IndexError):   # !!float x, !!bool maybe, !!int ''
+                raise _loc(file, node.start_mark).error(
+                    f"YAML tag {tag!r} does not fit the value {node.value!r}") from None
+        if tag in (_MAP, _SEQ):
+            raise _loc(file, node.start_mark).error(
+                f"YAML tag {tag!r} does not fit a {_KIND[kind]}")
+        raise _loc(file, node.start_mark).error(f"YAML tag {tag!r} is not allowed in task files")
 
-    def construct_seq(loader, node):
-        lst = MList(loc(node.start_mark))
-        yield lst
-        for item in node.value:
-            lst.append(loader.construct_object(item, deep=True))
-            lst.locs.append(value_loc(item, lst[-1]))
-
-    def construct_undefined(loader, node):
-        raise loc(node.start_mark).error(f"YAML tag {node.tag!r} is not allowed in task files")
-
-    _Loader.compose_node = compose_node
-    _Loader.add_constructor("tag:yaml.org,2002:map", construct_map)
-    _Loader.add_constructor("tag:yaml.org,2002:seq", construct_seq)
-    for tag in ("tag:yaml.org,2002:binary", "tag:yaml.org,2002:timestamp",
-                "tag:yaml.org,2002:set", "tag:yaml.org,2002:omap", "tag:yaml.org,2002:pairs"):
-        _Loader.add_constructor(tag, construct_undefined)
-    _Loader.add_constructor(None, construct_undefined)
-    return _Loader
+    return build(node)
 
 
 def _refuse_aliases(node, text: str, file: str) -> None:
@@ -162,9 +195,12 @@ def parse_yaml(text: str, file: str):
     try:
         try:
             return _parse(text, file, _BASE)
-        except yaml.MarkedYAMLError:
+        except yaml.MarkedYAMLError as e:
             if _BASE is yaml.SafeLoader:
                 raise
+            if e.problem == "exceeded maximum nesting depth":   # libyaml's 1000 levels: where
+                m = e.problem_mark    # (the pure-Python parser's scanner is quadratic in depth)
+                raise TaskError(file, m.line + 1, m.column + 1, "YAML nested too deeply") from None
             # the pure-Python parser words its errors better (it names a tab, the
             # token it got); read again with it, up to the error, from the last
             # top-level key libyaml read before it where that reading is the same
@@ -331,15 +367,16 @@ def _python_error_after(text: str, file: str) -> None:
 
 
 def _parse(text: str, file: str, base):
-    loader = _make_loader(file, base, text)(text)
+    loader = _make_loader(file, base)(text)
     try:
         node = loader.get_single_node()
-        if node is None:
-            return None
-        _refuse_aliases(node, text, file)
-        return loader.construct_document(node)
     finally:
         loader.dispose()
+    if node is None:
+        return None
+    if "&" in text:   # an alias needs an anchor (one that names none is a composer error)
+        _refuse_aliases(node, text, file)
+    return _construct(node, file, text)
 
 
 def read_text(path, file: str, where: Loc | None = None, name: str | None = None) -> str:

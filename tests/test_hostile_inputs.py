@@ -214,6 +214,12 @@ def _cases() -> dict[str, object]:
         "merge-key": "controller: &c {type: nac}\nbase:\n  <<: *c\n",
         "merge-key-inline": "variables:\n  <<: {a: 1}\n",
         "set-tag": "variables: !!set {a, b}\n",
+        # a standard tag on a node of another kind, or on a text its constructor cannot read
+        "map-tag-on-a-scalar": "variables: !!map x\n", "map-tag-on-nothing": BASE + "behaviours: !!map\n",
+        "seq-tag-on-a-mapping": "variables: !!seq {a: 1}\n",
+        "float-tag-on-a-word": edit("gain: 1}", "gain: !!float x}"),
+        "bool-tag-on-a-word": edit("gain: 1}", "gain: !!bool maybe}"),
+        "int-tag-on-nothing": edit("gain: 1}", "gain: !!int ''}"),
         "duplicate-key": BASE + "robot: adeptone\n",
         "tab-indent": BASE.replace("  fixture: peg_in_hole", "\tfixture: peg_in_hole"),
         "unclosed-flow": BASE.replace("{z0: 0 mm, depth: 9 mm, gain: 1}", "{z0: 0 mm, depth: 9 mm"),
