@@ -13,9 +13,10 @@ import yaml
 from chamfer.automata.jsonschema import task_schema
 
 
-class Yaml12(yaml.SafeLoader):
+class Yaml12(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):
     """Booleans as YAML 1.2 (and yaml-language-server) read them: only true/false. PyYAML's
-    1.1 rules would turn the key ``on:`` into True."""
+    1.1 rules would turn the key ``on:`` into True. libyaml's parser where PyYAML has it
+    (the resolver and constructor are the same Python ones: the same values)."""
 
 
 Yaml12.yaml_implicit_resolvers = {
@@ -38,9 +39,13 @@ EXAMPLES = sorted((ROOT / "examples").glob("*.yaml"))
 
 @pytest.fixture  # per test: each test that validates builds the schema (mutation testing sees it)
 def validator():
-    schema = task_schema()
-    jsonschema.Draft202012Validator.check_schema(schema)
-    return jsonschema.Draft202012Validator(schema)
+    return jsonschema.Draft202012Validator(task_schema())
+
+
+def test_the_schema_is_a_draft_2020_12_schema():
+    """Checked against the metaschema once (a quarter of a second): the tests below
+    validate with the same schema, built anew for each."""
+    jsonschema.Draft202012Validator.check_schema(task_schema())
 
 
 @pytest.mark.parametrize("path", TASKS + EXAMPLES, ids=lambda p: f"{p.parent.name}/{p.name}")
