@@ -15,6 +15,7 @@ import math
 import os
 import re
 import signal
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -352,16 +353,45 @@ def test_the_base_task_loads_and_its_non_finite_injection_is_legitimate(tmp_path
         assert main(["validate", str(p)]) == 0, capsys.readouterr().err
 
 
+def _steps(fn) -> int:
+    """The Python lines and the C functions ``fn()`` runs: a count of its work, not a time."""
+    n = 0
+
+    def line(frame, event, arg):
+        nonlocal n
+        n += 1
+        return line
+
+    def call(frame, event, arg):   # C functions: a builtin's own loop is one step
+        nonlocal n
+        n += event == "c_call"
+    sys.setprofile(call)
+    sys.settrace(line)
+    try:
+        fn()
+    finally:
+        sys.settrace(None)
+        sys.setprofile(None)
+    return n
+
+
 def test_many_states_validate_in_linear_time(tmp_path, capsys):
-    """15 000 states in a chain: the static checks are walks over the graph, not a
-    fixpoint of passes (that took over a minute)."""
-    n = 15_000
-    states = "".join(f"  s{i}: {{transitions: [{{on: tick, to: {f's{i + 1}' if i + 1 < n else 'accept'}}}]}}\n"
-                     for i in range(n))
-    text = (BASE.split("detectors:")[0] + "detectors:\n  tick: {after: 1 ms}\ninitial: s0\nstates:\n" + states
-            + "  accept: {final: true}\n  fault: {final: true}\n")
-    p = _write(tmp_path, text)
-    assert main(["validate", "--strict", str(p)]) == 0, capsys.readouterr().err
+    """States in a chain: loading and the static checks are walks over the graph, not a
+    fixpoint of passes (that took over a minute at 15 000 states). Counted, not timed:
+    `validate --strict` of four times the states runs about four times the lines and C
+    functions (a pass over the states for each state would run sixteen times as many)."""
+    def chain(n):
+        states = "".join(f"  s{i}: {{transitions: [{{on: tick, to: {f's{i + 1}' if i + 1 < n else 'accept'}}}]}}\n"
+                         for i in range(n))
+        text = (BASE.split("detectors:")[0] + "detectors:\n  tick: {after: 1 ms}\ninitial: s0\nstates:\n" + states
+                + "  accept: {final: true}\n  fault: {final: true}\n")
+        return ["validate", "--strict", str(_write(tmp_path, text, f"chain{n}.yaml"))]
+
+    # 1200 states: deeper than Python's recursion limit, so a recursive walk fails too
+    small, large = chain(300), chain(1200)
+    assert main(large) == 0, capsys.readouterr().err   # once first: the imports, the loader's tag cache
+    ratio = _steps(lambda: main(large)) / _steps(lambda: main(small))
+    assert 3.0 < ratio < 5.0, ratio   # 3.4 (a constant part); a pass per state: 10 and more
 
 
 # ------------------------------------------------------------------ command lines
