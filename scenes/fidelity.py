@@ -13,7 +13,7 @@ the curve), or nothing at all (a convex hull fills the bore).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import fcl
@@ -31,6 +31,8 @@ class Clearance:
     drawn: float   # m, least part-fixture distance along the path, original meshes (<= 0: touching)
     built: float   # m, the same for the convex pieces (<= 0: the opening is closed)
     depth: float   # m, how far below the fixture's origin the tip went (the path's end)
+    # the drawn distance at each step of the path, for another call on the same meshes
+    path: tuple = field(default=(), compare=False, repr=False)
 
 
 def _bvh(mesh: trimesh.Trimesh) -> fcl.BVHModel:
@@ -71,9 +73,11 @@ def _distance(a: _Body, b: _Body) -> float:
 
 
 def clearance(part: trimesh.Trimesh, part_pieces, fixture: trimesh.Trimesh, fixture_pieces,
-              depth: float | None = None) -> Clearance:
+              depth: float | None = None, drawn_path: tuple = ()) -> Clearance:
     """Drawn and built clearance of the part moved down the fixture's opening (without
-    pieces, ``built`` is inf: the drawn clearance alone)."""
+    pieces, ``built`` is inf: the drawn clearance alone). ``drawn_path``: the ``path`` of
+    an earlier call on the same part and fixture meshes and depth (the drawn distances
+    are then not measured again: a tenth of a second for the bushing, each time)."""
     f_lo, f_hi = fixture.bounds
     length = float(part.bounds[1][2])
     bottom = -(depth if depth is not None else min(float(-f_lo[2]), 0.9 * length))
@@ -86,18 +90,21 @@ def clearance(part: trimesh.Trimesh, part_pieces, fixture: trimesh.Trimesh, fixt
     drawn = built = np.inf
     z = float(f_hi[2]) + ABOVE
     reached = z
+    path: list[float] = []
     while z >= bottom - 1e-12:
-        d = _distance(drawn_part.at(z), drawn_fixture)
+        k = len(path)
+        d = drawn_path[k] if k < len(drawn_path) else _distance(drawn_part.at(z), drawn_fixture)
+        path.append(d)
         if d <= 0:
             if reached == float(f_hi[2]) + ABOVE:  # touching at the very start: no way in
-                return Clearance(0.0, 0.0, 0.0)
+                return Clearance(0.0, 0.0, 0.0, tuple(path))
             break
         drawn = min(drawn, d)
         if fixture_pieces:
             built = min(built, _distance(built_part.at(z), built_fixture))
         reached = z
         z -= STEP
-    return Clearance(float(drawn), float(built), float(-reached))
+    return Clearance(float(drawn), float(built), float(-reached), tuple(path))
 
 
 def sectors_for(part: trimesh.Trimesh, drawn: float, narrowing: float, lo: int = 16, hi: int = 128) -> int:

@@ -160,14 +160,16 @@ class MeshSource:
             self.built = convex.pieces(self.drawn, self.settings, self.label)
             return self
         depth = s.get("depth")
-        drawn = fidelity.clearance(part.drawn, [], self.drawn, [], depth).drawn if part is not None else 0
+        alone = fidelity.clearance(part.drawn, [], self.drawn, [], depth) if part is not None else None
+        drawn = alone.drawn if alone is not None else 0
         n0 = fidelity.sectors_for(part.drawn, drawn, 0.75 * max_narrowing) if drawn > 0 else convex.DEFAULT_SECTORS
         chosen = drawn > 0 and "sectors" not in s and s.get("collision", "sectors") == "sectors"
         for n in _sector_counts(n0) if chosen else [n0]:
             self.settings = settings(s, n)
             self.built = convex.pieces(self.drawn, self.settings, self.label)
             if chosen:
-                self.report = fidelity.clearance(part.drawn, part.built, self.drawn, self.built, depth)
+                self.report = fidelity.clearance(part.drawn, part.built, self.drawn, self.built, depth,
+                                                 alone.path)
                 if self.report.built > 0 and 1.0 - self.report.built / self.report.drawn <= max_narrowing:
                     break
         return self
