@@ -160,7 +160,7 @@ class Held(Detector):
         super().__init__(name, options)
         self.hold = options.get("hold", 0.0) - EPS
         self.names = tuple(sorted(options["names"]))
-        self.since: float | None = None
+        self.since: float | None = None  # None: neither on nor fired (the kinds' quiet paths rely on it)
         self.fired = False
 
     def reset(self, env):

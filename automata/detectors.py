@@ -123,10 +123,9 @@ class Threshold(Held):
             cond = s > thr - self.hyst if self.above else s < thr + self.hyst
         else:
             cond = s > thr if self.above else s < thr
-        if not cond:  # the quiet path, inlined: most ticks end here
-            if self.since is not None:
-                self.since = None
-                self.fired = self.on = False
+        if not cond:  # the quiet path: most ticks end here
+            if self.since is not None:  # it was holding: released
+                self._release()
             return False
         return self._step(env, True, {"signal": s, "threshold": thr})
 
@@ -155,6 +154,7 @@ class Edge(Held):
         self.sig = Signal(options["signal"], options["lowpass"])
         self.read = self.sig.read
         self.frm, self.to, self.falls = options["from"].fn, options["to"].fn, options["falls"]
+        self.to_const = options["to"].const  # a number (``to: 3 N``): read once
         self.armed = False
         self.peak = 0.0
 
@@ -177,8 +177,15 @@ class Edge(Held):
             return False
         if self.falls and s > self.peak or not self.falls and s < self.peak:
             self.peak = s
-        cond = s < self.to(env) if self.falls else s > self.to(env)
-        fired = self._step(env, cond, {"signal": s, "peak": self.peak})
+        to = self.to_const
+        if to is None:
+            to = self.to(env)
+        cond = s < to if self.falls else s > to
+        if not cond:  # the quiet path: most ticks end here
+            if self.since is not None:  # it was holding: released
+                self._release()
+            return False
+        fired = self._step(env, True, {"signal": s, "peak": self.peak})
         if fired:
             self.armed = False  # re-arms on the next crossing of falls_from/rises_from
         return fired
@@ -209,6 +216,7 @@ class Change(Held):
         self.read = self.sig.read
         self.ref = options["from"].fn if options["from"] is not None else None
         self.amount = options["amount"].fn
+        self.amount_const = options["amount"].const  # a number (``by: -3 mm``): read once
         self.signed = options["signed"]
         self.entry = 0.0
 
@@ -220,12 +228,19 @@ class Change(Held):
     def update(self, env):
         s = self.read(env)
         ref = self.entry if self.ref is None else self.ref(env)
-        d, a = s - ref, self.amount(env)
+        a = self.amount_const
+        if a is None:
+            a = self.amount(env)
+        d = s - ref
         if self.signed:
             cond = d >= a if a >= 0 else d <= a
         else:
             cond = abs(d) >= abs(a)
-        return self._step(env, cond, {"signal": s, "from": ref, "change": d})
+        if not cond:  # the quiet path: most ticks end here
+            if self.since is not None:  # it was holding: released
+                self._release()
+            return False
+        return self._step(env, True, {"signal": s, "from": ref, "change": d})
 
 
 class Stall(Held):
@@ -261,7 +276,11 @@ class Stall(Held):
 
     def update(self, env):
         v, f = self.speed.read(env), self.force.read(env)
-        return self._step(env, v < self.below(env) and f > self.above(env), {"speed": v, "force": f})
+        if not (v < self.below(env) and f > self.above(env)):  # the quiet path: most ticks end here
+            if self.since is not None:  # it was holding: released
+                self._release()
+            return False
+        return self._step(env, True, {"speed": v, "force": f})
 
 
 class Timeout(Detector):
@@ -328,6 +347,7 @@ class _Combination(Detector):
         super().__init__(name, options)
         self.parts = [REGISTRY[s.kind](s.name, s.options) for s in options["parts"]]
         self.fired = False
+        self._need = self._needs(len(self.parts))  # parts on for the combination to be on
 
     def reset(self, env):
         self.on = self.fired = False
@@ -335,9 +355,12 @@ class _Combination(Detector):
             p.reset(env)
 
     def update(self, env):
+        n = 0  # parts on, each after its own update (they are separate instances)
         for p in self.parts:
             p.update(env)
-        self.on = self._combine(p.on for p in self.parts)
+            if p.on:
+                n += 1
+        self.on = n >= self._need
         if not self.on:
             self.fired = False
             return False
@@ -352,14 +375,14 @@ class All(_Combination):
     kind = "all"
     marker = "all"
     keys = ("all",)
-    _combine = staticmethod(all)
+    _needs = staticmethod(lambda n: n)  # every part
 
 
 class Any_(_Combination):
     kind = "any"
     marker = "any"
     keys = ("any",)
-    _combine = staticmethod(any)
+    _needs = staticmethod(lambda n: 1)  # one part
 
 
 REGISTRY: dict[str, type[Detector]] = {cls.kind: cls for cls in (

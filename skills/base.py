@@ -23,7 +23,8 @@ class Skill(ABC):
     A subclass declares ``name`` and ``params`` (name -> ``Param``: quantity, default,
     description, sign), implements ``attractor()`` -> (pose, velocity) in task axes (m,
     rad; m/s, rad/s) after ``self.elapsed`` seconds active, and may implement
-    ``_begin()`` (a fresh start; ``self.origin`` is the pose it starts from) and
+    ``_begin()`` (a fresh start; ``self.origin`` is the pose it starts from, an array,
+    ``self.at`` the same as Python floats, for scalar arithmetic) and
     ``axis_forces()`` (force setpoints it imposes). ``self.p`` holds the parameters'
     values (SI); ``self.done = True`` raises the event ``done``. Register it with
     ``chamfer.skills.REGISTRY[MySkill.name] = MySkill`` (docs/extending.md).
@@ -68,6 +69,9 @@ class Skill(ABC):
     def start(self, pose: np.ndarray, t: float) -> None:
         """Begin afresh with the attractor at ``pose`` (the robot's pose on entry)."""
         self.origin = np.array(pose, dtype=float)
+        # its values as Python floats: a skill's per-tick scalar arithmetic on numpy
+        # scalars costs about four times as much, with the same IEEE results
+        self.at = self.origin.tolist()
         self.still = np.zeros_like(self.origin)  # a zero attractor velocity, allocated once
         self.elapsed = 0.0
         self._t_last = t
@@ -84,7 +88,9 @@ class Skill(ABC):
 
     def update(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """Attractor pose and velocity at time ``t``."""
-        self._advance(t)
+        if self._t_last is not None:  # ``_advance``, inlined: every tick of every skill
+            self.elapsed += t - self._t_last
+            self._t_last = t
         return self.attractor()
 
     def _advance(self, t: float) -> None:

@@ -70,7 +70,7 @@ class Circle(_PlanarPath):
         return k
 
     def point(self, s):
-        x0, y0 = self.origin[0], self.origin[1]
+        x0, y0 = self.at[0], self.at[1]
         if s >= self.length:
             self.done = True
             s = self.length

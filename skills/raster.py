@@ -36,7 +36,7 @@ class Raster(_PlanarPath):
 
     def point(self, s):
         w, h = self.p["width"], self.p["height"]
-        x0, y0 = self.origin[0], self.origin[1]
+        x0, y0 = self.at[0], self.at[1]
         if s < self.lead:  # from the start point to the corner (-w/2, -h/2)
             ux, uy = -w / (2 * self.lead), -h / (2 * self.lead)
             return x0 + ux * s, y0 + uy * s, ux, uy

@@ -38,19 +38,23 @@ class RotationalSearch(RectSearch):
     }
 
     def _begin(self):
-        h, a = self.p["heading"], abs(self.p["amplitude"])
-        rz0 = self.origin[-1]
+        super()._begin()  # the x-y search's constants (RectSearch)
+        h, a, rate = self.p["heading"], abs(self.p["amplitude"]), self.p["rate"]
+        self._h, self._a, self._rate = h, a, rate  # read every tick
+        rz0 = self.at[-1]
         # to the nearer edge of the band first; the sweeps start from there
         self.edge = h - a if rz0 <= h else h + a
-        self.slew = abs(self.edge - rz0) / self.p["rate"]
+        self.slew = abs(self.edge - rz0) / rate
         self.delay = self.slew  # x-y waits for the key to reach the band
         self.up = self.edge <= h  # from the lower edge the sweep goes up first
-        if hasattr(self, "_t_end"):
-            del self._t_end
+        self._xy = self.p["max_half_side"] > 0
+        # when rz stops: without an x-y search after the sweeps, with one when it runs out
+        # (set then; until then never)
+        self._t_end = math.inf if self._xy else self.slew + self.p["sweeps"] * 4 * a / rate
 
     def _rz(self, t: float) -> tuple[float, float]:
-        rate, a = self.p["rate"], abs(self.p["amplitude"])
-        rz0 = self.origin[-1]
+        rate, a = self._rate, self._a
+        rz0 = self.at[-1]
         if t < self.slew:
             sign = 1.0 if self.edge >= rz0 else -1.0
             return rz0 + sign * rate * t, sign * rate
@@ -59,22 +63,21 @@ class RotationalSearch(RectSearch):
         u = (t - self.slew) * rate / (2 * a)  # half-sweeps done
         k, f = divmod(u, 1.0)
         going_up = self.up == (int(k) % 2 == 0)
-        h = self.p["heading"]
+        h = self._h
         start = self.edge if int(k) % 2 == 0 else 2 * h - self.edge
         s = 1.0 if going_up else -1.0
         return start + s * 2 * a * f, s * rate
 
     def attractor(self):
         t = self.elapsed
-        if self.p["max_half_side"] > 0:
+        if self._xy:
             pose, vel = super().attractor()
-            if self.done:  # the spiral has run out: rz stays where it was then
-                self._t_end = min(getattr(self, "_t_end", t), t)
+            if self.done and t < self._t_end:  # the spiral has run out: rz stays where it was then
+                self._t_end = t
         else:
             pose, vel = self.origin.copy(), self.still.copy()
-            self._t_end = self.slew + self.p["sweeps"] * 4 * abs(self.p["amplitude"]) / self.p["rate"]
             self.done = t >= self._t_end
-        rz, w = self._rz(min(t, getattr(self, "_t_end", t)))
+        rz, w = self._rz(self._t_end if self._t_end < t else t)  # min(t, t_end)
         pose[-1] = rz
         vel[-1] = 0.0 if self.done else w
         return pose, vel

@@ -35,14 +35,15 @@ class _PlanarPath(Skill):
         raise NotImplementedError
 
     def attractor(self):
+        speed = self.p["speed"]
         walking = self.elapsed > self.delay
-        s = self.p["speed"] * (self.elapsed - self.delay) if walking else 0.0
+        s = speed * (self.elapsed - self.delay) if walking else 0.0
         x, y, ux, uy = self.point(s)
         pose = self.origin.copy()
         pose[0], pose[1] = x, y
         vel = self.still.copy()  # zeros (np.zeros_like costs five times more)
         if walking and not self.done:
-            vel[0], vel[1] = ux * self.p["speed"], uy * self.p["speed"]
+            vel[0], vel[1] = ux * speed, uy * speed
         return pose, vel
 
 
@@ -58,7 +59,7 @@ class Sweep(_PlanarPath):
         ux, uy = _DIRECTIONS[self.p["direction"]]
         if s >= self.p["distance"]:
             s, self.done = self.p["distance"], True
-        return self.origin[0] + ux * s, self.origin[1] + uy * s, ux, uy
+        return self.at[0] + ux * s, self.at[1] + uy * s, ux, uy
 
 
 class Goto(_PlanarPath):
@@ -70,7 +71,7 @@ class Goto(_PlanarPath):
     }
 
     def point(self, s):
-        x0, y0 = self.origin[0], self.origin[1]
+        x0, y0 = self.at[0], self.at[1]
         dx, dy = self.p["x"] - x0, self.p["y"] - y0
         d = math.hypot(dx, dy)
         if s >= d:
@@ -88,14 +89,18 @@ class RectSearch(_PlanarPath):
                                nonnegative=True),
     }
 
+    def _begin(self):
+        step = self.p["step"]
+        self._step, self._ratio = step, 2 * self.p["max_half_side"] / step  # read every tick
+
     def point(self, s):
         """Legs of lengths step, step, 2 step, 2 step, 3 step, ... turning left (+x +y -x
         -y ...). In closed form, so a tick costs the same however far the search went:
         pair m (legs 2m, 2m+1, each (m+1)·step) starts at arc length step·m(m+1), at
         (c, c)·step from the start with c = 1 - 2 + 3 - ... (m terms)."""
-        step = self.p["step"]
-        x0, y0 = self.origin[0], self.origin[1]
-        ratio, u = 2 * self.p["max_half_side"] / step, s / step
+        step = self._step
+        x0, y0 = self.at[0], self.at[1]
+        ratio, u = self._ratio, s / step
         if not (math.isfinite(ratio) and math.isfinite(u)):  # a step too small for floats
             self.done = True
             return x0, y0, 0.0, 0.0

@@ -42,7 +42,7 @@ class TwistSpiral(Spiral):
 
     def _begin(self):
         super()._begin()
-        x0, y0 = self.origin[0], self.origin[1]
+        x0, y0 = self.at[0], self.at[1]
         cx = x0 if math.isnan(self.p["x"]) else self.p["x"]
         cy = y0 if math.isnan(self.p["y"]) else self.p["y"]
         self.centre = (cx, cy)
@@ -52,7 +52,7 @@ class TwistSpiral(Spiral):
         if not hi > lo:
             raise ValueError("twist_spiral needs rz_max > rz_min")
         span = hi - lo
-        a0 = min(max(self.origin[RZ], lo), hi)
+        a0 = min(max(self.at[RZ], lo), hi)
         # unfolded turn coordinate u in [0, 2 span): rising for u < span, falling after
         self.span = span
         self.u0 = a0 - lo if hi - a0 >= a0 - lo else 2 * span - (a0 - lo)
