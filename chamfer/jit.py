@@ -12,13 +12,14 @@ one it was, so the caller hands it arrays (numba) or lists (Python, where list e
 are cheaper than numpy's scalars).
 
 numba is imported only when a kernel is first resolved (its import costs about a second
-of CPU), and compiles each kernel on its first call; compiled code is cached in the
+of CPU), and compiles each kernel then; compiled code is cached in the
 user's cache directory (``platformdirs``, ``chamfer/numba``), never inside the installed
 package, or where ``NUMBA_CACHE_DIR`` says. Processes sharing that cache resolve a kernel
 one at a time (a lock file beside it): the first compiles it and writes the cache, the
 others wait and load it, so the workers of a ``--jobs N`` sweep on a cold cache, or of the
 test suite, do not each compile it at once (a signature's kernel is compiled when it is
-resolved; one without, on its first call, outside the lock). A kernel first resolved within ``plain()``
+resolved, so under the lock: every kernel in controllers/, hardware/, skills/ and chamfer/
+has one; one without would compile on its first call, outside the lock). A kernel first resolved within ``plain()``
 is its Python function there and unresolved again after it: a robot built only to be
 looked at once (the feasibility check's, at its start pose) does not import numba for
 it, and what is built after it runs compiled.
@@ -148,8 +149,8 @@ class Kernel:
         fn = self.fn
         if self.helpers:   # the kernel's own code, its helpers' names bound to their compilations
             names = dict(fn.__globals__)
-            for h in self.helpers:
-                names[h.__name__] = nb.njit(cache=True, nogil=True)(h)
+            for h in self.helpers:   # inlined into the kernel's IR, not compiled and cached each alone
+                names[h.__name__] = nb.njit(inline="always")(h)
             fn = types.FunctionType(fn.__code__, names, fn.__name__, fn.__defaults__, fn.__closure__)
             fn.__qualname__, fn.__module__, fn.__doc__ = self.fn.__qualname__, self.fn.__module__, self.fn.__doc__
         if self.signature is None:
@@ -164,8 +165,11 @@ class Kernel:
 def kernel(fn=None, *, signature=None, helpers=()):
     """``kernel(fn)`` or ``@kernel(signature=...)``: a ``Kernel`` of ``fn``. ``helpers``:
     the plain-float functions ``fn`` calls by their global names (a rule it shares with
-    an array form, written once): numba compiles each and binds the name to it in a copy
-    of the kernel's globals; Python calls them as they are. They must live in the
+    an array form, written once): numba binds each name in a copy of the kernel's globals
+    to the helper declared ``inline="always"``, so its code is inlined into the kernel's
+    before typing (the same operations; a cold compile of a kernel with helpers costs
+    about 0.3 s of CPU less than with each helper compiled and cached alone); Python
+    calls them as they are. They must live in the
     kernel's own module: numba's cache knows a kernel's source by its file's time stamp,
     not its helpers'."""
     if fn is None:
