@@ -222,7 +222,16 @@ def parse_yaml(text: str, file: str):
 
 
 _BREAK = re.compile("\r\n|[\r\n\x85\u2028\u2029]")   # the line breaks YAML counts
-_DIFFER = re.compile(r"[\t!?]|:[,\[\]{}]")   # where libyaml and the pure-Python parser read apart
+_COLON_FLOW = re.compile(r":[,\[\]{}]")
+
+
+def _differ_at(text: str) -> int:
+    """Where libyaml and the pure-Python parser may first read apart: a tab, a ``!``, a
+    ``?`` or a ``:`` before a flow indicator (-1 if none). Four searches with a literal
+    start: one regex alternation of them scans ~10x slower."""
+    at = [i for i in (text.find("\t"), text.find("!"), text.find("?")) if i >= 0]
+    m = _COLON_FLOW.search(text, 0, min(at) if at else len(text))
+    return m.start() if m else min(at, default=-1)
 
 
 _ENTRY = re.compile(" *- +")   # a line's text before the node of its block sequence entry
@@ -244,10 +253,15 @@ def _restart(text: str, limit: int):
     # the block collections open: [is a mapping, awaits a key, its current entry]
     stack: list[list] = []
     flow = 0   # flow collections open (no restart inside one)
+    get_event, scalar = loader.get_event, yaml.ScalarEvent
     try:
         while True:
-            ev = loader.get_event()
+            ev = get_event()
             kind = type(ev)
+            if kind is scalar and ev.anchor is None and flow and stack:   # most events of a
+                if ev.start_mark.line > limit:    # flow collection: only their line counts
+                    return best
+                continue
             if kind is yaml.StreamEndEvent:
                 return best
             if kind is yaml.AliasEvent or getattr(ev, "anchor", None) is not None:
@@ -276,14 +290,15 @@ def _restart(text: str, limit: int):
                 pass
             else:   # an item, a key or a value of the innermost block collection
                 top = stack[-1]
-                lead = text[mark.index - mark.column:mark.index]
                 if not top[0]:
+                    lead = text[mark.index - mark.column:mark.index]
                     top[2] = (mark.line, lead.index("-"), "-") if _ENTRY.fullmatch(lead) else None
                 elif not top[1]:
-                    top[1] = True
+                    top[1] = True   # a value: only its key's place counts
                 elif kind is not yaml.ScalarEvent:
                     return best   # a collection as a key
                 else:
+                    lead = text[mark.index - mark.column:mark.index]
                     top[1] = False
                     top[2] = (mark.line, mark.column, "k:")
                     if not lead.strip(" "):
@@ -333,8 +348,8 @@ def _python_error_after(text: str, file: str) -> None:
     as a blank where the other refuses it) and on a tag (libyaml ends it at a flow
     indicator): the restart is at or above the first line with either."""
     yaml.reader.Reader(text)  # a character it refuses anywhere is refused first, as before
-    differ = _DIFFER.search(text)
-    start, chain = _restart(text, len(_BREAK.findall(text, 0, differ.start())) if differ else len(text))
+    differ = _differ_at(text)
+    start, chain = _restart(text, len(_BREAK.findall(text, 0, differ)) if differ >= 0 else len(text))
     if start == 0:
         return
     rows: dict[int, str] = {}
