@@ -245,23 +245,26 @@ def _restart(text: str, limit: int):
     entries that enclose it, as ``(line, [(line, column, "k:" or "-"), ...])``; ``(0, [])``
     if there is none. Those entries alone above the key put that parser where it was at
     the key: inside the same block collections at the same indents, the key's mapping
-    open (task files nest states, transitions and scenarios so). None from a directive or
-    ``---``, a root that is not a mapping, inside a flow collection, or past an anchor,
-    an alias or a complex key."""
+    open (task files nest states, transitions and scenarios so). Inside flow collections
+    (a scenario's ``expect:`` spans dozens of lines) also a flow-mapping key or a
+    flow-sequence item first on its line, the last entry then being the openers of the
+    flow collections around it (``{k: [``): the parser reads on from an entry after a
+    ``,`` as from a first one. None from a directive or ``---``, a root that is not a
+    mapping, or past an anchor, an alias or a complex key."""
     loader = _BASE(text)
     best: tuple[int, list] = (0, [])
     # the block collections open: [is a mapping, awaits a key, its current entry]
     stack: list[list] = []
-    flow = 0   # flow collections open (no restart inside one)
+    # the flow collections open: [is a mapping, awaits a key, the text that opens them all
+    # to read on as from an entry (None if there is none: a key that is a collection, a
+    # mapping of one pair in a sequence)]
+    flows: list[list] = []
+    seen = -1   # the line of the last event in a flow collection
     get_event, scalar = loader.get_event, yaml.ScalarEvent
     try:
         while True:
             ev = get_event()
             kind = type(ev)
-            if kind is scalar and ev.anchor is None and flow and stack:   # most events of a
-                if ev.start_mark.line > limit:    # flow collection: only their line counts
-                    return best
-                continue
             if kind is yaml.StreamEndEvent:
                 return best
             if kind is yaml.AliasEvent or getattr(ev, "anchor", None) is not None:
@@ -271,8 +274,8 @@ def _restart(text: str, limit: int):
                     return 0, []
                 continue
             if kind in _END:
-                if flow:
-                    flow -= 1
+                if flows:
+                    flows.pop()
                     continue
                 stack.pop()
                 if not stack:
@@ -281,13 +284,29 @@ def _restart(text: str, limit: int):
             if kind is yaml.StreamStartEvent or kind is yaml.DocumentEndEvent:
                 continue
             mark = ev.start_mark
+            role = None   # in a flow collection: "k" a key, "v" a value, "i" an item
             if not stack:
                 if kind is not yaml.MappingStartEvent:
                     return 0, []
             elif mark.line > limit:
                 return best
-            elif flow:
-                pass
+            elif flows:
+                top = flows[-1]
+                if not top[0]:
+                    role = "i"
+                elif top[1]:
+                    role, top[1] = "k", False
+                else:
+                    role, top[1] = "v", True
+                # an entry first on its line (not on the line of the event before it)
+                if role != "v" and top[2] is not None and mark.line != seen:
+                    lead = text[mark.index - mark.column:mark.index]
+                    if not lead.strip(" ") and text[mark.index] not in ":,]}":
+                        chain = [o[2] for o in stack]
+                        if None not in chain:
+                            row, column, symbol = chain[-1]
+                            best = (mark.line, chain + [(row, column + len(symbol) + 1, top[2])])
+                seen = mark.line
             else:   # an item, a key or a value of the innermost block collection
                 top = stack[-1]
                 if not top[0]:
@@ -295,7 +314,7 @@ def _restart(text: str, limit: int):
                     top[2] = (mark.line, lead.index("-"), "-") if _ENTRY.fullmatch(lead) else None
                 elif not top[1]:
                     top[1] = True   # a value: only its key's place counts
-                elif kind is not yaml.ScalarEvent:
+                elif kind is not scalar:
                     return best   # a collection as a key
                 else:
                     lead = text[mark.index - mark.column:mark.index]
@@ -310,10 +329,18 @@ def _restart(text: str, limit: int):
                     if chain is not None and None not in chain:
                         best = (mark.line, chain)
             if kind in _START:
-                if flow or ev.flow_style:
-                    flow += 1
+                is_map = kind is yaml.MappingStartEvent
+                if flows or ev.flow_style:
+                    opener = text[mark.index] if text[mark.index] in "{[" else None
+                    if not flows:
+                        opens = opener
+                    elif role == "k" or opener is None or flows[-1][2] is None:
+                        opens = None
+                    else:
+                        opens = flows[-1][2] + ("k: " if role == "v" else "") + opener
+                    flows.append([is_map, is_map, opens])
                 else:
-                    stack.append([kind is yaml.MappingStartEvent, kind is yaml.MappingStartEvent, None])
+                    stack.append([is_map, is_map, None])
     except yaml.MarkedYAMLError:
         return best
     finally:

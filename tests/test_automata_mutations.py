@@ -123,6 +123,7 @@ def test_a_yaml_error_read_from_the_last_key_libyaml_read_is_the_whole_texts():
     head = "name: a\nrobot: adeptone\nstates:\n  s: {final: true}\n"
     bad = "scenarios:\n  - {seed: 1\n    x: 2\n"
     deep = "scenarios:\n  - name: n\n    expect:\n      outcome: accept\n      visited: [a\n        b: 1\n"
+    flow = "scenarios:\n  - expect: {outcome: accept,\n      paths: {a: [x,\n          y]},\n      visited: [a, b}\n"
     texts = {"after a top-level key": head + bad,
              "a tab above it (libyaml reads it as a blank)": head.replace("a\n", "a\t\n", 1) + bad,
              "a tag above it (libyaml ends it at a flow indicator)":
@@ -133,7 +134,9 @@ def test_a_yaml_error_read_from_the_last_key_libyaml_read_is_the_whole_texts():
              "after a nested key": head + deep,
              "a dash and a key on one line": head + deep.replace("n\n    expect", "n\n  - expect"),
              "an item not on its dash's line": head + deep.replace("- name", "-\n    name"),
-             "an alias after the key": head + deep.replace("[a", "[*a")}
+             "an alias after the key": head + deep.replace("[a", "[*a"),
+             "a key first on its line in a flow mapping": head + flow,
+             "an item first on its line in nested flow collections": head + flow.replace("y]}", "y}}")}
     for why, text in texts.items():
         with pytest.raises(TaskError) as e:
             source.parse_yaml(text, "m.yaml")
@@ -144,17 +147,22 @@ def test_a_yaml_error_read_from_the_last_key_libyaml_read_is_the_whole_texts():
                 "m.yaml:9:17: YAML aliases (*name) are not allowed in task files"
         else:
             assert str(e.value) == _full_python_error(text), why
-    # where it restarts: the last key first on its line libyaml read, above any tab or tag,
-    # and the keys and dashes of the block collections that enclose it
+    # where it restarts: the last key (or flow-sequence item) first on its line libyaml
+    # read, above any tab or tag, with the keys and dashes of the block collections that
+    # enclose it and the openers of the flow collections
     restart = {why: source._restart(text, 99) for why, text in texts.items()}
     below = [(4, 0, "k:"), (5, 2, "-"), (6, 4, "k:")]
+    above = [(4, 0, "k:"), (5, 2, "-"), (5, 4, "k:")]   # the block entries above a flow collection
     assert restart == {"after a top-level key": (4, []), "a tab above it (libyaml reads it as a blank)": (4, []),
                        "a tag above it (libyaml ends it at a flow indicator)": (4, []),
                        "an anchor above it": (1, []), "an explicit document": (0, []),
                        "a complex key above it": (0, []),
                        "after a nested key": (8, below), "an alias after the key": (8, below),
                        "a dash and a key on one line": (8, [(4, 0, "k:"), (6, 2, "-"), (6, 4, "k:")]),
-                       "an item not on its dash's line": (4, [])}
+                       "an item not on its dash's line": (4, []),
+                       "a key first on its line in a flow mapping": (8, [*above, (5, 7, "{")]),
+                       "an item first on its line in nested flow collections":
+                           (7, [*above, (5, 7, "{k: {k: [")])}
     assert source._restart(head + bad, 1) == (1, [])
     assert source._restart(head + deep, 7) == (7, below)
     assert source._restart(head + deep, 6) == (6, below[:2])
