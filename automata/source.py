@@ -10,6 +10,7 @@ exponentially) and files above ``MAX_BYTES``.
 
 from __future__ import annotations
 
+import functools
 import os
 import re
 import stat
@@ -73,6 +74,7 @@ _SCALARS = {_Y + k: getattr(yaml.constructor.SafeConstructor, "construct_yaml_" 
 _KIND = {yaml.ScalarNode: "scalar", yaml.SequenceNode: "sequence", yaml.MappingNode: "mapping"}
 
 
+@functools.lru_cache(maxsize=32)   # a class for each file and parser, made once
 def _make_loader(file: str, base):
     """The composer of ``base`` (libyaml's or the pure-Python one) with this file's tag
     rules: YAML 1.1's ``on``/``off``/``yes``/``no`` read as strings, aliases refused as read
@@ -136,23 +138,28 @@ def _construct(node, file: str, text: str):
             d = MDict(_loc(file, node.start_mark))
             kloc, vloc = d.kloc, d.vloc
             for knode, vnode in node.value:
-                if knode.tag == _MERGE:
-                    raise _loc(file, knode.start_mark).error("YAML merge keys (<<) are not allowed in task files")
-                k = build(knode)
-                try:
-                    hash(k)
-                except TypeError:
-                    raise _loc(file, knode.start_mark).error("a mapping key must be a plain name") from None
+                if knode.tag == _STR and type(knode) is scalar:   # most keys: build's first case
+                    k = knode.value
+                else:
+                    if knode.tag == _MERGE:
+                        raise _loc(file, knode.start_mark).error(
+                            "YAML merge keys (<<) are not allowed in task files")
+                    k = build(knode)
+                    try:
+                        hash(k)
+                    except TypeError:
+                        raise _loc(file, knode.start_mark).error("a mapping key must be a plain name") from None
                 if k in d:
                     raise _loc(file, knode.start_mark).error(
                         f"duplicate key {k!r} (first at line {kloc[k].line})")
-                d[k] = v = build(vnode)
-                kloc[k], vloc[k] = _loc(file, knode.start_mark), value_loc(vnode, v)
+                d[k] = v = vnode.value if vnode.tag == _STR and type(vnode) is scalar else build(vnode)
+                m = knode.start_mark
+                kloc[k], vloc[k] = Loc(file, m.line + 1, m.column + 1), value_loc(vnode, v)
             return d
         if tag == _SEQ and kind is sequence:
             lst = MList(_loc(file, node.start_mark))
             for item in node.value:
-                lst.append(v := build(item))
+                lst.append(v := item.value if item.tag == _STR and type(item) is scalar else build(item))
                 lst.locs.append(value_loc(item, v))
             return lst
         if tag in _SCALARS:   # on a collection: PyYAML's "expected a scalar node" error
