@@ -235,8 +235,11 @@ def source(spec: dict, which: str):
 
 # The loaded part and fixture of each (part mapping, fixture mapping, max_narrowing), with
 # the files they were read from and those files' (size, mtime): a sweep or a test worker
-# builds one scene per seed, and only the fixture's placement depends on the seed.
+# builds one scene per seed, and only the fixture's placement depends on the seed. The
+# oldest entries go beyond a few: a tuning study that varies a part's mapping makes a new
+# key per candidate, each holding its meshes and convex pieces.
 _LOADED: dict[str, tuple] = {}
+_LOADED_MAX = 8
 
 
 def _stamps(paths) -> tuple:
@@ -270,6 +273,9 @@ def loaded(part_spec: dict, fixture_spec: dict, max_narrowing: float):
         return hit[0], hit[1]
     part = source(part_spec, "part").load()
     fixture = source(fixture_spec, "fixture").load(part, max_narrowing)
+    _LOADED.pop(key, None)   # a stale entry: re-inserted as the newest
+    while len(_LOADED) >= _LOADED_MAX:
+        del _LOADED[next(iter(_LOADED))]
     _LOADED[key] = (part, fixture, _stamps([*_files(part), *_files(fixture)]))
     return part, fixture
 
