@@ -182,7 +182,6 @@ class ModelTerms:
         C = pin.computeCoriolisMatrix(self.model, self.data, q, dq)
         return h - self.gravity(q), C.T.dot(dq)
 
-
     def observed(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, ...]:
         """(M(q) q̇, Cᵀ(q, q̇) q̇, g(q), J(q)): what the momentum observer reads at one
         state, for a chain from the one call ``momentum`` makes."""
@@ -191,6 +190,7 @@ class ModelTerms:
             return self._p, self._ctq, self._g, self._J
         p, ctq = self.momentum(q, dq)
         return p, ctq, self.gravity(q), self.jacobian(q)
+
 
 def chain_terms(q, dq, geo, out, s, level):
     """The module doc's terms of a serial chain of n joints in plain floats, into the
