@@ -236,7 +236,7 @@ def source(spec: dict, which: str):
 # The loaded part and fixture of each (part mapping, fixture mapping, max_narrowing), with
 # the files they were read from and those files' (size, mtime): a sweep or a test worker
 # builds one scene per seed, and only the fixture's placement depends on the seed. The
-# oldest entries go beyond a few: a tuning study that varies a part's mapping makes a new
+# least recently used go beyond a few: a tuning study that varies a part's mapping makes a new
 # key per candidate, each holding its meshes and convex pieces.
 _LOADED: dict[str, tuple] = {}
 _LOADED_MAX = 8
@@ -270,6 +270,7 @@ def loaded(part_spec: dict, fixture_spec: dict, max_narrowing: float):
     key = json.dumps([part_spec, fixture_spec, max_narrowing], sort_keys=True, default=str)
     hit = _LOADED.get(key)
     if hit is not None and hit[2] and _stamps(f for f, _, _ in hit[2]) == hit[2]:
+        _LOADED[key] = _LOADED.pop(key)   # the newest again
         return hit[0], hit[1]
     part = source(part_spec, "part").load()
     fixture = source(fixture_spec, "fixture").load(part, max_narrowing)
