@@ -1,6 +1,7 @@
 """Chamfer in a user's own repository: shipped examples by name, `chamfer test`, the
 pytest plugin, statistical scenarios (the bound's arithmetic), `chamfer examples`."""
 
+import math
 import os
 import re
 import subprocess
@@ -245,11 +246,17 @@ def test_clopper_pearson_lower_bound_against_known_values():
     # every trial a success: (1 - c)^(1/n); 50 successes cannot show 0.95 at 95 %
     assert lower_bound(50, 50, 0.95) == pytest.approx(0.05 ** (1 / 50), rel=1e-12)
     assert lower_bound(50, 50, 0.95) == pytest.approx(0.94184, abs=1e-5)
-    # the exact one-sided bound, beta quantile B(alpha; k, n - k + 1)
-    from scipy.stats import beta
-
-    for k, n, c in ((29, 30, 0.95), (27, 30, 0.90), (1, 10, 0.95), (970, 1000, 0.99)):
-        assert lower_bound(k, n, c) == pytest.approx(beta.ppf(1 - c, k, n - k + 1), rel=1e-9)
+    # the exact one-sided bound, beta quantile B(alpha; k, n - k + 1), as scipy 1.17's
+    # `scipy.stats.beta.ppf(1 - c, k, n - k + 1)` gives it (written here: importing
+    # scipy.stats costs the suite about a second of CPU for these four numbers)
+    quantiles = {(29, 30, 0.95): 0.8514039313408869, (27, 30, 0.90): 0.7907005344129758,
+                 (1, 10, 0.95): 0.005116196891823705, (970, 1000, 0.99): 0.9549495708079716}
+    for (k, n, c), q in quantiles.items():
+        assert lower_bound(k, n, c) == pytest.approx(q, rel=1e-9)
+        # and by its definition, P(X >= k | p) = 1 - c: the binomial tail term by term
+        p = lower_bound(k, n, c)
+        tail = sum(math.comb(n, i) * p**i * (1 - p) ** (n - i) for i in range(k, n + 1))
+        assert tail == pytest.approx(1 - c, rel=1e-9)
     # one failure in 30: the bound p solves P(X >= 29) = 30 p^29 (1 - p) + p^30 = 0.05
     p = lower_bound(29, 30, 0.95)
     assert 30 * p**29 * (1 - p) + p**30 == pytest.approx(0.05, rel=1e-9)
