@@ -23,7 +23,6 @@ from __future__ import annotations
 import argparse
 import contextlib
 import gc
-import json
 import os
 import sys
 from pathlib import Path
@@ -195,6 +194,8 @@ def _refuse_infeasible(path, overrides, robot, seed=None, scene_params=None) -> 
 
 
 def cmd_schema(args) -> int:
+    import json  # here and in `run --json`: the other commands (`--help` too) print no JSON
+
     from chamfer.automata.jsonschema import task_schema
 
     print(json.dumps(task_schema(), indent=2))
@@ -292,6 +293,8 @@ def cmd_run(args) -> int:
         problems = unmet(scenario.expect.on(run.robot_name), result)  # --robot: that robot's values
     link = getattr(run.robot, "link_stats", None)  # over a servo link: what the link saw
     if args.json:
+        import json
+
         from .sweep import strict  # JSON has no NaN: non-finite numbers are null
 
         print(json.dumps(strict(result.as_dict() | ({"link": link} if link else {})), indent=None,

@@ -12,8 +12,6 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-import tempfile
-import traceback
 from pathlib import Path
 
 EXIT_USAGE = 2
@@ -78,6 +76,9 @@ def writable(path, what: str) -> str | None:
 def internal_error(e: BaseException, prog: str, event_log=None) -> int:
     """One line for an error that is no one's input: what it was, where its traceback
     was written and where the run's event log is."""
+    import tempfile  # here, not at the top: only a bug needs them, and every command
+    import traceback  # (`chamfer --help` too) would pay their import
+
     where = ""
     try:
         with tempfile.NamedTemporaryFile("w", prefix="chamfer-error-", suffix=".txt",

@@ -95,3 +95,21 @@ def test_validate_checks_every_file_given_and_fails_if_any_is_bad(tmp_path):
     assert r.stdout.strip() == f"{TASK}: ok"
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 2 and "unknown skill 'spirale'" in lines[0] and "no such task file" in lines[1]
+
+
+def test_an_internal_error_is_one_line_naming_where_its_traceback_went(tmp_path, monkeypatch, capsys):
+    import tempfile
+
+    from chamfer.cli_checks import EXIT_INTERNAL, internal_error
+
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))   # the traceback file lands here
+    try:
+        raise ZeroDivisionError("a bug of ours")
+    except ZeroDivisionError as e:
+        assert internal_error(e, "chamfer", "runs/x.events.jsonl") == EXIT_INTERNAL
+    (line,) = capsys.readouterr().err.strip().splitlines()
+    assert line.startswith("chamfer: internal error (a bug, not your input): ZeroDivisionError: a bug of ours")
+    assert line.endswith("; event log runs/x.events.jsonl")
+    (saved,) = tmp_path.glob("chamfer-error-*.txt")
+    assert f"traceback in {saved}" in line
+    assert "Traceback" in saved.read_text() and 'raise ZeroDivisionError("a bug of ours")' in saved.read_text()
