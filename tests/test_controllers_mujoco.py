@@ -71,15 +71,21 @@ def press_15(t, beh, start):
     beh.force[2] = -15.0
 
 
-@pytest.mark.parametrize("name", ["nac", "implicit", "stiffness", "impedance", "impedance_ff",
-                                  "opspace", "hybrid", "external"])
-def test_contact_is_stable_pressing_the_plate_for_5_s(name):
-    """Each force-capable law presses 15 N on the stiff MuJoCo plate for 5 s: contact is
-    never lost after touch-down, and over the last 2 s the force does not chatter and
-    does not drift. Implicit force control, the slowest, touches down at 1.47 s and is
-    steady from 3 s; measured over 10 s, every law's last 8 s have the figures of its
-    last 2 of 5 (stiffness' 0.3 N chatter the largest)."""
-    W, _ = run(name, press_15, 5.0)
+# how long each law presses: implicit force control, the slowest, touches down at 1.47 s
+# and is steady from 3 s (over 3-5 s: std 0.04 N, drift 0.06 N; over 2-4 s: std 0.53 N,
+# drift 0.71 N, which fails); every other law touches down by 0.31 s and over 2-4 s is
+# within std 0.04 N, drift 0.03 N, 0.03 N of 15 N (stiffness: its own 0.31 N chatter,
+# the same over any later 2 s); measured against each law's last 2 s of 10
+PRESS_TIME = {"nac": 4.0, "implicit": 5.0, "stiffness": 4.0, "impedance": 4.0,
+              "impedance_ff": 4.0, "opspace": 4.0, "hybrid": 4.0, "external": 4.0}
+
+
+@pytest.mark.parametrize("name", list(PRESS_TIME))
+def test_contact_is_stable_pressing_the_plate_until_settled(name):
+    """Each force-capable law presses 15 N on the stiff MuJoCo plate (``PRESS_TIME``):
+    contact is never lost after touch-down, and over the last 2 s the force does not
+    chatter and does not drift."""
+    W, _ = run(name, press_15, PRESS_TIME[name])
     fz = W[:, 2]
     touch = int(np.argmax(fz > 5.0))
     assert touch > 0 and touch < 1500
