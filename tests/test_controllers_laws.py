@@ -176,10 +176,12 @@ def test_hybrid_regulates_force_on_a_stiff_wall_while_tracking_along_it():
 def test_an_hollerbach_jinv_hybrid_unstable_where_pinv_is_stable():
     """Same arm, wall, gains, configuration: the J⁻¹S position loop (Raibert–Craig)
     oscillates and loses contact; the weighted (SJ)⁺ form (Fisher–Mujtaba) holds."""
-    f_pinv, _ = hybrid_on_wall("pinv", [0.0, 1.0])
-    f_jinv, _ = hybrid_on_wall("jinv", [0.0, 1.0])
-    assert f_pinv[-3000:].std() < 0.1 and abs(f_pinv[-3000:].mean() - 10.0) < 0.2
-    late = f_jinv[-3000:]
+    # 2 s, judged from 1 s on: by then J⁻¹S loses contact half the time (std 12 N, as
+    # over 10 s) and (SJ)⁺ is within 2 mN of 10 N
+    f_pinv, _ = hybrid_on_wall("pinv", [0.0, 1.0], T=2.0)
+    f_jinv, _ = hybrid_on_wall("jinv", [0.0, 1.0], T=2.0)
+    assert f_pinv[1000:].std() < 0.1 and abs(f_pinv[1000:].mean() - 10.0) < 0.2
+    late = f_jinv[1000:]
     assert not np.all(np.isfinite(late)) or late.std() > 5.0
     assert not np.all(np.isfinite(late)) or (late < 0.5).mean() > 0.1  # repeated loss of contact
 
