@@ -7,8 +7,8 @@ does, with ``NUMBA_CACHE_DIR`` a fresh temporary folder, and reports the CPU tim
 (``time.process_time``) each kernel's compilation took (``Kernel.jitted``,
 chamfer/jit.py), numba's import and first compilation (its own set-up, paid once per
 process whatever it compiles, measured on a one-line function before the run), and the
-whole process's CPU from start to end. A process that finds the cache warm spends a
-few milliseconds per kernel instead.
+whole process's CPU from start to end. A process that finds the cache warm loads each
+kernel in about 10 ms (the first about half a second: numba's own set-up for loading).
 
 What the figures showed when this was written (numba 0.68, the Kinova's kernels): a
 kernel's compile CPU grows with the number of statements in its numba IR, about 2 ms
