@@ -294,24 +294,43 @@ def session_processes(sid: int, title: bytes = b"") -> list[int]:
     return out
 
 
+# `ray start` with Ray's client server left out: chamfer's drivers join by the cluster's
+# address, never by ray://, and the server is a Python process of its own (about 1 s of
+# CPU to start). `ray start` has no switch for it: it starts one whenever Ray's client
+# dependencies import (and refuses a port of 0), so it is told here that they do not.
+# Without that name (Ray's private layout moved) the server starts, on the free port
+# given as the first argument.
+_START_WITHOUT_CLIENT_SERVER = """
+import sys
+import ray.scripts.scripts as scripts
+port = sys.argv.pop(1)
+if hasattr(scripts, "get_ray_client_dependency_error"):
+    scripts.get_ray_client_dependency_error = lambda: ImportError("no ray:// driver here")
+else:
+    sys.argv.append(f"--ray-client-server-port={port}")
+sys.argv[0] = "ray"
+scripts.main()
+"""
+
+
 @contextmanager
 def ray_head(cpus: int = 2, timeout: float = 600.0, env: dict | None = None):
     """A local Ray cluster for trying and measuring: ``ray start --head`` on 127.0.0.1
     with ``cpus`` CPUs and a fresh auth token (Ray 2.61 starts none without one), free
-    ports, no dashboard, no autoscaler. ``env``: variables for the cluster's processes
-    beside this one's (its workers inherit the raylet's environment), also in the
-    yielded ``env`` for drivers. Stopped on exit by killing the processes of its own
-    session, not by ``ray stop``, which stops every Ray cluster this user runs on the
-    machine."""
+    ports, no dashboard, no autoscaler, no client server. ``env``: variables for the
+    cluster's processes beside this one's (its workers inherit the raylet's
+    environment), also in the yielded ``env`` for drivers. Stopped on exit by killing the
+    processes of its own session, not by ``ray stop``, which stops every Ray cluster this
+    user runs on the machine."""
     port = free_port()
     temp = Path(f"/tmp/chamfer-ray-{os.getpid()}-{port}")  # short: Ray's socket paths have a limit
     env = dict(os.environ, **(env or {}), RAY_AUTH_TOKEN=secrets.token_hex(32))
     start = subprocess.Popen(
-        [sys.executable, "-m", "ray.scripts.scripts", "start", "--head", f"--port={port}",
-         "--node-ip-address=127.0.0.1", f"--num-cpus={cpus}", "--include-dashboard=false",
-         # ports Ray would otherwise fix: another local cluster may hold them
-         f"--ray-client-server-port={free_port()}", f"--dashboard-agent-listen-port={free_port()}",
-         f"--temp-dir={temp}", "--disable-usage-stats",
+        [sys.executable, "-c", _START_WITHOUT_CLIENT_SERVER, str(free_port()),
+         "start", "--head", f"--port={port}", "--node-ip-address=127.0.0.1", f"--num-cpus={cpus}",
+         "--include-dashboard=false",
+         # a port Ray would otherwise fix: another local cluster may hold it
+         f"--dashboard-agent-listen-port={free_port()}", f"--temp-dir={temp}", "--disable-usage-stats",
          # no driver here asks for its workers' output (chamfer.pool.Ray: log_to_driver
          # off): the process that would stream it is not started; one node of fixed
          # size: no autoscaler's monitor either

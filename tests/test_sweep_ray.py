@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 from chamfer import cli, sweep
-from chamfer.pool import free_port, ray_head, session_processes
+from chamfer.pool import Processes, free_port, ray_head, session_processes
 from sweep_helpers import csv_rows, wait_for
 
 ray = pytest.importorskip("ray")
@@ -58,9 +58,12 @@ def test_ray_trials_equal_worker_process_trials_and_a_killed_worker_is_its_trial
         running = []
         wait_for(lambda: running.extend(_tasks(cluster[2])) or running)
         os.kill(running[0], signal.SIGKILL)
-        # the local pool's trials meanwhile (its workers take the environment at spawn)
+        # the local pool's trials meanwhile, on one worker process (it takes the environment
+        # at spawn): the trials' numbers do not depend on how many workers share them, and a
+        # second one would cost its imports again
         monkeypatch.setenv("CHAMFER_JIT", "0")
-        ours = sweep.execute(sweep.plan(TASK, [None], 4, 1, max_time=3.0), jobs=2, progress=None)
+        with Processes(1) as pool:
+            ours = sweep.execute(sweep.plan(TASK, [None], 4, 1, max_time=3.0), pool=pool, progress=None)
         stdout, stderr = proc.communicate(timeout=600)
     finally:
         proc.kill()
@@ -87,6 +90,20 @@ def test_ctrl_c_cancels_the_outstanding_ray_tasks(cluster, tmp_path):
     assert proc.returncode == 130 and "Traceback" not in stderr, stderr
     assert 1 <= len(csv_rows(out)) < 12
     wait_for(lambda: not _tasks(cluster[2]), timeout=120)   # nothing left running on the cluster
+
+
+def test_the_head_starts_no_client_server(cluster):
+    # the drivers join by address, never by ray://: ray_head leaves Ray's client server out
+    # (a Python process of its own), and the cluster ran the sweeps above without it
+    def cmdline(pid):
+        try:
+            return Path(f"/proc/{pid}/cmdline").read_bytes()
+        except OSError:
+            return b""
+
+    cluster_processes = [cmdline(pid) for pid in session_processes(cluster[2])]
+    assert any(b"raylet" in c for c in cluster_processes)
+    assert not [c for c in cluster_processes if b"ray.util.client.server" in c]
 
 
 def test_an_unreachable_ray_address_is_one_line(capsys):
