@@ -14,6 +14,7 @@ start fresh (spawn: MuJoCo and pinocchio are not fork-safe) and Ray ships it by 
 from __future__ import annotations
 
 import gc
+import inspect
 import multiprocessing as mp
 import os
 import secrets
@@ -205,7 +206,8 @@ class Ray:
         kwargs = dict(logging_level=logging.ERROR, log_to_driver=False, configure_logging=True)
         try:
             if address == "local":
-                ray.init(num_cpus=cpus, include_dashboard=False, **kwargs)
+                with _one_fixed_node(ray):
+                    ray.init(num_cpus=cpus, include_dashboard=False, **kwargs)
             else:
                 ray.init(address=address, **kwargs)
         except Exception as e:  # noqa: BLE001 - Ray raises bare Exception on a start-up timeout
@@ -243,10 +245,11 @@ class Ray:
     def close(self) -> None:
         if self._local:
             # The cluster started here: ray.shutdown() stops its processes one by one,
-            # SIGTERM and up to 1 s each. The autoscaler's monitor, stopped after the GCS
-            # server, spends that second on SIGTERM telling the stopped GCS that it died
-            # (Ray 2.61); killed first, the stop takes the rest's time only. Ray's own
-            # node object (private: if it is not there, the plain shutdown).
+            # SIGTERM and up to 1 s each. The autoscaler's monitor (started only where
+            # _one_fixed_node could not leave it out), stopped after the GCS server,
+            # spends that second on SIGTERM telling the stopped GCS that it died (Ray
+            # 2.61); killed first, the stop takes the rest's time only. Ray's own node
+            # object (private: if it is not there, the plain shutdown).
             node = getattr(getattr(getattr(self._ray, "_private", None), "worker", None), "_global_node", None)
             try:
                 node.kill_monitor(check_alive=False)
@@ -259,6 +262,37 @@ class Ray:
 
     def __exit__(self, *exc):
         self.close()
+
+
+@contextmanager
+def _one_fixed_node(ray):
+    """``ray.init``'s own cluster inside started as ``ray_head``'s is: no autoscaler's
+    monitor (one node of fixed size has nothing to scale) and no log monitor (the driver
+    does not ask for its workers' output, ``log_to_driver`` off): two Python processes
+    less, about 1.4 s of CPU at start. ``ray.init`` has no switch for either; its node's
+    parameters (Ray's private ``RayParams``) take them as defaults here. If those names
+    are not there (Ray's private layout moved), both start, as they did."""
+    try:
+        import ray._private.parameter as parameter
+
+        init = parameter.RayParams.__init__
+        names = inspect.signature(init).parameters
+    except (ImportError, AttributeError, TypeError, ValueError):
+        names = {}
+    if not {"no_monitor", "include_log_monitor"} <= names.keys():
+        yield
+        return
+
+    def fixed(self, *args, **kwargs):
+        kwargs.setdefault("no_monitor", True)
+        kwargs.setdefault("include_log_monitor", False)
+        init(self, *args, **kwargs)
+
+    parameter.RayParams.__init__ = fixed
+    try:
+        yield
+    finally:
+        parameter.RayParams.__init__ = init
 
 
 @dataclass(frozen=True)

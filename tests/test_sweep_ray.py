@@ -154,3 +154,20 @@ def test_a_local_cluster_stops_its_monitor_first_and_a_joined_one_only_disconnec
     import ray._private.worker
 
     assert hasattr(ray._private.worker, "_global_node") and callable(ray._private.node.Node.kill_monitor)
+
+
+def test_a_local_cluster_starts_neither_monitor():
+    # --ray local: ray.init's node of fixed size, its output not streamed to the driver,
+    # starts no autoscaler's monitor and no log monitor; what a caller gives is kept, and
+    # Ray's parameters are its own again after the start
+    import ray._private.parameter as parameter
+
+    from chamfer.pool import _one_fixed_node
+
+    with _one_fixed_node(ray):
+        inside = parameter.RayParams(num_cpus=1)
+        given = parameter.RayParams(num_cpus=1, no_monitor=False, include_log_monitor=True)
+    after = parameter.RayParams(num_cpus=1)
+    assert (inside.no_monitor, inside.include_log_monitor) == (True, False)
+    assert (given.no_monitor, given.include_log_monitor) == (False, True)
+    assert (after.no_monitor, after.include_log_monitor) == (False, None)
