@@ -27,7 +27,7 @@ import os
 import sys
 from pathlib import Path
 
-from .cli_checks import EXIT_USAGE, Parser, internal_error, positive_float, writable
+from .cli_checks import EXIT_USAGE, Parser, internal_error, positive_float, reader_gone, writable
 from .cli_checks import seed as seed_arg
 
 
@@ -682,6 +682,8 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:  # a second Ctrl-C while a run's files were closing
         print("chamfer: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # before the catch-all: a closed pipe is the reader's choice, not a bug
+        return reader_gone()
     except Exception as e:  # noqa: BLE001 - the last line of defence: one line, not a traceback
         return internal_error(e, "chamfer", getattr(args, "event_log", None))
 
@@ -694,7 +696,10 @@ def entry() -> None:
     pinocchio, the kernels), whose collection cost about 0.5 s of CPU for nothing, as in the
     sweep's workers (chamfer/pool.py). ``main`` itself stays free of this: tests call it in-process."""
     code = main()
-    sys.stdout.flush()
+    try:
+        sys.stdout.flush()
+    except BrokenPipeError:   # the reader left after the last write
+        code = reader_gone()
     sys.stderr.flush()
     gc.freeze()
     sys.exit(code)

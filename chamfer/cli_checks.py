@@ -11,11 +11,13 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 from pathlib import Path
 
 EXIT_USAGE = 2
 EXIT_INTERNAL = 3  # not the user's input, not a task that failed: a bug of ours
+EXIT_PIPE = 141    # the reader of stdout went away: what a shell shows for a process SIGPIPE ended
 
 
 class Parser(argparse.ArgumentParser):
@@ -71,6 +73,19 @@ def writable(path, what: str) -> str | None:
         except OSError:
             pass
     return None
+
+
+def reader_gone() -> int:
+    """Stdout's reader went away (`chamfer schema | head`): stop without a word, as a tool
+    that SIGPIPE ended would (Python ignores the signal and raises instead). Stdout is
+    pointed at the null device so that the exit's flush of what is still buffered does
+    not fail a second time."""
+    try:
+        null = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(null, sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):   # stdout without a descriptor (tests)
+        pass
+    return EXIT_PIPE
 
 
 def internal_error(e: BaseException, prog: str, event_log=None) -> int:

@@ -1,6 +1,7 @@
 """The `chamfer` command as a user meets it: exit codes, one-line errors, the summary."""
 
 import json
+import os
 from pathlib import Path
 
 import pytest
@@ -113,3 +114,17 @@ def test_an_internal_error_is_one_line_naming_where_its_traceback_went(tmp_path,
     (saved,) = tmp_path.glob("chamfer-error-*.txt")
     assert f"traceback in {saved}" in line
     assert "Traceback" in saved.read_text() and 'raise ZeroDivisionError("a bug of ours")' in saved.read_text()
+
+
+def test_a_reader_that_leaves_ends_the_command_quietly(tmp_path):
+    """`chamfer schema | head`: the pipe closed before the schema is written is the reader's
+    choice, not a bug: no internal-error line, no traceback file, SIGPIPE's exit status."""
+    import subprocess
+    import sys
+
+    proc = subprocess.Popen([sys.executable, "-m", "chamfer.cli", "schema"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, env={**os.environ, "TMPDIR": str(tmp_path)})
+    proc.stdout.close()           # the reader gone before the first write
+    err = proc.stderr.read().decode()
+    assert proc.wait(timeout=60) == 141
+    assert err == "" and list(tmp_path.iterdir()) == []
