@@ -66,18 +66,20 @@ class SignalStage:
         self.contact = np.zeros(3)  # the filtered true force, while faults are injected
         self.peak = 0.0             # N, of the filtered contact force (without injected faults)
         self._vel = [velocity_name(a) for a in self.axes]
-        self._att = [attractor_name(a) for a in self.axes]
+        self._set_attractor = stores(attractor_name(a) for a in self.axes)
         self._room = _WristRoom(self.axes, joint_limits) if joint_limits is not None else None
         # the wrist, the rz row and the wrist's limits, for the kernel (wrist -1: none)
         self._wrist = np.array([-1.0, 0.0, 0.0, 0.0])
+        self._has_wrist = False
         self._no_q, self._no_J = np.zeros(1), np.zeros((1, 1))
         self._filled(False)
         if not self._compiled:   # as Python, on lists: their state, the arrays written from it
             self._vals_v, self._rows_v, self._law_v = [0.0] * 9, self._rows.tolist(), [0.0] * len(self._rows)
 
     def _filled(self, room: bool) -> None:
-        """The names the kernel's output fills, after the pose and the velocity."""
-        self._keys = (*self.axes, *self._vel, *WRENCH, "f_norm", *(("rz_room_up", "rz_room_down") if room else ()))
+        """The names the pose, the velocity and the kernel's output fill."""
+        self._set = stores(self.axes, self._vel,
+                           (*WRENCH, "f_norm", *(("rz_room_up", "rz_room_down") if room else ())))
 
     def start(self, t, pose, velocity, wrench, q=None, J=None) -> dict:
         """The first tick's signals: the reading unfiltered, the attractor at the tool."""
@@ -85,6 +87,7 @@ class SignalStage:
         if self._room is not None and self._room.find_wrist(J):
             r = self._room
             self._wrist[:] = (r.wrist, r.rz, r.lo[r.wrist], r.hi[r.wrist])
+            self._has_wrist = True
             self._filled(True)
         self._run(self.raw, -1.0, q, J, t, pose, velocity)   # no filter: the reading itself
         self.attractor(pose)
@@ -107,7 +110,7 @@ class SignalStage:
     def _run(self, raw, alpha, q, J, t, pose, velocity) -> float:
         """The kernel on this tick's reading, its output into the signals with ``t``, the
         pose and the velocity (lists or arrays). Returns f_norm."""
-        if self._wrist[0] < 0.0:
+        if not self._has_wrist:
             q, J = self._no_q, self._no_J
         elif type(J) is not np.ndarray or type(q) is not np.ndarray:
             q, J = np.asarray(q, float), np.asarray(J, float)
@@ -129,7 +132,7 @@ class SignalStage:
             pose = np.asarray(pose, float).tolist()
         if type(velocity) is not list:
             velocity = np.asarray(velocity, float).tolist()
-        s.update(zip(self._keys, pose + velocity + v))
+        self._set(s, pose, velocity, v)
         return v[6]
 
     def attractor(self, attractor) -> None:
@@ -137,7 +140,7 @@ class SignalStage:
         ``a<axis>``."""
         if type(attractor) is not list:
             attractor = np.asarray(attractor, float).tolist()
-        self.signals.update(zip(self._att, attractor))
+        self._set_attractor(self.signals, attractor)
 
     def _task(self, wrench) -> np.ndarray:
         if self.R6t is not None:
@@ -205,3 +208,17 @@ class _WristRoom:
         travel = np.linalg.norm(J[self.travel_rows], axis=0)
         self.wrist = int(np.argmax(np.abs(J[self.rz]) / (travel + 1e-3)))
         return True
+
+
+def stores(*groups):
+    """``store(d, *lists)``: ``d[name] = lists[i][j]`` for the j-th name of ``groups[i]``,
+    in order, as one function of constant stores made for these names. The signal set is
+    filled twice a tick, where ``dict.update`` of zipped pairs costs about twice as much
+    (a tuple made and taken apart per name)."""
+    groups = [tuple(g) for g in groups]
+    args = [f"v{i}" for i in range(len(groups))]
+    body = [f"d[{name!r}] = {a}[{j}]" for a, names in zip(args, groups) for j, name in enumerate(names)]
+    src = f"def store(d, {', '.join(args)}):\n    " + "\n    ".join(body or ["pass"]) + "\n"
+    namespace: dict = {}
+    exec(compile(src, "<signal stores>", "exec"), namespace)
+    return namespace["store"]
