@@ -84,13 +84,16 @@ class SafetySupervisor:
         lim = self.limits  # read each tick: a test may lower a limit on a made run
         if self._bounds is None:
             self._bounds = self._joint_bounds(len(q))
-        args = (signals["f_norm"], signals["x"], signals["y"], signals["z"],
-                lim.max_raw_force, lim.max_force, lim.workspace)
         if self._compiled:  # the robot's own float64 arrays, as the compilation takes them
-            code = self._broken(_NO_READING if raw is None else raw, q, dq, *args, *self._bounds)
+            lo, hi, vmin, vmax = self._bounds
+            # the call written out (no argument tuples made and unpacked): it runs every tick
+            code = self._broken(_NO_READING if raw is None else raw, q, dq, signals["f_norm"], signals["x"],
+                                signals["y"], signals["z"], lim.max_raw_force, lim.max_force, lim.workspace,
+                                lo, hi, vmin, vmax)
         else:  # as Python, on lists (``_broken`` is limits_broken itself)
-            code = self._broken(_NO_READING_V if raw is None else raw.tolist(), q.tolist(), dq.tolist(), *args,
-                                *self._bounds_v)
+            code = self._broken(_NO_READING_V if raw is None else raw.tolist(), q.tolist(), dq.tolist(),
+                                signals["f_norm"], signals["x"], signals["y"], signals["z"],
+                                lim.max_raw_force, lim.max_force, lim.workspace, *self._bounds_v)
         return None if code == OK else self._why(code, signals, q, dq, raw)
 
     def _joint_bounds(self, n: int) -> tuple:
