@@ -84,22 +84,48 @@ class Terminated(KeyboardInterrupt):
     """SIGTERM, stopping a run the way Ctrl-C does."""
 
 
+class SigtermStop:
+    """SIGTERM's handler while ``sigterm_stops_runs`` is in force. Until the run's loop
+    has begun (``begin``, inside the span whose stop still ends the logs) it only notes
+    the signal: raised before, it would escape the clean stop and leave the event log
+    without its end line. From then on it raises ``Terminated`` at once; a second
+    SIGTERM is ignored."""
+
+    def __init__(self):
+        self.live = self.noted = False
+
+    def __call__(self, signum, frame):
+        if self.live:
+            self._stop()
+        self.noted = True
+
+    def begin(self) -> None:
+        """The loop begins (the robot has not moved yet): a SIGTERM noted before stops it
+        here, one from now on where it comes."""
+        self.live = True
+        if self.noted:
+            self._stop()
+
+    @staticmethod
+    def _stop():
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        raise Terminated()
+
+
 @contextmanager
 def sigterm_stops_runs():
     """While in this block, SIGTERM stops the run like Ctrl-C: the robot holds, the
     summary is printed, the logs and the recording are closed complete. A second
-    SIGTERM during that clean-up is ignored (it must not cut the files short)."""
+    SIGTERM during that clean-up is ignored (it must not cut the files short). Yields
+    the handler (``SigtermStop``) for ``Run.execute``; None off the main thread, where
+    no handler can be set."""
     if threading.current_thread() is not threading.main_thread():
-        yield
+        yield None
         return
-
-    def stop(signum, frame):
-        signal.signal(signal.SIGTERM, signal.SIG_IGN)
-        raise Terminated()
-
+    stop = SigtermStop()
     old = signal.signal(signal.SIGTERM, stop)
     try:
-        yield
+        yield stop
     finally:
         signal.signal(signal.SIGTERM, old)
 
@@ -253,9 +279,11 @@ class Run:
             model_pose=(lambda: ctrl.model_pose) if ctrl.model_pose is not None else None,
             start=dict(task.start))
 
-    def execute(self) -> RunResult:
+    def execute(self, sigterm: SigtermStop | None = None) -> RunResult:
         """Run the loop once, to a final state, a fault, ``max_time`` or Ctrl-C/SIGTERM
         (then ``outcome`` is ``interrupted``); the robot is left safe either way.
+        ``sigterm``: the handler ``sigterm_stops_runs`` yields, for SIGTERM to stop the
+        run (one that came before the loop began stops it as it begins).
         Returns the ``RunResult``; a run is not restarted (make a new ``Run``)."""
         robot, kin, ctrl, ex, tel = self.robot, self.kin, self.controller, self.executor, self.telemetry
         sense, safety, guard, hold, laws = self.signals, self.safety, self.guard, self.hold, self.laws
@@ -267,6 +295,8 @@ class Run:
         state = robot.read()
         try:  # from here on a stop (Ctrl-C, SIGTERM) or an error still ends the logs
             signals = self._begin(state)
+            if sigterm is not None:
+                sigterm.begin()
             while True:
                 t0 = clock()
                 state = robot.read()

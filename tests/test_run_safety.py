@@ -236,6 +236,51 @@ def test_sigterm_stops_a_run_like_ctrl_c(tmp_path):
     assert any("events" in str(c.entity_path) or "signals" in str(c.entity_path) for c in chunks)
 
 
+def test_a_sigterm_before_the_loop_begins_is_a_clean_stop(tmp_path, monkeypatch, capsys):
+    """A SIGTERM after the handler is in but before the loop has begun (here: while the
+    robot is first read) stops the run as one during the loop does: the robot never
+    moved, the summary says interrupted, the event log ends with its end line, exit 1."""
+    from chamfer import cli
+    from chamfer.hardware.adeptone import AdeptOne
+
+    read, written, before = AdeptOne.read, [], signal.getsignal(signal.SIGTERM)
+
+    def first_read(self):   # the first read once the handler is in: execute's first
+        if not written and signal.getsignal(signal.SIGTERM) is not before:
+            written.append("signalled")
+            os.kill(os.getpid(), signal.SIGTERM)
+        return read(self)
+
+    monkeypatch.setattr(AdeptOne, "read", first_read)
+    monkeypatch.setattr(AdeptOne, "write", lambda self, tau: written.append(tau))
+    log = tmp_path / "ev.jsonl"
+    assert cli.main(["run", str(TASK), "--log", str(log), "--seed", "1"]) == 1
+    assert "INTERRUPTED" in capsys.readouterr().out and written == ["signalled"]
+    lines = [strict(x) for x in log.read_text().splitlines()]
+    assert lines[0]["kind"] == "run" and lines[-1]["kind"] == "end"
+    assert lines[-1]["outcome"] == "interrupted" and "SIGTERM" in lines[-1]["reason"]
+    assert signal.getsignal(signal.SIGTERM) is before
+
+
+def test_a_sigterm_the_moment_the_handler_is_in_waits_for_the_loop_to_begin():
+    """The handler notes a SIGTERM until ``begin`` (inside ``execute``'s clean-stop span),
+    which raises it; once begun one raises at once; the handler before is given back."""
+    from chamfer.run import Terminated, sigterm_stops_runs
+
+    before = signal.getsignal(signal.SIGTERM)
+    with sigterm_stops_runs() as sigterm:
+        os.kill(os.getpid(), signal.SIGTERM)   # nothing raised here
+        assert sigterm.noted
+        with pytest.raises(Terminated):
+            sigterm.begin()
+    with sigterm_stops_runs() as sigterm:
+        sigterm.begin()
+        with pytest.raises(Terminated):
+            os.kill(os.getpid(), signal.SIGTERM)
+        os.kill(os.getpid(), signal.SIGTERM)   # a second one: ignored
+    assert signal.getsignal(signal.SIGTERM) is before
+
+
 def test_a_non_finite_attractor_never_reaches_the_law(monkeypatch):
     """A skill that computes a NaN attractor from finite parameters (a bug, say): the
     guard faults before the law sees it, and the robot holds."""
