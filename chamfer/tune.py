@@ -220,6 +220,20 @@ class Setup:
         return sweep.plan(self.task, [self.controller], n, seed, self.overrides_of(values),
                           self.max_time, self.robot)
 
+    def as_written(self, values: dict[str, object]) -> bool:
+        """Whether ``values``' overrides leave the task as its own trials run it (each
+        reads as the value it replaces, an override's or the file's): then their trials
+        are the task's own."""
+        root, by_path = _tree(self.task), {p.path: p for p in self.params}
+        for path, v in values.items():
+            try:
+                written = self.overrides[path] if path in self.overrides else value_at(root, path)
+            except TaskError:   # left at the skill's default
+                return False
+            if not _same_value(by_path[path].text(v), written):
+                return False
+        return True
+
     def judge(self, values, results: list[dict], number: int = -1) -> Candidate:
         stats = statistics_of(results)
         return Candidate(values, stats, self.objective(stats),
@@ -241,12 +255,18 @@ class Setup:
                 "controller": self.controller, "robot": self.robot, "max_time": self.max_time}
 
 
-def read_params(task: str, specs: list[str], overrides: dict[str, str]) -> list[Param]:
-    """Parse every ``--param`` against the task file, then load the task at each range's
-    ends (the loader's own checks: units a skill expects, sign, limits)."""
+def _tree(task: str):
+    """The task file as written (its includes applied, no overrides): a located tree."""
     file = str(task)
     root = parse_yaml(read_text(task, file), file)
     apply_includes(root, file)
+    return root
+
+
+def read_params(task: str, specs: list[str], overrides: dict[str, str]) -> list[Param]:
+    """Parse every ``--param`` against the task file, then load the task at each range's
+    ends (the loader's own checks: units a skill expects, sign, limits)."""
+    root = _tree(task)
     params = [parse_param(s, root) for s in specs]
     if len({p.path for p in params}) != len(params):
         raise TuneError("--param: a path is given twice")
@@ -260,12 +280,20 @@ def read_params(task: str, specs: list[str], overrides: dict[str, str]) -> list[
     return params
 
 
+def _same_value(text: str, written) -> bool:
+    """An override's text and the value it replaces read as the same: one SI value of
+    one kind, or (names, expressions) the same text."""
+    try:
+        a, b = parse_quantity(text), parse_quantity(written)
+    except UnitError:
+        return str(text).strip() == str(written).strip()
+    return (a.value, a.kind) == (b.value, b.kind)
+
+
 def own_values(task: str, params: list[Param]) -> dict[str, object] | None:
     """The task's own values as a candidate, when each lies in its range (it is tried
     first, so the search starts from what the author wrote)."""
-    file = str(task)
-    root = parse_yaml(read_text(task, file), file)
-    apply_includes(root, file)
+    root = _tree(task)
     out = {}
     for p in params:
         try:
@@ -427,14 +455,18 @@ def confirm(setup: Setup, best: Candidate, n: int, seed: int, pool, progress=sys
     With ``study`` (a stored one, ``--storage``), each trial is kept in it as it finishes
     and the same confirmation again runs only the trials not kept yet (the task's own
     values' trials serve any candidate)."""
-    tuned = setup.trials(best.values, seed, n)
     own = [replace(t, index=n + t.index) for t in setup.trials({}, seed, n)]
-    keys = [f"confirm:{best.number}:{t.seed}" for t in tuned] + [f"confirm:own:{t.seed}" for t in own]
+    own_keys = [f"confirm:own:{t.seed}" for t in own]
+    if setup.as_written(best.values):   # the task's own values won: their trials serve both
+        keys, pairs = own_keys * 2, list(zip(own, own_keys))
+    else:
+        tuned = setup.trials(best.values, seed, n)
+        keys = [f"confirm:{best.number}:{t.seed}" for t in tuned] + own_keys
+        # seed by seed, the tuned values then the task's own: stopped early, both have
+        # met the same seeds
+        pairs = [x for both in zip(zip(tuned, keys[:n]), zip(own, own_keys)) for x in both]
     kept = study.study.user_attrs if study is not None else {}
     results = {k: kept[k] for k in keys if k in kept}
-    # seed by seed, the tuned values then the task's own: stopped early, both have met
-    # the same seeds
-    pairs = [x for both in zip(zip(tuned, keys[:n]), zip(own, keys[n:])) for x in both]
     todo = [(t, k) for t, k in pairs if k not in results]
     key_of = {t.index: k for t, k in todo}
 
@@ -505,9 +537,7 @@ def replaced_expressions(task: str, params: list[Param]) -> list[str]:
     3 rad/s * min(1, wrist_k / …)``), stops following the robot it runs on."""
     import re
 
-    file = str(task)
-    root = parse_yaml(read_text(task, file), file)
-    apply_includes(root, file)
+    root = _tree(task)
     variables = root.get("variables") or {}
     robot = {n for n, v in variables.items() if isinstance(v, dict) and "robot" in v}
     scene = {n for n, v in variables.items() if isinstance(v, dict) and "scene" in v}

@@ -251,3 +251,26 @@ def test_the_shipped_tuned_values_apply_to_their_task_file(values):
     from chamfer.automata import load_task
 
     load_task(values.parent.parent / values.name, overrides)
+
+
+def test_a_confirmation_of_the_tasks_own_values_runs_their_trials_once():
+    """The best candidate is what the file says (15 mm/s, given as 15.0000001: the same
+    override text): the confirmation runs the task's own trials once and judges both
+    rows on them; another value runs both sets."""
+    params = tune.read_params(str(TASK), [f"{SPEED}=10mm/s..30mm/s"], {})
+    setup = tune.Setup(str(TASK), params, tune.Objective("time_mean"), seeds=1, seed=3)
+    pool = _Scripted()
+    tuned, own = tune.confirm(setup, tune.Candidate({SPEED: 15.0000001}, {}, 4.0, True, number=0),
+                              3, 10, pool, progress=None)
+    assert pool.ran == [10, 11, 12]
+    assert tuned.values == {SPEED: 15.0000001} and own.values == {}
+    assert tuned.stats == own.stats and (tuned.objective, own.objective) == (5.0, 5.0)
+    rows = tune.format_confirmation(tuned, own, 3).splitlines()   # the same figures in both rows
+    assert rows[0].split(None, 1)[1].lstrip() == rows[1].removeprefix("  task's own").lstrip()
+    pool.ran = []
+    tune.confirm(setup, tune.Candidate({SPEED: 15.1}, {}, 4.0, True, number=1), 3, 10, pool, progress=None)
+    assert pool.ran == [10, 10, 11, 11, 12, 12]
+    # an override of the path is what the task's own trials run: 15 mm/s is then not it
+    over = tune.Setup(str(TASK), params, tune.Objective("time_mean"), seeds=1, seed=3,
+                      overrides={SPEED: "20 mm/s"})
+    assert over.as_written({SPEED: 20.0}) and not over.as_written({SPEED: 15.0})
