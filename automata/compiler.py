@@ -71,6 +71,8 @@ class StateProgram:
     # on entry: {("stiffness", axis index): Expr}; their entries in ``stiffness``,
     # ``damping``, ``max_spring_force``, ``force`` are NaN until then
     gain_exprs: dict[tuple[str, int], Expr] = field(default_factory=dict)
+    # where each is written in the task file (a fault on entry cites it)
+    gain_locs: dict[tuple[str, int], Any] = field(default_factory=dict)
     # the spring's cap per axis (N, N·m; inf: none), inherited like the stiffness; None
     # where no axis has one (chamfer/behaviour.py ``held_attractor``)
     max_spring_force: np.ndarray | None = None
@@ -116,11 +118,11 @@ def compile_task(task: Task) -> Program:
             stiff = np.array([ctrl.stiffness[a] for a in axes], float)
             damp = np.array([ctrl.damping[a] for a in axes], float)
             force, mask = np.zeros(len(axes)), np.zeros(len(axes), bool)
-            exprs, cap = {}, np.full(len(axes), np.inf)
+            exprs, locs, cap = {}, {}, np.full(len(axes), np.inf)
         else:
             stiff, damp = parent.stiffness.copy(), parent.damping.copy()
             force, mask = parent.force.copy(), parent.force_mask.copy()
-            exprs = dict(parent.gain_exprs)
+            exprs, locs = dict(parent.gain_exprs), dict(parent.gain_locs)
             cap = parent.max_spring_force.copy() if parent.max_spring_force is not None else np.full(len(axes), np.inf)
         if b:
             for sect, arr in (("stiffness", stiff), ("damping", damp), ("max_spring_force", cap)):
@@ -128,11 +130,13 @@ def compile_task(task: Task) -> Program:
                     exprs.pop((sect, idx[a]), None)
                     if isinstance(v, Expr):
                         exprs[sect, idx[a]], v = v, np.nan
+                        locs[sect, idx[a]] = b.locs.get(f"{sect}.{a}", b.loc)
                     arr[idx[a]] = v
             for a, v in b.force.items():
                 exprs.pop(("force", idx[a]), None)
                 if isinstance(v, Expr):
                     exprs["force", idx[a]], v = v, np.nan
+                    locs["force", idx[a]] = b.locs.get(f"force.{a}", b.loc)
                 force[idx[a]] = v
                 mask[idx[a]] = True
         events = list(dict.fromkeys(tr.on for tr in st.transitions))
@@ -151,6 +155,7 @@ def compile_task(task: Task) -> Program:
             chain=(parent.chain if parent else ()) + (st.path,),
             controller=st.controller or (parent.controller if parent else None),
             modifiers=dict(b.modifiers) if b else {}, gain_exprs=exprs,
+            gain_locs={k: locs[k] for k in exprs},
             max_spring_force=frozen(cap) if _capped(cap, exprs) else None)
         states[st.path] = sp
         specs[st.path] = st

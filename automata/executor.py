@@ -407,8 +407,10 @@ class Executor:
             try:
                 v = e.fn(env)
                 if not (isinstance(v, (int, float)) and math.isfinite(v) and (v > 0 or sect == "force")):
-                    raise NonFinite(f"state {sp.path!r}: {self.axes[i]} {sect} = {v}, not a finite "
-                                    f"{'' if sect == 'force' else 'positive '}value")
+                    why = (f"state {sp.path!r}: {self.axes[i]} {sect} = {v}, not a finite "
+                           f"{'' if sect == 'force' else 'positive '}value")
+                    loc = sp.gain_locs.get((sect, i))   # where the expression is written
+                    raise NonFinite(str(loc.error(why)) if loc is not None else why)
             except RUNTIME_ERRORS:
                 if not stand_in:
                     raise

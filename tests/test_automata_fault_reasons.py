@@ -81,10 +81,31 @@ def test_a_gain_expression_of_exactly_zero_on_entry_faults_and_holds_on_positive
     never the zero."""
     states = ("  wait:\n    transitions:\n      - {on: contact, to: search}\n"
               f"  search:\n    behaviour: {{skill: hold, {sect}: {{z: '{value}'}}}}\n")
-    ex = Executor(compile_task(load_task_text(MINIMAL.replace(WAIT, states), "t.yaml")), AXES)
+    text = MINIMAL.replace(WAIT, states)
+    ex = Executor(compile_task(load_task_text(text, "t.yaml")), AXES)
     pose = np.array([0.0, 0.0, 0.02, 0.0])
     stage = SignalStage(AXES)
     ex.start(stage.update(0.0, pose, np.zeros(4), [0.0] * 6), pose)
     b = ex.tick(stage.update(0.001, pose, np.zeros(4), [0.0, 0.0, 9.0, 0.0, 0.0, 0.0]), pose)
-    assert ex.state == "fault" and ex.events[-1].reason == f"state 'search': z {sect} = 0.0, not a finite positive value"
+    line = next(n for n, s in enumerate(text.splitlines(), 1) if value in s)   # where it is written
+    col = text.splitlines()[line - 1].index(f"'{value}'") + 1
+    assert ex.state == "fault" and ex.events[-1].reason == \
+        f"t.yaml:{line}:{col}: state 'search': z {sect} = 0.0, not a finite positive value"
     assert b.stiffness.tolist() == [2000, 2000, 2000, 20] and b.damping.tolist() == [300, 300, 600, 2]
+
+
+@pytest.mark.parametrize("value, shown", [("k * 1 N/m", "0.0"), ("(k + 1e308) * 10 N/m", "inf")])
+def test_a_fault_states_gain_unusable_on_entry_is_cited_where_it_is_written(value, shown):
+    """The fault state's stiffness is 0 (or infinite) once its entry has run: it stands in
+    on the controller's, and the reason says where in the task file the gain is written."""
+    text = MINIMAL.replace("{z0: 0 mm, depth: 9 mm}", "{z0: 0 mm, depth: 9 mm, k: 500}").replace(
+        "  fault: {final: true}", f"  fault: {{final: true, entry: [k = 0], behaviour: {{stiffness: {{x: '{value}'}}}}}}")
+    ex = Executor(compile_task(load_task_text(text, "t.yaml")), AXES)
+    pose = np.array([0.0, 0.0, 0.02, 0.0])
+    ex.start(SignalStage(AXES).update(0.0, pose, np.zeros(4), [0.0] * 6), pose)
+    ex.fault("force limit", 0.5)
+    line = len(text.splitlines())
+    col = text.splitlines()[-1].index(f"'{value}'") + 1
+    assert ex.state == "fault" and ex.events[-1].reason == (
+        f"force limit; and entering 'fault' failed: t.yaml:{line}:{col}: "
+        f"state 'fault': x stiffness = {shown}, not a finite positive value")
