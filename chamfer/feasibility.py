@@ -15,6 +15,7 @@ each names the file, line and column where the value is written.
 
 from __future__ import annotations
 
+import ast
 import math
 from dataclasses import dataclass, replace
 from typing import Callable
@@ -28,7 +29,9 @@ from chamfer.automata.schema import Loc
 from chamfer.automata.signals import signal_kinds
 from chamfer.skills import REGISTRY as SKILLS
 
+from .robots import resolve
 from .safety import Limits
+from .summary import _DISPLAY
 
 WARN_FRACTION = 0.9  # a demand above this share of what the robot has is a warning
 TRAVEL_STEP = 0.005  # m, the reach walk's step
@@ -444,7 +447,8 @@ def _evaluator(b, env) -> Params:
 def check(task, at: RobotAtPose) -> list[Finding]:
     """The task's demands against the robot at its start pose, errors first."""
     found: dict[tuple, Finding] = {}
-    for f in _start_pose(task, at) + _nac_stability(task, at) + _law_params(task, at) + _gain_signs(task, at):
+    for f in (_start_pose(task, at) + _nac_stability(task, at) + _law_params(task, at) + _gain_signs(task, at)
+              + _clipped_as_written(task, at)):
         found[(f.loc, f.message)] = f
     for d in task_demands(task, at):
         f = CHECKS[d.kind](d, at)
@@ -699,6 +703,44 @@ def _gain_signs(task, at: RobotAtPose) -> list[Finding]:
                     out.append(Finding("warning", b.locs.get(f"{sect}.{axis}", b.loc),
                                        f"state {st.name!r}: {axis} {sect} {e.text.strip()} is {v:g} at the start "
                                        f"pose, not positive: entering it would fault the run"))
+    return out
+
+
+def _clipped_as_written(task, at: RobotAtPose) -> list[Finding]:
+    """A variable whose value as written a state's ``entry:`` clips at once at the start
+    pose: the entry is ``v = min(v, ...)`` (or ``max``), no other action sets ``v``, and
+    its bound, read there, is beyond the value written (``press: 200 N`` with ``press =
+    min(press, 0.5 * min(push_x, push_y))``: 26.5 N on the AdeptOne). The written value
+    never runs, and what reads it (a detector's threshold, a setpoint) was judged by it.
+    Judged on the task's own robot only: on another a binding clip is the file adapting
+    to that robot (multi_tier's 20 N press is 9.27 N on the Gen3 Lite). A warning, at
+    the state."""
+    if at.name != resolve(task.robot).name:
+        return []
+    states = task.all_states().values()
+    actions = [a for st in states for a in st.entry + st.exit] + \
+              [a for st in states for tr in st.transitions for a in tr.actions]
+    setters = [getattr(a, "target", None) for a in actions if getattr(a, "expr", None) is not None]
+    env = dict(task.variables)
+    for var, name in task.robot_variables.items():
+        env[var] = at.value(name)
+    out = []
+    for st in states:
+        for a in st.entry:
+            tree, v = getattr(getattr(a, "expr", None), "tree", None), env.get(getattr(a, "target", None))
+            if not (isinstance(tree, ast.Call) and isinstance(tree.func, ast.Name) and tree.func.id in ("min", "max")
+                    and any(isinstance(x, ast.Name) and x.id == a.target for x in tree.args)
+                    and setters.count(a.target) == 1 and isinstance(v, float) and math.isfinite(v)):
+                continue
+            clipped = _value(a.expr, env)
+            if clipped is None or clipped == v:
+                continue
+            scale, unit = _DISPLAY.get(task.variable_kinds.get(a.target, ""), (1.0, ""))
+            shown = lambda x: f"{x * scale:.4g}{' ' + unit if unit else ''}"
+            out.append(Finding("warning", st.loc,
+                               f"state {st.name!r}: its entry {a.text.strip()!r} makes {a.target} "
+                               f"{shown(clipped)} where it is written {shown(v)} (the {at.name} at the "
+                               f"start pose): the value as written never runs"))
     return out
 
 

@@ -197,6 +197,37 @@ def test_the_gear_hunt_is_judged_the_way_it_drifts(tmp_path):
     assert errors == [] and warnings == []
 
 
+@pytest.mark.parametrize("press, entry, also, warned", [
+    ("200 N", "press = min(press, 0.5 * push)", "", True),    # the clip binds: 200 N never runs
+    ("-200 N", "press = max(-0.5 * push, press)", "", True),  # the same, from below
+    ("20 N", "press = min(press, 0.5 * push)", "", False),    # within it
+    ("200 N", "press = min(press + 1 N, 0.5 * push)", "", False),   # not a clip of the value itself
+    ("200 N", "press = min(press, 0.5 * push)", "press = 300 N", False),   # another action sets it
+])
+def test_a_value_as_written_that_an_entry_clips_at_once_is_a_warning(tmp_path, adeptone_peg, kinova_peg,
+                                                                      press, entry, also, warned):
+    """``press: 200 N`` with the initial state's ``press = min(press, 0.5 * push)`` (push
+    the arm's push down at the start pose): the written 200 N never runs. A warning at the
+    state, on the task's own robot only (on another the clip adapts the file to it)."""
+    text = PEG.replace("  depth: 9 mm ", f"  press: {press}\n  push: {{robot: max_force.z.down}}\n  depth: 9 mm ", 1)
+    text = text.replace("  approach:\n", f"  approach:\n    entry: ['{entry}']\n", 1)
+    if also:   # a transition's action sets it too
+        text = text.replace("do: [z0 = z]", f"do: [z0 = z, {also}]", 1)
+    path = tmp_path / "task.yaml"
+    path.write_text(text)
+    task = load_task(path)
+    found = [f for f in check(task, adeptone_peg) if "never runs" in f.message]
+    line = text[:text.index("  approach:\n")].count("\n") + 1
+    assert [(f.level, f.loc.line) for f in found] == ([("warning", line)] if warned else []), found
+    if warned:
+        push = adeptone_peg.value("max_force.z.down")
+        assert found[0].message == (f"state 'approach': its entry {entry!r} makes press "
+                                    f"{math.copysign(0.5 * push, float(press.split()[0])):.4g} N where it "
+                                    f"is written {press} (the adeptone at the start pose): the value as "
+                                    "written never runs")
+    assert not [f for f in check(task, kinova_peg) if "never runs" in f.message]
+
+
 # -- the law the robot runs ----------------------------------------------------------
 def test_max_stiffness_is_the_bound_the_kinova_law_applies(kinova_peg, adeptone_peg):
     """{robot: max_stiffness.rz} is what current_impedance's gain limit leaves of a stiff
