@@ -710,7 +710,7 @@ def _clipped_as_written(task, at: RobotAtPose) -> list[Finding]:
     """A variable whose value as written a state's ``entry:`` clips at once at the start
     pose: the entry is ``v = min(v, ...)`` (or ``max``), no other action sets ``v``, and
     its bound, read there, is beyond the value written (``press: 200 N`` with ``press =
-    min(press, 0.5 * min(push_x, push_y))``: 26.5 N on the AdeptOne). The written value
+    min(press, 0.5 * min(push_x, push_y))``: 26.66 N on the AdeptOne). The written value
     never runs, and what reads it (a detector's threshold, a setpoint) was judged by it.
     Judged on the task's own robot only: on another a binding clip is the file adapting
     to that robot (multi_tier's 20 N press is 9.27 N on the Gen3 Lite). A warning, at
