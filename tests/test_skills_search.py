@@ -2,6 +2,7 @@
 against the finite difference of the position, coverage of their area, done, suspend
 and resume, bounded work per tick."""
 
+import functools
 import math
 
 import numpy as np
@@ -53,11 +54,19 @@ def walk(name, params, t_max=200.0, origin=ORIGIN):
     return sk, np.array(poses), np.array(vels)
 
 
+@functools.cache
+def walked(case):
+    """``walk`` of a case, once for the three tests that read it: whether it ended, its
+    poses and velocities, read-only (a test that wrote into them would change the others')."""
+    sk, P, V = walk(*CASES[case])
+    P.flags.writeable = V.flags.writeable = False
+    return sk.done, P, V
+
+
 @pytest.mark.parametrize("case", CASES)
 def test_velocity_is_the_derivative_of_the_position(case):
-    name, params = CASES[case]
-    sk, P, V = walk(name, params)
-    assert sk.done, f"{case} never done"
+    done, P, V = walked(case)
+    assert done, f"{case} never done"
     fd = (P[2:] - P[:-2]) / (2 * DT)  # central difference, at the samples 1..n-2
     err = np.abs(fd - V[1:-1]).max(axis=1)
     scale = np.abs(V).max()
@@ -69,8 +78,7 @@ def test_velocity_is_the_derivative_of_the_position(case):
 
 @pytest.mark.parametrize("case", CASES)
 def test_the_attractor_never_jumps(case):
-    name, params = CASES[case]
-    _, P, V = walk(name, params)
+    _, P, V = walked(case)
     step = np.linalg.norm(np.diff(P[:, :2], axis=0), axis=1)
     assert np.linalg.norm(P[0, :2] - ORIGIN[:2]) < 1e-12, "starts where the skill starts"
     assert step.max() <= 1.01 * np.linalg.norm(V[:, :2], axis=1).max() * DT + 1e-12
@@ -78,12 +86,13 @@ def test_the_attractor_never_jumps(case):
 
 @pytest.mark.parametrize("case", CASES)
 def test_every_point_of_the_area_lies_near_the_path(case):
-    name, params = CASES[case]
-    _, P, _ = walk(name, params)
+    _, P, _ = walked(case)
     hx, hy, within = AREAS[case]
     path = P[::5, :2] - ORIGIN[:2]
     grid = np.stack(np.meshgrid(np.linspace(-hx, hx, 31), np.linspace(-hy, hy, 31)), -1).reshape(-1, 2)
-    d = np.array([np.min(np.hypot(*(path - g).T)) for g in grid])
+    # each grid point's distance to its nearest path sample, 31 grid points at a time
+    d = np.sqrt(np.concatenate([((path[None] - g[:, None]) ** 2).sum(axis=2).min(axis=1)
+                                for g in np.split(grid, 31)]))
     assert d.max() < within, f"{case}: a point {d.max() * 1e3:.2f} mm from the path"
 
 
