@@ -8,7 +8,10 @@ stops the workers and cancels what is outstanding; the results already yielded a
 caller's to keep.
 
 The function must be importable by name (a module-level function): worker processes
-start fresh (spawn: MuJoCo and pinocchio are not fork-safe) and Ray ships it by name.
+do not inherit this one's memory (MuJoCo and pinocchio are not fork-safe once used) and
+Ray ships it by name. Where the platform has it, a worker is forked from a fork server,
+a process that imported the simulation and did nothing else; where not (Windows, or this
+process changed what such a fork would inherit), a worker is spawned, a fresh interpreter.
 """
 
 from __future__ import annotations
@@ -66,7 +69,10 @@ def _serve(conn) -> None:
     parent's to handle (the terminal sends SIGINT to the whole process group)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     while True:
-        job = conn.recv()
+        try:
+            job = conn.recv()
+        except EOFError:   # the parent has gone (killed, or stopped while starting this one)
+            return
         if job is None:
             # Everything alive now is left to the exit, uncollected: the interpreter's
             # last collections over a trial's heap (MuJoCo, pinocchio, the kernels) cost
@@ -96,16 +102,74 @@ def _death(code: int | None) -> str:
     return f"worker process exited with code {code}"
 
 
+# What every worker needs before its first item, imported once in the fork server
+# instead of in each worker (about 0.7 s of CPU a worker): numpy, MuJoCo, pinocchio and
+# the robots, laws, skills and scenes a run builds. numba is left out: its kernels load
+# in each worker anyway, and a worker that runs without them need not import it.
+PRELOAD = ("chamfer.run", "chamfer.automata", "chamfer.scenarios", "chamfer.scenes.display",
+           "chamfer.sweep")
+_server: list = []   # what the fork server inherited from this process when it started
+
+
+def _inherited() -> tuple:
+    """What a fork of the fork server has from this process as it was when the server
+    started, not as it is now: the environment (the preloaded imports read it: BLAS
+    threads, MuJoCo's GL, numba's settings; and the worker's own reads), where those
+    imports were found (``sys.path``, a relative entry by the working directory then) and
+    the files behind stdout and stderr. The working directory, ``sys.path`` and
+    ``__main__`` themselves are set in each worker as for a spawned one."""
+    streams = []
+    for fd in (1, 2):
+        try:
+            st = os.fstat(fd)
+            streams.append((st.st_dev, st.st_ino))
+        except OSError:
+            streams.append(None)
+    return dict(os.environ), [os.path.abspath(p) for p in sys.path], streams
+
+
+def _context():
+    """The start method of a pool's workers: forks of the fork server while this process
+    is as the server inherited it, else spawned interpreters, as before the server."""
+    spawn = mp.get_context("spawn")
+    if "forkserver" not in mp.get_all_start_methods():
+        return spawn
+    from multiprocessing import forkserver
+
+    if not _server:
+        if getattr(forkserver._forkserver, "_forkserver_pid", None) is not None:
+            return spawn   # started by other code here: what it inherited is unknown
+        forkserver.set_forkserver_preload(list(PRELOAD))
+        state = _inherited()
+        # Started with Ctrl-C ignored, which it keeps from birth: a Ctrl-C during its
+        # imports would print their traceback (the server ignores SIGINT only after
+        # them). Its workers ignore it too (_serve). A Ctrl-C in the milliseconds of
+        # the server's fork and exec is lost.
+        try:
+            previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+        except ValueError:   # not the main thread: no handler to swap
+            previous = None
+        try:
+            forkserver.ensure_running()
+        finally:
+            if previous is not None:
+                signal.signal(signal.SIGINT, previous)
+        _server.append(state)
+    return mp.get_context("forkserver") if _inherited() == _server[0] else spawn
+
+
 class Processes:
     """``jobs`` worker processes, kept for the pool's life (a fresh one replaces a worker
     that died), each fed one item at a time so a death costs only that item."""
 
     def __init__(self, jobs: int):
         self.workers = jobs
-        self._ctx = mp.get_context("spawn")
+        self._ctx = None         # chosen at the first worker's start (_context)
         self._procs: list = []   # [process, connection, (index) or None]
 
     def _start(self):
+        if self._ctx is None:
+            self._ctx = _context()
         parent, child = self._ctx.Pipe()
         p = self._ctx.Process(target=_serve, args=(child,), daemon=True)
         p.start()
