@@ -3,6 +3,7 @@ finished trials, --out is checked before any trial runs and its JSON is strict."
 
 import json
 import math
+import multiprocessing as mp
 import os
 import signal
 import subprocess
@@ -41,20 +42,48 @@ def test_a_killed_worker_fails_only_its_item_and_is_replaced():
     assert dict(Serial().map(_die_on_two, [3, 1])) == {0: Failed("ValueError: bad item"), 1: 10}
 
 
-def _workers(pid: int) -> list[int]:
-    """The spawned worker processes of ``pid`` (not its resource tracker)."""
-    out = []
+def _environment(name: str) -> str | None:
+    return os.environ.get(name)
+
+
+def test_a_worker_sees_this_processs_environment_as_its_pool_starts(monkeypatch):
+    # a fork server's forks inherit the environment of its start, not of now
+    name = "CHAMFER_TEST_WORKER_SEES"
+    monkeypatch.delenv(name, raising=False)
+    with Processes(1) as pool:
+        assert dict(pool.map(_environment, [name])) == {0: None}
+    monkeypatch.setenv(name, "changed")
+    with Processes(1) as pool:
+        assert dict(pool.map(_environment, [name])) == {0: "changed"}
+
+
+def _processes() -> dict[int, tuple[int, bytes, str]]:
+    """Every live process: its parent, command line and state."""
+    out = {}
     for d in Path("/proc").iterdir():
         if not d.name.isdigit():
             continue
         try:
-            ppid = int((d / "stat").read_text().rsplit(")", 1)[1].split()[1])
-            cmd = (d / "cmdline").read_bytes()
+            state, ppid = (d / "stat").read_text().rsplit(")", 1)[1].split()[:2]
+            out[int(d.name)] = (int(ppid), (d / "cmdline").read_bytes(), state)
         except (OSError, IndexError, ValueError):
             continue
-        if ppid == pid and b"spawn_main" in cmd:
-            out.append(int(d.name))
     return out
+
+
+def _workers(pid: int) -> list[int]:
+    """The worker processes of ``pid``: spawned by it, or forked by its fork server
+    (neither the server itself nor its resource tracker)."""
+    procs = _processes()
+    servers = {p for p, (ppid, cmd, _) in procs.items() if ppid == pid and b"forkserver" in cmd}
+    return [p for p, (ppid, cmd, _) in procs.items()
+            if (ppid == pid and b"spawn_main" in cmd) or ppid in servers]
+
+
+def _alive(pids: list[int]) -> list[int]:
+    """Those of ``pids`` still running (an exited one not yet reaped is not)."""
+    procs = _processes()
+    return [p for p in pids if p in procs and procs[p][2] != "Z"]
 
 
 def test_kill_9_of_a_worker_is_that_trials_failure_and_the_sweep_finishes(tmp_path):
@@ -63,7 +92,10 @@ def test_kill_9_of_a_worker_is_that_trials_failure_and_the_sweep_finishes(tmp_pa
                             env=PLAIN, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         wait_for(lambda: len(csv_rows(out)) >= 1)   # both workers are now inside a trial
-        os.kill(_workers(proc.pid)[0], signal.SIGKILL)
+        workers = _workers(proc.pid)
+        if "forkserver" in mp.get_all_start_methods():   # forks: no interpreter's start each
+            assert all(b"forkserver" in _processes()[w][1] for w in workers), workers
+        os.kill(workers[0], signal.SIGKILL)
         stdout, stderr = proc.communicate(timeout=600)
     finally:
         proc.kill()
@@ -90,6 +122,8 @@ def test_ctrl_c_stops_cleanly_and_keeps_the_finished_trials(tmp_path, jobs, sig)
                             start_new_session=True)
     try:
         wait_for(lambda: out.exists() and _strict_json(out.read_text())["trials"])
+        workers = _workers(proc.pid)
+        assert len(workers) == (0 if jobs == "1" else int(jobs))
         if sig == signal.SIGINT:   # the terminal signals the whole group
             os.killpg(proc.pid, sig)
         else:                      # `kill PID`: the parent alone
@@ -103,7 +137,7 @@ def test_ctrl_c_stops_cleanly_and_keeps_the_finished_trials(tmp_path, jobs, sig)
     done = len(data["trials"])
     assert 1 <= done < 8 and data["summary"][0]["trials"] == done
     assert f"interrupted: {done} of 8 finished" in stdout
-    assert not _workers(proc.pid)
+    assert not _alive(workers)   # stopped with it, not orphaned
 
 
 def test_an_unwritable_out_fails_before_any_trial(tmp_path, capsys):
