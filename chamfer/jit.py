@@ -35,11 +35,14 @@ import types
 ENV = "CHAMFER_JIT"   # "0": run every kernel as plain Python
 
 
+def requested() -> bool:
+    """Whether ``CHAMFER_JIT`` asks for compiled kernels (it is not 0), numba unimported."""
+    return os.environ.get(ENV, "1").strip().lower() not in ("0", "false", "no", "off")
+
+
 def enabled() -> bool:
     """Whether kernels are compiled: numba importable and ``CHAMFER_JIT`` not 0."""
-    if os.environ.get(ENV, "1").strip().lower() in ("0", "false", "no", "off"):
-        return False
-    return _numba() is not None
+    return requested() and _numba() is not None
 
 
 _NUMBA: list = []

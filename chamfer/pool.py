@@ -16,6 +16,7 @@ process changed what such a fork would inherit), a worker is spawned, a fresh in
 
 from __future__ import annotations
 
+import atexit
 import gc
 import inspect
 import multiprocessing as mp
@@ -103,11 +104,17 @@ def _death(code: int | None) -> str:
 
 
 # What every worker needs before its first item, imported once in the fork server
-# instead of in each worker (about 0.7 s of CPU a worker): numpy, MuJoCo, pinocchio and
-# the robots, laws, skills and scenes a run builds. numba is left out: its kernels load
-# in each worker anyway, and a worker that runs without them need not import it.
+# instead of in each worker: numpy, MuJoCo, pinocchio and the robots, laws, skills and
+# scenes a run builds (about 0.5 s of CPU a worker); with compiled kernels (chamfer/jit.py)
+# numba and the modules numba imports on its first compile or cache load in a process
+# (numba/core/cpu.py, load_additional_registries; scipy.linalg among them), about 0.5 s
+# more. A name a numba version lacks is skipped (the server ignores an ImportError).
+# The kernels themselves still load in each worker: which ones is the item's robot's.
 PRELOAD = ("chamfer.run", "chamfer.automata", "chamfer.scenarios", "chamfer.scenes.display",
            "chamfer.sweep")
+PRELOAD_NUMBA = ("numba", "numba.np.arraymath", "numba.np.arrayobj", "numba.np.npyimpl",
+                 "numba.typed", "numba.experimental.jitclass", "numba.cpython.unicode",
+                 "numba.np.random.generator_methods", "numba.np.polynomial.polynomial_functions")
 _server: list = []   # what the fork server inherited from this process when it started
 
 
@@ -132,14 +139,16 @@ def _context():
     """The start method of a pool's workers: forks of the fork server while this process
     is as the server inherited it, else spawned interpreters, as before the server."""
     spawn = mp.get_context("spawn")
-    if "forkserver" not in mp.get_all_start_methods():
-        return spawn
+    if sys.platform == "darwin" or "forkserver" not in mp.get_all_start_methods():
+        return spawn   # macOS: a fork of a process holding its system frameworks may crash
     from multiprocessing import forkserver
 
     if not _server:
         if getattr(forkserver._forkserver, "_forkserver_pid", None) is not None:
             return spawn   # started by other code here: what it inherited is unknown
-        forkserver.set_forkserver_preload(list(PRELOAD))
+        from . import jit
+
+        forkserver.set_forkserver_preload(list(PRELOAD + (PRELOAD_NUMBA if jit.requested() else ())))
         state = _inherited()
         # Started with Ctrl-C ignored, which it keeps from birth: a Ctrl-C during its
         # imports would print their traceback (the server ignores SIGINT only after
@@ -155,7 +164,20 @@ def _context():
             if previous is not None:
                 signal.signal(signal.SIGINT, previous)
         _server.append(state)
+        atexit.register(_stop_server, forkserver._forkserver._forkserver_pid)
     return mp.get_context("forkserver") if _inherited() == _server[0] else spawn
+
+
+def _stop_server(pid: int) -> None:
+    """At this process's exit: the fork server killed, not left to end as an interpreter
+    does, collecting the heap of its imports (about 0.3 s of CPU, which a caller reading
+    a command's output until its end would wait out too). It holds no work: the pools'
+    workers were stopped by close(), or are by multiprocessing's own exit handler, which
+    runs after this one and reads a dead server's worker as exited."""
+    try:
+        os.kill(pid, signal.SIGTERM)
+    except OSError:
+        pass
 
 
 class Processes:
