@@ -10,8 +10,9 @@ caller's to keep.
 The function must be importable by name (a module-level function): worker processes
 do not inherit this one's memory (MuJoCo and pinocchio are not fork-safe once used) and
 Ray ships it by name. Where the platform has it, a worker is forked from a fork server,
-a process that imported the simulation and did nothing else; where not (Windows, or this
-process changed what such a fork would inherit), a worker is spawned, a fresh interpreter.
+a process that imported the simulation and did nothing else; where not (Windows, macOS,
+or this process changed what such a fork would inherit), a worker is spawned, a fresh
+interpreter.
 """
 
 from __future__ import annotations
@@ -164,20 +165,26 @@ def _context():
             if previous is not None:
                 signal.signal(signal.SIGINT, previous)
         _server.append(state)
-        atexit.register(_stop_server, forkserver._forkserver._forkserver_pid)
+        atexit.register(_stop_server)
     return mp.get_context("forkserver") if _inherited() == _server[0] else spawn
 
 
-def _stop_server(pid: int) -> None:
+def _stop_server() -> None:
     """At this process's exit: the fork server killed, not left to end as an interpreter
     does, collecting the heap of its imports (about 0.3 s of CPU, which a caller reading
     a command's output until its end would wait out too). It holds no work: the pools'
     workers were stopped by close(), or are by multiprocessing's own exit handler, which
-    runs after this one and reads a dead server's worker as exited."""
-    try:
-        os.kill(pid, signal.SIGTERM)
-    except OSError:
-        pass
+    runs after this one and reads a dead server's worker as exited. The server running
+    now: one that died is started again by a pool's next worker, in the state the first
+    was started in (``_context``)."""
+    from multiprocessing import forkserver
+
+    pid = getattr(forkserver._forkserver, "_forkserver_pid", None)
+    if pid is not None:
+        try:
+            os.kill(pid, signal.SIGTERM)
+        except OSError:
+            pass
 
 
 class Processes:
