@@ -193,14 +193,12 @@ class Processes:
 
     def __init__(self, jobs: int):
         self.workers = jobs
-        self._ctx = None         # chosen at the first worker's start (_context)
         self._procs: list = []   # [process, connection, (index) or None]
 
     def _start(self):
-        if self._ctx is None:
-            self._ctx = _context()
-        parent, child = self._ctx.Pipe()
-        p = self._ctx.Process(target=_serve, args=(child,), daemon=True)
+        ctx = _context()   # at each start: this process may have changed since the last
+        parent, child = ctx.Pipe()
+        p = ctx.Process(target=_serve, args=(child,), daemon=True)
         p.start()
         child.close()
         entry = [p, parent, None]
