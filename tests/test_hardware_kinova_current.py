@@ -87,23 +87,38 @@ def held_arm():
     return robot, kin, ctrl
 
 
+def _push_at_tip(d, peg, tip, f):
+    """A force ``f`` at the peg's tip: xfrc_applied acts at the body's COM, so add the
+    moment (r x f written out: numpy's cross costs more than a tick of the law here)."""
+    r, f = (d.site_xpos[tip] - d.xipos[peg]).tolist(), f.tolist()
+    d.xfrc_applied[peg, :3] = f
+    d.xfrc_applied[peg, 3:] = (r[1] * f[2] - r[2] * f[1], r[2] * f[0] - r[0] * f[2], r[0] * f[1] - r[1] * f[0])
+
+
+def _circle(pose, radius, w, dt, ticks):
+    """The attractor's x-y, velocity and acceleration on a circle of ``radius`` at ``w``
+    rad/s through ``pose``, one row a tick (computed once, not per tick)."""
+    a = w * np.arange(ticks) * dt
+    c, s = np.cos(a), np.sin(a)
+    return (pose[:2] + radius * np.stack([c - 1, s], axis=1), radius * w * np.stack([-s, c], axis=1),
+            -radius * w * w * np.stack([c, s], axis=1))
+
+
 def _hold(robot, kin, ctrl, ticks, pose, push=None, circle=0.0):
     """Hold the tool at ``pose`` (or circle it there, radius ``circle``, 1 rad/s)."""
     m, d = robot.mj_model, robot.mj_data
     peg = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "peg")
+    tip = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "tool")
     b = Behaviour.hold(pose, [2000, 2000, 2000, 20], [300, 300, 300, 2])
+    xy, vxy, _ = _circle(pose, circle, 1.0, robot.dt, ticks)
     est, tru = [], []
     for k in range(ticks):
-        a = k * robot.dt
-        b.attractor[:2] = pose[:2] + circle * np.array([np.cos(a) - 1, np.sin(a)])
-        b.attractor_velocity[:2] = circle * np.array([-np.sin(a), np.cos(a)])
+        b.attractor[:2] = xy[k]
+        b.attractor_velocity[:2] = vxy[k]
         s = robot.read()
         kin.update(s.q, s.dq)
         if push is not None:
-            # a known force at the peg's tip (xfrc_applied acts at the body's COM: add the moment)
-            tip = d.site_xpos[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "tool")]
-            d.xfrc_applied[peg, :3] = push
-            d.xfrc_applied[peg, 3:] = np.cross(tip - d.xipos[peg], push)
+            _push_at_tip(d, peg, tip, push)
         robot.write(ctrl.compute(s.q, s.dq, s.wrench[[0, 1, 2, 5]], b))
         est.append(s.wrench)
         tru.append(robot.arm.true_wrench())
@@ -167,18 +182,16 @@ def _soft_stiffness_under_push(push, friction_load, K=40.0, ticks=4000):
     b = Behaviour.hold(pose, [K, K, K, 2.0], [3, 3, 3, 0.05])
     push = np.asarray(push, float)
     u = push / np.linalg.norm(push)
-    r, w, deflection = 0.03, 2.0, []
+    xy, vxy, axy = _circle(pose, 0.03, 2.0, robot.dt, ticks)
+    ramp = np.minimum(np.arange(ticks) / 1000, 1.0)[:, None] * push
+    deflection = []
     for k in range(ticks):
-        c, sn = np.cos(w * k * robot.dt), np.sin(w * k * robot.dt)
-        b.attractor[:2] = pose[:2] + r * np.array([c - 1, sn])
-        b.attractor_velocity[:2] = r * w * np.array([-sn, c])
-        b.attractor_acceleration[:2] = -r * w * w * np.array([c, sn])
+        b.attractor[:2] = xy[k]
+        b.attractor_velocity[:2] = vxy[k]
+        b.attractor_acceleration[:2] = axy[k]
         s = robot.read()
         kin.update(s.q, s.dq)
-        f = min(k / 1000, 1.0) * push
-        tip = d.site_xpos[site]
-        d.xfrc_applied[peg, :3] = f
-        d.xfrc_applied[peg, 3:] = np.cross(tip - d.xipos[peg], f)
+        _push_at_tip(d, peg, site, ramp[k])
         robot.write(ctrl.compute(s.q, s.dq, s.wrench[[0, 1, 2, 5]], b, s.load))
         if k > 1500:
             deflection.append((kin.pose[:3] - b.attractor[:3]) @ u)
