@@ -284,8 +284,8 @@ def cmd_run(args) -> int:
 
         print(f"  web viewer {start_web_viewer(args.serve, f'rerun+http://127.0.0.1:{args.serve + 1}/proxy')}",
               file=sys.stderr, flush=True)
-    with sigterm_stops_runs() as sigterm:  # SIGTERM as Ctrl-C: a safe stop, the summary, complete files
-        result = run.execute(sigterm)
+    with sigterm_stops_runs():  # SIGTERM as Ctrl-C: a safe stop, the summary, complete files
+        result = run.execute()
     problems = []
     if scenario is not None:
         from .scenarios import unmet

@@ -116,9 +116,10 @@ class SigtermStop:
 def sigterm_stops_runs():
     """While in this block, SIGTERM stops the run like Ctrl-C: the robot holds, the
     summary is printed, the logs and the recording are closed complete. A second
-    SIGTERM during that clean-up is ignored (it must not cut the files short). Yields
-    the handler (``SigtermStop``) for ``Run.execute``; None off the main thread, where
-    no handler can be set."""
+    SIGTERM during that clean-up is ignored (it must not cut the files short).
+    ``Run.execute`` finds the handler (``SigtermStop``, yielded too) in force and begins
+    it; a SIGTERM noted in a block that ran no loop stops the command as it leaves the
+    block. Off the main thread no handler can be set: yields None."""
     if threading.current_thread() is not threading.main_thread():
         yield None
         return
@@ -128,6 +129,8 @@ def sigterm_stops_runs():
         yield stop
     finally:
         signal.signal(signal.SIGTERM, old)
+    if stop.noted and not stop.live:   # no loop began to take it: the command stops here
+        raise Terminated()
 
 
 @contextmanager
@@ -279,12 +282,12 @@ class Run:
             model_pose=(lambda: ctrl.model_pose) if ctrl.model_pose is not None else None,
             start=dict(task.start))
 
-    def execute(self, sigterm: SigtermStop | None = None) -> RunResult:
+    def execute(self) -> RunResult:
         """Run the loop once, to a final state, a fault, ``max_time`` or Ctrl-C/SIGTERM
-        (then ``outcome`` is ``interrupted``); the robot is left safe either way.
-        ``sigterm``: the handler ``sigterm_stops_runs`` yields, for SIGTERM to stop the
-        run (one that came before the loop began stops it as it begins).
-        Returns the ``RunResult``; a run is not restarted (make a new ``Run``)."""
+        (then ``outcome`` is ``interrupted``); the robot is left safe either way. Under
+        ``sigterm_stops_runs`` a SIGTERM stops the run (one that came before the loop
+        began stops it as it begins). Returns the ``RunResult``; a run is not restarted
+        (make a new ``Run``)."""
         robot, kin, ctrl, ex, tel = self.robot, self.kin, self.controller, self.executor, self.telemetry
         sense, safety, guard, hold, laws = self.signals, self.safety, self.guard, self.hold, self.laws
         prof, clock = self.profiler, time.perf_counter_ns
@@ -295,7 +298,8 @@ class Run:
         state = robot.read()
         try:  # from here on a stop (Ctrl-C, SIGTERM) or an error still ends the logs
             signals = self._begin(state)
-            if sigterm is not None:
+            sigterm = signal.getsignal(signal.SIGTERM)
+            if isinstance(sigterm, SigtermStop):
                 sigterm.begin()
             while True:
                 t0 = clock()

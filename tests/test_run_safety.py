@@ -281,6 +281,18 @@ def test_a_sigterm_the_moment_the_handler_is_in_waits_for_the_loop_to_begin():
     assert signal.getsignal(signal.SIGTERM) is before
 
 
+def test_a_sigterm_noted_where_no_loop_began_stops_the_command_as_it_leaves():
+    """Noted in a block that never ran a loop (a refusal before the run, say): not
+    swallowed; raised once the handler before is back."""
+    from chamfer.run import Terminated, sigterm_stops_runs
+
+    before = signal.getsignal(signal.SIGTERM)
+    with pytest.raises(Terminated):
+        with sigterm_stops_runs():
+            os.kill(os.getpid(), signal.SIGTERM)
+    assert signal.getsignal(signal.SIGTERM) is before
+
+
 def test_a_non_finite_attractor_never_reaches_the_law(monkeypatch):
     """A skill that computes a NaN attractor from finite parameters (a bug, say): the
     guard faults before the law sees it, and the robot holds."""
