@@ -6,6 +6,7 @@ that loads must also check, draw, compile and run a few ticks without an excepti
 outside the executor's fault path. Anything else (KeyError, TypeError, a traceback) is
 a loader bug, and the failing case is printed so it can be replayed."""
 
+import gc
 import random
 import re
 from pathlib import Path
@@ -77,6 +78,18 @@ def exercise(task) -> None:
         ex.tick(sb.update(k * 0.01, pose, np.zeros(n), [0, 0, fz, 0, 0, 0]), pose)
 
 
+@pytest.fixture
+def collector_off():
+    """The cyclic garbage collector paused: each load's tree outlives its young
+    generations, so it would sweep the whole process heap every few loads (a fifth to a
+    quarter of the CPU of 2,000 loads). It only frees reference cycles; no case relies on
+    that."""
+    gc.disable()
+    yield
+    gc.enable()
+
+
+@pytest.mark.usefixtures("collector_off")
 def test_mutated_task_files_never_raise_anything_but_located_task_errors():
     rng = random.Random(20240611)
     texts = [p.read_text() for p in SOURCES]
