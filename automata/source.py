@@ -59,9 +59,9 @@ class MList(list):
 _BASE = SAFE_LOADER
 
 
-# A node's tag from its kind and text, as every loader below resolves it (the same
+# A plain scalar's tag from its text, as every loader below resolves it (the same
 # implicit resolvers; no path resolvers): kept, since a task file repeats its words.
-_TAGS: dict = {}
+_TAGS: dict[str, str] = {}
 
 
 _Y = "tag:yaml.org,2002:"
@@ -79,14 +79,21 @@ def _make_loader(file: str, base):
     """The composer of ``base`` (libyaml's or the pure-Python one) with this file's tag
     rules: YAML 1.1's ``on``/``off``/``yes``/``no`` read as strings, aliases refused as read
     by the pure-Python one (``_refuse_aliases`` finds libyaml's)."""
+    scalar = yaml.ScalarNode
+
     class _Loader(base):
         def resolve(self, kind, value, implicit):
-            key = (kind, value, implicit)
-            tag = _TAGS.get(key)
+            # without path resolvers a collection's tag is its kind's and a scalar not
+            # written plain (quoted, or tagged ``!``) is a string, as PyYAML resolves them
+            if kind is not scalar:
+                return _SEQ if kind is yaml.SequenceNode else _MAP
+            if not implicit[0]:
+                return _STR
+            tag = _TAGS.get(value)
             if tag is None:
                 if len(_TAGS) > 100_000:
                     _TAGS.clear()
-                tag = _TAGS[key] = base.resolve(self, kind, value, implicit)
+                tag = _TAGS[value] = base.resolve(self, kind, value, implicit)
             return tag
 
         def descend_resolver(self, current_node, current_index):
