@@ -397,9 +397,7 @@ def _python_error_after(text: str, file: str) -> None:
     for row, column, symbol in chain:
         rows[row] = rows.get(row, "").ljust(column) + symbol
     lines = list(rows)
-    brk = _BREAK.finditer(text)
-    for _ in range(start):
-        end = next(brk).end()
+    end = len(text) - len(_BREAK.split(text, start)[-1])   # where line ``start`` begins
 
     def line(n: int) -> int:   # a line of the text read -> of the task file
         return lines[n] if n < len(lines) else n - len(lines) + start
