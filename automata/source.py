@@ -131,11 +131,14 @@ def _construct(node, file: str, text: str):
     def value_loc(node, value) -> Loc:
         """A value's place; for a one-line scalar written as read, where its text starts
         (an expression's error can then point inside it). Marks count characters."""
-        a, b = node.start_mark, node.end_mark
-        q = 1 if getattr(node, "style", None) in ("'", '"') else 0
-        exact = (isinstance(value, str) and a.line == b.line
-                 and text[a.index + q:b.index - q] == value)
-        return Loc(file, a.line + 1, a.column + 1, a.column + 1 + q if exact else None)
+        a = node.start_mark
+        line, col = a.line, a.column + 1
+        if isinstance(value, str):   # a scalar's: only they build strings
+            b = node.end_mark
+            q = 1 if node.style in ("'", '"') else 0
+            if line == b.line and text[a.index + q:b.index - q] == value:
+                return Loc(file, line + 1, col, col + q)
+        return Loc(file, line + 1, col)
 
     def build(node):
         tag, kind = node.tag, type(node)
