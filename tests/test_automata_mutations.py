@@ -83,10 +83,11 @@ def collector_off():
     """The cyclic garbage collector paused: each load's tree outlives its young
     generations, so it would sweep the whole process heap every few loads (a fifth to a
     quarter of the CPU of 2,000 loads). It only frees reference cycles; no case relies on
-    that."""
+    that. The cycles left (about 50 MB) are freed at the end, in this test's time."""
     gc.disable()
     yield
     gc.enable()
+    gc.collect()
 
 
 @pytest.mark.usefixtures("collector_off")
