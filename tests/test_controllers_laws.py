@@ -32,8 +32,10 @@ def task_inertia(model, kin, q):
     return np.linalg.inv(kin.J @ np.linalg.inv(pin.crba(model, model.createData(), q)) @ kin.J.T)
 
 
-def step_response(name, arm, q0, axis, amp, k, b, steps=2000, **params):
-    """2 s of a step: the fitted ωn and ζ are 3 s's to 4e-4 (measured on every case below)."""
+def step_response(name, arm, q0, axis, amp, k, b, steps=1000, **params):
+    """1 s of a step: the fitted ωn and ζ are 2 s's to 2.6e-3, to 1.0e-2 for inertia
+    shaping on the coupled arm, against a 5 % tolerance and designed errors of 1.4 % at
+    most (measured on every case below)."""
     plant, kin, ctrl = make(name, arm, q0, **params)
     n = len(arm[2])
     x0 = kin.pose.copy()
@@ -137,11 +139,12 @@ def test_stiffness_slope_equals_commanded(name, axis):
     assert (f2 - f1) / (d2 - d1) == pytest.approx(K[axis], rel=0.02)
 
 
-def hybrid_on_wall(projection, q0, T=4.0, fd=10.0, speed=0.01, wall_k=1e4):
+def hybrid_on_wall(projection, q0, T=3.0, fd=10.0, speed=0.01, wall_k=1e4):
     """Two-link arm pressing a 10 kN/m wall (normal x) with fd while its attractor slides
     along y at ``speed``. Returns sensed normal force and y tracking error per tick.
-    4 s: the (SJ)⁺ form is at 10 N within 2 mN by 2 s and J⁻¹S loses contact half the
-    time from 1 s on (measured over 10 s: the same figures in every second after)."""
+    3 s: the (SJ)⁺ form is at 10 N within 2 mN by 2 s (over its last 2 s of 3, force
+    within 1 mN of 10 N, the seconds' means 1.4 mN apart) and J⁻¹S loses contact half
+    the time from 1 s on (measured over 10 s: the same figures in every second after)."""
     arm = two_link()
     plant, kin, ctrl = make("hybrid", arm, np.array(q0), projection=projection)
     plant.environment = wall(0, kin.pose[0], wall_k)
@@ -164,7 +167,7 @@ def hybrid_on_wall(projection, q0, T=4.0, fd=10.0, speed=0.01, wall_k=1e4):
 
 def test_hybrid_regulates_force_on_a_stiff_wall_while_tracking_along_it():
     force, err = hybrid_on_wall("pinv", [0.0, 1.5])
-    late = force[-2000:]  # the last 2 s of 4
+    late = force[-2000:]  # the last 2 s of 3
     assert np.all(np.isfinite(force))
     assert abs(late.mean() - 10.0) < 0.2  # < 2 % of the setpoint
     assert late.std() < 0.2               # steady: no oscillation
