@@ -2,6 +2,7 @@
 in a temporary directory for the session, never in the user's cache directory. Set at
 configure time so the scenarios collected from tasks/ and examples/ use it too."""
 
+import gc
 import json
 import os
 import shutil
@@ -110,3 +111,15 @@ def pytest_collection_modifyitems(session, config, items):
     for u in order:
         for item in units[u]:
             item.add_marker(pytest.mark.xdist_group(u))
+
+
+
+def pytest_collection_finish(session):
+    # What collection built (MuJoCo's, pinocchio's and numba's modules, every task file's
+    # tree, the items) lives to the end: out of the collector's reach. And young
+    # collections fourteen times rarer: a test's scenes, parsed trees and run results
+    # survive a few hundred allocations anyway, and each collection that finds them alive
+    # walks them again (about 5-10 % of the suite's CPU, measured on the scenario and loader
+    # modules). Cycles are still freed, a little later.
+    gc.freeze()
+    gc.set_threshold(10_000, 20, 20)
