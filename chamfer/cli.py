@@ -31,6 +31,10 @@ from .cli_checks import EXIT_USAGE, Parser, internal_error, positive_float, read
 from .cli_checks import seed as seed_arg
 
 
+def _count(items, noun: str) -> str:
+    return f"{len(items)} {noun}{'' if len(items) == 1 else 's'}"
+
+
 def _parse_sets(items: list[str], files: list[str] = ()) -> dict[str, str]:
     """``--set-file F`` (each a mapping, as `chamfer tune --out` writes) then ``--set``."""
     out = {}
@@ -147,10 +151,10 @@ def cmd_validate(args) -> int:
         for w in warnings:
             print(w, file=sys.stderr)
         if warnings and args.strict:
-            print(f"{path}: {len(warnings)} warnings (--strict: errors)", file=sys.stderr)
+            print(f"{path}: {_count(warnings, 'warning')} (--strict: errors)", file=sys.stderr)
             status = EXIT_USAGE
             continue
-        print(f"{path}: ok" + (f" ({len(warnings)} warnings)" if warnings else ""))
+        print(f"{path}: ok" + (f" ({_count(warnings, 'warning')})" if warnings else ""))
     return status
 
 

@@ -31,7 +31,7 @@ from chamfer.skills import REGISTRY as SKILLS
 
 from .robots import resolve
 from .safety import Limits
-from .summary import _DISPLAY
+from .summary import in_units
 
 WARN_FRACTION = 0.9  # a demand above this share of what the robot has is a warning
 TRAVEL_STEP = 0.005  # m, the reach walk's step
@@ -735,11 +735,10 @@ def _clipped_as_written(task, at: RobotAtPose) -> list[Finding]:
             clipped = _value(a.expr, env)
             if clipped is None or clipped == v:
                 continue
-            scale, unit = _DISPLAY.get(task.variable_kinds.get(a.target, ""), (1.0, ""))
-            shown = lambda x: f"{x * scale:.4g}{' ' + unit if unit else ''}"
+            kind = task.variable_kinds.get(a.target, "")
             out.append(Finding("warning", st.loc,
                                f"state {st.name!r}: its entry {a.text.strip()!r} makes {a.target} "
-                               f"{shown(clipped)} where it is written {shown(v)} (the {at.name} at the "
+                               f"{in_units(clipped, kind)} where it is written {in_units(v, kind)} (the {at.name} at the "
                                f"start pose): the value as written never runs"))
     return out
 

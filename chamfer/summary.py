@@ -9,6 +9,12 @@ _DISPLAY = {"length": (1e3, "mm"), "angle": (57.29577951308232, "deg"), "force":
             "angular_speed": (57.29577951308232, "deg/s")}
 
 
+def in_units(value: float, kind: str) -> str:
+    """An SI value as people read it: ``0.011`` of kind length is ``11 mm``."""
+    scale, unit = _DISPLAY.get(kind, (1.0, ""))
+    return f"{value * scale:.4g}{' ' + unit if unit else ''}"
+
+
 # An event's own values beside the names it read: a threshold's signal and threshold, an
 # edge's peak, a change's from and change are of the detector's signal's kind, a stall's
 # speed and force of its two signals', ``held`` a time.
@@ -28,11 +34,7 @@ def detector_kinds(task) -> dict[str, dict[str, str]]:
 
 
 def _fmt_values(values: dict, kinds: dict[str, str], own: dict[str, str] | None = None) -> str:
-    out = []
-    for k, v in values.items():
-        scale, unit = _DISPLAY.get((own or {}).get(k) or kinds.get(k, ""), (1.0, ""))
-        out.append(f"{k}={v * scale:.4g}{' ' + unit if unit else ''}")
-    return "  ".join(out)
+    return "  ".join(f"{k}={in_units(v, (own or {}).get(k) or kinds.get(k, ''))}" for k, v in values.items())
 
 
 def _path(states: list[str], keep: int = 12) -> str:
