@@ -150,6 +150,9 @@ def test_wrench_from_currents_at_rest_and_under_a_known_push(held_arm):
     assert got == pytest.approx(push, abs=2.0)
     assert np.linalg.norm(got - push) < 0.15 * np.linalg.norm(push)
     assert np.linalg.norm(tru[500:, :3].mean(axis=0) - push) < 0.5  # the push is what we think
+    # and at the tool point, where it acts: no moment there (the push's r x f at the COM
+    # with its sign wrong reads 0.18-0.24 N·m)
+    assert np.abs(tru[500:, 3:].mean(axis=0)).max() < 0.02
 
 
 def test_peg_in_hole_accepts_on_the_kinova():
