@@ -15,6 +15,7 @@ says little; CPU time does not depend on what else runs. ``ratio`` = recorded / 
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import statistics
 import sys
@@ -35,6 +36,7 @@ def one(task, seed: int, robot: str | None, out: Path, record: bool) -> dict:
 
         telemetry = Fanout(telemetry, RerunSink(save=out / "run.rrd", event_log=log))
     run = Run(task, seed=seed, robot=robot, telemetry=telemetry)
+    gc.freeze()   # as `chamfer run` does before the loop
     cpu, wall = time.process_time(), time.perf_counter()
     result = run.execute()
     telemetry.close()

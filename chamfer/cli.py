@@ -288,6 +288,10 @@ def cmd_run(args) -> int:
 
         print(f"  web viewer {start_web_viewer(args.serve, f'rerun+http://127.0.0.1:{args.serve + 1}/proxy')}",
               file=sys.stderr, flush=True)
+    # What the set-up built (models, scene, kernels, the task's tree) lives to the process's
+    # end: out of the collector's passes, which otherwise walk it again each time the
+    # loop's and a recording's garbage triggers one (about a fifth of what `--save` costs)
+    gc.freeze()
     with sigterm_stops_runs():  # SIGTERM as Ctrl-C: a safe stop, the summary, complete files
         result = run.execute()
     problems = []

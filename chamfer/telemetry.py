@@ -57,6 +57,9 @@ class Telemetry:
 class Fanout(Telemetry):
     def __init__(self, *sinks: Telemetry):
         self.sinks = sinks
+        ticking = [s for s in sinks if type(s).tick is not Telemetry.tick]
+        if len(ticking) == 1:   # the loop calls that sink's tick itself, not a loop over all
+            self.tick = ticking[0].tick
 
     def start(self, info, sim=None):
         for s in self.sinks:
