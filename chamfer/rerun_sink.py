@@ -14,9 +14,17 @@ whatever its length (engineering notes; measured again here), while the tick bud
 1 ms and the tick itself ~75 µs. So ``tick`` only copies a few floats into preallocated
 numpy rows when a sample is due, and every ``batch`` samples the rows go out as three
 Arrow record batches (signals, bodies, markers), each carrying many entities in one call
-(~0.3-1 ms each). The three are sent on three consecutive ticks, never together, so one
-tick never pays more than one of them. The SDK's own threads do the I/O: nothing here
-waits for a viewer.
+(~0.3-1 ms each, nearly independent of the number of rows). The three are sent on three
+consecutive ticks, never together, so one tick never pays more than one of them. The
+SDK's own threads do the I/O: nothing here waits for a viewer.
+
+How large a batch: a viewer watching live sees a sample one batch late, so a live
+destination (``connect``, ``spawn``, ``serve``) sends every ``LIVE_BATCH`` samples (half a
+second at 100 Hz). A file has nobody waiting for it: ``FILE_BATCH`` samples a batch, a
+fifth of the sends and so of the recording's CPU on the loop's thread and Rerun's. What
+a batch holds is sent at ``close`` (the end of every run, a fault's included); a process
+killed outright loses at most one batch of samples from the file, never an event (the
+JSON-lines event log is written as they happen).
 
 A logging failure must never stop the control loop: every hook catches its exceptions,
 reports the first one on stderr and turns the sink off. The JSON-lines event log is a
@@ -49,6 +57,8 @@ from .eventlog import dumps
 from .telemetry import Telemetry, event_record
 
 APP_ID = "chamfer"
+LIVE_BATCH = 50     # samples: 0.5 s behind the loop at the default 100 Hz
+FILE_BATCH = 1000   # samples: 10 s at 100 Hz; ~1-2 MB of rows for a robot and its fixture
 # Arrow length: 2 mm per newton, so the ~10-20 N of a search reads as 2-4 cm.
 WRENCH_SCALE = 0.002
 _NS = 1e9
@@ -88,18 +98,30 @@ def viewer_reachable(url: str, timeout: float = 1.0) -> bool:
 
 
 class _Stream:
-    """One component column of the batched data: where it goes and its Arrow field,
-    taken from a one-row chunk built by Rerun itself (so the datatype and the component
-    descriptors are exactly what ``send_columns`` would produce)."""
+    """One entity's component columns of the batched data: where they go and their Arrow
+    fields. The fields come from a one-row chunk built by Rerun itself (so the datatype
+    and the component descriptors are exactly what ``send_columns`` would produce), once
+    per kind of column in a process; an entity's own fields differ only in its path."""
 
-    def __init__(self, entity: str, columns):
-        template = Chunk.from_columns(entity, [rr.TimeColumn("tick", sequence=[0])], columns)
-        self.fields = []
-        for f in template.to_record_batch().schema:
-            if f.metadata.get(b"rerun:kind") == b"data":
-                meta = dict(f.metadata)
-                meta[b"rerun:entity_path"] = entity.encode()
-                self.fields.append(pa.field(f"{entity}:{f.name}", f.type, metadata=meta))
+    _templates: dict = {}
+
+    def __init__(self, entity: str, kind: str):
+        path = entity.encode()
+        self.fields = [pa.field(f"{entity}:{f.name}", f.type, metadata={**f.metadata, b"rerun:entity_path": path})
+                       for f in self._template(kind)]
+
+    @classmethod
+    def _template(cls, kind: str) -> list:
+        if kind not in cls._templates:
+            one, vec = [0.0], [[0.0, 0.0, 0.0]]
+            columns = {"scalars": lambda: rr.Scalars.columns(scalars=one),
+                       "pose": lambda: rr.Transform3D.columns(translation=vec, quaternion=[[0, 0, 0, 1]]),
+                       "points": lambda: rr.Points3D.columns(positions=vec),
+                       "arrows": lambda: rr.Arrows3D.columns(origins=vec, vectors=vec)}[kind]()
+            chunk = Chunk.from_columns("template", [rr.TimeColumn("tick", sequence=[0])], columns)
+            cls._templates[kind] = [f for f in chunk.to_record_batch().schema
+                                    if f.metadata.get(b"rerun:kind") == b"data"]
+        return cls._templates[kind]
 
 
 def _scalar_column(field: pa.Field, values: np.ndarray) -> pa.Array:
@@ -119,10 +141,12 @@ class RerunSink(Telemetry):
     """Stream a run to Rerun. Destinations (any combination): ``save`` an .rrd file,
     ``connect`` to a running viewer (URL or host:port), ``spawn`` a new viewer, ``serve``
     from a gRPC server hosted here on that port (chamfer/serve.py adds the web viewer and
-    keeps it up after the run: ``close`` then leaves the stream open for it)."""
+    keeps it up after the run: ``close`` then leaves the stream open for it). ``rate``:
+    samples per simulated second; ``batch``: samples per send (default by destination,
+    see the module's docstring)."""
 
     def __init__(self, *, save: str | Path | None = None, connect: str | None = None,
-                 spawn: bool = False, rate: float = 100.0, batch: int = 50,
+                 spawn: bool = False, rate: float = 100.0, batch: int | None = None,
                  event_log: str | Path | None = None, show_collision: bool = False,
                  serve: int | None = None):
         if rate <= 0:
@@ -130,11 +154,14 @@ class RerunSink(Telemetry):
         self.save, self.connect, self.spawn, self.serve = save, connect, spawn, serve
         self.server_uri: str | None = None
         self.period = 1.0 / rate
+        if batch is None:  # live: a viewer waits for every batch; a file only: nobody does
+            batch = LIVE_BATCH if (connect or spawn or serve is not None) else FILE_BATCH
         self.batch = max(1, int(batch))
         self.event_log = event_log
         self.show_collision = show_collision  # also the convex pieces MuJoCo collides
         self.enabled = False
         self.error: str | None = None
+        self.stopped_at: float | None = None  # simulated time of the failure, if in the run
         self.rec: rr.RecordingStream | None = None
         self._pending: deque = deque()
 
@@ -152,7 +179,7 @@ class RerunSink(Telemetry):
         try:
             self._log_state(leaf, t, self._k + self._ahead)
         except Exception as e:  # noqa: BLE001
-            self._fail(e)
+            self._fail(e, t)
 
     def tick(self, t, signals, behaviour, state):
         if not self.enabled:
@@ -167,7 +194,7 @@ class RerunSink(Telemetry):
             self._next = max(self._next + self.period, t + 0.5 * self.period)
             self._sample(t, signals)
         except Exception as e:  # noqa: BLE001
-            self._fail(e)
+            self._fail(e, t)
 
     def event(self, ev) -> None:
         if not self.enabled:
@@ -182,7 +209,7 @@ class RerunSink(Telemetry):
             rec.log(series_path("events", "fz"), rr.Scalars(env["fz"]))
             rec.log(series_path("events", "z"), rr.Scalars(env["z"]))
         except Exception as e:  # noqa: BLE001
-            self._fail(e)
+            self._fail(e, ev.t)
 
     def close(self) -> None:
         if self.rec is None:
@@ -207,11 +234,14 @@ class RerunSink(Telemetry):
         self.enabled = False
 
     # ------------------------------------------------------------ internals
-    def _fail(self, e: Exception) -> None:
+    def _fail(self, e: Exception, t: float | None = None) -> None:
+        """``t``: the simulated time of the hook that failed (None: at the start or close)."""
         if self.error is None:
             self.error = f"{type(e).__name__}: {e}"
-            print(f"chamfer: rerun logging stopped ({self.error}); the run and its event log "
-                  "go on", file=sys.stderr)
+            self.stopped_at = t
+            when = "" if t is None else f" at t = {t:.3f} s"
+            print(f"chamfer: rerun logging stopped{when} ({self.error}); the run and its event "
+                  "log go on", file=sys.stderr)
         self.enabled = False
         self._pending.clear()
 
@@ -291,15 +321,12 @@ class RerunSink(Telemetry):
         self._build_streams(axes)
 
     def _build_streams(self, axes):
-        one, vec = [0.0], [[0.0, 0.0, 0.0]]
-        self._sig_streams = [_Stream(series_path(group, name), rr.Scalars.columns(scalars=one))
+        self._sig_streams = [_Stream(series_path(group, name), "scalars")
                              for group, name in _signal_series(axes)]
-        self._body_streams = [_Stream(p, rr.Transform3D.columns(translation=vec, quaternion=[[0, 0, 0, 1]]))
-                              for p in self._body_paths]
-        self._att_stream = _Stream("world/task_frame/attractor", rr.Points3D.columns(positions=vec))
-        self._model_stream = _Stream("world/task_frame/model", rr.Points3D.columns(positions=vec))
-        self._arrow_stream = _Stream("world/task_frame/wrench",
-                                     rr.Arrows3D.columns(origins=vec, vectors=vec))
+        self._body_streams = [_Stream(p, "pose") for p in self._body_paths]
+        self._att_stream = _Stream("world/task_frame/attractor", "points")
+        self._model_stream = _Stream("world/task_frame/model", "points")
+        self._arrow_stream = _Stream("world/task_frame/wrench", "arrows")
 
     def _log_task(self, info) -> None:
         text = ""

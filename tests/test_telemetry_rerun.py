@@ -24,12 +24,12 @@ TASK = ROOT / "tasks" / "peg_in_hole.yaml"
 def _rerun():
     """rerun (and the sink and scene that import it) imported when these tests run, not
     when a worker collects them: about half a second of CPU the other worker is spared."""
-    global rr, RrdReader, WRENCH_SCALE, RerunSink, grpc_url, VISIBLE_GROUPS
+    global rr, RrdReader, WRENCH_SCALE, RerunSink, grpc_url, VISIBLE_GROUPS, LIVE_BATCH, FILE_BATCH
     import rerun as rr
     from rerun.chunk import RrdReader
 
     from chamfer.rerun_scene import VISIBLE_GROUPS
-    from chamfer.rerun_sink import WRENCH_SCALE, RerunSink, grpc_url
+    from chamfer.rerun_sink import FILE_BATCH, LIVE_BATCH, WRENCH_SCALE, RerunSink, grpc_url
 
 
 class Probe(Telemetry):
@@ -48,9 +48,9 @@ class Probe(Telemetry):
                                  model=None if mp is None else np.array(mp))
 
 
-def record(tmp_path, *, rate=100.0, seed=1, max_time=None):
+def record(tmp_path, *, rate=100.0, seed=1, max_time=None, batch=None):
     rrd, log = tmp_path / "run.rrd", tmp_path / "run.events.jsonl"
-    sink = RerunSink(save=rrd, rate=rate, event_log=log)
+    sink = RerunSink(save=rrd, rate=rate, event_log=log, batch=batch)
     probe = Probe()
     run = Run(load_task(TASK), seed=seed, max_time=max_time,
               telemetry=Fanout(EventLogSink(log), sink, probe))
@@ -177,7 +177,7 @@ def test_series_are_decimated_samples_of_the_ticks(recorded):
     run, result, probe, rec, _ = recorded
     fz = rec.rows("/signals/force/fz", "Scalars:scalars")
     z = rec.rows("/signals/position/z", "Scalars:scalars")
-    # 100 Hz on a 1 kHz loop: one row every 10 ticks, all of them sent at close.
+    # 100 Hz on a 1 kHz loop: one row every 10 ticks, none lost between batches.
     assert len(fz) == pytest.approx(result.sim_time * 100, abs=2)
     assert np.all(np.diff([k for k, _, _ in fz]) == 10)
     for k, t, v in fz:
@@ -226,12 +226,14 @@ def test_a_failing_recorder_stops_logging_not_the_run(tmp_path, monkeypatch, cap
         raise OSError("disk full")
 
     monkeypatch.setattr(rr, "send_record_batch", broken)
-    # to the search (contact made): the run goes on to its time limit, events logged
-    run, result, sink, _, _, log = record(tmp_path, max_time=4.0)
+    # to the search (contact made): the run goes on to its time limit, events logged; a
+    # viewer's batch size, so the first send fails half a second in, not at close
+    run, result, sink, _, _, log = record(tmp_path, max_time=4.0, batch=LIVE_BATCH)
     assert result.outcome == "timeout" and result.sim_time == pytest.approx(4.0, abs=2e-3)
     assert run.executor.events
     assert sink.error == "OSError: disk full" and not sink.enabled
-    assert "rerun logging stopped" in capsys.readouterr().err
+    assert sink.stopped_at == pytest.approx(0.5, abs=0.02)  # the first batch, not the close
+    assert f"rerun logging stopped at t = {sink.stopped_at:.3f} s" in capsys.readouterr().err
     plain = [json.loads(x) for x in log.read_text().splitlines()]
     assert [p["name"] for p in plain if p["kind"] == "event"] == [e.name for e in run.executor.events]
 
@@ -252,6 +254,21 @@ def test_connect_to_no_viewer_gives_up_at_once(tmp_path):
     run = Run(load_task(TASK), seed=1, max_time=0.2, telemetry=sink)
     result = run.execute()
     assert result.ticks >= 200 and "no Rerun viewer" in sink.error
+
+
+def test_batch_size_follows_the_destination(tmp_path):
+    """A live viewer gets a batch every half second; a file alone, fewer and larger ones."""
+    assert RerunSink(save=tmp_path / "r.rrd").batch == FILE_BATCH > LIVE_BATCH
+    for live in ({"connect": "127.0.0.1:9"}, {"spawn": True}, {"serve": 9000}):
+        assert RerunSink(save=tmp_path / "r.rrd", **live).batch == LIVE_BATCH, live
+        assert RerunSink(**live).batch == LIVE_BATCH, live
+    assert RerunSink(save=tmp_path / "r.rrd", batch=7).batch == 7
+    # a file-only run shorter than a batch: everything sent at close, nothing lost
+    _, result, sink, probe, rrd, _ = record(tmp_path, max_time=1.5)
+    assert sink.error is None and result.sim_time * 100 < FILE_BATCH
+    ticks = [k for k, _, _ in Recording(rrd).rows("/signals/force/fz", "Scalars:scalars")]
+    assert np.all(np.diff(ticks) == 10) and ticks[-1] > max(probe.rows) - 10
+    assert len(ticks) == pytest.approx(result.sim_time * 100, abs=1)
 
 
 def test_grpc_url():
