@@ -1,8 +1,18 @@
-"""A MuJoCo model as Rerun entities: one entity per body, its geoms as primitives below it.
+"""A MuJoCo model as Rerun entities: one entity per body, its geoms as shapes below it.
 
-    world/<body>            Transform3D: the body's world pose (static bodies: logged once;
-                            moving ones: over time, by the sink)
-    world/<body>/<geom>     Transform3D: the geom's pose in its body (static), and the shape
+    world/<body>                Transform3D: the body's world pose (static bodies: logged
+                                once; moving ones: over time, by the sink)
+    world/<body>/<kind>         the body's primitives of one kind (boxes, cylinders,
+                                capsules, ellipsoids), one instance per geom, posed in the
+                                body's frame and labelled with the geom's name
+    world/<body>/<geom>         Transform3D: a mesh or plane geom's pose in its body
+                                (static), and the shape
+
+Why a body's primitives share an entity: Rerun's cost is per entity (a chunk to build,
+encode and index, ~0.3 ms to log at the start), not per instance, and fixtures built of
+boxes and gears of teeth have dozens per body (sun_gear: 60 teeth on four bodies), which
+made the scene the largest part of a short recording's cost. Meshes stay one entity each:
+their vertices differ in number, and they are the parts a user names and looks for.
 
 Shapes map one to one where Rerun has the primitive (box, cylinder, capsule, sphere,
 ellipsoid), meshes become ``Mesh3D`` from the model's own vertices, the plane becomes a
@@ -81,22 +91,44 @@ def piece_colour(g: int) -> np.ndarray:
     return np.round(np.array([r, gr, b, COLLISION_ALPHA]) * 255).astype(np.uint8)
 
 
+# Primitives drawn as instances of one archetype per body and kind.
+_KINDS = {int(_G.mjGEOM_BOX): "boxes", int(_G.mjGEOM_CYLINDER): "cylinders",
+          int(_G.mjGEOM_CAPSULE): "capsules", int(_G.mjGEOM_SPHERE): "ellipsoids",
+          int(_G.mjGEOM_ELLIPSOID): "ellipsoids"}
+_SINGLES = (int(_G.mjGEOM_MESH), int(_G.mjGEOM_PLANE))
+
+
+def primitives(m: mujoco.MjModel, kind: str, geoms: list[int], colours: list) -> object:
+    """One archetype drawing ``geoms`` (all of ``kind``, on one body) in the body's frame."""
+    size, pos = m.geom_size[geoms], m.geom_pos[geoms]
+    quat = xyzw(m.geom_quat[geoms])
+    common = {"quaternions": quat, "colors": np.array(colours), "fill_mode": "solid",
+              "labels": [geom_name(m, g) for g in geoms], "show_labels": False}
+    if kind == "boxes":
+        return rr.Boxes3D(half_sizes=size[:, :3], centers=pos, **common)
+    if kind == "cylinders":  # size = (radius, half-length), axis z, centred
+        return rr.Cylinders3D(lengths=2 * size[:, 1], radii=size[:, 0], centers=pos, **common)
+    if kind == "capsules":  # Rerun's capsule runs from its origin to +z: centre it
+        axis = np.stack([_z_axis(q) for q in m.geom_quat[geoms]])
+        return rr.Capsules3D(lengths=2 * size[:, 1], radii=size[:, 0],
+                             translations=pos - axis * size[:, 1:2], **common)
+    # spheres have one radius, ellipsoids three
+    half = np.where(m.geom_type[geoms, None] == _G.mjGEOM_SPHERE, size[:, :1], size[:, :3])
+    return rr.Ellipsoids3D(half_sizes=half, centers=pos, **common)
+
+
+def _z_axis(wxyz) -> np.ndarray:
+    """The third column of the rotation matrix of a (w, x, y, z) quaternion."""
+    w, x, y, z = wxyz
+    return np.array([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)])
+
+
 def geom_archetype(m: mujoco.MjModel, g: int, colour=None):
-    """The Rerun archetype for geom ``g`` in its own frame (in ``colour``, else its own),
-    or None for a type we do not draw (height fields, SDFs)."""
+    """The Rerun archetype for a mesh or plane geom ``g`` in its own frame (in ``colour``,
+    else its own), or None for a type drawn as a primitive or not at all (height fields,
+    SDFs)."""
     t, s = m.geom_type[g], m.geom_size[g]
     c = geom_rgba(m, g) if colour is None else colour
-    if t == _G.mjGEOM_BOX:
-        return rr.Boxes3D(half_sizes=[s[:3]], colors=[c], fill_mode="solid")
-    if t == _G.mjGEOM_CYLINDER:  # size = (radius, half-length), axis z, centred
-        return rr.Cylinders3D(lengths=[2 * s[1]], radii=[s[0]], colors=[c], fill_mode="solid")
-    if t == _G.mjGEOM_CAPSULE:  # Rerun's capsule runs from the origin to +z: centre it
-        return rr.Capsules3D(lengths=[2 * s[1]], radii=[s[0]], translations=[[0, 0, -s[1]]],
-                             colors=[c], fill_mode="solid")
-    if t == _G.mjGEOM_SPHERE:
-        return rr.Ellipsoids3D(half_sizes=[[s[0]] * 3], colors=[c], fill_mode="solid")
-    if t == _G.mjGEOM_ELLIPSOID:
-        return rr.Ellipsoids3D(half_sizes=[s[:3]], colors=[c], fill_mode="solid")
     if t == _G.mjGEOM_PLANE:
         hx = s[0] if s[0] > 0 else INFINITE_PLANE
         hy = s[1] if s[1] > 0 else INFINITE_PLANE
@@ -112,15 +144,19 @@ def geom_archetype(m: mujoco.MjModel, g: int, colour=None):
     return None
 
 
+def geom_name(m: mujoco.MjModel, g: int) -> str:
+    return entity_name(mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or f"geom{g}")
+
+
 def log_scene(rec: rr.RecordingStream, m: mujoco.MjModel, d: mujoco.MjData,
-              root: str = "world", show_collision: bool = False) -> list[str]:
+              root: str = "world", show_collision: bool = False) -> dict[str, int]:
     """Log every visible geom once (static) and every body's present pose; with
     ``show_collision`` also the collision geoms of group 3 (convex pieces), each in its
     own shade.
 
     Static bodies get a static pose; moving ones get their pose at the present time of
     ``rec`` (the caller sets sim_time/tick), the sink logs the rest. Returns the logged
-    geom entity paths.
+    shape entities with the number of geoms each draws.
     """
     rec.log(root, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
     names = body_names(m)
@@ -128,20 +164,30 @@ def log_scene(rec: rr.RecordingStream, m: mujoco.MjModel, d: mujoco.MjData,
     for b in range(1, m.nbody):
         tf = rr.Transform3D(translation=d.xpos[b], quaternion=xyzw(d.xquat[b]))
         rec.log(body_path(names, b, root), tf, static=b not in moving)
-    paths, used = [], set()
+    groups: dict[str, tuple[str, list[int], list]] = {}   # path -> (kind, geoms, colours)
+    singles = []
     for g in range(m.ngeom):
         collision = show_collision and m.geom_group[g] == COLLISION_GROUP
         if not collision and (m.geom_group[g] not in VISIBLE_GROUPS or m.geom_rgba[g][3] == 0):
             continue
-        arch = geom_archetype(m, g, piece_colour(g) if collision else None)
-        if arch is None:
-            continue
-        name = entity_name(mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or f"geom{g}")
-        if name in used:  # names are unique in MuJoCo, but unnamed ones may clash with ours
-            name = f"{name}_{g}"
-        used.add(name)
-        path = f"{body_path(names, m.geom_bodyid[g], root)}/{'collision/' if collision else ''}{name}"
+        colour = piece_colour(g) if collision else geom_rgba(m, g)
+        parent = f"{body_path(names, m.geom_bodyid[g], root)}{'/collision' if collision else ''}"
+        kind = _KINDS.get(int(m.geom_type[g]))
+        if kind is not None:
+            entry = groups.setdefault(f"{parent}/{kind}", (kind, [], []))
+            entry[1].append(g)
+            entry[2].append(colour)
+        elif int(m.geom_type[g]) in _SINGLES:
+            singles.append((parent, g, colour))
+    logged = {}
+    for path, (kind, geoms, colours) in groups.items():
+        rec.log(path, primitives(m, kind, geoms, colours), static=True)
+        logged[path] = len(geoms)
+    for parent, g, colour in singles:
+        path = f"{parent}/{geom_name(m, g)}"
+        if path in logged:  # names are unique in MuJoCo; ours ("boxes", "geom7") may clash
+            path = f"{path}_{g}"
         rec.log(path, rr.Transform3D(translation=m.geom_pos[g], quaternion=xyzw(m.geom_quat[g])),
-                arch, static=True)
-        paths.append(path)
-    return paths
+                geom_archetype(m, g, colour), static=True)
+        logged[path] = 1
+    return logged

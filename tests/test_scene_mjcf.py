@@ -144,4 +144,4 @@ def test_rerun_shows_the_file_s_looks_and_moves_its_free_bodies():
     assert _body(m, "fixture/ring") in moving_bodies(m)
     assert _body(m, "fixture/housing") not in moving_bodies(m)
     shown = log_scene(rec, m, d, show_collision=True)
-    assert sum("fixture_ring/collision/" in p for p in shown) == 16 * 3 + 3   # boxes and feet
+    assert sum(n for p, n in shown.items() if "fixture_ring/collision/" in p) == 16 * 3 + 3   # boxes and feet

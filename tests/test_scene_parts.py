@@ -185,7 +185,7 @@ def test_rerun_shows_the_original_meshes_and_the_pieces_on_request():
     assert any(p.endswith("/part_mesh") for p in plain)
     assert not any("/collision/" in p for p in plain)
     shown = log_scene(rec, m, d, show_collision=True)
-    assert sum("/fixture/collision/fixture_c" in p for p in shown) == scene.truth["pieces"]["fixture"]
+    assert sum(n for p, n in shown.items() if "/fixture/collision/fixture_c" in p) == scene.truth["pieces"]["fixture"]
 
 
 def test_a_stepped_fixture_s_wedges_are_cut_at_their_steps_not_sent_to_coacd(monkeypatch):

@@ -82,6 +82,19 @@ class Recording:
             out += [(k, None if t is None else t / 1e9, v) for k, t, v in zip(ticks, times, vals)]
         return sorted(out, key=lambda r: -1 if r[0] is None else r[0])
 
+    def instances(self, entity):
+        """How many shapes an entity draws: the length of its sizes (radii, half sizes)
+        column, 1 for a mesh."""
+        for c in self.chunks:
+            if c.entity_path == entity:
+                names = c.to_record_batch().schema.names
+                if any(n.startswith("Mesh3D:") for n in names):
+                    return 1
+                for n in names:
+                    if n.endswith((":half_sizes", ":radii")):
+                        return len(self.rows(entity, n)[0][2])
+        raise KeyError(entity)
+
 
 @pytest.fixture(scope="module")
 def recorded(tmp_path_factory):
@@ -96,7 +109,7 @@ def test_expected_entities(recorded):
     run, _, _, rec, _ = recorded
     m = run.robot.mj_model
     expected = {"/task", "/events", "/automaton/state", "/world", "/world/floor",
-                "/world/peg", "/world/peg/peg", "/world/link1", "/world/link2", "/world/quill",
+                "/world/peg", "/world/peg/cylinders", "/world/link1", "/world/link2", "/world/quill",
                 "/world/fixture", "/world/task_frame/attractor", "/world/task_frame/model",
                 "/world/task_frame/wrench", "/signals/events/fz", "/signals/events/z"}
     expected.add("/world/fixture/plate_mesh")  # the display mesh, not the collision boxes
@@ -105,10 +118,12 @@ def test_expected_entities(recorded):
                   ("attractor", "ax ay az arz")] for n in names.split()}
     assert expected <= rec.entities, sorted(expected - rec.entities)
     assert rec.reader.blueprints(), "no default blueprint in the file"
-    geoms = [e for e in rec.entities if e.count("/") == 3 and e.startswith("/world/")
-             and not e.startswith("/world/task_frame")]
+    shapes = [e for e in rec.entities if e.count("/") == 3 and e.startswith("/world/")
+              and not e.startswith("/world/task_frame")]
+    drawn = sum(rec.instances(e) for e in shapes)
     visible = [g for g in range(m.ngeom) if m.geom_group[g] in VISIBLE_GROUPS and m.geom_rgba[g][3] > 0]
-    assert len(geoms) + 1 == len(visible) < m.ngeom  # the floor sits directly under world
+    assert drawn + 1 == len(visible) < m.ngeom  # the floor sits directly under world
+    assert len(shapes) < drawn  # a body's boxes are one entity: link1's, the fixture's
     assert "/world/fixture/plate_0" not in rec.entities  # collision boxes stay hidden
 
 
@@ -116,11 +131,14 @@ def test_scene_matches_the_model(recorded):
     run, _, _, rec, _ = recorded
     m, d = run.robot.mj_model, run.robot.mj_data
     peg = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "peg")
-    (_, _, radii), = rec.rows("/world/peg/peg", "Cylinders3D:radii")
-    (_, _, lengths), = rec.rows("/world/peg/peg", "Cylinders3D:lengths")
-    (_, _, colors), = rec.rows("/world/peg/peg", "Cylinders3D:colors")
+    (_, _, radii), = rec.rows("/world/peg/cylinders", "Cylinders3D:radii")
+    (_, _, lengths), = rec.rows("/world/peg/cylinders", "Cylinders3D:lengths")
+    (_, _, colors), = rec.rows("/world/peg/cylinders", "Cylinders3D:colors")
+    (_, _, centers), = rec.rows("/world/peg/cylinders", "Cylinders3D:centers")
+    (_, _, labels), = rec.rows("/world/peg/cylinders", "Cylinders3D:labels")
     assert radii[0] == pytest.approx(m.geom_size[peg][0], rel=1e-6)
     assert lengths[0] == pytest.approx(2 * m.geom_size[peg][1], rel=1e-6)
+    assert centers[0] == pytest.approx(m.geom_pos[peg], abs=1e-6) and labels == ["peg"]
     r, g, b, a = (np.round(m.geom_rgba[peg] * 255)).astype(int)
     assert colors[0] == (int(r) << 24) | (int(g) << 16) | (int(b) << 8) | int(a)  # RGBA packed
 
@@ -327,3 +345,60 @@ def test_tasks_with_list_and_bool_variables_record(tmp_path):
     assert sink.error is None
     (_, _, (text,)), = Recording(tmp_path / "mt.rrd").rows("/task", "TextDocument:text")
     assert '"tops": []' in text and '"located": false' in text
+
+
+def test_a_body_s_primitives_are_one_entity_each_kind_posed_as_in_the_model(tmp_path):
+    """Boxes, cylinders, capsules, spheres and ellipsoids of one body are instances of one
+    archetype per kind, each at its geom's pose in the body; a capsule spans the same
+    segment as MuJoCo's; meshes stay entities of their own, even one named like a kind."""
+    from chamfer.rerun_scene import log_scene
+
+    xml = """<mujoco><asset><mesh name="m" vertex="0 0 0 1 0 0 0 1 0 0 0 1"/></asset>
+      <worldbody><body name="part" pos="0.1 0.2 0.3" euler="0 0 30"><freejoint/>
+        <geom name="b1" type="box" size="0.01 0.02 0.03" pos="0.01 0 0" euler="10 20 30" rgba="1 0 0 1"/>
+        <geom name="b2" type="box" size="0.04 0.05 0.06" pos="0 0.02 0" rgba="0 1 0 1"/>
+        <geom name="c" type="cylinder" size="0.01 0.05" pos="0 0 0.1" euler="90 0 0"/>
+        <geom name="k" type="capsule" size="0.01 0.04" pos="0.02 0.03 0.04" euler="30 40 50"/>
+        <geom name="s" type="sphere" size="0.02" pos="0 0 -0.1"/>
+        <geom name="e" type="ellipsoid" size="0.01 0.02 0.03" euler="0 45 0"/>
+        <geom name="boxes" type="mesh" mesh="m"/>
+      </body></worldbody></mujoco>"""
+    m = mujoco.MjModel.from_xml_string(xml)
+    d = mujoco.MjData(m)
+    mujoco.mj_kinematics(m, d)
+    rrd = tmp_path / "scene.rrd"
+    rec = rr.RecordingStream("chamfer-test")
+    rec.set_sinks(rr.FileSink(str(rrd)))
+    logged = log_scene(rec, m, d)
+    rec.flush()
+    rec.disconnect()
+    assert logged == {"world/part/boxes": 2, "world/part/cylinders": 1, "world/part/capsules": 1,
+                      "world/part/ellipsoids": 2, f"world/part/boxes_{m.ngeom - 1}": 1}
+    got = Recording(rrd)
+    one = lambda e, c: np.asarray(got.rows(e, c)[0][2])  # noqa: E731 - the static row's value
+    gid = lambda n: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, n)  # noqa: E731
+    q = lambda g: m.geom_quat[g][[1, 2, 3, 0]]  # noqa: E731 - Rerun's x, y, z, w
+
+    assert list(one("/world/part/boxes", "Boxes3D:labels")) == ["b1", "b2"]
+    assert one("/world/part/boxes", "Boxes3D:half_sizes") == pytest.approx(
+        np.array([m.geom_size[gid("b1")], m.geom_size[gid("b2")]]), abs=1e-7)
+    assert one("/world/part/boxes", "Boxes3D:centers") == pytest.approx(
+        np.array([m.geom_pos[gid("b1")], m.geom_pos[gid("b2")]]), abs=1e-7)
+    assert one("/world/part/boxes", "Boxes3D:quaternions") == pytest.approx(
+        np.array([q(gid("b1")), q(gid("b2"))]), abs=1e-6)
+    assert list(one("/world/part/boxes", "Boxes3D:colors")) == [0xFF0000FF, 0x00FF00FF]
+    assert one("/world/part/ellipsoids", "Ellipsoids3D:half_sizes") == pytest.approx(
+        np.array([[0.02] * 3, [0.01, 0.02, 0.03]]), abs=1e-7)
+    assert one("/world/part/cylinders", "Cylinders3D:lengths") == pytest.approx(np.array([0.1]), abs=1e-7)
+
+    # Rerun's capsule runs from its translation along its own +z for `length`.
+    k = gid("k")
+    (start,), (length,) = one("/world/part/capsules", "Capsules3D:translations"), \
+        one("/world/part/capsules", "Capsules3D:lengths")
+    rot = np.zeros(9)
+    mujoco.mju_quat2Mat(rot, m.geom_quat[k])
+    axis = rot.reshape(3, 3)[:, 2]
+    half = m.geom_size[k][1]
+    assert np.asarray(start) == pytest.approx(m.geom_pos[k] - half * axis, abs=1e-6)
+    assert np.asarray(start) + length * axis == pytest.approx(m.geom_pos[k] + half * axis, abs=1e-6)
+    assert got.rows(f"/world/part/boxes_{m.ngeom - 1}", "Mesh3D:vertex_positions")
