@@ -14,7 +14,8 @@ whatever its length (engineering notes; measured again here), while the tick bud
 1 ms and the tick itself ~75 µs. So ``tick`` only copies a few floats into preallocated
 numpy rows when a sample is due, and every ``batch`` samples the rows go out as three
 Arrow record batches (signals, bodies, markers), each carrying many entities in one call
-(~0.3-1 ms each, nearly independent of the number of rows). The three are sent on three
+(0.3-1 ms each; the bodies' 2 ms with multi_tier's 18 moving bodies: the cost is per
+entity, nearly independent of the number of rows). The three are sent on three
 consecutive ticks, never together, so one tick never pays more than one of them. The
 SDK's own threads do the I/O: nothing here waits for a viewer.
 
