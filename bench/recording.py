@@ -1,6 +1,6 @@
 """What recording to Rerun costs a run (run by hand).
 
-    python bench/recording.py [TASK] [--pairs 4] [--seed 1] [--robot kinova] [--json]
+    python bench/recording.py [TASK] [--pairs 4] [--seed 1] [--robot kinova] [--live] [--json]
 
 Each pair is one headless run and one run recorded to an ``.rrd`` file (``chamfer run
 TASK --save FILE``: the event log plus the Rerun sink), the two in alternating order so
@@ -9,7 +9,10 @@ the whole process (``time.process_time``: the loop's thread and Rerun's encoder 
 writer threads), counted from the run's start (the scene logged to the recording) to the
 sink's close (the last batch sent, the file flushed). On a shared machine the wall clock
 says little; CPU time does not depend on what else runs. ``ratio`` = recorded / headless
-(1.0: recording is free). The median over the pairs is the figure.
+(1.0: recording is free). The median over the pairs is the figure. ``--live`` sends
+the batches a live viewer gets (``--viewer``, ``--connect``, ``--serve``: every 50
+samples) to the file instead of a file's own (every 1000): the viewer's cost but for
+the network.
 """
 
 from __future__ import annotations
@@ -28,13 +31,14 @@ from chamfer.run import Run
 from chamfer.telemetry import EventLogSink, Fanout
 
 
-def one(task, seed: int, robot: str | None, out: Path, record: bool) -> dict:
+def one(task, seed: int, robot: str | None, out: Path, record: bool, live: bool = False) -> dict:
     log = out / "run.events.jsonl"
     telemetry = EventLogSink(log)
     if record:
-        from chamfer.rerun_sink import RerunSink
+        from chamfer.rerun_sink import LIVE_BATCH, RerunSink
 
-        telemetry = Fanout(telemetry, RerunSink(save=out / "run.rrd", event_log=log))
+        telemetry = Fanout(telemetry, RerunSink(save=out / "run.rrd", event_log=log,
+                                                batch=LIVE_BATCH if live else None))
     run = Run(task, seed=seed, robot=robot, telemetry=telemetry)
     gc.freeze()   # as `chamfer run` does before the loop
     cpu, wall = time.process_time(), time.perf_counter()
@@ -52,26 +56,27 @@ def main(argv=None) -> int:
     p.add_argument("--pairs", type=int, default=4)
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--robot", default=None)
+    p.add_argument("--live", action="store_true", help="a live viewer's batches, to the file")
     p.add_argument("--json", action="store_true")
     a = p.parse_args(argv)
     task = load_task(a.task)
     rows = []
     with tempfile.TemporaryDirectory(prefix="chamfer-rec-") as tmp:
-        one(task, a.seed, a.robot, Path(tmp), True)  # warm: imports, the display meshes
+        one(task, a.seed, a.robot, Path(tmp), True, a.live)  # warm: imports, the display meshes
         for i in range(a.pairs):
             order = (False, True) if i % 2 == 0 else (True, False)
-            pair = {rec: one(task, a.seed, a.robot, Path(tmp), rec) for rec in order}
+            pair = {rec: one(task, a.seed, a.robot, Path(tmp), rec, a.live) for rec in order}
             rows.append({"headless": pair[False], "recorded": pair[True],
                          "ratio": pair[True]["sim_per_cpu_s"] / pair[False]["sim_per_cpu_s"]})
     ratios = [r["ratio"] for r in rows]
-    summary = {"task": a.task, "seed": a.seed, "robot": a.robot or task.robot, "pairs": rows,
+    summary = {"task": a.task, "seed": a.seed, "robot": a.robot or task.robot, "live": a.live, "pairs": rows,
                "ratio_median": statistics.median(ratios), "ratio_min": min(ratios),
                "ratio_max": max(ratios)}
     if a.json:
         print(json.dumps(summary))
         return 0
-    print(f"{a.task} seed {a.seed} robot {summary['robot']}: simulated s per CPU s "
-          f"(process, run start to sink close)")
+    print(f"{a.task} seed {a.seed} robot {summary['robot']}{' (live batches)' if a.live else ''}: "
+          f"simulated s per CPU s (process, run start to sink close)")
     print(f"{'pair':>4} {'headless':>9} {'recorded':>9} {'ratio':>6} {'cpu +s':>7} {'rrd MB':>7}")
     for i, r in enumerate(rows):
         h, s = r["headless"], r["recorded"]
