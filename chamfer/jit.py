@@ -12,7 +12,9 @@ one it was, so the caller hands it arrays (numba) or lists (Python, where list e
 are cheaper than numpy's scalars).
 
 numba is imported only when a kernel is first resolved (its import costs about a second
-of CPU), and compiles each kernel then; compiled code is cached in the
+of CPU), and compiles each kernel then; its array registries are imported with SciPy's
+BLAS hidden from their probe (``_registries``: no kernel calls BLAS, and the probe would
+import all of ``scipy.linalg`` in every process that loads a kernel); compiled code is cached in the
 user's cache directory (``platformdirs``, ``chamfer/numba``), never inside the installed
 package, or where ``NUMBA_CACHE_DIR`` says. Processes sharing that cache resolve a kernel
 one at a time (a lock file beside it): the first compiles it and writes the cache, the
@@ -30,6 +32,7 @@ from __future__ import annotations
 import contextlib
 import contextvars
 import os
+import sys
 import types
 
 ENV = "CHAMFER_JIT"   # "0": run every kernel as plain Python
@@ -104,8 +107,38 @@ def _numba():
 
             if not config.CACHE_DIR:
                 config.CACHE_DIR = os.environ["NUMBA_CACHE_DIR"]
+            _registries()
         _NUMBA.append(numba)
     return _NUMBA[0]
+
+
+# What numba's array registries (numba/np/arraymath.py, ``_check_blas``) import to learn
+# whether BLAS is there: ``scipy.linalg.cython_blas``, and with it all of ``scipy.linalg``
+# (0.3 s of CPU alone, about 0.1 s of a short `chamfer run`), in every process whose first
+# kernel compiles or loads from the cache. The answer only picks ``np.correlate``'s and
+# ``np.convolve``'s inner product (BLAS's or a loop); the kernels call neither, nor any
+# BLAS or LAPACK routine. A kernel that called ``np.dot`` would still get BLAS: that
+# probe runs when it is typed, after the module is visible again.
+_BLAS_PROBE = "scipy.linalg.cython_blas"
+
+
+def _registries() -> None:
+    """numba's array registries imported once, while ``_BLAS_PROBE`` is None in
+    ``sys.modules`` (the import system's "not importable": the probe's ImportError says
+    no BLAS, and SciPy is not imported for it); whatever was there is put back after.
+    Registries imported before (a fork server's preload) are left as they are."""
+    if "numba.np.arraymath" in sys.modules:
+        return
+    missing = object()
+    held = sys.modules.get(_BLAS_PROBE, missing)
+    sys.modules[_BLAS_PROBE] = None
+    try:
+        import numba.np.arraymath  # noqa: F401
+    finally:
+        if held is missing:
+            del sys.modules[_BLAS_PROBE]
+        else:
+            sys.modules[_BLAS_PROBE] = held
 
 
 class Kernel:

@@ -73,3 +73,37 @@ def test_the_check_measures_without_compiling_a_kernel_or_making_a_display_mesh(
     at.travel("z", -1)   # the walk after the check's robot is gone: its kinematics still run
     assert all(k._resolved is None for mod in list(sys.modules.values()) if getattr(mod, "__name__", "").startswith("chamfer")
                for k in vars(mod).values() if isinstance(k, jit.Kernel))
+
+
+LOADS_A_KERNEL = r"""
+import sys
+from chamfer import jit
+from chamfer.safety import BROKEN
+BROKEN.resolve()
+assert BROKEN.compiled, "numba missing or CHAMFER_JIT=0"
+print(sorted(m for m in sys.modules if m == "scipy.linalg" or m.startswith("scipy.linalg.")))
+"""
+
+
+def test_a_process_that_loads_a_compiled_kernel_does_not_import_scipy_linalg():
+    """numba's BLAS probe (its array registries' import) is answered without SciPy's
+    linear algebra, which no kernel calls: about 0.3 s of CPU a process."""
+    import os
+    import subprocess
+
+    env = {k: v for k, v in os.environ.items() if k != jit.ENV}
+    out = subprocess.run([sys.executable, "-c", LOADS_A_KERNEL], capture_output=True, text=True,
+                         timeout=300, env=env)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split("\n")[-2] == "[]"
+
+
+def test_after_numba_loads_blas_is_there_for_code_that_calls_it():
+    """The probe's module is hidden only while numba's registries import: np.dot in
+    compiled code still finds SciPy's BLAS, and an import of it works as before."""
+    nb = jit._numba()   # a dependency (pyproject)
+    assert jit._BLAS_PROBE not in sys.modules or sys.modules[jit._BLAS_PROBE] is not None
+    dot = nb.njit(lambda a, b: np.dot(a, b))
+    a = np.arange(9.0).reshape(3, 3)
+    assert np.array_equal(dot(a, a), a @ a)
+    import scipy.linalg.cython_blas  # noqa: F401
