@@ -493,16 +493,7 @@ def cmd_calibrate(args) -> int:
         raise _Exit(f"chamfer calibrate: {e}") from None
 
 
-def main(argv: list[str] | None = None) -> int:
-    # MuJoCo's import finds an OpenGL library for its offscreen renderer (for GLFW's it
-    # starts a second Python to read the library's version: about 0.07 s of CPU a
-    # process); no command renders with it (the viewer is Rerun's). Set for the command's
-    # workers too; a user's MUJOCO_GL wins.
-    os.environ.setdefault("MUJOCO_GL", "disable")
-    parser = Parser(prog="chamfer", description=__doc__.split("\n")[0])
-    sub = parser.add_subparsers(dest="command", required=True)
-
-    p = sub.add_parser("run", help="run a task file headless and print a summary")
+def _run_arguments(p) -> None:
     p.add_argument("task")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     p.add_argument("--seed", type=seed_arg, help="scene seed (default: the task file's)")
@@ -539,7 +530,8 @@ def main(argv: list[str] | None = None) -> int:
                    help="rate of the logged poses and time series (default 100 Hz)")
     p.set_defaults(func=cmd_run)
 
-    p = sub.add_parser("sweep", help="randomised trials per controller, with statistics")
+
+def _sweep_arguments(p) -> None:
     p.add_argument("task")
     p.add_argument("--trials", type=int, default=10)
     p.add_argument("--controller", default="", help="comma-separated laws (default: the task's)")
@@ -556,7 +548,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--plot", metavar="FILE.png", help="time histogram per controller, success per seed range")
     p.set_defaults(func=cmd_sweep)
 
-    p = sub.add_parser("tune", help="search parameters for the shortest cycle under a success constraint")
+
+def _tune_arguments(p) -> None:
     p.add_argument("task")
     p.add_argument("--param", action="append", required=True, metavar="PATH=LO..HI",
                    help="a --set path and its range in units (speed=5mm/s..40mm/s), integers "
@@ -585,14 +578,16 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--plot", metavar="FILE.png", help="objective by candidate, parameter importance")
     p.set_defaults(func=cmd_tune)
 
-    p = sub.add_parser("view", help="open a Rerun recording (.rrd) in the viewer")
+
+def _view_arguments(p) -> None:
     p.add_argument("recording")
     p.add_argument("--web", type=int, nargs="?", const=9090, metavar="PORT",
                    help="serve it to a browser instead: Rerun's web viewer on PORT (default 9090), gRPC on PORT+1")
     p.add_argument("--serve-for", type=positive_float, metavar="SECONDS", help="with --web: stop after this long")
     p.set_defaults(func=cmd_view)
 
-    p = sub.add_parser("identify", help="identify the robot (004 ch. 3) and write its files")
+
+def _identify_arguments(p) -> None:
     p.add_argument("--robot", default="adeptone")
     p.add_argument("--seed", type=seed_arg, default=0, help="which simulated arm (its seed)")
     p.add_argument("--check", metavar="SEEDS", type=seed_range,
@@ -601,7 +596,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", metavar="DIR", help="write the files here (default: the user's data directory)")
     p.set_defaults(func=cmd_identify)
 
-    p = sub.add_parser("servo", help="emulate the robot's servo computer for `run --link` (AdeptOne)")
+
+def _servo_arguments(p) -> None:
     p.add_argument("task")
     p.add_argument("--port", type=int, required=True)
     p.add_argument("--seed", type=seed_arg, help="scene seed (default: the task file's; match `run`)")
@@ -618,7 +614,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--json", action="store_true", help="print the counts as JSON")
     p.set_defaults(func=cmd_servo)
 
-    p = sub.add_parser("calibrate", help="calibrate the Kinova's ratios, friction, COMs (002 ch. 2)")
+
+def _calibrate_arguments(p) -> None:
     p.add_argument("--robot", default="kinova")
     p.add_argument("--seed", type=seed_arg, default=0, help="which simulated arm")
     p.add_argument("--speed", type=positive_float, default=0.5, help="sweep velocity (rad/s)")
@@ -627,7 +624,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", metavar="DIR", help="write the file here (default: the user's data directory)")
     p.set_defaults(func=cmd_calibrate)
 
-    p = sub.add_parser("validate", help="load and check task files")
+
+def _validate_arguments(p) -> None:
     p.add_argument("task", nargs="+")
     p.add_argument("--strict", action="store_true", help="treat warnings as errors")
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
@@ -636,7 +634,8 @@ def main(argv: list[str] | None = None) -> int:
                                    "start pose (forces, turns, travel; chamfer/feasibility.py)")
     p.set_defaults(func=cmd_validate)
 
-    p = sub.add_parser("test", help="run every scenario of task files (CI): table, JUnit, exit 1 on a failure")
+
+def _test_arguments(p) -> None:
     p.add_argument("paths", nargs="+", metavar="PATH", help="task files, directories of them, example names")
     p.add_argument("--jobs", "-j", type=int, default=1, help="worker processes (default 1)")
     p.add_argument("--junit", metavar="FILE", help="write a JUnit XML report")
@@ -649,23 +648,71 @@ def main(argv: list[str] | None = None) -> int:
                                    "(adeptone, kinova); its per-robot expectations apply")
     p.set_defaults(func=cmd_test)
 
-    p = sub.add_parser("examples", help="list the shipped task files, or copy them to edit")
+
+def _examples_arguments(p) -> None:
     p.add_argument("--copy", metavar="DIR", help="copy tasks/ and examples/ (with their parts) into DIR")
     p.set_defaults(func=cmd_examples)
 
-    p = sub.add_parser("init", help="a new project: a task file with scenarios, pyproject.toml for pytest")
+
+def _init_arguments(p) -> None:
     p.add_argument("dir")
     p.set_defaults(func=cmd_init)
 
-    p = sub.add_parser("schema", help="print the JSON Schema of task files (for editors)")
+
+def _schema_arguments(p) -> None:
     p.set_defaults(func=cmd_schema)
 
-    p = sub.add_parser("graph", help="draw the task's statechart (mermaid or dot)")
+
+def _graph_arguments(p) -> None:
     p.add_argument("task")
     p.add_argument("--format", choices=("mermaid", "dot"), default="mermaid")
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                    help="override a task variable or parameter")
     p.set_defaults(func=cmd_graph)
+
+
+# The subcommands as `chamfer --help` lists them: name, help line, what declares its
+# arguments. Only a command named on the command line gets a parser and its arguments
+# (``main``): the parser of them all cost 4.4 ms of CPU a start, 0.7 ms with one.
+COMMANDS = (
+    ("run", "run a task file headless and print a summary", _run_arguments),
+    ("sweep", "randomised trials per controller, with statistics", _sweep_arguments),
+    ("tune", "search parameters for the shortest cycle under a success constraint", _tune_arguments),
+    ("view", "open a Rerun recording (.rrd) in the viewer", _view_arguments),
+    ("identify", "identify the robot (004 ch. 3) and write its files", _identify_arguments),
+    ("servo", "emulate the robot's servo computer for `run --link` (AdeptOne)", _servo_arguments),
+    ("calibrate", "calibrate the Kinova's ratios, friction, COMs (002 ch. 2)", _calibrate_arguments),
+    ("validate", "load and check task files", _validate_arguments),
+    ("test", "run every scenario of task files (CI): table, JUnit, exit 1 on a failure", _test_arguments),
+    ("examples", "list the shipped task files, or copy them to edit", _examples_arguments),
+    ("init", "a new project: a task file with scenarios, pyproject.toml for pytest", _init_arguments),
+    ("schema", "print the JSON Schema of task files (for editors)", _schema_arguments),
+    ("graph", "draw the task's statechart (mermaid or dot)", _graph_arguments),
+)
+
+
+def main(argv: list[str] | None = None) -> int:
+    # MuJoCo's import finds an OpenGL library for its offscreen renderer (for GLFW's it
+    # starts a second Python to read the library's version: about 0.07 s of CPU a
+    # process); no command renders with it (the viewer is Rerun's). Set for the command's
+    # workers too; a user's MUJOCO_GL wins.
+    os.environ.setdefault("MUJOCO_GL", "disable")
+    parser = Parser(prog="chamfer", description=__doc__.split("\n")[0])
+    words = set(sys.argv[1:] if argv is None else argv)
+
+    def command_parser(prog: str, **kw):
+        """argparse's ``parser_class``: a parser for a command named on the command line
+        (the one argparse picks is among them). The others are listed by ``--help`` and
+        among the choices from their names and help lines alone and never parse: they
+        get none (a parser costs about 0.17 ms, most of it gettext looking for its
+        catalogues)."""
+        return Parser(prog=prog, **kw) if prog.rpartition(" ")[2] in words else None
+
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=command_parser)
+    for name, text, arguments in COMMANDS:
+        p = sub.add_parser(name, help=text)
+        if p is not None:
+            arguments(p)
 
     try:
         args = parser.parse_args(argv)
