@@ -23,6 +23,7 @@ Hooks, in the order ``build`` calls them:
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import ClassVar
 
 import mujoco
@@ -30,13 +31,46 @@ import numpy as np
 
 from . import preflight
 from .base import FIXTURE_BODY, TOOL_MOUNT_BODY, TOOL_SITE, Scene, add_floor, add_wrist_compliance, load_robot_spec
-from .declared import Param, merge_params, with_wrist
+
+
+@dataclass(frozen=True)
+class Param:
+    """One scene parameter as a task file writes it: quantity (a unit kind of
+    ``automata.units``: "length", "angle", "mass", "stiffness", "number", ...), SI
+    default and a one-line description."""
+
+    quantity: str
+    default: float
+    doc: str = ""
+
+
+# The RCC between the F/T sensor and the held part (base.add_wrist_compliance), which
+# every scene carries.
+WRIST: dict[str, Param] = {
+    "wrist_stiffness": Param("stiffness", 5.0e4, "passive compliance (RCC) above the part, per axis"),
+    "wrist_damping": Param("damping", 200.0, "damping of the passive compliance, per axis"),
+}
+
+
+def defaults(params: dict[str, Param]) -> dict[str, float]:
+    return {k: v.default for k, v in params.items()}
+
+
+def merge_params(declared: dict[str, Param], given: dict[str, float] | None) -> dict[str, float]:
+    """Declared defaults overridden by ``given``; an unknown name is an error (a typo must
+    not silently fall back to a default)."""
+    given = dict(given or {})
+    unknown = set(given) - set(declared)
+    if unknown:
+        raise KeyError(f"unknown scene parameters {sorted(unknown)}; known: {sorted(declared)}")
+    out = defaults(declared)
+    out.update({k: float(v) for k, v in given.items()})
+    return out
 
 
 class Fixture:
-    """Base of all scene builders. Subclasses set ``name``, ``params`` (their table in
-    scenes/declared.py; ``WRIST`` is added) and ``part_body`` (the held part's body
-    name), and implement the hooks."""
+    """Base of all scene builders. Subclasses set ``name``, ``params`` (``WRIST`` is
+    added) and ``part_body`` (the held part's body name), and implement the hooks."""
 
     name: ClassVar[str]
     params: ClassVar[dict[str, Param]] = {}
@@ -50,7 +84,7 @@ class Fixture:
 
     def __init_subclass__(cls, **kw):
         super().__init_subclass__(**kw)
-        cls.params = with_wrist(cls.params)
+        cls.params = {**cls.params, **{k: v for k, v in WRIST.items() if k not in cls.params}}
 
     def __init__(self, params: dict[str, float] | None, seed: int, task_frame_origin,
                  robot: str = "adeptone"):

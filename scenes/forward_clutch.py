@@ -48,10 +48,32 @@ import shapely.ops
 
 from . import display, preflight
 from .base import ALUMINIUM_DENSITY, FIXTURE_BODY, PART_BIT, TOOL_SITE, contact_class, set_inertial, tool_mount
-from .declared import FORWARD_CLUTCH, defaults
-from .fixture import Fixture, carried_point, tool_point
+from .fixture import Fixture, Param, carried_point, defaults, tool_point
 
-PARAMS = FORWARD_CLUTCH   # scenes/declared.py: the table the loader reads without MuJoCo
+PARAMS: dict[str, Param] = {
+    "rings": Param("number", 5, "clutch plates in the stack"),
+    "hub_radius": Param("length", 0.030, "the pilot's radius (the hub's root radius)"),
+    "tooth_height": Param("length", 0.003, "the hub teeth's radial height"),
+    "hub_teeth": Param("number", 12, "teeth around the hub"),
+    "hub_tooth_width": Param("length", 0.007, "a hub tooth's tangential width"),
+    "ring_teeth": Param("number", 6, "lugs per ring (divides hub_teeth)"),
+    "radial_clearance": Param("length", 0.00023, "bore radius minus pilot radius (004: 0.23 mm)"),
+    "tooth_clearance": Param("length", 0.00023, "least gap each side of a lug in its hub gap"),
+    "tip_clearance": Param("length", 0.0005, "hub tooth tip to the ring's root wall"),
+    "ring_thickness": Param("length", 0.003, "a ring's thickness"),
+    "ring_pitch": Param("length", 0.006, "ring top to ring top (a separator plate between)"),
+    "ring_outer_radius": Param("length", 0.045, "a ring's outer radius"),
+    "eccentricity": Param("length", 0.0016, "how far a ring may lie off the housing axis (004)"),
+    "min_offset": Param("length", 0.0, "rings lie at least this far off (worst case: = eccentricity)"),
+    "pilot_length": Param("length", 0.002, "plain hub below the teeth"),
+    "chamfer": Param("length", 0.001, "45° lead-in on the hub teeth's lower side edges"),
+    "hub_length": Param("length", 0.0, "pilot included; 0: long enough for the stack"),
+    "ring_density": Param("number", 7800.0, "steel core plates (kg/m^3)"),
+    "ring_friction": Param("number", 0.6, "ring on its separator plate (friction material)"),
+    "hub_friction": Param("number", 0.3, "hub on ring teeth, steel on steel, oiled"),
+    "jam_ring": Param("number", 0, "0: none; k: ring k's lugs are too wide (a jammed part)"),
+    "jam_interference": Param("length", 0.0004, "how much too wide"),
+}
 DEFAULTS = defaults(PARAMS)  # SI values
 
 BED_BIT = 2

@@ -35,11 +35,27 @@ import shapely.geometry as sg
 
 from . import display, multi_tier, preflight
 from .base import PART_BIT, add_peg, derive
-from .declared import KEYED_MAZE, defaults
-from .fixture import Fixture
+from .fixture import Fixture, Param, defaults
 from .geometry import holed_plate, profiled_plate
 
-PARAMS = KEYED_MAZE   # scenes/declared.py: the table the loader reads without MuJoCo
+PARAMS: dict[str, Param] = {
+    **{k: v for k, v in multi_tier.PARAMS.items() if k not in ("layers", "large_hole_fraction")},
+    "circle_layers": Param("number", 3, "C layers, among them the top and the bottom one"),
+    "small_slot_layers": Param("number", 2, "SS layers (one small slot)"),
+    "double_slot_layers": Param("number", 1, "DS layers (two opposing slots)"),
+    "key_width": Param("length", 0.013, "the key's width"),
+    "key_thickness": Param("length", 0.009, "the key's thickness, flush with the peg's bottom face"),
+    "key_reach": Param("length", 0.009, "how far the key juts out of the peg"),
+    "key_edge_radius": Param("length", 0.0005, "radius of the key's two long bottom edges"),
+    "slot_tolerance": Param("angle", math.radians(5.0), "turn the key has in an SS slot, peg centred"),
+    "double_slot_width": Param("angle", math.radians(90.0), "each DS slot's angular width"),
+    "slot_reach": Param("length", 0.0395, "a slot's outer radius (key tip + the peg's play)"),
+    "max_hole_offset": Param("length", 0.002, "hole centre from its layer's centre"),
+    "max_layer_offset": Param("length", 0.002, "a lower layer's centre from the container's"),
+    "layer_code": Param("number", 0, "0: order from the seed; else digits, see the module doc"),
+    "jammed_layer": Param("number", 0, "1-based layer whose slots are too narrow for the key"),
+    "layers": Param("number", 0, "derived: the layers built (from layer_code or the counts); given, it must agree"),
+}
 DEFAULTS = defaults(PARAMS)  # SI values
 TYPES = {1: "C", 2: "DS", 3: "SS+", 4: "SS-"}
 

@@ -45,11 +45,28 @@ import numpy as np
 
 from . import display, preflight
 from .base import FIXTURE_BODY, PART_BIT, add_peg, set_inertial
-from .declared import MULTI_TIER, defaults
-from .fixture import Fixture, carried_point, tool_point
+from .fixture import Fixture, Param, carried_point, defaults, tool_point
 from .geometry import holed_plate
 
-PARAMS = MULTI_TIER   # scenes/declared.py: the table the loader reads without MuJoCo
+PARAMS: dict[str, Param] = {
+    "layers": Param("number", 6, "layers in the stack"),
+    "layer_width": Param("length", 0.160, "a layer's size along x"),
+    "layer_depth": Param("length", 0.170, "a layer's size along y"),
+    "layer_thickness": Param("length", 0.011, "a layer's thickness"),
+    "container_width": Param("length", 0.190, "the container's inside along x"),
+    "container_depth": Param("length", 0.200, "the container's inside along y"),
+    "small_hole": Param("length", 0.058, "the small hole's diameter"),
+    "large_hole": Param("length", 0.074, "the large hole's diameter"),
+    "large_hole_fraction": Param("number", 0.5, "chance that a lower layer's hole is the large one"),
+    "max_hole_offset": Param("length", 0.0275, "hole centre from its layer's centre (a disc); with the layers' 15 mm play, up to 004's 42.5 mm eccentricity"),
+    "min_eccentricity": Param("length", 0.0, "lower holes at least this far from the container's centre at the start (worst-case scenarios)"),
+    "peg_diameter": Param("length", 0.051, "the peg's diameter"),
+    "peg_length": Param("length", 0.120, "the peg's length: long enough to pass all six layers"),
+    "layer_density": Param("number", 1190.0, "the layers' density, plexiglass (kg/m^3)"),
+    "layer_friction": Param("number", 0.6, "plexiglass on plexiglass (layer on layer, on the container)"),
+    "peg_friction": Param("number", 0.3, "the peg on a layer's hole geometry"),
+    "segments": Param("number", 24, "wedge boxes around each hole"),
+}
 DEFAULTS = defaults(PARAMS)  # SI values, for code that draws layouts outside a build
 
 BED_BIT = 2

@@ -39,8 +39,7 @@ import numpy as np
 from . import convex, display, fidelity, preflight
 from .base import (ALUMINIUM_DENSITY, FIXTURE_BODY, MAX_SIZE, MIN_SIZE, PART_BIT, TOOL_SITE, PartError, _g6,
                    contact_class, tool_mount)
-from .declared import FILES
-from .fixture import Fixture
+from .fixture import Fixture, Param
 from .mjcf import MjcfSource
 
 if TYPE_CHECKING:  # trimesh (and the scipy it imports) load when a mesh is made
@@ -287,7 +286,15 @@ class FromFiles(Fixture):
 
     name = "files"
     part_body = "part"
-    params = FILES
+    params = {
+        "max_narrowing": Param("number", 0.2, "largest fraction by which the collision geometry may "
+                                              "narrow the drawn clearance (fidelity pre-flight)"),
+        # What the passive compliance carries below its springs besides the part: the
+        # gripper and its fingers, a ball at the part's top. It matters to the contact: a
+        # 24 g peg alone sinks 0.5 mm into a 1 mm rim at under 3 N (MuJoCo's soft
+        # constraint scales with the mass it acts on) and never reads as contact.
+        "gripper_mass": Param("mass", 0.2, "mass the wrist compliance carries besides the part (gripper, fingers)"),
+    }
 
     def __init__(self, params, seed, task_frame_origin, robot="adeptone", *, part: dict, fixture: dict,
                  task_frame_yaw: float = 0.0):

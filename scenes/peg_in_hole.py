@@ -14,11 +14,18 @@ import numpy as np
 
 from . import display, preflight
 from .base import FIXTURE_BODY, PART_BIT, add_peg, contact_class, set_inertial
-from .declared import PEG_IN_HOLE, defaults
-from .fixture import Fixture, tool_point
+from .fixture import Fixture, Param, defaults, tool_point
 from .geometry import holed_plate
 
-PARAMS = PEG_IN_HOLE   # scenes/declared.py: the table the loader reads without MuJoCo
+PARAMS: dict[str, Param] = {
+    "peg_diameter": Param("length", 0.051, "the peg's diameter"),
+    "hole_diameter": Param("length", 0.058, "the hole's diameter (its narrowest opening)"),
+    "plate_thickness": Param("length", 0.011, "the plate's thickness"),
+    "position_uncertainty": Param("length", 0.015, "half-width of the hole centre's uniform draw in x and y"),
+    "peg_length": Param("length", 0.060, "the peg's length"),
+    "plate_size": Param("length", 0.26, "side of the square plate, centred on the hole"),
+    "segments": Param("number", 24, "boxes around the hole (polygon corners +0.25 mm)"),
+}
 DEFAULTS = defaults(PARAMS)  # SI values
 _BOX = mujoco.mjtGeom.mjGEOM_BOX
 

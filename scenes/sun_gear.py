@@ -48,13 +48,35 @@ import numpy as np
 from . import preflight
 from .base import (ALUMINIUM_DENSITY, FIXTURE_BODY, PART_BIT, TOOL_SITE, contact_class, derive,
                    set_inertial, tool_mount)
-from .declared import SUN_GEAR, defaults
-from .fixture import Fixture, tool_point
+from .fixture import Fixture, Param, defaults, tool_point
 
 # the share of the sun's face in mesh that is an assembly (Fixture.assembled)
 MESHED = 0.75
 
-PARAMS = SUN_GEAR   # scenes/declared.py: the table the loader reads without MuJoCo
+PARAMS: dict[str, Param] = {
+    "sun_teeth": Param("number", 15, "a multiple of 3: three planets at 120° mesh alike"),
+    "planet_teeth": Param("number", 15, "teeth of each planet"),
+    "module": Param("length", 0.0025, "pitch radius = module x teeth / 2"),
+    "helix_angle": Param("angle", math.radians(15.0), "the teeth's helix angle"),
+    "backlash": Param("length", 0.0008, "tangential play of a meshed tooth, both sides"),
+    "sun_face_width": Param("length", 0.010, "axial length of the sun's teeth"),
+    "planet_face_width": Param("length", 0.012, "axial length of the planets' teeth"),
+    "shaft_length": Param("length", 0.030, "sun shaft above the teeth (to the flange)"),
+    "radial_play": Param("length", 0.0003, "each planet's radial float, ±"),
+    "position_uncertainty": Param("length", 0.0005, "carrier centre drawn within ± this in x and y"),
+    "phase_fraction": Param("number", -1, "-1: the set's rotation drawn from the seed; else fixed, as a fraction of a pitch (worst-case scenarios)"),
+    "radial_fraction": Param("number", -2, "-2: each planet's float drawn; else all at this x play"),
+    "burr": Param("length", 0.0, "extra thickness of planet 0's teeth (a wrong or damaged part): > backlash, it jams"),
+    "confining_ring": Param("number", 1, "1: planets' rotations tied (the ring); 0: free"),
+    "ring_friction": Param("torque", 0.1, "the ring's drag on the coupled planets' rotation"),
+    "ring_inertia": Param("number", 6e-4, "the ring's inertia seen at the planets' rotation (kg·m²)"),
+    "planet_damping": Param("rot_damping", 0.002, "on each planet hinge"),
+    "radial_stiffness": Param("stiffness", 2000.0, "centring of a planet in its play"),
+    "friction": Param("number", 0.3, "steel on steel, dry-ish"),
+    "steel_density": Param("number", 7800.0, "the gears' density (kg/m^3)"),
+    "tooth_pitch": Param("angle", 0.0, "derived: 2 pi / sun_teeth (0: from the design; given, it must agree)"),
+    "turn_per_mm": Param("angle", 0.0, "derived: the helix's turn of the sun per mm of descent (0: from the design)"),
+}
 DEFAULTS = defaults(PARAMS)  # SI values
 
 DEPTHS = (0.1, 0.5, 0.9)  # where along the face the clearance is measured (fractions)

@@ -1,10 +1,8 @@
-"""What a command loads and builds before it answers: checking a task file needs no
-physics, so ``chamfer validate`` imports neither MuJoCo nor a scene builder (the scene
-parameters it checks against are scenes/declared.py's), in a fresh interpreter as a user
-runs it; and ``main`` builds the argument parser of the command given alone, with every
-command still listed by ``--help`` and among the choices."""
+"""What a command builds before it answers: ``main`` builds the argument parser of the
+command given alone, with every command still listed by ``--help`` and among the
+choices; a wrong scene parameter is refused at its line, in a fresh interpreter as a
+user runs it."""
 
-import json
 import subprocess
 import sys
 from pathlib import Path
@@ -15,32 +13,9 @@ from chamfer import cli, cli_checks
 
 TASKS = Path(__file__).resolve().parent.parent / "tasks"
 
-VALIDATES = r"""
-import json, sys
-from chamfer.cli import main
-code = main(["validate", *sys.argv[1:]])
-print(json.dumps([code, sorted(sys.modules)]))
-"""
-
-
-def _validated(*paths) -> tuple[int, set[str]]:
-    out = subprocess.run([sys.executable, "-c", VALIDATES, *map(str, paths)], capture_output=True,
-                         text=True, timeout=300)
-    code, modules = json.loads(out.stdout.splitlines()[-1])
-    return code, set(modules)
-
-
-def test_validating_the_shipped_task_files_imports_no_physics():
-    code, modules = _validated(*sorted(TASKS.glob("*.yaml")))
-    assert code == 0
-    loaded = sorted(m for m in modules if m.split(".")[0] in ("mujoco", "pinocchio", "fcl")
-                    or m.startswith(("chamfer.scenes.", "chamfer.hardware", "chamfer.controllers")))
-    assert loaded == ["chamfer.scenes.declared"]
-
 
 def test_a_wrong_scene_parameter_is_still_refused_at_its_line(tmp_path):
-    """The check itself is kept: an unknown fixture parameter, read against the declared
-    table alone, is the one located line it was."""
+    """An unknown fixture parameter is one located line naming the one it resembles."""
     text = (TASKS / "peg_in_hole.yaml").read_text()
     assert "  params:\n" in text
     bad = tmp_path / "bad.yaml"
@@ -50,16 +25,6 @@ def test_a_wrong_scene_parameter_is_still_refused_at_its_line(tmp_path):
     assert out.returncode == 2 and out.stdout == ""
     line = out.stderr.strip()
     assert line.startswith(f"{bad}:") and "did you mean 'hole_diameter'" in line and "\n" not in line
-
-
-def test_the_catalogue_is_every_builders_own_table():
-    """What validate checks against is what each builder takes: the same names, the same
-    parameters (``WRIST`` included), for every fixture and the scene from files."""
-    from chamfer.scenes import FIXTURES, catalog
-    from chamfer.scenes.parts import FromFiles
-
-    assert catalog() == {name: f.params for name, f in FIXTURES.items()} | {"files": FromFiles.params}
-    assert all("wrist_stiffness" in params for params in catalog().values())
 
 
 def test_main_builds_the_parser_of_the_command_given_alone(monkeypatch, capsys):
