@@ -69,8 +69,8 @@ def six_dof() -> tuple[pin.Model, int, tuple[int, ...]]:
 class Plant:
     """Rigid-body simulation of a pinocchio model, semi-implicit Euler with substeps.
 
-    ``friction``: joint Coulomb friction (N·m, N), modelled as a stiff viscous band
-    around zero velocity (|τ_f| ≤ F). ``environment(pose, velocity) -> wrench``: the
+    ``friction``: joint Coulomb friction (N·m, N), |τ_f| ≤ F: sliding joints feel F
+    against their motion, a joint at rest sticks while its load is below F. ``environment(pose, velocity) -> wrench``: the
     environment's force on the tool in task axes (e.g. a spring wall). ``read_wrench``
     returns it as sensed at the last substep.
     """
@@ -86,6 +86,7 @@ class Plant:
         self.h = dt / substeps
         self.substeps = substeps
         self.friction = np.zeros(model.nv) if friction is None else np.asarray(friction, float)
+        self._has_friction = bool(np.any(self.friction))
         self.environment = environment
         self.wrench = np.zeros(len(rows))
 
@@ -96,10 +97,16 @@ class Plant:
                 self.kin.update(self.q, self.dq)
                 self.wrench = np.asarray(self.environment(self.kin.pose, self.kin.velocity), float)
                 tau_ext = self.kin.J.T @ self.wrench
-            # Coulomb friction as a stiff viscous law saturated at F (stiction-like)
-            # (minimum of maximum: np.clip's numbers, without its wrapper's cost each substep)
-            tau_f = -np.minimum(np.maximum(self.dq * 2000.0, -1.0), 1.0) * self.friction
-            ddq = pin.aba(self.model, self.data, self.q, self.dq, tau + tau_ext + tau_f)
+            ddq = pin.aba(self.model, self.data, self.q, self.dq, tau + tau_ext)
+            if self._has_friction:
+                # Coulomb friction in the time-stepping form: the joint torque that would
+                # stop the joint within this substep, saturated at ±F. A sliding joint feels
+                # F against its motion; a joint at rest whose load is below F sticks (002
+                # Fig. 3.1: the error persists while K·e ≤ F). A viscous band instead lets a
+                # held joint creep home (τ = c/K, 12 s for the one-axis test's 12 N).
+                stop = -(pin.crba(self.model, self.data, self.q) @ (self.dq / self.h + ddq))
+                tau_f = np.minimum(np.maximum(stop, -self.friction), self.friction)
+                ddq = pin.aba(self.model, self.data, self.q, self.dq, tau + tau_ext + tau_f)
             self.dq = self.dq + ddq * self.h
             self.q = pin.integrate(self.model, self.q, self.dq * self.h)
 

@@ -231,24 +231,42 @@ def test_opspace_posture_task_returns_a_redundant_arm_without_disturbing_the_tas
     assert out[0.0][1] > 0.5
 
 
-@pytest.mark.parametrize("mode,rest_error_max", [("none", 0.005), ("torque", 2e-4),
-                                                 ("velocity", 0.005), ("blend", 2e-4)])
-def test_friction_compensation_modes_against_coulomb_friction(mode, rest_error_max):
-    """One axis, 12 N Coulomb friction, spring 2000 N/m to a 10 mm step: uncompensated
-    the axis stalls up to F/K = 6 mm short; torque and blended compensation bring it
-    home; velocity-direction compensation helps only while moving."""
-    plant, kin, ctrl = make("impedance", one_axis(18.0), np.zeros(1), friction=np.array([12.0]),
+@pytest.mark.parametrize("mode", ["none", "torque", "velocity", "blend"])
+def test_friction_compensation_modes_against_coulomb_friction(mode):
+    """One axis, 18 kg, 12 N Coulomb friction that sticks below F, spring 2000 N/m and
+    300 N·s/m (ζ 0.79) to a 10 mm step; each mode comes to rest where its theory says.
+
+    At rest the spring plus the compensation cannot exceed F (002 Fig. 3.1), so:
+    uncompensated the rest band is |e| ≤ F/K = 6 mm, and the axis, sliding against F,
+    settles about e = F/K with the step's overshoot: it stops at the first turn,
+    F/K − (e0 − F/K)·OS, OS = exp(−πζ/√(1−ζ²)) (5.93 mm). Torque and blended
+    compensation (at rest the blend is the torque's) leave the smoothed sign's band,
+    K e + F tanh(K e / (0.05 F)) ≤ F: e ≤ 0.0796 F/K = 0.478 mm, 12.6 times narrower,
+    reached from above. Velocity-direction compensation cancels friction only while
+    moving: the step runs frictionless and sticks at its first turn, e0·OS past."""
+    from scipy.optimize import brentq
+
+    F, K, B, m, e0 = 12.0, 2000.0, 300.0, 18.0, 0.01
+    plant, kin, ctrl = make("impedance", one_axis(m), np.zeros(1), friction=np.array([F]),
                             friction_mode=mode)
-    beh = Behaviour(np.array([0.01]), np.zeros(1), np.array([2000.0]), np.array([300.0]),
-                    np.zeros(1))
+    beh = Behaviour(np.array([e0]), np.zeros(1), np.array([K]), np.array([B]), np.zeros(1))
     for _ in range(3000):
         kin.update(plant.q, plant.dq)
         plant.step(ctrl.compute(plant.q, plant.dq, plant.wrench, beh))
     kin.update(plant.q, plant.dq)
-    err = abs(kin.pose[0] - 0.01)
-    assert err < rest_error_max
-    if mode == "none":
-        assert err > 0.002  # stalled by friction, as 002 Fig. 3.1 shows
+    err = e0 - kin.pose[0]
+    assert abs(plant.dq[0]) < 1e-6   # at rest: the bands below are rest bands
+    zeta = B / (2.0 * np.sqrt(K * m))
+    overshoot = np.exp(-np.pi * zeta / np.sqrt(1.0 - zeta * zeta))
+    # the turns: the continuous step's overshoot, which the 1 kHz law meets to 2 %
+    if mode == "none":   # stalled by friction inside its band, not crept home
+        assert err <= F / K
+        assert (F / K - err) / ((e0 - F / K) * overshoot) == pytest.approx(1.0, abs=0.1)
+    elif mode == "velocity":
+        assert -err / (e0 * overshoot) == pytest.approx(1.0, abs=0.1)
+    else:   # the band's edge, approached from above (to 1e-11 m after 3 s)
+        band = brentq(lambda x: x + np.tanh(x / 0.05) - 1.0, 0.0, 1.0) * F / K
+        assert err == pytest.approx(band, rel=1e-3)
 
 
 def test_friction_compensation_follows_the_net_load_when_one_is_given():
