@@ -7,7 +7,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from chamfer.hardware.kinova import EE_BODY, JOINTS, TOOL_FRAME, XML_PATH, kinova_model
+from chamfer.hardware.kinova import EE_BODY, JOINTS, TOOL_FRAME, XML_PATH, kinova_model, load_calibration
 from chamfer.scenes.base import add_peg, contact_class, load_robot_spec
 
 EE_AT_ZERO = (0.057, -0.010, 0.873)  # robots.md check, base frame (= world)
@@ -158,3 +158,15 @@ def test_peg_attaches_like_on_the_adeptone():
     mujoco.mj_kinematics(m, d)
     pin.framesForwardKinematics(model, data, q)
     assert data.oMf[tip].translation == pytest.approx(d.site_xpos[sid], abs=1e-9)
+
+
+@pytest.mark.parametrize("ratio", ["0.0", "-0.85"])
+def test_a_calibration_whose_ratio_is_not_positive_is_refused(tmp_path, ratio):
+    """The adapter drives c = r τ (002 eq. 3.13): a zero ratio commands no current for
+    any torque (a limp joint), a negative one pushes the wrong way. Refused at load."""
+    p = tmp_path / "cal.yaml"
+    p.write_text(f"ratio: [0.85, 0.25, {ratio}, 1.75, 1.75, 1.75]\nfriction: [0, 0, 0, 0, 0, 0]\n")
+    with pytest.raises(ValueError, match="'ratio' must be 6 finite numbers > 0"):
+        load_calibration(p)
+    p.write_text("ratio: [0.85, 0.25, 0.85, 1.75, 1.75, 1.75]\nfriction: [0, 0, 0, 0, 0, 0]\n")
+    assert load_calibration(p)["ratio"][2] == 0.85

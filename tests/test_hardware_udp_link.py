@@ -173,6 +173,23 @@ def test_servo_watchdog_and_limit_mismatch_fault_with_their_reason(servo):
     c.close()
 
 
+def test_an_unanswered_heartbeat_before_the_loop_is_link_lost_with_its_reason(servo):
+    """Before the loop runs, a read asks the servo for its frozen state (HOLD, so it
+    brakes): a servo that stays silent 0.2 s is a lost link, and the reason says so."""
+    c = UdpServoClient(servo.addr, limit=(1.0,) * 4)
+    try:
+        c._send(c._zero, P.HELLO)
+        servo.expect()
+        servo.send(1)
+        assert c._wait_state(c.clock() + 1.0, idle=True) and c.fault is None
+        s = c.read()                           # the servo leaves this one unanswered
+        assert servo.expect()["flags"] == P.HOLD
+        assert c.fault == "link lost: no answer to a heartbeat"
+        assert s.q[0] == 1.0                   # the last state, not invented data
+    finally:
+        c.close()
+
+
 def test_a_servo_of_another_version_is_refused_at_connect(servo):
     c = UdpServoClient(servo.addr)
     try:

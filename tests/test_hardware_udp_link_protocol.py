@@ -201,3 +201,25 @@ def test_enable_mask_reaches_the_amplifiers_and_bye_brakes():
     assert s.receive(c(1, flags=P.BYE), ADDR) == "bye"
     s.step()
     assert plant.written[-1] == [BRAKE] * 4
+
+
+def test_a_hold_request_brakes_where_the_arm_was_when_the_hold_began():
+    """The controller's HOLD (it faulted, or has nothing to send) brakes the arm at the
+    position of the hold's first period, kept through the periods that follow; gravity
+    hold with damping alone (brake_at None) would let it drift. Each period is counted
+    once: the counts are what the link reports after a run."""
+    plant, c, seen = Plant(), Controller(), []
+
+    def recording(psi, dpsi, brake_at):
+        seen.append(None if brake_at is None else brake_at.tolist())
+        return safe_action(psi, dpsi, brake_at)
+    s = Servo(plant, recording, watchdog=3)
+    s.receive(c(0, flags=P.HELLO), ADDR)
+    s.receive(c(0), ADDR)
+    s.step()                                     # the command ran: the arm is at q = 1
+    for _ in range(2):
+        assert s.receive(c(s.seq, flags=P.HOLD), ADDR) is None
+        s.step()
+    assert plant.written[1:] == [[BRAKE] * 4] * 2
+    assert seen == [[1.0] * 4, [1.0] * 4]        # where the first hold found it, both times
+    assert s.counts["holds"] == 2 and s.counts["periods"] == 3 and s.counts["applied"] == 1
