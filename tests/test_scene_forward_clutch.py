@@ -186,6 +186,12 @@ def test_display_meshes_stand_in_for_the_boxes(scene):
     r_tip = p["hub_radius"] + p["radial_clearance"]
     assert ring.bounds[2] == pytest.approx(p["ring_outer_radius"], rel=1e-3)
     assert ring.distance(Point(0, 0)) == pytest.approx(r_tip, abs=2e-6)
+    # each lug box stands where the outline shows a lug; between two lugs the bore is open
+    lug_boxes = ring_boxes(p, lug_half_width(p, p["tooth_clearance"]))[::2]
+    for (_, (x, y, _), a), (_, _, b) in zip(lug_boxes, lug_boxes[1:] + lug_boxes[:1]):
+        assert ring.contains(Point(x, y))
+        gap = 0.5 * (a + b) if b > a else 0.5 * (a + b + 2 * math.pi)
+        assert not ring.contains(Point(math.hypot(x, y) * math.cos(gap), math.hypot(x, y) * math.sin(gap)))
     hub = hub_profile(p)
     assert hub.bounds[2] == pytest.approx(p["hub_radius"] + p["tooth_height"], abs=1e-6)
     assert hub.area == pytest.approx(math.pi * p["hub_radius"] ** 2
@@ -238,3 +244,29 @@ def test_the_pilot_flat_over_a_rings_lugs_meets_them_where_they_are(scene):
     assert deepest(deepest.default) < -0.001                  # MuJoCo's default: the false contact
     assert -1e-5 < deepest(ForwardClutch.ccd_tolerance) < 0   # the fixture's: microns into the lug
     assert scene.mj_model.opt.ccd_tolerance == ForwardClutch.ccd_tolerance
+
+
+def test_the_hub_teeth_lead_in_chamfers_reach_the_tooth_bottom_and_sides(scene):
+    """Each hub tooth's 45° lead-ins (004 §4.3: chamfered teeth find the ring's gaps):
+    the square turned about the radial axis at each lower side edge reaches the tooth's
+    bottom and its side, neither below nor outside, at the tooth's radius."""
+    m = scene.mj_model
+    d = mujoco.MjData(m)
+    mujoco.mj_kinematics(m, d)
+
+    def corners(name):
+        g = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, name)
+        signs = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])
+        return d.geom_xpos[g] + (signs * m.geom_size[g]) @ d.geom_xmat[g].reshape(3, 3).T
+
+    for i in range(int(scene.params["hub_teeth"])):
+        body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, f"hub_tooth{i}_body")
+        axes = d.geom_xmat[body].reshape(3, 3)            # radial, tangential, z of the tooth
+        tooth = (corners(f"hub_tooth{i}_body") - d.geom_xpos[body]) @ axes
+        tip = (corners(f"hub_tooth{i}_tip") - d.geom_xpos[body]) @ axes
+        for side, name in ((-1, "a"), (1, "b")):
+            ch = (corners(f"hub_tooth{i}_chamfer{name}") - d.geom_xpos[body]) @ axes
+            assert ch[:, 2].min() == pytest.approx(tip[:, 2].min(), abs=1e-9)     # to the bottom
+            outer = (side * ch[:, 1]).max()
+            assert outer == pytest.approx(tooth[:, 1].max(), abs=1e-9)            # to the side
+            assert np.mean(ch[:, 0]) == pytest.approx(0.0, abs=1e-9)               # the tooth's radius

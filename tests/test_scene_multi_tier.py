@@ -131,12 +131,15 @@ def test_holed_plate_refuses_a_hole_that_does_not_fit():
 
 
 def test_worst_case_layouts_keep_their_holes_off_centre_and_stay_assemblable():
-    from chamfer.scenes.multi_tier import draw_layout, eccentricity, reachable
+    from chamfer.scenes.multi_tier import draw_layout, eccentricity, layer_truth, reachable
 
     p = dict(DEFAULTS, min_eccentricity=0.012)
     play = (0.015, 0.015)
     layout = draw_layout(p, np.random.default_rng(4))
     assert all(eccentricity(lay) >= 0.012 for lay in layout[1:])
+    # the eccentricity is the built hole's distance from the container's centre
+    for lay, built in zip(layout, layer_truth(ORIGIN, layout, DEFAULTS["layer_thickness"])):
+        assert eccentricity(lay) == pytest.approx(np.hypot(*(built["hole_centre"] - ORIGIN[:2])), abs=1e-12)
     assert all(reachable(layout[:k], layout[k], play, p["peg_diameter"]) for k in range(1, len(layout)))
     with pytest.raises(ValueError, match="min_eccentricity"):
         draw_layout(dict(DEFAULTS, min_eccentricity=0.030), np.random.default_rng(4), tries=200)

@@ -135,3 +135,34 @@ def test_the_confining_ring_turns_the_planets_together_against_its_drag():
     assert np.all(np.abs(held) < 0.01)
     alone = _spin(free, 0.3)
     assert alone[0] > 0.5 and np.all(np.abs(alone[1:]) < 1e-3)
+
+
+def test_each_planet_floats_in_its_play_and_its_spring_centres_it_on_its_line_of_centres(scene):
+    """004 §4.4's radial play: a planet starts at its drawn float r (truth's ``radial``)
+    from the pitch-radius sum a, may move within a ± play, and its spring pulls it back to
+    a, where it meshes with a centred sun."""
+    m, p = scene.mj_model, scene.params
+    a = 0.5 * p["module"] * (p["sun_teeth"] + p["planet_teeth"])
+    play = p["radial_play"]
+    for k, r in enumerate(scene.truth["radial"]):
+        j = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"planet{k}_radial")
+        start = np.hypot(*m.body_pos[m.jnt_bodyid[j]][:2])        # in the carrier's frame
+        assert start == pytest.approx(a + r, abs=1e-12)
+        assert start + m.jnt_range[j] == pytest.approx([a - play, a + play], abs=1e-12)
+        assert start + m.qpos_spring[m.jnt_qposadr[j]] == pytest.approx(a, abs=1e-12)
+
+
+def test_the_carrier_plate_lies_under_the_whole_set_3_mm_below_the_planets(scene):
+    """A sun pushed through the set comes to rest on the carrier 3 mm below the planets'
+    lower faces; the plate reaches past the planets' tips."""
+    m, d = _model(scene)
+    p = scene.params
+    plate = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "carrier_plate")
+    carrier = m.geom_bodyid[plate]
+    top = d.geom_xpos[plate][2] + m.geom_size[plate][1]
+    assert top == pytest.approx(d.xpos[carrier][2] - p["planet_face_width"] - 0.003, abs=1e-12)
+    planets = [g for g in range(m.ngeom)
+               if (mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or "").startswith("planet")]
+    reach = max(np.hypot(*(d.geom_xpos[g][:2] - d.geom_xpos[plate][:2])) + np.linalg.norm(m.geom_size[g])
+                for g in planets)
+    assert m.geom_size[plate][0] > reach
