@@ -45,6 +45,9 @@ LAYOUT = {"chamfer": "chamfer", "automata": "chamfer/automata", "skills": "chamf
           "scenes": "chamfer/scenes"}
 # what the tests read besides the package (mutmut copies them beside the mutants too)
 DATA = ["tests", "tasks", "examples"]
+# the stats run's plugin: a function any test of a file calls meets every test of that
+# file (what a module-scoped fixture builds is otherwise credited to its first test only)
+SCOPE = ROOT / "tools" / "mutation_scope.py"
 # test plants for the controllers' unit tests, not code under test
 SKIP = ["chamfer/controllers/plants.py"]
 _AUTOMATA_TESTS = [
@@ -94,10 +97,33 @@ MODULES = {
                      "tests/test_controllers_current_kernel.py",
                      "tests/test_controllers_kernel_arrays.py",
                      "tests/test_controllers_contracts.py"]),
+    # where a mutant would reach a user's arm: the real Gen3 Lite's adapter (non-finite
+    # and over-limit currents, watchdogs, handing the arm back), torque to current, the
+    # AdeptOne's motor space and actuator corrections (004 §3.1), the servo link
+    "hardware": (["chamfer/hardware/kinova_kortex.py", "chamfer/hardware/kinova.py",
+                  "chamfer/hardware/current_mode.py", "chamfer/hardware/actuators.py",
+                  "chamfer/hardware/adeptone.py", "chamfer/hardware/servo_link/servo.py",
+                  "chamfer/hardware/servo_link/client.py",
+                  "chamfer/hardware/servo_link/protocol.py"],
+                 ["tests/test_hardware_kinova_kortex.py", "tests/test_hardware_udp_link.py",
+                  "tests/test_hardware_udp_link_protocol.py", "tests/test_hardware_motor_space.py",
+                  "tests/test_hardware_adeptone.py", "tests/test_hardware_kinova.py",
+                  "tests/test_kinova_saturation.py", "tests/test_hardware_kinova_current.py"]),
+    # the fixture builders: the clearances, layouts and seeds a scene promises
+    "scenes": (["chamfer/scenes/base.py", "chamfer/scenes/fixture.py", "chamfer/scenes/geometry.py",
+                "chamfer/scenes/peg_in_hole.py", "chamfer/scenes/multi_tier.py",
+                "chamfer/scenes/keyed_maze.py", "chamfer/scenes/sun_gear.py",
+                "chamfer/scenes/forward_clutch.py"],
+               ["tests/test_scene_peg_in_hole.py", "tests/test_scene_multi_tier.py",
+                "tests/test_scene_keyed_maze.py", "tests/test_scene_sun_gear.py",
+                "tests/test_scene_forward_clutch.py", "tests/test_scene_mjcf.py",
+                "tests/test_scene_parts.py"]),
 }
 # tests too slow to run per mutant (seconds of CPU each), left out of a module's run
 DESELECT = ["tests/test_controllers_laws.py::test_an_hollerbach_jinv_hybrid_unstable_where_pinv_is_stable",
-            "tests/test_hardware_kinova_current.py::test_peg_in_hole_accepts_on_the_kinova"]
+            "tests/test_hardware_kinova_current.py::test_peg_in_hole_accepts_on_the_kinova",
+            # a real-time loopback run against a spawned emulator (13 s)
+            "tests/test_hardware_udp_link.py::test_a_short_loopback_run_is_the_in_process_run_when_no_period_is_missed"]
 # mutmut's CPU-time limit per mutant is (tests' clean time + constant) * multiplier * 2
 TIMEOUT = {"timeout_multiplier": 3.0, "timeout_constant": 2.0}
 
@@ -119,6 +145,7 @@ def stage(name: str) -> Path:
             shutil.copytree(ROOT / src, target, ignore=ignore)
     for data in DATA:
         shutil.copytree(ROOT / data, root / data, ignore=ignore)
+    shutil.copy2(SCOPE, root / SCOPE.name)
     for t in tests:
         if not (ROOT / t).exists():
             raise SystemExit(f"tools/mutation.py: {name}: no test file {t}")
@@ -129,7 +156,8 @@ def stage(name: str) -> Path:
             f"only_mutate = {strings(mutate)}",
             f"do_not_mutate = {strings(SKIP)}",
             f"pytest_add_cli_args_test_selection = {strings(tests)}",
-            f"also_copy = {strings(DATA)}",
+            f"also_copy = {strings(DATA + [SCOPE.name])}",
+            f'pytest_add_cli_args_stats_run = ["-p", "{SCOPE.stem}"]',
             # the chamfer plugin collects task files' scenarios: integration, not unit, tests
             'pytest_add_cli_args = ["-p", "no:cacheprovider", "-q", "-x", "-n", "0"'
             + "".join(f', "--deselect", "{t}"' for t in DESELECT) + "]",
