@@ -117,7 +117,7 @@ MODULES = {
                ["tests/test_scene_peg_in_hole.py", "tests/test_scene_multi_tier.py",
                 "tests/test_scene_keyed_maze.py", "tests/test_scene_sun_gear.py",
                 "tests/test_scene_forward_clutch.py", "tests/test_scene_mjcf.py",
-                "tests/test_scene_parts.py"]),
+                "tests/test_scene_parts.py", "tests/test_audit.py"]),
 }
 # tests too slow to run per mutant (seconds of CPU each), left out of a module's run
 DESELECT = ["tests/test_controllers_laws.py::test_an_hollerbach_jinv_hybrid_unstable_where_pinv_is_stable",
