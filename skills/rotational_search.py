@@ -18,7 +18,10 @@ axis (x, y, z, rz on the SCARA; x … rz on a 6-axis arm).
 
 import math
 
+import numpy as np
+
 from .base import Param
+from .search_arithmetic import CONSTANTS, ROTATIONAL
 from .search_moves import RectSearch
 
 
@@ -40,44 +43,27 @@ class RotationalSearch(RectSearch):
     def _begin(self):
         super()._begin()  # the x-y search's constants (RectSearch)
         h, a, rate = self.p["heading"], abs(self.p["amplitude"]), self.p["rate"]
-        self._h, self._a, self._rate = h, a, rate  # read every tick
         rz0 = self.at[-1]
         # to the nearer edge of the band first; the sweeps start from there
         self.edge = h - a if rz0 <= h else h + a
         self.slew = abs(self.edge - rz0) / rate
         self.delay = self.slew  # x-y waits for the key to reach the band
         self.up = self.edge <= h  # from the lower edge the sweep goes up first
-        self._xy = self.p["max_half_side"] > 0
+        xy = self.p["max_half_side"] > 0
         # when rz stops: without an x-y search after the sweeps, with one when it runs out
         # (set then; until then never)
-        self._t_end = math.inf if self._xy else self.slew + self.p["sweeps"] * 4 * a / rate
-
-    def _rz(self, t: float) -> tuple[float, float]:
-        rate, a = self._rate, self._a
-        rz0 = self.at[-1]
-        if t < self.slew:
-            sign = 1.0 if self.edge >= rz0 else -1.0
-            return rz0 + sign * rate * t, sign * rate
-        if a == 0.0:
-            return self.edge, 0.0
-        u = (t - self.slew) * rate / (2 * a)  # half-sweeps done
-        k, f = divmod(u, 1.0)
-        going_up = self.up == (int(k) % 2 == 0)
-        h = self._h
-        start = self.edge if int(k) % 2 == 0 else 2 * h - self.edge
-        s = 1.0 if going_up else -1.0
-        return start + s * 2 * a * f, s * rate
+        t_end = math.inf if xy else self.slew + self.p["sweeps"] * 4 * a / rate
+        # the tick is one kernel (``rotational_tick``): its constants and the time rz
+        # stops as arrays for numba's compilation, lists for Python's (cheaper floats)
+        values = {"xy": 1.0 if xy else 0.0, "delay": self.delay, "speed": self.p["speed"], "step": self._step,
+                  "ratio": self._ratio, "x0": self.at[0], "y0": self.at[1], "rz0": rz0, "edge": self.edge,
+                  "slew": self.slew, "a": a, "rate": rate, "up": 1.0 if self.up else 0.0, "h": h}
+        self._c, self._t_end = [float(values[k]) for k in CONSTANTS], [t_end]
+        self._tick = ROTATIONAL.resolve()
+        if ROTATIONAL.compiled:
+            self._c, self._t_end = np.array(self._c), np.array(self._t_end)
 
     def attractor(self):
-        t = self.elapsed
-        if self._xy:
-            pose, vel = super().attractor()
-            if self.done and t < self._t_end:  # the spiral has run out: rz stays where it was then
-                self._t_end = t
-        else:
-            pose, vel = self.origin.copy(), self.still.copy()
-            self.done = t >= self._t_end
-        rz, w = self._rz(self._t_end if self._t_end < t else t)  # min(t, t_end)
-        pose[-1] = rz
-        vel[-1] = 0.0 if self.done else w
+        pose, vel = self.origin.copy(), self.still.copy()
+        self.done = self._tick(self.elapsed, self.done, self._c, self._t_end, pose, vel)
         return pose, vel

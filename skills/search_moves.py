@@ -21,6 +21,7 @@ import math
 import numpy as np
 
 from .base import Param, Skill
+from .search_arithmetic import rect_point
 
 _DIRECTIONS = {"+x": (1.0, 0.0), "-x": (-1.0, 0.0), "+y": (0.0, 1.0), "-y": (0.0, -1.0)}
 
@@ -95,31 +96,8 @@ class RectSearch(_PlanarPath):
 
     def point(self, s):
         """Legs of lengths step, step, 2 step, 2 step, 3 step, ... turning left (+x +y -x
-        -y ...). In closed form, so a tick costs the same however far the search went:
-        pair m (legs 2m, 2m+1, each (m+1)·step) starts at arc length step·m(m+1), at
-        (c, c)·step from the start with c = 1 - 2 + 3 - ... (m terms)."""
-        step = self._step
-        x0, y0 = self.at[0], self.at[1]
-        ratio, u = self._ratio, s / step
-        if not (math.isfinite(ratio) and math.isfinite(u)):  # a step too small for floats
-            self.done = True
-            return x0, y0, 0.0, 0.0
-        pairs = math.floor(ratio)  # the pairs whose legs are at most 2 max_half_side
-        end = not u < pairs * (pairs + 1.0)  # past the last leg
+        -y ...), in closed form (``rect_point``, skills/search_arithmetic.py)."""
+        x, y, ux, uy, end = rect_point(self._step, self._ratio, self.at[0], self.at[1], s)
         if end:
             self.done = True
-            m, r = pairs, 0.0
-        else:
-            m = math.floor((math.sqrt(1.0 + 4.0 * u) - 1.0) / 2.0)
-            m += (m + 1) * (m + 2) <= u  # the root's rounding, either way
-            m -= m * (m + 1) > u
-            r = u - m * (m + 1)
-        c = (m + 1) // 2 if m % 2 else -(m // 2)
-        sign = -1.0 if m % 2 else 1.0
-        leg = m + 1
-        x, y = x0 + c * step, y0 + c * step
-        if end:
-            return x, y, 0.0, 0.0
-        if r <= leg:
-            return x + sign * r * step, y, sign, 0.0
-        return x + sign * leg * step, y + sign * (r - leg) * step, 0.0, sign
+        return x, y, ux, uy
