@@ -18,10 +18,8 @@ axis (x, y, z, rz on the SCARA; x … rz on a 6-axis arm).
 
 import math
 
-import numpy as np
-
 from .base import Param
-from .search_arithmetic import CONSTANTS, ROTATIONAL
+from .search_arithmetic import WALKS, constants
 from .search_moves import RectSearch
 
 
@@ -53,17 +51,9 @@ class RotationalSearch(RectSearch):
         # when rz stops: without an x-y search after the sweeps, with one when it runs out
         # (set then; until then never)
         t_end = math.inf if xy else self.slew + self.p["sweeps"] * 4 * a / rate
-        # the tick is one kernel (``rotational_tick``): its constants and the time rz
-        # stops as arrays for numba's compilation, lists for Python's (cheaper floats)
-        values = {"xy": 1.0 if xy else 0.0, "delay": self.delay, "speed": self.p["speed"], "step": self._step,
-                  "ratio": self._ratio, "x0": self.at[0], "y0": self.at[1], "rz0": rz0, "edge": self.edge,
-                  "slew": self.slew, "a": a, "rate": rate, "up": 1.0 if self.up else 0.0, "h": h}
-        self._c, self._t_end = [float(values[k]) for k in CONSTANTS], [t_end]
-        self._tick = ROTATIONAL.resolve()
-        if ROTATIONAL.compiled:
-            self._c, self._t_end = np.array(self._c), np.array(self._t_end)
-
-    def attractor(self):
-        pose, vel = self.origin.copy(), self.still.copy()
-        self.done = self._tick(self.elapsed, self.done, self._c, self._t_end, pose, vel)
-        return pose, vel
+        # the tick is one kernel (``search_tick``, _Search's): the rectangle in x-y, if any,
+        # from when the key reaches the band, and the band
+        self._ticks(constants(walk=WALKS["rect" if xy else "none"], delay=self.delay, speed=self.p["speed"],
+                              p0=self.at[0], p1=self.at[1], p2=self._step, p3=self._ratio,
+                              turn=1.0, rz0=rz0, edge=self.edge, slew=self.slew, a=a, rate=rate,
+                              up=1.0 if self.up else 0.0, h=h), t_end)

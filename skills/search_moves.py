@@ -21,7 +21,7 @@ import math
 import numpy as np
 
 from .base import Param, Skill
-from .search_arithmetic import rect_point
+from .search_arithmetic import SEARCH, WALKS, constants, goto_point, rect_point, sweep_point
 
 _DIRECTIONS = {"+x": (1.0, 0.0), "-x": (-1.0, 0.0), "+y": (0.0, 1.0), "-y": (0.0, -1.0)}
 
@@ -48,7 +48,24 @@ class _PlanarPath(Skill):
         return pose, vel
 
 
-class Sweep(_PlanarPath):
+class _Search(_PlanarPath):
+    """A planar path whose tick is one kernel (``search_tick``, skills/search_arithmetic.py):
+    ``_begin`` hands ``_ticks`` its constants. Its ``point`` is for tests and readers."""
+
+    def _ticks(self, c: list, t_end: float = math.inf) -> None:
+        # arrays for numba's compilation, lists for Python's (cheaper floats)
+        self._c, self._t_end = c, [t_end]
+        self._tick = SEARCH.resolve()
+        if SEARCH.compiled:
+            self._c, self._t_end = np.array(self._c), np.array(self._t_end)
+
+    def attractor(self):
+        pose, vel = self.origin.copy(), self.still.copy()
+        self.done = self._tick(self.elapsed, self.done, self._c, self._t_end, pose, vel)
+        return pose, vel
+
+
+class Sweep(_Search):
     name = "sweep"
     params = {
         "direction": Param("direction", None, "+x, -x, +y or -y"),
@@ -56,14 +73,20 @@ class Sweep(_PlanarPath):
         "distance": Param("length", 0.05, "done after this far", nonnegative=True),
     }
 
+    def _begin(self):
+        ux, uy = _DIRECTIONS[self.p["direction"]]
+        self._ticks(constants(walk=WALKS["sweep"], speed=self.p["speed"], p0=self.at[0], p1=self.at[1],
+                              p2=ux, p3=uy, p4=self.p["distance"]))
+
     def point(self, s):
         ux, uy = _DIRECTIONS[self.p["direction"]]
-        if s >= self.p["distance"]:
-            s, self.done = self.p["distance"], True
-        return self.at[0] + ux * s, self.at[1] + uy * s, ux, uy
+        x, y, ux, uy, end = sweep_point(self.at[0], self.at[1], ux, uy, self.p["distance"], s)
+        if end:
+            self.done = True
+        return x, y, ux, uy
 
 
-class Goto(_PlanarPath):
+class Goto(_Search):
     name = "goto"
     params = {
         "x": Param("length", None, "target x in the task frame"),
@@ -71,17 +94,19 @@ class Goto(_PlanarPath):
         "speed": Param("speed", 0.01, "attractor speed", positive=True),
     }
 
+    def _begin(self):
+        x0, y0, x, y = self.at[0], self.at[1], self.p["x"], self.p["y"]
+        self._d = math.hypot(x - x0, y - y0)
+        self._ticks(constants(walk=WALKS["goto"], speed=self.p["speed"], p0=x0, p1=y0, p2=x, p3=y, p4=self._d))
+
     def point(self, s):
-        x0, y0 = self.at[0], self.at[1]
-        dx, dy = self.p["x"] - x0, self.p["y"] - y0
-        d = math.hypot(dx, dy)
-        if s >= d:
+        x, y, ux, uy, end = goto_point(self.at[0], self.at[1], self.p["x"], self.p["y"], self._d, s)
+        if end:
             self.done = True
-            return self.p["x"], self.p["y"], 0.0, 0.0
-        return x0 + dx * s / d, y0 + dy * s / d, dx / d, dy / d
+        return x, y, ux, uy
 
 
-class RectSearch(_PlanarPath):
+class RectSearch(_Search):
     name = "rect_search"
     params = {
         "step": Param("length", None, "growth of the side every two legs", positive=True),
@@ -92,12 +117,14 @@ class RectSearch(_PlanarPath):
 
     def _begin(self):
         step = self.p["step"]
-        self._step, self._ratio = step, 2 * self.p["max_half_side"] / step  # read every tick
+        self._step, self._ratio = step, 2 * self.p["max_half_side"] / step
+        self._ticks(constants(walk=WALKS["rect"], speed=self.p["speed"], p0=self.at[0], p1=self.at[1],
+                              p2=step, p3=self._ratio))
 
     def point(self, s):
         """Legs of lengths step, step, 2 step, 2 step, 3 step, ... turning left (+x +y -x
         -y ...), in closed form (``rect_point``, skills/search_arithmetic.py)."""
-        x, y, ux, uy, end = rect_point(self._step, self._ratio, self.at[0], self.at[1], s)
+        x, y, ux, uy, end = rect_point(self.at[0], self.at[1], self._step, self._ratio, s)
         if end:
             self.done = True
         return x, y, ux, uy

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from chamfer.skills import REGISTRY, search_arithmetic
+from chamfer.skills import REGISTRY
 
 
 def run(skill, t1, dt=1e-3):
@@ -111,30 +111,3 @@ def test_a_heading_held_during_an_x_y_search_has_no_angular_velocity():
     w = np.array([v[3] for _, v in out[300:]])
     assert np.all(rz == math.radians(10)) and np.all(w == 0.0)
     assert np.ptp([p[0] for p, _ in out[300:]]) > 0.001          # the x-y search moves meanwhile
-
-
-@pytest.mark.parametrize("kw", [
-    dict(heading=0.3, amplitude=math.radians(20), rate=math.radians(90), step=0.004, speed=0.008, max_half_side=0.006),
-    dict(heading=-1.0, amplitude=math.radians(15), rate=math.radians(60), sweeps=2),
-    dict(heading=math.radians(10), rate=math.radians(50), max_half_side=0.004, step=0.002, speed=0.01),
-], ids=["band_over_rectangle", "band", "heading_over_rectangle"])
-def test_the_rotational_kernel_gives_pythons_numbers(kw):
-    """The skill's tick (``rotational_tick``) compiled by numba and run as Python, from the
-    slew through the sweeps and the rectangle's legs to its end and past it: the same
-    pose, velocity, done and stop time to the bit."""
-    s = REGISTRY["rotational_search"](**kw)
-    s.start(np.array([0.01, -0.02, 0.03, 0.4]), 0.0)
-    compiled = search_arithmetic.ROTATIONAL.jitted()
-    c = [float(x) for x in s._c]   # the constants and the stop time: lists to Python, arrays to numba
-    py_end, done = [float(s._t_end[0])], False
-    nb_end, nb_done = np.array(py_end), False
-    for k in range(0, 9000, 3):
-        t = k * 1e-3
-        pose, vel = np.array(s.origin), np.zeros(4)
-        done = search_arithmetic.rotational_tick(t, done, c, py_end, pose, vel)
-        got_pose, got_vel = np.array(s.origin), np.zeros(4)
-        nb_done = compiled(t, nb_done, np.array(c), nb_end, got_pose, got_vel)
-        assert nb_done == done and nb_end[0] == py_end[0]
-        assert np.array_equal(got_pose.view(np.int64), pose.view(np.int64))
-        assert np.array_equal(got_vel.view(np.int64), vel.view(np.int64))
-    assert done  # the whole course was walked

@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from chamfer.skills import MODIFIERS, REGISTRY
+from chamfer.skills import MODIFIERS, REGISTRY, search_arithmetic
 
 ORIGIN = np.array([0.1, -0.2, 0.3, 0.4])
 DT = 1e-3
@@ -515,3 +515,35 @@ def test_a_band_entered_from_above_counts_its_sweeps_from_the_upper_edge():
                                               rate=math.radians(60), sweeps=1.0),
                     origin=np.array([0.1, -0.3, 0.3, math.radians(40)]))
     assert sk.done and len(P) * DT == pytest.approx(25 / 60 + 1, abs=2e-3)
+
+
+@pytest.mark.parametrize("name, kw", [
+    ("rotational_search", dict(heading=0.3, amplitude=math.radians(20), rate=math.radians(90), step=0.004,
+                               speed=0.008, max_half_side=0.006)),
+    ("rotational_search", dict(heading=-1.0, amplitude=math.radians(15), rate=math.radians(60), sweeps=2)),
+    ("rotational_search", dict(heading=math.radians(10), rate=math.radians(50), max_half_side=0.004, step=0.002,
+                               speed=0.01)),
+    ("rect_search", dict(step=0.003, speed=0.02, max_half_side=0.009)),
+    ("sweep", dict(direction="-y", speed=0.02, distance=0.1)),
+    ("goto", dict(x=0.07, y=-0.05, speed=0.015)),
+], ids=["band_over_rectangle", "band", "heading_over_rectangle", "rect_search", "sweep", "goto"])
+def test_the_search_kernel_gives_pythons_numbers(name, kw):
+    """The searches' tick (``search_tick``) compiled by numba and run as Python, from the
+    start (the rotational search's slew) along every leg to the end and past it: the same
+    pose, velocity, done and stop time to the bit."""
+    s = REGISTRY[name](**kw)
+    s.start(np.array([0.01, -0.02, 0.03, 0.4]), 0.0)
+    compiled = search_arithmetic.SEARCH.jitted()
+    c = [float(x) for x in s._c]   # the constants and the stop time: lists to Python, arrays to numba
+    py_end, done = [float(s._t_end[0])], False
+    nb_end, nb_done = np.array(py_end), False
+    for k in range(0, 9000, 3):
+        t = k * 1e-3
+        pose, vel = np.array(s.origin), np.zeros(4)
+        done = search_arithmetic.search_tick(t, done, c, py_end, pose, vel)
+        got_pose, got_vel = np.array(s.origin), np.zeros(4)
+        nb_done = compiled(t, nb_done, np.array(c), nb_end, got_pose, got_vel)
+        assert nb_done == done and nb_end[0] == py_end[0]
+        assert np.array_equal(got_pose.view(np.int64), pose.view(np.int64))
+        assert np.array_equal(got_vel.view(np.int64), vel.view(np.int64))
+    assert done  # the whole course was walked
