@@ -270,3 +270,14 @@ def test_the_hub_teeth_lead_in_chamfers_reach_the_tooth_bottom_and_sides(scene):
             outer = (side * ch[:, 1]).max()
             assert outer == pytest.approx(tooth[:, 1].max(), abs=1e-9)            # to the side
             assert np.mean(ch[:, 0]) == pytest.approx(0.0, abs=1e-9)               # the tooth's radius
+
+
+
+def test_the_hub_is_long_enough_for_the_stack_with_20_mm_above_ring_1(scene):
+    """hub_length 0 (the default): the hub reaches the housing floor below the last ring
+    and stands 20 mm above the top one; its tool point is that far below the mount."""
+    p = scene.params
+    assert p["hub_length"] == pytest.approx(p["rings"] * p["ring_pitch"] + 0.020, abs=1e-12)
+    m = scene.mj_model
+    site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "tool")
+    assert m.site_pos[site][2] == pytest.approx(-p["hub_length"], abs=1e-12)

@@ -194,3 +194,30 @@ def test_the_key_slides_over_the_seams_of_a_slotted_layer_without_catching():
     assert any(nz < 0.5 and buried for nz, buried in flat)       # sideways, inside a wedge
     rounded = contacts(boxes, fixture_key, peg)
     assert rounded and all(nz > 0.9 for nz, _ in rounded)        # the layer's top face
+
+
+def test_a_slot_narrower_than_asked_on_one_side_only_is_refused(monkeypatch):
+    """The pre-flight probes a slot's edges on both sides: one side narrower than asked
+    is refused whatever the other. The key's fit is a stand-in here, a window of the
+    asked tolerance about each slot, narrowed on one side."""
+    import chamfer.scenes.keyed_maze as km
+
+    s = build_scene("keyed_maze", {"layer_code": 131}, 1, ORIGIN)
+    m, p = s.mj_model, s.params
+    d = mujoco.MjData(m)
+    mujoco.mj_kinematics(m, d)
+    tol, margin = 0.5 * p["slot_tolerance"], math.radians(0.3)
+    kinds = {layer["top_z"]: layer["type"] for layer in s.truth["layers"]}
+
+    def window(narrowed):
+        def fits(m, d, geoms, centre, top_z, heading, p, shrink=2e-5):
+            if kinds[top_z] == "C":
+                return True
+            off = math.remainder(heading - (0.0 if kinds[top_z] == "SS+" else math.pi), 2 * math.pi)
+            return -tol <= off <= tol - narrowed
+        return fits
+    monkeypatch.setattr(km, "key_fits", window(0.0))
+    km.check_slots(m, d, s.truth, p)                   # the stand-in is the slot as asked
+    monkeypatch.setattr(km, "key_fits", window(2 * margin))
+    with pytest.raises(preflight.PreflightError, match=r"layer 2 \(SS\+\): slot narrower than asked"):
+        km.check_slots(m, d, s.truth, p)

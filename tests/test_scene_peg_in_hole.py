@@ -42,6 +42,23 @@ def test_hole_drawn_from_seed():
                         for s in range(20)])
     assert np.all(np.abs(offsets) <= 0.015) and np.abs(offsets).max() > 0.01
     assert a[2] == ORIGIN[2]  # centre on the plate top surface
+    # the hole is where its offset says, each axis its own draw
+    t = build_scene("peg_in_hole", PARAMS, 7, ORIGIN).truth
+    assert np.array_equal(t["hole_centre"][:2], np.add(ORIGIN[:2], t["hole_offset"]))
+    assert not np.any(offsets[:, 0] == offsets[:, 1])
+
+
+def test_the_plate_stands_on_four_legs_from_the_floor_to_its_underside(scene):
+    """The legs hold the plate up from the floor and leave the space under the hole
+    open: each spans floor (z = 0) to the plate's underside."""
+    m = scene.mj_model
+    d = mujoco.MjData(m)
+    mujoco.mj_kinematics(m, d)
+    underside = scene.truth["hole_centre"][2] - PARAMS["plate_thickness"]
+    for i in range(4):
+        g = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, f"leg_{i}")
+        z, half = d.geom_xpos[g][2], m.geom_size[g][2]
+        assert z - half == pytest.approx(0.0, abs=1e-12) and z + half == pytest.approx(underside, abs=1e-12)
 
 
 def test_scene_contents(scene):

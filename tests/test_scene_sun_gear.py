@@ -166,3 +166,12 @@ def test_the_carrier_plate_lies_under_the_whole_set_3_mm_below_the_planets(scene
     reach = max(np.hypot(*(d.geom_xpos[g][:2] - d.geom_xpos[plate][:2])) + np.linalg.norm(m.geom_size[g])
                 for g in planets)
     assert m.geom_size[plate][0] > reach
+
+
+
+def test_the_sun_is_a_shaft_and_a_hub_of_cylinders_under_its_teeth(scene):
+    """It collides as the cylinders it is drawn as (a geom without a type is a sphere)."""
+    m = scene.mj_model
+    for name in ("sun_shaft", "sun_hub"):
+        g = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, name)
+        assert m.geom_type[g] == mujoco.mjtGeom.mjGEOM_CYLINDER, name
