@@ -170,3 +170,25 @@ def test_a_calibration_whose_ratio_is_not_positive_is_refused(tmp_path, ratio):
         load_calibration(p)
     p.write_text("ratio: [0.85, 0.25, 0.85, 1.75, 1.75, 1.75]\nfriction: [0, 0, 0, 0, 0, 0]\n")
     assert load_calibration(p)["ratio"][2] == 0.85
+
+
+def test_closing_the_adapter_hands_the_arm_back_once():
+    """close() returns the arm to the vendor's own hold (CurrentModeArm.stop), once: a
+    second close (a fault handler, then the run's end) sends nothing more."""
+    from chamfer.hardware.kinova import Kinova, describe_kinova
+
+    class Arm:
+        n, dt, started, stopped = 6, 0.001, 0, 0
+
+        def start(self):
+            self.started += 1
+
+        def stop(self):
+            self.stopped += 1
+
+    cal, arm = load_calibration(), Arm()
+    adapter = Kinova(arm, describe_kinova(str(XML_PATH), TOOL_FRAME, cal, (0.25, 0.25, 0.2)), cal)
+    assert (arm.started, arm.stopped) == (1, 0)
+    adapter.close()
+    adapter.close()
+    assert arm.stopped == 1

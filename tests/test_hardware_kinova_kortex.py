@@ -453,6 +453,17 @@ def test_the_factory_takes_the_login_from_the_environment(standin, monkeypatch):
     arm.stop()
 
 
+def test_without_a_login_the_arm_is_asked_with_kinovas_factory_one(standin):
+    arm = KortexArm(clock=standin.clock, sleep=standin.clock.sleep, log=lambda *a: None,
+                    stall_thread=False)
+    arm.start()
+    try:
+        session = next(c for c in standin.calls if c[0] == "SessionManager.CreateSession")
+        assert (session[2]["username"], session[2]["password"]) == ("admin", "admin")
+    finally:
+        arm.stop()
+
+
 def test_sigterm_after_a_stop_from_another_thread_does_the_default(standin, monkeypatch):
     if signal.getsignal(signal.SIGTERM) is not signal.SIG_DFL:
         pytest.skip("SIGTERM already handled in this process")

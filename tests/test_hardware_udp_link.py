@@ -190,6 +190,27 @@ def test_an_unanswered_heartbeat_before_the_loop_is_link_lost_with_its_reason(se
         c.close()
 
 
+def test_the_servos_missed_periods_are_counted_once_each_and_reported(servo):
+    """A state flagged MISSED (the servo ran its safe action that period) counts once; the
+    link's report after a run names every count."""
+    from chamfer.hardware.servo_link.client import format_link_stats
+
+    c = client_in_loop(servo)
+    try:
+        servo.send(2, flags=P.MISSED)
+        c.read()
+        servo.send(3)
+        c.read()
+        assert c.stats.servo_missed == 1 and c.stats.states == 2   # counted from the loop's start
+        d = c.stats.as_dict()
+        d.update(lost=2, late=3, out_of_order=4, dropped=5, cmd_late=6, cmd_lost=7, cmd_ooo=8)
+        text = format_link_stats(d)
+        assert text.startswith("2 states; lost 2, late 3, out of order 4, dropped 5; servo: 1 periods")
+        assert "commands late 6, lost 7, out of order 8; round trip p99" in text
+    finally:
+        c.close()
+
+
 def test_a_servo_of_another_version_is_refused_at_connect(servo):
     c = UdpServoClient(servo.addr)
     try:

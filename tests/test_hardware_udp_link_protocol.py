@@ -53,6 +53,7 @@ def test_link_options_are_parsed_and_bad_ones_named():
     assert P.parse_link("udp://127.0.0.1:5000?timeout=60")[1] == {"timeout": 60.0}
     for bad, why in [("tcp://127.0.0.1:1", "loopback only"), ("udp://127.0.0.1:1?speed=2", "unknown option"),
                      ("udp://127.0.0.1:1?drop=x", "bad value"), ("udp://127.0.0.1:1?drop=1.5", r"\[0, 1\)"),
+                     ("udp://127.0.0.1:1?drop=1", r"\[0, 1\)"),   # every datagram dropped: no link
                      ("udp://127.0.0.1:1?missed=0", "at least 1"),
                      ("udp://127.0.0.1:1?timeout=0", "positive"), ("udp://127.0.0.1:1?timeout=nan", "positive"),
                      ("udp://127.0.0.1:1?timeout=inf", "positive")]:
