@@ -79,9 +79,8 @@ class NAC(Controller):
             self._out = [0.0] * 4
             if self._compiled:
                 self._par, self._geo, self._out = np.array(self._par), np.array(self._geo), np.zeros(4)
-                # the robot's kinematics as the kernel reads them: its arrays, which it
-                # rewrites in place at each update (ScaraTaskKinematics), taken once
-                self._kin_arrays = (kin.J, kin.pose, kin.velocity)
+                # the robot's kinematics as the kernel reads them: its block (J, pose,
+                # velocity), which it rewrites in place at each update (ScaraTaskKinematics)
 
     def reset(self, q, dq):
         self.q_model[:] = q
@@ -134,27 +133,25 @@ class NAC(Controller):
             return self._compute_general(q, dq, wrench, b)
         kin, out = self.kin, self._out
         if self._compiled:
-            J, pose, vel = self._kin_arrays
+            K = kin.block
             att, attv, stiff, damp, force, mask = (b.attractor, b.attractor_velocity, b.stiffness, b.damping,
                                                    b.force, b.force_axis)
             st, par, jp, geo = self._st, self._par, self._jp, self._geo
             # the call written out (no argument tuple): it runs every tick
-            if self._step(q, dq, wrench, J, pose, vel, att, attv, stiff, damp, force, mask, J, pose, vel, False,
-                          st, par, jp, geo, out):
+            if self._step(q, dq, wrench, K, att, attv, stiff, damp, force, mask, K, False, st, par, jp, geo, out):
                 self._model_follows()
-                mk = self.model_kin
-                self._step(q, dq, wrench, J, pose, vel, att, attv, stiff, damp, force, mask, mk.J, mk.pose,
-                           mk.velocity, True, st, par, jp, geo, out)
+                self._step(q, dq, wrench, K, att, attv, stiff, damp, force, mask, self.model_kin.block, True,
+                           st, par, jp, geo, out)
             out = out.copy()
             return out if self._max_step is None else self.clip(out)
-        args = [q.tolist(), dq.tolist(), wrench.tolist(), kin.J_values, kin.pose_values, kin.velocity_values,
-                b.attractor.tolist(), b.attractor_velocity.tolist(), b.stiffness.tolist(), b.damping.tolist(),
-                b.force.tolist(), b.force_axis.tolist()]
+        K = [*kin.J_values, kin.pose_values, kin.velocity_values]   # the block, as lists
+        args = [q.tolist(), dq.tolist(), wrench.tolist(), K, b.attractor.tolist(), b.attractor_velocity.tolist(),
+                b.stiffness.tolist(), b.damping.tolist(), b.force.tolist(), b.force_axis.tolist()]
         st = self._st.tolist()
-        if self._step(*args, args[3], args[4], args[5], False, st, self._par, self._jp, self._geo, out):
+        if self._step(*args, K, False, st, self._par, self._jp, self._geo, out):
             self._model_follows()
             mk = self.model_kin
-            self._step(*args, mk.J_values, mk.pose_values, mk.velocity_values, True, st, self._par, self._jp,
+            self._step(*args, [*mk.J_values, mk.pose_values, mk.velocity_values], True, st, self._par, self._jp,
                        self._geo, out)
         self._st[:] = st
         out = np.array(out)
@@ -267,18 +264,18 @@ def scara_accel(q2, q4, geo, e1, e2, e3, e4):
             (C * e1 + E * e2 + F * e4) / det)
 
 
-def nac_step(q, dq, wrench, J, pose, vel, att, attv, stiff, damp, force, mask, mJ, mpose, mvel, exact,
-             st, par, jp, geo, out):
+def nac_step(q, dq, wrench, K, att, attv, stiff, damp, force, mask, mK, exact, st, par, jp, geo, out):
     """One tick of NAC on a SCARA (``NAC.compute``, eqs. 4.2-4.5) in plain floats, over
     its four joints and task axes x, y, z, rz: the torques into ``out``, the model
-    (``st``: its q, dq and task pose) advanced. ``J``, ``pose``, ``vel``: the robot's
-    kinematics; ``mJ``, ``mpose``, ``mvel`` the model's when ``exact``, else ignored
-    (the model's follow from the robot's to first order). Returns True, having done
+    (``st``: its q, dq and task pose) advanced. ``K``: the robot's kinematics' block (J's
+    rows, the pose, the velocity; ``ScaraTaskKinematics.block``); ``mK`` the model's when
+    ``exact``, else ignored (the model's follow from the robot's to first order). Returns True, having done
     nothing, when the model leads the robot by more than exact_model_lead and its own
     kinematics were not given. ``par``: dt, 1 / friction_velocity, max_model_lead,
     exact_model_lead, the springs on the model (1) or the robot (0); ``jp``'s rows, per
     joint: Kp, Kv, F, g, the effort limit; ``geo``: ``scara_accel``'s."""
     dt, inv, m, e = par[0], par[1], par[2], par[3]
+    J, pose, vel, mJ, mpose, mvel = K, K[4], K[5], mK, mK[4], mK[5]
     q1, q2, q3, q4 = q[0], q[1], q[2], q[3]
     qm, wm = st[0], st[1]
     m1, m2, m3, m4 = qm[0], qm[1], qm[2], qm[3]
@@ -341,5 +338,5 @@ def nac_step(q, dq, wrench, J, pose, vel, att, attv, stiff, damp, force, mask, m
     return False
 
 
-STEP = kernel(nac_step, helpers=(scara_accel,), signature=lambda t: t.boolean(*arrays(t, "r1 r1 r1 r2 r1 r1 r1 r1 r1 r1 r1 b1 r2 r1 r1"),
+STEP = kernel(nac_step, helpers=(scara_accel,), signature=lambda t: t.boolean(*arrays(t, "r1 r1 r1 r2 r1 r1 r1 r1 r1 b1 r2"),
                                                       t.boolean, *arrays(t, "w2 r1 r2 r1 w1")))

@@ -50,14 +50,16 @@ def is_scara(model: pin.Model, tool_frame: int, rows, frame: TaskFrame | None = 
             and all(p.rotation.tolist() == eye for p in model.jointPlacements[1:]))
 
 
-def scara_pose(q, dq, geo, rz_last, pose, vel, J):
+def scara_pose(q, dq, geo, rz_last, K):
     """The tool's task pose, velocity and Jacobian rows x and y at ``q``, ``dq`` into
-    ``pose``, ``vel``, ``J[0]`` and ``J[1]`` (the z and rz rows are constant), ``rz``
-    continuous with ``rz_last``. ``geo``: the joint placements t1..t4, the tool frame's
+    ``K``, the kinematics' block (rows: J's four, the pose, the velocity;
+    ``ScaraTaskKinematics.block``): ``K[4]``, ``K[5]``, ``K[0]`` and ``K[1]`` (J's z and rz
+    rows are constant), ``rz`` continuous with ``rz_last``. ``geo``: the joint placements t1..t4, the tool frame's
     and the task frame's origin, three numbers each (``ScaraTaskKinematics``).
 
     pinocchio's own operations in its order (oMi = oMi-1 * placement * joint), the
     products with its exact zeros and ones left out: the same numbers to the bit."""
+    J, pose, vel = K, K[4], K[5]
     q1, q2, q3, q4 = q[0], q[1], q[2], q[3]
     d1, d2, d3, d4 = dq[0], dq[1], dq[2], dq[3]
     p1x, p1y, p1z, ax, ay, az = geo[0], geo[1], geo[2], geo[3], geo[4], geo[5]
@@ -97,13 +99,14 @@ def nearest_integer(x):
     return r
 
 
-POSE = kernel(scara_pose, helpers=(nearest_integer,), signature=lambda t: t.void(*arrays(t, "r1 r1 r1"), t.float64, *arrays(t, "w1 w1 w2")))
+POSE = kernel(scara_pose, helpers=(nearest_integer,), signature=lambda t: t.void(*arrays(t, "r1 r1 r1"), t.float64, *arrays(t, "w2")))
 
 
 class ScaraTaskKinematics:
     """``Kinematics`` of a SCARA (``is_scara``) in closed form (``scara_pose``, a kernel:
     chamfer/jit.py): the same ``pose``, ``velocity`` and ``J`` (arrays, reused between
-    calls) and their list forms ``pose_values``, ``velocity_values`` and ``J_values`` (a
+    calls: rows of one array, ``block``, J's four then the pose and the velocity, which the
+    kernels take whole) and their list forms ``pose_values``, ``velocity_values`` and ``J_values`` (a
     list of rows), for laws that stay in plain floats. ``J6``, ``placement`` and
     ``rotation`` (rarely read) come from pinocchio on demand."""
 
@@ -121,8 +124,11 @@ class ScaraTaskKinematics:
         self._compiled = POSE.compiled
         self._geo = np.array(self.geometry) if self._compiled else self.geometry
         # compiled, the kernel writes the arrays and the lists are read from them; as
-        # Python, the other way round, when read (most ticks nobody does)
-        self._pose, self._velocity, self._J = np.zeros(4), np.zeros(4), np.zeros((4, 4))
+        # Python, the other way round, when read (most ticks nobody does). The arrays are
+        # rows of one block: the kernels (this one, NAC's) take it as one argument, where
+        # numba's entry point unboxes each array argument at about 0.1 µs
+        self.block = np.zeros((6, 4))
+        self._J, self._pose, self._velocity = self.block[:4], self.block[4], self.block[5]
         self._J[2, 2] = self._J[3, 0] = self._J[3, 1] = self._J[3, 3] = 1.0
         self._stale = False
         self._q = np.zeros(4)
@@ -134,12 +140,12 @@ class ScaraTaskKinematics:
     def update(self, q: np.ndarray, dq: np.ndarray) -> None:
         self._q = q
         if self._compiled:
-            self._step(q, dq, self._geo, self.pose_values[3], self._pose, self._velocity, self._J)
+            self._step(q, dq, self._geo, self.pose_values[3], self.block)
             self.pose_values, self.velocity_values = self._pose.tolist(), self._velocity.tolist()
             return
         pose, vel, J = [0.0] * 4, [0.0] * 4, self._J_values
         J[0], J[1] = [0.0] * 4, [0.0] * 4
-        self._step(q.tolist(), dq.tolist(), self._geo, self.pose_values[3], pose, vel, J)
+        self._step(q.tolist(), dq.tolist(), self._geo, self.pose_values[3], [*J, pose, vel])
         self.pose_values, self.velocity_values = pose, vel
         self._stale = True
 

@@ -50,7 +50,7 @@ def recorded():
     """Every call of the kernels in a second and a half of a peg-in-hole run (the approach
     and the first contact) as Python, counted; every fifth copied: inputs before the call,
     the call's result and its mutable arguments after it. And the inputs of every 97th
-    plain NAC tick (a result False, ``args[15]`` False), with how many there were."""
+    plain NAC tick (a result False, ``args[11]`` False), with how many there were."""
     calls, counts, plain = {}, {}, {"count": 0, "inputs": []}
     mp = pytest.MonkeyPatch()
     for name, kern in KERNELS.items():
@@ -60,12 +60,12 @@ def recorded():
             counts[name] += 1
             keep = (counts[name] - 1) % REPLAYED == 0
             # copied in case it is the 97th plain tick: known after the call (its result)
-            branch = name == "nac" and not args[15] and plain["count"] % BRANCHED == 0
+            branch = name == "nac" and not args[11] and plain["count"] % BRANCHED == 0
             before = copy.deepcopy(args) if keep or branch else None
             r = fn(*args)
             if keep:
                 log.append((before, r, copy.deepcopy(args)))
-            if name == "nac" and r is False and not args[15]:
+            if name == "nac" and r is False and not args[11]:
                 if branch:
                     plain["inputs"].append(before)
                 plain["count"] += 1
@@ -121,15 +121,16 @@ def test_nac_kernel_branches_give_the_same_numbers_compiled(recorded, case):
     assert plain["count"] > 1000 and len(plain["inputs"]) == (plain["count"] + BRANCHED - 1) // BRANCHED
     for before in plain["inputs"]:
         args = copy.deepcopy(list(before))
-        st, par, jp = args[16], args[17], args[18]
+        st, par, jp = args[12], args[13], args[14]
         if case == "exact":
             st[0] = [x + 0.02 * rng.normal() for x in args[0]]
             r = step(*copy.deepcopy(args))
             assert r is True                       # nothing done: it asks for the model's
             assert _replay(nac.STEP, args)[0] is True
-            J = [list(row) for row in args[3]]
-            J[0] = [x + 1e-3 for x in J[0]]
-            args[12], args[13], args[14], args[15] = J, [p + 0.01 for p in args[4]], args[5], True
+            K = [list(row) for row in args[3]]   # the model's block: J's rows, the pose, the velocity
+            K[0] = [x + 1e-3 for x in K[0]]
+            K[4] = [p + 0.01 for p in K[4]]
+            args[10], args[11] = K, True
         elif case == "wind_up":
             st[1] = [x + 100.0 * (1.0 if rng.random() < 0.5 else -1.0) for x in st[1]]
         elif case == "limits":
@@ -148,7 +149,7 @@ def test_nac_kernel_branches_give_the_same_numbers_compiled(recorded, case):
         else:
             assert np.all(np.abs(tau) <= np.array(jp[4]))
         if case == "wind_up":
-            assert np.abs(np.subtract(python[16][0], args[0])) == pytest.approx(np.full(4, par[2]), rel=1e-9)
+            assert np.abs(np.subtract(python[12][0], args[0])) == pytest.approx(np.full(4, par[2]), rel=1e-9)
 
 
 def _scara_models():
