@@ -29,6 +29,9 @@ from pathlib import Path
 
 from .cli_checks import EXIT_USAGE, Parser, internal_error, positive_float, reader_gone, writable
 from .cli_checks import seed as seed_arg
+from .stopping import FINISH, NoStop, Stop, Terminated, stop_reason, stops_on_signals
+
+EXIT_INT, EXIT_TERM = 128 + 2, 128 + 15   # the shell's codes for a process SIGINT or SIGTERM ended
 
 
 def _count(items, noun: str) -> str:
@@ -218,7 +221,7 @@ def cmd_graph(args) -> int:
 def cmd_run(args) -> int:
     from chamfer.automata.signals import signal_kinds
 
-    from .run import Run, sigterm_stops_runs
+    from .run import Run
     from .scenes.display import without_meshes
     from .summary import detector_kinds, format_summary
     from .telemetry import EventLogSink
@@ -265,6 +268,11 @@ def cmd_run(args) -> int:
                            serve=None if args.serve is None else args.serve + 1)
     _refuse_infeasible(args.task, _parse_sets(args.set), args.robot or task.robot, seed,
                        scenario.params if scenario else None)
+    # Until here a signal stopped the command at once (nothing was open). From the event
+    # log's opening until the loop begins one waits for the loop, whose first act it is:
+    # the log gets its header and its end, the summary is printed (chamfer/stopping.py).
+    stop = Stop.in_force() or NoStop()
+    stop.hold()
     telemetry = EventLogSink(log)
     if viewer is not None:
         from .telemetry import Fanout
@@ -280,6 +288,14 @@ def cmd_run(args) -> int:
                       max_time=args.max_time, telemetry=telemetry, robot=args.robot, link=args.link,
                       inject=scenario.inject if scenario else (),
                       scene_params=scenario.params if scenario else None)
+    except KeyboardInterrupt as e:   # Ctrl-C twice while the set-up ran: no run to stop
+        stop.mode = FINISH   # a store, not a call: no signal lands before it
+        telemetry.end("interrupted", 0.0, stop_reason(e))
+        telemetry.close()
+        stop.done()
+        print(f"chamfer: {stop_reason(e)} while setting up the run (nothing moved); "
+              f"event log {log}", file=sys.stderr)
+        return 1
     except (KeyError, ValueError, RuntimeError, OSError) as e:
         telemetry.close()
         raise _cannot_build(task, e) from None
@@ -292,8 +308,7 @@ def cmd_run(args) -> int:
     # end: out of the collector's passes, which otherwise walk it again each time the
     # loop's and a recording's garbage triggers one (about a fifth of what `--save` costs)
     gc.freeze()
-    with sigterm_stops_runs():  # SIGTERM as Ctrl-C: a safe stop, the summary, complete files
-        result = run.execute()
+    result = run.execute()   # a stop: the robot safe, the summary, complete files
     problems = []
     if scenario is not None:
         from .scenarios import unmet
@@ -692,6 +707,19 @@ COMMANDS = (
 
 
 def main(argv: list[str] | None = None) -> int:
+    """The command line ``argv``; returns the exit code. Bad input: one line, 2. A signal
+    that stops the command before it has opened anything: one line, 130 (Ctrl-C) or 143
+    (SIGTERM), the shell's codes for them; `chamfer run` takes both signals for its whole
+    span (chamfer/stopping.py), the other commands keep Python's own once parsed."""
+    try:
+        with stops_on_signals() as stop:
+            return _main(argv, stop)
+    except KeyboardInterrupt as e:  # before anything was opened, or a second Ctrl-C in a clean-up
+        print(f"chamfer: {stop_reason(e)}", file=sys.stderr)
+        return EXIT_TERM if isinstance(e, Terminated) else EXIT_INT
+
+
+def _main(argv: list[str] | None, stop) -> int:
     # MuJoCo's import finds an OpenGL library for its offscreen renderer (for GLFW's it
     # starts a second Python to read the library's version: about 0.07 s of CPU a
     # process); no command renders with it (the viewer is Rerun's). Set for the command's
@@ -718,6 +746,8 @@ def main(argv: list[str] | None = None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as e:  # a bad argument (one line already printed), or --help
         return e.code if isinstance(e.code, int) else EXIT_USAGE
+    if args.command != "run":
+        stop.release()
     from .extensions import ExtensionError, load as load_extensions
 
     try:
@@ -734,9 +764,6 @@ def main(argv: list[str] | None = None) -> int:
     except _Exit as e:
         print(str(e), file=sys.stderr)
         return EXIT_USAGE
-    except KeyboardInterrupt:  # a second Ctrl-C while a run's files were closing
-        print("chamfer: interrupted", file=sys.stderr)
-        return 130
     except BrokenPipeError:  # before the catch-all: a closed pipe is the reader's choice, not a bug
         return reader_gone()
     except Exception as e:  # noqa: BLE001 - the last line of defence: one line, not a traceback

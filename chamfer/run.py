@@ -14,8 +14,6 @@ from __future__ import annotations
 
 import math
 import signal
-import sys
-import threading
 import time
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -37,6 +35,7 @@ from .loop_parts import FaultHold, LawSelector, Profiler
 from .safety import SafetySupervisor
 from .eventlog import json_safe
 from .signal_stage import SignalStage
+from .stopping import FINISH, HOLD, SIGNALS, Stop, Terminated, stop_reason, stops_on_signals  # noqa: F401 - re-exported
 from .telemetry import RunInfo, Telemetry
 
 PHASES = Profiler.PHASES
@@ -80,85 +79,36 @@ class RunResult:
         return json_safe(d)
 
 
-class Terminated(KeyboardInterrupt):
-    """SIGTERM, stopping a run the way Ctrl-C does."""
-
-
-class SigtermStop:
-    """SIGTERM's handler while ``sigterm_stops_runs`` is in force. Until the run's loop
-    has begun (``begin``, inside the span whose stop still ends the logs) it only notes
-    the signal: raised before, it would escape the clean stop and leave the event log
-    without its end line. From then on it raises ``Terminated`` at once; a second
-    SIGTERM is ignored."""
-
-    def __init__(self):
-        self.live = self.noted = False
-
-    def __call__(self, signum, frame):
-        if self.live:
-            self._stop()
-        self.noted = True
-
-    def begin(self) -> None:
-        """The loop begins (the robot has not moved yet): a SIGTERM noted before stops it
-        here, one from now on where it comes."""
-        self.live = True
-        if self.noted:
-            self._stop()
-
-    @staticmethod
-    def _stop():
-        signal.signal(signal.SIGTERM, signal.SIG_IGN)
-        raise Terminated()
-
-
 @contextmanager
-def sigterm_stops_runs():
-    """While in this block, SIGTERM stops the run like Ctrl-C: the robot holds, the
-    summary is printed, the logs and the recording are closed complete. A second
-    SIGTERM during that clean-up is ignored (it must not cut the files short).
-    ``Run.execute`` finds the handler (``SigtermStop``, yielded too) in force and begins
-    it; a SIGTERM noted in a block that ran no loop stops the command as it leaves the
-    block. Off the main thread no handler can be set: yields None."""
-    if threading.current_thread() is not threading.main_thread():
-        yield None
-        return
-    stop = SigtermStop()
-    old = signal.signal(signal.SIGTERM, stop)
-    try:
-        yield stop
-    finally:
-        signal.signal(signal.SIGTERM, old)
-    if stop.noted and not stop.live:   # no loop began to take it: the command stops here
-        raise Terminated()
-
-
-@contextmanager
-def finishing():
+def finishing(stop):
     """The clean-up after the loop (the robot closed, the logs ended, the recording
     flushed), which a stop must not cut short: the run may have ended, or be ending, when
-    the signal comes. A SIGTERM then is ignored; a first Ctrl-C is noted and the clean-up
-    goes on, a second abandons it (a person who means it)."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
+    the signal comes. ``stop`` is in its FINISH mode for it (chamfer/stopping.py): a SIGTERM
+    is ignored; a first Ctrl-C is noted and the clean-up goes on, a second abandons it."""
+    stop.finish()
+    yield
+
+
+@contextmanager
+def _stop_for():
+    """The ``Stop`` a run's loop works with: the command's (``stops_on_signals``, turned
+    back to stopping at once after the run), else the run's own for its span. A library
+    caller's SIGTERM is not swallowed: once the files are closed it goes on to the handler
+    that was there before (by default it ends the process); a Ctrl-C ends the run as
+    ``interrupted``, as it always did."""
+    stop = Stop.in_force()
+    if stop is not None:
+        try:
+            yield stop
+        finally:
+            stop.done()
         return
-    noted = []  # a first Ctrl-C came
-
-    def hold(signum, frame):
-        if signum != signal.SIGINT:
-            return
-        if noted:
-            raise KeyboardInterrupt()
-        noted.append(True)
-        print("chamfer: closing the logs and the recording (Ctrl-C again to abandon them)",
-              file=sys.stderr)
-
-    old = {s: signal.signal(s, hold) for s in (signal.SIGINT, signal.SIGTERM)}
-    try:
-        yield
-    finally:
-        for s, handler in old.items():
-            signal.signal(s, handler)
+    # a signal this process ignores (a pool worker's Ctrl-C, the parent's to handle) stays so
+    taken = tuple(s for s in SIGNALS if signal.getsignal(s) is not signal.SIG_IGN)
+    with stops_on_signals(taken, HOLD) as own:
+        yield own
+    if own.sigterm:
+        signal.raise_signal(signal.SIGTERM)
 
 
 def task_world(task, seed: int, scene_params: dict | None = None, robot: str | None = None):
@@ -223,6 +173,14 @@ class Run:
         # A scenario may override scene parameters and inject sensor faults.
         self.frame, self.scene, start = task_world(task, self.seed, scene_params, self.robot_name)
         self.robot = ROBOTS[self.robot_name](self.scene, start, **({"link": link} if link else {}))
+        try:
+            self._wire(task, controller, wrench_cutoff, profile, inject, max_time)
+        except BaseException:   # a stop (Ctrl-C) or an error in the set-up: the robot made is closed
+            self.robot.close()
+            raise
+
+    def _wire(self, task, controller, wrench_cutoff, profile, inject, max_time) -> None:
+        """The rest of the set-up, around the robot: kinematics, program, law, signals, guards."""
         r, model = self.robot, self.robot.model
         self.kin = task_kinematics(model, r.tool_frame, r.axis_rows, self.frame, getattr(r, "terms", None))
         program = compile_task(task)
@@ -284,86 +242,90 @@ class Run:
 
     def execute(self) -> RunResult:
         """Run the loop once, to a final state, a fault, ``max_time`` or Ctrl-C/SIGTERM
-        (then ``outcome`` is ``interrupted``); the robot is left safe either way. Under
-        ``sigterm_stops_runs`` a SIGTERM stops the run (one that came before the loop
-        began stops it as it begins). Returns the ``RunResult``; a run is not restarted
-        (make a new ``Run``)."""
+        (then ``outcome`` is ``interrupted``); the robot is left safe either way. A signal
+        before the loop has begun stops it as it begins; one once the loop has ended is
+        not let cut the clean-up short (chamfer/stopping.py). Under ``stops_on_signals``
+        the command decides what follows; otherwise a SIGTERM goes on to the handler
+        before once the files are closed. Returns the ``RunResult``; a run is not
+        restarted (make a new ``Run``)."""
         robot, kin, ctrl, ex, tel = self.robot, self.kin, self.controller, self.executor, self.telemetry
         sense, safety, guard, hold, laws = self.signals, self.safety, self.guard, self.hold, self.laws
         prof, clock = self.profiler, time.perf_counter_ns
         # telemetry's tick only when a sink listens (the base class's does nothing)
         tick = None if type(tel).tick is Telemetry.tick else tel.tick
-        outcome = stopped = None
-        wall0 = time.perf_counter()
-        state = robot.read()
-        try:  # from here on a stop (Ctrl-C, SIGTERM) or an error still ends the logs
-            signals = self._begin(state)
-            sigterm = signal.getsignal(signal.SIGTERM)
-            if isinstance(sigterm, SigtermStop):
-                sigterm.begin()
-            while True:
-                t0 = clock()
-                state = robot.read()
-                t1 = clock()
-                kin.update(state.q, state.dq)
-                pose = kin.pose_values  # read once: pinocchio's kinematics converts it when read
-                t2 = clock()
-                sense.update(state.t, pose, kin.velocity_values, state.wrench, state.q, kin.J)
-                t3 = clock()
-                # the robot's own fault first (a lost link): its readings are stale then
-                reason = robot.fault or safety.check(signals, state.q, state.dq, sense.raw)
-                if reason and not ex.final:
-                    ex.fault(reason, state.t)
-                t4 = clock()
-                if ex.final:
-                    behaviour = hold.behaviour(kin.pose)
-                    attractor = behaviour.attractor
-                else:
-                    behaviour = ex.tick(signals, pose)
-                    reason = guard.behaviour(behaviour, ex.state)
-                    attractor = guard.attractor  # the list the guard checked
-                    if reason:  # never handed on: the robot holds where it is
+        with _stop_for() as stop:
+            stop.hold()   # until the loop has begun (its logs started) a signal waits for it
+            outcome = stopped = None
+            wall0 = time.perf_counter()
+            state = robot.read()
+            try:  # from here on a stop (Ctrl-C, SIGTERM) or an error still ends the logs
+                signals = self._begin(state)
+                stop.arm()
+                while True:
+                    t0 = clock()
+                    state = robot.read()
+                    t1 = clock()
+                    kin.update(state.q, state.dq)
+                    pose = kin.pose_values  # read once: pinocchio's kinematics converts it when read
+                    t2 = clock()
+                    sense.update(state.t, pose, kin.velocity_values, state.wrench, state.q, kin.J)
+                    t3 = clock()
+                    # the robot's own fault first (a lost link): its readings are stale then
+                    reason = robot.fault or safety.check(signals, state.q, state.dq, sense.raw)
+                    if reason and not ex.final:
                         ex.fault(reason, state.t)
+                    t4 = clock()
+                    if ex.final:
                         behaviour = hold.behaviour(kin.pose)
                         attractor = behaviour.attractor
-                sense.attractor(attractor)
-                if laws is not None:
-                    laws.apply(state.q, state.dq)
-                t5 = clock()
-                tau = ctrl.compute(state.q, state.dq, sense.law_wrench, behaviour, state.load)
-                tau, reason = guard.check(tau)
-                if reason and not ex.final:
-                    ex.fault(reason, state.t)
-                t6 = clock()
-                robot.write(tau)
-                t7 = clock()
-                prof.add((t0, t1, t2, t3, t4, t5, t6, t7))
-                if tick is not None:
-                    tick(state.t, signals, behaviour, ex.state)
-                if ex.final:
-                    outcome = ex.outcome
-                    if hold.over(state.t, outcome):
+                    else:
+                        behaviour = ex.tick(signals, pose)
+                        reason = guard.behaviour(behaviour, ex.state)
+                        attractor = guard.attractor  # the list the guard checked
+                        if reason:  # never handed on: the robot holds where it is
+                            ex.fault(reason, state.t)
+                            behaviour = hold.behaviour(kin.pose)
+                            attractor = behaviour.attractor
+                    sense.attractor(attractor)
+                    if laws is not None:
+                        laws.apply(state.q, state.dq)
+                    t5 = clock()
+                    tau = ctrl.compute(state.q, state.dq, sense.law_wrench, behaviour, state.load)
+                    tau, reason = guard.check(tau)
+                    if reason and not ex.final:
+                        ex.fault(reason, state.t)
+                    t6 = clock()
+                    robot.write(tau)
+                    t7 = clock()
+                    prof.add((t0, t1, t2, t3, t4, t5, t6, t7))
+                    if tick is not None:
+                        tick(state.t, signals, behaviour, ex.state)
+                    if ex.final:
+                        outcome = ex.outcome
+                        if hold.over(state.t, outcome):
+                            break
+                    if state.t >= self.max_time:  # a fault held to the end is still a fault
+                        outcome = ex.outcome if ex.final else "timeout"
                         break
-                if state.t >= self.max_time:  # a fault held to the end is still a fault
-                    outcome = ex.outcome if ex.final else "timeout"
-                    break
-                if self.realtime:  # pace simulated time to the wall clock
-                    time.sleep(max(0.0, state.t - (time.perf_counter() - wall0)))
-        except KeyboardInterrupt as e:
-            # Ctrl-C or SIGTERM: the robot holds where it is (in simulation: stops
-            # stepping); the logs are completed and closed below.
-            outcome = "interrupted"
-            stopped = "terminated (SIGTERM)" if isinstance(e, Terminated) else "interrupted by the user"
-        except Exception as e:  # a bug: the logs still end, saying so, and it propagates
-            outcome, stopped = "error", f"internal error: {type(e).__name__}: {e}"
-            raise
-        finally:
-            with finishing():
-                wall = time.perf_counter() - wall0
-                robot.close()
-                result = self._result(outcome, stopped, state.t, wall)
-                tel.end(result.outcome, result.sim_time, result.fault)
-                tel.close()
+                    if self.realtime:  # pace simulated time to the wall clock
+                        time.sleep(max(0.0, state.t - (time.perf_counter() - wall0)))
+                stop.finish()   # still inside the try: a signal from here on waits for the files
+            except KeyboardInterrupt as e:
+                # Ctrl-C or SIGTERM: the robot holds where it is (in simulation: stops
+                # stepping); the logs are completed and closed below.
+                stop.mode = FINISH   # a store, not a call: no signal lands before it
+                outcome, stopped = "interrupted", stop_reason(e)
+            except Exception as e:  # a bug: the logs still end, saying so, and it propagates
+                stop.mode = FINISH
+                outcome, stopped = "error", f"internal error: {type(e).__name__}: {e}"
+                raise
+            finally:
+                with finishing(stop):
+                    wall = time.perf_counter() - wall0
+                    robot.close()
+                    result = self._result(outcome, stopped, state.t, wall)
+                    tel.end(result.outcome, result.sim_time, result.fault)
+                    tel.close()
         return result
 
     def _begin(self, state) -> dict:

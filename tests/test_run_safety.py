@@ -237,23 +237,23 @@ def test_sigterm_stops_a_run_like_ctrl_c(tmp_path):
 
 
 def test_a_sigterm_before_the_loop_begins_is_a_clean_stop(tmp_path, monkeypatch, capsys):
-    """A SIGTERM after the handler is in but before the loop has begun (here: while the
-    robot is first read) stops the run as one during the loop does: the robot never
+    """A SIGTERM after the event log is open but before the loop has begun (here: while
+    the robot is first read) stops the run as one during the loop does: the robot never
     moved, the summary says interrupted, the event log ends with its end line, exit 1."""
     from chamfer import cli
     from chamfer.hardware.adeptone import AdeptOne
 
     read, written, before = AdeptOne.read, [], signal.getsignal(signal.SIGTERM)
+    log = tmp_path / "ev.jsonl"
 
-    def first_read(self):   # the first read once the handler is in: execute's first
-        if not written and signal.getsignal(signal.SIGTERM) is not before:
+    def first_read(self):   # the first read once the log is open: execute's first
+        if not written and log.exists():
             written.append("signalled")
             os.kill(os.getpid(), signal.SIGTERM)
         return read(self)
 
     monkeypatch.setattr(AdeptOne, "read", first_read)
     monkeypatch.setattr(AdeptOne, "write", lambda self, tau: written.append(tau))
-    log = tmp_path / "ev.jsonl"
     assert cli.main(["run", str(TASK), "--log", str(log), "--seed", "1"]) == 1
     assert "INTERRUPTED" in capsys.readouterr().out and written == ["signalled"]
     lines = [strict(x) for x in log.read_text().splitlines()]
@@ -263,18 +263,21 @@ def test_a_sigterm_before_the_loop_begins_is_a_clean_stop(tmp_path, monkeypatch,
 
 
 def test_a_sigterm_the_moment_the_handler_is_in_waits_for_the_loop_to_begin():
-    """The handler notes a SIGTERM until ``begin`` (inside ``execute``'s clean-stop span),
-    which raises it; once begun one raises at once; the handler before is given back."""
-    from chamfer.run import Terminated, sigterm_stops_runs
+    """Held (from the event log's opening until the loop begins) the handler notes a
+    SIGTERM; ``arm`` (inside ``execute``'s clean-stop span) raises it; armed, one raises at
+    once, a second is ignored; the handler before is given back."""
+    from chamfer.run import Terminated
+    from chamfer.stopping import stops_on_signals
 
     before = signal.getsignal(signal.SIGTERM)
-    with sigterm_stops_runs() as sigterm:
+    with stops_on_signals() as stop:
+        stop.hold()
         os.kill(os.getpid(), signal.SIGTERM)   # nothing raised here
-        assert sigterm.noted
+        assert stop.noted
         with pytest.raises(Terminated):
-            sigterm.begin()
-    with sigterm_stops_runs() as sigterm:
-        sigterm.begin()
+            stop.arm()
+    with stops_on_signals() as stop:
+        stop.arm()
         with pytest.raises(Terminated):
             os.kill(os.getpid(), signal.SIGTERM)
         os.kill(os.getpid(), signal.SIGTERM)   # a second one: ignored
@@ -284,11 +287,13 @@ def test_a_sigterm_the_moment_the_handler_is_in_waits_for_the_loop_to_begin():
 def test_a_sigterm_noted_where_no_loop_began_stops_the_command_as_it_leaves():
     """Noted in a block that never ran a loop (a refusal before the run, say): not
     swallowed; raised once the handler before is back."""
-    from chamfer.run import Terminated, sigterm_stops_runs
+    from chamfer.run import Terminated
+    from chamfer.stopping import stops_on_signals
 
     before = signal.getsignal(signal.SIGTERM)
     with pytest.raises(Terminated):
-        with sigterm_stops_runs():
+        with stops_on_signals() as stop:
+            stop.hold()
             os.kill(os.getpid(), signal.SIGTERM)
     assert signal.getsignal(signal.SIGTERM) is before
 
@@ -312,17 +317,18 @@ def test_a_stop_while_the_files_close_does_not_cut_them_short(capsys):
     closed: a SIGTERM then is ignored, a first Ctrl-C is noted and waits, a second one
     abandons the clean-up."""
     from chamfer.run import finishing
+    from chamfer.stopping import stops_on_signals
 
     before = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
     closed = []
-    with finishing():
+    with stops_on_signals() as stop, finishing(stop):
         os.kill(os.getpid(), signal.SIGTERM)
         os.kill(os.getpid(), signal.SIGINT)
         closed.append("log")
     assert closed == ["log"]
     assert "Ctrl-C again" in capsys.readouterr().err
     with pytest.raises(KeyboardInterrupt):
-        with finishing():
+        with stops_on_signals() as stop, finishing(stop):
             os.kill(os.getpid(), signal.SIGINT)
             os.kill(os.getpid(), signal.SIGINT)
             closed.append("never")
