@@ -417,7 +417,9 @@ def cmd_sweep(args) -> int:
     if rows:
         print(sweep.format_table(rows))
     if out:
-        out.finish(results, rows)
+        # rewritten whole, in plan order (a CSV truncated first): a stop must not cut it
+        with stops_on_signals(mode=FINISH):
+            out.finish(results, rows)
         print(f"\nresults {args.out}")
     if args.plot and results:
         from .plots import plot_sweep

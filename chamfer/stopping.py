@@ -69,7 +69,7 @@ class Stop:
             if signum == signal.SIGINT:
                 print("chamfer: " + ("stopping as the set-up ends (Ctrl-C again to stop at once)"
                                      if self.mode == HOLD else
-                                     "closing the logs and the recording (Ctrl-C again to abandon them)"),
+                                     "closing the files (Ctrl-C again to abandon them)"),
                       file=sys.stderr, flush=True)
         elif signum == signal.SIGINT and self.noted == signal.SIGINT:
             self.mode, self.noted = FINISH, None   # a second Ctrl-C: the person means it

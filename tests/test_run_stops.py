@@ -209,3 +209,45 @@ def test_a_library_run_ends_its_logs_and_hands_sigterm_on(signum, phase, tmp_pat
                                                            "t": pytest.approx(r.sim_time), "reason": None}
     assert seen == ([signal.SIGTERM] if signum == signal.SIGTERM else [])
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
+SWEEP_HOOK = '''
+import os, signal, sys
+import chamfer.sweep as sweep
+from chamfer import cli
+
+finish, row, state = sweep.Writer.finish, sweep._csv_row, []
+
+def finishing(self, *args):
+    state.append("finish")
+    return finish(self, *args)
+
+def row_once_finishing(result):   # the first row of the rewrite: the file already truncated
+    if state == ["finish"]:
+        state.append("sent")
+        os.kill(os.getpid(), int(sys.argv[1]))
+    return row(result)
+
+sweep.Writer.finish, sweep._csv_row = finishing, row_once_finishing
+code = cli.main(sys.argv[2:])
+assert state == ["finish", "sent"], state
+sys.exit(code)
+'''
+
+
+@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGINT], ids=["SIGTERM", "SIGINT"])
+def test_a_signal_while_the_sweep_rewrites_its_out_file_does_not_cut_it(signum, tmp_path):
+    """`chamfer sweep --out r.csv` rewrites the file whole in plan order at its end (the
+    CSV truncated first): a signal then lets it finish (a second Ctrl-C would abandon it)."""
+    import csv
+
+    out = tmp_path / "r.csv"
+    env = dict(os.environ, CHAMFER_JIT="0", PYTHONPATH=str(ROOT))
+    p = subprocess.run([sys.executable, "-c", SWEEP_HOOK, str(int(signum)), "sweep", str(TASK), "--trials", "3",
+                        "--jobs", "1", "--seed", "1", "--max-time", "0.05", "--out", str(out)],
+                       capture_output=True, text=True, env=env, cwd=tmp_path, timeout=300)
+    assert "Traceback" not in p.stderr, p.stderr
+    assert p.returncode == 0, (p.returncode, p.stderr)
+    with out.open() as f:
+        rows = list(csv.DictReader(f))
+    assert [int(r["trial"]) for r in rows] == [0, 1, 2] and all(r["outcome"] == "timeout" for r in rows)
