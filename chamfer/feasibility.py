@@ -717,30 +717,55 @@ def _clipped_as_written(task, at: RobotAtPose) -> list[Finding]:
     the state."""
     if at.name != resolve(task.robot).name:
         return []
-    states = task.all_states().values()
-    actions = [a for st in states for a in st.entry + st.exit] + \
-              [a for st in states for tr in st.transitions for a in tr.actions]
-    setters = [getattr(a, "target", None) for a in actions if getattr(a, "expr", None) is not None]
     env = dict(task.variables)
     for var, name in task.robot_variables.items():
         env[var] = at.value(name)
     out = []
+    for st, a in _clip_entries(task):
+        v = env.get(a.target)
+        if not (isinstance(v, float) and math.isfinite(v)):
+            continue
+        clipped = _value(a.expr, env)
+        if clipped is None or clipped == v:
+            continue
+        kind = task.variable_kinds.get(a.target, "")
+        out.append(Finding("warning", st.loc,
+                           f"state {st.name!r}: its entry {a.text.strip()!r} makes {a.target} "
+                           f"{in_units(clipped, kind)} where it is written {in_units(v, kind)} (the {at.name} at the "
+                           f"start pose): the value as written never runs"))
+    return out
+
+
+def _clip_entries(task) -> list:
+    """(state, action) for each ``entry:`` of the form ``v = min(v, ...)`` (or ``max``)
+    where no other action sets ``v``: the clips ``_clipped_as_written`` judges."""
+    states = task.all_states().values()
+    actions = [a for st in states for a in st.entry + st.exit] + \
+              [a for st in states for tr in st.transitions for a in tr.actions]
+    setters = [getattr(a, "target", None) for a in actions if getattr(a, "expr", None) is not None]
+    out = []
     for st in states:
         for a in st.entry:
-            tree, v = getattr(getattr(a, "expr", None), "tree", None), env.get(getattr(a, "target", None))
-            if not (isinstance(tree, ast.Call) and isinstance(tree.func, ast.Name) and tree.func.id in ("min", "max")
+            tree = getattr(getattr(a, "expr", None), "tree", None)
+            if (isinstance(tree, ast.Call) and isinstance(tree.func, ast.Name) and tree.func.id in ("min", "max")
                     and any(isinstance(x, ast.Name) and x.id == a.target for x in tree.args)
-                    and setters.count(a.target) == 1 and isinstance(v, float) and math.isfinite(v)):
-                continue
-            clipped = _value(a.expr, env)
-            if clipped is None or clipped == v:
-                continue
-            kind = task.variable_kinds.get(a.target, "")
-            out.append(Finding("warning", st.loc,
-                               f"state {st.name!r}: its entry {a.text.strip()!r} makes {a.target} "
-                               f"{in_units(clipped, kind)} where it is written {in_units(v, kind)} (the {at.name} at the "
-                               f"start pose): the value as written never runs"))
+                    and setters.count(a.target) == 1):
+                out.append((st, a))
     return out
+
+
+def clips_as_written(task) -> list[str]:
+    """``chamfer validate`` without ``--robot``: the clip warning above, on the task's own
+    robot at its start pose (which gives the values a clip's bound reads). The robot is
+    built only for a file that has such an entry; one that cannot be built is left to the
+    run (and to ``--robot``), which report it."""
+    if not _clip_entries(task):
+        return []
+    try:
+        at = measure(task)
+    except (KeyError, ValueError, RuntimeError, OSError):
+        return []
+    return [str(f) for f in _clipped_as_written(task, at)]
 
 
 def _unstable(at, state, k, d, locs, loc) -> tuple[str, Finding]:

@@ -23,11 +23,17 @@ def load(path, overrides=None):
 
 def validate(path, overrides=None, robot: str | None = None) -> list[str]:
     """``chamfer validate``: the loader's checks and warnings; a scene from files is built
-    (for its own seed) and placed at the start pose, on ``robot`` (default: the file's)."""
+    (for its own seed) and placed at the start pose, on ``robot`` (default: the file's).
+    Without ``robot`` an entry that clips a variable as written at once is judged on the
+    file's own robot too (``feasibility.clips_as_written``)."""
     task = load(path, overrides)
     warnings = check(task)
     if task.scene.fixture_file is not None:
         warnings += place(task, robot=robot)
+    if robot is None:   # with --robot, chamfer/feasibility.py's whole check judges the clips
+        from .feasibility import clips_as_written
+
+        warnings += clips_as_written(task)
     return warnings
 
 

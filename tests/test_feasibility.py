@@ -228,6 +228,28 @@ def test_a_value_as_written_that_an_entry_clips_at_once_is_a_warning(tmp_path, a
     assert not [f for f in check(task, kinova_peg) if "never runs" in f.message]
 
 
+@pytest.mark.parametrize("robot, warned", [(None, True), ("adeptone", True), ("kinova", False)])
+def test_validate_warns_of_a_clip_as_written_on_the_tasks_own_robot_without_the_flag(robot, warned, capsys):
+    """multi_tier's ``press = min(press, 0.5 * min(push_x, push_y))`` at ``--set press=200N``:
+    the task's own robot (its default, the AdeptOne) gives the start pose's push, so plain
+    `chamfer validate` warns as ``--robot adeptone`` does (once); on another robot the clip
+    adapts the file to it; at the file's own 20 N nothing binds."""
+    from chamfer import cli
+
+    path = str(TASKS / "multi_tier.yaml")
+    extra = ["--robot", robot] if robot else []
+    assert cli.main(["validate", path, "--set", "press=200N", *extra]) == 0
+    err = capsys.readouterr().err
+    hits = [line for line in err.splitlines() if "never runs" in line]
+    assert hits == ([f"{path}:89:3: warning: state 'approach': its entry 'press = min(press, 0.5 * min(push_x, "
+                     "push_y))' makes press 26.66 N where it is written 200 N (the adeptone at the start pose): "
+                     "the value as written never runs"] if warned else []), err
+    assert cli.main(["validate", path, "--set", "press=200N", "--strict", *extra]) == (2 if warned else 0)
+    capsys.readouterr()
+    assert cli.main(["validate", path, *extra]) == 0
+    assert "never runs" not in capsys.readouterr().err
+
+
 # -- the law the robot runs ----------------------------------------------------------
 def test_max_stiffness_is_the_bound_the_kinova_law_applies(kinova_peg, adeptone_peg):
     """{robot: max_stiffness.rz} is what current_impedance's gain limit leaves of a stiff
