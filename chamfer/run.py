@@ -243,8 +243,8 @@ class Run:
     def execute(self) -> RunResult:
         """Run the loop once, to a final state, a fault, ``max_time`` or Ctrl-C/SIGTERM
         (then ``outcome`` is ``interrupted``); the robot is left safe either way. A signal
-        before the loop has begun stops it as it begins; one once the loop has ended is
-        not let cut the clean-up short (chamfer/stopping.py). Under ``stops_on_signals``
+        before the loop has begun stops it as it begins; one after the loop has ended
+        cannot cut the clean-up short (chamfer/stopping.py). Under ``stops_on_signals``
         the command decides what follows; otherwise a SIGTERM goes on to the handler
         before once the files are closed. Returns the ``RunResult``; a run is not
         restarted (make a new ``Run``)."""
