@@ -15,7 +15,6 @@ each names the file, line and column where the value is written.
 
 from __future__ import annotations
 
-import ast
 import math
 from dataclasses import dataclass, replace
 from typing import Callable
@@ -29,6 +28,7 @@ from chamfer.automata.schema import Loc
 from chamfer.automata.signals import signal_kinds
 from chamfer.skills import REGISTRY as SKILLS
 
+from .clips import clip_entries
 from .robots import resolve
 from .safety import Limits
 from .summary import in_units
@@ -721,7 +721,7 @@ def _clipped_as_written(task, at: RobotAtPose) -> list[Finding]:
     for var, name in task.robot_variables.items():
         env[var] = at.value(name)
     out = []
-    for st, a in _clip_entries(task):
+    for st, a in clip_entries(task):
         v = env.get(a.target)
         if not (isinstance(v, float) and math.isfinite(v)):
             continue
@@ -736,30 +736,12 @@ def _clipped_as_written(task, at: RobotAtPose) -> list[Finding]:
     return out
 
 
-def _clip_entries(task) -> list:
-    """(state, action) for each ``entry:`` of the form ``v = min(v, ...)`` (or ``max``)
-    where no other action sets ``v``: the clips ``_clipped_as_written`` judges."""
-    states = task.all_states().values()
-    actions = [a for st in states for a in st.entry + st.exit] + \
-              [a for st in states for tr in st.transitions for a in tr.actions]
-    setters = [getattr(a, "target", None) for a in actions if getattr(a, "expr", None) is not None]
-    out = []
-    for st in states:
-        for a in st.entry:
-            tree = getattr(getattr(a, "expr", None), "tree", None)
-            if (isinstance(tree, ast.Call) and isinstance(tree.func, ast.Name) and tree.func.id in ("min", "max")
-                    and any(isinstance(x, ast.Name) and x.id == a.target for x in tree.args)
-                    and setters.count(a.target) == 1):
-                out.append((st, a))
-    return out
-
-
 def clips_as_written(task) -> list[str]:
     """``chamfer validate`` without ``--robot``: the clip warning above, on the task's own
     robot at its start pose (which gives the values a clip's bound reads). The robot is
     built only for a file that has such an entry; one that cannot be built is left to the
     run (and to ``--robot``), which report it."""
-    if not _clip_entries(task):
+    if not clip_entries(task):
         return []
     try:
         at = measure(task)

@@ -10,6 +10,8 @@ from __future__ import annotations
 from chamfer.automata import TaskError, load_task
 from chamfer.automata.validate import check
 
+from .clips import clip_entries
+
 
 def fixtures():
     from chamfer.scenes import catalog
@@ -30,8 +32,9 @@ def validate(path, overrides=None, robot: str | None = None) -> list[str]:
     warnings = check(task)
     if task.scene.fixture_file is not None:
         warnings += place(task, robot=robot)
-    if robot is None:   # with --robot, chamfer/feasibility.py's whole check judges the clips
-        from .feasibility import clips_as_written
+    # with --robot, chamfer/feasibility.py's whole check judges the clips
+    if robot is None and clip_entries(task):
+        from .feasibility import clips_as_written   # pinocchio's import: only where needed
 
         warnings += clips_as_written(task)
     return warnings
