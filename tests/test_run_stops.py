@@ -129,7 +129,10 @@ def test_a_signal_at_each_phase_stops_run_cleanly(phase, signum, hook, tmp_path,
         assert written == []   # nothing was commanded to the motors
 
 
-@pytest.mark.parametrize("phase", list(HOOKS))
+# where the process and the in-process command could differ: no handler of the command's
+# yet (its default ends a process at once), or none any more
+@pytest.mark.parametrize("phase", ["before the log opens", "while the run is built",
+                                   "right after the loop's last tick", "after the files are closed"])
 def test_sigterm_at_each_phase_of_the_command_as_its_own_process(phase, tmp_path):
     """SIGTERM's default ends a process at once: the command as a process, hooked the same."""
     log = tmp_path / "ev.jsonl"
