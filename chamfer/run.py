@@ -35,7 +35,8 @@ from .loop_parts import FaultHold, LawSelector, Profiler
 from .safety import SafetySupervisor
 from .eventlog import json_safe
 from .signal_stage import SignalStage
-from .stopping import FINISH, HOLD, SIGNALS, Stop, Terminated, stop_reason, stops_on_signals  # noqa: F401 - re-exported
+from .stopping import FINISH, HOLD, SIGNALS, Stop, stop_reason, stops_on_signals
+from .stopping import Terminated  # noqa: F401 - where callers have always found it
 from .telemetry import RunInfo, Telemetry
 
 PHASES = Profiler.PHASES
