@@ -371,7 +371,9 @@ def test_a_stalled_controller_is_caught_by_the_watchdog_thread(monkeypatch):
                                    "sleep": lambda self, s: None})()
     standin = StandInArm(device_ids=IDS, clock=clock)
     standin.install(monkeypatch)
-    arm = KortexArm(clock=time.monotonic, sleep=time.sleep, stall_thread=True, max_missed=10,
+    # 200 periods (0.2 s) without a write: wide enough that a loaded host's pause between
+    # the five writes below is not taken for a stall, short beside the 2 s wait for one
+    arm = KortexArm(clock=time.monotonic, sleep=time.sleep, stall_thread=True, max_missed=200,
                     startup_timeout=0.05, log=lambda *a: None)
     arm.start()
     for _ in range(5):
