@@ -19,6 +19,7 @@ import mujoco
 import numpy as np
 import yaml
 
+from chamfer.files import write_whole
 from chamfer.hardware.calibration_files import ENV, output_dir
 from chamfer.hardware.kinova import CALIBRATION_PATH, XML_PATH, kinova_model
 from chamfer.hardware.kinova_calibration import calibrate
@@ -83,9 +84,8 @@ def write(cal, seed: int, path: Path) -> None:
               "# kinova`; loaded by hardware/kinova.py. arm: which simulated arm (its seed).\n"
               "# ratio: A per N m; friction: A (Coulomb, as current); com_offset: m, added to the\n"
               "# nominal COM of each link, in the link's frame.\n")
-    with open(path, "w") as f:
-        f.write(header)
-        yaml.safe_dump(cal.as_yaml_dict(seed), f, sort_keys=False, default_flow_style=None)
+    write_whole(path, header + yaml.safe_dump(cal.as_yaml_dict(seed), sort_keys=False,
+                                              default_flow_style=None))
 
 
 def main(args) -> int:

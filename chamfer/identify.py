@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from chamfer.files import write_whole
 from chamfer.hardware import make_adeptone
 from chamfer.hardware.adeptone import IDENTIFIED_PATH, load_identified
 from chamfer.hardware.adeptone_plant import MOTORS
@@ -89,8 +90,8 @@ def write_results(robot, result, arm: int, out: Path) -> Path:
         line = f"{key}: [{', '.join(f'{v:.4g}' for v in values)}]"
         pat = re.compile(rf"^{key}: \[[^\]]*\]", re.M)
         text = pat.sub(line, text) if pat.search(text) else text + line + "  # with the tool, at the identification pose\n"
-    path.write_text(text)
-    result.actuators.dump(path.parent / ident["actuators_file"], MOTORS, ACTUATORS_HEADER)
+    write_whole(path.parent / ident["actuators_file"], result.actuators.dumps(MOTORS, ACTUATORS_HEADER))
+    write_whole(path, text)
     return path
 
 

@@ -18,6 +18,8 @@ from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
 
+from .files import write_whole
+
 FIELDS = ("controller", "trial", "seed", "outcome", "sim_time", "wall_time", "peak_force", "fault",
           "fault_by", "last_event", "last_state", "assembled", "audit")
 
@@ -245,9 +247,7 @@ class Writer:
     def _dump(self, rows: list[dict], results: list[dict]) -> None:
         text = json.dumps({"summary": strict(rows), "trials": strict(results)}, indent=1,
                           allow_nan=False)
-        tmp = self.out.with_name(f".{self.out.name}.part")
-        tmp.write_text(text)
-        tmp.replace(self.out)   # a reader never sees half a file
+        write_whole(self.out, text)   # a reader never sees half a file
         self._written = time.monotonic()
 
 

@@ -32,6 +32,7 @@ from chamfer.automata.source import apply_includes, parse_yaml, read_text, value
 from chamfer.automata.units import UnitError, lookup_unit, parse_quantity
 
 from . import sweep
+from .files import write_whole
 from .progress import Progress
 
 STATS = ("time_mean", "time_p95", "time_std", "peak_force_mean", "success_rate")
@@ -602,7 +603,7 @@ def write_best(path: Path, params: list[Param], values: dict, header: list[str])
     """``--out best.yaml``: the tuned values as ``--set-file`` reads them."""
     body = {p.path: p.text(values[p.path]) for p in params}
     text = "".join(f"# {h}\n" for h in header) + yaml.safe_dump(body, sort_keys=False, allow_unicode=True)
-    path.write_text(text)
+    write_whole(path, text)
 
 
 def read_set_file(path: str) -> dict[str, str]:

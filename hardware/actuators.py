@@ -96,12 +96,14 @@ class ActuatorSet:
             raise KeyError(f"{path}: no characterisation for motors {missing}")
         return cls(Actuator(**{k: float(v) for k, v in table[m].items()}) for m in motors)
 
-    def dump(self, path: Path, motors, header: str) -> None:
+    def dumps(self, motors, header: str) -> str:
+        """The characterisation file's text (``load`` reads it): ``header``, then each
+        motor's fields."""
         lines = [header.rstrip(), "actuators:"]
         for m, a in zip(motors, self.actuators):
             fields = ", ".join(f"{k}: {float(v):.6g}" for k, v in asdict(a).items())
             lines.append(f"  {m}: {{{fields}}}")
-        Path(path).write_text("\n".join(lines) + "\n")
+        return "\n".join(lines) + "\n"
 
 
 def torque_commands(tau, Tt, table, out):
