@@ -297,8 +297,12 @@ def cmd_run(args) -> int:
               f"event log {log}", file=sys.stderr)
         return 1
     except (KeyError, ValueError, RuntimeError, OSError) as e:
+        refused = _cannot_build(task, e)
+        stop.finish()   # the log says why no run followed it: its one record, complete
+        telemetry.end("error", 0.0, str(refused))
         telemetry.close()
-        raise _cannot_build(task, e) from None
+        stop.done()
+        raise refused from None
     if args.serve is not None:  # the page first: a browser can watch the run live
         from .serve import start_web_viewer
 

@@ -128,3 +128,21 @@ def test_a_reader_that_leaves_ends_the_command_quietly(tmp_path):
     err = proc.stderr.read().decode()
     assert proc.wait(timeout=60) == 141
     assert err == "" and list(tmp_path.iterdir()) == []
+
+
+def test_a_run_that_cannot_be_built_says_why_in_its_event_log_too(tmp_path, monkeypatch, capsys):
+    """The scene passed the feasibility check but the run's own build refused it (here a
+    calibration file that cannot be read): one located line, exit 2, and the event log
+    already opened holds one complete record saying why no run followed."""
+    from chamfer import cli, run
+
+    def refuse(self, *a, **k):
+        raise OSError("calibration file unreadable")
+
+    monkeypatch.setattr(run.Run, "__init__", refuse)
+    log = tmp_path / "e.jsonl"
+    assert cli.main(["run", str(TASK), "--log", str(log), "--max-time", "0.1"]) == 2
+    (line,) = capsys.readouterr().err.strip().splitlines()
+    assert "cannot build the run: calibration file unreadable" in line
+    (record,) = [json.loads(x) for x in log.read_text().splitlines()]
+    assert record["kind"] == "end" and record["outcome"] == "error" and record["reason"] == line
