@@ -274,18 +274,6 @@ class AdeptOne(Robot):
         COUPLE._resolved(s.q, s.dq, self._j34)
         return s
 
-    def motor_torques(self, tau) -> np.ndarray:
-        """Desired motor torques for joint torques ``tau`` (power balance psi^T tau_psi =
-        q^T tau_q), clipped to the motor limits (004's software saturation)."""
-        return np.clip(self.Tt @ np.asarray(tau, float), -self.motor_limit, self.motor_limit)
-
-    def motor_torques_for_wrench(self, q, wrench) -> np.ndarray:
-        """Motor torques that apply ``wrench`` [fx fy fz tx ty tz] (world axes) at the tool."""
-        data = self.model.createData()
-        J = pin.computeFrameJacobian(self.model, data, np.asarray(q, float), self.tool_frame,
-                                     pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
-        return self.motor_torques(J.T @ np.asarray(wrench, float))
-
     def write(self, tau) -> None:
         # tau_psi = T^T tau (the bolt also carries J34 times the z force), the clip and
         # the compensation in one kernel (ActuatorSet.command_into, called here directly)
