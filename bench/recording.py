@@ -10,9 +10,9 @@ writer threads), counted from the run's start (the scene logged to the recording
 sink's close (the last batch sent, the file flushed). On a shared machine the wall clock
 says little; CPU time does not depend on what else runs. ``ratio`` = recorded / headless
 (1.0: recording is free). The median over the pairs is the figure. ``--live`` sends
-the batches a live viewer gets (``--viewer``, ``--connect``, ``--serve``: every 50
-samples) to the file instead of a file's own (every 1000): the viewer's cost but for
-the network.
+the batches a live viewer gets (``--viewer``, ``--connect``, ``--serve``: 50 samples and a
+tenth of a second at least) to the file instead of a file's own (1000 samples): the
+viewer's cost but for the network.
 """
 
 from __future__ import annotations
@@ -35,10 +35,9 @@ def one(task, seed: int, robot: str | None, out: Path, record: bool, live: bool 
     log = out / "run.events.jsonl"
     telemetry = EventLogSink(log)
     if record:
-        from chamfer.rerun_sink import LIVE_BATCH, RerunSink
+        from chamfer.rerun_sink import RerunSink
 
-        telemetry = Fanout(telemetry, RerunSink(save=out / "run.rrd", event_log=log,
-                                                batch=LIVE_BATCH if live else None))
+        telemetry = Fanout(telemetry, RerunSink(save=out / "run.rrd", event_log=log, live=live))
     run = Run(task, seed=seed, robot=robot, telemetry=telemetry)
     gc.freeze()   # as `chamfer run` does before the loop
     cpu, wall = time.process_time(), time.perf_counter()

@@ -19,13 +19,16 @@ entity, nearly independent of the number of rows). The three are sent on three
 consecutive ticks, never together, so one tick never pays more than one of them. The
 SDK's own threads do the I/O: nothing here waits for a viewer.
 
-How large a batch: a viewer watching live sees a sample one batch late, so a live
-destination (``connect``, ``spawn``, ``serve``) sends every ``LIVE_BATCH`` samples (half a
-second at 100 Hz). A file has nobody waiting for it: ``FILE_BATCH`` samples a batch, a
-fifth of the sends and so of the recording's CPU on the loop's thread and Rerun's. What
-a batch holds is sent at ``close`` (the end of every run, a fault's included); a process
-killed outright loses at most one batch of samples from the file, never an event (the
-JSON-lines event log is written as they happen).
+How large a batch: a viewer watching live sees a sample one batch late. A live
+destination (``connect``, ``spawn``, ``serve``) sends a batch once it holds ``LIVE_BATCH``
+samples (half a second at 100 Hz, on hardware the viewer's latency) and its first sample
+is ``LIVE_PERIOD`` old by the wall clock: a simulation at 20 times real time fills 50
+samples in 25 ms, and a person watching needs no more than ten pictures a second, so
+there a batch holds some 200 (at most ``FILE_BATCH``). A file has nobody waiting for it:
+``FILE_BATCH`` samples a batch, a fifth of the sends and so of the recording's CPU on the
+loop's thread and Rerun's. What a batch holds is sent at ``close`` (the end of every
+run, a fault's included); a process killed outright loses at most one batch of samples
+from the file, never an event (the JSON-lines event log is written as they happen).
 
 A logging failure must never stop the control loop: every hook catches its exceptions,
 reports the first one on stderr and turns the sink off. The JSON-lines event log is a
@@ -41,6 +44,7 @@ import sys
 import time
 import uuid
 from collections import deque
+from collections.abc import Callable
 from operator import itemgetter
 from pathlib import Path
 
@@ -59,6 +63,7 @@ from .telemetry import Telemetry, event_record
 
 APP_ID = "chamfer"
 LIVE_BATCH = 50     # samples: 0.5 s behind the loop at the default 100 Hz
+LIVE_PERIOD = 0.1   # s of wall clock: a live viewer's ten updates a second
 FILE_BATCH = 1000   # samples: 10 s at 100 Hz; ~1-2 MB of rows for a robot and its fixture
 # Arrow length: 2 mm per newton, so the ~10-20 N of a search reads as 2-4 cm.
 WRENCH_SCALE = 0.002
@@ -143,21 +148,28 @@ class RerunSink(Telemetry):
     ``connect`` to a running viewer (URL or host:port), ``spawn`` a new viewer, ``serve``
     from a gRPC server hosted here on that port (chamfer/serve.py adds the web viewer and
     keeps it up after the run: ``close`` then leaves the stream open for it). ``rate``:
-    samples per simulated second; ``batch``: samples per send (default by destination,
-    see the module's docstring)."""
+    samples per simulated second; ``batch``: the samples a send holds at least (default by
+    destination, see the module's docstring); ``live``: batch as for a viewer watching
+    (default: if one may be); ``clock``: the wall clock."""
 
     def __init__(self, *, save: str | Path | None = None, connect: str | None = None,
                  spawn: bool = False, rate: float = 100.0, batch: int | None = None,
                  event_log: str | Path | None = None, show_collision: bool = False,
-                 serve: int | None = None):
+                 serve: int | None = None, live: bool | None = None,
+                 clock: Callable[[], float] = time.time):
         if rate <= 0:
             raise ValueError(f"view rate must be positive, got {rate}")
         self.save, self.connect, self.spawn, self.serve = save, connect, spawn, serve
         self.server_uri: str | None = None
         self.period = 1.0 / rate
+        if live is None:
+            live = bool(connect or spawn or serve is not None)
         if batch is None:  # live: a viewer waits for every batch; a file only: nobody does
-            batch = LIVE_BATCH if (connect or spawn or serve is not None) else FILE_BATCH
-        self.batch = max(1, int(batch))
+            batch = LIVE_BATCH if live else FILE_BATCH
+        self.batch = max(1, int(batch))           # samples a batch holds at least
+        self._rows = max(self.batch, FILE_BATCH) if live else self.batch   # and at most
+        self.min_wait = LIVE_PERIOD if live else 0.0   # s (wall) from its first sample
+        self.clock = clock   # the wall clock (the recording's wall_time timeline)
         self.event_log = event_log
         self.show_collision = show_collision  # also the convex pieces MuJoCo collides
         self.enabled = False
@@ -308,7 +320,7 @@ class RerunSink(Telemetry):
         # copies every body's pose whole (~1 µs) and the moving ones are picked per batch
         # (picking them per sample, a fancy index, cost 15-20 µs).
         self._xpos_live, self._xquat_live = (self._d.xpos, self._d.xquat) if sim is not None else (None, None)
-        n, nb = self.batch, (self._m.nbody if sim is not None else 0)
+        n, nb = self._rows, (self._m.nbody if sim is not None else 0)
         self._t = np.zeros(n)
         self._tick = np.zeros(n, dtype=np.int64)
         self._wall = np.zeros(n)
@@ -384,21 +396,21 @@ class RerunSink(Telemetry):
     def _set_time(self, t, k) -> None:
         self.rec.set_time("sim_time", duration=t)
         self.rec.set_time("tick", sequence=k)
-        self.rec.set_time("wall_time", timestamp=time.time())
+        self.rec.set_time("wall_time", timestamp=self.clock())
 
     def _sample(self, t, signals) -> None:
         i = self._n
         self._t[i] = t
         self._tick[i] = self._k
-        self._wall[i] = time.time()
+        self._wall[i] = wall = self.clock()
         self._sig[i] = self._get_sig(signals)
         if self._d is not None:
             self._xpos[i] = self._xpos_live
             self._xquat[i] = self._xquat_live
         if self._model is not None:
             self._mpose[i] = self._model()
-        self._n = i + 1
-        if self._n == self.batch:
+        self._n = n = i + 1
+        if n >= self.batch and (n == self._rows or wall - self._wall[0] >= self.min_wait):
             self._flush()
 
     def _flush(self) -> None:

@@ -24,12 +24,12 @@ TASK = ROOT / "tasks" / "peg_in_hole.yaml"
 def _rerun():
     """rerun (and the sink and scene that import it) imported when these tests run, not
     when a worker collects them: about half a second of CPU the other worker is spared."""
-    global rr, RrdReader, WRENCH_SCALE, RerunSink, grpc_url, VISIBLE_GROUPS, LIVE_BATCH, FILE_BATCH
+    global rr, RrdReader, WRENCH_SCALE, RerunSink, grpc_url, VISIBLE_GROUPS, LIVE_BATCH, FILE_BATCH, LIVE_PERIOD
     import rerun as rr
     from rerun.chunk import RrdReader
 
     from chamfer.rerun_scene import VISIBLE_GROUPS
-    from chamfer.rerun_sink import FILE_BATCH, LIVE_BATCH, WRENCH_SCALE, RerunSink, grpc_url
+    from chamfer.rerun_sink import FILE_BATCH, LIVE_BATCH, LIVE_PERIOD, WRENCH_SCALE, RerunSink, grpc_url
 
 
 class Probe(Telemetry):
@@ -281,12 +281,47 @@ def test_batch_size_follows_the_destination(tmp_path):
         assert RerunSink(save=tmp_path / "r.rrd", **live).batch == LIVE_BATCH, live
         assert RerunSink(**live).batch == LIVE_BATCH, live
     assert RerunSink(save=tmp_path / "r.rrd", batch=7).batch == 7
+    assert RerunSink(save=tmp_path / "r.rrd", live=True).batch == LIVE_BATCH
     # a file-only run shorter than a batch: everything sent at close, nothing lost
     _, result, sink, probe, rrd, _ = record(tmp_path, max_time=1.5)
     assert sink.error is None and result.sim_time * 100 < FILE_BATCH
     ticks = [k for k, _, _ in Recording(rrd).rows("/signals/force/fz", "Scalars:scalars")]
     assert np.all(np.diff(ticks) == 10) and ticks[-1] > max(probe.rows) - 10
     assert len(ticks) == pytest.approx(result.sim_time * 100, abs=1)
+
+
+@pytest.mark.parametrize("step, rows", [
+    (0.01, (50, 50)),       # real time, 100 Hz: LIVE_BATCH's 50 samples are half a second
+    (0.0005, (150, 202)),   # twenty times faster: LIVE_PERIOD's 0.1 s of wall clock
+])
+def test_a_live_viewer_gets_a_batch_once_it_is_both_long_and_old(tmp_path, monkeypatch, capsys, step, rows):
+    """On hardware a live viewer's batch is LIVE_BATCH samples; in a fast simulation it
+    waits for LIVE_PERIOD of wall time (read from a fake clock stepping ``step`` a call)."""
+    assert (LIVE_BATCH, LIVE_PERIOD) == (50, 0.1)   # what the expected rows assume
+    sent = []
+    real = rr.send_record_batch
+
+    def counted(batch, **kw):
+        if any(n.endswith("Scalars:scalars") for n in batch.schema.names):
+            sent.append(batch.num_rows)
+        return real(batch, **kw)
+
+    monkeypatch.setattr(rr, "send_record_batch", counted)
+    now = [1.0e9]
+
+    def clock():
+        now[0] += step
+        return now[0]
+
+    # a viewer address nobody listens on: the file is recorded, batched as for the viewer
+    sink = RerunSink(save=tmp_path / "r.rrd", connect="127.0.0.1:9", clock=clock)
+    run = Run(load_task(TASK), seed=1, max_time=3.0, telemetry=sink)
+    run.execute()
+    assert sink.error is None and "recording to" in capsys.readouterr().err
+    assert RerunSink(save=tmp_path / "r.rrd", live=True).min_wait == LIVE_PERIOD
+    low, high = rows
+    assert len(sent) >= 2 and all(low <= n <= high for n in sent[:-1]), sent   # the last: at close
+    assert sum(sent) == pytest.approx(300, abs=2)
 
 
 def test_grpc_url():
