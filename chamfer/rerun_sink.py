@@ -49,6 +49,8 @@ from operator import itemgetter
 from pathlib import Path
 
 import numpy as np
+import numpy.ma  # noqa: F401 - Rerun's vector encoders reach for np.ma on first use: loaded
+#                 with the sink (~13 ms), not inside the run's first tick
 import pyarrow as pa
 import rerun as rr
 from rerun.chunk import Chunk
