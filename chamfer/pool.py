@@ -108,12 +108,13 @@ def _death(code: int | None) -> str:
 # instead of in each worker: numpy, MuJoCo, pinocchio and the robots, laws, skills and
 # scenes a run builds (about 0.5 s of CPU a worker); with compiled kernels (chamfer/jit.py)
 # numba and the modules numba imports on its first compile or cache load in a process
-# (numba/core/cpu.py, load_additional_registries; scipy.linalg among them), about 0.5 s
-# more. A name a numba version lacks is skipped (the server ignores an ImportError).
+# (numba/core/cpu.py, load_additional_registries), about 0.5 s more; its array registries
+# first, as chamfer/jit.py loads them (without scipy.linalg). A name a numba version lacks
+# is skipped (the server ignores an ImportError).
 # The kernels themselves still load in each worker: which ones is the item's robot's.
 PRELOAD = ("chamfer.run", "chamfer.automata", "chamfer.scenarios", "chamfer.scenes.display",
            "chamfer.sweep")
-PRELOAD_NUMBA = ("numba", "numba.np.arraymath", "numba.np.arrayobj", "numba.np.npyimpl",
+PRELOAD_NUMBA = ("numba", "chamfer.jit_registries", "numba.np.arrayobj", "numba.np.npyimpl",
                  "numba.typed", "numba.experimental.jitclass", "numba.cpython.unicode",
                  "numba.np.random.generator_methods", "numba.np.polynomial.polynomial_functions")
 _server: list = []   # what the fork server inherited from this process when it started

@@ -159,3 +159,23 @@ def test_out_json_is_strict_and_csv_has_no_nan(tmp_path):
     sweep.write(results, rows, tmp_path / "r.csv")
     (row,) = csv_rows(tmp_path / "r.csv")
     assert row["sim_time"] == "" and row["outcome"] == "error"
+
+
+@pytest.mark.skipif("forkserver" not in mp.get_all_start_methods(), reason="no fork server here")
+def test_the_fork_server_preloads_numba_without_scipy_linalg(tmp_path):
+    """The server imports numba's array registries as chamfer/jit.py does (SciPy's BLAS
+    probe answered "none"): its workers inherit numba without ``scipy.linalg``."""
+    env = {k: v for k, v in os.environ.items() if k != "CHAMFER_JIT"}   # kernels compiled
+    out = tmp_path / "r.csv"
+    proc = subprocess.Popen([*SWEEP, "--trials", "2", "--jobs", "2", "--out", str(out)],
+                            env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        wait_for(lambda: _workers(proc.pid))   # a worker forked: the preload is done
+        procs = _processes()
+        (server,) = [p for p, (ppid, cmd, _) in procs.items() if ppid == proc.pid and b"forkserver" in cmd]
+        maps = Path(f"/proc/{server}/maps").read_text()
+        proc.send_signal(signal.SIGINT)
+        proc.communicate(timeout=300)
+    finally:
+        proc.kill()
+    assert "numba" in maps and "scipy/linalg" not in maps
