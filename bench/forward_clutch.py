@@ -32,7 +32,7 @@ class Snapshots(Telemetry):
     def __init__(self):
         self.taken: list[tuple[int, mujoco.MjData]] = []
 
-    def start(self, info, sim=None):
+    def open(self, info, sim=None):
         self.sim = sim
 
     def event(self, ev):

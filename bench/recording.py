@@ -9,7 +9,10 @@ the whole process (``time.process_time``: the loop's thread and Rerun's encoder 
 writer threads), counted from the run's start (the scene logged to the recording) to the
 sink's close (the last batch sent, the file flushed). On a shared machine the wall clock
 says little; CPU time does not depend on what else runs. ``ratio`` = recorded / headless
-(1.0: recording is free). The median over the pairs is the figure. ``--live`` sends
+(1.0: recording is free). The median over the pairs is the figure. Beside it, the
+real-time factor each run reports (``chamfer run --json``: simulated time over the loop's
+wall clock, the recording's set-up before the loop not counted; on a shared machine
+noisier than CPU) and its ratio, ``rtf_ratio``. ``--live`` sends
 the batches a live viewer gets (``--viewer``, ``--connect``, ``--serve``: 50 samples and a
 tenth of a second at least) to the file instead of a file's own (1000 samples): the
 viewer's cost but for the network.
@@ -46,7 +49,8 @@ def one(task, seed: int, robot: str | None, out: Path, record: bool, live: bool 
     cpu, wall = time.process_time() - cpu, time.perf_counter() - wall
     size = (out / "run.rrd").stat().st_size if record else 0
     return {"outcome": result.outcome, "sim_time": result.sim_time, "cpu_s": cpu, "wall_s": wall,
-            "sim_per_cpu_s": result.sim_time / cpu, "rrd_bytes": size}
+            "sim_per_cpu_s": result.sim_time / cpu, "real_time_factor": result.real_time_factor,
+            "rrd_bytes": size}
 
 
 def main(argv=None) -> int:
@@ -66,24 +70,27 @@ def main(argv=None) -> int:
             order = (False, True) if i % 2 == 0 else (True, False)
             pair = {rec: one(task, a.seed, a.robot, Path(tmp), rec, a.live) for rec in order}
             rows.append({"headless": pair[False], "recorded": pair[True],
-                         "ratio": pair[True]["sim_per_cpu_s"] / pair[False]["sim_per_cpu_s"]})
+                         "ratio": pair[True]["sim_per_cpu_s"] / pair[False]["sim_per_cpu_s"],
+                         "rtf_ratio": pair[True]["real_time_factor"] / pair[False]["real_time_factor"]})
     ratios = [r["ratio"] for r in rows]
     summary = {"task": a.task, "seed": a.seed, "robot": a.robot or task.robot, "live": a.live, "pairs": rows,
                "ratio_median": statistics.median(ratios), "ratio_min": min(ratios),
-               "ratio_max": max(ratios)}
+               "ratio_max": max(ratios), "rtf_ratio_median": statistics.median(r["rtf_ratio"] for r in rows)}
     if a.json:
         print(json.dumps(summary))
         return 0
     print(f"{a.task} seed {a.seed} robot {summary['robot']}{' (live batches)' if a.live else ''}: "
           f"simulated s per CPU s (process, run start to sink close)")
-    print(f"{'pair':>4} {'headless':>9} {'recorded':>9} {'ratio':>6} {'cpu +s':>7} {'rrd MB':>7}")
+    print(f"{'pair':>4} {'headless':>9} {'recorded':>9} {'ratio':>6} {'cpu +s':>7} {'rrd MB':>7} "
+          f"{'RTF h':>7} {'RTF r':>7} {'ratio':>6}")
     for i, r in enumerate(rows):
         h, s = r["headless"], r["recorded"]
         print(f"{i + 1:>4} {h['sim_per_cpu_s']:9.2f} {s['sim_per_cpu_s']:9.2f} {r['ratio']:6.3f} "
-              f"{s['cpu_s'] - h['cpu_s']:7.3f} {s['rrd_bytes'] / 1e6:7.2f}")
+              f"{s['cpu_s'] - h['cpu_s']:7.3f} {s['rrd_bytes'] / 1e6:7.2f} "
+              f"{h['real_time_factor']:7.2f} {s['real_time_factor']:7.2f} {r['rtf_ratio']:6.3f}")
     print(f"ratio median {summary['ratio_median']:.3f} (min {summary['ratio_min']:.3f}, "
-          f"max {summary['ratio_max']:.3f}); outcome {rows[0]['headless']['outcome']}, "
-          f"{rows[0]['headless']['sim_time']:.3f} s simulated")
+          f"max {summary['ratio_max']:.3f}), real-time factor's {summary['rtf_ratio_median']:.3f}; "
+          f"outcome {rows[0]['headless']['outcome']}, {rows[0]['headless']['sim_time']:.3f} s simulated")
     return 0
 
 

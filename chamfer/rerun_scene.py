@@ -1,7 +1,7 @@
 """A MuJoCo model as Rerun entities: one entity per body, its geoms as shapes below it.
 
     world/<body>                Transform3D: the body's world pose (static bodies: logged
-                                once; moving ones: over time, by the sink)
+                                once, here; moving ones: over time, by the sink)
     world/<body>/<kind>         the body's primitives of one kind (boxes, cylinders,
                                 capsules, ellipsoids), one instance per geom, posed in the
                                 body's frame and labelled with the geom's name
@@ -150,20 +150,19 @@ def geom_name(m: mujoco.MjModel, g: int) -> str:
 
 def log_scene(rec: rr.RecordingStream, m: mujoco.MjModel, d: mujoco.MjData,
               root: str = "world", show_collision: bool = False) -> dict[str, int]:
-    """Log every visible geom once (static) and every body's present pose; with
-    ``show_collision`` also the collision geoms of group 3 (convex pieces), each in its
-    own shade.
-
-    Static bodies get a static pose; moving ones get their pose at the present time of
-    ``rec`` (the caller sets sim_time/tick), the sink logs the rest. Returns the logged
-    shape entities with the number of geoms each draws.
+    """Log every visible geom once (static) and the pose of every body that cannot move;
+    with ``show_collision`` also the collision geoms of group 3 (convex pieces), each in
+    its own shade. A moving body's pose is the caller's to log over time (the sink's
+    samples, its first at the start). Returns the logged shape entities with the number
+    of geoms each draws.
     """
     rec.log(root, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
     names = body_names(m)
     moving = set(moving_bodies(m))
     for b in range(1, m.nbody):
-        tf = rr.Transform3D(translation=d.xpos[b], quaternion=xyzw(d.xquat[b]))
-        rec.log(body_path(names, b, root), tf, static=b not in moving)
+        if b not in moving:
+            tf = rr.Transform3D(translation=d.xpos[b], quaternion=xyzw(d.xquat[b]))
+            rec.log(body_path(names, b, root), tf, static=True)
     groups: dict[str, tuple[str, list[int], list]] = {}   # path -> (kind, geoms, colours)
     singles = []
     for g in range(m.ngeom):

@@ -1,7 +1,9 @@
 """The Rerun telemetry sink: a run streamed to a viewer or recorded to an ``.rrd`` file.
 
-Logged once (static): the scene from the MuJoCo model (``rerun_scene``), the task (name,
-file, parameters), the styling of every series. Logged at the event (exact time): every
+Logged once, at ``open`` (before the loop's clock: the loop pays none of it), static: the
+scene from the MuJoCo model (``rerun_scene``), the markers' styles, the layout. Logged at
+``start``: the task (name, file, parameters, its variables as they start) and the first
+sample (the moving bodies' first poses). Logged at the event (exact time): every
 event as a ``TextLog`` entry on ``events`` with its record as JSON (the same fields as the
 plain event log), supervisor faults at level ERROR; the active state path as a
 ``StateChange`` on ``automaton/state``; event markers on ``signals/events/*``.
@@ -181,12 +183,25 @@ class RerunSink(Telemetry):
         self._pending: deque = deque()
 
     # ------------------------------------------------------------------ hooks
-    def start(self, info, sim=None) -> None:
+    def open(self, info, sim=None) -> None:
         try:
             self._open(info, sim)
             self.enabled = True
         except Exception as e:  # noqa: BLE001 - any failure of the viewer side
             self._fail(e)
+
+    def start(self, t) -> None:
+        """The loop begins: the task as it starts (its variables read from the robot
+        included) and the first sample, the moving bodies' poses with it."""
+        if not self.enabled:
+            return
+        try:
+            self._set_time(t, 0)
+            self._log_task(self.info)
+            self._sample(t, self._env)
+            self._next = t + self.period
+        except Exception as e:  # noqa: BLE001
+            self._fail(e, t)
 
     def state(self, t, leaf) -> None:
         if not self.enabled:
@@ -308,10 +323,7 @@ class RerunSink(Telemetry):
         self._depth = depth
         self._k = 0
         self._ahead = 0
-        t0 = float(info.t0)
-        self._set_time(t0, 0)
-        self._log_task(info)
-        if sim is not None:
+        if sim is not None:  # static geometry; the moving bodies' poses come with the samples
             log_scene(rec, self._m, self._d, show_collision=self.show_collision)
         self._log_styles(axes)
 
@@ -331,7 +343,7 @@ class RerunSink(Telemetry):
         self._xquat = np.zeros((n, nb, 4))
         self._mpose = np.zeros((n, len(axes)))
         self._n = 0
-        self._next = t0
+        self._next = 0.0
         self._xyz = [axes.index(a) if a in axes else None for a in ("x", "y", "z")]
         self._build_streams(axes)
 
@@ -350,9 +362,10 @@ class RerunSink(Telemetry):
         except (OSError, TypeError):
             pass
         params = {k: float(v) for k, v in info.scene_params.items()}
-        # variables may be booleans, strings and lists (the memory of layers seen, §5.6)
+        # read now, at the start: a variable may be measured on the robot ({robot: ...});
+        # booleans, strings and lists too (the memory of layers seen, §5.6)
         variables = {k: v if isinstance(v, (bool, str, tuple, list)) else float(v)
-                     for k, v in info.variables.items()}
+                     for k, v in ((k, self._env[k]) for k in info.variables)}
         md = [f"# {info.task}", "",
               f"- file: `{info.path}`", f"- seed: {info.seed}",
               f"- controller: {info.controller}", f"- fixture: {info.fixture}",
@@ -369,9 +382,9 @@ class RerunSink(Telemetry):
                      static=True)
 
     def _log_styles(self, axes) -> None:
+        # A series' line needs no style of its own: the viewer names it after its entity's
+        # last part (fx, z, ...) as we would, and a style is one more entity to log.
         rec = self.rec
-        for group, name in _signal_series(axes):
-            rec.log(series_path(group, name), rr.SeriesLines(names=name), static=True)
         for name in ("fz", "z"):
             rec.log(series_path("events", name),
                     rr.SeriesPoints(names="event", markers="diamond", marker_sizes=6.0,

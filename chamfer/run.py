@@ -229,7 +229,7 @@ class Run:
         """Every tick's phase split (ns), when the run was made with ``profile=True``."""
         return self.profiler.splits
 
-    def describe(self, t0: float) -> RunInfo:
+    def describe(self) -> RunInfo:
         """What telemetry is told about the run (it never sees the run itself)."""
         task, ctrl = self.task, self.controller
         return RunInfo(
@@ -237,7 +237,7 @@ class Run:
             robot=self.robot_name, axes=tuple(self.robot.axes), states=tuple(self.executor.program.states),
             fixture=task.scene.fixture, scene_params=dict(task.scene.params),
             variables=self.executor.variables, frame_origin=tuple(self.frame.origin),
-            frame_yaw=float(self.frame.yaw), t0=t0, signals=self.executor.env,
+            frame_yaw=float(self.frame.yaw), signals=self.executor.env,
             model_pose=(lambda: ctrl.model_pose) if ctrl.model_pose is not None else None,
             start=dict(task.start))
 
@@ -256,10 +256,15 @@ class Run:
         tick = None if type(tel).tick is Telemetry.tick else tel.tick
         with _stop_for() as stop:
             stop.hold()   # until the loop has begun (its logs started) a signal waits for it
-            outcome = stopped = None
+            outcome = stopped = state = None
             wall0 = time.perf_counter()
-            state = robot.read()
             try:  # from here on a stop (Ctrl-C, SIGTERM) or an error still ends the logs
+                # The sinks' set-up (files, a viewer, the scene and layout of a recording)
+                # before the robot's first reading: on hardware the first command follows
+                # that reading by one tick, and the run's clock counts the loop alone.
+                tel.open(self.describe(), self.robot.sim_view())
+                wall0 = time.perf_counter()
+                state = robot.read()
                 signals = self._begin(state)
                 stop.arm()
                 while True:
@@ -324,7 +329,7 @@ class Run:
                 with finishing(stop):
                     wall = time.perf_counter() - wall0
                     robot.close()
-                    result = self._result(outcome, stopped, state.t, wall)
+                    result = self._result(outcome, stopped, state.t if state is not None else 0.0, wall)
                     tel.end(result.outcome, result.sim_time, result.fault)
                     tel.close()
         return result
@@ -341,7 +346,7 @@ class Run:
         kin.update(state.q, state.dq)
         self.controller.reset(state.q, state.dq)
         signals = self.signals.start(state.t, kin.pose, kin.velocity, state.wrench, state.q, kin.J)
-        tel.start(self.describe(state.t), self.robot.sim_view())
+        tel.start(state.t)
         ex.bind(event=tel.event, state=tel.state)
         if self.laws is not None:
             ex.bind(state=self.laws.changed)

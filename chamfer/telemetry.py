@@ -1,13 +1,15 @@
 """Telemetry: the sinks a run reports to, and what they are told.
 
-A sink hears ``start(info, sim)`` once (``info``: the declared ``RunInfo``; ``sim``: the
-robot's ``sim_view()``, the simulated world for a viewer, None on hardware), then, as
-they happen, ``state(t, leaf)`` for every change of the active state and ``event(ev)``
-for every event taken (the executor's listeners), ``tick(t, signals, behaviour, state)``
-after every tick's command (``state``: the active leaf), ``end(outcome, t, reason)``
-when the run is over and ``close()`` last (also after a fault, Ctrl-C or SIGTERM). A
-sink that is slow must decimate or buffer in ``tick``: it runs inside the 1 kHz budget. ``Telemetry`` itself does nothing;
-``Fanout`` feeds several sinks.
+A sink hears ``open(info, sim)`` once, before the loop's clock and the robot's first
+reading (``info``: the declared ``RunInfo``; ``sim``: the robot's ``sim_view()``, the
+simulated world for a viewer, None on hardware): its set-up, files and viewers opened and
+what is logged once. Then ``start(t)`` as the loop begins (``t``: the robot's time),
+``state(t, leaf)`` for every change of the active state and ``event(ev)`` for every event
+taken (the executor's listeners), ``tick(t, signals, behaviour, state)`` after every
+tick's command (``state``: the active leaf), ``end(outcome, t, reason)`` when the run is
+over and ``close()`` last (also after a fault, Ctrl-C or SIGTERM). Only ``open`` may be
+slow; ``start`` and ``tick`` run inside the 1 kHz budget, so a slow sink decimates or
+buffers there. ``Telemetry`` itself does nothing; ``Fanout`` feeds several sinks.
 """
 
 from __future__ import annotations
@@ -34,14 +36,15 @@ class RunInfo:
     variables: dict                    # the task variables at the start
     frame_origin: tuple[float, float, float]
     frame_yaw: float
-    t0: float                          # the robot's time at the start
     signals: dict                      # the tick's signal set, filled in place (read only)
     model_pose: Callable | None = None  # the law's internal model pose (NAC), if it has one
     start: dict | None = None          # the task's start pose (task frame, by axis)
 
 
 class Telemetry:
-    def start(self, info: RunInfo, sim=None) -> None: ...
+    def open(self, info: RunInfo, sim=None) -> None: ...
+
+    def start(self, t: float) -> None: ...
 
     def state(self, t: float, leaf: str) -> None: ...
 
@@ -61,9 +64,13 @@ class Fanout(Telemetry):
         if len(ticking) == 1:   # the loop calls that sink's tick itself, not a loop over all
             self.tick = ticking[0].tick
 
-    def start(self, info, sim=None):
+    def open(self, info, sim=None):
         for s in self.sinks:
-            s.start(info, sim)
+            s.open(info, sim)
+
+    def start(self, t):
+        for s in self.sinks:
+            s.start(t)
 
     def state(self, t, leaf):
         for s in self.sinks:
@@ -102,7 +109,7 @@ class EventLogSink(Telemetry):
     def __init__(self, path):
         self.log = EventLog(path)
 
-    def start(self, info, sim=None):
+    def open(self, info, sim=None):
         self.log.write({"kind": "run", "task": info.task, "seed": info.seed,
                         "controller": info.controller, "source": info.path})
 

@@ -5,6 +5,7 @@ decimated series and markers against a per-tick probe of the same run; and that 
 viewer side neither stops the run nor loses the event log."""
 
 import json
+import time
 from pathlib import Path
 
 import mujoco
@@ -35,17 +36,32 @@ def _rerun():
 class Probe(Telemetry):
     """Keeps, for every tick, what the recording should show at that tick."""
 
-    def start(self, info, sim=None):
+    def open(self, info, sim=None):
         self.info, self.sim, self.rows = info, sim, {}
         self.peg = mujoco.mj_name2id(sim.mj_model, mujoco.mjtObj.mjOBJ_BODY, "peg")
         self.k = 0
 
+    def start(self, t):
+        self._row(t, self.info.signals, None)   # tick 0: the loop begins
+
     def tick(self, t, signals, behaviour, state):
         self.k += 1
+        self._row(t, signals, state)
+
+    def _row(self, t, signals, state):
         mp = self.info.model_pose() if self.info.model_pose else None
         self.rows[self.k] = dict(signals, state=state, t=t,
                                  peg=self.sim.mj_data.xpos[self.peg].copy(),
                                  model=None if mp is None else np.array(mp))
+
+
+def on_the_grid(rows, period):
+    """Samples from the start (tick 0) every ``period`` s of simulated time, none missing
+    (the loop's first tick, tick 1, runs at the start's time: the second sample is tick
+    1 + period / dt)."""
+    ticks, times = [k for k, _, _ in rows], [t for _, t, _ in rows]
+    return (ticks[0] == 0 and np.all(np.diff(ticks[1:]) == round(period / 1e-3))
+            and np.allclose(np.diff(times), period, rtol=0, atol=2e-9))
 
 
 def record(tmp_path, *, rate=100.0, seed=1, max_time=None, batch=None):
@@ -197,7 +213,7 @@ def test_series_are_decimated_samples_of_the_ticks(recorded):
     z = rec.rows("/signals/position/z", "Scalars:scalars")
     # 100 Hz on a 1 kHz loop: one row every 10 ticks, none lost between batches.
     assert len(fz) == pytest.approx(result.sim_time * 100, abs=2)
-    assert np.all(np.diff([k for k, _, _ in fz]) == 10)
+    assert on_the_grid(fz, 0.01)
     for k, t, v in fz:
         assert t == pytest.approx(probe.rows[k]["t"], abs=1e-9) and v == [probe.rows[k]["fz"]]
     assert [v for _, _, v in z] == [[probe.rows[k]["z"]] for k, _, _ in z]
@@ -217,9 +233,9 @@ def test_markers_bodies_and_wrench_arrow(recorded):
     model = rec.rows("/world/task_frame/model", "Points3D:positions")
     arrows = rec.rows("/world/task_frame/wrench", "Arrows3D:vectors")
     origins = rec.rows("/world/task_frame/wrench", "Arrows3D:origins")
-    # tick 0 is the pose logged with the scene, before the loop; then one row per sample
-    peg = [r for r in rec.rows("/world/peg", "Transform3D:translation") if r[0]]
-    assert len(att) == len(model) == len(arrows) == len(peg) > 100
+    # one row per sample, the first at the start (tick 0): the peg's first pose with it
+    peg = rec.rows("/world/peg", "Transform3D:translation")
+    assert len(att) == len(model) == len(arrows) == len(peg) > 100 and peg[0][0] == 0
     for (k, _, a), (_, _, mo), (_, _, w), (_, _, o), (_, _, p) in zip(att, model, arrows, origins, peg):
         row = probe.rows[k]
         assert a[0] == pytest.approx([row["ax"], row["ay"], row["az"]], abs=1e-6)
@@ -236,7 +252,7 @@ def test_view_rate_is_configurable(tmp_path):
     rows = Recording(rrd).rows("/signals/force/fz", "Scalars:scalars")
     assert sink.error is None
     assert len(rows) == pytest.approx(result.sim_time * 20, abs=1)
-    assert np.all(np.diff([k for k, _, _ in rows]) == 50)
+    assert on_the_grid(rows, 0.05)
 
 
 def test_a_failing_recorder_stops_logging_not_the_run(tmp_path, monkeypatch, capsys):
@@ -285,9 +301,9 @@ def test_batch_size_follows_the_destination(tmp_path):
     # a file-only run shorter than a batch: everything sent at close, nothing lost
     _, result, sink, probe, rrd, _ = record(tmp_path, max_time=1.5)
     assert sink.error is None and result.sim_time * 100 < FILE_BATCH
-    ticks = [k for k, _, _ in Recording(rrd).rows("/signals/force/fz", "Scalars:scalars")]
-    assert np.all(np.diff(ticks) == 10) and ticks[-1] > max(probe.rows) - 10
-    assert len(ticks) == pytest.approx(result.sim_time * 100, abs=1)
+    rows = Recording(rrd).rows("/signals/force/fz", "Scalars:scalars")
+    assert on_the_grid(rows, 0.01) and rows[-1][0] > max(probe.rows) - 10
+    assert len(rows) == pytest.approx(result.sim_time * 100, abs=1)
 
 
 @pytest.mark.parametrize("step, rows", [
@@ -322,6 +338,33 @@ def test_a_live_viewer_gets_a_batch_once_it_is_both_long_and_old(tmp_path, monke
     low, high = rows
     assert len(sent) >= 2 and all(low <= n <= high for n in sent[:-1]), sent   # the last: at close
     assert sum(sent) == pytest.approx(300, abs=2)
+
+
+def test_sinks_open_before_the_loop_s_clock_and_the_robot_s_first_reading(monkeypatch):
+    """A sink's set-up (a recording's layout and scene) must not sit between the robot's
+    first reading and its first command, nor count in the run's wall time."""
+    heard = []
+
+    class Order(Telemetry):
+        def open(self, info, sim=None):
+            heard.append(("open", time.perf_counter()))
+            time.sleep(0.2)   # a slow set-up
+
+        def start(self, t):
+            heard.append(("start", t))
+
+        def tick(self, t, signals, behaviour, state):
+            if heard[-1][0] != "tick":
+                heard.append(("tick", t))
+
+    run = Run(load_task(TASK), seed=1, max_time=0.05, telemetry=Order())
+    read, write = run.robot.read, run.robot.write
+    monkeypatch.setattr(run.robot, "read", lambda: heard.append(("read", None)) or read())
+    monkeypatch.setattr(run.robot, "write", lambda *a: heard.append(("write", None)) or write(*a))
+    result = run.execute()
+    kinds = [k for k, _ in heard]
+    assert kinds[:5] == ["open", "read", "start", "read", "write"], kinds[:6]
+    assert result.wall_time <= time.perf_counter() - heard[0][1] - 0.2   # the set-up is not in it
 
 
 def test_grpc_url():
