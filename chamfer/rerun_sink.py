@@ -429,7 +429,8 @@ class RerunSink(Telemetry):
             self._flush()
 
     def _flush(self) -> None:
-        """Queue the buffered rows as three record batches, one sent per tick."""
+        """Queue the buffered rows as record batches (signals, moving bodies if any,
+        markers), one sent per tick."""
         n = self._n
         self._n = 0
         if self._pending:  # a flush is still being sent (batch < 3): finish it first
@@ -442,7 +443,8 @@ class RerunSink(Telemetry):
         xpos, xquat = self._xpos[:n, self._moving], xyzw(self._xquat[:n, self._moving])
         mpose = self._mpose[:n].copy() if self._model is not None else None
         self._pending.append(lambda: self._send(index, self._signal_columns(sig)))
-        self._pending.append(lambda: self._send(index, self._body_columns(xpos, xquat)))
+        if self._body_streams:  # none on hardware (no simulated world), and Rerun refuses an empty batch
+            self._pending.append(lambda: self._send(index, self._body_columns(xpos, xquat)))
         self._pending.append(lambda: self._send(index, self._marker_columns(sig, mpose)))
 
     def _send(self, index, columns) -> None:

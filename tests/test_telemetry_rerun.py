@@ -367,6 +367,21 @@ def test_sinks_open_before_the_loop_s_clock_and_the_robot_s_first_reading(monkey
     assert result.wall_time <= time.perf_counter() - heard[0][1] - 0.2   # the set-up is not in it
 
 
+def test_on_hardware_the_recording_has_the_signals_and_no_scene(tmp_path, monkeypatch):
+    """A real robot has no simulated world (``sim_view()`` is None): no scene, no body
+    poses, the series and events as ever."""
+    rrd = tmp_path / "hw.rrd"
+    sink = RerunSink(save=rrd)
+    run = Run(load_task(TASK), seed=1, max_time=1.0, telemetry=sink)
+    monkeypatch.setattr(run.robot, "sim_view", lambda: None)
+    run.execute()
+    assert sink.error is None
+    rec = Recording(rrd)
+    assert not {e for e in rec.entities if e.startswith("/world/") and not e.startswith("/world/task_frame")}
+    assert on_the_grid(rec.rows("/signals/force/fz", "Scalars:scalars"), 0.01)
+    assert len(rec.rows("/world/task_frame/wrench", "Arrows3D:vectors")) == pytest.approx(101, abs=1)
+
+
 def test_grpc_url():
     assert grpc_url("localhost:9877") == "rerun+http://localhost:9877/proxy"
     assert grpc_url("rerun+http://h:1/proxy") == "rerun+http://h:1/proxy"
