@@ -6,8 +6,9 @@ Each pair is one headless run and one run recorded to an ``.rrd`` file (``chamfe
 TASK --save FILE``: the event log plus the Rerun sink), the two in alternating order so
 that a change of load hits both. The figure is **simulated seconds per CPU second** of
 the whole process (``time.process_time``: the loop's thread and Rerun's encoder and
-writer threads), counted from the run's start (the scene logged to the recording) to the
-sink's close (the last batch sent, the file flushed). On a shared machine the wall clock
+writer threads), counted from the run's start (the sinks opened: the recording's file, layout and
+scene, before the loop) to the sink's close (the last batch sent, the file flushed);
+``set-up`` is the CPU of the opening alone. On a shared machine the wall clock
 says little; CPU time does not depend on what else runs. ``ratio`` = recorded / headless
 (1.0: recording is free). The median over the pairs is the figure. Beside it, the
 real-time factor each run reports (``chamfer run --json``: simulated time over the loop's
@@ -34,13 +35,23 @@ from chamfer.run import Run
 from chamfer.telemetry import EventLogSink, Fanout
 
 
+class SetUpTimed(Fanout):
+    """The sinks, with the CPU of their set-up (``open``, before the loop) kept apart."""
+
+    def open(self, info, sim=None):
+        cpu = time.process_time()
+        super().open(info, sim)
+        self.open_cpu_s = time.process_time() - cpu
+
+
 def one(task, seed: int, robot: str | None, out: Path, record: bool, live: bool = False) -> dict:
     log = out / "run.events.jsonl"
-    telemetry = EventLogSink(log)
+    sinks = [EventLogSink(log)]
     if record:
         from chamfer.rerun_sink import RerunSink
 
-        telemetry = Fanout(telemetry, RerunSink(save=out / "run.rrd", event_log=log, live=live))
+        sinks.append(RerunSink(save=out / "run.rrd", event_log=log, live=live))
+    telemetry = SetUpTimed(*sinks)
     run = Run(task, seed=seed, robot=robot, telemetry=telemetry)
     gc.freeze()   # as `chamfer run` does before the loop
     cpu, wall = time.process_time(), time.perf_counter()
@@ -49,7 +60,8 @@ def one(task, seed: int, robot: str | None, out: Path, record: bool, live: bool 
     cpu, wall = time.process_time() - cpu, time.perf_counter() - wall
     size = (out / "run.rrd").stat().st_size if record else 0
     return {"outcome": result.outcome, "sim_time": result.sim_time, "cpu_s": cpu, "wall_s": wall,
-            "sim_per_cpu_s": result.sim_time / cpu, "real_time_factor": result.real_time_factor,
+            "sim_per_cpu_s": result.sim_time / cpu, "set_up_cpu_s": telemetry.open_cpu_s,
+            "real_time_factor": result.real_time_factor,
             "rrd_bytes": size}
 
 
@@ -81,12 +93,12 @@ def main(argv=None) -> int:
         return 0
     print(f"{a.task} seed {a.seed} robot {summary['robot']}{' (live batches)' if a.live else ''}: "
           f"simulated s per CPU s (process, run start to sink close)")
-    print(f"{'pair':>4} {'headless':>9} {'recorded':>9} {'ratio':>6} {'cpu +s':>7} {'rrd MB':>7} "
+    print(f"{'pair':>4} {'headless':>9} {'recorded':>9} {'ratio':>6} {'cpu +s':>7} {'set-up':>7} {'rrd MB':>7} "
           f"{'RTF h':>7} {'RTF r':>7} {'ratio':>6}")
     for i, r in enumerate(rows):
         h, s = r["headless"], r["recorded"]
         print(f"{i + 1:>4} {h['sim_per_cpu_s']:9.2f} {s['sim_per_cpu_s']:9.2f} {r['ratio']:6.3f} "
-              f"{s['cpu_s'] - h['cpu_s']:7.3f} {s['rrd_bytes'] / 1e6:7.2f} "
+              f"{s['cpu_s'] - h['cpu_s']:7.3f} {s['set_up_cpu_s']:7.3f} {s['rrd_bytes'] / 1e6:7.2f} "
               f"{h['real_time_factor']:7.2f} {s['real_time_factor']:7.2f} {r['rtf_ratio']:6.3f}")
     print(f"ratio median {summary['ratio_median']:.3f} (min {summary['ratio_min']:.3f}, "
           f"max {summary['ratio_max']:.3f}), real-time factor's {summary['rtf_ratio_median']:.3f}; "
