@@ -33,7 +33,8 @@ class RunInfo:
     states: tuple[str, ...]            # every state path of the program
     fixture: str | None
     scene_params: dict
-    variables: dict                    # the task variables at the start
+    variables: dict                    # the task variables before the start ({robot: ...} ones
+                                       # are measured as the loop begins: read them in signals)
     frame_origin: tuple[float, float, float]
     frame_yaw: float
     signals: dict                      # the tick's signal set, filled in place (read only)

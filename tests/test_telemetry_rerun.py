@@ -438,6 +438,8 @@ def test_tasks_with_list_and_bool_variables_record(tmp_path):
     assert sink.error is None
     (_, _, (text,)), = Recording(tmp_path / "mt.rrd").rows("/task", "TextDocument:text")
     assert '"tops": []' in text and '"located": false' in text
+    # measured on the robot as the loop begins, after the recording opened: its value
+    assert run.executor.env["push_x"] > 50 and f'"push_x": {run.executor.env["push_x"]}' in text
 
 
 def test_a_body_s_primitives_are_one_entity_each_kind_posed_as_in_the_model(tmp_path):
