@@ -3,10 +3,11 @@
 Logged once, at ``open`` (before the loop's clock: the loop pays none of it), static: the
 scene from the MuJoCo model (``rerun_scene``), the markers' styles, the layout. Logged at
 ``start``: the task (name, file, parameters, its variables as they start) and the first
-sample (the moving bodies' first poses). Logged at the event (exact time): every
-event as a ``TextLog`` entry on ``events`` with its record as JSON (the same fields as the
-plain event log), supervisor faults at level ERROR; the active state path as a
-``StateChange`` on ``automaton/state``; event markers on ``signals/events/*``.
+sample (the moving bodies' first poses). Logged at the event's exact times (simulated,
+tick, wall clock), sent on the ticks after it, one log call a tick: every event as a
+``TextLog`` entry on ``events`` with its record as JSON (the same fields as the plain
+event log), supervisor faults at level ERROR; the active state path as a ``StateChange``
+on ``automaton/state``; event markers on ``signals/events/*``.
 Logged decimated (``rate`` Hz, default 100): moving body poses, per-axis time series of
 force, torque, position and attractor, the attractor and the NAC model as markers and the
 sensed force as an arrow at the tool.
@@ -191,13 +192,14 @@ class RerunSink(Telemetry):
             self._fail(e)
 
     def start(self, t) -> None:
-        """The loop begins: the task as it starts (its variables read from the robot
-        included) and the first sample, the moving bodies' poses with it."""
+        """The loop begins: the first sample, the moving bodies' poses with it, and the
+        task as it starts (its variables measured on the robot included; logged on the
+        first tick, as the events are: see ``_later``)."""
         if not self.enabled:
             return
         try:
-            self._set_time(t, 0)
-            self._log_task(self.info)
+            variables = {k: self._env[k] for k in self.info.variables}   # as they start
+            self._pending.append(lambda: self._log_task(self.info, variables))
             self._sample(t, self._env)
             self._next = t + self.period
         except Exception as e:  # noqa: BLE001
@@ -207,7 +209,8 @@ class RerunSink(Telemetry):
         if not self.enabled:
             return
         try:
-            self._log_state(leaf, t, self._k + self._ahead)
+            lanes = self._lanes(leaf)
+            self._later(t, STATE, lambda: (rr.StateChange(state=lanes),))
         except Exception as e:  # noqa: BLE001
             self._fail(e, t)
 
@@ -230,14 +233,12 @@ class RerunSink(Telemetry):
         if not self.enabled:
             return
         try:
-            rec, r = self.rec, event_record(ev)
-            # Events arrive inside a tick, before that tick's tick().
-            self._set_time(ev.t, self._k + self._ahead)
-            rec.log(EVENTS, rr.TextLog(_event_text(r), level=_event_level(r)),
-                    rr.AnyValues(event=dumps(r)))
-            env = self._env  # the signal set of this very tick
-            rec.log(series_path("events", "fz"), rr.Scalars(env["fz"]))
-            rec.log(series_path("events", "z"), rr.Scalars(env["z"]))
+            r = event_record(ev)
+            text, level, record = _event_text(r), _event_level(r), dumps(r)
+            fz, z = self._env["fz"], self._env["z"]   # the signal set of this very tick
+            self._later(ev.t, EVENTS, lambda: (rr.TextLog(text, level=level), rr.AnyValues(event=record)))
+            self._later(ev.t, series_path("events", "fz"), lambda: (rr.Scalars(fz),))
+            self._later(ev.t, series_path("events", "z"), lambda: (rr.Scalars(z),))
         except Exception as e:  # noqa: BLE001
             self._fail(e, ev.t)
 
@@ -319,7 +320,6 @@ class RerunSink(Telemetry):
         self._env = info.signals
         self._model = info.model_pose
 
-        self._state = None
         self._depth = depth
         self._k = 0
         self._ahead = 0
@@ -355,17 +355,17 @@ class RerunSink(Telemetry):
         self._model_stream = _Stream("world/task_frame/model", "points")
         self._arrow_stream = _Stream("world/task_frame/wrench", "arrows")
 
-    def _log_task(self, info) -> None:
+    def _log_task(self, info, variables: dict) -> None:
         text = ""
         try:
             text = Path(info.path).read_text(encoding="utf-8")
         except (OSError, TypeError):
             pass
         params = {k: float(v) for k, v in info.scene_params.items()}
-        # read now, at the start: a variable may be measured on the robot ({robot: ...});
-        # booleans, strings and lists too (the memory of layers seen, §5.6)
+        # as they start (a variable may be measured on the robot, {robot: ...}); booleans,
+        # strings and lists too (the memory of layers seen, §5.6)
         variables = {k: v if isinstance(v, (bool, str, tuple, list)) else float(v)
-                     for k, v in ((k, self._env[k]) for k in info.variables)}
+                     for k, v in variables.items()}
         md = [f"# {info.task}", "",
               f"- file: `{info.path}`", f"- seed: {info.seed}",
               f"- controller: {info.controller}", f"- fixture: {info.fixture}",
@@ -400,18 +400,29 @@ class RerunSink(Telemetry):
         rec.log("world/task_frame/wrench", rr.Arrows3D.from_fields(colors=[(220, 30, 30)]), static=True)
         rec.log(STATE, rr.StateConfiguration(values=list(self.info.states)), static=True)
 
-    def _log_state(self, state, t, k) -> None:
-        self._state = state
+    def _lanes(self, state) -> list[str]:
+        """The state path as the timeline's lanes, one per nesting level."""
         parts = (state or "").split(SEPARATOR)
-        lanes = [SEPARATOR.join(parts[: i + 1]) if i < len(parts) and state else ""
-                 for i in range(self._depth)]
-        self._set_time(t, k)
-        self.rec.log(STATE, rr.StateChange(state=lanes))
+        return [SEPARATOR.join(parts[: i + 1]) if i < len(parts) and state else ""
+                for i in range(self._depth)]
 
-    def _set_time(self, t, k) -> None:
+    def _later(self, t, entity, parts: Callable[[], tuple]) -> None:
+        """Log ``parts()`` on ``entity`` at this moment's times (simulated ``t``, the tick,
+        the wall clock), on a later tick: one log call a tick. An event's three logs and a
+        state change cost 1-2 ms together, over a 1 kHz tick's budget: on a real robot's
+        link that tick came late and the servo took its safe action."""
+        k, wall = self._k + self._ahead, self.clock()   # events arrive inside a tick, before its tick()
+
+        def log():
+            self._set_time(t, k, wall)
+            self.rec.log(entity, *parts())
+
+        self._pending.append(log)
+
+    def _set_time(self, t, k, wall: float | None = None) -> None:
         self.rec.set_time("sim_time", duration=t)
         self.rec.set_time("tick", sequence=k)
-        self.rec.set_time("wall_time", timestamp=self.clock())
+        self.rec.set_time("wall_time", timestamp=self.clock() if wall is None else wall)
 
     def _sample(self, t, signals) -> None:
         i = self._n
@@ -433,7 +444,7 @@ class RerunSink(Telemetry):
         markers), one sent per tick."""
         n = self._n
         self._n = 0
-        if self._pending:  # a flush is still being sent (batch < 3): finish it first
+        if self._pending:  # a flush still being sent (batch < 3), an event: finish them first
             while self._pending:
                 self._pending.popleft()()
         index = [pa.array((self._t[:n] * _NS).astype(np.int64), pa.duration("ns")),

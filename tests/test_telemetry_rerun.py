@@ -367,6 +367,34 @@ def test_sinks_open_before_the_loop_s_clock_and_the_robot_s_first_reading(monkey
     assert result.wall_time <= time.perf_counter() - heard[0][1] - 0.2   # the set-up is not in it
 
 
+def test_the_loop_s_ticks_make_one_log_call_each_at_most(tmp_path, monkeypatch):
+    """An event's entry, its two markers and the state change it makes are logged on the
+    ticks after it, one each: together they cost 1-2 ms, more than a 1 kHz tick has on a
+    real robot's link. Their times are the event's (test_events_equal_..., test_state_...)."""
+    calls, closing = [], []
+    real = rr.RecordingStream.log
+
+    def counted(self, entity, *parts, **kw):
+        calls.append((sink.enabled and not closing, getattr(sink, "_k", -1), entity))
+        return real(self, entity, *parts, **kw)
+
+    class Closing(Telemetry):   # after the loop: what is still queued goes out at once
+        def end(self, outcome, t, reason):
+            closing.append(t)
+
+    monkeypatch.setattr(rr.RecordingStream, "log", counted)
+    sink = RerunSink(save=tmp_path / "r.rrd")
+    run = Run(load_task(TASK), seed=6, telemetry=Fanout(Closing(), sink))
+    result = run.execute()
+    assert result.outcome == "accept" and sink.error is None and closing
+    in_loop = [(k, e) for on, k, e in calls if on and k > 0]   # the loop's ticks, from the first
+    per_tick = {}
+    for k, e in in_loop:
+        per_tick.setdefault(k, []).append(e)
+    assert len(in_loop) >= 3 * (len(run.executor.events) - 1) + len(result.visited) - 1   # the last: at the close
+    assert max(len(v) for v in per_tick.values()) == 1, {k: v for k, v in per_tick.items() if len(v) > 1}
+
+
 def test_on_hardware_the_recording_has_the_signals_and_no_scene(tmp_path, monkeypatch):
     """A real robot has no simulated world (``sim_view()`` is None): no scene, no body
     poses, the series and events as ever."""
