@@ -409,8 +409,9 @@ class RerunSink(Telemetry):
     def _later(self, t, entity, parts: Callable[[], tuple]) -> None:
         """Log ``parts()`` on ``entity`` at this moment's times (simulated ``t``, the tick,
         the wall clock), on a later tick: one log call a tick. An event's three logs and a
-        state change cost 1-2 ms together, over a 1 kHz tick's budget: on a real robot's
-        link that tick came late and the servo took its safe action."""
+        state change cost 1-2 ms together, more than a 1 kHz tick's whole budget on a real
+        robot (measured over the AdeptOne's servo link, where a late tick is a missed
+        command)."""
         k, wall = self._k + self._ahead, self.clock()   # events arrive inside a tick, before its tick()
 
         def log():
