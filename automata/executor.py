@@ -155,6 +155,14 @@ class Executor:
         self._on_state: list = []
         self._told: str | None = None  # the leaf the state listeners last heard of
         self._news: list = []          # (event or None, t, leaf) not yet told
+        # The compiled kernels of every skill a state may run, made ready now, with the
+        # run's set-up: a state's entry in the loop would pay it (numba's cache load, 5-8
+        # ms; a compilation on a cold cache, most of a second), on a real robot a tick
+        # that comes too late for its servo.
+        for sp in p.states.values():
+            for cls in (sp.skill_cls, *(MODIFIERS[m] for m in sp.modifiers)):
+                for k in getattr(cls, "kernels", ()):
+                    k.resolve()
 
     # ------------------------------------------------------------------ public
     @property

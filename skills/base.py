@@ -44,6 +44,9 @@ class Skill(ABC):
 
     name: ClassVar[str]
     params: ClassVar[dict[str, Param]] = {}
+    # the compiled kernels (chamfer/jit.py) its tick calls: resolved when a run is built,
+    # never at a state's entry inside the loop
+    kernels: ClassVar[tuple] = ()
 
     def __init__(self, **values: float):
         unknown = set(values) - set(self.params)

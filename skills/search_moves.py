@@ -52,6 +52,8 @@ class _Search(_PlanarPath):
     """A planar path whose tick is one kernel (``search_tick``, skills/search_arithmetic.py):
     ``_begin`` hands ``_ticks`` its constants. Its ``point`` is for tests and readers."""
 
+    kernels = (SEARCH,)
+
     def _ticks(self, c: list, t_end: float = math.inf) -> None:
         # arrays for numba's compilation, lists for Python's (cheaper floats)
         self._c, self._t_end = c, [t_end]

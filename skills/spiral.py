@@ -40,8 +40,49 @@ PATH_PARAMS = {
 }
 
 
+def theta_at(a: float, th: float, s: float) -> float:
+    """θ at arc length ``s`` of r = a·θ: Newton on arc_length(θ) = s, warm-started from
+    the last θ ``th`` (0: none), three steps (θ changes little per tick at 1 kHz).
+    _arc_length written out, its square root shared with the derivative: the same
+    operations in the same order, one square root and one call fewer per step."""
+    if th == 0.0:  # Python's ``th or ...``: a NaN stays
+        th = math.sqrt(2.0 * s / a)
+    for _ in range(3):
+        q = math.sqrt(1.0 + th * th)
+        th -= (0.5 * a * (th * q + math.asinh(th)) - s) / (a * q)
+        if th < 0.0:
+            th = 0.0
+    return th
+
+
+def point_at(a: float, th: float, speed: float):
+    """Point (dx, dy) from the centre and velocity (vx, vy) at angle θ, moving along
+    the path at ``speed``: d/dt of (aθ cosθ, aθ sinθ) with dθ/dt = v / (a sqrt(1+θ²))."""
+    r = a * th
+    c, si = math.cos(th), math.sin(th)
+    dth = speed / (a * math.sqrt(1.0 + th * th))
+    return r * c, r * si, a * (c - th * si) * dth, a * (si + th * c) * dth
+
+
+def spiral_out(s, a, speed, th, pose, vel):
+    """The default spiral's tick: θ at arc length ``s`` from the last θ ``th``
+    (``theta_at``), the point added to ``pose`` (the centre's copy) and the velocity
+    into ``vel`` (zeros) in x and y; returns θ. A kernel (chamfer/jit.py)."""
+    th = theta_at(a, th, s)
+    dx, dy, vx, vy = point_at(a, th, speed)
+    pose[0] += dx
+    pose[1] += dy
+    vel[0], vel[1] = vx, vy
+    return th
+
+
+OUT = kernel(spiral_out, helpers=(theta_at, point_at),
+             signature=lambda t: t.float64(*[t.float64] * 4, *arrays(t, "w1 w1")))
+
+
 class Spiral(Skill):
     name = "spiral"
+    kernels = (OUT,)
     params = PATH_PARAMS | {
         "direction": Param("choice", "out", "out: from the centre to max_radius; in: from max_radius "
                            "(reached by a straight move) to the centre", choices=("out", "in")),
@@ -117,43 +158,3 @@ class Spiral(Skill):
         vel = self.still.copy()  # zeros (np.zeros_like costs five times more)
         vel[0], vel[1] = vx, vy
         return pose, vel
-
-
-def theta_at(a: float, th: float, s: float) -> float:
-    """θ at arc length ``s`` of r = a·θ: Newton on arc_length(θ) = s, warm-started from
-    the last θ ``th`` (0: none), three steps (θ changes little per tick at 1 kHz).
-    _arc_length written out, its square root shared with the derivative: the same
-    operations in the same order, one square root and one call fewer per step."""
-    if th == 0.0:  # Python's ``th or ...``: a NaN stays
-        th = math.sqrt(2.0 * s / a)
-    for _ in range(3):
-        q = math.sqrt(1.0 + th * th)
-        th -= (0.5 * a * (th * q + math.asinh(th)) - s) / (a * q)
-        if th < 0.0:
-            th = 0.0
-    return th
-
-
-def point_at(a: float, th: float, speed: float):
-    """Point (dx, dy) from the centre and velocity (vx, vy) at angle θ, moving along
-    the path at ``speed``: d/dt of (aθ cosθ, aθ sinθ) with dθ/dt = v / (a sqrt(1+θ²))."""
-    r = a * th
-    c, si = math.cos(th), math.sin(th)
-    dth = speed / (a * math.sqrt(1.0 + th * th))
-    return r * c, r * si, a * (c - th * si) * dth, a * (si + th * c) * dth
-
-
-def spiral_out(s, a, speed, th, pose, vel):
-    """The default spiral's tick: θ at arc length ``s`` from the last θ ``th``
-    (``theta_at``), the point added to ``pose`` (the centre's copy) and the velocity
-    into ``vel`` (zeros) in x and y; returns θ. A kernel (chamfer/jit.py)."""
-    th = theta_at(a, th, s)
-    dx, dy, vx, vy = point_at(a, th, speed)
-    pose[0] += dx
-    pose[1] += dy
-    vel[0], vel[1] = vx, vy
-    return th
-
-
-OUT = kernel(spiral_out, helpers=(theta_at, point_at),
-             signature=lambda t: t.float64(*[t.float64] * 4, *arrays(t, "w1 w1")))

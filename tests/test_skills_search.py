@@ -547,3 +547,35 @@ def test_the_search_kernel_gives_pythons_numbers(name, kw):
         assert np.array_equal(got_pose.view(np.int64), pose.view(np.int64))
         assert np.array_equal(got_vel.view(np.int64), vel.view(np.int64))
     assert done  # the whole course was walked
+
+
+def test_a_run_s_skills_have_their_kernels_before_its_loop(monkeypatch):
+    """A search's kernel is made ready when the run is built: at the search state's entry
+    inside the loop numba's cache load took 5-8 ms (a cold compilation most of a second),
+    a tick far over a real robot's 1 kHz budget."""
+    from pathlib import Path
+
+    from chamfer.automata import load_task
+    from chamfer.jit import Kernel
+    from chamfer.run import Run
+
+    kernels = {k for cls in REGISTRY.values() for k in cls.kernels}
+    assert search_arithmetic.SEARCH in kernels and len(kernels) >= 2   # the searches' and the spiral's
+    for k in kernels:   # unresolved, as in a fresh process
+        monkeypatch.setattr(k, "_resolved", None)
+    first, in_loop = [], [False]
+    real = Kernel.resolve
+
+    def resolve(self):
+        if self._resolved is None:
+            first.append((self, in_loop[0]))
+        return real(self)
+
+    monkeypatch.setattr(Kernel, "resolve", resolve)
+    task = load_task(Path(__file__).parent.parent / "tasks" / "peg_in_hole.yaml")
+    run = Run(task, seed=1, max_time=3.0)   # past the contact, into the spiral search
+    in_loop[0] = True
+    run.execute()
+    assert "search" in run.executor.visited
+    spiral = REGISTRY["spiral"].kernels[0]
+    assert (spiral, False) in first and not [k for k, late in first if late]
