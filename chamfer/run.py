@@ -263,6 +263,7 @@ class Run:
                 # before the robot's first reading: on hardware the first command follows
                 # that reading by one tick, and the run's clock counts the loop alone.
                 tel.open(self.describe(), self.robot.sim_view())
+                robot.start()   # hardware takes commands from here: the loop follows at once
                 wall0 = time.perf_counter()
                 state = robot.read()
                 signals = self._begin(state)

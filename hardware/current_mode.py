@@ -35,14 +35,21 @@ class ActuatorFeedback:
 class CurrentModeArm(ABC):
     """n actuators servoed by motor current at period ``dt``.
 
-    Lifecycle: ``start()`` enters low-level servoing with every actuator in current mode;
-    then each cycle one ``read()`` and one ``write()``; ``stop()`` returns the arm to
-    high-level servoing (the vendor's own position hold) and must be idempotent and safe
-    to call from a fault handler or on Ctrl-C.
+    Lifecycle: ``connect()`` reaches the arm and checks it, leaving it in the vendor's
+    own position hold (when the run is built: what can fail, fails before anything is
+    commanded); ``start()`` enters low-level servoing with every actuator in current
+    mode (as the loop begins), or raises a one-line RuntimeError having handed the arm
+    back; then each cycle one ``read()`` and one ``write()``; ``stop()`` returns the arm
+    to high-level servoing (the vendor's own position hold) and closes what ``connect``
+    opened, and must be idempotent and safe to call from a fault handler, on Ctrl-C, or
+    without ``start()``.
     """
 
     n: int
     dt: float
+
+    def connect(self) -> None:
+        """Reach the arm and check it, commanding nothing (a simulated arm: nothing)."""
 
     @abstractmethod
     def start(self) -> None: ...

@@ -208,7 +208,15 @@ class Kinova(Robot):
         # (numba's) or lists (Python's)
         self._currents, self._compiled = CURRENTS.resolve(), CURRENTS.compiled
         self._closed = False
-        arm.start()
+        # reached and checked now (a real arm that cannot be is refused while the run is
+        # built); current mode only in ``start``, as the loop begins
+        arm.connect()
+
+    def start(self) -> None:
+        try:
+            self.arm.start()
+        except RuntimeError as e:   # refused current mode, handed back: the loop faults with it
+            self.fault = str(e)
 
     def law_for(self, name: str) -> str:
         return self.laws.get(name, name)

@@ -10,16 +10,19 @@ What the arm is told, in order (the calls and their names are Kinova's: the
 the client that ran 002's experiments on a Gen3 Lite, tud-amr/mobile-manipulator-compliance
 ``kinova/kortex_client.py``; docs/kinova.md compares the two point by point):
 
-start
+connect (when the run is built; the arm stays in high-level servoing, its own hold)
   1. TCP transport to port 10000 (configuration calls) and UDP to 10001 (the 1 kHz
      cyclic channel), a ``RouterClient`` and a session (``CreateSessionInfo``) on each.
   2. The actuators' device ids from ``DeviceManager.ReadAllDevices`` (actuator device
      types, in their ``order``): on the Gen3 Lite they are not simply 1..6 (002's
      client hard-codes 1, 2, 3, 4, 5, 7).
-  3. One ``RefreshFeedback``; every actuator's command starts at what it measures
-     (position, velocity, and the current it draws now) so that nothing jumps; an
-     actuator that reports a fault (``fault_bank_a``) refuses the start.
-  4. Every actuator ``SetControlMode(POSITION)`` (still in single-level servoing, as
+  3. One ``RefreshFeedback`` (it answers in any servoing mode): as many actuators as
+     expected, none reporting a fault (``fault_bank_a``), or the arm is refused here.
+start (as the loop begins: the stall watchdog runs from here to the first ``write``)
+  4. ``connect`` if not done yet; a fresh ``RefreshFeedback``, checked again; every
+     actuator's command starts at what it measures (position, velocity, and the current
+     it draws now) so that nothing jumps.
+  5. Every actuator ``SetControlMode(POSITION)`` (still in single-level servoing, as
      002's client does), then ``SetServoingMode(LOW_LEVEL_SERVOING)``, a first frame
      through ``Refresh``, then per actuator: its command re-aligned to the newest
      measurement, a frame, and ``SetControlMode(CURRENT)`` for its device id.
@@ -167,6 +170,12 @@ class KortexArm(CurrentModeArm):
     time by default). ``device_ids`` overrides the discovered actuator ids.
     ``max_current`` (A, scalar or per actuator) clips every command if given.
     ``stall_thread=False`` leaves out the background stall watchdog.
+
+    ``connect()`` opens the sessions and checks the arm without commanding it (what can
+    fail early); ``start()`` enters current mode, as late as the loop allows: from then
+    on the arm is without its own position hold and the watchdog counts. Kinova's
+    torque example does the same: it connects and moves the arm in high level first,
+    and enters low level only when its cyclic loop begins (``InitCyclic``).
     """
 
     def __init__(self, ip: str = DEFAULT_IP, username: str = "admin", password: str = "admin",
@@ -196,7 +205,8 @@ class KortexArm(CurrentModeArm):
         self.faulted = False
         self.fault_reason: str | None = None
         self.stop_errors: list[str] = []
-        self._started = self._stopped = False
+        self._connected = self._started = self._stopped = False
+        self._live = False                   # in current mode, every actuator switched
         self._low_level = False              # servoing switched to LOW_LEVEL by us
         self._mode_touched: set[int] = set()  # actuator indices we may have switched
         self._transports: list = []
@@ -221,10 +231,14 @@ class KortexArm(CurrentModeArm):
     def __exit__(self, *exc) -> None:
         self.stop()
 
-    def start(self) -> None:
-        if self._started:
-            raise KortexError("KortexArm.start() called twice; make a new KortexArm")
-        self._started = True
+    def connect(self) -> None:
+        """Open both sessions and check the arm (its actuators, none in fault), leaving it
+        in high-level servoing; a one-line ``KortexError`` (everything opened closed
+        again) when it cannot be reached, refuses the login, or is not the arm expected.
+        From here ``stop()`` (``atexit``, SIGTERM) closes what is open."""
+        if self._connected:
+            return
+        self._connected = True
         atexit.register(self.stop)
         self._catch_sigterm()
         try:
@@ -235,15 +249,42 @@ class KortexArm(CurrentModeArm):
                                   f"(ports {TCP_PORT}/{UDP_PORT}) as {self.username!r}: "
                                   f"{type(e).__name__}: {e}".replace("\n", " ")) from e
             try:
+                self._check_arm()
+            except KortexError:
+                raise
+            except Exception as e:
+                raise KortexError(f"the Kinova at {self.ip} could not be read: "
+                                  f"{type(e).__name__}: {e}".replace("\n", " ")) from e
+        except BaseException:     # a failed call, a wrong arm, or Ctrl-C half way
+            self.stop()
+            raise
+
+    def start(self) -> None:
+        """Enter low-level current mode (``connect`` first if not done): the first
+        ``write`` is due within ``startup_timeout``. An arm that refuses is handed back
+        and faulted (``read`` NaN from then on) and the ``KortexError`` raised."""
+        if self._started:
+            raise KortexError("KortexArm.start() called twice; make a new KortexArm")
+        self.connect()
+        if self._stopped:
+            raise KortexError("KortexArm.start() after stop(); make a new KortexArm")
+        self._started = True
+        try:
+            try:
                 self._enter_current_mode()
             except KortexError:
                 raise
             except Exception as e:
                 raise KortexError(f"the Kinova at {self.ip} refused low-level current mode: "
                                   f"{type(e).__name__}: {e}".replace("\n", " ")) from e
-        except BaseException:     # a failed call, a wrong arm, or Ctrl-C half way
+        except Exception as e:    # refused: handed back, a fault from here on
+            self._t0 = self._t_feedback = self.clock()
+            self._fault(str(e))
+            raise
+        except BaseException:     # Ctrl-C half way: what was switched goes back
             self.stop()
             raise
+        self._live = True
         self._last_write = self.clock()
         if self.stall_thread:
             self._stall = threading.Thread(target=self._watch_stall, name="kortex-stall",
@@ -283,14 +324,16 @@ class KortexArm(CurrentModeArm):
         found = sorted((h.order, h.device_identifier) for h in handles if h.device_type in types)
         return [device_id for _, device_id in found]
 
-    def _enter_current_mode(self) -> None:
-        a = self.api
+    def _check_arm(self) -> None:
+        """The actuators' ids (found unless given) and one feedback of them, checked."""
         ids = self.device_ids if self.device_ids is not None else self._discover_device_ids()
         if len(ids) != self.n:
             raise KortexError(f"expected {self.n} actuators, the arm reports {len(ids)} "
                               f"(device ids {ids})")
         self.device_ids = ids
-        feedback = self.base_cyclic.RefreshFeedback()
+        self._take_checked(self.base_cyclic.RefreshFeedback())
+
+    def _take_checked(self, feedback) -> None:
         if len(feedback.actuators) != self.n:
             raise KortexError(f"expected {self.n} actuators in the cyclic feedback, "
                               f"got {len(feedback.actuators)}")
@@ -298,6 +341,12 @@ class KortexArm(CurrentModeArm):
         if self._actuator_fault:
             raise KortexError(f"{self._actuator_fault}: clear the arm's faults (Kinova's Web "
                               "App, or Base.ClearFaults) before current mode")
+
+    def _enter_current_mode(self) -> None:
+        a = self.api
+        ids = self.device_ids
+        # the arm may have moved or faulted since connect (high level, the Web App)
+        self._take_checked(self.base_cyclic.RefreshFeedback())
         self.command = a.BaseCyclic_pb2.Command()
         for k in range(self.n):
             c = self.command.actuators.add()
@@ -330,8 +379,8 @@ class KortexArm(CurrentModeArm):
 
     # ---------------------------------------------------------------- the cycle
     def read(self) -> ActuatorFeedback:
-        if self.faulted or self._feedback is None:
-            # no usable reading: NaN, and time goes on a period per read (as on the
+        if self.faulted or not self._live:
+            # no usable reading (a fault, or not in current mode yet): NaN, and time goes on a period per read (as on the
             # AdeptOne link), so a run loop waiting out its fault hold still ends
             self._t_feedback += self.dt
             nan = np.full(self.n, np.nan)
@@ -346,6 +395,8 @@ class KortexArm(CurrentModeArm):
         with self._lock:
             if self.faulted or self._stopped:
                 return                       # never command an arm we handed back
+            if not self._live:
+                raise KortexError("KortexArm.write() before start(): the arm is not in current mode")
             if c.shape != (self.n,) or not np.all(np.isfinite(c)):
                 self._fault(f"current command {c!r} is not {self.n} finite values")
                 return
@@ -490,8 +541,8 @@ class KortexArm(CurrentModeArm):
         with self._lock:
             if self._stopped:
                 self._release_sigterm()   # stopped from the watchdog thread, which could not
-            if self._stopped or not self._started:
-                self._stopped = self._stopped or not self._started
+            if self._stopped or not self._connected:
+                self._stopped = self._stopped or not self._connected
                 return
             self._stopped = True
             self._stall_stop.set()
@@ -554,7 +605,7 @@ class KortexArm(CurrentModeArm):
 
 def make_kortex_arm(ip: str | None = None, username: str | None = None,
                     password: str | None = None, **kw) -> KortexArm:
-    """Factory for a registry (``--robot kinova-real``): a ``KortexArm``, not yet started.
+    """Factory for a registry (``--robot kinova-real``): a ``KortexArm``, not yet connected.
 
     The address and login come from the arguments, else from ``CHAMFER_KINOVA_IP``,
     ``CHAMFER_KINOVA_USER`` and ``CHAMFER_KINOVA_PASSWORD`` (so no password goes on a

@@ -45,7 +45,7 @@ class SimView:
 class Robot(ABC):
     """A robot as the controller sees it: ``read()`` its state, ``write(tau)`` joint
     torques, once per tick. ``chamfer.hardware.ROBOTS[name](scene, start)`` builds one
-    (``Run`` does); a new backend (another simulator, a real arm's driver) implements
+    (``Run`` does), ``start()`` as the loop begins, ``close()`` at its end; a new backend (another simulator, a real arm's driver) implements
     this class.
 
     Attributes every backend sets:
@@ -81,8 +81,15 @@ class Robot(ABC):
     def write(self, tau: np.ndarray) -> None:
         """Command joint torques (N·m, or N on prismatic joints) for the next period."""
 
+    def start(self) -> None:
+        """The loop begins: hardware enters the mode in which it takes ``write``'s
+        commands (and its watchdog on them starts), right before the first ``read``. Until
+        then a real robot is connected and checked but holds itself. A robot that cannot
+        start sets ``fault`` (the loop faults with it). A simulation does nothing."""
+
     def close(self) -> None:
-        """Leave the robot safe and release resources. Must be idempotent."""
+        """Leave the robot safe and release resources, started or not. Must be
+        idempotent."""
 
     def sim_view(self) -> SimView | None:
         """The simulated world this robot moves in, or None (on hardware)."""

@@ -173,12 +173,17 @@ def test_a_calibration_whose_ratio_is_not_positive_is_refused(tmp_path, ratio):
 
 
 def test_closing_the_adapter_hands_the_arm_back_once():
-    """close() returns the arm to the vendor's own hold (CurrentModeArm.stop), once: a
-    second close (a fault handler, then the run's end) sends nothing more."""
+    """The arm is reached when the adapter is built and enters current mode only at
+    ``start`` (as the loop begins); close() returns it to the vendor's own hold
+    (CurrentModeArm.stop), once: a second close (a fault handler, then the run's end)
+    sends nothing more."""
     from chamfer.hardware.kinova import Kinova, describe_kinova
 
     class Arm:
-        n, dt, started, stopped = 6, 0.001, 0, 0
+        n, dt, connected, started, stopped = 6, 0.001, 0, 0, 0
+
+        def connect(self):
+            self.connected += 1
 
         def start(self):
             self.started += 1
@@ -188,7 +193,9 @@ def test_closing_the_adapter_hands_the_arm_back_once():
 
     cal, arm = load_calibration(), Arm()
     adapter = Kinova(arm, describe_kinova(str(XML_PATH), TOOL_FRAME, cal, (0.25, 0.25, 0.2)), cal)
-    assert (arm.started, arm.stopped) == (1, 0)
+    assert (arm.connected, arm.started, arm.stopped) == (1, 0, 0)
+    adapter.start()
+    assert (arm.connected, arm.started, arm.stopped) == (1, 1, 0)
     adapter.close()
     adapter.close()
     assert arm.stopped == 1

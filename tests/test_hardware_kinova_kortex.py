@@ -6,6 +6,7 @@ import signal
 import sys
 import threading
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,6 +16,8 @@ from chamfer.hardware.kinova_kortex import (KortexArm, KortexError, KortexUnavai
                                             arm_for_link, make_kortex_arm)
 from kortex_standin import (CURRENT, LOW_LEVEL_SERVOING, POSITION, SINGLE_LEVEL_SERVOING,
                             FakeClock, StandInArm)
+
+from chamfer.telemetry import Telemetry
 
 IDS = [1, 2, 3, 4, 5, 7]  # 002's client: the Gen3 Lite's actuator device ids
 
@@ -511,3 +514,123 @@ def test_a_refused_mode_change_is_one_line_and_hands_back(standin):
     with pytest.raises(KortexError, match="refused low-level current mode"):
         make(standin).start()
     assert standin.servoing == SINGLE_LEVEL_SERVOING and standin.sessions_open == 0
+
+
+def test_connect_reaches_and_checks_the_arm_without_commanding_it(standin):
+    arm = make(standin)
+    arm.connect()
+    assert standin.sessions_open == 2 and arm.device_ids == IDS
+    assert "BaseCyclic.RefreshFeedback" in standin.names()
+    assert not any(c[0] in ("ActuatorConfig.SetControlMode", "Base.SetServoingMode")
+                   for c in standin.calls)
+    assert standin.servoing == SINGLE_LEVEL_SERVOING
+    assert np.all(np.isnan(arm.read().q))          # nothing to read before current mode
+    with pytest.raises(KortexError, match="before start"):
+        arm.write(np.zeros(6))
+    assert "BaseCyclic.Refresh" not in standin.names()
+    arm.stop()                                     # close() without start(): sessions closed
+    assert stop_calls(standin)[-4:] == [("SessionManager.CloseSession",) + stop_calls(standin)[-4][1:],
+                                        ("SessionManager.CloseSession",) + stop_calls(standin)[-3][1:],
+                                        ("UDPTransport.disconnect",), ("TCPTransport.disconnect",)]
+    assert standin.sessions_open == 0 and not any(standin.connected.values())
+    assert not any(c[0] in ("ActuatorConfig.SetControlMode", "Base.SetServoingMode")
+                   for c in standin.calls)
+    with pytest.raises(KortexError, match="after stop"):
+        arm.start()
+
+
+def test_a_wrong_or_faulted_arm_is_refused_at_connect(standin):
+    with pytest.raises(KortexError, match="expected 7 actuators"):
+        make(standin, n=7).connect()
+    standin.fault_bank_a[1] = 0x2
+    with pytest.raises(KortexError, match="actuator 2 .* fault bank A 0x2.*clear"):
+        make(standin).connect()
+    assert not any(c[0] in ("ActuatorConfig.SetControlMode", "Base.SetServoingMode")
+                   for c in standin.calls)
+    assert standin.sessions_open == 0 and not any(standin.connected.values())
+
+
+def test_start_after_connect_measures_again_and_refuses_a_fault_since(standin):
+    arm = make(standin)
+    arm.connect()
+    standin.fault_bank_a[3] = 0x8                  # tripped while the run was being built
+    with pytest.raises(KortexError, match="actuator 4 .* 0x8"):
+        arm.start()
+    assert arm.faulted and np.all(np.isnan(arm.read().q))
+    assert LOW_LEVEL_SERVOING not in [c[1] for c in standin.calls if c[0] == "Base.SetServoingMode"]
+    assert standin.sessions_open == 0
+
+
+# -- under a run: the arm enters current mode as the loop begins -------------------------
+
+TASK = Path(__file__).parent.parent / "tasks" / "peg_in_hole.yaml"
+
+
+class SlowSink(Telemetry):
+    """A sink whose set-up outlasts the arm's start-up timeout (a recording's scene, a
+    viewer spawned), noting what the arm was doing meanwhile."""
+
+    def __init__(self, standin, seconds):
+        self.standin, self.seconds, self.seen = standin, seconds, None
+
+    def open(self, info, sim=None):
+        s = self.standin
+        self.seen = (s.servoing, sorted(set(s.mode.values())), s.sessions_open)
+        s.clock.sleep(self.seconds)     # the arm's clock: the stall watchdog reads it
+        time.sleep(0.1)                 # and the watchdog thread its turn (it looks every 5 ms)
+
+
+def kinova_run(standin, monkeypatch, telemetry, max_time=0.03):
+    """A run of the peg-in-hole on the Kinova over ``kortex://`` with the stand-in arm at
+    the task's start pose, on its simulated clock (so no cycle is late on a loaded host);
+    as under `chamfer run`, a SIGTERM handler of the command's is in force throughout."""
+    from chamfer.automata import load_task
+    from chamfer.run import Run
+
+    task = load_task(TASK)
+    sim = Run(task, robot="kinova", max_time=0.01)
+    q0 = np.degrees(sim.robot.read().q)
+    sim.robot.close()
+    standin.position = [float(d) % 360.0 for d in q0]
+    real = kinova_kortex.arm_for_link
+    monkeypatch.setattr(kinova_kortex, "arm_for_link", lambda link: real(
+        link, clock=standin.clock, sleep=standin.clock.sleep, log=lambda *a: None))
+    previous = signal.signal(signal.SIGTERM, lambda signum, frame: None)
+    try:
+        run = Run(task, robot="kinova", link="kortex://192.168.1.10", max_time=max_time,
+                  telemetry=telemetry)
+        return run, run.execute()
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def test_a_set_up_longer_than_the_startup_timeout_no_longer_faults_the_arm(monkeypatch):
+    standin = StandInArm(device_ids=IDS, deg_per_s_per_amp=0.0)   # the arm holds still
+    standin.install(monkeypatch)
+    sink = SlowSink(standin, 0.8)
+    run, result = kinova_run(standin, monkeypatch, sink)
+    arm = run.robot.arm
+    assert arm.startup_timeout < sink.seconds
+    assert arm.stats.stalls == 0 and not arm.faulted, arm.fault_reason
+    # while the sinks were set up the arm was reached, logged in, and still held itself
+    assert sink.seen == (SINGLE_LEVEL_SERVOING, [POSITION], 2)
+    assert result.fault is None and result.outcome == "timeout"
+    assert arm.stats.cycles == result.ticks
+    assert_handed_back(standin)
+
+
+def test_an_arm_refusing_current_mode_as_the_loop_begins_faults_the_run_in_one_line(monkeypatch):
+    from kortex_standin import KServerException
+
+    standin = StandInArm(device_ids=IDS, deg_per_s_per_amp=0.0)
+    standin.install(monkeypatch)
+
+    class Refusing(Telemetry):
+        def open(self, info, sim=None):       # the run is built: the arm was reached
+            standin.fail["Base.SetServoingMode"] = KServerException("WRONG_SERVOING_MODE")
+
+    run, result = kinova_run(standin, monkeypatch, Refusing())
+    assert result.outcome == "fault"
+    assert "refused low-level current mode" in result.fault and "\n" not in result.fault
+    assert "BaseCyclic.Refresh" not in standin.names()   # no current ever commanded
+    assert standin.sessions_open == 0 and not any(standin.connected.values())
