@@ -242,19 +242,10 @@ class KortexArm(CurrentModeArm):
         atexit.register(self.stop)
         self._catch_sigterm()
         try:
-            try:
-                self._connect()
-            except Exception as e:   # unreachable, refused, wrong login: one line
-                raise KortexError(f"cannot connect to the Kinova at {self.ip} "
-                                  f"(ports {TCP_PORT}/{UDP_PORT}) as {self.username!r}: "
-                                  f"{type(e).__name__}: {e}".replace("\n", " ")) from e
-            try:
-                self._check_arm()
-            except KortexError:
-                raise
-            except Exception as e:
-                raise KortexError(f"the Kinova at {self.ip} could not be read: "
-                                  f"{type(e).__name__}: {e}".replace("\n", " ")) from e
+            # unreachable, refused, wrong login: one line
+            self._one_line(self._connect, f"cannot connect to the Kinova at {self.ip} "
+                                          f"(ports {TCP_PORT}/{UDP_PORT}) as {self.username!r}")
+            self._one_line(self._check_arm, f"the Kinova at {self.ip} could not be read")
         except BaseException:     # a failed call, a wrong arm, or Ctrl-C half way
             self.stop()
             raise
@@ -270,13 +261,8 @@ class KortexArm(CurrentModeArm):
             raise KortexError("KortexArm.start() after stop(); make a new KortexArm")
         self._started = True
         try:
-            try:
-                self._enter_current_mode()
-            except KortexError:
-                raise
-            except Exception as e:
-                raise KortexError(f"the Kinova at {self.ip} refused low-level current mode: "
-                                  f"{type(e).__name__}: {e}".replace("\n", " ")) from e
+            self._one_line(self._enter_current_mode,
+                           f"the Kinova at {self.ip} refused low-level current mode")
         except Exception as e:    # refused: handed back, a fault from here on
             self._t0 = self._t_feedback = self.clock()
             self._fault(str(e))
@@ -290,6 +276,17 @@ class KortexArm(CurrentModeArm):
             self._stall = threading.Thread(target=self._watch_stall, name="kortex-stall",
                                            daemon=True)
             self._stall.start()
+
+    @staticmethod
+    def _one_line(step, what: str) -> None:
+        """``step()``, any failure of it but our own ``KortexError`` one line: ``what``,
+        the exception's type and message."""
+        try:
+            step()
+        except KortexError:
+            raise
+        except Exception as e:
+            raise KortexError(f"{what}: {type(e).__name__}: {e}".replace("\n", " ")) from e
 
     def _connect(self) -> None:
         a = self.api

@@ -516,25 +516,27 @@ def test_a_refused_mode_change_is_one_line_and_hands_back(standin):
     assert standin.servoing == SINGLE_LEVEL_SERVOING and standin.sessions_open == 0
 
 
+def mode_calls(standin):
+    return [c for c in standin.calls if c[0] in ("ActuatorConfig.SetControlMode", "Base.SetServoingMode")]
+
+
 def test_connect_reaches_and_checks_the_arm_without_commanding_it(standin):
     arm = make(standin)
     arm.connect()
     assert standin.sessions_open == 2 and arm.device_ids == IDS
     assert "BaseCyclic.RefreshFeedback" in standin.names()
-    assert not any(c[0] in ("ActuatorConfig.SetControlMode", "Base.SetServoingMode")
-                   for c in standin.calls)
+    assert mode_calls(standin) == []
     assert standin.servoing == SINGLE_LEVEL_SERVOING
     assert np.all(np.isnan(arm.read().q))          # nothing to read before current mode
     with pytest.raises(KortexError, match="before start"):
         arm.write(np.zeros(6))
     assert "BaseCyclic.Refresh" not in standin.names()
     arm.stop()                                     # close() without start(): sessions closed
-    assert stop_calls(standin)[-4:] == [("SessionManager.CloseSession",) + stop_calls(standin)[-4][1:],
-                                        ("SessionManager.CloseSession",) + stop_calls(standin)[-3][1:],
-                                        ("UDPTransport.disconnect",), ("TCPTransport.disconnect",)]
+    assert [c[0] for c in stop_calls(standin)[-4:]] == [
+        "SessionManager.CloseSession", "SessionManager.CloseSession",
+        "UDPTransport.disconnect", "TCPTransport.disconnect"]
     assert standin.sessions_open == 0 and not any(standin.connected.values())
-    assert not any(c[0] in ("ActuatorConfig.SetControlMode", "Base.SetServoingMode")
-                   for c in standin.calls)
+    assert mode_calls(standin) == []
     with pytest.raises(KortexError, match="after stop"):
         arm.start()
 
@@ -545,8 +547,7 @@ def test_a_wrong_or_faulted_arm_is_refused_at_connect(standin):
     standin.fault_bank_a[1] = 0x2
     with pytest.raises(KortexError, match="actuator 2 .* fault bank A 0x2.*clear"):
         make(standin).connect()
-    assert not any(c[0] in ("ActuatorConfig.SetControlMode", "Base.SetServoingMode")
-                   for c in standin.calls)
+    assert mode_calls(standin) == []
     assert standin.sessions_open == 0 and not any(standin.connected.values())
 
 
