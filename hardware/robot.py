@@ -45,8 +45,8 @@ class SimView:
 class Robot(ABC):
     """A robot as the controller sees it: ``read()`` its state, ``write(tau)`` joint
     torques, once per tick. ``chamfer.hardware.ROBOTS[name](scene, start)`` builds one
-    (``Run`` does), ``start()`` as the loop begins, ``close()`` at its end; a new backend (another simulator, a real arm's driver) implements
-    this class.
+    (``Run`` does; then ``start()`` as the loop begins, ``close()`` at its end); a new
+    backend (another simulator, a real arm's driver) implements this class.
 
     Attributes every backend sets:
       model:        pinocchio Model of the arm and its tool (inertias as identified)
