@@ -198,7 +198,7 @@ class KortexArm(CurrentModeArm):
         self.stall_thread = stall_thread
         self.startup_timeout = startup_timeout   # s allowed from start() to the first write
         self.handle_sigterm = handle_sigterm
-        self._old_sigterm = None
+        self._old_sigterm = self._on_sigterm = None
         self.clock, self.sleep, self.log = clock, sleep, log
 
         self.stats = CycleStats()
@@ -521,9 +521,15 @@ class KortexArm(CurrentModeArm):
                 return
             raise SystemExit(128 + signum)
         self._old_sigterm = signal.signal(signal.SIGTERM, on_sigterm)
+        self._on_sigterm = on_sigterm
 
     def _release_sigterm(self) -> None:
-        if self._old_sigterm is not None and threading.current_thread() is threading.main_thread():
+        """Put back the handler ours replaced, if ours is the one in force: a handler
+        installed over ours since (a run's stop handling, around its loop) stays until
+        its owner puts ours back, and ours then hands on to the default."""
+        if self._old_sigterm is None or threading.current_thread() is not threading.main_thread():
+            return
+        if signal.getsignal(signal.SIGTERM) is self._on_sigterm:
             signal.signal(signal.SIGTERM, self._old_sigterm)
             self._old_sigterm = None
 

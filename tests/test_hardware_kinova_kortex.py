@@ -487,6 +487,32 @@ def test_sigterm_after_a_stop_from_another_thread_does_the_default(standin, monk
     assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
 
 
+def test_stop_leaves_a_sigterm_handler_installed_over_ours_in_force(standin, monkeypatch):
+    """A run's stop handling installs its handler over the arm's around the loop, and the
+    arm is stopped inside it: stop() must not put the default back under the run's feet
+    (a SIGTERM while the files are finished would kill the process half way)."""
+    if signal.getsignal(signal.SIGTERM) is not signal.SIG_DFL:
+        pytest.skip("SIGTERM already handled in this process")
+    arm = make(standin)
+    arm.connect()
+    ours = signal.getsignal(signal.SIGTERM)
+    assert ours is not signal.SIG_DFL
+
+    def runs(signum, frame):
+        pass
+    signal.signal(signal.SIGTERM, runs)            # the run's, over ours
+    try:
+        arm.stop()
+        assert signal.getsignal(signal.SIGTERM) is runs
+    finally:
+        signal.signal(signal.SIGTERM, ours)        # the run's handling ends: ours back
+    kills = []
+    monkeypatch.setattr(kinova_kortex.os, "kill", lambda pid, sig: kills.append(sig))
+    ours(signal.SIGTERM, None)                     # no SystemExit: the arm is not ours any more
+    assert kills == [signal.SIGTERM]
+    assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
+
+
 def test_a_link_names_the_arm(standin, monkeypatch):
     monkeypatch.setenv("CHAMFER_KINOVA_PASSWORD", "pw")
     arm = arm_for_link("kortex://op@10.0.0.9", clock=standin.clock, sleep=standin.clock.sleep,
