@@ -285,7 +285,8 @@ def make_kinova(scene, start_pose_world=None, calibration: dict | None = None, a
 
     ``link="kortex://[USER@]IP"``: the real arm (hardware/kinova_kortex.py) instead of the
     simulated one, same adapter; it must stand where MOUNT_FROM_TASK says, and already be
-    at the start pose (low-level servoing starts where the arm is)."""
+    at the start pose (low-level servoing starts where the arm is): an arm whose joints
+    are farther from q0 than the link's ``start_tolerance`` is refused as it connects."""
     from chamfer.scenes import preflight
 
     from .kinova_plant import ArmTruth, KinovaPlant
@@ -304,7 +305,8 @@ def make_kinova(scene, start_pose_world=None, calibration: dict | None = None, a
     if link is not None:
         from .kinova_kortex import arm_for_link
 
-        robot = Kinova(arm_for_link(link), description, cal)
+        # the real arm must already stand at q0: refused at connect otherwise
+        robot = Kinova(arm_for_link(link, start_q=q0), description, cal)
         robot.scene = scene
         return robot
     plant = KinovaPlant(scene, q0, truth or ArmTruth.draw(arm_seed), seed=scene.seed)

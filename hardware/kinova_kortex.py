@@ -17,9 +17,13 @@ connect (when the run is built; the arm stays in high-level servoing, its own ho
      types, in their ``order``): on the Gen3 Lite they are not simply 1..6 (002's
      client hard-codes 1, 2, 3, 4, 5, 7).
   3. One ``RefreshFeedback`` (it answers in any servoing mode): as many actuators as
-     expected, none reporting a fault (``fault_bank_a``), or the arm is refused here.
+     expected, none reporting a fault (``fault_bank_a``), every joint (folded as read,
+     below) within ``start_tolerance`` of ``start_q`` (the task's start configuration,
+     where the simulated arm starts and the run is planned from), or the arm is
+     refused here, before any mode is switched.
 start (as the loop begins: the stall watchdog runs from here to the first ``write``)
-  4. ``connect`` if not done yet; a fresh ``RefreshFeedback``, checked again; every
+  4. ``connect`` if not done yet; a fresh ``RefreshFeedback``, checked again (faults and
+     the start pose: the arm may have been moved since); every
      actuator's command starts at what it measures (position, velocity, and the current
      it draws now) so that nothing jumps.
   5. Every actuator ``SetControlMode(POSITION)`` (still in single-level servoing, as
@@ -69,9 +73,12 @@ import threading
 import time
 from dataclasses import dataclass
 from types import SimpleNamespace
-from urllib.parse import urlparse
+from urllib.parse import parse_qsl, urlparse
 
 import numpy as np
+
+from chamfer.automata.units import UnitError, parse_value
+from chamfer.params import Param
 
 from .current_mode import ActuatorFeedback, CurrentModeArm
 
@@ -82,6 +89,15 @@ FRAME_ID_MAX = 65535
 SERVO_ENABLE = 1   # ActuatorCyclic CommandFlags: servoing enabled
 STOP_CALL_TIMEOUT_MS = 1000   # each configuration call while handing back (Kinova: 1000 for CloseSession)
 ACTUATOR_TYPES = ("BIG_ACTUATOR", "MEDIUM_ACTUATOR", "SMALL_ACTUATOR", "XBIG_ACTUATOR")
+
+# What a ``kortex://`` link's query may set (``kortex://admin@IP?start_tolerance=3deg``),
+# written with units, checked against these on parsing.
+LINK_PARAMS = {
+    "start_tolerance": Param(
+        "angle", math.radians(5.0), positive=True,
+        doc="how far any joint may stand from the task's start pose when the arm is "
+            "connected and again as current mode begins; farther, the arm is refused"),
+}
 
 INSTALL_HINT = (
     "the real Kinova backend needs Kinova's kortex_api, which is not installed: "
@@ -170,6 +186,9 @@ class KortexArm(CurrentModeArm):
     time by default). ``device_ids`` overrides the discovered actuator ids.
     ``max_current`` (A, scalar or per actuator) clips every command if given.
     ``stall_thread=False`` leaves out the background stall watchdog.
+    ``start_q`` (rad, one per joint): where the arm must stand, each joint within
+    ``start_tolerance`` (rad), at connect and at start; ``None`` checks nothing (an arm
+    driven on its own, not by a task).
 
     ``connect()`` opens the sessions and checks the arm without commanding it (what can
     fail early); ``start()`` enters current mode, as late as the loop allows: from then
@@ -184,7 +203,8 @@ class KortexArm(CurrentModeArm):
                  session_inactivity_timeout_ms: int = 10000,
                  connection_inactivity_timeout_ms: int = 2000,
                  stall_thread: bool = True, startup_timeout: float = 0.5,
-                 handle_sigterm: bool = True,
+                 handle_sigterm: bool = True, start_q=None,
+                 start_tolerance: float = LINK_PARAMS["start_tolerance"].default,
                  api=None, clock=time.monotonic, sleep=time.sleep, log=print):
         self.api = api if api is not None else load_kortex_api()
         self.ip, self.username, self.password = ip, username, password
@@ -198,6 +218,11 @@ class KortexArm(CurrentModeArm):
         self.stall_thread = stall_thread
         self.startup_timeout = startup_timeout   # s allowed from start() to the first write
         self.handle_sigterm = handle_sigterm
+        self.start_q = None if start_q is None else np.asarray(start_q, float).reshape(n)
+        problem = LINK_PARAMS["start_tolerance"].problem(start_tolerance)
+        if problem:
+            raise ValueError(f"start_tolerance {start_tolerance!r} {problem}")
+        self.start_tolerance = float(start_tolerance)
         self._old_sigterm = self._on_sigterm = None
         self.clock, self.sleep, self.log = clock, sleep, log
 
@@ -338,6 +363,27 @@ class KortexArm(CurrentModeArm):
         if self._actuator_fault:
             raise KortexError(f"{self._actuator_fault}: clear the arm's faults (Kinova's Web "
                               "App, or Base.ClearFaults) before current mode")
+        self._check_start_pose()
+
+    def _check_start_pose(self) -> None:
+        """Every joint, as read (folded into (-180, 180] deg: what the controller will
+        see), within ``start_tolerance`` of ``start_q`` folded the same way: low-level
+        servoing starts where the arm stands, and the task's frame, fixture and plan
+        assume the start pose."""
+        if self.start_q is None:
+            return
+        want = np.array([_wrap180(d) for d in np.degrees(self.start_q)])
+        off = np.degrees(self._q) - want
+        k = int(np.argmax(np.abs(off)))
+        tol = math.degrees(self.start_tolerance)
+        if abs(off[k]) > tol:
+            angles = ", ".join(f"{d:.1f}" for d in want)
+            raise KortexError(
+                f"the Kinova at {self.ip} is not at the task's start pose: joint {k + 1} is "
+                f"{abs(off[k]):.1f} deg from it (at {math.degrees(self._q[k]):.1f} deg, "
+                f"start {want[k]:.1f} deg, tolerance {tol:.1f} deg: the link's "
+                f"?start_tolerance=ANGLE): move the arm to ({angles}) deg in high-level servoing "
+                "(Kinova's Web App: its angular jog, or a joint-angle action) and run again")
 
     def _enter_current_mode(self) -> None:
         a = self.api
@@ -622,11 +668,38 @@ def make_kortex_arm(ip: str | None = None, username: str | None = None,
 
 
 def arm_for_link(link: str, **kw) -> KortexArm:
-    """The arm a ``--link kortex://[USER@]IP`` names (for the Kinova robot factory: the
-    simulated plant without a link, this with one). The password comes from
-    ``CHAMFER_KINOVA_PASSWORD``; a malformed link is a one-line ValueError."""
+    """The arm a ``--link kortex://[USER@]IP[?NAME=VALUE&...]`` names (for the Kinova
+    robot factory: the simulated plant without a link, this with one). The query sets
+    ``LINK_PARAMS`` with units (``?start_tolerance=3deg``). The password comes from
+    ``CHAMFER_KINOVA_PASSWORD``; a malformed link or value is a one-line ValueError."""
     u = urlparse(link)
     if u.scheme != "kortex" or not u.hostname or u.port or u.path not in ("", "/"):
         raise ValueError(f"link {link!r}: expected kortex://IP or kortex://USER@IP "
                          f"(Kortex's own ports {TCP_PORT}/{UDP_PORT} are used)")
-    return make_kortex_arm(u.hostname, u.username, u.password, **kw)
+    return make_kortex_arm(u.hostname, u.username, u.password, **(kw | link_settings(link, u.query)))
+
+
+def link_settings(link: str, query: str) -> dict:
+    """``LINK_PARAMS`` as a link's query writes them, in SI; anything else one line."""
+    settings = {}
+    try:
+        pairs = parse_qsl(query, keep_blank_values=True, strict_parsing=bool(query))
+    except ValueError:
+        pairs = [(query, None)]
+    for name, text in pairs:
+        param = LINK_PARAMS.get(name)
+        where = f"link {link!r}: {name}"
+        if param is None or text is None:
+            raise ValueError(f"link {link!r}: {name!r} is not NAME=VALUE with NAME one of "
+                             f"{', '.join(LINK_PARAMS)}")
+        if name in settings:
+            raise ValueError(f"{where} given twice")
+        try:
+            value = parse_value(text, param.quantity, what=where)
+        except UnitError as e:
+            raise ValueError(str(e) if str(e).startswith(where) else f"{where}: {e}") from None
+        problem = param.problem(value)
+        if problem:
+            raise ValueError(f"{where} {problem} (got {text!r})")
+        settings[name] = value
+    return settings

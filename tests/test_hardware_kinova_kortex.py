@@ -607,26 +607,39 @@ class SlowSink(Telemetry):
         time.sleep(0.1)                 # and the watchdog thread its turn (it looks every 5 ms)
 
 
-def kinova_run(standin, monkeypatch, telemetry, max_time=0.03):
-    """A run of the peg-in-hole on the Kinova over ``kortex://`` with the stand-in arm at
-    the task's start pose, on its simulated clock (so no cycle is late on a loaded host);
-    as under `chamfer run`, a SIGTERM handler of the command's is in force throughout."""
+_START_DEG = []
+
+
+def task_start_deg() -> np.ndarray:
+    """Where the simulated Kinova starts the peg-in-hole (deg, folded as read)."""
     from chamfer.automata import load_task
     from chamfer.run import Run
 
-    task = load_task(TASK)
-    sim = Run(task, robot="kinova", max_time=0.01)
-    q0 = np.degrees(sim.robot.read().q)
-    sim.robot.close()
-    standin.position = [float(d) % 360.0 for d in q0]
+    if not _START_DEG:
+        sim = Run(load_task(TASK), robot="kinova", max_time=0.01)
+        _START_DEG.append(np.degrees(sim.robot.read().q))
+        sim.robot.close()
+    return _START_DEG[0].copy()
+
+
+def kinova_run(standin, monkeypatch, telemetry, max_time=0.03, off_deg=(0.0,) * 6,
+               link="kortex://192.168.1.10", execute=True):
+    """A run of the peg-in-hole on the Kinova over ``kortex://`` with the stand-in arm at
+    the task's start pose (``off_deg`` from it), on its simulated clock (so no cycle is
+    late on a loaded host); as under `chamfer run`, a SIGTERM handler of the command's is
+    in force throughout."""
+    from chamfer.automata import load_task
+    from chamfer.run import Run
+
+    standin.position = [float(d) % 360.0 for d in task_start_deg() + off_deg]
     real = kinova_kortex.arm_for_link
-    monkeypatch.setattr(kinova_kortex, "arm_for_link", lambda link: real(
-        link, clock=standin.clock, sleep=standin.clock.sleep, log=lambda *a: None))
+    monkeypatch.setattr(kinova_kortex, "arm_for_link", lambda link, **kw: real(
+        link, clock=standin.clock, sleep=standin.clock.sleep, log=lambda *a: None, **kw))
     previous = signal.signal(signal.SIGTERM, lambda signum, frame: None)
     try:
-        run = Run(task, robot="kinova", link="kortex://192.168.1.10", max_time=max_time,
+        run = Run(load_task(TASK), robot="kinova", link=link, max_time=max_time,
                   telemetry=telemetry)
-        return run, run.execute()
+        return run, run.execute() if execute else None
     finally:
         signal.signal(signal.SIGTERM, previous)
 
@@ -661,3 +674,96 @@ def test_an_arm_refusing_current_mode_as_the_loop_begins_faults_the_run_in_one_l
     assert "refused low-level current mode" in result.fault and "\n" not in result.fault
     assert "BaseCyclic.Refresh" not in standin.names()   # no current ever commanded
     assert standin.sessions_open == 0 and not any(standin.connected.values())
+
+
+# -- the start pose: an arm standing elsewhere is refused before current mode ----------
+
+def test_an_arm_at_the_start_pose_within_the_tolerance_runs(monkeypatch):
+    standin = StandInArm(device_ids=IDS, deg_per_s_per_amp=0.0)
+    standin.install(monkeypatch)
+    run, result = kinova_run(standin, monkeypatch, Telemetry(), off_deg=(0, 0, 4.0, 0, 0, 0))
+    assert run.robot.arm.start_q == pytest.approx(np.radians(task_start_deg()))
+    assert result.fault is None and result.outcome == "timeout"
+    assert CURRENT in [c[1] for c in mode_calls(standin)]
+    assert_handed_back(standin)
+
+
+def test_an_arm_off_its_start_pose_is_refused_while_the_run_is_built(monkeypatch):
+    standin = StandInArm(device_ids=IDS, deg_per_s_per_amp=0.0)
+    standin.install(monkeypatch)
+    with pytest.raises(KortexError) as e:
+        kinova_run(standin, monkeypatch, Telemetry(), off_deg=(0, 0, 2.0, 0, -10.0, 0),
+                   execute=False)
+    msg = str(e.value)
+    assert "\n" not in msg
+    assert "not at the task's start pose: joint 5 is 10.0 deg from it" in msg
+    assert "tolerance 5.0 deg" in msg and "start_tolerance" in msg
+    assert "move the arm to (" in msg and "Web App" in msg
+    assert mode_calls(standin) == []                 # never switched, not even to POSITION
+    assert "BaseCyclic.Refresh" not in standin.names()
+    assert standin.sessions_open == 0 and not any(standin.connected.values())
+
+
+def test_the_links_start_tolerance_is_honoured(standin, monkeypatch):
+    start = np.array([-10.0, 15.0, 80.0, -60.0, 2.0, 179.0])    # the stand-in's, folded
+    kw = dict(clock=standin.clock, sleep=standin.clock.sleep, stall_thread=False,
+              log=lambda *a: None)
+    near = start + [0, 4.0, 0, 0, 0, 0]
+    with pytest.raises(KortexError, match="joint 2 is 4.0 deg .*tolerance 3.0 deg"):
+        arm_for_link("kortex://admin@10.0.0.9?start_tolerance=3deg", start_q=np.radians(near),
+                     **kw).connect()
+    arm = arm_for_link("kortex://admin@10.0.0.9", start_q=np.radians(near), **kw)
+    assert arm.start_tolerance == pytest.approx(math.radians(5.0))   # the default
+    arm.connect()
+    arm.stop()
+    far = start + [0, 0, 0, 0, 10.0, 0]
+    arm = arm_for_link("kortex://admin@10.0.0.9?start_tolerance=0.2rad", start_q=np.radians(far),
+                       **kw)
+    assert arm.start_tolerance == pytest.approx(0.2)
+    arm.connect()
+    arm.stop()
+    # a turn apart is the same place: 350 deg as Kortex reports it is -10 deg
+    same = start + [360.0, 0, 0, -360.0, 0, 0]
+    arm = arm_for_link("kortex://10.0.0.9", start_q=np.radians(same), **kw)
+    arm.connect()
+    arm.stop()
+    assert mode_calls(standin) == []
+
+
+def test_an_arm_moved_off_the_start_pose_after_connect_is_refused_at_start(standin):
+    arm = make(standin, start_q=np.radians([-10.0, 15.0, 80.0, -60.0, 2.0, 179.0]))
+    arm.connect()
+    standin.position[0] = 10.0                     # jogged while the run was being built
+    with pytest.raises(KortexError, match="joint 1 is 20.0 deg"):
+        arm.start()
+    assert arm.faulted and mode_calls(standin) == []
+    assert standin.sessions_open == 0
+
+
+@pytest.mark.parametrize("query, says", [
+    ("start_tolerance=3mm", "expects rad"), ("start_tolerance=-1deg", "must be positive"),
+    ("start_tolerance=0", "must be positive"), ("start_tolerance=abc", "expected a value"),
+    ("start_tolerance=nan%20deg", "finite"), ("start_tolerance=3deg&start_tolerance=4deg", "twice"),
+    ("tolerance=3deg", "one of start_tolerance"), ("start_tolerance", "NAME=VALUE"),
+    ("=3deg", "NAME=VALUE")])
+def test_a_bad_link_setting_is_one_line(standin, query, says):
+    link = f"kortex://10.0.0.9?{query}"
+    with pytest.raises(ValueError) as e:
+        arm_for_link(link, start_q=np.zeros(6))
+    assert "\n" not in str(e.value) and str(e.value).startswith(f"link {link!r}")
+    assert says in str(e.value)
+    assert standin.calls == []
+
+
+def test_chamfer_run_refuses_an_arm_off_its_start_pose_in_one_line(standin, tmp_path):
+    from cli_helpers import chamfer
+
+    # the stand-in stands at (350, 15, 80, 300, 2, 179) deg, far from the task's start
+    r = chamfer("run", TASK, "--robot", "kinova", "--link", "kortex://192.168.1.10",
+                "--log", tmp_path / "run.jsonl", "--max-time", "0.05")
+    assert r.returncode == 2, r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in r.stderr
+    assert "not at the task's start pose" in lines[0] and "tolerance 5.0 deg" in lines[0]
+    assert mode_calls(standin) == []
+    assert standin.sessions_open == 0
