@@ -535,7 +535,9 @@ def _run_arguments(p) -> None:
                         "|calibrate --out DIR` wrote; also $CHAMFER_CALIBRATION_DIR)")
     p.add_argument("--robot", help="override the task's robot (hardware ROBOTS registry)")
     p.add_argument("--link", metavar="URL",
-                   help="reach the robot's servo computer (or its emulator) at udp://127.0.0.1:PORT")
+                   help="reach the robot's servo computer (or its emulator) at udp://127.0.0.1:PORT "
+                        "(AdeptOne), or the real Kinova at kortex://[USER@]IP[?start_tolerance=5deg"
+                        "&startup_timeout=0.5s&max_current=A] (password from $CHAMFER_KINOVA_PASSWORD)")
     p.add_argument("--viewer", action="store_true", help="stream the run to a new Rerun viewer")
     p.add_argument("--connect", metavar="ADDR",
                    help="stream to a running Rerun viewer (host:port or rerun+http:// URL)")

@@ -97,6 +97,13 @@ LINK_PARAMS = {
         "angle", math.radians(5.0), positive=True,
         doc="how far any joint may stand from the task's start pose when the arm is "
             "connected and again as current mode begins; farther, the arm is refused"),
+    "startup_timeout": Param(
+        "time", 0.5, positive=True,
+        doc="how long after current mode is entered the first current command may take"),
+    "max_current": Param(
+        "number", None, positive=True,
+        doc="every actuator's current command clipped to this many amperes (A, a plain "
+            "number); not set: no clip here"),
 }
 
 INSTALL_HINT = (
@@ -202,7 +209,8 @@ class KortexArm(CurrentModeArm):
                  device_ids=None, max_current=None, cyclic_timeout_ms: int = 3,
                  session_inactivity_timeout_ms: int = 10000,
                  connection_inactivity_timeout_ms: int = 2000,
-                 stall_thread: bool = True, startup_timeout: float = 0.5,
+                 stall_thread: bool = True,
+                 startup_timeout: float = LINK_PARAMS["startup_timeout"].default,
                  handle_sigterm: bool = True, start_q=None,
                  start_tolerance: float = LINK_PARAMS["start_tolerance"].default,
                  api=None, clock=time.monotonic, sleep=time.sleep, log=print):

@@ -744,6 +744,8 @@ def test_an_arm_moved_off_the_start_pose_after_connect_is_refused_at_start(stand
     ("start_tolerance=3mm", "expects rad"), ("start_tolerance=-1deg", "must be positive"),
     ("start_tolerance=0", "must be positive"), ("start_tolerance=abc", "expected a value"),
     ("start_tolerance=nan%20deg", "finite"), ("start_tolerance=3deg&start_tolerance=4deg", "twice"),
+    ("startup_timeout=0s", "must be positive"), ("startup_timeout=2m", "expects s"),
+    ("max_current=2mm", "expects a plain number"), ("max_current=-1", "must be positive"),
     ("tolerance=3deg", "one of start_tolerance"), ("start_tolerance", "NAME=VALUE"),
     ("=3deg", "NAME=VALUE")])
 def test_a_bad_link_setting_is_one_line(standin, query, says):
@@ -767,3 +769,15 @@ def test_chamfer_run_refuses_an_arm_off_its_start_pose_in_one_line(standin, tmp_
     assert "not at the task's start pose" in lines[0] and "tolerance 5.0 deg" in lines[0]
     assert mode_calls(standin) == []
     assert standin.sessions_open == 0
+
+
+def test_the_link_sets_the_startup_timeout_and_the_current_clip(standin):
+    arm = arm_for_link("kortex://10.0.0.9?startup_timeout=1500ms&max_current=2",
+                       clock=standin.clock, sleep=standin.clock.sleep, stall_thread=False,
+                       log=lambda *a: None)
+    assert arm.startup_timeout == pytest.approx(1.5)
+    arm.start()
+    arm.write(np.full(6, 5.0))
+    assert [a["current_motor"] for a in standin.frames[-1]["actuators"]] == pytest.approx([2.0] * 6)
+    arm.stop()
+    assert arm_for_link("kortex://10.0.0.9", stall_thread=False).max_current is None
