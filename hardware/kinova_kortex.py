@@ -384,7 +384,7 @@ class KortexArm(CurrentModeArm):
         off = np.degrees(self._q) - want
         k = int(np.argmax(np.abs(off)))
         tol = math.degrees(self.start_tolerance)
-        if abs(off[k]) > tol:
+        if not abs(off[k]) <= tol:     # a non-finite reading is refused too
             angles = ", ".join(f"{d:.1f}" for d in want)
             raise KortexError(
                 f"the Kinova at {self.ip} is not at the task's start pose: joint {k + 1} is "

@@ -738,6 +738,11 @@ def test_an_arm_moved_off_the_start_pose_after_connect_is_refused_at_start(stand
         arm.start()
     assert arm.faulted and mode_calls(standin) == []
     assert standin.sessions_open == 0
+    standin.position[0] = 350.0
+    standin.position[2] = float("nan")             # no reading is no start pose
+    with pytest.raises(KortexError, match="joint 3 is nan deg"):
+        make(standin, start_q=np.radians([-10.0, 15.0, 80.0, -60.0, 2.0, 179.0])).connect()
+    assert mode_calls(standin) == []
 
 
 @pytest.mark.parametrize("query, says", [
