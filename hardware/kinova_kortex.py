@@ -77,7 +77,6 @@ from urllib.parse import parse_qsl, urlparse
 
 import numpy as np
 
-from chamfer.automata.units import UnitError, parse_value
 from chamfer.params import Param
 
 from .current_mode import ActuatorFeedback, CurrentModeArm
@@ -689,6 +688,11 @@ def arm_for_link(link: str, **kw) -> KortexArm:
 
 def link_settings(link: str, query: str) -> dict:
     """``LINK_PARAMS`` as a link's query writes them, in SI; anything else one line."""
+    # the unit table is a leaf module, but importing it runs automata's package (the task
+    # compiler), which hardware must not load (DESIGN.md: it knows nothing of tasks):
+    # taken only when a link is read, under a run that has loaded it already
+    from chamfer.automata.units import UnitError, parse_value
+
     settings = {}
     try:
         pairs = parse_qsl(query, keep_blank_values=True, strict_parsing=bool(query))
