@@ -325,7 +325,7 @@ class RerunSink(Telemetry):
         self._ahead = 0
         if sim is not None:  # static geometry; the moving bodies' poses come with the samples
             log_scene(rec, self._m, self._d, show_collision=self.show_collision)
-        self._log_styles(axes)
+        self._log_styles()
 
         # Preallocated rows: one sample is a handful of float copies.
         self._sig_keys = list(WRENCH) + list(axes) + [attractor_name(a) for a in axes]
@@ -381,7 +381,7 @@ class RerunSink(Telemetry):
                                   event_log=str(self.event_log or "")),
                      static=True)
 
-    def _log_styles(self, axes) -> None:
+    def _log_styles(self) -> None:
         # A series' line needs no style of its own: the viewer names it after its entity's
         # last part (fx, z, ...) as we would, and a style is one more entity to log.
         rec = self.rec
